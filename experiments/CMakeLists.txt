@@ -1,0 +1,2 @@
+add_library(pathlab_experiments STATIC commands.cpp)
+target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)

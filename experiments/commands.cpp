@@ -1,0 +1,5 @@
+#include "commands.h"
+
+namespace pathlab {
+void add_experiment_commands(CLI::App&) {}
+}  // namespace pathlab

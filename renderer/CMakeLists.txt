@@ -1,0 +1,32 @@
+# The renderer is an OBJECT library so that every integrator's self-registration is linked into each
+# executable (a static archive would drop the unreferenced registration objects).
+add_custom_target(pathlab_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/version.cpp
+          -P ${CMAKE_SOURCE_DIR}/cmake/gen_version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/version.cpp
+  COMMENT "Stamping the git revision")
+
+add_library(pathlab_renderer OBJECT
+  accel.cpp
+  camera.cpp
+  config.cpp
+  fileio.cpp
+  film.cpp
+  material.cpp
+  metadata.cpp
+  progress.cpp
+  registry.cpp
+  render.cpp
+  render_command.cpp
+  sampling.cpp
+  scene.cpp
+  scene_loader.cpp
+  stats.cpp
+  integrators/common.cpp
+  integrators/v1_1_shared.cpp
+  ${CMAKE_BINARY_DIR}/generated/version.cpp)
+add_dependencies(pathlab_renderer pathlab_version)
+target_include_directories(pathlab_renderer PUBLIC ${CMAKE_SOURCE_DIR}/renderer ${CMAKE_SOURCE_DIR} ${PCG_INCLUDE_DIR})
+target_link_libraries(pathlab_renderer PUBLIC
+  embree OpenImageIO::OpenImageIO Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb CLI11::CLI11
+  tinyobjloader::tinyobjloader Threads::Threads)

@@ -1,0 +1,142 @@
+#include "accel.h"
+
+#include <embree3/rtcore.h>
+
+#include <stdexcept>
+
+namespace pathlab {
+
+// Embree reports errors through a C callback. Exceptions must not unwind through Embree's C ABI, so the
+// callback records the first error and every wrapper call raises it as std::runtime_error on return.
+struct Accel::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::string error;
+
+  void raise_if_error() {
+    if (!error.empty()) {
+      std::string e = std::move(error);
+      error.clear();
+      throw std::runtime_error("embree: " + e);
+    }
+  }
+};
+
+Accel::Accel() : m_impl(std::make_unique<Impl>()) {
+  // No "threads=N" here: Embree's TBB build turns it into a process-wide tbb::global_control that would
+  // also cap the render loop's parallelism.
+  m_impl->device = rtcNewDevice("set_affinity=0");
+  if (!m_impl->device) throw std::runtime_error("embree: cannot create device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  auto error_callback = [](void* user, RTCError code, const char* message) {
+    auto* impl = static_cast<Impl*>(user);
+    if (impl->error.empty()) impl->error = "error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
+  };
+  rtcSetDeviceErrorFunction(m_impl->device, error_callback, m_impl.get());
+  m_impl->scene = rtcNewScene(m_impl->device);
+  rtcSetSceneBuildQuality(m_impl->scene, RTC_BUILD_QUALITY_HIGH);
+  rtcSetSceneFlags(m_impl->scene, RTC_SCENE_FLAG_ROBUST);
+  m_impl->raise_if_error();
+}
+
+Accel::~Accel() {
+  if (m_impl->scene) rtcReleaseScene(m_impl->scene);
+  if (m_impl->device) rtcReleaseDevice(m_impl->device);
+}
+
+std::uint32_t Accel::add_triangles(std::span<const Vec3> positions, std::span<const std::uint32_t> indices) {
+  RTCGeometry geom = rtcNewGeometry(m_impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  m_impl->raise_if_error();
+  // Embree reads 16 bytes at the last vertex; the buffer it allocates is padded for that.
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                        3 * sizeof(float), positions.size()));
+  auto* i = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                           3 * sizeof(unsigned), indices.size() / 3));
+  if (!v || !i) {
+    rtcReleaseGeometry(geom);
+    m_impl->raise_if_error();
+    throw std::runtime_error("embree: buffer allocation failed");
+  }
+  for (std::size_t k = 0; k < positions.size(); ++k)
+    for (int c = 0; c < 3; ++c) v[3 * k + c] = positions[k][c];
+  for (std::size_t k = 0; k < indices.size(); ++k) i[k] = indices[k];
+  rtcCommitGeometry(geom);
+  const unsigned id = rtcAttachGeometry(m_impl->scene, geom);
+  rtcReleaseGeometry(geom);
+  m_impl->raise_if_error();
+  return id;
+}
+
+std::uint32_t Accel::add_sphere(const Vec3& center, float radius) {
+  RTCGeometry geom = rtcNewGeometry(m_impl->device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+  m_impl->raise_if_error();
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), 1));
+  if (!v) {
+    rtcReleaseGeometry(geom);
+    m_impl->raise_if_error();
+    throw std::runtime_error("embree: buffer allocation failed");
+  }
+  v[0] = center.x();
+  v[1] = center.y();
+  v[2] = center.z();
+  v[3] = radius;
+  rtcCommitGeometry(geom);
+  const unsigned id = rtcAttachGeometry(m_impl->scene, geom);
+  rtcReleaseGeometry(geom);
+  m_impl->raise_if_error();
+  return id;
+}
+
+void Accel::commit() {
+  rtcCommitScene(m_impl->scene);
+  m_impl->raise_if_error();
+}
+
+std::optional<RayHit> Accel::intersect(const Ray& ray, bool coherent) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  RTCRayHit rh;
+  rh.ray.org_x = ray.o.x();
+  rh.ray.org_y = ray.o.y();
+  rh.ray.org_z = ray.o.z();
+  rh.ray.dir_x = ray.d.x();
+  rh.ray.dir_y = ray.d.y();
+  rh.ray.dir_z = ray.d.z();
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = ray.tmax;
+  rh.ray.time = 0.0f;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(m_impl->scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  const Vec3 ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  const float len = ng.norm();
+  return RayHit{rh.ray.tfar, len > 0.0f ? Vec3(ng / len) : Vec3(0.0f, 0.0f, 1.0f), Vec2(rh.hit.u, rh.hit.v),
+                rh.hit.geomID, rh.hit.primID};
+}
+
+bool Accel::occluded(const Vec3& o, const Vec3& d, float tmax) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay r;
+  r.org_x = o.x();
+  r.org_y = o.y();
+  r.org_z = o.z();
+  r.dir_x = d.x();
+  r.dir_y = d.y();
+  r.dir_z = d.z();
+  r.tnear = 0.0f;
+  r.tfar = tmax;
+  r.time = 0.0f;
+  r.mask = 0xffffffffu;
+  r.id = 0;
+  r.flags = 0;
+  rtcOccluded1(m_impl->scene, &ctx, &r);
+  return r.tfar < 0.0f;  // Embree sets tfar to -inf on a hit
+}
+
+}  // namespace pathlab

@@ -1,0 +1,45 @@
+// The Embree wrapper: the only file of the project that includes embree3/rtcore.h.
+// One device, one committed scene, RAII for both; Embree errors become exceptions.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "math.h"
+
+namespace pathlab {
+
+struct RayHit {
+  float t;
+  Vec3 ng;               // geometric normal, unit length (Embree's, normalised; not flipped)
+  Vec2 uv;               // Embree's barycentrics (triangles) or unused (spheres)
+  std::uint32_t geom_id;
+  std::uint32_t prim_id;
+};
+
+class Accel {
+ public:
+  Accel();
+  ~Accel();
+  Accel(const Accel&) = delete;
+  Accel& operator=(const Accel&) = delete;
+
+  // Returns the geometry id. Index triples refer to `positions`.
+  std::uint32_t add_triangles(std::span<const Vec3> positions, std::span<const std::uint32_t> indices);
+  std::uint32_t add_sphere(const Vec3& center, float radius);
+  void commit();
+
+  // Closest hit in (0, ray.tmax]; the caller offsets ray origins (see offset_origin in scene.h).
+  std::optional<RayHit> intersect(const Ray& ray, bool coherent = false) const;
+  // True when anything lies on the segment (0, tmax).
+  bool occluded(const Vec3& o, const Vec3& d, float tmax) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace pathlab

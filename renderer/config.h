@@ -1,0 +1,84 @@
+// Strict JSON reading shared by the scene loader, the integrator parameters and the experiment driver.
+// A JsonReader is a view of one JSON object that remembers which keys were read; finish() rejects the
+// rest, so a typo fails loudly. Every error is one line: "FILE: /json/path: expected ..., got ...".
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <functional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "math.h"
+
+namespace pathlab {
+
+using json = nlohmann::json;
+
+// Bad input: the message is the whole one-line diagnostic; the command line prints it and exits with 2.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Reads and parses a JSON file; a missing file, a directory or a syntax error raise ConfigError.
+json load_json_file(const std::filesystem::path& file);
+
+// A short rendering of a JSON value for error messages ("-1", "\"abc\"", "an array").
+std::string describe_value(const json& v);
+
+class JsonReader {
+ public:
+  JsonReader(const json& node, std::string file, std::string path = "");
+
+  const std::string& file() const { return m_file; }
+  const std::string& path() const { return m_path; }
+  std::string key_path(const std::string& key) const { return m_path + "/" + key; }
+  bool has(const std::string& key) const {
+    m_known.insert(key);
+    return m_node.contains(key);
+  }
+  const json& raw(const std::string& key);  // marks the key read; the key must exist
+
+  [[noreturn]] void fail(const std::string& key, const std::string& expected) const;
+  [[noreturn]] void fail_value(const std::string& key, const std::string& expected) const;
+
+  double number(const std::string& key);                  // required finite number
+  double number(const std::string& key, double fallback);  // optional finite number
+  double positive(const std::string& key);
+  double positive(const std::string& key, double fallback);
+  double non_negative(const std::string& key, double fallback);
+  double in_range(const std::string& key, double fallback, double lo, double hi, bool hi_open = false);
+  std::int64_t integer(const std::string& key, std::int64_t fallback, std::int64_t lo, std::int64_t hi);
+  std::int64_t integer(const std::string& key, std::int64_t lo, std::int64_t hi);
+  bool boolean(const std::string& key, bool fallback);
+  std::string string(const std::string& key);
+  std::string string(const std::string& key, const std::string& fallback);
+  std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& options);
+  Vec3 vec3(const std::string& key);
+  // A point given as an element of an array read with array(); `key_path` names it in errors.
+  Vec3 vec3_value(const json& v, const std::string& key_path) const { return vec3_at(v, key_path); }
+  Color color(const std::string& key);                       // finite, each channel >= 0
+  Color color(const std::string& key, const Color& fallback);
+  Color unit_color(const std::string& key, const Color& fallback);  // each channel in [0, 1]
+  JsonReader object(const std::string& key);
+  std::vector<JsonReader> object_array(const std::string& key);  // required, non-empty
+  const json& array(const std::string& key);                     // required array
+
+  // Rejects every key not read (the key "comment" is always allowed).
+  void finish() const;
+
+ private:
+  Vec3 vec3_at(const json& v, const std::string& key_path) const;
+  const json& m_node;
+  std::string m_file, m_path;
+  mutable std::set<std::string> m_read, m_known;  // keys consumed; keys asked about
+};
+
+// Parses "key=value" overrides (value as JSON when it parses, else as a string) into an object.
+json parse_overrides(const std::vector<std::string>& assignments);
+
+}  // namespace pathlab

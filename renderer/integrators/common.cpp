@@ -1,0 +1,132 @@
+#include "common.h"
+
+#include "../sampling.h"
+
+namespace pathlab::integrators {
+
+ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& wo) {
+  const Vec3 n = hit.ng.dot(wo) >= 0.0f ? hit.ng : Vec3(-hit.ng);
+  ShadingPoint x{hit, Frame(n), Vec3::Zero(), &scene.material(hit)};
+  x.wo_local = x.frame.to_local(wo);
+  return x;
+}
+
+std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray) {
+  ++ctx.counters.camera_rays;
+  auto hit = ctx.scene.intersect(ray, /*coherent=*/true);
+  if (hit) ++ctx.counters.vertices;
+  return hit;
+}
+
+std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray) {
+  ++ctx.counters.indirect_rays;
+  auto hit = ctx.scene.intersect(ray);
+  if (hit) ++ctx.counters.vertices;
+  return hit;
+}
+
+Color emitted_toward(const Scene& scene, const std::optional<SurfaceHit>& hit, const Vec3& d) {
+  return hit ? scene.emitted(*hit, -d) : scene.background();
+}
+
+std::optional<DirectionSample> sample_brdf(PathContext& ctx, const ShadingPoint& x) {
+  const Vec2 u = ctx.sampler.next_2d();
+  const float u_lobe = ctx.sampler.next_1d();
+  const auto bs = bsdf_sample(*x.material, x.wo_local, u, u_lobe);
+  if (!bs) return std::nullopt;
+  return DirectionSample{x.frame.to_world(bs->wi).normalized(), bs->weight, bs->pdf, bs->delta};
+}
+
+std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, const ShadingPoint& x) {
+  const Vec3 wi = sample_cosine_hemisphere(ctx.sampler.next_2d());
+  if (wi.z() <= 0.0f) return std::nullopt;
+  // f cos / (cos / pi) = f pi; a delta lobe has f = 0 off its direction, so it reflects nothing here.
+  const Color weight = bsdf_eval(*x.material, x.wo_local, wi) * kPi;
+  return DirectionSample{x.frame.to_world(wi).normalized(), weight, pdf_cosine_hemisphere(wi), false};
+}
+
+std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const ShadingPoint& x) {
+  const Scene& scene = ctx.scene;
+  const float u_select = ctx.sampler.next_1d();
+  const Vec2 u = ctx.sampler.next_2d();
+  ++ctx.counters.light_samples;
+  const auto ls = scene.sample_light(x.hit.p, u_select, u);
+  if (!ls) return std::nullopt;
+  const Vec3 wi = x.frame.to_local(ls->wi);
+  const Color f = bsdf_eval(*x.material, x.wo_local, wi);
+  if (is_black(f) || wi.z() <= 0.0f) return std::nullopt;  // no contribution: skip the shadow ray
+  ++ctx.counters.shadow_rays;
+  if (scene.occluded(x.hit, *ls)) return std::nullopt;
+  return DirectLightSample{f * ls->Le * (wi.z() / ls->pdf), ls->pdf, bsdf_pdf(*x.material, x.wo_local, wi)};
+}
+
+EmissionFound emission_found(const Scene& scene, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
+                             const Vec3& wi) {
+  if (!y) return {scene.background(), scene.background_pdf()};
+  const Color Le = scene.emitted(*y, -wi);
+  return {Le, is_black(Le) ? 0.0f : scene.light_pdf(x.hit.p, *y)};
+}
+
+Heuristic read_heuristic(JsonReader& r) {
+  return r.choice("heuristic", "balance", {"balance", "power"}) == "power" ? Heuristic::Power : Heuristic::Balance;
+}
+
+const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "balance"; }
+
+float mis_weight(float pdf_a, float pdf_b, Heuristic h) {
+  if (h == Heuristic::Power) {
+    // Scale by the larger density first so the squares neither overflow nor underflow.
+    const float m = std::max(pdf_a, pdf_b);
+    if (!(m > 0.0f)) return 0.0f;
+    if (std::isinf(m)) return std::isinf(pdf_a) ? 1.0f : 0.0f;
+    const float a = pdf_a / m, b = pdf_b / m;
+    return a * a / (a * a + b * b);
+  }
+  const float s = pdf_a + pdf_b;
+  if (!(s > 0.0f)) return 0.0f;
+  if (std::isinf(s)) return std::isinf(pdf_a) ? 1.0f : 0.0f;
+  return pdf_a / s;
+}
+
+Roulette Roulette::read(JsonReader& r) {
+  Roulette rr;
+  const std::string mode = r.choice("rr", "throughput", {"constant", "throughput", "albedo"});
+  rr.mode = mode == "constant" ? Mode::Constant : mode == "albedo" ? Mode::Albedo : Mode::Throughput;
+  rr.q_max = r.in_range("q_max", rr.q_max, 0.0, 1.0, /*hi_open=*/true);
+  rr.q_min = r.in_range("q_min", rr.q_min, 1e-6, rr.q_max);
+  if (rr.mode == Mode::Constant) {
+    rr.q = r.in_range("q", rr.q, 1e-6, 1.0, /*hi_open=*/true);
+  } else if (r.has("q")) {
+    r.fail("q", "expected no \"q\" unless \"rr\" is \"constant\"");
+  }
+  rr.max_depth = static_cast<int>(r.integer("max_depth", rr.max_depth, 1, 100000));
+  return rr;
+}
+
+json Roulette::describe() const {
+  json j = {{"rr", mode == Mode::Constant ? "constant" : mode == Mode::Albedo ? "albedo" : "throughput"},
+            {"max_depth", max_depth}};
+  if (mode == Mode::Constant) j["q"] = q;
+  else {
+    j["q_min"] = q_min;
+    j["q_max"] = q_max;
+  }
+  return j;
+}
+
+std::optional<float> Roulette::survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const {
+  if (depth >= max_depth) {
+    ++ctx.counters.depth_cap_hits;
+    return std::nullopt;
+  }
+  double p = q;
+  if (mode == Mode::Throughput) p = std::clamp(static_cast<double>(beta.maxCoeff()), q_min, q_max);
+  else if (mode == Mode::Albedo) p = std::clamp(static_cast<double>(m.albedo().maxCoeff()), q_min, q_max);
+  if (ctx.sampler.next_1d() >= p) {
+    ++ctx.counters.rr_terminations;
+    return std::nullopt;
+  }
+  return static_cast<float>(p);
+}
+
+}  // namespace pathlab::integrators

@@ -1,0 +1,88 @@
+// What the versions of the ladder share: the shading frame, ray tracing with accounting, BRDF and
+// luminaire sampling, MIS weights and Russian roulette. Each version composes these in its own file;
+// none of them copies another's loop.
+#pragma once
+
+#include <optional>
+
+#include "../integrator.h"
+
+namespace pathlab::integrators {
+
+// What one estimator evaluation needs besides the scene point: the scene, the sample's random stream
+// and its ray counters.
+struct PathContext {
+  const Scene& scene;
+  Sampler& sampler;
+  PathCounters& counters;
+};
+
+// A hit prepared for shading: surfaces are two-sided, so the frame's normal is turned toward wo.
+struct ShadingPoint {
+  SurfaceHit hit;
+  Frame frame;
+  Vec3 wo_local;
+  const Material* material;
+};
+ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& wo);
+
+// Traces a ray and counts it under its kind.
+std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray);
+std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray);
+
+// Radiance arriving along a traced ray from its hit (or the background): emission only.
+Color emitted_toward(const Scene& scene, const std::optional<SurfaceHit>& hit, const Vec3& d);
+
+// A direction drawn at a shading point, with weight f cos / pdf (pdf = 0 and delta for a mirror).
+struct DirectionSample {
+  Vec3 wi;  // world space
+  Color weight;
+  float pdf;
+  bool delta;
+};
+// From the BRDF's own distribution (v0.75 and up).
+std::optional<DirectionSample> sample_brdf(PathContext& ctx, const ShadingPoint& x);
+// Uniform in projected solid angle whatever the BRDF (v0, v0.5): pdf = cos / pi, weight = f pi.
+std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, const ShadingPoint& x);
+
+// One luminaire sample L at a non-delta shading point: f cos Le / p_L if unoccluded, with the densities
+// that MIS needs (p_L of the light strategy, p_B the BRDF strategy would have for the same direction).
+struct DirectLightSample {
+  Color value;
+  float pdf_light;
+  float pdf_brdf;
+};
+std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const ShadingPoint& x);
+
+// The emission a BRDF-sampled ray from x found, with the density the light strategy has for it.
+struct EmissionFound {
+  Color Le;
+  float pdf_light;
+};
+EmissionFound emission_found(const Scene& scene, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
+                             const Vec3& wi);
+
+enum class Heuristic { Balance, Power };
+Heuristic read_heuristic(JsonReader& r);
+const char* to_string(Heuristic h);
+// The MIS weight of strategy a against b for one sample each: balance p_a / (p_a + p_b), power
+// p_a^2 / (p_a^2 + p_b^2) (Veach 1997, ch. 9). The two weights of one direction sum to 1.
+float mis_weight(float pdf_a, float pdf_b, Heuristic h);
+
+// Russian roulette: a vertex is shaded with probability q and the survivors' estimates divided by q.
+// q is constant, the path throughput's largest channel, or the vertex's largest albedo, clamped to
+// [q_min, q_max] with q_max < 1 so no path is certain to go on. An optional safety cap on the depth
+// ends the rest: each cap hit is truncation bias and is counted.
+struct Roulette {
+  enum class Mode { Constant, Throughput, Albedo };
+  Mode mode = Mode::Throughput;
+  double q = 0.8, q_min = 0.05, q_max = 0.95;
+  int max_depth = 10000;
+
+  static Roulette read(JsonReader& r);
+  json describe() const;
+  // Returns q when the vertex at `depth` (0 = camera hit) is to be shaded, nullopt when the path ends.
+  std::optional<float> survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const;
+};
+
+}  // namespace pathlab::integrators

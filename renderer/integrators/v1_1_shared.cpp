@@ -1,0 +1,72 @@
+// # v1.1: direct lighting by MIS, sharing one BRDF ray with the indirect estimate
+//
+// At each vertex one luminaire sample L and one BRDF sample B. The light that B finds is used twice:
+// its emission is the BRDF strategy's half of a two-sample MIS estimate of direct lighting, and the
+// reflected light at the point it hits is the indirect estimate. Two rays per bounce (one shadow, one B).
+//
+// | key        | type                               | default    | meaning                                     |
+// |------------|------------------------------------|------------|---------------------------------------------|
+// | heuristic  | "balance" or "power"               | balance    | MIS weighting of the L and B samples        |
+// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
+// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
+// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
+// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
+// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+#include "common.h"
+
+namespace pathlab::integrators {
+
+class V11Shared final : public Integrator {
+ public:
+  struct Params {
+    Roulette rr;
+    Heuristic heuristic = Heuristic::Balance;
+    static Params read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r)}; }
+  };
+  explicit V11Shared(Params p) : m_p(p) {}
+
+  json describe() const override {
+    json j = m_p.rr.describe();
+    j["heuristic"] = to_string(m_p.heuristic);
+    return j;
+  }
+
+  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded.
+  Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+    PathContext ctx{scene, sampler, counters};
+    const auto x = trace_camera(ctx, ray);
+    const Color Le = emitted_toward(scene, x, ray.d);
+    if (!x) return Le;
+    return Le + reflected_radiance_est(ctx, make_shading_point(scene, *x, -ray.d), 0, Color::Ones());
+  }
+
+ private:
+  // Reflected radiance at x toward wo, from one L sample (density p_L) and one B sample (p_B, hitting y):
+  //   L_r(x) = w_L(wi_L) f cos Le / p_L  +  f cos / p_B [ w_B(wi_B) Le(y) + L_r(y) / q ]
+  // with w_L + w_B = 1 for every direction (balance: w_L = p_L / (p_L + p_B)), so the emitted light is
+  // counted once; the roulette shades y with probability q. After a delta bounce p_L is zero and the B
+  // ray counts all emission. Unbiased (up to the safety cap's counted hits).
+  Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
+    ++ctx.counters.bounces;
+    Color L = Color::Zero();
+    if (!x.material->is_delta())
+      if (const auto ls = sample_direct_light(ctx, x)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
+    const auto b = sample_brdf(ctx, x);
+    if (!b) return L;
+    const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
+    const EmissionFound e = emission_found(ctx.scene, x, y, b->wi);
+    if (!is_black(e.Le)) L += b->weight * e.Le * (b->delta ? 1.0f : mis_weight(b->pdf, e.pdf_light, m_p.heuristic));
+    if (!y) return L;
+    const Color beta_y = beta * b->weight;
+    const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
+    if (const auto q = m_p.rr.survive(ctx, depth + 1, beta_y, *ys.material))
+      L += b->weight / *q * reflected_radiance_est(ctx, ys, depth + 1, beta_y / *q);
+    return L;
+  }
+
+  Params m_p;
+};
+
+PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "direct lighting by MIS (L + B, balance heuristic) sharing the B ray with the indirect estimate: 2 rays per bounce");
+
+}  // namespace pathlab::integrators

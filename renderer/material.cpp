@@ -1,0 +1,101 @@
+#include "material.h"
+
+#include "sampling.h"
+
+namespace pathlab {
+
+Material Material::diffuse(const Color& albedo) {
+  Material m;
+  m.kind = MaterialKind::Diffuse;
+  m.kd = albedo;
+  return m;
+}
+
+Material Material::glossy(const Color& kd, const Color& ks, double exponent) {
+  Material m;
+  m.kind = MaterialKind::Glossy;
+  m.kd = kd;
+  m.ks = ks;
+  m.exponent = exponent;
+  // Sample each lobe in proportion to its albedo, so the weight f cos / pdf stays near the albedo.
+  const float wd = kd.mean(), ws = ks.mean();
+  m.p_lobe = ws + wd > 0.0f ? ws / (ws + wd) : 1.0f;
+  return m;
+}
+
+Material Material::mirror(const Color& reflectance) {
+  Material m;
+  m.kind = MaterialKind::Mirror;
+  m.kd = Color::Zero();
+  m.ks = reflectance;
+  return m;
+}
+
+namespace {
+// cos(alpha) between wi and the mirror direction of wo, in double: for n = 1e5 the lobe is 3e-3 rad wide.
+double cos_to_mirror(const Vec3& wo, const Vec3& wi) {
+  return -static_cast<double>(wo.x()) * wi.x() - static_cast<double>(wo.y()) * wi.y() +
+         static_cast<double>(wo.z()) * wi.z();
+}
+}  // namespace
+
+Color bsdf_eval(const Material& m, const Vec3& wo, const Vec3& wi) {
+  if (wo.z() <= 0.0f || wi.z() <= 0.0f) return Color::Zero();
+  switch (m.kind) {
+    case MaterialKind::Diffuse:
+      return m.kd * kInvPi;
+    case MaterialKind::Glossy: {
+      const double c = cos_to_mirror(wo, wi);
+      const double lobe = c > 0.0 ? (m.exponent + 2.0) / (2.0 * M_PI) * std::pow(std::min(c, 1.0), m.exponent) : 0.0;
+      return m.kd * kInvPi + m.ks * static_cast<float>(lobe);
+    }
+    case MaterialKind::Mirror:
+      return Color::Zero();
+  }
+  return Color::Zero();
+}
+
+float bsdf_pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
+  if (wo.z() <= 0.0f || wi.z() <= 0.0f) return 0.0f;
+  switch (m.kind) {
+    case MaterialKind::Diffuse:
+      return pdf_cosine_hemisphere(wi);
+    case MaterialKind::Glossy: {
+      const double lobe = pdf_power_cosine(cos_to_mirror(wo, wi), m.exponent);
+      return static_cast<float>((1.0 - m.p_lobe) * wi.z() * M_1_PI + m.p_lobe * lobe);
+    }
+    case MaterialKind::Mirror:
+      return 0.0f;
+  }
+  return 0.0f;
+}
+
+std::optional<BsdfSample> bsdf_sample(const Material& m, const Vec3& wo, const Vec2& u, float u_lobe) {
+  if (wo.z() <= 0.0f) return std::nullopt;
+  switch (m.kind) {
+    case MaterialKind::Diffuse: {
+      const Vec3 wi = sample_cosine_hemisphere(u);
+      if (wi.z() <= 0.0f) return std::nullopt;
+      return BsdfSample{wi, m.kd, pdf_cosine_hemisphere(wi), false};  // (albedo/pi) cos / (cos/pi)
+    }
+    case MaterialKind::Glossy: {
+      Vec3 wi;
+      if (u_lobe < m.p_lobe) {
+        const Vec3 r(-wo.x(), -wo.y(), wo.z());
+        wi = Frame(r).to_world(sample_power_cosine(u, m.exponent));
+      } else {
+        wi = sample_cosine_hemisphere(u);
+      }
+      if (wi.z() <= 0.0f) return std::nullopt;  // the lobe leaks below the surface near grazing
+      wi.normalize();
+      const float pdf = bsdf_pdf(m, wo, wi);
+      if (!(pdf > 0.0f)) return std::nullopt;
+      return BsdfSample{wi, bsdf_eval(m, wo, wi) * (wi.z() / pdf), pdf, false};
+    }
+    case MaterialKind::Mirror:
+      return BsdfSample{Vec3(-wo.x(), -wo.y(), wo.z()), m.ks, 0.0f, true};
+  }
+  return std::nullopt;
+}
+
+}  // namespace pathlab

@@ -1,0 +1,36 @@
+#include "metadata.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <ctime>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "version.h"
+
+namespace pathlab {
+
+nlohmann::json machine_description() {
+  char host[256] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  std::string cpu = "unknown";
+  std::ifstream info("/proc/cpuinfo");
+  for (std::string line; std::getline(info, line);)
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  return {{"host", host}, {"cpu", cpu}, {"hardware_threads", std::thread::hardware_concurrency()}};
+}
+
+nlohmann::json provenance() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char buf[32];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return {{"git_revision", git_revision()}, {"renderer_version", kRendererVersion}, {"machine", machine_description()},
+          {"time_utc", buf}};
+}
+
+}  // namespace pathlab

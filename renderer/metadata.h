@@ -1,0 +1,9 @@
+// What every result records about where it came from: git revision, renderer version, machine.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+namespace pathlab {
+nlohmann::json machine_description();  // host name, CPU model, hardware threads
+nlohmann::json provenance();           // git revision, renderer version, machine, UTC time
+}  // namespace pathlab

@@ -1,0 +1,93 @@
+#include "render.h"
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/global_control.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <ctime>
+#include <mutex>
+#include <xmmintrin.h>
+#include <pmmintrin.h>
+
+namespace pathlab {
+
+void enable_flush_to_zero() {
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+namespace {
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, int x0, int y0, int x1,
+                 int y1, Film& film, RenderStats& stats) {
+  const int w = film.width(), h = film.height();
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
+      for (std::uint32_t s = st.first_sample; s < st.first_sample + st.spp; ++s) {
+        Sampler sampler(st.seed, pixel, s);
+        const Vec2 jitter = sampler.next_2d();  // box filter: uniform over the pixel
+        const Ray ray = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
+                                                    static_cast<float>(y) + jitter.y(), w, h);
+        PathCounters counters;
+        const Color L = integrator.radiance(ray, scene, sampler, counters);
+        stats.rays.add(counters);
+        ++stats.samples;
+        ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
+        if (L.isNaN().any()) ++stats.nan_samples;
+        else if (!is_finite(L)) ++stats.inf_samples;
+        else if ((L < 0.0f).any()) ++stats.negative_samples;
+        else film.add(pixel, L);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+RenderStats render(const Scene& scene, const Integrator& integrator, const RenderSettings& st, Film& film) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = process_cpu_seconds();
+  const int w = film.width(), h = film.height(), ts = std::max(1, st.tile_size);
+  const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
+  std::vector<RenderStats> tile_stats(static_cast<std::size_t>(tiles));
+  std::atomic<int> done{0};
+  std::mutex progress_mutex;
+
+  // The recursive estimators go as deep as Russian roulette lets them: give workers a deep stack.
+  tbb::global_control stack(tbb::global_control::thread_stack_size, 64u << 20);
+  const int threads = st.threads > 0 ? st.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
+      enable_flush_to_zero();
+      for (int t = range.begin(); t != range.end(); ++t) {
+        const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
+        render_tile(scene, integrator, st, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
+                    tile_stats[static_cast<std::size_t>(t)]);
+        const int finished = ++done;
+        if (st.progress) {
+          std::lock_guard lock(progress_mutex);
+          st.progress(static_cast<double>(finished) / tiles);
+        }
+      }
+    });
+  });
+
+  RenderStats total;
+  for (const auto& s : tile_stats) total.merge(s);
+  total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  total.cpu_seconds = process_cpu_seconds() - cpu0;
+  return total;
+}
+
+}  // namespace pathlab

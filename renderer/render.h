@@ -1,0 +1,29 @@
+// The tiled parallel render loop (oneTBB). Pixel values depend only on (seed, pixel, sample index), so
+// the image is bit-identical for any thread count; samples that are NaN, Inf or negative are excluded
+// from the film and counted in the returned RenderStats.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+#include "film.h"
+#include "integrator.h"
+
+namespace pathlab {
+
+struct RenderSettings {
+  std::uint32_t first_sample = 0;  // sample indices [first_sample, first_sample + spp): progressive rendering
+  std::uint32_t spp = 16;
+  std::uint64_t seed = 0;
+  int threads = 0;  // 0: all hardware threads
+  int tile_size = 16;
+  std::function<void(double)> progress;  // called with the finished fraction; may be empty
+};
+
+RenderStats render(const Scene& scene, const Integrator& integrator, const RenderSettings& settings, Film& film);
+
+// Flush-to-zero and denormals-are-zero for the calling thread (denormal arithmetic is slow and never
+// matters at the precision of a radiance estimate).
+void enable_flush_to_zero();
+
+}  // namespace pathlab

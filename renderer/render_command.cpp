@@ -1,0 +1,106 @@
+// `pathlab algorithms` and `pathlab render`.
+#include <iostream>
+
+#include "commands.h"
+#include "fileio.h"
+#include "metadata.h"
+#include "progress.h"
+#include "render.h"
+#include "scene_loader.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RenderOptions {
+  std::string scene, algorithm, out;
+  std::vector<std::string> set;
+  std::int64_t spp = 16, seed = 0, threads = 0, width = 0, height = 0;
+  bool variance = false;
+};
+
+void run_render(const RenderOptions& o) {
+  const fs::path out(o.out);
+  if (out.extension() != ".exr") throw ConfigError(o.out + ": --out: expected a file name ending in .exr");
+  if (o.spp < 1 || o.spp > (1 << 24)) throw ConfigError("--spp: expected an integer in [1, 16777216], got " + std::to_string(o.spp));
+  if (o.threads < 0 || o.threads > 1024) throw ConfigError("--threads: expected an integer in [0, 1024], got " + std::to_string(o.threads));
+  if (o.seed < 0) throw ConfigError("--seed: expected an integer >= 0, got " + std::to_string(o.seed));
+  if (o.width < 0 || o.width > 16384 || o.height < 0 || o.height > 16384)
+    throw ConfigError("--width/--height: expected integers in [1, 16384]");
+
+  SceneDesc desc = load_scene_desc(o.scene);
+  if (o.width > 0) desc.width = static_cast<int>(o.width);
+  if (o.height > 0) desc.height = static_cast<int>(o.height);
+  else if (o.width > 0) desc.height = static_cast<int>(o.width);
+  const json params = parse_overrides(o.set);
+  auto integrator = Registry::create(o.algorithm, params, "--set", "");
+  ensure_writable_directory(out.parent_path());
+
+  const Scene scene(std::move(desc));
+  Film film(scene.desc().width, scene.desc().height);
+  ProgressBar bar("render " + o.algorithm, ProgressBar::stderr_is_terminal());
+  RenderSettings st;
+  st.spp = static_cast<std::uint32_t>(o.spp);
+  st.seed = static_cast<std::uint64_t>(o.seed);
+  st.threads = static_cast<int>(o.threads);
+  st.progress = [&](double f) { bar.update(f); };
+  const RenderStats stats = render(scene, *integrator, st, film);
+  bar.finish();
+
+  const auto mean = film.mean_image();
+  const int w = film.width(), h = film.height();
+  write_atomically(out, [&](const fs::path& tmp) { write_exr(tmp, mean, w, h); });
+  fs::path png = out;
+  png.replace_extension(".png");
+  write_atomically(png, [&](const fs::path& tmp) { write_png(tmp, mean, w, h); });
+  fs::path var = out;
+  var.replace_extension(".variance.exr");
+  if (o.variance) write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, film.variance_image(), w, h); });
+
+  json meta = {{"scene", o.scene},
+               {"algorithm", o.algorithm},
+               {"params", integrator->describe()},
+               {"spp", o.spp},
+               {"seed", o.seed},
+               {"threads", o.threads},
+               {"width", w},
+               {"height", h},
+               {"mean_value", film.mean_luminance()},
+               {"stats", stats.to_json()},
+               {"provenance", provenance()}};
+  fs::path meta_file = out;
+  meta_file.replace_extension(".json");
+  write_text_atomically(meta_file, meta.dump(2) + "\n");
+  std::cout << "wrote " << out.string() << ", " << png.string() << (o.variance ? ", " + var.string() : "") << ", "
+            << meta_file.string() << " (" << stats.samples << " samples, " << stats.total_rays() << " rays, "
+            << stats.wall_seconds << " s";
+  if (stats.invalid_samples()) std::cout << ", " << stats.invalid_samples() << " invalid samples excluded";
+  std::cout << ")\n";
+}
+
+}  // namespace
+
+void add_renderer_commands(CLI::App& app) {
+  auto* algorithms = app.add_subcommand("algorithms", "List the registered versions of the ladder");
+  algorithms->callback([] {
+    for (const auto& [name, info] : Registry::entries()) std::cout << name << "  " << info.description << "\n";
+  });
+
+  auto o = std::make_shared<RenderOptions>();
+  auto* render_cmd = app.add_subcommand("render", "Render a scene with one version; writes EXR, PNG preview and JSON");
+  render_cmd->add_option("--scene", o->scene, "Scene file (JSON)")->required();
+  render_cmd->add_option("--algorithm", o->algorithm, "Version name (see `pathlab algorithms`)")->required();
+  render_cmd->add_option("--set", o->set, "Algorithm parameter key=value (repeatable)");
+  render_cmd->add_option("--spp", o->spp, "Samples per pixel")->required();
+  render_cmd->add_option("--seed", o->seed, "Seed of the random streams (default 0)");
+  render_cmd->add_option("--threads", o->threads, "Worker threads (default: all)");
+  render_cmd->add_option("--width", o->width, "Image width (default: the scene's)");
+  render_cmd->add_option("--height", o->height, "Image height (default: the width, or the scene's)");
+  render_cmd->add_option("--out", o->out, "Output EXR file")->required();
+  render_cmd->add_flag("--variance", o->variance, "Also write the per-pixel variance of the mean (FILE.variance.exr)");
+  render_cmd->callback([o] { run_render(*o); });
+}
+
+}  // namespace pathlab

@@ -1,0 +1,92 @@
+#include "sampling.h"
+
+#include <stdexcept>
+
+namespace pathlab {
+
+Vec3 sample_cosine_hemisphere(const Vec2& u) {
+  // Malley's method: uniform on the disk (Shirley-Chiu concentric map), projected up.
+  const float a = 2.0f * u.x() - 1.0f, b = 2.0f * u.y() - 1.0f;
+  float r = 0.0f, phi = 0.0f;
+  if (a != 0.0f || b != 0.0f) {
+    if (a * a > b * b) {
+      r = a;
+      phi = (kPi / 4.0f) * (b / a);
+    } else {
+      r = b;
+      phi = kPi / 2.0f - (kPi / 4.0f) * (a / b);
+    }
+  }
+  const float x = r * std::cos(phi), y = r * std::sin(phi);
+  return Vec3(x, y, safe_sqrt(1.0f - x * x - y * y));
+}
+
+Vec3 sample_uniform_sphere(const Vec2& u) {
+  const float z = 1.0f - 2.0f * u.x();
+  const float r = safe_sqrt(1.0f - z * z);
+  const float phi = kTwoPi * u.y();
+  return Vec3(r * std::cos(phi), r * std::sin(phi), z);
+}
+
+Vec3 sample_uniform_cone(const Vec2& u, double one_minus_cos_max) {
+  // 1 - cos(theta) is uniform in [0, 1 - cos_max]; sin^2 = (1 - cos)(1 + cos) avoids cancellation.
+  const double omc = static_cast<double>(u.x()) * one_minus_cos_max;
+  const double cos_t = 1.0 - omc;
+  const double sin_t = std::sqrt(std::max(0.0, omc * (2.0 - omc)));
+  const double phi = 2.0 * M_PI * u.y();
+  return Vec3(static_cast<float>(sin_t * std::cos(phi)), static_cast<float>(sin_t * std::sin(phi)),
+              static_cast<float>(cos_t));
+}
+
+Vec3 sample_power_cosine(const Vec2& u, double exponent) {
+  // Inversion of the CDF of cos^n: cos(alpha) = xi^(1/(n+1)); 1 - cos via expm1 keeps sharp lobes exact.
+  const double xi = std::max(static_cast<double>(u.x()), 1e-300);
+  const double omc = -std::expm1(std::log(xi) / (exponent + 1.0));
+  const double cos_a = 1.0 - omc;
+  const double sin_a = std::sqrt(std::max(0.0, omc * (2.0 - omc)));
+  const double phi = 2.0 * M_PI * u.y();
+  return Vec3(static_cast<float>(sin_a * std::cos(phi)), static_cast<float>(sin_a * std::sin(phi)),
+              static_cast<float>(cos_a));
+}
+
+double pdf_power_cosine(double cos_alpha, double exponent) {
+  if (cos_alpha <= 0.0) return 0.0;
+  return (exponent + 1.0) / (2.0 * M_PI) * std::pow(std::min(cos_alpha, 1.0), exponent);
+}
+
+Vec2 sample_uniform_triangle(const Vec2& u) {
+  const float su = std::sqrt(u.x());
+  return Vec2(su * (1.0f - u.y()), su * u.y());
+}
+
+DiscreteDistribution::DiscreteDistribution(std::span<const double> weights) {
+  double total = 0.0;
+  for (double w : weights) {
+    if (!(w >= 0.0) || !std::isfinite(w)) throw std::invalid_argument("discrete distribution: weight must be finite and >= 0");
+    total += w;
+  }
+  if (weights.empty() || !(total > 0.0)) throw std::invalid_argument("discrete distribution: weights sum to zero");
+  m_cdf.reserve(weights.size());
+  m_pmf.reserve(weights.size());
+  double acc = 0.0;
+  for (double w : weights) {
+    acc += w;
+    m_cdf.push_back(acc / total);
+    m_pmf.push_back(static_cast<float>(w / total));
+  }
+  m_cdf.back() = 1.0;
+}
+
+std::size_t DiscreteDistribution::sample(float& u) const {
+  const double uu = u;
+  const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), uu);
+  std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(it - m_cdf.begin()), m_cdf.size() - 1);
+  // Skip zero-weight entries that upper_bound can land on only through rounding.
+  while (m_pmf[i] == 0.0f && i + 1 < m_pmf.size()) ++i;
+  const double lo = i == 0 ? 0.0 : m_cdf[i - 1];
+  const double width = m_cdf[i] - lo;
+  u = width > 0.0 ? static_cast<float>(std::min((uu - lo) / width, 0.99999994)) : 0.0f;
+  return i;
+}
+
+}  // namespace pathlab

@@ -1,0 +1,49 @@
+// Warping of uniform samples to the distributions the estimators draw from, each with its density.
+// Every routine here has a chi-square and a normalisation test in tests/renderer/sampling_test.cpp.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "math.h"
+
+namespace pathlab {
+
+// Cosine-weighted hemisphere around +z (uniform in projected solid angle): pdf = cos(theta) / pi.
+Vec3 sample_cosine_hemisphere(const Vec2& u);
+inline float pdf_cosine_hemisphere(const Vec3& w) { return w.z() > 0.0f ? w.z() * kInvPi : 0.0f; }
+
+// Uniform on the unit sphere: pdf = 1 / (4 pi).
+Vec3 sample_uniform_sphere(const Vec2& u);
+inline constexpr float kUniformSpherePdf = 1.0f / (4.0f * kPi);
+
+// Uniform in the cone of directions within theta_max of +z: pdf = 1 / (2 pi (1 - cos_theta_max)).
+// Uses 1 - cos in a cancellation-free form so cones of 1e-5 rad keep their precision.
+Vec3 sample_uniform_cone(const Vec2& u, double one_minus_cos_max);
+inline double pdf_uniform_cone(double one_minus_cos_max) { return 1.0 / (2.0 * M_PI * one_minus_cos_max); }
+
+// The cos^n lobe around +z: pdf = (n + 1) / (2 pi) cos^n(alpha), computed in double for n up to 1e6.
+Vec3 sample_power_cosine(const Vec2& u, double exponent);
+double pdf_power_cosine(double cos_alpha, double exponent);
+
+// Uniform on a triangle, as barycentrics (b1, b2) of the second and third vertices (Heitz 2019 is not
+// needed at this scale; the square-root warp of Turk 1990 is exact).
+Vec2 sample_uniform_triangle(const Vec2& u);
+
+// A discrete distribution over weights, sampled by inversion of its CDF.
+class DiscreteDistribution {
+ public:
+  DiscreteDistribution() = default;
+  explicit DiscreteDistribution(std::span<const double> weights);
+  // Returns the index; rescales u to a fresh uniform in [0, 1) for reuse.
+  std::size_t sample(float& u) const;
+  float pmf(std::size_t i) const { return m_pmf[i]; }
+  std::size_t size() const { return m_pmf.size(); }
+  bool empty() const { return m_pmf.empty(); }
+
+ private:
+  std::vector<double> m_cdf;
+  std::vector<float> m_pmf;
+};
+
+}  // namespace pathlab

@@ -1,0 +1,189 @@
+#include "scene.h"
+
+#include <stdexcept>
+
+namespace pathlab {
+
+namespace {
+inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) { return s.positions[s.indices[3 * prim + k]]; }
+float triangle_area(const ShapeDesc& s, std::uint32_t prim) {
+  const Vec3 a = triangle_vertex(s, prim, 0), b = triangle_vertex(s, prim, 1), c = triangle_vertex(s, prim, 2);
+  return 0.5f * (b - a).cross(c - a).norm();
+}
+}  // namespace
+
+Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
+  // Bounds of the geometry set the scale of self-intersection offsets and of the background's power.
+  Eigen::AlignedBox3f box;
+  for (const auto& s : m_desc.shapes) {
+    if (s.material >= m_desc.materials.size()) throw std::invalid_argument("scene: material index out of range");
+    if (s.kind == ShapeDesc::Kind::Sphere) {
+      box.extend(s.center - Vec3::Constant(s.radius));
+      box.extend(s.center + Vec3::Constant(s.radius));
+    } else {
+      for (const auto& p : s.positions) box.extend(p);
+    }
+  }
+  if (!box.isEmpty()) {
+    m_center = box.center();
+    m_radius = std::max(0.5f * box.diagonal().norm(), 1e-6f);
+  }
+
+  std::vector<double> power;
+  m_first_light.assign(m_desc.shapes.size(), kNoLight);
+  for (std::uint32_t si = 0; si < m_desc.shapes.size(); ++si) {
+    const ShapeDesc& s = m_desc.shapes[si];
+    const std::uint32_t geom = s.kind == ShapeDesc::Kind::Sphere ? m_accel.add_sphere(s.center, s.radius)
+                                                                 : m_accel.add_triangles(s.positions, s.indices);
+    if (m_geom_to_shape.size() <= geom) m_geom_to_shape.resize(geom + 1, kNoLight);
+    m_geom_to_shape[geom] = si;
+    const double le = s.emission.mean();
+    if (!(le > 0.0)) continue;
+    m_first_light[si] = static_cast<std::uint32_t>(m_lights.size());
+    // Power of a uniform one-sided emitter: Le * area * pi.
+    if (s.kind == ShapeDesc::Kind::Sphere) {
+      const float area = 4.0f * kPi * s.radius * s.radius;
+      m_lights.push_back({Light::Kind::Sphere, si, 0, area});
+      power.push_back(le * area * M_PI);
+    } else {
+      for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
+        const float area = triangle_area(s, prim);
+        m_lights.push_back({Light::Kind::Triangle, si, prim, area});
+        power.push_back(le * area * M_PI);  // zero-area triangles get weight 0 and are never chosen
+      }
+    }
+  }
+  if (m_desc.background.mean() > 0.0f) {
+    // Power of a uniform environment seen by a scene of radius R: Le * pi * 4 pi R^2 (as in pbrt-v4).
+    m_background_light = static_cast<std::uint32_t>(m_lights.size());
+    m_lights.push_back({Light::Kind::Background, 0, 0, 0.0f});
+    power.push_back(m_desc.background.mean() * 4.0 * M_PI * M_PI * m_radius * m_radius);
+  }
+  double total = 0.0;
+  for (double w : power) total += w;
+  if (total > 0.0) m_light_selection = DiscreteDistribution(power);
+  else m_lights.clear();
+  m_accel.commit();
+}
+
+float Scene::offset_scale(const Vec3& p) const {
+  return 0x1p-15f * std::max(p.cwiseAbs().maxCoeff(), 1e-3f * m_radius);
+}
+
+std::optional<SurfaceHit> Scene::intersect(const Ray& ray, bool coherent) const {
+  const auto rh = m_accel.intersect(ray, coherent);
+  if (!rh) return std::nullopt;
+  const std::uint32_t si = m_geom_to_shape[rh->geom_id];
+  const ShapeDesc& s = m_desc.shapes[si];
+  SurfaceHit h;
+  h.t = rh->t;
+  h.shape = si;
+  h.prim = rh->prim_id;
+  if (s.kind == ShapeDesc::Kind::Sphere) {
+    // Re-project onto the sphere: the analytic point is more accurate than o + t d.
+    const Vec3 q = ray.o + rh->t * ray.d - s.center;
+    h.ng = q.normalized();
+    h.p = s.center + s.radius * h.ng;
+  } else {
+    // Barycentric interpolation of the vertices is exact up to rounding, unlike o + t d far from o.
+    // The normal is recomputed from the winding (counter-clockwise = front), whatever Embree's convention.
+    const float u = rh->uv.x(), v = rh->uv.y();
+    const Vec3 a = triangle_vertex(s, h.prim, 0), b = triangle_vertex(s, h.prim, 1), c = triangle_vertex(s, h.prim, 2);
+    h.p = (1.0f - u - v) * a + u * b + v * c;
+    const Vec3 n = (b - a).cross(c - a);
+    const float len = n.norm();
+    h.ng = len > 0.0f ? Vec3(n / len) : rh->ng;
+  }
+  return h;
+}
+
+Ray Scene::spawn_ray(const SurfaceHit& from, const Vec3& d) const {
+  const float eps = offset_scale(from.p);
+  const Vec3 o = from.p + (d.dot(from.ng) >= 0.0f ? eps : -eps) * from.ng;
+  return Ray{o, d, kInf};
+}
+
+bool Scene::occluded(const SurfaceHit& from, const LightSample& ls) const {
+  const Ray r = spawn_ray(from, ls.wi);
+  if (std::isinf(ls.dist)) return m_accel.occluded(r.o, r.d, kInf);
+  // Stop short of the light point by its own offset so the emitter does not occlude itself.
+  const float tmax = (ls.p - r.o).norm() - offset_scale(ls.p);
+  return tmax > 0.0f && m_accel.occluded(r.o, r.d, tmax);
+}
+
+Color Scene::emitted(const SurfaceHit& h, const Vec3& wo) const {
+  const ShapeDesc& s = m_desc.shapes[h.shape];
+  return h.ng.dot(wo) > 0.0f ? s.emission : Color::Zero();
+}
+
+std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u) const {
+  if (m_lights.empty()) return std::nullopt;
+  const std::size_t li = m_light_selection.sample(u_select);
+  const float pmf = m_light_selection.pmf(li);
+  const Light& light = m_lights[li];
+  if (light.kind == Light::Kind::Background) {
+    const Vec3 wi = sample_uniform_sphere(u);
+    return LightSample{wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi};
+  }
+  const ShapeDesc& s = m_desc.shapes[light.shape];
+  if (light.kind == Light::Kind::Triangle) {
+    // Uniform in area, converted to solid angle: pdf_w = pdf_A d^2 / |cos theta_light|.
+    const Vec2 b = sample_uniform_triangle(u);
+    const Vec3 a = triangle_vertex(s, light.prim, 0), e1 = triangle_vertex(s, light.prim, 1) - a,
+               e2 = triangle_vertex(s, light.prim, 2) - a;
+    const Vec3 y = a + b.x() * e1 + b.y() * e2;
+    const Vec3 n = e1.cross(e2).normalized();
+    const Vec3 d = y - ref;
+    const float dist2 = d.squaredNorm();
+    if (!(dist2 > 0.0f)) return std::nullopt;
+    const float dist = std::sqrt(dist2);
+    const Vec3 wi = d / dist;
+    const float cos_l = -n.dot(wi);
+    if (!(cos_l > 0.0f)) return std::nullopt;  // the back side does not emit
+    const float pdf = pmf * dist2 / (cos_l * light.area);
+    if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+    return LightSample{wi, dist, s.emission, pdf, y, n};
+  }
+  // Sphere: uniform in the cone of directions it subtends (pbrt-v4, Sphere::Sample with a reference point).
+  const Vec3d dc = (s.center - ref).cast<double>();
+  const double d2 = dc.squaredNorm(), r2 = static_cast<double>(s.radius) * s.radius;
+  if (d2 <= r2) return std::nullopt;  // inside: the outward-emitting surface is invisible
+  const double sin2_max = r2 / d2;
+  const double one_minus_cos_max = sin2_max / (1.0 + std::sqrt(1.0 - sin2_max));
+  const Vec3 axis = dc.normalized().cast<float>();
+  const Vec3 wi = Frame(axis).to_world(sample_uniform_cone(u, one_minus_cos_max)).normalized();
+  // Nearest intersection of ref + t wi with the sphere, in double: t = b - sqrt(r^2 - (d^2 - b^2)).
+  const double b = dc.dot(wi.cast<double>());
+  const double h2 = std::max(0.0, d2 - b * b);
+  const double t = b - std::sqrt(std::max(0.0, r2 - h2));
+  const Vec3 y = ref + static_cast<float>(t) * wi;
+  const Vec3 n = (y - s.center).normalized();
+  const float pdf = static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max));
+  if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+  return LightSample{wi, static_cast<float>(t), s.emission, pdf, y, n};
+}
+
+float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h) const {
+  const std::uint32_t first = m_first_light[h.shape];
+  if (first == kNoLight) return 0.0f;
+  const ShapeDesc& s = m_desc.shapes[h.shape];
+  if (s.kind == ShapeDesc::Kind::Sphere) {
+    const double d2 = (s.center - ref).cast<double>().squaredNorm(), r2 = static_cast<double>(s.radius) * s.radius;
+    if (d2 <= r2) return 0.0f;
+    const double sin2_max = r2 / d2;
+    const double one_minus_cos_max = sin2_max / (1.0 + std::sqrt(1.0 - sin2_max));
+    return static_cast<float>(m_light_selection.pmf(first) * pdf_uniform_cone(one_minus_cos_max));
+  }
+  const std::uint32_t li = first + h.prim;
+  const Vec3 d = h.p - ref;
+  const float dist2 = d.squaredNorm();
+  const float cos_l = -h.ng.dot(d) / std::sqrt(dist2);
+  if (!(cos_l > 0.0f) || !(m_lights[li].area > 0.0f)) return 0.0f;
+  return m_light_selection.pmf(li) * dist2 / (cos_l * m_lights[li].area);
+}
+
+float Scene::background_pdf() const {
+  return m_background_light == kNoLight ? 0.0f : m_light_selection.pmf(m_background_light) * kUniformSpherePdf;
+}
+
+}  // namespace pathlab

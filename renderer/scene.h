@@ -1,0 +1,111 @@
+// The scene: plain shape, material and light descriptions (SceneDesc, what the loader produces and tests
+// build directly), and the Scene built from them (Embree acceleration, light table, light selection).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "accel.h"
+#include "camera.h"
+#include "material.h"
+#include "sampling.h"
+
+namespace pathlab {
+
+struct ShapeDesc {
+  enum class Kind { Triangles, Sphere };
+  Kind kind = Kind::Triangles;
+  std::string name;
+  std::uint32_t material = 0;
+  Color emission = Color::Zero();  // uniform, one-sided (the side the geometric normal points to)
+  std::vector<Vec3> positions;      // triangles: counter-clockwise seen from the front
+  std::vector<std::uint32_t> indices;
+  Vec3 center = Vec3::Zero();       // sphere; its normal points outwards
+  float radius = 0.0f;
+};
+
+struct SceneDesc {
+  Camera camera;
+  int width = 256, height = 256;
+  std::vector<Material> materials;
+  std::vector<ShapeDesc> shapes;
+  Color background = Color::Zero();
+  std::optional<Color> analytic_radiance;  // the exact pixel value everywhere, where the scene has one
+  std::string purpose;
+};
+
+struct SurfaceHit {
+  Vec3 p;
+  Vec3 ng;  // unit geometric normal, as modelled (not flipped toward the ray)
+  float t;
+  std::uint32_t shape;
+  std::uint32_t prim;
+};
+
+struct LightSample {
+  Vec3 wi;       // unit direction from the reference point to the light
+  float dist;    // distance to the sampled point (infinity for the background)
+  Color Le;      // emitted radiance toward the reference point
+  float pdf;     // solid-angle density, light selection included
+  Vec3 p, n;     // the sampled point and its normal (unused for the background)
+};
+
+struct Light {
+  enum class Kind { Triangle, Sphere, Background };
+  Kind kind;
+  std::uint32_t shape = 0, prim = 0;
+  float area = 0.0f;
+};
+
+class Scene {
+ public:
+  explicit Scene(SceneDesc desc);
+
+  const SceneDesc& desc() const { return m_desc; }
+  const Camera& camera() const { return m_desc.camera; }
+  const Material& material(const SurfaceHit& h) const { return m_desc.materials[m_desc.shapes[h.shape].material]; }
+  const Color& background() const { return m_desc.background; }
+  bool has_lights() const { return !m_lights.empty(); }
+  const std::vector<Light>& lights() const { return m_lights; }
+  const DiscreteDistribution& light_selection() const { return m_light_selection; }
+  float radius() const { return m_radius; }
+
+  std::optional<SurfaceHit> intersect(const Ray& ray, bool coherent = false) const;
+  // True when the segment between a surface point (offset along ng) and `target` is blocked.
+  bool occluded(const SurfaceHit& from, const LightSample& ls) const;
+  // A ray leaving a surface point, its origin offset to the side of ng that d points to.
+  Ray spawn_ray(const SurfaceHit& from, const Vec3& d) const;
+
+  // Emitted radiance leaving a hit point toward direction wo (pointing away from the surface).
+  Color emitted(const SurfaceHit& h, const Vec3& wo) const;
+  bool is_emitter(const SurfaceHit& h) const { return m_first_light[h.shape] != kNoLight; }
+
+  // Luminaire sampling from a reference point, light chosen in proportion to power; nullopt when the
+  // sampled point cannot emit toward ref (its back side, or ref inside a sphere light).
+  std::optional<LightSample> sample_light(const Vec3& ref, float u_select, const Vec2& u) const;
+  // The density sample_light has for the direction from ref to the emitter point at `h`.
+  float light_pdf(const Vec3& ref, const SurfaceHit& h) const;
+  // The density sample_light has for a background direction (0 without a background light).
+  float background_pdf() const;
+
+  // The origin offset used against self-intersection at p: a few thousand ulps of the coordinate,
+  // with a floor scaled to the scene so points near the origin are safe too.
+  float offset_scale(const Vec3& p) const;
+
+ private:
+  static constexpr std::uint32_t kNoLight = 0xffffffffu;
+  SceneDesc m_desc;
+  Accel m_accel;
+  std::vector<std::uint32_t> m_geom_to_shape;
+  std::vector<std::uint32_t> m_first_light;  // per shape: its first light entry, or kNoLight
+  std::vector<Light> m_lights;
+  DiscreteDistribution m_light_selection;
+  std::uint32_t m_background_light = kNoLight;
+  float m_radius = 1.0f;
+  Vec3 m_center = Vec3::Zero();
+};
+
+}  // namespace pathlab

@@ -1,0 +1,188 @@
+#include "scene_loader.h"
+
+#include <tiny_obj_loader.h>
+
+#include <map>
+
+#include "config.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+Camera read_camera(JsonReader r) {
+  const Vec3 position = r.vec3("position");
+  Vec3 target;
+  if (r.has("look_at") == r.has("direction")) r.fail("look_at", "expected exactly one of \"look_at\" and \"direction\"");
+  if (r.has("look_at")) {
+    target = r.vec3("look_at");
+    if (!((target - position).norm() > 0.0f)) r.fail_value("look_at", "a point different from the position");
+  } else {
+    const Vec3 d = r.vec3("direction");
+    if (!(d.norm() > 0.0f)) r.fail_value("direction", "a non-zero vector");
+    target = position + d.normalized();
+  }
+  const Vec3 up = r.has("up") ? r.vec3("up") : Vec3::UnitY();
+  if (!((target - position).normalized().cross(up).norm() > 1e-6f * up.norm()))
+    r.fail_value("up", "a vector not parallel to the view direction");
+  double fov;
+  if (r.has("fov_y")) {
+    fov = r.number("fov_y");
+    if (!(fov > 0.0 && fov < 180.0)) r.fail_value("fov_y", "a vertical field of view in degrees, in (0, 180)");
+  } else {
+    // Focal length and film height in the same unit (the Cornell data: 35 mm lens, 25 mm film).
+    const double f = r.positive("focal_length");
+    double film;
+    const json& fs_v = r.raw("film_size");
+    if (fs_v.is_array() && fs_v.size() == 2 && fs_v[1].is_number()) film = fs_v[1].get<double>();
+    else if (fs_v.is_number()) film = fs_v.get<double>();
+    else r.fail_value("film_size", "a number or [width, height]");
+    if (!(film > 0.0) || !std::isfinite(film)) r.fail_value("film_size", "a positive film size");
+    fov = 2.0 * std::atan(0.5 * film / f) * 180.0 / M_PI;
+  }
+  r.finish();
+  return Camera(position, target, up, static_cast<float>(fov));
+}
+
+Material read_material(JsonReader r) {
+  const std::string type = r.choice("type", "", {"diffuse", "glossy", "mirror"});
+  Material m;
+  if (type == "diffuse") {
+    m = Material::diffuse(r.unit_color("albedo", Color::Constant(0.5f)));
+  } else if (type == "mirror") {
+    m = Material::mirror(r.unit_color("reflectance", Color::Constant(1.0f)));
+  } else {
+    const Color kd = r.unit_color("diffuse", Color::Zero());
+    const Color ks = r.unit_color("specular", Color::Constant(1.0f) - kd);
+    if (((kd + ks) > 1.0f + 1e-6f).any()) r.fail_value("specular", "diffuse + specular <= 1 per channel (energy conservation)");
+    double n;
+    if (r.has("roughness")) {
+      // Beckmann alpha to Phong exponent, n = 2 / alpha^2 - 2 (Walter et al. 2007).
+      const double alpha = r.in_range("roughness", 0.1, 1e-4, 1.0);
+      if (r.has("exponent")) r.fail("exponent", "expected only one of \"exponent\" and \"roughness\"");
+      n = std::max(0.0, 2.0 / (alpha * alpha) - 2.0);
+    } else {
+      n = r.in_range("exponent", 100.0, 0.0, 1e7);
+    }
+    m = Material::glossy(kd, ks, n);
+  }
+  r.finish();
+  return m;
+}
+
+void load_obj(JsonReader& r, const fs::path& base, ShapeDesc& s) {
+  const fs::path file = base / r.string("file");
+  std::error_code ec;
+  if (!fs::exists(file, ec)) r.fail_value("file", "an existing OBJ file (" + file.string() + " not found)");
+  if (fs::is_directory(file, ec)) r.fail_value("file", "an OBJ file, not a directory");
+  tinyobj::ObjReader obj;
+  tinyobj::ObjReaderConfig cfg;
+  cfg.triangulate = true;
+  if (!obj.ParseFromFile(file.string(), cfg)) r.fail_value("file", "a valid OBJ file (" + obj.Error() + ")");
+  const double scale = r.positive("scale", 1.0);
+  const Vec3 translate = r.has("translate") ? r.vec3("translate") : Vec3::Zero();
+  for (std::size_t i = 0; i + 2 < obj.GetAttrib().vertices.size(); i += 3) {
+    const auto& v = obj.GetAttrib().vertices;
+    s.positions.push_back(Vec3(v[i], v[i + 1], v[i + 2]) * static_cast<float>(scale) + translate);
+  }
+  for (const auto& shape : obj.GetShapes())
+    for (const auto& idx : shape.mesh.indices) {
+      if (idx.vertex_index < 0 || static_cast<std::size_t>(idx.vertex_index) >= s.positions.size())
+        r.fail_value("file", "an OBJ file with valid vertex indices");
+      s.indices.push_back(static_cast<std::uint32_t>(idx.vertex_index));
+    }
+  if (s.indices.empty()) r.fail_value("file", "an OBJ file with at least one face");
+}
+
+ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& materials, const fs::path& base) {
+  ShapeDesc s;
+  const std::string type = r.choice("type", "", {"quad", "triangles", "obj", "sphere"});
+  s.name = r.string("name", type);
+  const std::string mat = r.string("material");
+  const auto it = materials.find(mat);
+  if (it == materials.end()) r.fail_value("material", "the name of a material defined under /materials");
+  s.material = it->second;
+  s.emission = r.color("emission", Color::Zero());
+  if (type == "sphere") {
+    s.kind = ShapeDesc::Kind::Sphere;
+    s.center = r.vec3("center");
+    s.radius = static_cast<float>(r.positive("radius"));
+  } else if (type == "quad") {
+    const json& v = r.array("vertices");
+    if (v.size() != 4) r.fail_value("vertices", "an array of 4 points");
+    for (std::size_t k = 0; k < 4; ++k) s.positions.push_back(r.vec3_value(v[k], r.key_path("vertices") + "/" + std::to_string(k)));
+    s.indices = {0, 1, 2, 0, 2, 3};
+  } else if (type == "triangles") {
+    const json& v = r.array("vertices");
+    const json& idx = r.array("indices");
+    if (v.size() < 3) r.fail_value("vertices", "an array of at least 3 points");
+    if (idx.empty()) r.fail_value("indices", "a non-empty array of [i, j, k] triples");
+    for (std::size_t k = 0; k < v.size(); ++k)
+      s.positions.push_back(r.vec3_value(v[k], r.key_path("vertices") + "/" + std::to_string(k)));
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const json& t = idx[k];
+      bool ok = t.is_array() && t.size() == 3;
+      for (std::size_t c = 0; ok && c < 3; ++c)
+        ok = t[c].is_number_unsigned() && t[c].get<std::uint64_t>() < s.positions.size();
+      if (!ok)
+        throw ConfigError(r.file() + ": " + r.key_path("indices") + "/" + std::to_string(k) +
+                          ": expected 3 vertex indices below " + std::to_string(s.positions.size()) + ", got " +
+                          describe_value(t));
+      for (std::size_t c = 0; c < 3; ++c) s.indices.push_back(t[c].get<std::uint32_t>());
+    }
+  } else {
+    load_obj(r, base, s);
+  }
+  r.finish();
+  return s;
+}
+
+}  // namespace
+
+SceneDesc load_scene_desc(const fs::path& file) {
+  const json root = load_json_file(file);
+  JsonReader r(root, file.string());
+  SceneDesc desc;
+  desc.purpose = r.string("purpose", "");
+  desc.camera = read_camera(r.object("camera"));
+  if (r.has("film")) {
+    JsonReader film = r.object("film");
+    desc.width = static_cast<int>(film.integer("width", 256, 1, 16384));
+    desc.height = static_cast<int>(film.integer("height", desc.width, 1, 16384));
+    film.finish();
+  }
+  std::map<std::string, std::uint32_t> names;
+  {
+    JsonReader mats = r.object("materials");
+    const json& m = r.raw("materials");
+    if (m.empty()) r.fail_value("materials", "at least one material");
+    for (auto it = m.begin(); it != m.end(); ++it) {
+      if (it.key() == "comment") continue;
+      names[it.key()] = static_cast<std::uint32_t>(desc.materials.size());
+      desc.materials.push_back(read_material(mats.object(it.key())));
+    }
+  }
+  for (auto& shape : r.object_array("shapes")) desc.shapes.push_back(read_shape(shape, names, file.parent_path()));
+  desc.background = r.color("background", Color::Zero());
+  if (r.has("analytic_radiance")) desc.analytic_radiance = r.color("analytic_radiance");
+  r.finish();
+
+  bool any_light = desc.background.mean() > 0.0f;
+  for (const auto& s : desc.shapes) any_light = any_light || s.emission.mean() > 0.0f;
+  if (!any_light) r.fail("shapes", "expected at least one emitter (a shape with a non-zero \"emission\") or a non-zero \"background\"");
+  return desc;
+}
+
+std::vector<fs::path> scene_dependencies(const fs::path& file) {
+  std::vector<fs::path> out{file};
+  const json root = load_json_file(file);
+  if (root.contains("shapes") && root["shapes"].is_array())
+    for (const auto& s : root["shapes"])
+      if (s.is_object() && s.value("type", "") == "obj" && s.contains("file") && s["file"].is_string())
+        out.push_back(file.parent_path() / s["file"].get<std::string>());
+  return out;
+}
+
+}  // namespace pathlab

@@ -1,0 +1,26 @@
+// The JSON scene format (configs/scenes/*.json), read strictly: see docs in README "Scene files".
+//   camera      {position, look_at | direction, up = [0,1,0], fov_y | focal_length + film_size}
+//   film        {width, height}
+//   materials   {name: {type: diffuse, albedo} | {type: glossy, diffuse, specular, exponent | roughness}
+//                     | {type: mirror, reflectance}}
+//   shapes      [{type: quad, vertices: 4 points} | {type: triangles, vertices, indices}
+//                | {type: obj, file, scale, translate} | {type: sphere, center, radius};
+//                each with material, optional emission [r,g,b] and name]
+//   background  [r,g,b] constant radiance of escaping rays (default black)
+//   analytic_radiance  [r,g,b] the exact value of every pixel, for analytic scenes (the furnace)
+//   purpose, comment   free text; purpose is the one line `pathlab scenes` prints
+#pragma once
+
+#include <filesystem>
+
+#include "scene.h"
+
+namespace pathlab {
+
+// Parses and validates a scene file; every problem raises ConfigError naming the file and JSON path.
+SceneDesc load_scene_desc(const std::filesystem::path& file);
+
+// The files a scene's content depends on (the scene itself and every OBJ it includes), for cache keys.
+std::vector<std::filesystem::path> scene_dependencies(const std::filesystem::path& file);
+
+}  // namespace pathlab

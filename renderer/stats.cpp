@@ -1,0 +1,53 @@
+#include "stats.h"
+
+namespace pathlab {
+
+void PathCounters::add(const PathCounters& o) {
+  camera_rays += o.camera_rays;
+  shadow_rays += o.shadow_rays;
+  indirect_rays += o.indirect_rays;
+  light_samples += o.light_samples;
+  vertices += o.vertices;
+  bounces += o.bounces;
+  rr_terminations += o.rr_terminations;
+  depth_cap_hits += o.depth_cap_hits;
+}
+
+void RenderStats::merge(const RenderStats& o) {
+  rays.add(o.rays);
+  samples += o.samples;
+  nan_samples += o.nan_samples;
+  inf_samples += o.inf_samples;
+  negative_samples += o.negative_samples;
+  for (std::size_t i = 0; i < kHistogramBins; ++i) path_length_histogram[i] += o.path_length_histogram[i];
+  wall_seconds += o.wall_seconds;
+  cpu_seconds += o.cpu_seconds;
+}
+
+double RenderStats::mean_path_length() const {
+  return samples ? static_cast<double>(rays.vertices) / static_cast<double>(samples) : 0.0;
+}
+
+nlohmann::json RenderStats::to_json() const {
+  const double n = samples ? static_cast<double>(samples) : 1.0;
+  return {
+      {"samples", samples},
+      {"rays", {{"camera", rays.camera_rays}, {"shadow", rays.shadow_rays}, {"indirect", rays.indirect_rays},
+                {"total", total_rays()}}},
+      {"rays_per_sample", static_cast<double>(total_rays()) / n},
+      {"light_samples", rays.light_samples},
+      {"vertices", rays.vertices},
+      {"bounces", rays.bounces},
+      {"rays_per_bounce", rays.bounces ? static_cast<double>(rays.light_samples + rays.indirect_rays) / static_cast<double>(rays.bounces) : 0.0},
+      {"mean_path_length", mean_path_length()},
+      {"rr_terminations", rays.rr_terminations},
+      {"depth_cap_hits", rays.depth_cap_hits},
+      {"invalid_samples", {{"nan", nan_samples}, {"inf", inf_samples}, {"negative", negative_samples}}},
+      {"path_length_histogram", path_length_histogram},
+      {"wall_seconds", wall_seconds},
+      {"cpu_seconds", cpu_seconds},
+      {"mrays_per_second", wall_seconds > 0.0 ? static_cast<double>(total_rays()) / wall_seconds * 1e-6 : 0.0},
+  };
+}
+
+}  // namespace pathlab

@@ -1,0 +1,40 @@
+// Ray and path accounting. PathCounters travel with one sample through an estimator; RenderStats is
+// their sum over a render plus the invalid-sample counts and timings, returned by render() (no globals).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace pathlab {
+
+struct PathCounters {
+  std::uint64_t camera_rays = 0;
+  std::uint64_t shadow_rays = 0;     // rtcOccluded queries actually traced
+  std::uint64_t indirect_rays = 0;   // rtcIntersect queries after the camera ray (BRDF-sampled rays)
+  std::uint64_t light_samples = 0;   // luminaire samples drawn (a shadow ray is skipped when it cannot contribute)
+  std::uint64_t vertices = 0;        // surface hits of the path (its length in vertices)
+  std::uint64_t bounces = 0;         // vertices at which the estimator sampled reflected light
+  std::uint64_t rr_terminations = 0; // paths ended by Russian roulette
+  std::uint64_t depth_cap_hits = 0;  // paths cut by a depth cap: each one is truncation bias
+  void add(const PathCounters& o);
+};
+
+struct RenderStats {
+  PathCounters rays;
+  std::uint64_t samples = 0;
+  std::uint64_t nan_samples = 0, inf_samples = 0, negative_samples = 0;  // excluded from the image
+  std::vector<std::uint64_t> path_length_histogram;  // [k] = samples with k vertices; the last bin is "or more"
+  double wall_seconds = 0.0, cpu_seconds = 0.0;
+
+  static constexpr std::size_t kHistogramBins = 65;
+  RenderStats() : path_length_histogram(kHistogramBins, 0) {}
+  void merge(const RenderStats& o);
+  std::uint64_t invalid_samples() const { return nan_samples + inf_samples + negative_samples; }
+  double mean_path_length() const;
+  std::uint64_t total_rays() const { return rays.camera_rays + rays.shadow_rays + rays.indirect_rays; }
+  nlohmann::json to_json() const;
+};
+
+}  // namespace pathlab
