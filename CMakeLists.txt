@@ -16,6 +16,10 @@ option(PATHLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PATHLAB_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
 
 add_compile_options(-Wall -Wextra -Werror)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 reports false -Wrestrict positives inside libstdc++'s string concatenation at -O3 (GCC bug 105329).
+  add_compile_options(-Wno-restrict)
+endif()
 if(PATHLAB_NATIVE)
   add_compile_options(-march=native)
 endif()

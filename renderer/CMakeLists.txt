@@ -23,6 +23,11 @@ add_library(pathlab_renderer OBJECT
   scene_loader.cpp
   stats.cpp
   integrators/common.cpp
+  integrators/v0_brute.cpp
+  integrators/v0_5_roulette.cpp
+  integrators/v0_75_brdf.cpp
+  integrators/v1_0_direct.cpp
+  integrators/v1_0m_mis.cpp
   integrators/v1_1_shared.cpp
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
 add_dependencies(pathlab_renderer pathlab_version)

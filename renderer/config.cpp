@@ -60,15 +60,15 @@ void JsonReader::fail_value(const std::string& key, const std::string& expected)
   throw ConfigError(m_file + ": " + key_path(key) + ": expected " + expected + ", got " + got);
 }
 
-const json& JsonReader::raw(const std::string& key) {
+const json& JsonReader::raw(const std::string& key, const std::string& expected) {
   m_known.insert(key);
-  if (!m_node.contains(key)) fail_value(key, "a value");
+  if (!m_node.contains(key)) fail_value(key, expected);
   m_read.insert(key);
   return m_node.at(key);
 }
 
 double JsonReader::number(const std::string& key) {
-  const json& v = raw(key);
+  const json& v = raw(key, "a finite number");
   // Non-finite numbers cannot appear in strict JSON; "NaN" as a string is rejected here as a non-number.
   if (!v.is_number() || !std::isfinite(v.get<double>())) fail_value(key, "a finite number");
   return v.get<double>();
@@ -101,7 +101,7 @@ double JsonReader::in_range(const std::string& key, double fallback, double lo, 
 }
 
 std::int64_t JsonReader::integer(const std::string& key, std::int64_t lo, std::int64_t hi) {
-  const json& v = raw(key);
+  const json& v = raw(key, "an integer");
   if (!v.is_number_integer()) fail_value(key, "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   const auto x = v.get<std::int64_t>();
   if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(hi))
@@ -121,7 +121,7 @@ bool JsonReader::boolean(const std::string& key, bool fallback) {
 }
 
 std::string JsonReader::string(const std::string& key) {
-  const json& v = raw(key);
+  const json& v = raw(key, "a string");
   if (!v.is_string()) fail_value(key, "a string");
   return v.get<std::string>();
 }
@@ -151,7 +151,7 @@ Vec3 JsonReader::vec3_at(const json& v, const std::string& kp) const {
   return out;
 }
 
-Vec3 JsonReader::vec3(const std::string& key) { return vec3_at(raw(key), key_path(key)); }
+Vec3 JsonReader::vec3(const std::string& key) { return vec3_at(raw(key, "an array of 3 finite numbers"), key_path(key)); }
 
 Color JsonReader::color(const std::string& key) {
   const json& v = raw(key);
@@ -174,13 +174,13 @@ Color JsonReader::unit_color(const std::string& key, const Color& fallback) {
 }
 
 JsonReader JsonReader::object(const std::string& key) {
-  const json& v = raw(key);
+  const json& v = raw(key, "an object");
   if (!v.is_object()) fail_value(key, "an object");
   return JsonReader(v, m_file, key_path(key));
 }
 
 const json& JsonReader::array(const std::string& key) {
-  const json& v = raw(key);
+  const json& v = raw(key, "an array");
   if (!v.is_array()) fail_value(key, "an array");
   return v;
 }

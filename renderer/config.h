@@ -41,7 +41,7 @@ class JsonReader {
     m_known.insert(key);
     return m_node.contains(key);
   }
-  const json& raw(const std::string& key);  // marks the key read; the key must exist
+  const json& raw(const std::string& key, const std::string& expected = "a value");  // marks the key read; must exist
 
   [[noreturn]] void fail(const std::string& key, const std::string& expected) const;
   [[noreturn]] void fail_value(const std::string& key, const std::string& expected) const;

@@ -32,10 +32,17 @@ Material Material::mirror(const Color& reflectance) {
 }
 
 namespace {
-// cos(alpha) between wi and the mirror direction of wo, in double: for n = 1e5 the lobe is 3e-3 rad wide.
-double cos_to_mirror(const Vec3& wo, const Vec3& wi) {
-  return -static_cast<double>(wo.x()) * wi.x() - static_cast<double>(wo.y()) * wi.y() +
-         static_cast<double>(wo.z()) * wi.z();
+// 1 - cos(alpha) between wi and the mirror direction r of wo, as half the squared chord |wi - r|^2 in
+// double: for n = 1e5 the lobe is 3e-3 rad wide, where 1 - dot(wi, r) in float would lose the lobe.
+double one_minus_cos_to_mirror(const Vec3& wo, const Vec3& wi) {
+  const double dx = static_cast<double>(wi.x()) + wo.x(), dy = static_cast<double>(wi.y()) + wo.y(),
+               dz = static_cast<double>(wi.z()) - wo.z();
+  return 0.5 * (dx * dx + dy * dy + dz * dz);
+}
+// cos^n(alpha) from 1 - cos(alpha), zero beyond 90 degrees.
+double power_cosine(double omc, double n) {
+  if (omc >= 1.0) return 0.0;
+  return n == 0.0 ? 1.0 : std::exp(n * std::log1p(-omc));
 }
 }  // namespace
 
@@ -45,8 +52,7 @@ Color bsdf_eval(const Material& m, const Vec3& wo, const Vec3& wi) {
     case MaterialKind::Diffuse:
       return m.kd * kInvPi;
     case MaterialKind::Glossy: {
-      const double c = cos_to_mirror(wo, wi);
-      const double lobe = c > 0.0 ? (m.exponent + 2.0) / (2.0 * M_PI) * std::pow(std::min(c, 1.0), m.exponent) : 0.0;
+      const double lobe = (m.exponent + 2.0) / (2.0 * M_PI) * power_cosine(one_minus_cos_to_mirror(wo, wi), m.exponent);
       return m.kd * kInvPi + m.ks * static_cast<float>(lobe);
     }
     case MaterialKind::Mirror:
@@ -61,7 +67,7 @@ float bsdf_pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
     case MaterialKind::Diffuse:
       return pdf_cosine_hemisphere(wi);
     case MaterialKind::Glossy: {
-      const double lobe = pdf_power_cosine(cos_to_mirror(wo, wi), m.exponent);
+      const double lobe = (m.exponent + 1.0) / (2.0 * M_PI) * power_cosine(one_minus_cos_to_mirror(wo, wi), m.exponent);
       return static_cast<float>((1.0 - m.p_lobe) * wi.z() * M_1_PI + m.p_lobe * lobe);
     }
     case MaterialKind::Mirror:

@@ -1,0 +1,23 @@
+include(GoogleTest)
+
+add_executable(pathlab_tests
+  renderer/accel_test.cpp
+  renderer/camera_test.cpp
+  renderer/config_test.cpp
+  renderer/film_test.cpp
+  renderer/material_test.cpp
+  renderer/render_test.cpp
+  renderer/rng_test.cpp
+  renderer/sampling_test.cpp
+  renderer/scene_loader_test.cpp
+  renderer/integrators/agreement_test.cpp
+  renderer/integrators/furnace_test.cpp
+  renderer/integrators/ladder_test.cpp
+  test_util.cpp)
+target_link_libraries(pathlab_tests PRIVATE pathlab_renderer pathlab_experiments GTest::gtest GTest::gtest_main)
+target_include_directories(pathlab_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pathlab_tests PRIVATE
+  PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  PATHLAB_BINARY="$<TARGET_FILE:pathlab>")
+add_dependencies(pathlab_tests pathlab)
+gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)

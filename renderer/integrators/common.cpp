@@ -18,10 +18,10 @@ std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray) {
   return hit;
 }
 
-std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray) {
+std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray, bool path_vertex) {
   ++ctx.counters.indirect_rays;
   auto hit = ctx.scene.intersect(ray);
-  if (hit) ++ctx.counters.vertices;
+  if (hit && path_vertex) ++ctx.counters.vertices;
   return hit;
 }
 

@@ -26,9 +26,10 @@ struct ShadingPoint {
 };
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& wo);
 
-// Traces a ray and counts it under its kind.
+// Traces a ray and counts it under its kind; a hit counts as a vertex of the path unless the ray only
+// probes for emission (v1.0m's B1 ray).
 std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray);
-std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray);
+std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray, bool path_vertex = true);
 
 // Radiance arriving along a traced ray from its hit (or the background): emission only.
 Color emitted_toward(const Scene& scene, const std::optional<SurfaceHit>& hit, const Vec3& d);

@@ -1,0 +1,57 @@
+// # v0: brute-force recursive sampling
+//
+// At each hit: the emitted radiance plus one recursive sample of the reflected radiance, the direction
+// drawn uniformly in projected solid angle (cosine-weighted) whatever the BRDF. Nothing stops a path
+// but the depth cap, so the estimate is biased low by the missing tail: in a closed furnace of albedo a
+// it converges to Le (1 - a^(N+1)) / (1 - a), not Le / (1 - a). Mirrors reflect nothing (a delta BRDF
+// is zero for every direction this strategy can draw).
+//
+// | key        | type          | default  | meaning                                                        |
+// |------------|---------------|----------|----------------------------------------------------------------|
+// | max_depth  | integer >= 0  | required | reflected bounces estimated; every path alive at the cap counts |
+#include "common.h"
+
+namespace pathlab::integrators {
+
+class V0Brute final : public Integrator {
+ public:
+  struct Params {
+    int max_depth = 0;
+    static Params read(JsonReader& r) { return {static_cast<int>(r.integer("max_depth", 0, 100000))}; }
+  };
+  explicit V0Brute(Params p) : m_p(p) {}
+
+  json describe() const override { return {{"max_depth", m_p.max_depth}}; }
+
+  Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+    PathContext ctx{scene, sampler, counters};
+    return ray_radiance_est(ctx, trace_camera(ctx, ray), ray.d, 0);
+  }
+
+ private:
+  // L(ray) = Le(x) + [depth < N] L_r(x): emitted plus reflected radiance at the hit x of a traced ray.
+  Color ray_radiance_est(PathContext& ctx, const std::optional<SurfaceHit>& x, const Vec3& d, int depth) const {
+    const Color Le = emitted_toward(ctx.scene, x, d);
+    if (!x) return Le;
+    if (depth >= m_p.max_depth) {
+      ++ctx.counters.depth_cap_hits;  // the truncated tail: the bias of this version
+      return Le;
+    }
+    return Le + reflected_radiance_est(ctx, make_shading_point(ctx.scene, *x, -d), depth);
+  }
+
+  // L_r(x) = f(wi) cos / p(wi) L(x, wi) with p = cos / pi:  = pi f(wi) L(x, wi).
+  Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth) const {
+    ++ctx.counters.bounces;
+    const auto s = sample_projected_solid_angle(ctx, x);
+    if (!s) return Color::Zero();
+    const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, s->wi));
+    return s->weight * ray_radiance_est(ctx, y, s->wi, depth + 1);
+  }
+
+  Params m_p;
+};
+
+PATHLAB_REGISTER_ALGORITHM(V0Brute, "v0", "brute-force recursion, directions uniform in projected solid angle, stopped only by max_depth (biased)");
+
+}  // namespace pathlab::integrators

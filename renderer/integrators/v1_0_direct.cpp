@@ -1,0 +1,64 @@
+// # v1.0: direct lighting by luminaire sampling (Kajiya)
+//
+// At each non-specular vertex one luminaire sample L (a shadow ray, no recursion) estimates the direct
+// light, and one BRDF-sampled ray B estimates the indirect light: B counts the reflected radiance at the
+// point it hits, never its emission, so each light path is counted once. After a delta (mirror) bounce
+// luminaire sampling is impossible, so there B counts the emission too (as pbrt-v4's simplepath does).
+// Two rays per bounce. Unbiased.
+//
+// | key        | type                               | default    | meaning                                     |
+// |------------|------------------------------------|------------|---------------------------------------------|
+// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
+// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
+// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
+// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
+// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+#include "common.h"
+
+namespace pathlab::integrators {
+
+class V10Direct final : public Integrator {
+ public:
+  struct Params {
+    Roulette rr;
+    static Params read(JsonReader& r) { return {Roulette::read(r)}; }
+  };
+  explicit V10Direct(Params p) : m_p(p) {}
+
+  json describe() const override { return m_p.rr.describe(); }
+
+  // L(camera ray) = Le(x) + L_r(x).
+  Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+    PathContext ctx{scene, sampler, counters};
+    const auto x = trace_camera(ctx, ray);
+    const Color Le = emitted_toward(scene, x, ray.d);
+    if (!x) return Le;
+    return Le + reflected_radiance_est(ctx, make_shading_point(scene, *x, -ray.d), 0, Color::Ones());
+  }
+
+ private:
+  // L_r(x) = f cos Le / p_L (wi_L)  +  f cos / p_B [ L_r(y) / q ]        at a non-delta x
+  // L_r(x) = R [ Le(y) + L_r(y) / q ]                                    at a mirror (y: the B hit)
+  Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
+    ++ctx.counters.bounces;
+    Color L = Color::Zero();
+    if (!x.material->is_delta())
+      if (const auto ls = sample_direct_light(ctx, x)) L += ls->value;
+    const auto b = sample_brdf(ctx, x);
+    if (!b) return L;
+    const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
+    if (b->delta) L += b->weight * emitted_toward(ctx.scene, y, b->wi);
+    if (!y) return L;
+    const Color beta_y = beta * b->weight;
+    const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
+    if (const auto q = m_p.rr.survive(ctx, depth + 1, beta_y, *ys.material))
+      L += b->weight / *q * reflected_radiance_est(ctx, ys, depth + 1, beta_y / *q);
+    return L;
+  }
+
+  Params m_p;
+};
+
+PATHLAB_REGISTER_ALGORITHM(V10Direct, "v1.0", "direct lighting by luminaire sampling (L) + a BRDF ray B counting reflected light only (Kajiya): 2 rays per bounce");
+
+}  // namespace pathlab::integrators

@@ -1,0 +1,85 @@
+// # v1.0m: direct lighting by MIS of one L and one B sample, plus a separate indirect ray
+//
+// At each non-specular vertex the direct light is a two-sample MIS estimate: one luminaire sample L and
+// one BRDF sample B1 whose emission is weighted by the heuristic. The indirect light is estimated by a
+// second, independent BRDF sample B2 that counts reflected radiance only. Three rays per bounce.
+//
+// | key        | type                               | default    | meaning                                     |
+// |------------|------------------------------------|------------|---------------------------------------------|
+// | heuristic  | "balance" or "power"               | balance    | MIS weighting of the L and B1 samples       |
+// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
+// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
+// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
+// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
+// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+#include "common.h"
+
+namespace pathlab::integrators {
+
+class V10mMis final : public Integrator {
+ public:
+  struct Params {
+    Roulette rr;
+    Heuristic heuristic = Heuristic::Balance;
+    static Params read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r)}; }
+  };
+  explicit V10mMis(Params p) : m_p(p) {}
+
+  json describe() const override {
+    json j = m_p.rr.describe();
+    j["heuristic"] = to_string(m_p.heuristic);
+    return j;
+  }
+
+  // L(camera ray) = Le(x) + L_r(x).
+  Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+    PathContext ctx{scene, sampler, counters};
+    const auto x = trace_camera(ctx, ray);
+    const Color Le = emitted_toward(scene, x, ray.d);
+    if (!x) return Le;
+    return Le + reflected_radiance_est(ctx, make_shading_point(scene, *x, -ray.d), 0, Color::Ones());
+  }
+
+ private:
+  // L_r(x) = w_L f cos Le / p_L  +  w_B1 f cos Le(y1) / p_B(wi1)  +  f cos / p_B(wi2) L_r(y2) / q
+  // with w_L + w_B = 1 per direction (balance heuristic by default). At a mirror, one B ray counts
+  // Le(y) + L_r(y) / q. Unbiased.
+  Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
+    ++ctx.counters.bounces;
+    Color L = Color::Zero();
+    if (x.material->is_delta()) {
+      const auto b = sample_brdf(ctx, x);
+      if (!b) return L;
+      const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
+      L += b->weight * emitted_toward(ctx.scene, y, b->wi);
+      return L + indirect(ctx, *b, y, depth, beta);
+    }
+    if (const auto ls = sample_direct_light(ctx, x)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
+    if (const auto b1 = sample_brdf(ctx, x)) {
+      const auto y1 = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b1->wi), /*path_vertex=*/false);
+      const EmissionFound e = emission_found(ctx.scene, x, y1, b1->wi);
+      if (!is_black(e.Le)) L += b1->weight * e.Le * mis_weight(b1->pdf, e.pdf_light, m_p.heuristic);
+    }
+    const auto b2 = sample_brdf(ctx, x);
+    if (!b2) return L;
+    const auto y2 = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b2->wi));
+    return L + indirect(ctx, *b2, y2, depth, beta);
+  }
+
+  // The reflected radiance a B ray carries back from its hit y, shaded with the roulette's probability.
+  Color indirect(PathContext& ctx, const DirectionSample& b, const std::optional<SurfaceHit>& y, int depth,
+                 const Color& beta) const {
+    if (!y) return Color::Zero();
+    const Color beta_y = beta * b.weight;
+    const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);
+    const auto q = m_p.rr.survive(ctx, depth + 1, beta_y, *ys.material);
+    if (!q) return Color::Zero();
+    return b.weight / *q * reflected_radiance_est(ctx, ys, depth + 1, beta_y / *q);
+  }
+
+  Params m_p;
+};
+
+PATHLAB_REGISTER_ALGORITHM(V10mMis, "v1.0m", "direct lighting by MIS of L and B (balance heuristic) + a separate B ray for indirect: 3 rays per bounce");
+
+}  // namespace pathlab::integrators

@@ -1,0 +1,75 @@
+// The six versions agree on the Cornell box: a per-pixel z-test of each version against a v1.1
+// reference (the method of Mitsuba's render regression tests), Sidak-corrected alpha = 0.01 over the
+// pixels and channels; at least 99% of pixels must pass.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "scene_loader.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace {
+constexpr int kRes = 16;
+
+const Scene& cornell() {
+  static const Scene scene = [] {
+    SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-box.json");
+    d.width = d.height = kRes;
+    return Scene(std::move(d));
+  }();
+  return scene;
+}
+
+const test::RenderResult& reference() {
+  static const test::RenderResult r = test::render_scene(cornell(), "v1.1", json::object(), 16384, 1000);
+  return r;
+}
+}  // namespace
+
+class AgreementTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
+  const std::string& name = GetParam();
+  // v0 needs a depth cap: with albedos <= 0.725 and an open box, the tail beyond 40 bounces is below
+  // 0.725^40 = 2.6e-6 of the image, far below the per-pixel noise at these sample counts.
+  const json params = name == "v0" ? json{{"max_depth", 40}} : json::object();
+  // Without light sampling, pixels lit only indirectly (the blocks' front faces) are heavy-tailed: at
+  // 2048 spp v0.5 finds the light in 1 sample of 2048 there, and a z-test on so few non-zero samples is
+  // not normal. v0.x get 8 times the samples of the light-sampling versions.
+  const auto r = test::render_scene(cornell(), name, params, name.rfind("v0", 0) == 0 ? 16384 : 2048, 7);
+  const Film& ref = reference().film;
+  const double alpha = test::sidak(0.01, 3.0 * kRes * kRes);
+  int failed = 0;
+  std::string report;
+  for (std::size_t p = 0; p < r.film.pixel_count(); ++p) {
+    bool ok = true;
+    for (int c = 0; c < 3; ++c) {
+      const double a = r.film.mean(p)[c], b = ref.mean(p)[c];
+      const double var = r.film.variance_of_mean(p)[c] + ref.variance_of_mean(p)[c];
+      if (var == 0.0) {
+        ok = ok && std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));  // directly seen light: exact
+        continue;
+      }
+      ok = ok && test::normal_two_sided((a - b) / std::sqrt(var)) > alpha;
+    }
+    if (!ok) {
+      ++failed;
+      std::ostringstream os;
+      os << "\n  pixel " << p << ": " << r.film.mean(p).transpose() << " vs reference " << ref.mean(p).transpose();
+      report += os.str();
+    }
+  }
+  EXPECT_EQ(r.stats.invalid_samples(), 0u);
+  EXPECT_LE(failed, static_cast<int>(0.01 * kRes * kRes)) << name << ": " << failed << " pixels failed" << report;
+}
+
+INSTANTIATE_TEST_SUITE_P(Versions, AgreementTest, ::testing::Values("v0", "v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (auto& ch : n) if (ch == '.') ch = '_';
+                           return n;
+                         });
+
+}  // namespace pathlab

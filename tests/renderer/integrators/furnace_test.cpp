@@ -1,0 +1,64 @@
+// The analytic furnace through every version: a closed diffuse cube of albedo a emitting Le everywhere.
+// Unbiased versions must give Le / (1 - a) within 3 standard errors estimated from the render itself;
+// v0 with max_depth N must give exactly the truncated sum Le (1 - a^(N+1)) / (1 - a).
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace pathlab {
+
+struct FurnaceCase {
+  std::string algorithm;
+  float albedo;
+};
+
+void PrintTo(const FurnaceCase& c, std::ostream* os) { *os << c.algorithm << " a=" << c.albedo; }
+
+class FurnaceTest : public ::testing::TestWithParam<FurnaceCase> {};
+
+TEST_P(FurnaceTest, UnbiasedVersionsConvergeToLeOverOneMinusA) {
+  const auto c = GetParam();
+  const float Le = 0.5f;
+  const Scene scene(test::furnace_desc(c.albedo, Le, 8));
+  const auto r = test::render_scene(scene, c.algorithm, json::object(), 512, 17);
+  const auto m = test::image_mean(r.film);
+  const double exact = Le / (1.0 - c.albedo);
+  EXPECT_EQ(r.stats.invalid_samples(), 0u);
+  EXPECT_EQ(r.stats.rays.depth_cap_hits, 0u);
+  EXPECT_GT(m.standard_error, 0.0);
+  EXPECT_NEAR(m.mean, exact, 3.0 * m.standard_error) << c.algorithm << " a=" << c.albedo << " se=" << m.standard_error;
+}
+
+std::vector<FurnaceCase> furnace_cases() {
+  std::vector<FurnaceCase> out;
+  for (const char* a : {"v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"})
+    for (float albedo : {0.3f, 0.8f, 0.95f}) out.push_back({a, albedo});
+  return out;
+}
+INSTANTIATE_TEST_SUITE_P(Versions, FurnaceTest, ::testing::ValuesIn(furnace_cases()),
+                         [](const auto& info) {
+                           std::string n = info.param.algorithm + "_a" + std::to_string(static_cast<int>(info.param.albedo * 100));
+                           for (auto& ch : n) if (ch == '.') ch = '_';
+                           return n;
+                         });
+
+TEST(FurnaceV0, BiasIsExactlyTheMissingTail) {
+  // Every v0 path in the closed furnace has the same value, so the standard error is 0 and the check is
+  // exact up to float rounding: Le (1 - a^(N+1)) / (1 - a).
+  for (float a : {0.3f, 0.8f, 0.95f})
+    for (int N : {0, 1, 3, 10}) {
+      const float Le = 0.5f;
+      const Scene scene(test::furnace_desc(a, Le, 4));
+      const auto r = test::render_scene(scene, "v0", json{{"max_depth", N}}, 16);
+      const auto m = test::image_mean(r.film);
+      const double expected = Le * (1.0 - std::pow(static_cast<double>(a), N + 1)) / (1.0 - a);
+      EXPECT_NEAR(m.mean, expected, std::max(3.0 * m.standard_error, 1e-5 * expected)) << "a=" << a << " N=" << N;
+      EXPECT_EQ(r.stats.rays.depth_cap_hits, r.stats.samples);  // every path is cut: that is the bias
+    }
+}
+
+TEST(FurnaceV0, RequiresMaxDepth) {
+  EXPECT_THROW(Registry::create("v0", json::object(), "test"), ConfigError);
+}
+
+}  // namespace pathlab

@@ -1,0 +1,87 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "scene_loader.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST(Render, OneAndTwoThreadsWriteByteIdenticalExrs) {
+  const fs::path dir = fs::temp_directory_path() / "pathlab_threads_test";
+  fs::create_directories(dir);
+  const std::string common = test::kBinary + " render --scene " + test::kSourceDir +
+                             "/configs/scenes/cornell-box.json --algorithm v1.1 --spp 8 --width 32 --seed 3";
+  ASSERT_EQ(test::run_command(common + " --threads 1 --out " + (dir / "t1.exr").string()), 0);
+  ASSERT_EQ(test::run_command(common + " --threads 2 --out " + (dir / "t2.exr").string()), 0);
+  const std::string a = read_bytes(dir / "t1.exr"), b = read_bytes(dir / "t2.exr");
+  ASSERT_GT(a.size(), 1000u);
+  EXPECT_TRUE(a == b) << "EXRs differ";
+  EXPECT_TRUE(fs::exists(dir / "t1.png"));
+  const json meta = load_json_file(dir / "t1.json");
+  EXPECT_EQ(meta["stats"]["samples"], 32 * 32 * 8);
+  EXPECT_EQ(meta["stats"]["rays"]["camera"], 32 * 32 * 8);
+  EXPECT_EQ(meta["params"]["heuristic"], "balance");
+  fs::remove_all(dir);
+}
+
+TEST(Render, SeedsChangeTheImageAndProgressiveRenderingMatchesOneShot) {
+  const Scene scene(test::furnace_desc(0.5f, 1.0f, 8));
+  auto integ = Registry::create("v1.1", json::object(), "test");
+  Film one(8, 8), parts(8, 8);
+  RenderSettings st;
+  st.spp = 16;
+  st.seed = 5;
+  render(scene, *integ, st, one);
+  st.spp = 8;
+  render(scene, *integ, st, parts);
+  st.first_sample = 8;
+  render(scene, *integ, st, parts);
+  for (std::size_t p = 0; p < one.pixel_count(); ++p) EXPECT_EQ(one.mean(p)[0], parts.mean(p)[0]);
+  Film other(8, 8);
+  st.first_sample = 0;
+  st.spp = 16;
+  st.seed = 6;
+  render(scene, *integ, st, other);
+  EXPECT_NE(one.mean(0)[0], other.mean(0)[0]);
+}
+
+TEST(Render, InvalidSamplesAreExcludedAndCounted) {
+  // An integrator that returns NaN, Inf and negative values for chosen pixels.
+  struct Broken final : Integrator {
+    Color radiance(const Ray& ray, const Scene&, Sampler&, PathCounters&) const override {
+      if (ray.d.x() > 0.3f) return Color::Constant(std::numeric_limits<float>::quiet_NaN());
+      if (ray.d.x() < -0.3f) return Color::Constant(-1.0f);
+      return Color::Ones();
+    }
+    json describe() const override { return {}; }
+  } broken;
+  const Scene scene(test::furnace_desc(0.5f, 1.0f, 8));
+  Film film(8, 8);
+  RenderSettings st;
+  st.spp = 4;
+  const RenderStats stats = render(scene, broken, st, film);
+  EXPECT_GT(stats.nan_samples, 0u);
+  EXPECT_GT(stats.negative_samples, 0u);
+  EXPECT_EQ(stats.samples, 256u);
+  for (std::size_t p = 0; p < film.pixel_count(); ++p) {
+    if (film.count(p)) {
+      EXPECT_EQ(film.mean(p)[0], 1.0);
+    }
+  }
+}
+
+}  // namespace pathlab

@@ -1,0 +1,81 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "config.h"
+#include "scene_loader.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+TEST(SceneLoader, CornellBoxLoadsAsMeasured) {
+  const SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-box.json");
+  EXPECT_EQ(d.shapes.size(), 16u);  // light, 5 walls, 2 blocks of 5 quads
+  EXPECT_NEAR(d.camera.fov_y_degrees(), 39.3077f, 1e-3f);
+  const Scene scene(d);
+  // The light (130 x 105 mm, two triangles) is the only emitter.
+  ASSERT_EQ(scene.lights().size(), 2u);
+  EXPECT_NEAR(scene.lights()[0].area + scene.lights()[1].area, 130.0f * 105.0f, 1e-2f);
+}
+
+// Every file of the malformed corpus is rejected with one line naming the file, the JSON path and
+// what was expected (tests/data/bad/expected-scenes.json holds the expected fragment per file).
+TEST(SceneLoader, RejectsEveryFileOfTheMalformedCorpus) {
+  const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad/scenes";
+  const json expected = load_json_file(dir.parent_path() / "expected-scenes.json");
+  ASSERT_GE(expected.size(), 30u);
+  for (auto it = expected.begin(); it != expected.end(); ++it) {
+    const fs::path file = dir / it.key();
+    try {
+      load_scene_desc(file);
+      ADD_FAILURE() << it.key() << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind(file.string(), 0), 0u) << msg;
+      EXPECT_NE(msg.find(it.value().get<std::string>()), std::string::npos) << it.key() << ": " << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
+}
+
+TEST(SceneLoader, MissingFileAndDirectory) {
+  EXPECT_THROW(load_scene_desc("/nonexistent/scene.json"), ConfigError);
+  try {
+    load_scene_desc(test::kSourceDir + "/configs");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("expected a JSON file, got a directory"), std::string::npos);
+  }
+}
+
+TEST(SceneLoader, ObjMeshesLoadRelativeToTheScene) {
+  const fs::path dir = fs::temp_directory_path() / "pathlab_obj_test";
+  fs::create_directories(dir);
+  std::ofstream(dir / "tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n";
+  std::ofstream(dir / "scene.json") << R"({"camera": {"position": [0.5, 0.5, 3], "look_at": [0.5, 0.5, 0], "fov_y": 30},
+    "materials": {"m": {"type": "diffuse"}},
+    "shapes": [{"type": "obj", "file": "tri.obj", "material": "m", "emission": [1, 1, 1], "scale": 2, "translate": [-0.5, -0.5, 0]}]})";
+  const SceneDesc d = load_scene_desc(dir / "scene.json");
+  ASSERT_EQ(d.shapes.size(), 1u);
+  EXPECT_EQ(d.shapes[0].indices.size(), 6u);  // the quad face triangulated
+  EXPECT_EQ(d.shapes[0].positions[3], Vec3(1.5f, 1.5f, 0.0f));
+  EXPECT_EQ(scene_dependencies(dir / "scene.json").size(), 2u);
+  fs::remove_all(dir);
+}
+
+TEST(SceneLoader, CommandLineRejectsBadSceneWithOneLineAndStatusTwo) {
+  const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad/scenes";
+  for (const char* name : {"syntax-error.json", "no-light.json", "unknown-top-key.json"}) {
+    std::string out;
+    const int status = test::run_command(test::kBinary + " render --scene " + (dir / name).string() +
+                                             " --algorithm v1.1 --spp 1 --out /tmp/pathlab_bad_scene.exr",
+                                         &out);
+    EXPECT_EQ(status, 2) << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+    EXPECT_NE(out.find(name), std::string::npos) << out;
+  }
+}
+
+}  // namespace pathlab

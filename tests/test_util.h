@@ -1,0 +1,62 @@
+// Shared helpers of the test suite: analytic scenes built in code, statistics, running the binary.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "film.h"
+#include "integrator.h"
+#include "render.h"
+#include "scene.h"
+
+namespace pathlab::test {
+
+inline const std::string kSourceDir = PATHLAB_SOURCE_DIR;
+inline const std::string kBinary = PATHLAB_BINARY;
+
+// The white furnace: a closed cube of albedo a whose inner faces all emit Le, camera inside at its centre.
+// Every pixel's exact value is Le / (1 - a) (Le (1 - a^(N+1)) / (1 - a) truncated after N bounces).
+SceneDesc furnace_desc(float albedo, float Le, int resolution = 8);
+
+// Renders and returns the film and stats.
+struct RenderResult {
+  Film film;
+  RenderStats stats;
+};
+RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
+                          std::uint64_t seed = 1, int threads = 0);
+
+// Mean over pixels and channels of the film, and its standard error from the per-pixel variances.
+struct MeanEstimate {
+  double mean, standard_error;
+};
+MeanEstimate image_mean(const Film& film);
+
+// Runs a shell command; returns the exit status and captures stderr+stdout.
+int run_command(const std::string& command, std::string* output = nullptr);
+
+// Chi-square goodness of fit of a direction sampler against its density (Mitsuba's ChiSquare test, in
+// a polar grid around `axis`): bins equal in solid angle for theta in [0, theta_max] and uniform in phi;
+// one more bin for directions beyond theta_max and for failed samples (nullopt); expected counts by
+// Gauss-Legendre quadrature of the pdf per bin; bins expecting fewer than 5 are pooled.
+struct ChiSquareResult {
+  double chi2;
+  int dof;
+  double p_value;
+};
+ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>& sample,
+                                      const std::function<double(const Vec3&)>& pdf, const Vec3& axis,
+                                      double theta_max, int samples, int n_theta = 16, int n_phi = 24);
+// Chi-square of observed counts against expected counts (pooling bins expecting fewer than 5).
+ChiSquareResult chi_square(const std::vector<double>& observed, const std::vector<double>& expected);
+
+// Sidak-corrected per-test significance for `tests` tests at family level alpha.
+double sidak(double alpha, double tests);
+// Upper tail probability of the chi-square distribution with k degrees of freedom.
+double chi2_sf(double x, double k);
+// Two-sided normal tail: P(|Z| > z).
+double normal_two_sided(double z);
+
+}  // namespace pathlab::test
