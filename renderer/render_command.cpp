@@ -80,6 +80,20 @@ void run_render(const RenderOptions& o) {
   std::cout << ")\n";
 }
 
+void run_scenes(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw ConfigError(dir + ": --dir: expected a folder of scene files");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    const SceneDesc d = load_scene_desc(f);
+    std::cout << f.stem().string() << "  " << d.width << "x" << d.height << "  "
+              << (d.purpose.empty() ? "(no purpose given)" : d.purpose) << "\n";
+  }
+}
+
 }  // namespace
 
 void add_renderer_commands(CLI::App& app) {
@@ -101,6 +115,11 @@ void add_renderer_commands(CLI::App& app) {
   render_cmd->add_option("--out", o->out, "Output EXR file")->required();
   render_cmd->add_flag("--variance", o->variance, "Also write the per-pixel variance of the mean (FILE.variance.exr)");
   render_cmd->callback([o] { run_render(*o); });
+
+  auto dir = std::make_shared<std::string>("configs/scenes");
+  auto* scenes = app.add_subcommand("scenes", "List the scenes with their default resolution and one-line purpose");
+  scenes->add_option("--dir", *dir, "Folder of scene files (default configs/scenes)");
+  scenes->callback([dir] { run_scenes(*dir); });
 }
 
 }  // namespace pathlab

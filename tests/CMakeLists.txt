@@ -10,6 +10,7 @@ add_executable(pathlab_tests
   renderer/rng_test.cpp
   renderer/sampling_test.cpp
   renderer/scene_loader_test.cpp
+  renderer/scenes_test.cpp
   renderer/integrators/agreement_test.cpp
   renderer/integrators/furnace_test.cpp
   renderer/integrators/ladder_test.cpp

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Regenerates the scene previews of results/scenes/ (README "Scenes"): every scene with v1.1 at 256 x 256
+# (veach-mis at 384 x 256), and the caustic study of cornell-mirror: a high-spp reference and every
+# version at 16 spp. Usage: experiments/render_previews.sh [path/to/pathlab]
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+bin="${1:-build/release/bin/pathlab}"
+out=results/scenes
+mkdir -p "$out"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+for scene in configs/scenes/*.json; do
+  name=$(basename "$scene" .json)
+  size=(--width 256 --height 256)
+  [ "$name" = veach-mis ] && size=(--width 384 --height 256)
+  "$bin" render --scene "$scene" --algorithm v1.1 --spp 1024 --seed 1 "${size[@]}" --out "$tmp/$name.exr"
+  cp "$tmp/$name.png" "$out/$name.png"
+done
+"$bin" render --scene configs/scenes/cornell-mirror.json --algorithm v1.1 --spp 8192 --seed 2 --width 256 \
+  --out "$tmp/mirror-ref.exr"
+cp "$tmp/mirror-ref.png" "$out/cornell-mirror-reference-8192spp.png"
+for v in v0 v0.5 v0.75 v1.0 v1.0m v1.1; do
+  extra=()
+  [ "$v" = v0 ] && extra=(--set max_depth=20)
+  "$bin" render --scene configs/scenes/cornell-mirror.json --algorithm "$v" "${extra[@]}" --spp 16 --seed 3 \
+    --width 256 --out "$tmp/mirror-$v.exr"
+  cp "$tmp/mirror-$v.png" "$out/cornell-mirror-$v-16spp.png"
+done

@@ -1,0 +1,67 @@
+// Every scene of configs/scenes loads and renders at 16 spp with every version without a NaN or Inf.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "scene_loader.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::vector<std::string> scene_names() {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(test::kSourceDir + "/configs/scenes"))
+    if (e.path().extension() == ".json") out.push_back(e.path().stem().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+class SceneVersionTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+
+TEST_P(SceneVersionTest, RendersWithoutInvalidSamples) {
+  const auto& [scene_name, version] = GetParam();
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + scene_name + ".json");
+  EXPECT_FALSE(d.purpose.empty());
+  const double aspect = static_cast<double>(d.width) / d.height;
+  d.height = 12;
+  d.width = static_cast<int>(std::lround(12 * aspect));
+  const Scene scene(std::move(d));
+  const json params = version == "v0" ? json{{"max_depth", 20}} : json::object();
+  const auto r = test::render_scene(scene, version, params, 16, 5);
+  EXPECT_EQ(r.stats.nan_samples, 0u);
+  EXPECT_EQ(r.stats.inf_samples, 0u);
+  EXPECT_EQ(r.stats.negative_samples, 0u);
+  EXPECT_EQ(r.stats.samples, static_cast<std::uint64_t>(scene.desc().width) * scene.desc().height * 16);
+  // Light-sampling versions see every scene's light at once; BRDF sampling may miss the small light at 16 spp.
+  if (version.rfind("v1", 0) == 0) EXPECT_GT(r.film.mean_luminance(), 0.0);
+  for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_TRUE(r.film.mean(p).allFinite());
+}
+
+INSTANTIATE_TEST_SUITE_P(AllScenesAllVersions, SceneVersionTest,
+                         ::testing::Combine(::testing::ValuesIn(scene_names()),
+                                            ::testing::Values("v0", "v0.5", "v0.75", "v1.0", "v1.0m", "v1.1")),
+                         [](const auto& info) {
+                           std::string n = std::get<0>(info.param) + "_" + std::get<1>(info.param);
+                           for (auto& ch : n)
+                             if (ch == '.' || ch == '-') ch = '_';
+                           return n;
+                         });
+
+TEST(Scenes, FurnaceConfigCarriesItsAnalyticAnswer) {
+  const SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/furnace.json");
+  ASSERT_TRUE(d.analytic_radiance);
+  EXPECT_FLOAT_EQ((*d.analytic_radiance)[0], 5.0f);
+}
+
+TEST(Scenes, CommandListsEveryScene) {
+  std::string out;
+  ASSERT_EQ(test::run_command("cd " + test::kSourceDir + " && " + test::kBinary + " scenes", &out), 0) << out;
+  for (const auto& n : scene_names()) EXPECT_NE(out.find(n + "  "), std::string::npos) << n;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), static_cast<long>(scene_names().size()));
+}
+
+}  // namespace pathlab
