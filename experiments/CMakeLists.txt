@@ -1,2 +1,10 @@
-add_library(pathlab_experiments STATIC commands.cpp)
+add_library(pathlab_experiments STATIC
+  commands.cpp
+  csv.cpp
+  driver.cpp
+  experiment_config.cpp
+  metrics.cpp
+  reference.cpp
+  summary.cpp)
+target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)

@@ -11,6 +11,7 @@ class ProgressBar {
   explicit ProgressBar(std::string label, bool enabled);
   void update(double fraction);
   void finish();
+  bool enabled() const { return m_enabled; }
   static bool stderr_is_terminal();
 
  private:

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <ctime>
 #include <mutex>
+#include <stdexcept>
 #include <xmmintrin.h>
 #include <pmmintrin.h>
 
@@ -27,14 +28,18 @@ double process_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, int x0, int y0, int x1,
-                 int y1, Film& film, RenderStats& stats) {
-  const int w = film.width(), h = film.height();
-  for (int y = y0; y < y1; ++y) {
-    for (int x = x0; x < x1; ++x) {
-      const std::size_t pixel = static_cast<std::size_t>(y) * w + x;
+// Film pixel (fx, fy) is image pixel (fx + b.x0, fy + b.y0); the random stream is keyed by the image
+// pixel, so a crop renders exactly the pixels of the full image.
+void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, const PixelBounds& b,
+                 int x0, int y0, int x1, int y1, Film& film, RenderStats& stats) {
+  const int w = scene.desc().width, h = scene.desc().height;
+  for (int fy = y0; fy < y1; ++fy) {
+    for (int fx = x0; fx < x1; ++fx) {
+      const int x = fx + b.x0, y = fy + b.y0;
+      const std::size_t image_pixel = static_cast<std::size_t>(y) * w + x;
+      const std::size_t pixel = static_cast<std::size_t>(fy) * film.width() + fx;
       for (std::uint32_t s = st.first_sample; s < st.first_sample + st.spp; ++s) {
-        Sampler sampler(st.seed, pixel, s);
+        Sampler sampler(st.seed, image_pixel, s);
         const Vec2 jitter = sampler.next_2d();  // box filter: uniform over the pixel
         const Ray ray = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
                                                     static_cast<float>(y) + jitter.y(), w, h);
@@ -54,7 +59,15 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
 
 }  // namespace
 
+Film make_film(const Scene& scene) {
+  const PixelBounds b = scene.pixel_bounds();
+  return Film(b.width(), b.height());
+}
+
 RenderStats render(const Scene& scene, const Integrator& integrator, const RenderSettings& st, Film& film) {
+  const PixelBounds bounds = scene.pixel_bounds();
+  if (film.width() != bounds.width() || film.height() != bounds.height())
+    throw std::invalid_argument("render: the film does not match the scene's pixel bounds");
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = process_cpu_seconds();
   const int w = film.width(), h = film.height(), ts = std::max(1, st.tile_size);
@@ -72,7 +85,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
       enable_flush_to_zero();
       for (int t = range.begin(); t != range.end(); ++t) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
-        render_tile(scene, integrator, st, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
+        render_tile(scene, integrator, st, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
                     tile_stats[static_cast<std::size_t>(t)]);
         const int finished = ++done;
         if (st.progress) {

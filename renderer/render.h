@@ -20,6 +20,9 @@ struct RenderSettings {
   std::function<void(double)> progress;  // called with the finished fraction; may be empty
 };
 
+// A film covering the scene's crop window (the whole image unless cropped).
+Film make_film(const Scene& scene);
+
 RenderStats render(const Scene& scene, const Integrator& integrator, const RenderSettings& settings, Film& film);
 
 // Flush-to-zero and denormals-are-zero for the calling thread (denormal arithmetic is slow and never

@@ -39,7 +39,7 @@ void run_render(const RenderOptions& o) {
   ensure_writable_directory(out.parent_path());
 
   const Scene scene(std::move(desc));
-  Film film(scene.desc().width, scene.desc().height);
+  Film film = make_film(scene);
   ProgressBar bar("render " + o.algorithm, ProgressBar::stderr_is_terminal());
   RenderSettings st;
   st.spp = static_cast<std::uint32_t>(o.spp);

@@ -66,6 +66,16 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
   m_accel.commit();
 }
 
+PixelBounds Scene::pixel_bounds() const {
+  const auto& c = m_desc.crop;
+  const int w = m_desc.width, h = m_desc.height;
+  PixelBounds b{static_cast<int>(std::lround(c[0] * w)), static_cast<int>(std::lround(c[2] * h)),
+                static_cast<int>(std::lround(c[1] * w)), static_cast<int>(std::lround(c[3] * h))};
+  b.x1 = std::max(b.x1, b.x0 + 1);
+  b.y1 = std::max(b.y1, b.y0 + 1);
+  return b;
+}
+
 float Scene::offset_scale(const Vec3& p) const {
   return 0x1p-15f * std::max(p.cwiseAbs().maxCoeff(), 1e-3f * m_radius);
 }

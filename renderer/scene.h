@@ -2,6 +2,7 @@
 // build directly), and the Scene built from them (Embree acceleration, light table, light selection).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -27,9 +28,19 @@ struct ShapeDesc {
   float radius = 0.0f;
 };
 
+// The pixels actually rendered: [x0, x1) x [y0, y1) of the width x height image (a crop window).
+struct PixelBounds {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
 struct SceneDesc {
   Camera camera;
   int width = 256, height = 256;
+  // Crop window as fractions of the image (pbrt's cropwindow): x from crop[0] to crop[1], y (downwards)
+  // from crop[2] to crop[3]. The camera still frames the whole image.
+  std::array<float, 4> crop = {0.0f, 1.0f, 0.0f, 1.0f};
   std::vector<Material> materials;
   std::vector<ShapeDesc> shapes;
   Color background = Color::Zero();
@@ -66,6 +77,7 @@ class Scene {
 
   const SceneDesc& desc() const { return m_desc; }
   const Camera& camera() const { return m_desc.camera; }
+  PixelBounds pixel_bounds() const;
   const Material& material(const SurfaceHit& h) const { return m_desc.materials[m_desc.shapes[h.shape].material]; }
   const Color& background() const { return m_desc.background; }
   bool has_lights() const { return !m_lights.empty(); }

@@ -141,6 +141,15 @@ ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& m
 
 }  // namespace
 
+std::array<float, 4> read_crop(const json& v, const std::string& file, const std::string& key_path) {
+  bool ok = v.is_array() && v.size() == 4;
+  for (std::size_t i = 0; ok && i < 4; ++i) ok = v[i].is_number() && v[i].get<double>() >= 0.0 && v[i].get<double>() <= 1.0;
+  ok = ok && v[0].get<double>() < v[1].get<double>() && v[2].get<double>() < v[3].get<double>();
+  if (!ok)
+    throw ConfigError(file + ": " + key_path + ": expected [x0, x1, y0, y1] fractions of the image with 0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1, got " + describe_value(v));
+  return {v[0].get<float>(), v[1].get<float>(), v[2].get<float>(), v[3].get<float>()};
+}
+
 SceneDesc load_scene_desc(const fs::path& file) {
   const json root = load_json_file(file);
   JsonReader r(root, file.string());
@@ -151,6 +160,7 @@ SceneDesc load_scene_desc(const fs::path& file) {
     JsonReader film = r.object("film");
     desc.width = static_cast<int>(film.integer("width", 256, 1, 16384));
     desc.height = static_cast<int>(film.integer("height", desc.width, 1, 16384));
+    if (film.has("crop")) desc.crop = read_crop(film.raw("crop"), film.file(), film.key_path("crop"));
     film.finish();
   }
   std::map<std::string, std::uint32_t> names;

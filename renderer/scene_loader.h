@@ -1,6 +1,6 @@
 // The JSON scene format (configs/scenes/*.json), read strictly: see docs in README "Scene files".
 //   camera      {position, look_at | direction, up = [0,1,0], fov_y | focal_length + film_size}
-//   film        {width, height}
+//   film        {width, height, crop = [x0, x1, y0, y1] fractions (pbrt's cropwindow)}
 //   materials   {name: {type: diffuse, albedo} | {type: glossy, diffuse, specular, exponent | roughness}
 //                     | {type: mirror, reflectance}}
 //   shapes      [{type: quad, vertices: 4 points} | {type: triangles, vertices, indices}
@@ -13,9 +13,13 @@
 
 #include <filesystem>
 
+#include "config.h"
 #include "scene.h"
 
 namespace pathlab {
+
+// A crop window [x0, x1, y0, y1] (fractions of the image, y downwards), validated.
+std::array<float, 4> read_crop(const json& v, const std::string& file, const std::string& key_path);
 
 // Parses and validates a scene file; every problem raises ConfigError naming the file and JSON path.
 SceneDesc load_scene_desc(const std::filesystem::path& file);

@@ -30,7 +30,7 @@ SceneDesc furnace_desc(float albedo, float Le, int resolution) {
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
                           std::uint64_t seed, int threads) {
   auto integrator = Registry::create(algorithm, params, "test");
-  RenderResult r{Film(scene.desc().width, scene.desc().height), RenderStats()};
+  RenderResult r{make_film(scene), RenderStats()};
   RenderSettings st;
   st.spp = spp;
   st.seed = seed;

@@ -1,0 +1,160 @@
+#include "experiment_config.h"
+
+#include <set>
+
+#include "integrator.h"
+#include "scene_loader.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool valid_label(const std::string& s) {
+  if (s.empty() || s.size() > 64) return false;
+  for (char c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_' || c == '+')) return false;
+  return true;
+}
+
+AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::string& where) {
+  AlgorithmSpec a;
+  if (v.is_string()) {
+    a.algorithm = v.get<std::string>();
+  } else if (v.is_object()) {
+    JsonReader r(v, file, where);
+    a.algorithm = r.string("algorithm");
+    if (r.has("params")) {
+      r.object("params");  // checks that it is an object, marks it read
+      a.params = v.at("params");
+    }
+    a.label = r.string("label", "");
+    r.finish();
+  } else {
+    throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " + describe_value(v));
+  }
+  a.effective = Registry::create(a.algorithm, a.params, file, where)->describe();
+  if (a.label.empty()) a.label = a.algorithm;
+  if (!valid_label(a.label))
+    throw ConfigError(file + ": " + where + "/label: expected 1 to 64 letters, digits or . - _ +, got \"" + a.label + "\"");
+  return a;
+}
+
+}  // namespace
+
+ExperimentConfig load_experiment(const fs::path& file) {
+  ExperimentConfig c;
+  c.file = file;
+  c.source = load_json_file(file);
+  const std::string f = file.string();
+  JsonReader r(c.source, f);
+  c.name = r.string("name", file.stem().string());
+  if (!valid_label(c.name)) r.fail_value("name", "1 to 64 letters, digits or . - _ +");
+
+  const json& scenes = r.array("scenes");
+  if (scenes.empty()) r.fail_value("scenes", "a non-empty array of scene file paths");
+  std::set<std::string> scene_names;
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    const std::string where = "/scenes/" + std::to_string(i);
+    if (!scenes[i].is_string()) throw ConfigError(f + ": " + where + ": expected a scene file path, got " + describe_value(scenes[i]));
+    const fs::path p = file.parent_path() / scenes[i].get<std::string>();
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec))
+      throw ConfigError(f + ": " + where + ": expected an existing scene file, got " + p.string() +
+                        (fs::is_directory(p, ec) ? " (a directory)" : " (not found)"));
+    if (!scene_names.insert(p.stem().string()).second)
+      throw ConfigError(f + ": " + where + ": expected scenes with distinct file names, got " + p.stem().string() + " twice");
+    c.scenes.push_back(p);
+  }
+
+  const json& algos = r.array("algorithms");
+  if (algos.empty()) r.fail_value("algorithms", "a non-empty array");
+  std::set<std::string> labels;
+  for (std::size_t i = 0; i < algos.size(); ++i) {
+    const std::string where = "/algorithms/" + std::to_string(i);
+    c.algorithms.push_back(read_algorithm(algos[i], f, where));
+    if (!labels.insert(c.algorithms.back().label).second)
+      throw ConfigError(f + ": " + where + "/label: expected a label unique in the experiment, got \"" + c.algorithms.back().label + "\" twice (set \"label\")");
+  }
+
+  const std::string mode = r.choice("mode", "equal-spp", {"equal-spp", "equal-time"});
+  c.equal_time = mode == "equal-time";
+  if (c.equal_time) {
+    if (r.has("spp")) r.fail("spp", "expected no \"spp\" in equal-time mode (use \"time_budgets\")");
+    const json& b = r.array("time_budgets");
+    if (b.empty()) r.fail_value("time_budgets", "a non-empty array of seconds");
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      if (!b[i].is_number() || !(b[i].get<double>() > 0.0) || b[i].get<double>() > 86400.0)
+        throw ConfigError(f + ": /time_budgets/" + std::to_string(i) + ": expected a time budget in seconds in (0, 86400], got " + describe_value(b[i]));
+      c.time_budgets.push_back(b[i].get<double>());
+    }
+  } else {
+    if (r.has("time_budgets")) r.fail("time_budgets", "expected no \"time_budgets\" unless \"mode\" is \"equal-time\"");
+    const json& s = r.array("spp");
+    if (s.empty()) r.fail_value("spp", "a non-empty array of sample counts");
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (!s[i].is_number_integer() || s[i].get<std::int64_t>() < 1 || s[i].get<std::int64_t>() > (1 << 20))
+        throw ConfigError(f + ": /spp/" + std::to_string(i) + ": expected an integer in [1, 1048576], got " + describe_value(s[i]));
+      const auto v = static_cast<std::uint32_t>(s[i].get<std::int64_t>());
+      if (!c.spp.empty() && v <= c.spp.back())
+        throw ConfigError(f + ": /spp/" + std::to_string(i) + ": expected increasing sample counts, got " + std::to_string(v) + " after " + std::to_string(c.spp.back()));
+      c.spp.push_back(v);
+    }
+  }
+  c.trials = static_cast<int>(r.integer("trials", 3, 1, 1000));
+
+  if (r.has("resolution")) {
+    const json& res = r.raw("resolution");
+    if (res.is_number_integer() && res.get<std::int64_t>() >= 1 && res.get<std::int64_t>() <= 16384) {
+      c.height = static_cast<int>(res.get<std::int64_t>());
+    } else if (res.is_array() && res.size() == 2 && res[0].is_number_integer() && res[1].is_number_integer() &&
+               res[0].get<std::int64_t>() >= 1 && res[1].get<std::int64_t>() >= 1 &&
+               res[0].get<std::int64_t>() <= 16384 && res[1].get<std::int64_t>() <= 16384) {
+      c.width = static_cast<int>(res[0].get<std::int64_t>());
+      c.height = static_cast<int>(res[1].get<std::int64_t>());
+    } else {
+      r.fail_value("resolution", "[width, height] or a height, integers in [1, 16384]");
+    }
+  }
+
+  if (r.has("crop")) {
+    JsonReader crop = r.object("crop");
+    const json& m = r.raw("crop");
+    for (auto it = m.begin(); it != m.end(); ++it) {
+      if (it.key() == "comment") continue;
+      if (!scene_names.count(it.key()))
+        throw ConfigError(f + ": /crop/" + it.key() + ": expected the file stem of one of the experiment's scenes");
+      c.crop[it.key()] = read_crop(crop.raw(it.key()), f, "/crop/" + it.key());
+    }
+  }
+
+  if (r.has("reference")) {
+    JsonReader ref = r.object("reference");
+    ReferenceSpec& rs = c.reference;
+    if (ref.has("analytic")) rs.analytic = ref.non_negative("analytic", 0.0);
+    rs.use_analytic = ref.boolean("use_analytic", true);
+    rs.algorithm = ref.string("algorithm", rs.algorithm);
+    if (ref.has("params")) {
+      ref.object("params");
+      rs.params = c.source["reference"]["params"];
+    }
+    rs.spp = static_cast<std::uint32_t>(ref.integer("spp", rs.spp, 1, 1 << 24));
+    rs.seed = static_cast<std::uint64_t>(ref.integer("seed", static_cast<std::int64_t>(rs.seed), 0, (1ll << 62)));
+    ref.finish();
+  }
+  c.reference.effective = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference")->describe();
+  c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
+  if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference &&
+      static_cast<std::uint64_t>(c.reference.spp) < 16ull * c.spp.back())
+    throw ConfigError(f + ": /reference/spp: expected at least 16 x the largest swept spp (" +
+                      std::to_string(16ull * c.spp.back()) + "), got " + std::to_string(c.reference.spp) +
+                      " (set \"allow_noisy_reference\": true to accept it)");
+  c.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 0, (1ll << 62)));
+  c.threads = static_cast<int>(r.integer("threads", 0, 0, 1024));
+  c.write_images = r.boolean("write_images", false);
+  r.finish();
+  return c;
+}
+
+}  // namespace pathlab::experiments

@@ -1,0 +1,66 @@
+// The experiment file (configs/experiments/*.json), read strictly like the scene loader:
+//   name          string, default: the file's stem; names the output folder results/<name>/
+//   scenes        [path, ...] relative to the experiment file
+//   algorithms    [name | {algorithm, params, label}, ...]; labels must be unique
+//   spp           [n, ...] increasing (equal-spp mode)
+//   trials        independent seeds per point (default 3)
+//   resolution    [width, height], or a height (each scene keeps its aspect ratio); default the scene's
+//   reference     {algorithm, params, spp, seed} | {analytic: value}; a scene with analytic_radiance
+//                 uses it unless "use_analytic": false
+//   allow_noisy_reference  accept a reference below 16 x the largest swept spp (default false)
+//   mode          "equal-spp" (default) | "equal-time" with time_budgets [seconds, ...]
+//   crop          {scene stem: [x0, x1, y0, y1]}: measure (and render) only that window of the scene
+//   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config.h"
+
+namespace pathlab::experiments {
+
+struct AlgorithmSpec {
+  std::string algorithm;
+  json params = json::object();  // as given
+  json effective;                // describe() of the constructed integrator: defaults filled in
+  std::string label;
+};
+
+struct ReferenceSpec {
+  std::string algorithm = "v1.1";
+  json params = json::object();
+  json effective;
+  std::uint32_t spp = 4096;
+  std::uint64_t seed = 1;
+  std::optional<double> analytic;  // one grey value for every scene
+  bool use_analytic = true;        // use a scene's own analytic_radiance where it has one
+};
+
+struct ExperimentConfig {
+  std::filesystem::path file;
+  json source;  // the file's JSON, copied into the manifest
+  std::string name;
+  std::vector<std::filesystem::path> scenes;
+  std::vector<AlgorithmSpec> algorithms;
+  std::vector<std::uint32_t> spp;
+  int trials = 3;
+  int width = 0, height = 0;  // 0: the scene's own; height only: keep each scene's aspect ratio
+  std::map<std::string, std::array<float, 4>> crop;  // by scene stem
+  ReferenceSpec reference;
+  bool allow_noisy_reference = false;
+  bool equal_time = false;
+  std::vector<double> time_budgets;
+  std::uint64_t seed = 0;
+  int threads = 0;
+  bool write_images = false;
+};
+
+// Parses and validates; every problem raises ConfigError naming the file and key.
+ExperimentConfig load_experiment(const std::filesystem::path& file);
+
+}  // namespace pathlab::experiments

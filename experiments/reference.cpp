@@ -1,0 +1,121 @@
+#include "reference.h"
+
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "fileio.h"
+#include "film.h"
+#include "integrator.h"
+#include "metadata.h"
+#include "render.h"
+#include "version.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Fnv128 {
+  // Two independent 64-bit FNV-1a lanes (different offset bases) make a 128-bit key.
+  std::uint64_t a = 0xcbf29ce484222325ULL, b = 0x84222325cbf29ce4ULL;
+  void update(const char* data, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto c = static_cast<unsigned char>(data[i]);
+      a = (a ^ c) * 0x100000001b3ULL;
+      b = (b ^ c) * 0x100000001b3ULL;
+      b ^= b >> 29;
+    }
+  }
+  std::string hex() const {
+    std::ostringstream os;
+    os << std::hex << std::setfill('0') << std::setw(16) << a << std::setw(16) << b;
+    return os.str();
+  }
+};
+}  // namespace
+
+std::string hash_text(const std::string& text) {
+  Fnv128 h;
+  h.update(text.data(), text.size());
+  return h.hex();
+}
+
+std::string hash_files(const std::vector<fs::path>& files) {
+  Fnv128 h;
+  for (const auto& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string s = ss.str();
+    const std::string len = std::to_string(s.size()) + ":";
+    h.update(len.data(), len.size());
+    h.update(s.data(), s.size());
+  }
+  return h.hex();
+}
+
+std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
+                          const ReferenceSpec& spec) {
+  const json key = {{"scene", scene_hash},        {"width", width},   {"height", height}, {"crop", crop},
+                    {"algorithm", spec.algorithm}, {"params", spec.effective}, {"spp", spec.spp},
+                    {"seed", spec.seed},          {"renderer_version", kRendererVersion}};
+  return hash_text(key.dump());
+}
+
+Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
+                           const fs::path& cache_dir, const std::function<void(double)>& progress) {
+  const PixelBounds b = scene.pixel_bounds();
+  const int w = b.width(), h = b.height();
+  const std::size_t n = 3ull * w * h;
+  Reference ref;
+  std::optional<double> analytic = config.reference.analytic;
+  if (!analytic && config.reference.use_analytic && scene.desc().analytic_radiance)
+    analytic = scene.desc().analytic_radiance->mean();
+  if (analytic) {
+    ref.key = "analytic";
+    ref.analytic = true;
+    ref.mean.assign(n, static_cast<float>(*analytic));
+    return ref;
+  }
+  ref.key = reference_key(scene_hash, scene.desc().width, scene.desc().height, scene.desc().crop, config.reference);
+  const fs::path exr = cache_dir / (ref.key + ".exr"), var = cache_dir / (ref.key + ".variance.exr"),
+                 meta = cache_dir / (ref.key + ".json");
+  std::error_code ec;
+  if (fs::exists(exr, ec) && fs::exists(var, ec) && fs::exists(meta, ec)) {
+    int rw = 0, rh = 0, vw = 0, vh = 0;
+    ref.mean = read_image(exr, rw, rh);
+    ref.variance = read_image(var, vw, vh);
+    if (rw == w && rh == h && vw == w && vh == h) {
+      ref.from_cache = true;
+    } else {
+      ref.mean.clear();
+      ref.variance.clear();
+    }
+  }
+  if (!ref.from_cache) {
+    ensure_writable_directory(cache_dir);
+    const auto integrator = Registry::create(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
+    Film film = make_film(scene);
+    RenderSettings st;
+    st.spp = config.reference.spp;
+    st.seed = reference_seed(config.reference.seed);
+    st.threads = config.threads;
+    st.progress = progress;
+    const RenderStats stats = render(scene, *integrator, st, film);
+    ref.mean = film.mean_image();
+    ref.variance = film.variance_image();
+    write_atomically(exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
+    write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
+    const json m = {{"scene_hash", scene_hash}, {"width", w}, {"height", h}, {"algorithm", config.reference.algorithm},
+                    {"params", config.reference.effective}, {"spp", config.reference.spp},
+                    {"seed", reference_seed(config.reference.seed)}, {"stats", stats.to_json()},
+                    {"provenance", provenance()}};
+    write_text_atomically(meta, m.dump(2) + "\n");
+  }
+  for (float v : ref.variance) ref.mean_variance += v;
+  ref.mean_variance /= static_cast<double>(n);
+  return ref;
+}
+
+}  // namespace pathlab::experiments

@@ -1,0 +1,40 @@
+// References: an analytic value, or a high-spp render cached under results/cache/ and keyed by a hash
+// of everything that determines it (scene file content and the files it includes, resolution, reference
+// algorithm and effective parameters, spp, seed, renderer version), so it is reused across experiments
+// and never silently stale. Its per-pixel variance of the mean is kept, so its noise floor is known.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "experiment_config.h"
+#include "scene.h"
+
+namespace pathlab::experiments {
+
+struct Reference {
+  std::string key;       // cache key (hex), or "analytic"
+  bool analytic = false;
+  bool from_cache = false;
+  std::vector<float> mean, variance;  // RGB; variance empty for an analytic reference
+  double mean_variance = 0.0;         // mean over pixels and channels of the variance of the mean
+};
+
+// 128-bit FNV-1a of the files' bytes, as 32 hex digits.
+std::string hash_files(const std::vector<std::filesystem::path>& files);
+std::string hash_text(const std::string& text);
+
+// The seed space of references is disjoint from the trials' (its top bit is set).
+inline std::uint64_t reference_seed(std::uint64_t seed) { return seed | (1ull << 63); }
+
+std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
+                          const ReferenceSpec& spec);
+
+// Returns the reference of `scene` (already at the experiment's resolution): analytic if the config or
+// scene says so, else loaded from `cache_dir` or rendered and stored there.
+Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
+                           const std::filesystem::path& cache_dir, const std::function<void(double)>& progress);
+
+}  // namespace pathlab::experiments
