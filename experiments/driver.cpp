@@ -237,7 +237,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   for (bool d : done) result.runs_reused += d ? 1 : 0;
 
   ProgressBar bar("experiment " + c.name, ProgressBar::stderr_is_terminal());
-  std::map<std::string, std::string> reference_keys;
+  json reference_keys = json::object();
   for (std::size_t si = 0; si < c.scenes.size(); ++si) {
     bool any_missing = false;
     for (std::size_t i = 0; i < plan.size(); ++i) any_missing = any_missing || (plan[i].scene == si && !done[i]);
@@ -247,7 +247,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
     ProgressBar ref_bar("reference " + scene_names[si], ProgressBar::stderr_is_terminal());
     const Reference ref = obtain_reference(c, scene_hashes[si], scene, opt.cache_dir, [&](double f) { ref_bar.update(f); });
     ref_bar.finish();
-    reference_keys[scene_names[si]] = ref.key;
+    reference_keys[scene_names[si]] = {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
     if (opt.log && !bar.enabled())
       *opt.log << "reference for " << scene_names[si] << ": " << ref.key << (ref.from_cache ? " (cached)" : "") << std::endl;
     for (std::size_t i = 0; i < plan.size(); ++i) {

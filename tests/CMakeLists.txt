@@ -14,6 +14,8 @@ add_executable(pathlab_tests
   renderer/integrators/agreement_test.cpp
   renderer/integrators/furnace_test.cpp
   renderer/integrators/ladder_test.cpp
+  experiments/driver_test.cpp
+  experiments/metrics_test.cpp
   test_util.cpp)
 target_link_libraries(pathlab_tests PRIVATE pathlab_renderer pathlab_experiments GTest::gtest GTest::gtest_main)
 target_include_directories(pathlab_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,223 @@
+// The experiment driver end to end on tiny configs: convergence slope, reference caching, resuming.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config.h"
+#include "csv.h"
+#include "driver.h"
+#include "test_util.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("pathlab_driver_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+fs::path write_config(const fs::path& dir, const json& j) {
+  const fs::path f = dir / "exp.json";
+  std::ofstream(f) << j.dump(2);
+  return f;
+}
+
+DriverResult run(const fs::path& config, const fs::path& out, const fs::path& cache, bool fresh = false,
+                 std::int64_t max_runs = -1) {
+  DriverOptions o;
+  o.out_dir = out;
+  o.cache_dir = cache;
+  o.fresh = fresh;
+  o.max_runs = max_runs;
+  return run_experiment(load_experiment(config), o);
+}
+
+// The metric columns of runs.csv (timings and throughput left out: they differ run to run).
+std::vector<std::vector<std::string>> metric_columns(const Table& t) {
+  std::vector<std::vector<std::string>> out;
+  for (const auto& r : t.rows) {
+    std::vector<std::string> m;
+    for (const char* c : {"scene", "label", "spp", "trial", "seed", "mse", "rmse", "relmse", "mae", "bias",
+                          "mse_corrected", "samples", "rays_pp", "efficiency_rays", "fingerprint"})
+      m.push_back(r[t.column(c)]);
+    out.push_back(m);
+  }
+  return out;
+}
+}  // namespace
+
+TEST(Driver, RmseFallsAtSlopeMinusOneHalfForAnUnbiasedVersion) {
+  // The furnace has an analytic reference, so the fit sees the estimator's error alone.
+  const fs::path dir = scratch("slope");
+  const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},
+                    {"algorithms", {"v1.1"}},
+                    {"spp", {1, 2, 4, 8, 16, 32, 64, 128}},
+                    {"trials", 3},
+                    {"resolution", 16}};
+  const auto r = run(write_config(dir, cfg), dir / "out", dir / "cache");
+  ASSERT_TRUE(r.complete);
+  const Table s = read_csv(dir / "out/summary.csv");
+  ASSERT_EQ(s.rows.size(), 8u);
+  // Least-squares slope of log RMSE (from the trial-mean MSE) against log spp.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const auto& row : s.rows) {
+    const double x = std::log(std::stod(row[s.column("point_spp")]));
+    const double y = 0.5 * std::log(std::stod(row[s.column("mse_mean")]));
+    sx += x, sy += y, sxx += x * x, sxy += x * y;
+  }
+  const double n = static_cast<double>(s.rows.size());
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  EXPECT_NEAR(slope, -0.5, 0.1);
+  const Table runs = read_csv(dir / "out/runs.csv");
+  EXPECT_EQ(runs.rows.size(), 24u);
+  EXPECT_EQ(runs.rows[0][runs.column("reference_noise")], "0");
+  const json manifest = load_json_file(dir / "out/manifest.json");
+  EXPECT_EQ(manifest["references"]["furnace"]["key"], "analytic");
+}
+
+TEST(Driver, ReferenceIsCachedAndInvalidatedWhenTheSceneChanges) {
+  const fs::path dir = scratch("cache");
+  fs::copy_file(test::kSourceDir + "/configs/scenes/cornell-box.json", dir / "box.json");
+  const json cfg = {{"scenes", {"box.json"}}, {"algorithms", {"v1.1"}}, {"spp", {1, 2}}, {"trials", 1},
+                    {"resolution", 8},        {"reference", {{"spp", 64}}}};
+  const fs::path config = write_config(dir, cfg);
+  run(config, dir / "out", dir / "cache");
+  const json m1 = load_json_file(dir / "out/manifest.json");
+  EXPECT_FALSE(m1["references"]["box"]["from_cache"].get<bool>());
+  run(config, dir / "out", dir / "cache", /*fresh=*/true);
+  const json m2 = load_json_file(dir / "out/manifest.json");
+  EXPECT_TRUE(m2["references"]["box"]["from_cache"].get<bool>());
+  EXPECT_EQ(m1["references"]["box"]["key"], m2["references"]["box"]["key"]);
+  // Change one albedo: a new key, rendered afresh.
+  json scene = load_json_file(dir / "box.json");
+  scene["materials"]["white"]["albedo"] = {0.7, 0.7, 0.7};
+  std::ofstream(dir / "box.json") << scene.dump();
+  run(config, dir / "out", dir / "cache", /*fresh=*/true);
+  const json m3 = load_json_file(dir / "out/manifest.json");
+  EXPECT_FALSE(m3["references"]["box"]["from_cache"].get<bool>());
+  EXPECT_NE(m3["references"]["box"]["key"], m1["references"]["box"]["key"]);
+  // A changed scene also invalidates the finished runs: a plain rerun renders them again.
+  scene["materials"]["white"]["albedo"] = {0.6, 0.6, 0.6};
+  std::ofstream(dir / "box.json") << scene.dump();
+  const auto r4 = run(config, dir / "out", dir / "cache");
+  EXPECT_EQ(r4.runs_reused, 0u);
+  EXPECT_EQ(r4.runs_done_now, 2u);
+}
+
+TEST(Driver, InterruptedAndResumedEqualsUninterrupted) {
+  const fs::path dir = scratch("resume");
+  const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json", test::kSourceDir + "/configs/scenes/furnace.json"}},
+                    {"algorithms", {"v1.0", {{"algorithm", "v0.5"}, {"params", {{"rr", "constant"}, {"q", 0.7}}}, {"label", "rr07"}}}},
+                    {"spp", {1, 4}},
+                    {"trials", 2},
+                    {"resolution", 8},
+                    {"reference", {{"spp", 64}}}};
+  const fs::path config = write_config(dir, cfg);
+  const auto whole = run(config, dir / "whole", dir / "cache");
+  ASSERT_TRUE(whole.complete);
+  ASSERT_EQ(whole.runs_total, 16u);
+  // Interrupted after 5 runs, then resumed twice.
+  const auto first = run(config, dir / "parts", dir / "cache", false, 5);
+  EXPECT_FALSE(first.complete);
+  EXPECT_EQ(read_csv(dir / "parts/runs.csv").rows.size(), 5u);
+  EXPECT_FALSE(fs::exists(dir / "parts/summary.csv"));
+  const auto second = run(config, dir / "parts", dir / "cache", false, 6);
+  EXPECT_EQ(second.runs_reused, 5u);
+  const auto third = run(config, dir / "parts", dir / "cache");
+  EXPECT_TRUE(third.complete);
+  EXPECT_EQ(third.runs_reused, 11u);
+  EXPECT_EQ(third.runs_done_now, 5u);
+  EXPECT_EQ(metric_columns(read_csv(dir / "whole/runs.csv")), metric_columns(read_csv(dir / "parts/runs.csv")));
+  const Table a = read_csv(dir / "whole/summary.csv"), b = read_csv(dir / "parts/summary.csv");
+  EXPECT_EQ(a.rows.size(), b.rows.size());
+  for (std::size_t i = 0; i < a.rows.size(); ++i) EXPECT_EQ(a.rows[i][a.column("mse_mean")], b.rows[i][b.column("mse_mean")]);
+}
+
+TEST(Driver, KilledProcessLosesAtMostTheRunInFlight) {
+  // A real SIGKILL at an arbitrary moment, then a rerun: the CSV is never truncated and the result
+  // equals an uninterrupted run's (timings aside).
+  const fs::path dir = scratch("kill");
+  const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+                    {"algorithms", {"v1.1", "v0.75"}},
+                    {"spp", {1, 2, 4, 8, 16, 32, 64}},
+                    {"trials", 3},
+                    {"resolution", 24},
+                    {"reference", {{"spp", 1024}}}};
+  const fs::path config = write_config(dir, cfg);
+  const std::string cmd = test::kBinary + " experiment " + config.string() + " --cache " + (dir / "cache").string();
+  ASSERT_EQ(test::run_command(cmd + " --out " + (dir / "whole").string()), 0);
+  // Kill after 0.3 s, then 0.6 s: each restart resumes from the rows already written.
+  for (const char* t : {"0.3", "0.6"}) {
+    test::run_command("timeout -s KILL " + std::string(t) + " " + cmd + " --out " + (dir / "killed").string());
+    const Table partial = read_csv(dir / "killed/runs.csv");
+    if (fs::exists(dir / "killed/runs.csv")) {
+      EXPECT_FALSE(partial.columns.empty()) << "runs.csv unreadable after a kill";
+    }
+  }
+  ASSERT_EQ(test::run_command(cmd + " --out " + (dir / "killed").string()), 0);
+  EXPECT_EQ(metric_columns(read_csv(dir / "whole/runs.csv")), metric_columns(read_csv(dir / "killed/runs.csv")));
+  for (const auto& e : fs::directory_iterator(dir / "killed"))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(Driver, EqualTimeModeReportsTheSppReached) {
+  const fs::path dir = scratch("equal_time");
+  const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},
+                    {"algorithms", {"v1.1", "v1.0m"}},
+                    {"mode", "equal-time"},
+                    {"time_budgets", {0.05, 0.2}},
+                    {"trials", 1},
+                    {"resolution", 16}};
+  run(write_config(dir, cfg), dir / "out", dir / "cache");
+  const Table runs = read_csv(dir / "out/runs.csv");
+  ASSERT_EQ(runs.rows.size(), 4u);
+  for (const auto& r : runs.rows) {
+    EXPECT_EQ(r[runs.column("mode")], "equal-time");
+    EXPECT_GE(std::stoi(r[runs.column("spp")]), 1);
+    EXPECT_LE(std::stod(r[runs.column("wall_s")]), std::stod(r[runs.column("budget_s")]) * 2.0 + 0.05);
+  }
+  // A four times larger budget reaches more samples.
+  EXPECT_GT(std::stoi(runs.rows[1][runs.column("spp")]), std::stoi(runs.rows[0][runs.column("spp")]));
+}
+
+TEST(ExperimentConfig, RejectsEveryFileOfTheMalformedCorpus) {
+  const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad/experiments";
+  const json expected = load_json_file(dir.parent_path() / "expected-experiments.json");
+  ASSERT_GE(expected.size(), 20u);
+  for (auto it = expected.begin(); it != expected.end(); ++it) {
+    const fs::path file = dir / it.key();
+    try {
+      load_experiment(file);
+      ADD_FAILURE() << it.key() << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind(file.string(), 0), 0u) << msg;
+      EXPECT_NE(msg.find(it.value().get<std::string>()), std::string::npos) << it.key() << ": " << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
+}
+
+TEST(ExperimentConfig, CommandLineExitsTwoAndLeavesResultsUntouched) {
+  const fs::path dir = scratch("bad_cli");
+  std::ofstream(dir / "runs.csv") << "keep,me\n1,2\n";
+  const fs::path bad = fs::path(test::kSourceDir) / "tests/data/bad/experiments/unknown-algorithm.json";
+  std::string out;
+  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + bad.string() + " --out " + dir.string(), &out), 2);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  std::ifstream in(dir / "runs.csv");
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(content, "keep,me\n1,2\n");
+  // An output folder that is a file.
+  std::ofstream(dir / "file") << "x";
+  const std::string good = test::kSourceDir + "/configs/experiments/demo.json";
+  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + good + " --out " + (dir / "file").string(), &out), 2);
+  EXPECT_NE(out.find("expected an output folder, got a file"), std::string::npos) << out;
+}
+
+}  // namespace pathlab::experiments
