@@ -8,3 +8,4 @@ add_library(pathlab_experiments STATIC
   summary.cpp)
 target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)
+target_compile_definitions(pathlab_experiments PRIVATE PATHLAB_ANALYSIS_DIR="${CMAKE_SOURCE_DIR}/analysis")

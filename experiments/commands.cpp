@@ -1,10 +1,16 @@
 // `pathlab experiment CONFIG.json [--out DIR] [--fresh]`.
 #include "commands.h"
 
+#include <unistd.h>
+
 #include <iostream>
 
 #include "driver.h"
 #include "progress.h"
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
 
 namespace pathlab {
 
@@ -16,7 +22,26 @@ struct ExperimentOptions {
 };
 }  // namespace
 
+namespace {
+// plot and check are Python programs under analysis/ that read only the result files; the binary hands
+// over to Debian's interpreter (which has numpy and matplotlib), keeping one command-line interface.
+[[noreturn]] void exec_analysis(const std::string& script, const std::string& dir) {
+  const std::string path = std::string(PATHLAB_ANALYSIS_DIR) + "/" + script;
+  const char* python = "/usr/bin/python3";
+  execl(python, python, path.c_str(), dir.c_str(), static_cast<char*>(nullptr));
+  throw std::runtime_error(std::string("cannot run ") + python + " " + path + ": " + std::strerror(errno));
+}
+}  // namespace
+
 void add_experiment_commands(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
+  auto* plot = app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
+  plot->add_option("dir", *dir, "Experiment output folder")->required();
+  plot->callback([dir] { exec_analysis("plot.py", *dir); });
+  auto* check = app.add_subcommand("check", "Regression check that MIS beats plain sampling; exit 0 when all criteria hold");
+  check->add_option("dir", *dir, "Experiment output folder")->required();
+  check->callback([dir] { exec_analysis("check.py", *dir); });
+
   auto o = std::make_shared<ExperimentOptions>();
   auto* cmd = app.add_subcommand("experiment", "Run an experiment: spp sweeps against cached references, CSV out");
   cmd->add_option("config", o->config, "Experiment file (JSON)")->required();

@@ -68,10 +68,11 @@ struct Point {
   double budget = 0.0;    // equal-time
 };
 
-std::uint64_t trial_seed(const ExperimentConfig& c, const std::string& label, std::size_t point, int trial) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (char ch : label) h = (h ^ static_cast<unsigned char>(ch)) * 0x100000001b3ULL;
-  return mix64(mix64(c.seed ^ h) ^ (point * 0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(trial))) & ~(1ull << 63);
+// Trials of one point share their seeds across the algorithms (common random numbers): every version sees
+// the same camera jitter, so differences between versions are not swamped by the pixel-coverage noise
+// they all share. Seeds have the top bit clear; references set it (reference_seed), so the two never meet.
+std::uint64_t trial_seed(const ExperimentConfig& c, std::size_t point, int trial) {
+  return mix64(mix64(c.seed) ^ (point * 0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(trial))) & ~(1ull << 63);
 }
 
 SceneDesc load_at_resolution(const ExperimentConfig& c, const fs::path& file) {
@@ -101,6 +102,7 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Ex
   RenderSettings st;
   st.seed = seed;
   st.threads = c.threads;
+  st.filter = c.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   if (!c.equal_time) {
     st.spp = pt.spp;
     out.stats = render(scene, integ, st, out.film);
@@ -215,11 +217,11 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
       for (std::size_t pi = 0; pi < points.size(); ++pi)
         for (int t = 0; t < c.trials; ++t) {
           const auto& a = c.algorithms[ai];
-          const std::uint64_t seed = trial_seed(c, a.label, pi, t);
+          const std::uint64_t seed = trial_seed(c, pi, t);
           const json fp = {{"scene", scene_hashes[si]}, {"algorithm", a.algorithm}, {"params", a.effective},
                            {"w", c.width}, {"h", c.height}, {"crop", c.crop.count(scene_names[si]) ? json(c.crop.at(scene_names[si])) : json()}, {"spp", points[pi].spp}, {"budget", points[pi].budget},
                            {"seed", seed}, {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
-                           {"ref_spp", c.reference.spp}, {"ref_seed", c.reference.seed}, {"use_analytic", c.reference.use_analytic},
+                           {"ref_spp", c.reference.spp}, {"point_filter", c.point_filter}, {"ref_seed", c.reference.seed}, {"use_analytic", c.reference.use_analytic},
                            {"label", a.label}, {"experiment", c.name}, {"trial", t}};
           plan.push_back({si, ai, pi, t, seed, hash_text(fp.dump())});
         }
@@ -247,6 +249,12 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
     ProgressBar ref_bar("reference " + scene_names[si], ProgressBar::stderr_is_terminal());
     const Reference ref = obtain_reference(c, scene_hashes[si], scene, opt.cache_dir, [&](double f) { ref_bar.update(f); });
     ref_bar.finish();
+    if (c.write_images) {
+      const fs::path dir = result.out_dir / "images" / scene_names[si];
+      fs::create_directories(dir);
+      const PixelBounds b = scene.pixel_bounds();
+      write_atomically(dir / "reference.exr", [&](const fs::path& t) { write_exr(t, ref.mean, b.width(), b.height()); });
+    }
     reference_keys[scene_names[si]] = {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
     if (opt.log && !bar.enabled())
       *opt.log << "reference for " << scene_names[si] << ": " << ref.key << (ref.from_cache ? " (cached)" : "") << std::endl;

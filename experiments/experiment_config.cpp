@@ -150,6 +150,7 @@ ExperimentConfig load_experiment(const fs::path& file) {
     throw ConfigError(f + ": /reference/spp: expected at least 16 x the largest swept spp (" +
                       std::to_string(16ull * c.spp.back()) + "), got " + std::to_string(c.reference.spp) +
                       " (set \"allow_noisy_reference\": true to accept it)");
+  c.point_filter = r.choice("pixel_filter", "box", {"box", "point"}) == "point";
   c.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 0, (1ll << 62)));
   c.threads = static_cast<int>(r.integer("threads", 0, 0, 1024));
   c.write_images = r.boolean("write_images", false);

@@ -10,6 +10,7 @@
 //   allow_noisy_reference  accept a reference below 16 x the largest swept spp (default false)
 //   mode          "equal-spp" (default) | "equal-time" with time_budgets [seconds, ...]
 //   crop          {scene stem: [x0, x1, y0, y1]}: measure (and render) only that window of the scene
+//   pixel_filter  "box" (default: jittered over the pixel) | "point" (pixel centres: no pixel-coverage noise)
 //   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
 #pragma once
 
@@ -51,6 +52,7 @@ struct ExperimentConfig {
   int trials = 3;
   int width = 0, height = 0;  // 0: the scene's own; height only: keep each scene's aspect ratio
   std::map<std::string, std::array<float, 4>> crop;  // by scene stem
+  bool point_filter = false;
   ReferenceSpec reference;
   bool allow_noisy_reference = false;
   bool equal_time = false;

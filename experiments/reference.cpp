@@ -56,8 +56,9 @@ std::string hash_files(const std::vector<fs::path>& files) {
 }
 
 std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
-                          const ReferenceSpec& spec) {
+                          bool point_filter, const ReferenceSpec& spec) {
   const json key = {{"scene", scene_hash},        {"width", width},   {"height", height}, {"crop", crop},
+                    {"point_filter", point_filter},
                     {"algorithm", spec.algorithm}, {"params", spec.effective}, {"spp", spec.spp},
                     {"seed", spec.seed},          {"renderer_version", kRendererVersion}};
   return hash_text(key.dump());
@@ -78,7 +79,8 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     ref.mean.assign(n, static_cast<float>(*analytic));
     return ref;
   }
-  ref.key = reference_key(scene_hash, scene.desc().width, scene.desc().height, scene.desc().crop, config.reference);
+  ref.key = reference_key(scene_hash, scene.desc().width, scene.desc().height, scene.desc().crop,
+                          config.point_filter, config.reference);
   const fs::path exr = cache_dir / (ref.key + ".exr"), var = cache_dir / (ref.key + ".variance.exr"),
                  meta = cache_dir / (ref.key + ".json");
   std::error_code ec;
@@ -101,6 +103,7 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     st.spp = config.reference.spp;
     st.seed = reference_seed(config.reference.seed);
     st.threads = config.threads;
+    st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
     st.progress = progress;
     const RenderStats stats = render(scene, *integrator, st, film);
     ref.mean = film.mean_image();

@@ -30,7 +30,7 @@ std::string hash_text(const std::string& text);
 inline std::uint64_t reference_seed(std::uint64_t seed) { return seed | (1ull << 63); }
 
 std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
-                          const ReferenceSpec& spec);
+                          bool point_filter, const ReferenceSpec& spec);
 
 // Returns the reference of `scene` (already at the experiment's resolution): analytic if the config or
 // scene says so, else loaded from `cache_dir` or rendered and stored there.

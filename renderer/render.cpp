@@ -40,7 +40,8 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
       const std::size_t pixel = static_cast<std::size_t>(fy) * film.width() + fx;
       for (std::uint32_t s = st.first_sample; s < st.first_sample + st.spp; ++s) {
         Sampler sampler(st.seed, image_pixel, s);
-        const Vec2 jitter = sampler.next_2d();  // box filter: uniform over the pixel
+        const Vec2 u = sampler.next_2d();  // drawn for both filters, so the streams stay aligned
+        const Vec2 jitter = st.filter == RenderSettings::PixelFilter::Box ? u : Vec2(0.5f, 0.5f);
         const Ray ray = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
                                                     static_cast<float>(y) + jitter.y(), w, h);
         PathCounters counters;

@@ -17,6 +17,11 @@ struct RenderSettings {
   std::uint64_t seed = 0;
   int threads = 0;  // 0: all hardware threads
   int tile_size = 16;
+  // Box: camera rays jittered uniformly over the pixel (the pixel-area integral, antialiased). Point: every
+  // ray through the pixel centre, so the image carries only light-transport noise and no pixel-coverage
+  // noise (which is the same for every estimator and would dilute comparisons between them).
+  enum class PixelFilter { Box, Point };
+  PixelFilter filter = PixelFilter::Box;
   std::function<void(double)> progress;  // called with the finished fraction; may be empty
 };
 

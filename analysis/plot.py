@@ -1,0 +1,175 @@
+#!/usr/bin/python3
+"""pathlab plot DIR: regenerates every plot of an experiment from its CSV files alone, into DIR/plots/.
+
+Per scene: RMSE against spp (log-log, 95% confidence bands, fitted slope in the legend); RMSE against
+time and the efficiency 1 / (MSE t); the rays-per-pixel cost table (Markdown and CSV); and, where the
+experiment wrote images (write_images), a grid of the reference, each version at a low and a high spp,
+and its squared-error heat map.
+"""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results import Results, convergence_slope, fail  # noqa: E402
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLOURS = {"v0": "#7f7f7f", "v0.5": "#bcbd22", "v0.75": "#2ca02c", "v1.0": "#1f77b4", "v1.0m": "#d62728", "v1.1": "#9467bd"}
+
+
+def colour(res, scene, label, i):
+    return COLOURS.get(res.algorithm_of(scene, label), plt.cm.tab10(i % 10))
+
+
+def caption(fig, res, what):
+    fig.text(0.01, 0.005, f"experiment '{res.name}', rev. {res.revision}: {what}", fontsize=6.5, color="#555555")
+
+
+def save(fig, folder, stem):
+    fig.savefig(os.path.join(folder, stem + ".png"), dpi=130)
+    fig.savefig(os.path.join(folder, stem + ".svg"))
+    plt.close(fig)
+
+
+def plot_rmse_vs_spp(res, scene, out):
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    for i, label in enumerate(res.labels(scene)):
+        rows = res.series(scene, label)
+        spp = np.array([r["spp_mean"] for r in rows])
+        rmse = np.array([r["rmse_mean"] for r in rows])
+        ci = np.array([r["rmse_ci95"] for r in rows])
+        slope = convergence_slope(rows)
+        c = colour(res, scene, label, i)
+        ax.plot(spp, rmse, "o-", color=c, ms=3, lw=1.4, label=f"{label} (slope {slope:+.2f})")
+        ax.fill_between(spp, np.maximum(rmse - ci, rmse * 1e-3), rmse + ci, color=c, alpha=0.15, lw=0)
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("samples per pixel")
+    ax.set_ylabel("RMSE (linear radiance)")
+    ax.set_title(f"{scene}: RMSE against spp (mean of trials, 95% CI)")
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(fontsize=8)
+    caption(fig, res, "slope fitted on trial-mean MSE, spp >= 4 (-0.5: the MC rate)")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, out, f"{scene}-rmse-spp")
+
+
+def plot_time_views(res, scene, out):
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4))
+    for i, label in enumerate(res.labels(scene)):
+        rows = res.series(scene, label)
+        t = np.array([r["wall_s_mean"] for r in rows])
+        rmse = np.array([r["rmse_mean"] for r in rows])
+        x = np.array([r["budget_s"] if res.equal_time else r["spp_mean"] for r in rows])
+        eff = np.array([r["efficiency_time_mean"] for r in rows])
+        eff_ci = np.array([r["efficiency_time_ci95"] for r in rows])
+        c = colour(res, scene, label, i)
+        a.plot(t, rmse, "o-", color=c, ms=3, lw=1.4, label=label)
+        b.plot(x, eff, "o-", color=c, ms=3, lw=1.4, label=label)
+        b.fill_between(x, np.maximum(eff - eff_ci, eff * 1e-3), eff + eff_ci, color=c, alpha=0.15, lw=0)
+    for ax in (a, b):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.25)
+        ax.legend(fontsize=8)
+    a.set_xlabel("render time (s, wall clock)")
+    a.set_ylabel("RMSE (linear radiance)")
+    a.set_title(f"{scene}: RMSE against time")
+    b.set_xlabel("time budget (s)" if res.equal_time else "samples per pixel")
+    b.set_ylabel("efficiency 1 / (MSE x time)  [1/s]")
+    b.set_title(f"{scene}: efficiency (higher is better)")
+    caption(fig, res, "times are wall clock on the machine named in manifest.json")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, out, f"{scene}-time")
+
+
+def cost_tables(res, out):
+    cols = ["scene", "label", "camera_rays_per_sample", "shadow_rays_per_sample", "indirect_rays_per_sample",
+            "rays_per_sample", "rays_per_bounce", "mean_path_length", "mrays_per_s", "msamples_per_s"]
+    heads = ["scene", "version", "camera", "shadow", "indirect", "rays / sample", "rays / bounce", "path length",
+             "Mrays/s", "Msamples/s"]
+    md = [f"Rays per sample (= per pixel per spp) by kind, experiment `{res.name}`, revision `{res.revision}`.", "",
+          "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    csv_lines = [",".join(cols)]
+    for r in res.costs:
+        cells = [r["scene"], r["label"]] + [f"{r[c]:.3f}" for c in cols[2:]]
+        md.append("| " + " | ".join(cells) + " |")
+        csv_lines.append(",".join(cells))
+    with open(os.path.join(out, "costs.md"), "w") as f:
+        f.write("\n".join(md) + "\n")
+    with open(os.path.join(out, "costs.csv"), "w") as f:
+        f.write("\n".join(csv_lines) + "\n")
+
+
+def image_grid(res, scene, out):
+    folder = os.path.join(res.folder, "images", scene)
+    ref_file = os.path.join(folder, "reference.exr")
+    if not os.path.isfile(ref_file):
+        return False
+    import OpenImageIO as oiio
+
+    def load(path):
+        buf = oiio.ImageBuf(path)
+        return np.asarray(buf.get_pixels(oiio.FLOAT))[..., :3]
+
+    def tonemap(img):
+        return np.clip(np.where(img <= 0.0031308, 12.92 * img, 1.055 * np.power(np.maximum(img, 0), 1 / 2.4) - 0.055), 0, 1)
+
+    ref = load(ref_file)
+    labels = res.labels(scene)
+    spps = sorted({int(r["point_spp"]) for r in res.summary if r["scene"] == scene})
+    low, high = spps[0], spps[-1]
+    fig, axes = plt.subplots(len(labels), 5, figsize=(12, 2.3 * len(labels) + 0.4), squeeze=False)
+    vmax = None
+    for i, label in enumerate(labels):
+        imgs = []
+        for spp in (low, high):
+            f = os.path.join(folder, f"{label}-spp{spp}-trial0.exr")
+            imgs.append(load(f) if os.path.isfile(f) else np.zeros_like(ref))
+        errs = [np.mean((im - ref) ** 2, axis=2) for im in imgs]
+        if vmax is None:
+            vmax = max(float(np.percentile(errs[0], 99)), 1e-12)
+        panels = [(tonemap(ref), "reference"), (tonemap(imgs[0]), f"{label}, {low} spp"),
+                  (errs[0], f"squared error, {low} spp"), (tonemap(imgs[1]), f"{label}, {high} spp"),
+                  (errs[1], f"squared error, {high} spp")]
+        for j, (p, title) in enumerate(panels):
+            ax = axes[i][j]
+            if p.ndim == 2:
+                ax.imshow(p, cmap="inferno", vmin=0, vmax=vmax if j == 2 else vmax * low / high)
+            else:
+                ax.imshow(p)
+            ax.set_title(title, fontsize=8)
+            ax.axis("off")
+    caption(fig, res, f"{scene}: trial 0; heat maps share a scale per column (the high-spp one {high // low}x finer)")
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    save(fig, out, f"{scene}-images")
+    return True
+
+
+def main(argv):
+    if len(argv) != 2:
+        fail("usage: pathlab plot DIR (an experiment's output folder)")
+    try:
+        res = Results(argv[1])
+    except (FileNotFoundError, KeyError, ValueError) as e:
+        fail(f"pathlab plot: {e}")
+    out = os.path.join(argv[1], "plots")
+    os.makedirs(out, exist_ok=True)
+    grids = 0
+    for scene in res.scenes():
+        plot_rmse_vs_spp(res, scene, out)
+        plot_time_views(res, scene, out)
+        grids += image_grid(res, scene, out)
+    cost_tables(res, out)
+    print(f"pathlab plot: {len(res.scenes())} scenes plotted into {out}/"
+          + ("" if grids else " (no image grids: the experiment did not write images)"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,97 @@
+"""Reading the experiment driver's output files (runs.csv, summary.csv, costs.csv, manifest.json).
+
+analysis/ reads only these files: it never renders and never imports the renderer.
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+NUMERIC = {"budget_s", "point_spp", "trials", "spp", "trial", "width", "height", "runs", "samples"}
+
+
+def _convert(row):
+    out = {}
+    for k, v in row.items():
+        try:
+            out[k] = float(v) if k not in ("scene", "algorithm", "label", "mode", "experiment", "fingerprint", "seed") else v
+        except ValueError:
+            out[k] = v
+    return out
+
+
+def read_table(path):
+    with open(path, newline="") as f:
+        return [_convert(r) for r in csv.DictReader(f)]
+
+
+class Results:
+    """One experiment's outputs."""
+
+    def __init__(self, folder):
+        self.folder = folder
+        for name in ("runs.csv", "summary.csv", "costs.csv"):
+            if not os.path.isfile(os.path.join(folder, name)):
+                raise FileNotFoundError(f"{folder}: expected {name} (a finished experiment's output folder)")
+        self.runs = read_table(os.path.join(folder, "runs.csv"))
+        self.summary = read_table(os.path.join(folder, "summary.csv"))
+        self.costs = read_table(os.path.join(folder, "costs.csv"))
+        manifest = os.path.join(folder, "manifest.json")
+        self.manifest = json.load(open(manifest)) if os.path.isfile(manifest) else {}
+        self.name = self.manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
+        self.revision = self.manifest.get("provenance", {}).get("git_revision", "unknown")
+        self.equal_time = bool(self.summary) and self.summary[0]["mode"] == "equal-time"
+
+    def scenes(self):
+        seen = []
+        for r in self.summary:
+            if r["scene"] not in seen:
+                seen.append(r["scene"])
+        return seen
+
+    def labels(self, scene):
+        seen = []
+        for r in self.summary:
+            if r["scene"] == scene and r["label"] not in seen:
+                seen.append(r["label"])
+        return seen
+
+    def algorithm_of(self, scene, label):
+        for r in self.summary:
+            if r["scene"] == scene and r["label"] == label:
+                return r["algorithm"]
+        return None
+
+    def series(self, scene, label):
+        """Summary rows of one (scene, label), sorted by spp (or budget)."""
+        rows = [r for r in self.summary if r["scene"] == scene and r["label"] == label]
+        key = "budget_s" if self.equal_time else "point_spp"
+        return sorted(rows, key=lambda r: r[key])
+
+    def label_for(self, scene, algorithm):
+        """The label that runs `algorithm` in `scene`: the one named like it, else the first."""
+        labels = [l for l in self.labels(scene) if self.algorithm_of(scene, l) == algorithm]
+        if algorithm in labels:
+            return algorithm
+        return labels[0] if labels else None
+
+
+def convergence_slope(rows, min_spp=4):
+    """Least-squares slope of log RMSE against log spp, RMSE from the trial-mean MSE, spp >= min_spp."""
+    pts = [(math.log(r["spp_mean"]), 0.5 * math.log(r["mse_mean"])) for r in rows
+           if r["spp_mean"] >= min_spp and r["mse_mean"] > 0]
+    if len(pts) < 2:
+        return float("nan")
+    n = len(pts)
+    sx = sum(p[0] for p in pts)
+    sy = sum(p[1] for p in pts)
+    sxx = sum(p[0] * p[0] for p in pts)
+    sxy = sum(p[0] * p[1] for p in pts)
+    den = n * sxx - sx * sx
+    return (n * sxy - sx * sy) / den if den != 0 else float("nan")
+
+
+def fail(message):
+    print(message, file=sys.stderr)
+    sys.exit(2)
