@@ -16,6 +16,7 @@ add_executable(pathlab_tests
   renderer/integrators/ladder_test.cpp
   experiments/driver_test.cpp
   experiments/metrics_test.cpp
+  extremes/extremes_test.cpp
   test_util.cpp)
 target_link_libraries(pathlab_tests PRIVATE pathlab_renderer pathlab_experiments GTest::gtest GTest::gtest_main)
 target_include_directories(pathlab_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
