@@ -8,6 +8,7 @@ add_custom_target(pathlab_version
 
 add_library(pathlab_renderer OBJECT
   accel.cpp
+  bench_command.cpp
   camera.cpp
   config.cpp
   fileio.cpp

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   pathlab::add_renderer_commands(app);
   pathlab::add_experiment_commands(app);
+  pathlab::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -31,7 +31,7 @@ double process_cpu_seconds() {
 // Film pixel (fx, fy) is image pixel (fx + b.x0, fy + b.y0); the random stream is keyed by the image
 // pixel, so a crop renders exactly the pixels of the full image.
 void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, const PixelBounds& b,
-                 int x0, int y0, int x1, int y1, Film& film, RenderStats& stats) {
+                 int x0, int y0, int x1, int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays) {
   const int w = scene.desc().width, h = scene.desc().height;
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
@@ -45,6 +45,7 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
         const Ray ray = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
                                                     static_cast<float>(y) + jitter.y(), w, h);
         PathCounters counters;
+        counters.recorder = rays;
         const Color L = integrator.radiance(ray, scene, sampler, counters);
         stats.rays.add(counters);
         ++stats.samples;
@@ -74,6 +75,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   const int w = film.width(), h = film.height(), ts = std::max(1, st.tile_size);
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
   std::vector<RenderStats> tile_stats(static_cast<std::size_t>(tiles));
+  std::vector<std::vector<RecordedRay>> tile_rays(st.record_rays ? static_cast<std::size_t>(tiles) : 0);
   std::atomic<int> done{0};
   std::mutex progress_mutex;
 
@@ -87,7 +89,8 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
       for (int t = range.begin(); t != range.end(); ++t) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
         render_tile(scene, integrator, st, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
-                    tile_stats[static_cast<std::size_t>(t)]);
+                    tile_stats[static_cast<std::size_t>(t)],
+                    st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr);
         const int finished = ++done;
         if (st.progress) {
           std::lock_guard lock(progress_mutex);
@@ -99,6 +102,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
 
   RenderStats total;
   for (const auto& s : tile_stats) total.merge(s);
+  for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
   total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   total.cpu_seconds = process_cpu_seconds() - cpu0;
   return total;

@@ -23,6 +23,7 @@ struct RenderSettings {
   enum class PixelFilter { Box, Point };
   PixelFilter filter = PixelFilter::Box;
   std::function<void(double)> progress;  // called with the finished fraction; may be empty
+  std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
 };
 
 // A film covering the scene's crop window (the whole image unless cropped).

@@ -113,12 +113,12 @@ Ray Scene::spawn_ray(const SurfaceHit& from, const Vec3& d) const {
   return Ray{o, d, kInf};
 }
 
-bool Scene::occluded(const SurfaceHit& from, const LightSample& ls) const {
-  const Ray r = spawn_ray(from, ls.wi);
-  if (std::isinf(ls.dist)) return m_accel.occluded(r.o, r.d, kInf);
+Ray Scene::shadow_ray(const SurfaceHit& from, const LightSample& ls) const {
+  Ray r = spawn_ray(from, ls.wi);
+  if (std::isinf(ls.dist)) return r;
   // Stop short of the light point by its own offset so the emitter does not occlude itself.
-  const float tmax = (ls.p - r.o).norm() - offset_scale(ls.p);
-  return tmax > 0.0f && m_accel.occluded(r.o, r.d, tmax);
+  r.tmax = std::max(0.0f, (ls.p - r.o).norm() - offset_scale(ls.p));
+  return r;
 }
 
 Color Scene::emitted(const SurfaceHit& h, const Vec3& wo) const {

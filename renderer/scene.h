@@ -86,8 +86,12 @@ class Scene {
   float radius() const { return m_radius; }
 
   std::optional<SurfaceHit> intersect(const Ray& ray, bool coherent = false) const;
-  // True when the segment between a surface point (offset along ng) and `target` is blocked.
-  bool occluded(const SurfaceHit& from, const LightSample& ls) const;
+  // The shadow ray from a surface point (offset along ng) to a light sample, stopping short of the light
+  // point by its own offset (tmax = 0 when the two are closer than that); infinite toward the background.
+  Ray shadow_ray(const SurfaceHit& from, const LightSample& ls) const;
+  // True when anything lies on the ray's segment (0, tmax).
+  bool occluded(const Ray& ray) const { return ray.tmax > 0.0f && m_accel.occluded(ray.o, ray.d, ray.tmax); }
+  const Accel& accel() const { return m_accel; }
   // A ray leaving a surface point, its origin offset to the side of ng that d points to.
   Ray spawn_ray(const SurfaceHit& from, const Vec3& d) const;
 

@@ -9,7 +9,15 @@
 
 namespace pathlab {
 
+// A ray as traced, for replaying the renderer's exact ray mix through Embree alone (pathlab bench).
+struct RecordedRay {
+  enum class Kind : std::uint8_t { Camera, Indirect, Shadow };
+  float o[3], d[3], tmax;
+  Kind kind;
+};
+
 struct PathCounters {
+  std::vector<RecordedRay>* recorder = nullptr;  // when set, every traced ray is appended
   std::uint64_t camera_rays = 0;
   std::uint64_t shadow_rays = 0;     // rtcOccluded queries actually traced
   std::uint64_t indirect_rays = 0;   // rtcIntersect queries after the camera ray (BRDF-sampled rays)

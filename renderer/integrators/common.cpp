@@ -11,7 +11,15 @@ ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const
   return x;
 }
 
+namespace {
+void record(PathContext& ctx, const Ray& r, RecordedRay::Kind kind) {
+  if (!ctx.counters.recorder) return;
+  ctx.counters.recorder->push_back({{r.o.x(), r.o.y(), r.o.z()}, {r.d.x(), r.d.y(), r.d.z()}, r.tmax, kind});
+}
+}  // namespace
+
 std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray) {
+  record(ctx, ray, RecordedRay::Kind::Camera);
   ++ctx.counters.camera_rays;
   auto hit = ctx.scene.intersect(ray, /*coherent=*/true);
   if (hit) ++ctx.counters.vertices;
@@ -19,6 +27,7 @@ std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray) {
 }
 
 std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray, bool path_vertex) {
+  record(ctx, ray, RecordedRay::Kind::Indirect);
   ++ctx.counters.indirect_rays;
   auto hit = ctx.scene.intersect(ray);
   if (hit && path_vertex) ++ctx.counters.vertices;
@@ -56,7 +65,9 @@ std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const Sha
   const Color f = bsdf_eval(*x.material, x.wo_local, wi);
   if (is_black(f) || wi.z() <= 0.0f) return std::nullopt;  // no contribution: skip the shadow ray
   ++ctx.counters.shadow_rays;
-  if (scene.occluded(x.hit, *ls)) return std::nullopt;
+  const Ray shadow = scene.shadow_ray(x.hit, *ls);
+  record(ctx, shadow, RecordedRay::Kind::Shadow);
+  if (scene.occluded(shadow)) return std::nullopt;
   return DirectLightSample{f * ls->Le * (wi.z() / ls->pdf), ls->pdf, bsdf_pdf(*x.material, x.wo_local, wi)};
 }
 

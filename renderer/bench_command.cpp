@@ -1,0 +1,178 @@
+// `pathlab bench`: the renderer's throughput against raw Embree for the same ray mix, thread scaling and
+// peak memory, measured in one run on one scene (these machines are shared: only ratios measured
+// together are meaningful). Writes bench.csv and bench.md to --out.
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "fileio.h"
+#include "metadata.h"
+#include "render.h"
+#include "scene_loader.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct BenchOptions {
+  std::string scene = "configs/scenes/cornell-box.json", out = "results/perf";
+  int width = 256, spp = 64, threads = 2, memory_width = 512;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Replays recorded rays through Embree alone (no shading), with the given thread count; returns rays/s.
+double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int threads) {
+  std::atomic<std::uint64_t> hits{0};
+  tbb::task_arena arena(threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4096), [&](const auto& range) {
+      enable_flush_to_zero();
+      std::uint64_t local = 0;
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        const RecordedRay& r = rays[i];
+        const Vec3 o(r.o[0], r.o[1], r.o[2]), d(r.d[0], r.d[1], r.d[2]);
+        if (r.kind == RecordedRay::Kind::Shadow) {
+          local += scene.accel().occluded(o, d, r.tmax);
+        } else {
+          local += scene.accel().intersect(Ray{o, d, r.tmax}, r.kind == RecordedRay::Kind::Camera).has_value();
+        }
+      }
+      hits += local;
+    });
+  });
+  const double t = seconds_since(t0);
+  if (hits.load() == 0) std::cerr << "bench: no ray hit anything\n";
+  return static_cast<double>(rays.size()) / t;
+}
+
+// Peak resident memory of a child `pathlab render` at the given width, in MiB.
+double child_peak_memory_mib(const BenchOptions& o) {
+  const std::string exe = fs::read_symlink("/proc/self/exe").string();
+  const fs::path tmp = fs::temp_directory_path() / ("pathlab_bench_mem_" + std::to_string(::getpid()) + ".exr");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string w = std::to_string(o.memory_width), t = std::to_string(o.threads);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    ::dup2(null_fd, 1);
+    ::execl(exe.c_str(), exe.c_str(), "render", "--scene", o.scene.c_str(), "--algorithm", "v1.1", "--spp", "4",
+            "--width", w.c_str(), "--threads", t.c_str(), "--out", tmp.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ::wait4(pid, &status, 0, &usage);
+  std::error_code ec;
+  for (const char* ext : {".exr", ".png", ".json"}) fs::remove(fs::path(tmp).replace_extension(ext), ec);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("bench: the memory-measuring render failed");
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+struct VersionRun {
+  std::string name;
+  double seconds, rays_per_s, samples_per_s, rays_per_sample;
+};
+
+VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads) {
+  const json params = name == "v0" ? json{{"max_depth", 5}} : json::object();
+  const auto integ = Registry::create(name, params, "bench");
+  Film film = make_film(scene);
+  RenderSettings st;
+  st.spp = static_cast<std::uint32_t>(o.spp);
+  st.threads = threads;
+  st.seed = 1;
+  const RenderStats s = render(scene, *integ, st, film);
+  return {name, s.wall_seconds, static_cast<double>(s.total_rays()) / s.wall_seconds,
+          static_cast<double>(s.samples) / s.wall_seconds, static_cast<double>(s.total_rays()) / s.samples};
+}
+
+void run_bench(const BenchOptions& o) {
+  if (o.width < 8 || o.spp < 1 || o.threads < 1 || o.memory_width < 8)
+    throw ConfigError("bench: expected --width >= 8, --spp >= 1, --threads >= 1, --memory-width >= 8");
+  ensure_writable_directory(o.out);
+  SceneDesc d = load_scene_desc(o.scene);
+  d.width = d.height = o.width;
+  const Scene scene(std::move(d));
+
+  // (a) the renderer's own ray mix for v1.1, recorded at a few spp and replayed through Embree alone.
+  std::vector<RecordedRay> rays;
+  {
+    const auto integ = Registry::create("v1.1", json::object(), "bench");
+    Film film = make_film(scene);
+    RenderSettings st;
+    st.spp = static_cast<std::uint32_t>(std::min(o.spp, 8));
+    st.seed = 1;
+    st.record_rays = &rays;
+    render(scene, *integ, st, film);
+  }
+  replay(scene, rays, o.threads);  // warm-up
+  const double raw = replay(scene, rays, o.threads);
+  // (b) each version at the full settings.
+  std::vector<VersionRun> runs;
+  for (const auto& [name, info] : Registry::entries()) runs.push_back(time_version(scene, name, o, o.threads));
+  const VersionRun one = time_version(scene, "v1.1", o, 1);
+  const VersionRun two = time_version(scene, "v1.1", o, o.threads);
+  const double memory = child_peak_memory_mib(o);
+
+  const VersionRun* v11 = nullptr;
+  for (const auto& r : runs)
+    if (r.name == "v1.1") v11 = &r;
+  std::ostringstream csv, md;
+  csv << "metric,version,threads,value\n";
+  csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << raw * 1e-6 << "\n";
+  for (const auto& r : runs) {
+    csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
+    csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
+    csv << "rays_per_sample," << r.name << "," << o.threads << "," << r.rays_per_sample << "\n";
+  }
+  csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << v11->rays_per_s / raw << "\n";
+  csv << "thread_scaling,v1.1," << o.threads << "," << one.seconds / two.seconds << "\n";
+  csv << "peak_memory_mib_" << o.memory_width << ",v1.1," << o.threads << "," << memory << "\n";
+  const json machine = machine_description();
+  md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
+     << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
+     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run.\n\n"
+     << "| version | Mrays/s | Msamples/s | rays/sample |\n|---|---|---|---|\n";
+  for (const auto& r : runs)
+    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample << " |\n";
+  md << "\n| measure | value |\n|---|---|\n"
+     << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays), Mrays/s | " << raw * 1e-6 << " |\n"
+     << "| v1.1 rays/s over raw Embree rays/s | " << v11->rays_per_s / raw << " |\n"
+     << "| v1.1 time 1 thread / " << o.threads << " threads | " << one.seconds / two.seconds << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, MiB | " << memory << " |\n";
+  write_text_atomically(fs::path(o.out) / "bench.csv", csv.str());
+  write_text_atomically(fs::path(o.out) / "bench.md", md.str());
+  std::cout << md.str();
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto o = std::make_shared<BenchOptions>();
+  auto* cmd = app.add_subcommand("bench", "Throughput against raw Embree for the same ray mix, thread scaling, peak memory");
+  cmd->add_option("--scene", o->scene, "Scene (default configs/scenes/cornell-box.json)");
+  cmd->add_option("--width", o->width, "Square image size (default 256)");
+  cmd->add_option("--spp", o->spp, "Samples per pixel (default 64)");
+  cmd->add_option("--threads", o->threads, "Threads (default 2)");
+  cmd->add_option("--memory-width", o->memory_width, "Image size of the peak-memory render (default 512)");
+  cmd->add_option("--out", o->out, "Output folder (default results/perf)");
+  cmd->callback([o] { run_bench(*o); });
+}
+
+}  // namespace pathlab
