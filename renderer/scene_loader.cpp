@@ -150,8 +150,9 @@ std::array<float, 4> read_crop(const json& v, const std::string& file, const std
   return {v[0].get<float>(), v[1].get<float>(), v[2].get<float>(), v[3].get<float>()};
 }
 
-SceneDesc load_scene_desc(const fs::path& file) {
-  const json root = load_json_file(file);
+SceneDesc load_scene_desc(const fs::path& file) { return parse_scene_desc(load_json_file(file), file); }
+
+SceneDesc parse_scene_desc(const json& root, const fs::path& file) {
   JsonReader r(root, file.string());
   SceneDesc desc;
   desc.purpose = r.string("purpose", "");

@@ -23,6 +23,8 @@ std::array<float, 4> read_crop(const json& v, const std::string& file, const std
 
 // Parses and validates a scene file; every problem raises ConfigError naming the file and JSON path.
 SceneDesc load_scene_desc(const std::filesystem::path& file);
+// The same from parsed JSON; `file` names the source in messages and anchors relative OBJ paths.
+SceneDesc parse_scene_desc(const json& root, const std::filesystem::path& file);
 
 // The files a scene's content depends on (the scene itself and every OBJ it includes), for cache keys.
 std::vector<std::filesystem::path> scene_dependencies(const std::filesystem::path& file);

@@ -1,5 +1,9 @@
 #include "test_util.h"
 
+#include <gtest/gtest.h>
+
+#include "config.h"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -143,6 +147,24 @@ ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>
     }
   expected[bins] = std::max(0.0, 1.0 - inside) * samples;
   return chi_square(observed, expected);
+}
+
+std::size_t expect_corpus_rejected(const std::string& dir, const std::string& expected_file,
+                                   const std::function<void(const std::string&)>& load) {
+  const json expected = load_json_file(expected_file);
+  for (auto it = expected.begin(); it != expected.end(); ++it) {
+    const std::string file = dir + "/" + it.key();
+    try {
+      load(file);
+      ADD_FAILURE() << it.key() << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      EXPECT_EQ(msg.rfind(file, 0), 0u) << msg;
+      EXPECT_NE(msg.find(it.value().get<std::string>()), std::string::npos) << it.key() << ": " << msg;
+      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+    }
+  }
+  return expected.size();
 }
 
 double sidak(double alpha, double tests) { return 1.0 - std::pow(1.0 - alpha, 1.0 / tests); }

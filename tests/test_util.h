@@ -52,6 +52,12 @@ ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>
 // Chi-square of observed counts against expected counts (pooling bins expecting fewer than 5).
 ChiSquareResult chi_square(const std::vector<double>& observed, const std::vector<double>& expected);
 
+// Loads every file listed in `expected_file` (file name -> expected message fragment) from `dir` with
+// `load` and checks that each raises one line starting with the file's path and containing the fragment.
+// Returns the number of files checked.
+std::size_t expect_corpus_rejected(const std::string& dir, const std::string& expected_file,
+                                   const std::function<void(const std::string&)>& load);
+
 // Sidak-corrected per-test significance for `tests` tests at family level alpha.
 double sidak(double alpha, double tests);
 // Upper tail probability of the chi-square distribution with k degrees of freedom.

@@ -86,4 +86,48 @@ struct Roulette {
   std::optional<float> survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const;
 };
 
+// The recursion of v0.5 and v0.75, which differ only in how they draw directions (`sample` is
+// sample_projected_solid_angle or sample_brdf):
+//   L(ray)  = Le(x) + [xi < q] L_r(x) / q        at the hit x of a traced ray (q < 1: no depth cap needed)
+//   L_r(x)  = f(wi) cos / p(wi) L(x, wi)          one recursive sample, wi ~ p
+template <typename SampleDirection>
+Color roulette_ray_radiance_est(PathContext& ctx, const Roulette& rr, SampleDirection sample,
+                                const std::optional<SurfaceHit>& x, const Vec3& d, int depth, const Color& beta) {
+  const Color Le = emitted_toward(ctx.scene, x, d);
+  if (!x) return Le;
+  const ShadingPoint xs = make_shading_point(ctx.scene, *x, -d);
+  const auto q = rr.survive(ctx, depth, beta, *xs.material);
+  if (!q) return Le;
+  // L_r(x) / q, with the reflected sample inline.
+  ++ctx.counters.bounces;
+  const auto s = sample(ctx, xs);
+  if (!s) return Le;
+  const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(xs.hit, s->wi));
+  const Color beta_y = beta / *q * s->weight;
+  return Le + s->weight / *q * roulette_ray_radiance_est(ctx, rr, sample, y, s->wi, depth + 1, beta_y);
+}
+
+// The camera ray of the v1.x versions: L = Le(x) + L_r(x), the first hit always shaded.
+template <typename Reflected>
+Color first_hit_radiance(PathContext& ctx, const Ray& ray, Reflected reflected_radiance_est) {
+  const auto x = trace_camera(ctx, ray);
+  const Color Le = emitted_toward(ctx.scene, x, ray.d);
+  if (!x) return Le;
+  return Le + reflected_radiance_est(make_shading_point(ctx.scene, *x, -ray.d), 0, Color::Ones());
+}
+
+// The indirect term of the v1.x versions: the reflected radiance at the point y that a B ray (direction
+// sample b from a vertex at `depth`) hit, shaded with the roulette's probability q and divided by it:
+//   f cos / p_B [xi < q] L_r(y) / q.
+template <typename Reflected>
+Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSample& b,
+                        const std::optional<SurfaceHit>& y, int depth, const Color& beta, Reflected reflected_radiance_est) {
+  if (!y) return Color::Zero();
+  const Color beta_y = beta * b.weight;
+  const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);
+  const auto q = rr.survive(ctx, depth + 1, beta_y, *ys.material);
+  if (!q) return Color::Zero();
+  return b.weight / *q * reflected_radiance_est(ys, depth + 1, beta_y / *q);
+}
+
 }  // namespace pathlab::integrators

@@ -25,32 +25,14 @@ class V05Roulette final : public Integrator {
 
   json describe() const override { return m_p.rr.describe(); }
 
+  // L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
+  // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_projected_solid_angle.
   Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
-    return ray_radiance_est(ctx, trace_camera(ctx, ray), ray.d, 0, Color::Ones());
+    return roulette_ray_radiance_est(ctx, m_p.rr, sample_projected_solid_angle, trace_camera(ctx, ray), ray.d, 0, Color::Ones());
   }
 
  private:
-  // L(ray) = Le(x) + [xi < q] L_r(x) / q: with q < 1 a path of k vertices has probability q^(k-1)(1-q).
-  Color ray_radiance_est(PathContext& ctx, const std::optional<SurfaceHit>& x, const Vec3& d, int depth,
-                         const Color& beta) const {
-    const Color Le = emitted_toward(ctx.scene, x, d);
-    if (!x) return Le;
-    const ShadingPoint xs = make_shading_point(ctx.scene, *x, -d);
-    const auto q = m_p.rr.survive(ctx, depth, beta, *xs.material);
-    if (!q) return Le;
-    return Le + reflected_radiance_est(ctx, xs, depth, beta / *q) / *q;
-  }
-
-  // L_r(x) = pi f(wi) L(x, wi), wi uniform in projected solid angle.
-  Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
-    ++ctx.counters.bounces;
-    const auto s = sample_projected_solid_angle(ctx, x);
-    if (!s) return Color::Zero();
-    const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, s->wi));
-    return s->weight * ray_radiance_est(ctx, y, s->wi, depth + 1, beta * s->weight);
-  }
-
   Params m_p;
 };
 

@@ -27,13 +27,12 @@ class V10Direct final : public Integrator {
 
   json describe() const override { return m_p.rr.describe(); }
 
-  // L(camera ray) = Le(x) + L_r(x).
+  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
-    const auto x = trace_camera(ctx, ray);
-    const Color Le = emitted_toward(scene, x, ray.d);
-    if (!x) return Le;
-    return Le + reflected_radiance_est(ctx, make_shading_point(scene, *x, -ray.d), 0, Color::Ones());
+    return first_hit_radiance(ctx, ray, [&](const ShadingPoint& x, int depth, const Color& beta) {
+      return reflected_radiance_est(ctx, x, depth, beta);
+    });
   }
 
  private:
@@ -48,12 +47,9 @@ class V10Direct final : public Integrator {
     if (!b) return L;
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
     if (b->delta) L += b->weight * emitted_toward(ctx.scene, y, b->wi);
-    if (!y) return L;
-    const Color beta_y = beta * b->weight;
-    const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
-    if (const auto q = m_p.rr.survive(ctx, depth + 1, beta_y, *ys.material))
-      L += b->weight / *q * reflected_radiance_est(ctx, ys, depth + 1, beta_y / *q);
-    return L;
+    return L + roulette_indirect(ctx, m_p.rr, *b, y, depth, beta, [&](const ShadingPoint& ys, int d, const Color& bt) {
+             return reflected_radiance_est(ctx, ys, d, bt);
+           });
   }
 
   Params m_p;

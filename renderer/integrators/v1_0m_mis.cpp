@@ -31,13 +31,12 @@ class V10mMis final : public Integrator {
     return j;
   }
 
-  // L(camera ray) = Le(x) + L_r(x).
+  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
-    const auto x = trace_camera(ctx, ray);
-    const Color Le = emitted_toward(scene, x, ray.d);
-    if (!x) return Le;
-    return Le + reflected_radiance_est(ctx, make_shading_point(scene, *x, -ray.d), 0, Color::Ones());
+    return first_hit_radiance(ctx, ray, [&](const ShadingPoint& x, int depth, const Color& beta) {
+      return reflected_radiance_est(ctx, x, depth, beta);
+    });
   }
 
  private:
@@ -69,12 +68,9 @@ class V10mMis final : public Integrator {
   // The reflected radiance a B ray carries back from its hit y, shaded with the roulette's probability.
   Color indirect(PathContext& ctx, const DirectionSample& b, const std::optional<SurfaceHit>& y, int depth,
                  const Color& beta) const {
-    if (!y) return Color::Zero();
-    const Color beta_y = beta * b.weight;
-    const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);
-    const auto q = m_p.rr.survive(ctx, depth + 1, beta_y, *ys.material);
-    if (!q) return Color::Zero();
-    return b.weight / *q * reflected_radiance_est(ctx, ys, depth + 1, beta_y / *q);
+    return roulette_indirect(ctx, m_p.rr, b, y, depth, beta, [&](const ShadingPoint& ys, int d, const Color& bt) {
+      return reflected_radiance_est(ctx, ys, d, bt);
+    });
   }
 
   Params m_p;

@@ -31,13 +31,12 @@ class V11Shared final : public Integrator {
     return j;
   }
 
-  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded.
+  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
-    const auto x = trace_camera(ctx, ray);
-    const Color Le = emitted_toward(scene, x, ray.d);
-    if (!x) return Le;
-    return Le + reflected_radiance_est(ctx, make_shading_point(scene, *x, -ray.d), 0, Color::Ones());
+    return first_hit_radiance(ctx, ray, [&](const ShadingPoint& x, int depth, const Color& beta) {
+      return reflected_radiance_est(ctx, x, depth, beta);
+    });
   }
 
  private:
@@ -56,12 +55,9 @@ class V11Shared final : public Integrator {
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
     const EmissionFound e = emission_found(ctx.scene, x, y, b->wi);
     if (!is_black(e.Le)) L += b->weight * e.Le * (b->delta ? 1.0f : mis_weight(b->pdf, e.pdf_light, m_p.heuristic));
-    if (!y) return L;
-    const Color beta_y = beta * b->weight;
-    const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
-    if (const auto q = m_p.rr.survive(ctx, depth + 1, beta_y, *ys.material))
-      L += b->weight / *q * reflected_radiance_est(ctx, ys, depth + 1, beta_y / *q);
-    return L;
+    return L + roulette_indirect(ctx, m_p.rr, *b, y, depth, beta, [&](const ShadingPoint& ys, int d, const Color& bt) {
+             return reflected_radiance_est(ctx, ys, d, bt);
+           });
   }
 
   Params m_p;

@@ -186,21 +186,10 @@ TEST(Driver, EqualTimeModeReportsTheSppReached) {
 }
 
 TEST(ExperimentConfig, RejectsEveryFileOfTheMalformedCorpus) {
-  const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad/experiments";
-  const json expected = load_json_file(dir.parent_path() / "expected-experiments.json");
-  ASSERT_GE(expected.size(), 20u);
-  for (auto it = expected.begin(); it != expected.end(); ++it) {
-    const fs::path file = dir / it.key();
-    try {
-      load_experiment(file);
-      ADD_FAILURE() << it.key() << " was accepted";
-    } catch (const ConfigError& e) {
-      const std::string msg = e.what();
-      EXPECT_EQ(msg.rfind(file.string(), 0), 0u) << msg;
-      EXPECT_NE(msg.find(it.value().get<std::string>()), std::string::npos) << it.key() << ": " << msg;
-      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    }
-  }
+  const std::string dir = test::kSourceDir + "/tests/data/bad";
+  const auto n = test::expect_corpus_rejected(dir + "/experiments", dir + "/expected-experiments.json",
+                                              [](const std::string& f) { load_experiment(f); });
+  EXPECT_GE(n, 20u);
 }
 
 TEST(ExperimentConfig, CommandLineExitsTwoAndLeavesResultsUntouched) {

@@ -23,21 +23,10 @@ TEST(SceneLoader, CornellBoxLoadsAsMeasured) {
 // Every file of the malformed corpus is rejected with one line naming the file, the JSON path and
 // what was expected (tests/data/bad/expected-scenes.json holds the expected fragment per file).
 TEST(SceneLoader, RejectsEveryFileOfTheMalformedCorpus) {
-  const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad/scenes";
-  const json expected = load_json_file(dir.parent_path() / "expected-scenes.json");
-  ASSERT_GE(expected.size(), 30u);
-  for (auto it = expected.begin(); it != expected.end(); ++it) {
-    const fs::path file = dir / it.key();
-    try {
-      load_scene_desc(file);
-      ADD_FAILURE() << it.key() << " was accepted";
-    } catch (const ConfigError& e) {
-      const std::string msg = e.what();
-      EXPECT_EQ(msg.rfind(file.string(), 0), 0u) << msg;
-      EXPECT_NE(msg.find(it.value().get<std::string>()), std::string::npos) << it.key() << ": " << msg;
-      EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    }
-  }
+  const std::string dir = test::kSourceDir + "/tests/data/bad";
+  const auto n = test::expect_corpus_rejected(dir + "/scenes", dir + "/expected-scenes.json",
+                                              [](const std::string& f) { load_scene_desc(f); });
+  EXPECT_GE(n, 30u);
 }
 
 TEST(SceneLoader, MissingFileAndDirectory) {
