@@ -2,9 +2,11 @@ include(GoogleTest)
 
 add_executable(pathlab_tests
   renderer/accel_test.cpp
+  renderer/bad_input_cli_test.cpp
   renderer/camera_test.cpp
   renderer/config_test.cpp
   renderer/film_test.cpp
+  renderer/light_sampling_test.cpp
   renderer/material_test.cpp
   renderer/render_test.cpp
   renderer/rng_test.cpp

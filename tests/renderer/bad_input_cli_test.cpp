@@ -1,0 +1,73 @@
+// The whole malformed corpus through the binary: for each file exactly one line naming the file, exit
+// status 2, no crash, and the results already in the output folder left untouched.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "config.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void run_corpus(const std::string& kind, const std::function<std::string(const fs::path&, const fs::path&)>& command) {
+  const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad";
+  const json expected = load_json_file(dir / ("expected-" + kind + ".json"));
+  const fs::path out = fs::temp_directory_path() / ("pathlab_bad_cli_" + kind);
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string keep = "earlier results\n";
+  for (const char* f : {"out.exr", "runs.csv", "summary.csv"}) std::ofstream(out / f) << keep;
+  for (auto it = expected.begin(); it != expected.end(); ++it) {
+    const fs::path file = dir / kind / it.key();
+    std::string output;
+    const int status = test::run_command(command(file, out), &output);
+    EXPECT_EQ(status, 2) << it.key() << ": " << output;
+    EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << it.key() << ": " << output;
+    EXPECT_NE(output.find(file.string()), std::string::npos) << it.key() << ": " << output;
+    for (const char* f : {"out.exr", "runs.csv", "summary.csv"}) EXPECT_EQ(slurp(out / f), keep) << it.key() << " touched " << f;
+  }
+  fs::remove_all(out);
+}
+}  // namespace
+
+TEST(BadInputCli, EveryMalformedSceneGivesOneLineAndStatusTwo) {
+  run_corpus("scenes", [](const fs::path& file, const fs::path& out) {
+    return test::kBinary + " render --scene " + file.string() + " --algorithm v1.1 --spp 1 --out " + (out / "out.exr").string();
+  });
+}
+
+TEST(BadInputCli, EveryMalformedExperimentGivesOneLineAndStatusTwo) {
+  run_corpus("experiments", [](const fs::path& file, const fs::path& out) {
+    return test::kBinary + " experiment " + file.string() + " --out " + out.string() + " --cache " + (out / "cache").string();
+  });
+}
+
+TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
+  const std::string scene = test::kSourceDir + "/configs/scenes/cornell-box.json";
+  for (const std::string& args :
+       {std::string("render --scene ") + scene + " --algorithm v9 --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --spp -4 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --spp 1 --out /tmp/pathlab_x.png",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --set q_max=2 --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --spp 1 --out /proc/pathlab/x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --spp lots --out /tmp/pathlab_x.exr",
+        std::string("experiment /nonexistent.json"), std::string("frobnicate")}) {
+    std::string output;
+    EXPECT_EQ(test::run_command(test::kBinary + " " + args, &output), 2) << args << ": " << output;
+    EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << args << ": " << output;
+  }
+}
+
+}  // namespace pathlab
