@@ -125,15 +125,17 @@ def image_grid(res, scene, out):
     spps = sorted({int(r["point_spp"]) for r in res.summary if r["scene"] == scene})
     low, high = spps[0], spps[-1]
     fig, axes = plt.subplots(len(labels), 5, figsize=(12, 2.3 * len(labels) + 0.4), squeeze=False)
-    vmax = None
-    for i, label in enumerate(labels):
+    rows = []
+    for label in labels:
         imgs = []
         for spp in (low, high):
             f = os.path.join(folder, f"{label}-spp{spp}-trial0.exr")
             imgs.append(load(f) if os.path.isfile(f) else np.zeros_like(ref))
-        errs = [np.mean((im - ref) ** 2, axis=2) for im in imgs]
-        if vmax is None:
-            vmax = max(float(np.percentile(errs[0], 99)), 1e-12)
+        rows.append((label, imgs, [np.mean((im - ref) ** 2, axis=2) for im in imgs]))
+    # One colour scale per column, so rows compare: the median over versions of the 99th percentile of the
+    # low-spp squared error (the high-spp column is scaled down by high/low, the rate at which MSE falls).
+    vmax = max(float(np.median([np.percentile(r[2][0], 99) for r in rows])), 1e-12)
+    for i, (label, imgs, errs) in enumerate(rows):
         panels = [(tonemap(ref), "reference"), (tonemap(imgs[0]), f"{label}, {low} spp"),
                   (errs[0], f"squared error, {low} spp"), (tonemap(imgs[1]), f"{label}, {high} spp"),
                   (errs[1], f"squared error, {high} spp")]

@@ -222,7 +222,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
                            {"w", c.width}, {"h", c.height}, {"crop", c.crop.count(scene_names[si]) ? json(c.crop.at(scene_names[si])) : json()}, {"spp", points[pi].spp}, {"budget", points[pi].budget},
                            {"seed", seed}, {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
                            {"ref_spp", c.reference.spp}, {"point_filter", c.point_filter}, {"ref_seed", c.reference.seed}, {"use_analytic", c.reference.use_analytic},
-                           {"label", a.label}, {"experiment", c.name}, {"trial", t}};
+                           {"label", a.label}, {"experiment", c.name}, {"trial", t}, {"images", c.write_images}};
           plan.push_back({si, ai, pi, t, seed, hash_text(fp.dump())});
         }
   }
