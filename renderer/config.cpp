@@ -33,6 +33,12 @@ json load_json_file(const fs::path& file) {
     const auto pos = what.find("syntax error");
     throw ConfigError(file.string() + ":" + std::to_string(line) + ":" + std::to_string(col) +
                       ": expected valid JSON, got a " + (pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const json::exception& e) {
+    // Not a syntax error but still unreadable, e.g. a number literal that overflows a double (found by
+    // the experiment fuzzer: tests/fuzz/corpus/experiment/crash-number-overflow.json).
+    std::string what = e.what();
+    const auto pos = what.find("] ");
+    throw ConfigError(file.string() + ": expected valid JSON, got " + (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
 }
 
