@@ -7,6 +7,8 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 
 namespace pathlab::test {
 
@@ -53,6 +55,13 @@ MeanEstimate image_mean(const Film& film) {
   // Channels of one pixel are correlated (grey scenes: identical), so bound the variance by treating
   // the three channels as one: Var(mean) <= (1/n^2) * 3 * sum of channel variances.
   return {sum / n, std::sqrt(3.0 * var) / n};
+}
+
+std::string read_file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 int run_command(const std::string& command, std::string* output) {

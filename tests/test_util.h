@@ -34,6 +34,9 @@ struct MeanEstimate {
 };
 MeanEstimate image_mean(const Film& film);
 
+// The bytes of a file ("" when unreadable).
+std::string read_file_bytes(const std::string& path);
+
 // Runs a shell command; returns the exit status and captures stderr+stdout.
 int run_command(const std::string& command, std::string* output = nullptr);
 

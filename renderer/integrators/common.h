@@ -86,6 +86,24 @@ struct Roulette {
   std::optional<float> survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const;
 };
 
+// The parameters shared by the roulette versions (v0.5, v0.75, v1.0) and, with the MIS heuristic, by
+// v1.0m and v1.1; each file documents the keys in its own table.
+struct RouletteParams {
+  Roulette rr;
+  static RouletteParams read(JsonReader& r) { return {Roulette::read(r)}; }
+  json describe() const { return rr.describe(); }
+};
+struct MisParams {
+  Roulette rr;
+  Heuristic heuristic = Heuristic::Balance;
+  static MisParams read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r)}; }
+  json describe() const {
+    json j = rr.describe();
+    j["heuristic"] = to_string(heuristic);
+    return j;
+  }
+};
+
 // The recursion of v0.5 and v0.75, which differ only in how they draw directions (`sample` is
 // sample_projected_solid_angle or sample_brdf):
 //   L(ray)  = Le(x) + [xi < q] L_r(x) / q        at the hit x of a traced ray (q < 1: no depth cap needed)

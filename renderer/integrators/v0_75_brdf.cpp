@@ -17,13 +17,10 @@ namespace pathlab::integrators {
 
 class V075Brdf final : public Integrator {
  public:
-  struct Params {
-    Roulette rr;
-    static Params read(JsonReader& r) { return {Roulette::read(r)}; }
-  };
+  using Params = RouletteParams;
   explicit V075Brdf(Params p) : m_p(p) {}
 
-  json describe() const override { return m_p.rr.describe(); }
+  json describe() const override { return m_p.describe(); }
 
   // L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
   // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_brdf.

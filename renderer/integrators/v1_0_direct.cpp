@@ -19,13 +19,10 @@ namespace pathlab::integrators {
 
 class V10Direct final : public Integrator {
  public:
-  struct Params {
-    Roulette rr;
-    static Params read(JsonReader& r) { return {Roulette::read(r)}; }
-  };
+  using Params = RouletteParams;
   explicit V10Direct(Params p) : m_p(p) {}
 
-  json describe() const override { return m_p.rr.describe(); }
+  json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {

@@ -18,18 +18,10 @@ namespace pathlab::integrators {
 
 class V11Shared final : public Integrator {
  public:
-  struct Params {
-    Roulette rr;
-    Heuristic heuristic = Heuristic::Balance;
-    static Params read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r)}; }
-  };
+  using Params = MisParams;
   explicit V11Shared(Params p) : m_p(p) {}
 
-  json describe() const override {
-    json j = m_p.rr.describe();
-    j["heuristic"] = to_string(m_p.heuristic);
-    return j;
-  }
+  json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {

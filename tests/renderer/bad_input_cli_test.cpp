@@ -14,12 +14,6 @@ namespace pathlab {
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void run_corpus(const std::string& kind, const std::function<std::string(const fs::path&, const fs::path&)>& command) {
   const fs::path dir = fs::path(test::kSourceDir) / "tests/data/bad";
@@ -36,7 +30,7 @@ void run_corpus(const std::string& kind, const std::function<std::string(const f
     EXPECT_EQ(status, 2) << it.key() << ": " << output;
     EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << it.key() << ": " << output;
     EXPECT_NE(output.find(file.string()), std::string::npos) << it.key() << ": " << output;
-    for (const char* f : {"out.exr", "runs.csv", "summary.csv"}) EXPECT_EQ(slurp(out / f), keep) << it.key() << " touched " << f;
+    for (const char* f : {"out.exr", "runs.csv", "summary.csv"}) EXPECT_EQ(test::read_file_bytes(out / f), keep) << it.key() << " touched " << f;
   }
   fs::remove_all(out);
 }

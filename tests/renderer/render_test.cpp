@@ -11,15 +11,6 @@ namespace pathlab {
 
 namespace fs = std::filesystem;
 
-namespace {
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-}  // namespace
-
 TEST(Render, OneAndTwoThreadsWriteByteIdenticalExrs) {
   const fs::path dir = fs::temp_directory_path() / "pathlab_threads_test";
   fs::create_directories(dir);
@@ -27,7 +18,7 @@ TEST(Render, OneAndTwoThreadsWriteByteIdenticalExrs) {
                              "/configs/scenes/cornell-box.json --algorithm v1.1 --spp 8 --width 32 --seed 3";
   ASSERT_EQ(test::run_command(common + " --threads 1 --out " + (dir / "t1.exr").string()), 0);
   ASSERT_EQ(test::run_command(common + " --threads 2 --out " + (dir / "t2.exr").string()), 0);
-  const std::string a = read_bytes(dir / "t1.exr"), b = read_bytes(dir / "t2.exr");
+  const std::string a = test::read_file_bytes(dir / "t1.exr"), b = test::read_file_bytes(dir / "t2.exr");
   ASSERT_GT(a.size(), 1000u);
   EXPECT_TRUE(a == b) << "EXRs differ";
   EXPECT_TRUE(fs::exists(dir / "t1.png"));
