@@ -17,7 +17,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import Results, convergence_slope, fail  # noqa: E402
+from results import convergence_slope, fail, results_from_argv  # noqa: E402
 
 MIS = ("v1.0m", "v1.1")
 PLAIN = ("v1.0", "v0.75")
@@ -37,12 +37,7 @@ def efficiency(r):
 
 
 def main(argv):
-    if len(argv) != 2:
-        fail("usage: pathlab check DIR (an experiment's output folder)")
-    try:
-        res = Results(argv[1])
-    except (FileNotFoundError, KeyError, ValueError) as e:
-        fail(f"pathlab check: {e}")
+    res = results_from_argv(argv, "check")
     if res.equal_time:
         fail(f"{argv[1]}: expected an equal-spp experiment (the check compares RMSE at equal spp)")
     failures = []

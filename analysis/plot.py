@@ -11,7 +11,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import Results, convergence_slope, fail  # noqa: E402
+from results import convergence_slope, results_from_argv  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -154,12 +154,7 @@ def image_grid(res, scene, out):
 
 
 def main(argv):
-    if len(argv) != 2:
-        fail("usage: pathlab plot DIR (an experiment's output folder)")
-    try:
-        res = Results(argv[1])
-    except (FileNotFoundError, KeyError, ValueError) as e:
-        fail(f"pathlab plot: {e}")
+    res = results_from_argv(argv, "plot")
     out = os.path.join(argv[1], "plots")
     os.makedirs(out, exist_ok=True)
     grids = 0

@@ -95,3 +95,13 @@ def convergence_slope(rows, min_spp=4):
 def fail(message):
     print(message, file=sys.stderr)
     sys.exit(2)
+
+
+def results_from_argv(argv, command):
+    """The Results of `pathlab COMMAND DIR`; a usage error or an unreadable folder exits 2 with one line."""
+    if len(argv) != 2:
+        fail(f"usage: pathlab {command} DIR (an experiment's output folder)")
+    try:
+        return Results(argv[1])
+    except (FileNotFoundError, KeyError, ValueError) as e:
+        fail(f"pathlab {command}: {e}")
