@@ -4,7 +4,9 @@ add_library(pathlab_experiments STATIC
   driver.cpp
   experiment_config.cpp
   metrics.cpp
+  plan.cpp
   reference.cpp
+  slurm.cpp
   summary.cpp)
 target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)

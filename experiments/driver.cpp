@@ -1,6 +1,8 @@
 #include "driver.h"
 
 #include <chrono>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <ostream>
 #include <set>
@@ -63,31 +65,6 @@ const std::vector<std::pair<std::string, std::string>>& run_columns() {
 
 namespace {
 
-struct Point {
-  std::uint32_t spp = 0;  // equal-spp
-  double budget = 0.0;    // equal-time
-};
-
-// Trials of one point share their seeds across the algorithms (common random numbers): every version sees
-// the same camera jitter, so differences between versions are not swamped by the pixel-coverage noise
-// they all share. Seeds have the top bit clear; references set it (reference_seed), so the two never meet.
-std::uint64_t trial_seed(const ExperimentConfig& c, std::size_t point, int trial) {
-  return mix64(mix64(c.seed) ^ (point * 0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(trial))) & ~(1ull << 63);
-}
-
-SceneDesc load_at_resolution(const ExperimentConfig& c, const fs::path& file) {
-  SceneDesc d = load_scene_desc(file);
-  if (c.width > 0) {
-    d.width = c.width;
-    d.height = c.height;
-  } else if (c.height > 0) {
-    d.width = std::max(1, static_cast<int>(std::lround(static_cast<double>(c.height) * d.width / d.height)));
-    d.height = c.height;
-  }
-  if (const auto it = c.crop.find(file.stem().string()); it != c.crop.end()) d.crop = it->second;
-  return d;
-}
-
 struct RenderOutcome {
   Film film;
   RenderStats stats;
@@ -96,7 +73,7 @@ struct RenderOutcome {
 
 // Equal spp: one render. Equal time: passes of 1, 1, 2, 4, ... spp until the budget is spent (the next
 // pass is skipped when its predicted time would overrun the budget).
-RenderOutcome render_point(const Scene& scene, const Integrator& integ, const ExperimentConfig& c, const Point& pt,
+RenderOutcome render_point(const Scene& scene, const Integrator& integ, const ExperimentConfig& c, const SweepPoint& pt,
                            std::uint64_t seed) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
   RenderSettings st;
@@ -124,7 +101,7 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Ex
 }
 
 std::map<std::string, std::string> make_row(const ExperimentConfig& c, const std::string& scene, const AlgorithmSpec& a,
-                                            const Point& pt, int trial, std::uint64_t seed, const RenderOutcome& o,
+                                            const SweepPoint& pt, int trial, std::uint64_t seed, const RenderOutcome& o,
                                             const ErrorMetrics& m, const Reference& ref, const std::string& fingerprint) {
   const double px = static_cast<double>(o.film.pixel_count());
   const RenderStats& s = o.stats;
@@ -165,7 +142,7 @@ std::map<std::string, std::string> make_row(const ExperimentConfig& c, const std
           {"fingerprint", fingerprint}};
 }
 
-void write_images(const fs::path& out, const std::string& scene, const std::string& label, const Point& pt, int trial,
+void write_images(const fs::path& out, const std::string& scene, const std::string& label, const SweepPoint& pt, int trial,
                   const Film& film, const Reference& ref) {
   const fs::path dir = out / "images" / scene;
   fs::create_directories(dir);
@@ -179,131 +156,266 @@ void write_images(const fs::path& out, const std::string& scene, const std::stri
 
 }  // namespace
 
-DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt) {
-  const auto t0 = std::chrono::system_clock::now();
-  DriverResult result;
-  result.out_dir = opt.out_dir.empty() ? fs::path("results") / c.name : opt.out_dir;
-  ensure_writable_directory(result.out_dir);
 
-  std::vector<Point> points;
-  if (c.equal_time) {
-    for (double b : c.time_budgets) points.push_back({0, b});
-  } else {
-    for (auto s : c.spp) points.push_back({s, 0.0});
+namespace {
+
+json reference_record(const Reference& ref) {
+  return {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
+}
+
+fs::path output_dir(const ExperimentConfig& c, const DriverOptions& opt) {
+  return opt.out_dir.empty() ? fs::path("results") / c.name : opt.out_dir;
+}
+
+void write_reference_image(const ExperimentConfig& c, const fs::path& out, const std::string& scene_name,
+                           const Scene& scene, const Reference& ref) {
+  if (!c.write_images) return;
+  const fs::path dir = out / "images" / scene_name;
+  fs::create_directories(dir);
+  const PixelBounds b = scene.pixel_bounds();
+  write_atomically(dir / "reference.exr", [&](const fs::path& t) { write_exr(t, ref.mean, b.width(), b.height()); });
+}
+
+struct RunRecord {
+  std::vector<std::string> row;  // in run_columns() order
+  double rmse = 0.0, wall_s = 0.0;
+  std::uint32_t spp = 0;
+};
+
+// Renders run job `j` of the plan against its scene's reference; writes its images when asked for.
+RunRecord render_run(const ExperimentConfig& c, const ExperimentPlan& p, const Job& j, const Scene& scene,
+                     const Reference& ref, const fs::path& out) {
+  const AlgorithmSpec& a = c.algorithms[j.algorithm];
+  const SweepPoint& pt = p.points[j.point];
+  const std::string& scene_name = p.scene_names[j.scene];
+  const auto integ = Registry::create(a.algorithm, a.params, c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
+  const RenderOutcome o = render_point(scene, *integ, c, pt, j.seed);
+  const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
+  Table one;
+  for (const auto& [name, doc] : run_columns()) one.columns.push_back(name);
+  one.add(make_row(c, scene_name, a, pt, j.trial, j.seed, o, m, ref, j.fingerprint));
+  if (c.write_images) write_images(out, scene_name, a.label, pt, j.trial, o.film, ref);
+  return {one.rows[0], m.rmse, o.stats.wall_seconds, o.spp};
+}
+
+Table empty_runs_table() {
+  Table t;
+  for (const auto& [name, doc] : run_columns()) t.columns.push_back(name);
+  return t;
+}
+
+// runs.csv always; summary.csv and costs.csv once every run is in; manifest.json last.
+void write_outputs(const fs::path& out, const Table& runs, bool complete, const json& manifest) {
+  write_csv(out / "runs.csv", runs);
+  if (complete) {
+    write_csv(out / "summary.csv", summarise_runs(runs));
+    write_csv(out / "costs.csv", cost_table(runs));
   }
+  write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
+}
 
-  Table runs;
-  for (const auto& [name, doc] : run_columns()) runs.columns.push_back(name);
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  DriverResult result;
+  result.out_dir = output_dir(c, opt);
+  ensure_writable_directory(result.out_dir);
+  const ExperimentPlan plan = plan_experiment(c);
+
+  Table runs = empty_runs_table();
   std::map<std::string, std::vector<std::string>> finished;  // fingerprint -> row
   if (!opt.fresh) {
     const Table old = read_csv(result.out_dir / "runs.csv");
     if (old.columns == runs.columns)
       for (const auto& r : old.rows) finished[r.back()] = r;
   }
-
-  // Plan every run with its fingerprint; reuse finished rows in plan order.
-  struct Planned {
-    std::size_t scene, algorithm, point;
-    int trial;
-    std::uint64_t seed;
-    std::string fingerprint;
-  };
-  std::vector<Planned> plan;
-  std::vector<std::string> scene_hashes, scene_names;
-  for (std::size_t si = 0; si < c.scenes.size(); ++si) {
-    scene_hashes.push_back(hash_files(scene_dependencies(c.scenes[si])));
-    scene_names.push_back(c.scenes[si].stem().string());
-    for (std::size_t ai = 0; ai < c.algorithms.size(); ++ai)
-      for (std::size_t pi = 0; pi < points.size(); ++pi)
-        for (int t = 0; t < c.trials; ++t) {
-          const auto& a = c.algorithms[ai];
-          const std::uint64_t seed = trial_seed(c, pi, t);
-          const json fp = {{"scene", scene_hashes[si]}, {"algorithm", a.algorithm}, {"params", a.effective},
-                           {"w", c.width}, {"h", c.height}, {"crop", c.crop.count(scene_names[si]) ? json(c.crop.at(scene_names[si])) : json()}, {"spp", points[pi].spp}, {"budget", points[pi].budget},
-                           {"seed", seed}, {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
-                           {"ref_spp", c.reference.spp}, {"point_filter", c.point_filter}, {"ref_seed", c.reference.seed}, {"use_analytic", c.reference.use_analytic},
-                           {"label", a.label}, {"experiment", c.name}, {"trial", t}, {"images", c.write_images}};
-          plan.push_back({si, ai, pi, t, seed, hash_text(fp.dump())});
-        }
-  }
-  result.runs_total = plan.size();
-
-  std::vector<bool> done(plan.size(), false);
-  for (std::size_t i = 0; i < plan.size(); ++i)
-    if (finished.count(plan[i].fingerprint)) done[i] = true;
-  auto rebuild_rows = [&](std::map<std::string, std::vector<std::string>>& rows) {
+  std::vector<std::size_t> run_jobs;
+  for (std::size_t i = plan.reference_jobs; i < plan.jobs.size(); ++i) run_jobs.push_back(i);
+  result.runs_total = run_jobs.size();
+  auto is_done = [&](std::size_t i) { return finished.count(plan.jobs[i].fingerprint) > 0; };
+  auto rebuild_rows = [&] {
     runs.rows.clear();
-    for (std::size_t i = 0; i < plan.size(); ++i)
-      if (done[i]) runs.rows.push_back(rows[plan[i].fingerprint]);
+    for (std::size_t i : run_jobs)
+      if (is_done(i)) runs.rows.push_back(finished[plan.jobs[i].fingerprint]);
   };
-  for (bool d : done) result.runs_reused += d ? 1 : 0;
+  for (std::size_t i : run_jobs) result.runs_reused += is_done(i) ? 1 : 0;
 
   ProgressBar bar("experiment " + c.name, ProgressBar::stderr_is_terminal());
+  const bool log = opt.log && !bar.enabled();
   json reference_keys = json::object();
   for (std::size_t si = 0; si < c.scenes.size(); ++si) {
     bool any_missing = false;
-    for (std::size_t i = 0; i < plan.size(); ++i) any_missing = any_missing || (plan[i].scene == si && !done[i]);
+    for (std::size_t i : run_jobs) any_missing = any_missing || (plan.jobs[i].scene == si && !is_done(i));
     if (!any_missing) continue;
+    const std::string& scene_name = plan.scene_names[si];
     const Scene scene(load_at_resolution(c, c.scenes[si]));
-    if (opt.log && !bar.enabled()) *opt.log << "reference for " << scene_names[si] << " ..." << std::endl;
-    ProgressBar ref_bar("reference " + scene_names[si], ProgressBar::stderr_is_terminal());
-    const Reference ref = obtain_reference(c, scene_hashes[si], scene, opt.cache_dir, [&](double f) { ref_bar.update(f); });
+    if (log) *opt.log << "reference for " << scene_name << " ..." << std::endl;
+    ProgressBar ref_bar("reference " + scene_name, ProgressBar::stderr_is_terminal());
+    const Reference ref = obtain_reference(c, plan.scene_hashes[si], scene, opt.cache_dir, [&](double f) { ref_bar.update(f); });
     ref_bar.finish();
-    if (c.write_images) {
-      const fs::path dir = result.out_dir / "images" / scene_names[si];
-      fs::create_directories(dir);
-      const PixelBounds b = scene.pixel_bounds();
-      write_atomically(dir / "reference.exr", [&](const fs::path& t) { write_exr(t, ref.mean, b.width(), b.height()); });
-    }
-    reference_keys[scene_names[si]] = {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
-    if (opt.log && !bar.enabled())
-      *opt.log << "reference for " << scene_names[si] << ": " << ref.key << (ref.from_cache ? " (cached)" : "") << std::endl;
-    for (std::size_t i = 0; i < plan.size(); ++i) {
-      const Planned& p = plan[i];
-      if (p.scene != si || done[i]) continue;
+    write_reference_image(c, result.out_dir, scene_name, scene, ref);
+    reference_keys[scene_name] = reference_record(ref);
+    if (log) *opt.log << "reference for " << scene_name << ": " << ref.key << (ref.from_cache ? " (cached)" : "") << std::endl;
+    for (std::size_t i : run_jobs) {
+      const Job& j = plan.jobs[i];
+      if (j.scene != si || is_done(i)) continue;
       if (opt.max_runs >= 0 && static_cast<std::int64_t>(result.runs_done_now) >= opt.max_runs) break;
-      const AlgorithmSpec& a = c.algorithms[p.algorithm];
-      const auto integ = Registry::create(a.algorithm, a.params, c.file.string(), "/algorithms/" + std::to_string(p.algorithm));
-      const RenderOutcome o = render_point(scene, *integ, c, points[p.point], p.seed);
-      const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
-      Table one;
-      one.columns = runs.columns;
-      one.add(make_row(c, scene_names[si], a, points[p.point], p.trial, p.seed, o, m, ref, p.fingerprint));
-      finished[p.fingerprint] = one.rows[0];
-      done[i] = true;
+      const RunRecord rec = render_run(c, plan, j, scene, ref, result.out_dir);
+      finished[j.fingerprint] = rec.row;
       ++result.runs_done_now;
-      if (c.write_images) write_images(result.out_dir, scene_names[si], a.label, points[p.point], p.trial, o.film, ref);
-      rebuild_rows(finished);
+      rebuild_rows();
       write_csv(result.out_dir / "runs.csv", runs);
       const std::size_t finished_count = result.runs_reused + result.runs_done_now;
-      bar.update(static_cast<double>(finished_count) / plan.size());
-      if (opt.log && !bar.enabled())
-        *opt.log << "[" << finished_count << "/" << plan.size() << "] " << scene_names[si] << " " << a.label
-                 << (c.equal_time ? " budget=" + fmt(points[p.point].budget) + "s" : "") << " spp=" << o.spp
-                 << " trial=" << p.trial << " rmse=" << fmt(m.rmse) << " (" << fmt(o.stats.wall_seconds) << " s)"
-                 << std::endl;
+      bar.update(static_cast<double>(finished_count) / result.runs_total);
+      if (log)
+        *opt.log << "[" << finished_count << "/" << result.runs_total << "] " << scene_name << " "
+                 << c.algorithms[j.algorithm].label
+                 << (c.equal_time ? " budget=" + fmt(plan.points[j.point].budget) + "s" : "") << " spp=" << rec.spp
+                 << " trial=" << j.trial << " rmse=" << fmt(rec.rmse) << " (" << fmt(rec.wall_s) << " s)" << std::endl;
     }
   }
   bar.finish();
-  rebuild_rows(finished);
-  write_csv(result.out_dir / "runs.csv", runs);
-  result.complete = std::all_of(done.begin(), done.end(), [](bool d) { return d; });
-  if (result.complete) {
-    write_csv(result.out_dir / "summary.csv", summarise_runs(runs));
-    write_csv(result.out_dir / "costs.csv", cost_table(runs));
+  rebuild_rows();
+  result.complete = runs.rows.size() == run_jobs.size();
+  const json manifest = {{"experiment", c.name},
+                         {"config_file", c.file.string()},
+                         {"config", c.source},
+                         {"complete", result.complete},
+                         {"runs", result.runs_total},
+                         {"runs_rendered_now", result.runs_done_now},
+                         {"runs_reused", result.runs_reused},
+                         {"references", reference_keys},
+                         {"wall_seconds", seconds_since(t0)},
+                         {"provenance", provenance()}};
+  write_outputs(result.out_dir, runs, result.complete, manifest);
+  return result;
+}
+
+fs::path shard_path(const fs::path& out_dir, std::size_t job) {
+  return out_dir / "shards" / ("job-" + std::to_string(job) + ".json");
+}
+
+void write_plan(const ExperimentConfig& c, const ExperimentPlan& plan, const fs::path& out_dir) {
+  ensure_writable_directory(out_dir);
+  const std::string text = plan_to_json(c, plan).dump(1) + "\n";
+  std::ifstream in(out_dir / "plan.json", std::ios::binary);
+  const std::string old((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (old != text) write_text_atomically(out_dir / "plan.json", text);
+}
+
+JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int64_t index) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ExperimentPlan plan = plan_experiment(c);
+  if (index < 0 || static_cast<std::size_t>(index) >= plan.jobs.size())
+    throw ConfigError(c.file.string() + ": --job " + std::to_string(index) + ": expected a job index from 0 to " +
+                      std::to_string(plan.jobs.size() - 1) + " (see --list-jobs)");
+  const auto n = static_cast<std::size_t>(index);
+  const Job& j = plan.jobs[n];
+  JobResult result;
+  result.out_dir = output_dir(c, opt);
+  result.shard = shard_path(result.out_dir, n);
+  write_plan(c, plan, result.out_dir);
+  ensure_writable_directory(result.shard.parent_path());
+  if (!opt.fresh && fs::exists(result.shard)) {
+    try {
+      if (load_json_file(result.shard).value("fingerprint", "") == j.fingerprint) {
+        result.reused = true;
+        return result;
+      }
+    } catch (const ConfigError&) {
+      // an unreadable shard is replaced
+    }
   }
-  const auto t1 = std::chrono::system_clock::now();
-  json manifest = {{"experiment", c.name},
-                   {"config_file", c.file.string()},
-                   {"config", c.source},
-                   {"complete", result.complete},
-                   {"runs", result.runs_total},
-                   {"runs_rendered_now", result.runs_done_now},
-                   {"runs_reused", result.runs_reused},
-                   {"references", reference_keys},
-                   {"wall_seconds", std::chrono::duration<double>(t1 - t0).count()},
-                   {"provenance", provenance()}};
-  write_text_atomically(result.out_dir / "manifest.json", manifest.dump(2) + "\n");
+  const std::string& scene_name = plan.scene_names[j.scene];
+  const Scene scene(load_at_resolution(c, c.scenes[j.scene]));
+  const bool is_reference = j.kind == Job::Kind::Reference;
+  ProgressBar ref_bar("reference " + scene_name, is_reference && ProgressBar::stderr_is_terminal());
+  const Reference ref = obtain_reference(c, plan.scene_hashes[j.scene], scene, opt.cache_dir,
+                                         [&](double f) { ref_bar.update(f); }, /*may_render=*/is_reference);
+  ref_bar.finish();
+  if (ref.mean.empty())
+    throw ConfigError(c.file.string() + ": --job " + std::to_string(n) + " needs the reference of " + scene_name +
+                      ", which is not in " + opt.cache_dir.string() + " yet: run its reference job " +
+                      std::to_string(*j.needs) + " first (--job " + std::to_string(*j.needs) + ")");
+  json shard = {{"job", n},
+                {"kind", is_reference ? "reference" : "run"},
+                {"scene", scene_name},
+                {"fingerprint", j.fingerprint},
+                {"reference", reference_record(ref)}};
+  if (is_reference) {
+    write_reference_image(c, result.out_dir, scene_name, scene, ref);
+    result.description = "reference for " + scene_name + ": " + ref.key + (ref.from_cache ? " (cached)" : "");
+  } else {
+    const RunRecord rec = render_run(c, plan, j, scene, ref, result.out_dir);
+    json row = json::object();
+    for (std::size_t k = 0; k < run_columns().size(); ++k) row[run_columns()[k].first] = rec.row[k];
+    shard["row"] = row;
+    result.description = scene_name + " " + c.algorithms[j.algorithm].label + " spp=" + std::to_string(rec.spp) +
+                         " trial=" + std::to_string(j.trial) + " rmse=" + fmt(rec.rmse);
+  }
+  shard["wall_seconds"] = seconds_since(t0);
+  shard["provenance"] = provenance();
+  write_text_atomically(result.shard, shard.dump(1) + "\n");
+  return result;
+}
+
+MergeResult merge_shards(const fs::path& dir) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path plan_file = dir / "plan.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(plan_file, ec))
+    throw ConfigError(dir.string() + ": expected the output folder of a sharded experiment, with a plan.json "
+                      "(written by pathlab experiment CONFIG --job N and by pathlab slurm)");
+  const json plan = load_json_file(plan_file);
+  if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())
+    throw ConfigError(plan_file.string() + ": /jobs: expected the job list written by pathlab");
+  MergeResult result;
+  Table runs = empty_runs_table();
+  json references = json::object();
+  for (const json& job : plan["jobs"]) {
+    const bool is_run = job.value("kind", "") == "run";
+    const std::size_t n = job.value("job", std::size_t{0});
+    result.runs_total += is_run ? 1 : 0;
+    const fs::path file = shard_path(dir, n);
+    bool ok = false;
+    if (fs::exists(file, ec)) {
+      const json shard = load_json_file(file);
+      if (shard.is_object() && shard.value("fingerprint", "") == job.value("fingerprint", "-")) {
+        if (!references.contains(job.value("scene", "")) || !is_run)
+          references[job.value("scene", "")] = shard.value("reference", json());
+        if (!is_run) {
+          ok = true;
+        } else if (shard.contains("row") && shard["row"].is_object()) {
+          std::map<std::string, std::string> row;
+          for (const auto& [name, doc] : run_columns())
+            if (shard["row"].contains(name) && shard["row"][name].is_string()) row[name] = shard["row"][name];
+          if (row.size() == run_columns().size()) {
+            runs.add(row);
+            ok = true;
+          }
+        }
+      }
+    }
+    if (!ok) (is_run ? result.missing_runs : result.missing_references).push_back(n);
+  }
+  result.runs_merged = runs.rows.size();
+  result.complete = result.missing_runs.empty();
+  const json manifest = {{"experiment", plan.value("experiment", "")},
+                         {"config_file", plan.value("config_file", "")},
+                         {"config", plan.value("config", json())},
+                         {"complete", result.complete},
+                         {"runs", result.runs_total},
+                         {"runs_merged_from_shards", result.runs_merged},
+                         {"missing_jobs", result.missing_runs},
+                         {"references", references},
+                         {"wall_seconds", seconds_since(t0)},
+                         {"provenance", provenance()}};
+  write_outputs(dir, runs, result.complete, manifest);
   return result;
 }
 

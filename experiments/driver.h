@@ -6,8 +6,11 @@
 
 #include <filesystem>
 #include <iosfwd>
+#include <string>
+#include <vector>
 
 #include "experiment_config.h"
+#include "plan.h"
 
 namespace pathlab::experiments {
 
@@ -25,7 +28,34 @@ struct DriverResult {
   bool complete = false;
 };
 
+// Runs every job of the plan in this process, references first (a local run).
 DriverResult run_experiment(const ExperimentConfig& config, const DriverOptions& options);
+
+// One job of a sharded sweep (`pathlab experiment CONFIG --job N`, one Slurm array task): writes the
+// plan to OUT/plan.json and the job's result to its shard OUT/shards/job-N.json. A reference job renders
+// into the cache (or finds it there); a run job needs its reference in the cache and raises ConfigError
+// naming the reference job otherwise. A shard whose fingerprint matches is kept unless options.fresh.
+struct JobResult {
+  std::filesystem::path out_dir, shard;
+  bool reused = false;
+  std::string description;  // one line for the log
+};
+JobResult run_job(const ExperimentConfig& config, const DriverOptions& options, std::int64_t job);
+
+// `pathlab merge DIR`: assembles the shards of DIR/plan.json into the runs.csv, summary.csv, costs.csv
+// and manifest.json a local run writes (the same rows, made by the same code, in the same order). A
+// shard that is missing or whose fingerprint no longer matches the plan counts as missing; then only
+// runs.csv (the runs present) and manifest.json are written.
+struct MergeResult {
+  std::size_t runs_total = 0, runs_merged = 0;
+  std::vector<std::size_t> missing_runs, missing_references;
+  bool complete = false;
+};
+MergeResult merge_shards(const std::filesystem::path& dir);
+
+std::filesystem::path shard_path(const std::filesystem::path& out_dir, std::size_t job);
+// Writes OUT/plan.json unless it already holds this plan.
+void write_plan(const ExperimentConfig& config, const ExperimentPlan& plan, const std::filesystem::path& out_dir);
 
 // The columns of runs.csv, summary.csv and costs.csv, each with its meaning (README "Experiment outputs").
 const std::vector<std::pair<std::string, std::string>>& run_columns();

@@ -64,16 +64,19 @@ std::string reference_key(const std::string& scene_hash, int width, int height, 
   return hash_text(key.dump());
 }
 
+std::optional<double> analytic_reference_value(const ExperimentConfig& config, const SceneDesc& scene) {
+  if (config.reference.analytic) return config.reference.analytic;
+  if (config.reference.use_analytic && scene.analytic_radiance) return scene.analytic_radiance->mean();
+  return std::nullopt;
+}
+
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
-                           const fs::path& cache_dir, const std::function<void(double)>& progress) {
+                           const fs::path& cache_dir, const std::function<void(double)>& progress, bool may_render) {
   const PixelBounds b = scene.pixel_bounds();
   const int w = b.width(), h = b.height();
   const std::size_t n = 3ull * w * h;
   Reference ref;
-  std::optional<double> analytic = config.reference.analytic;
-  if (!analytic && config.reference.use_analytic && scene.desc().analytic_radiance)
-    analytic = scene.desc().analytic_radiance->mean();
-  if (analytic) {
+  if (const auto analytic = analytic_reference_value(config, scene.desc())) {
     ref.key = "analytic";
     ref.analytic = true;
     ref.mean.assign(n, static_cast<float>(*analytic));
@@ -95,6 +98,7 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
       ref.variance.clear();
     }
   }
+  if (!ref.from_cache && !may_render) return ref;
   if (!ref.from_cache) {
     ensure_writable_directory(cache_dir);
     const auto integrator = Registry::create(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");

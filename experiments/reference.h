@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,9 +33,16 @@ inline std::uint64_t reference_seed(std::uint64_t seed) { return seed | (1ull <<
 std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
                           bool point_filter, const ReferenceSpec& spec);
 
+// The grey value of an analytic reference: the config's, else the scene's own analytic_radiance unless
+// the config says "use_analytic": false; nullopt when the reference must be rendered.
+std::optional<double> analytic_reference_value(const ExperimentConfig& config, const SceneDesc& scene);
+
 // Returns the reference of `scene` (already at the experiment's resolution): analytic if the config or
-// scene says so, else loaded from `cache_dir` or rendered and stored there.
+// scene says so, else loaded from `cache_dir` or rendered and stored there. With may_render false a
+// reference missing from the cache is returned with `mean` empty (a sweep's run job waits for its
+// reference job instead of rendering it again).
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
-                           const std::filesystem::path& cache_dir, const std::function<void(double)>& progress);
+                           const std::filesystem::path& cache_dir, const std::function<void(double)>& progress,
+                           bool may_render = true);
 
 }  // namespace pathlab::experiments

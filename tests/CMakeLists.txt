@@ -18,6 +18,7 @@ add_executable(pathlab_tests
   renderer/integrators/ladder_test.cpp
   experiments/driver_test.cpp
   experiments/metrics_test.cpp
+  experiments/sharding_test.cpp
   extremes/extremes_test.cpp
   test_util.cpp)
 target_link_libraries(pathlab_tests PRIVATE pathlab_renderer pathlab_experiments GTest::gtest GTest::gtest_main)
@@ -36,3 +37,8 @@ add_test(NAME analysis.check_experiment
          COMMAND bash -c "set -e; '$<TARGET_FILE:pathlab>' experiment configs/experiments/check.json --fresh --out '${CMAKE_BINARY_DIR}/check' --cache '${CMAKE_BINARY_DIR}/cache'; '$<TARGET_FILE:pathlab>' plot '${CMAKE_BINARY_DIR}/check'; '$<TARGET_FILE:pathlab>' check '${CMAKE_BINARY_DIR}/check'"
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(analysis.check_experiment PROPERTIES TIMEOUT 600)
+
+# The Slurm scale-out on a real single-node cluster started by the script (needs root; exit 77 skips).
+add_test(NAME slurm.cluster COMMAND bash tests/slurm/cluster_test.sh $<TARGET_FILE:pathlab>
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(slurm.cluster PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)

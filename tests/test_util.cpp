@@ -57,6 +57,13 @@ MeanEstimate image_mean(const Film& film) {
   return {sum / n, std::sqrt(3.0 * var) / n};
 }
 
+std::filesystem::path scratch_dir(const std::string& name) {
+  const std::filesystem::path d = std::filesystem::temp_directory_path() / ("pathlab_" + name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
 std::string read_file_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;

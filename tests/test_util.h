@@ -1,6 +1,7 @@
 // Shared helpers of the test suite: analytic scenes built in code, statistics, running the binary.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -33,6 +34,9 @@ struct MeanEstimate {
   double mean, standard_error;
 };
 MeanEstimate image_mean(const Film& film);
+
+// An empty scratch folder under the system's temporary folder, pathlab_<name>, emptied first.
+std::filesystem::path scratch_dir(const std::string& name);
 
 // The bytes of a file ("" when unreadable).
 std::string read_file_bytes(const std::string& path);

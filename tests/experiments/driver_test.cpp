@@ -14,12 +14,7 @@ namespace pathlab::experiments {
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("pathlab_driver_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch(const std::string& name) { return test::scratch_dir("driver_" + name); }
 
 fs::path write_config(const fs::path& dir, const json& j) {
   const fs::path f = dir / "exp.json";

@@ -1,0 +1,117 @@
+#include "plan.h"
+
+#include <cmath>
+
+#include "reference.h"
+#include "rng.h"
+#include "scene_loader.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+// Trials of one point share their seeds across the algorithms (common random numbers): every version sees
+// the same camera jitter, so differences between versions are not swamped by the pixel-coverage noise
+// they all share. Seeds have the top bit clear; references set it (reference_seed), so the two never meet.
+std::uint64_t trial_seed(const ExperimentConfig& c, std::size_t point, int trial) {
+  return mix64(mix64(c.seed) ^ (point * 0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(trial))) & ~(1ull << 63);
+}
+
+}  // namespace
+
+SceneDesc load_at_resolution(const ExperimentConfig& c, const fs::path& file) {
+  SceneDesc d = load_scene_desc(file);
+  if (c.width > 0) {
+    d.width = c.width;
+    d.height = c.height;
+  } else if (c.height > 0) {
+    d.width = std::max(1, static_cast<int>(std::lround(static_cast<double>(c.height) * d.width / d.height)));
+    d.height = c.height;
+  }
+  if (const auto it = c.crop.find(file.stem().string()); it != c.crop.end()) d.crop = it->second;
+  return d;
+}
+
+ExperimentPlan plan_experiment(const ExperimentConfig& c) {
+  ExperimentPlan p;
+  if (c.equal_time) {
+    for (double b : c.time_budgets) p.points.push_back({0, b});
+  } else {
+    for (auto s : c.spp) p.points.push_back({s, 0.0});
+  }
+  std::vector<std::optional<std::size_t>> reference_job(c.scenes.size());
+  for (std::size_t si = 0; si < c.scenes.size(); ++si) {
+    const SceneDesc d = load_at_resolution(c, c.scenes[si]);
+    p.scene_hashes.push_back(hash_files(scene_dependencies(c.scenes[si])));
+    p.scene_names.push_back(c.scenes[si].stem().string());
+    if (analytic_reference_value(c, d)) {
+      p.reference_keys.push_back("analytic");
+      continue;
+    }
+    p.reference_keys.push_back(reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter, c.reference));
+    Job j;
+    j.kind = Job::Kind::Reference;
+    j.scene = si;
+    j.seed = reference_seed(c.reference.seed);
+    j.fingerprint = p.reference_keys[si];
+    reference_job[si] = p.jobs.size();
+    p.jobs.push_back(j);
+  }
+  p.reference_jobs = p.jobs.size();
+  for (std::size_t si = 0; si < c.scenes.size(); ++si) {
+    const std::string& name = p.scene_names[si];
+    for (std::size_t ai = 0; ai < c.algorithms.size(); ++ai)
+      for (std::size_t pi = 0; pi < p.points.size(); ++pi)
+        for (int t = 0; t < c.trials; ++t) {
+          const auto& a = c.algorithms[ai];
+          Job j;
+          j.scene = si;
+          j.algorithm = ai;
+          j.point = pi;
+          j.trial = t;
+          j.seed = trial_seed(c, pi, t);
+          j.needs = reference_job[si];
+          const json fp = {{"scene", p.scene_hashes[si]}, {"algorithm", a.algorithm}, {"params", a.effective},
+                           {"w", c.width}, {"h", c.height}, {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
+                           {"spp", p.points[pi].spp}, {"budget", p.points[pi].budget}, {"seed", j.seed},
+                           {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
+                           {"ref_spp", c.reference.spp}, {"point_filter", c.point_filter}, {"ref_seed", c.reference.seed},
+                           {"use_analytic", c.reference.use_analytic}, {"label", a.label}, {"experiment", c.name},
+                           {"trial", t}, {"images", c.write_images}};
+          j.fingerprint = hash_text(fp.dump());
+          p.jobs.push_back(j);
+        }
+  }
+  return p;
+}
+
+json plan_to_json(const ExperimentConfig& c, const ExperimentPlan& p) {
+  json jobs = json::array();
+  for (std::size_t i = 0; i < p.jobs.size(); ++i) {
+    const Job& j = p.jobs[i];
+    const bool ref = j.kind == Job::Kind::Reference;
+    jobs.push_back({{"job", i},
+                    {"kind", ref ? "reference" : "run"},
+                    {"scene", p.scene_names[j.scene]},
+                    {"algorithm", ref ? c.reference.algorithm : c.algorithms[j.algorithm].algorithm},
+                    {"label", ref ? "reference" : c.algorithms[j.algorithm].label},
+                    {"spp", ref ? c.reference.spp : p.points[j.point].spp},
+                    {"budget_s", ref ? 0.0 : p.points[j.point].budget},
+                    {"trial", ref ? json() : json(j.trial)},
+                    {"seed", j.seed},
+                    {"needs", j.needs ? json(*j.needs) : json()},
+                    {"fingerprint", j.fingerprint}});
+  }
+  json refs = json::object();
+  for (std::size_t si = 0; si < p.scene_names.size(); ++si) refs[p.scene_names[si]] = p.reference_keys[si];
+  return {{"experiment", c.name},
+          {"config_file", fs::absolute(c.file).lexically_normal().string()},
+          {"config", c.source},
+          {"reference_jobs", p.reference_jobs},
+          {"run_jobs", p.run_jobs()},
+          {"references", refs},
+          {"jobs", jobs}};
+}
+
+}  // namespace pathlab::experiments

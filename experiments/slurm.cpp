@@ -1,0 +1,162 @@
+#include "slurm.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+#include "driver.h"
+#include "fileio.h"
+#include "version.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A word for a POSIX shell: single-quoted, with embedded single quotes closed, escaped and reopened.
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+void validate(const SlurmOptions& o) {
+  // Slurm's time formats: minutes, minutes:seconds, hours:minutes:seconds, days-hours,
+  // days-hours:minutes, days-hours:minutes:seconds; or UNLIMITED / INFINITE.
+  static const std::regex time_re(R"(^(\d+|\d+:\d+|\d+:\d+:\d+|\d+-\d+|\d+-\d+:\d+|\d+-\d+:\d+:\d+|UNLIMITED|INFINITE)$)");
+  static const std::regex partition_re(R"(^[A-Za-z0-9_.,-]+$)");
+  if (!o.time_limit.empty() && !std::regex_match(o.time_limit, time_re))
+    throw ConfigError("pathlab slurm: --time " + o.time_limit +
+                      ": expected a Slurm time limit (MINUTES, HH:MM:SS or D-HH:MM:SS)");
+  if (!o.partition.empty() && !std::regex_match(o.partition, partition_re))
+    throw ConfigError("pathlab slurm: --partition " + o.partition + ": expected a partition name (letters, digits, _ . , -)");
+  if (o.cpus < 1 || o.reference_cpus < 1) throw ConfigError("pathlab slurm: --cpus: expected at least 1");
+  if (o.max_array_size < 1) throw ConfigError("pathlab slurm: --max-array-size: expected at least 1");
+}
+
+struct ArrayScript {
+  std::string name;  // file stem
+  std::string job_name;
+  std::size_t first_job = 0, tasks = 0;
+  int cpus = 1;
+};
+
+std::string sbatch_script(const ExperimentConfig& c, const SlurmOptions& o, const fs::path& log_dir,
+                          const std::string& job_name, int cpus, const std::string& array, const std::string& comment,
+                          const std::string& command) {
+  std::ostringstream s;
+  s << "#!/bin/bash\n";
+  s << "#SBATCH --job-name=" << job_name << "\n";
+  if (!array.empty()) s << "#SBATCH --array=" << array << "\n";
+  s << "#SBATCH --cpus-per-task=" << cpus << "\n";
+  s << "#SBATCH --ntasks=1\n";
+  if (!o.partition.empty()) s << "#SBATCH --partition=" << o.partition << "\n";
+  if (!o.time_limit.empty()) s << "#SBATCH --time=" << o.time_limit << "\n";
+  s << "#SBATCH --output=" << (log_dir / (array.empty() ? "%x-%j.out" : "%x-%A_%a.out")).string() << "\n";
+  s << "# Written by `pathlab slurm` (pathlab " << kRendererVersion << ", revision " << git_revision() << ") for\n";
+  s << "# " << fs::absolute(c.file).lexically_normal().string() << ": " << comment << "\n";
+  s << "set -euo pipefail\n";
+  s << command << "\n";
+  return s.str();
+}
+
+}  // namespace
+
+SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan& plan, const SlurmOptions& o) {
+  validate(o);
+  const fs::path out = fs::absolute(o.out_dir).lexically_normal();
+  const fs::path cache = fs::absolute(o.cache_dir).lexically_normal();
+  const fs::path config = fs::absolute(c.file).lexically_normal();
+  const std::string exe = fs::read_symlink("/proc/self/exe").string();
+  write_plan(c, plan, out);
+  SlurmScripts result;
+  result.dir = out / "slurm";
+  const fs::path logs = result.dir / "logs";
+  ensure_writable_directory(logs);
+  ensure_writable_directory(cache);
+
+  const std::string job_command = "exec " + shell_quote(exe) + " experiment " + shell_quote(config.string()) +
+                                  " --out " + shell_quote(out.string()) + " --cache " + shell_quote(cache.string()) +
+                                  " --threads \"${SLURM_CPUS_PER_TASK:-1}\"";
+  std::vector<ArrayScript> arrays;
+  if (plan.reference_jobs > 0) arrays.push_back({"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus});
+  for (std::size_t first = plan.reference_jobs, k = 0; first < plan.jobs.size(); first += o.max_array_size, ++k) {
+    const std::size_t tasks = std::min(o.max_array_size, plan.jobs.size() - first);
+    arrays.push_back({"runs-" + std::to_string(k), "pathlab-" + c.name + "-runs", first, tasks, o.cpus});
+    ++result.run_arrays;
+  }
+  for (const ArrayScript& a : arrays) {
+    const std::string comment = "array task i runs job " + std::to_string(a.first_job) + " + i (" +
+                                std::to_string(a.tasks) + " tasks; see pathlab experiment CONFIG --list-jobs)";
+    const std::string text = sbatch_script(c, o, logs, a.job_name, a.cpus, "0-" + std::to_string(a.tasks - 1), comment,
+                                           job_command + " --job \"$((" + std::to_string(a.first_job) + " + SLURM_ARRAY_TASK_ID))\"");
+    const fs::path f = result.dir / (a.name + ".sbatch");
+    write_text_atomically(f, text);
+    result.files.push_back(f);
+  }
+  const fs::path merge = result.dir / "merge.sbatch";
+  write_text_atomically(merge, sbatch_script(c, o, logs, "pathlab-" + c.name + "-merge", 1, "",
+                                             "assembles the shards into runs.csv, summary.csv and costs.csv",
+                                             "exec " + shell_quote(exe) + " merge " + shell_quote(out.string())));
+  result.files.push_back(merge);
+
+  // submit.sh: the dependency chain. sbatch --parsable prints "jobid" or "jobid;cluster".
+  std::ostringstream s;
+  s << "#!/bin/bash\n"
+    << "# Written by `pathlab slurm`: submits the sweep of " << config.string() << "\n"
+    << "# (" << plan.reference_jobs << " reference jobs, " << plan.run_jobs() << " run jobs, then the merge).\n"
+    << "set -euo pipefail\n"
+    << "cd " << shell_quote(result.dir.string()) << "\n"
+    << "submit() { local id; id=$(sbatch --parsable \"$@\"); echo \"${id%%;*}\"; }\n"
+    << ": > submitted.txt\n";
+  std::string run_ids;
+  bool have_refs = plan.reference_jobs > 0;
+  if (have_refs) {
+    s << "refs=$(submit references.sbatch)\n"
+      << "echo \"references $refs\" | tee -a submitted.txt\n";
+  }
+  for (std::size_t k = 0; k < result.run_arrays; ++k) {
+    s << "runs" << k << "=$(submit " << (have_refs ? "--dependency=afterok:$refs --kill-on-invalid-dep=yes " : "")
+      << "runs-" << k << ".sbatch)\n"
+      << "echo \"runs $runs" << k << "\" | tee -a submitted.txt\n";
+    run_ids += ":$runs" + std::to_string(k);
+  }
+  s << "merge=$(submit " << (run_ids.empty() ? "" : "--dependency=afterok" + run_ids + " --kill-on-invalid-dep=yes ")
+    << "merge.sbatch)\n"
+    << "echo \"merge $merge\" | tee -a submitted.txt\n";
+  result.submit = result.dir / "submit.sh";
+  write_text_atomically(result.submit, s.str());
+  fs::permissions(result.submit, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec, fs::perm_options::add);
+  return result;
+}
+
+int submit_slurm_scripts(const SlurmScripts& scripts) {
+  bool found = false;
+  if (const char* path = std::getenv("PATH")) {
+    std::istringstream dirs(path);
+    for (std::string d; std::getline(dirs, d, ':');)
+      if (!d.empty() && ::access((fs::path(d) / "sbatch").c_str(), X_OK) == 0) found = true;
+  }
+  if (!found)
+    throw std::runtime_error("sbatch is not on PATH: submit from a machine with the Slurm client (bash " +
+                             scripts.submit.string() + ")");
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::execl("/bin/bash", "bash", scripts.submit.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace pathlab::experiments

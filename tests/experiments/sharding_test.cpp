@@ -1,0 +1,196 @@
+// The experiment as jobs: plan, `--job N` shards, `pathlab merge`, and the Slurm scripts (their text;
+// tests/slurm/cluster_test.sh submits them to a real cluster).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config.h"
+#include "csv.h"
+#include "driver.h"
+#include "plan.h"
+#include "slurm.h"
+#include "test_util.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+fs::path scratch(const std::string& name) { return test::scratch_dir("sharding_" + name); }
+
+// One scene with a rendered reference, one analytic (the furnace): 1 reference job, 2 x 2 x 2 x 2 runs.
+ExperimentConfig tiny_config(const fs::path& dir) {
+  const json cfg = {{"name", "tiny"},
+                    {"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json", test::kSourceDir + "/configs/scenes/furnace.json"}},
+                    {"algorithms", {"v1.1", "v0.75"}},
+                    {"spp", {1, 4}},
+                    {"trials", 2},
+                    {"resolution", 8},
+                    {"reference", {{"spp", 64}}}};
+  std::ofstream(dir / "exp.json") << cfg.dump(2);
+  return load_experiment(dir / "exp.json");
+}
+
+DriverOptions options(const fs::path& out, const fs::path& cache) {
+  DriverOptions o;
+  o.out_dir = out;
+  o.cache_dir = cache;
+  return o;
+}
+
+// Every column except the timings (and what is derived from them).
+std::vector<std::vector<std::string>> untimed(const Table& t) {
+  std::vector<std::vector<std::string>> out;
+  for (const auto& r : t.rows) {
+    std::vector<std::string> kept;
+    for (std::size_t i = 0; i < t.columns.size(); ++i) {
+      const std::string& c = t.columns[i];
+      bool timing = false;
+      for (const char* s : {"wall_s", "cpu_s", "mrays_per_s", "msamples_per_s", "efficiency_time"})
+        timing = timing || c.find(s) != std::string::npos;
+      if (!timing) kept.push_back(r[i]);
+    }
+    out.push_back(kept);
+  }
+  return out;
+}
+
+std::string slurp(const fs::path& f) { return test::read_file_bytes(f.string()); }
+}  // namespace
+
+TEST(Plan, ReferencesFirstThenRunsEachNamingTheReferenceTheyNeed) {
+  const fs::path dir = scratch("plan");
+  const ExperimentPlan p = plan_experiment(tiny_config(dir));
+  ASSERT_EQ(p.reference_jobs, 1u);
+  ASSERT_EQ(p.jobs.size(), 17u);
+  EXPECT_EQ(p.jobs[0].kind, Job::Kind::Reference);
+  EXPECT_EQ(p.reference_keys[1], "analytic");
+  for (std::size_t i = 1; i < 9; ++i) EXPECT_EQ(p.jobs[i].needs, std::optional<std::size_t>(0)) << i;
+  for (std::size_t i = 9; i < 17; ++i) EXPECT_FALSE(p.jobs[i].needs.has_value()) << i;
+  // The plan is a pure function of the config: planned twice, the same fingerprints.
+  const ExperimentPlan q = plan_experiment(tiny_config(dir));
+  for (std::size_t i = 0; i < p.jobs.size(); ++i) EXPECT_EQ(p.jobs[i].fingerprint, q.jobs[i].fingerprint);
+}
+
+TEST(Sharding, JobsThenMergeEqualALocalRunOnEveryMetricColumn) {
+  const fs::path dir = scratch("equal");
+  const ExperimentConfig c = tiny_config(dir);
+  // Separate caches: the sharded sweep renders its own reference.
+  run_experiment(c, options(dir / "local", dir / "cache-local"));
+  const DriverOptions o = options(dir / "sharded", dir / "cache-sharded");
+  // Jobs in reverse order except the reference first, with another thread count: order and threads
+  // must not matter.
+  ExperimentConfig one_thread = c;
+  one_thread.threads = 1;
+  run_job(one_thread, o, 0);
+  for (std::int64_t n = 16; n >= 1; --n) EXPECT_FALSE(run_job(one_thread, o, n).reused);
+  const MergeResult m = merge_shards(dir / "sharded");
+  EXPECT_TRUE(m.complete);
+  EXPECT_EQ(m.runs_merged, 16u);
+  for (const char* f : {"runs.csv", "summary.csv", "costs.csv"}) {
+    const Table a = read_csv(dir / "local" / f), b = read_csv(dir / "sharded" / f);
+    ASSERT_FALSE(a.rows.empty()) << f;
+    EXPECT_EQ(a.columns, b.columns) << f;
+    EXPECT_EQ(untimed(a), untimed(b)) << f;
+  }
+  const json manifest = load_json_file(dir / "sharded/manifest.json");
+  EXPECT_TRUE(manifest["complete"].get<bool>());
+  EXPECT_EQ(manifest["references"]["furnace"]["key"], "analytic");
+  EXPECT_EQ(manifest["references"]["cornell-box"]["key"], load_json_file(dir / "local/manifest.json")["references"]["cornell-box"]["key"]);
+  // A rerun of a finished job keeps its shard.
+  EXPECT_TRUE(run_job(c, o, 3).reused);
+}
+
+TEST(Sharding, ARunJobWaitsForItsReferenceAndMergeNamesTheMissingJobs) {
+  const fs::path dir = scratch("missing");
+  const ExperimentConfig c = tiny_config(dir);
+  const DriverOptions o = options(dir / "out", dir / "cache");
+  try {
+    run_job(c, o, 2);
+    ADD_FAILURE() << "a run job rendered without its reference";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("run its reference job 0 first"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(run_job(c, o, 17), ConfigError);
+  EXPECT_THROW(run_job(c, o, -1), ConfigError);
+  // Runs of the analytic scene need no reference.
+  run_job(c, o, 9);
+  run_job(c, o, 12);
+  const MergeResult m = merge_shards(dir / "out");
+  EXPECT_FALSE(m.complete);
+  EXPECT_EQ(m.runs_merged, 2u);
+  EXPECT_EQ(m.missing_runs.size(), 14u);
+  EXPECT_EQ(m.missing_references, std::vector<std::size_t>{0});
+  EXPECT_EQ(read_csv(dir / "out/runs.csv").rows.size(), 2u);
+  EXPECT_FALSE(fs::exists(dir / "out/summary.csv"));
+  // A shard from an earlier version of the config (other fingerprint) does not count.
+  json shard = load_json_file(shard_path(dir / "out", 9));
+  shard["fingerprint"] = "stale";
+  std::ofstream(shard_path(dir / "out", 9)) << shard.dump();
+  EXPECT_EQ(merge_shards(dir / "out").runs_merged, 1u);
+  EXPECT_THROW(merge_shards(dir / "nothing-here"), ConfigError);
+}
+
+TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
+  const fs::path dir = scratch("scripts");
+  const ExperimentConfig c = tiny_config(dir);
+  SlurmOptions o;
+  o.out_dir = dir / "out";
+  o.cache_dir = dir / "cache";
+  o.partition = "gpu-long";
+  o.time_limit = "1-02:00:00";
+  o.cpus = 4;
+  o.reference_cpus = 8;
+  o.max_array_size = 10;  // 16 runs: two run arrays, of 10 and 6 tasks
+  const SlurmScripts s = write_slurm_scripts(c, plan_experiment(c), o);
+  EXPECT_EQ(s.run_arrays, 2u);
+  const std::string refs = slurp(s.dir / "references.sbatch"), runs0 = slurp(s.dir / "runs-0.sbatch"),
+                    runs1 = slurp(s.dir / "runs-1.sbatch"), merge = slurp(s.dir / "merge.sbatch"),
+                    submit = slurp(s.submit);
+  EXPECT_NE(refs.find("#SBATCH --array=0-0\n"), std::string::npos) << refs;
+  EXPECT_NE(refs.find("#SBATCH --cpus-per-task=8\n"), std::string::npos) << refs;
+  EXPECT_NE(refs.find("--job \"$((0 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << refs;
+  EXPECT_NE(runs0.find("#SBATCH --array=0-9\n"), std::string::npos) << runs0;
+  EXPECT_NE(runs0.find("--job \"$((1 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs0;
+  EXPECT_NE(runs1.find("#SBATCH --array=0-5\n"), std::string::npos) << runs1;
+  EXPECT_NE(runs1.find("--job \"$((11 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs1;
+  EXPECT_NE(runs1.find("#SBATCH --partition=gpu-long\n#SBATCH --time=1-02:00:00\n"), std::string::npos) << runs1;
+  EXPECT_NE(runs0.find("#SBATCH --output=" + (fs::absolute(dir) / "out/slurm/logs/%x-%A_%a.out").lexically_normal().string()),
+            std::string::npos) << runs0;
+  EXPECT_NE(merge.find(" merge '" + fs::absolute(dir / "out").lexically_normal().string() + "'"), std::string::npos) << merge;
+  EXPECT_NE(submit.find("--dependency=afterok:$refs --kill-on-invalid-dep=yes runs-0.sbatch"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("--dependency=afterok:$runs0:$runs1 --kill-on-invalid-dep=yes merge.sbatch"), std::string::npos) << submit;
+  EXPECT_TRUE(fs::exists(dir / "out/plan.json"));
+  // Bad options: one-line ConfigErrors naming the option.
+  for (auto bad : {std::pair<std::string, std::string>{"time", "two hours"}, {"time", "1:2:3:4"}, {"partition", "a b"}}) {
+    SlurmOptions b = o;
+    (bad.first == "time" ? b.time_limit : b.partition) = bad.second;
+    try {
+      write_slurm_scripts(c, plan_experiment(c), b);
+      ADD_FAILURE() << bad.second;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("--" + bad.first), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Slurm, CommandLineErrorsExitTwoWithOneLine) {
+  const fs::path dir = scratch("cli");
+  tiny_config(dir);
+  const std::string exp = (dir / "exp.json").string();
+  std::string out;
+  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + exp + " --job 40 --out " + (dir / "o").string(), &out), 2);
+  EXPECT_NE(out.find("--job 40: expected a job index from 0 to 16"), std::string::npos) << out;
+  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + exp + " --job 1 --list-jobs", &out), 2);
+  EXPECT_EQ(test::run_command(test::kBinary + " slurm " + exp + " --time soon --out " + (dir / "o").string(), &out), 2);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  EXPECT_EQ(test::run_command(test::kBinary + " merge " + (dir / "absent").string(), &out), 2);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  // --list-jobs prints a header, 17 jobs and a footer.
+  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + exp + " --list-jobs", &out), 0);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 19) << out;
+  EXPECT_NE(out.find("0    reference  cornell-box"), std::string::npos) << out;
+}
+
+}  // namespace pathlab::experiments
