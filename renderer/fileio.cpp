@@ -24,6 +24,12 @@ void write_atomically(const fs::path& file, const std::function<void(const fs::p
   std::string name = ".";  // built by appending: GCC 12 warns falsely (-Wrestrict) on "." + string
   name += file.stem().string();
   name += ".tmp";
+  // Host and process make the name unique among the tasks of a sweep sharing a file system.
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) == 0) {
+    name += host;
+    name += "-";
+  }
   name += std::to_string(::getpid());
   name += file.extension().string();
   const fs::path tmp = file.parent_path() / name;
