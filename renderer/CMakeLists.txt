@@ -6,6 +6,13 @@ add_custom_target(pathlab_version
   BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/version.cpp
   COMMENT "Stamping the git revision")
 
+# Image IO: the only code that uses OpenImageIO, a shared module loaded on first use (see
+# image_io/oiio_module.cpp for why).
+add_library(pathlab_imageio MODULE image_io/oiio_module.cpp)
+target_include_directories(pathlab_imageio PRIVATE ${CMAKE_SOURCE_DIR}/renderer)
+target_link_libraries(pathlab_imageio PRIVATE OpenImageIO::OpenImageIO)
+set_target_properties(pathlab_imageio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
 add_library(pathlab_renderer OBJECT
   accel.cpp
   bench_command.cpp
@@ -31,8 +38,9 @@ add_library(pathlab_renderer OBJECT
   integrators/v1_0m_mis.cpp
   integrators/v1_1_shared.cpp
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
-add_dependencies(pathlab_renderer pathlab_version)
+add_dependencies(pathlab_renderer pathlab_version pathlab_imageio)
+target_compile_definitions(pathlab_renderer PRIVATE PATHLAB_IMAGE_MODULE="$<TARGET_FILE:pathlab_imageio>")
 target_include_directories(pathlab_renderer PUBLIC ${CMAKE_SOURCE_DIR}/renderer ${CMAKE_SOURCE_DIR} ${PCG_INCLUDE_DIR})
 target_link_libraries(pathlab_renderer PUBLIC
-  embree OpenImageIO::OpenImageIO Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb CLI11::CLI11
-  tinyobjloader::tinyobjloader Threads::Threads)
+  embree Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb CLI11::CLI11
+  tinyobjloader::tinyobjloader Threads::Threads ${CMAKE_DL_LIBS})

@@ -113,10 +113,8 @@ std::optional<RayHit> Accel::intersect(const Ray& ray, bool coherent) const {
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(m_impl->scene, &ctx, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-  const Vec3 ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-  const float len = ng.norm();
-  return RayHit{rh.ray.tfar, len > 0.0f ? Vec3(ng / len) : Vec3(0.0f, 0.0f, 1.0f), Vec2(rh.hit.u, rh.hit.v),
-                rh.hit.geomID, rh.hit.primID};
+  return RayHit{rh.ray.tfar, Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z), Vec2(rh.hit.u, rh.hit.v), rh.hit.geomID,
+                rh.hit.primID};
 }
 
 bool Accel::occluded(const Vec3& o, const Vec3& d, float tmax) const {

@@ -14,7 +14,7 @@ namespace pathlab {
 
 struct RayHit {
   float t;
-  Vec3 ng;               // geometric normal, unit length (Embree's, normalised; not flipped)
+  Vec3 ng;               // Embree's geometric normal, not normalised (the scene keeps its own unit normals)
   Vec2 uv;               // Embree's barycentrics (triangles) or unused (spheres)
   std::uint32_t geom_id;
   std::uint32_t prim_id;

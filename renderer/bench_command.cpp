@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "config.h"
 #include "fileio.h"
 #include "metadata.h"
 #include "render.h"
@@ -62,8 +63,13 @@ double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int thre
   return static_cast<double>(rays.size()) / t;
 }
 
-// Peak resident memory of a child `pathlab render` at the given width, in MiB.
-double child_peak_memory_mib(const BenchOptions& o) {
+// Peak resident memory of a child `pathlab render` at the given width, in MiB: while rendering (scene,
+// BVH, film, threads; read by the child before it loads the image module) and for the whole process
+// (wait4), which includes writing the EXR and PNG through OpenImageIO.
+struct PeakMemory {
+  double rendering_mib, process_mib;
+};
+PeakMemory child_peak_memory(const BenchOptions& o) {
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
   const fs::path tmp = fs::temp_directory_path() / ("pathlab_bench_mem_" + std::to_string(::getpid()) + ".exr");
   const pid_t pid = ::fork();
@@ -78,10 +84,15 @@ double child_peak_memory_mib(const BenchOptions& o) {
   int status = 0;
   rusage usage{};
   ::wait4(pid, &status, 0, &usage);
+  fs::path meta = tmp;
+  meta.replace_extension(".json");
+  double rendering = 0.0;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0)
+    rendering = load_json_file(meta)["memory"]["peak_resident_mib_rendering"].get<double>();
   std::error_code ec;
   for (const char* ext : {".exr", ".png", ".json"}) fs::remove(fs::path(tmp).replace_extension(ext), ec);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("bench: the memory-measuring render failed");
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+  return {rendering, static_cast<double>(usage.ru_maxrss) / 1024.0};  // ru_maxrss is in KiB on Linux
 }
 
 struct VersionRun {
@@ -128,7 +139,7 @@ void run_bench(const BenchOptions& o) {
   for (const auto& [name, info] : Registry::entries()) runs.push_back(time_version(scene, name, o, o.threads));
   const VersionRun one = time_version(scene, "v1.1", o, 1);
   const VersionRun two = time_version(scene, "v1.1", o, o.threads);
-  const double memory = child_peak_memory_mib(o);
+  const PeakMemory memory = child_peak_memory(o);
 
   const VersionRun* v11 = nullptr;
   for (const auto& r : runs)
@@ -143,7 +154,8 @@ void run_bench(const BenchOptions& o) {
   }
   csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << v11->rays_per_s / raw << "\n";
   csv << "thread_scaling,v1.1," << o.threads << "," << one.seconds / two.seconds << "\n";
-  csv << "peak_memory_mib_" << o.memory_width << ",v1.1," << o.threads << "," << memory << "\n";
+  csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << memory.rendering_mib << "\n";
+  csv << "peak_memory_mib_process_" << o.memory_width << ",v1.1," << o.threads << "," << memory.process_mib << "\n";
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
      << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
@@ -155,7 +167,10 @@ void run_bench(const BenchOptions& o) {
      << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays), Mrays/s | " << raw * 1e-6 << " |\n"
      << "| v1.1 rays/s over raw Embree rays/s | " << v11->rays_per_s / raw << " |\n"
      << "| v1.1 time 1 thread / " << o.threads << " threads | " << one.seconds / two.seconds << " |\n"
-     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, MiB | " << memory << " |\n";
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
+     << memory.rendering_mib << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, whole process (with the EXR and PNG writes), MiB | "
+     << memory.process_mib << " |\n";
   write_text_atomically(fs::path(o.out) / "bench.csv", csv.str());
   write_text_atomically(fs::path(o.out) / "bench.md", md.str());
   std::cout << md.str();

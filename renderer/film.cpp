@@ -1,8 +1,12 @@
 #include "film.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
+#include <cstdlib>
 #include <stdexcept>
+#include <string>
+
+#include "image_io/module_abi.h"
 
 namespace pathlab {
 
@@ -58,52 +62,74 @@ std::vector<float> Film::variance_image() const {
 }
 
 namespace {
-void write_image(const std::filesystem::path& file, const void* data, OIIO::TypeDesc type, int width, int height,
-                 const OIIO::ImageSpec& spec_in) {
-  auto out = OIIO::ImageOutput::create(file.string());
-  if (!out) throw std::runtime_error(file.string() + ": cannot create image writer: " + OIIO::geterror());
-  OIIO::ImageSpec spec = spec_in;
-  spec.width = width;
-  spec.height = height;
-  if (!out->open(file.string(), spec)) throw std::runtime_error(file.string() + ": " + out->geterror());
-  if (!out->write_image(type, data)) throw std::runtime_error(file.string() + ": " + out->geterror());
-  if (!out->close()) throw std::runtime_error(file.string() + ": " + out->geterror());
+
+// The image module (image_io/oiio_module.cpp), loaded on first use. Its path is fixed at build time;
+// the environment variable PATHLAB_IMAGE_MODULE overrides it (an installed copy elsewhere).
+struct ImageModule {
+  pathlab_image_write_fn* write = nullptr;
+  pathlab_image_read_rgb_fn* read_rgb = nullptr;
+  pathlab_image_free_fn* free = nullptr;
+
+  static const ImageModule& get() {
+    static const ImageModule module = load();
+    return module;
+  }
+
+ private:
+  static ImageModule load() {
+    const char* env = std::getenv("PATHLAB_IMAGE_MODULE");
+    const std::string path = env && *env ? env : PATHLAB_IMAGE_MODULE;
+    void* h = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!h) throw std::runtime_error("cannot load the image module " + path + ": " + ::dlerror());
+    auto sym = [&](const char* name) {
+      void* f = ::dlsym(h, name);
+      if (!f) throw std::runtime_error("image module " + path + ": no symbol " + name);
+      return f;
+    };
+    const auto version = reinterpret_cast<pathlab_image_abi_version_fn*>(sym("pathlab_image_abi_version"));
+    if (version() != PATHLAB_IMAGE_ABI_VERSION)
+      throw std::runtime_error("image module " + path + ": interface version " + std::to_string(version()) +
+                               ", expected " + std::to_string(PATHLAB_IMAGE_ABI_VERSION) + " (rebuild)");
+    ImageModule m;
+    m.write = reinterpret_cast<pathlab_image_write_fn*>(sym("pathlab_image_write"));
+    m.read_rgb = reinterpret_cast<pathlab_image_read_rgb_fn*>(sym("pathlab_image_read_rgb"));
+    m.free = reinterpret_cast<pathlab_image_free_fn*>(sym("pathlab_image_free"));
+    return m;  // the module stays loaded for the life of the process
+  }
+};
+
+void write_image(const std::filesystem::path& file, const void* pixels, int width, int height, bool uint8) {
+  char err[512] = {};
+  if (ImageModule::get().write(file.c_str(), pixels, width, height, uint8 ? 1 : 0, err, sizeof err) != 0)
+    throw std::runtime_error(file.string() + ": " + err);
 }
+
 }  // namespace
 
 void write_exr(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height) {
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::FLOAT);
-  spec.attribute("compression", "zip");
-  // OIIO stamps the write time unless told otherwise; the time lives in the JSON metadata instead, so
-  // that equal renders are byte-identical files.
-  spec.attribute("DateTime", "");
-  write_image(file, rgb.data(), OIIO::TypeDesc::FLOAT, width, height, spec);
+  if (rgb.size() != 3ull * width * height) throw std::invalid_argument(file.string() + ": image size mismatch");
+  write_image(file, rgb.data(), width, height, false);
 }
 
 void write_png(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height) {
+  if (rgb.size() != 3ull * width * height) throw std::invalid_argument(file.string() + ": image size mismatch");
   std::vector<unsigned char> px(rgb.size());
   for (std::size_t i = 0; i < rgb.size(); ++i) {
     const float x = std::clamp(std::isfinite(rgb[i]) ? rgb[i] : 0.0f, 0.0f, 1.0f);
     const float s = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;  // sRGB OETF
     px[i] = static_cast<unsigned char>(std::lround(255.0f * s));
   }
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-  write_image(file, px.data(), OIIO::TypeDesc::UINT8, width, height, spec);
+  write_image(file, px.data(), width, height, true);
 }
 
 std::vector<float> read_image(const std::filesystem::path& file, int& width, int& height) {
-  auto in = OIIO::ImageInput::open(file.string());
-  if (!in) throw std::runtime_error(file.string() + ": cannot open image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  width = spec.width;
-  height = spec.height;
-  const int nc = spec.nchannels;
-  std::vector<float> all(static_cast<std::size_t>(width) * height * nc);
-  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data()))
-    throw std::runtime_error(file.string() + ": " + in->geterror());
-  std::vector<float> rgb(static_cast<std::size_t>(width) * height * 3, 0.0f);
-  for (std::size_t p = 0; p < static_cast<std::size_t>(width) * height; ++p)
-    for (int c = 0; c < std::min(nc, 3); ++c) rgb[3 * p + c] = all[p * nc + c];
+  const ImageModule& m = ImageModule::get();
+  char err[512] = {};
+  float* pixels = nullptr;
+  if (m.read_rgb(file.c_str(), &pixels, &width, &height, err, sizeof err) != 0)
+    throw std::runtime_error(file.string() + ": " + err);
+  std::vector<float> rgb(pixels, pixels + 3ull * width * height);
+  m.free(pixels);
   return rgb;
 }
 

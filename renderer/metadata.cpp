@@ -1,5 +1,6 @@
 #include "metadata.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -31,6 +32,12 @@ nlohmann::json provenance() {
   std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   return {{"git_revision", git_revision()}, {"renderer_version", kRendererVersion}, {"machine", machine_description()},
           {"time_utc", buf}};
+}
+
+double peak_resident_mib() {
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // KiB on Linux
 }
 
 }  // namespace pathlab

@@ -6,4 +6,5 @@
 namespace pathlab {
 nlohmann::json machine_description();  // host name, CPU model, hardware threads
 nlohmann::json provenance();           // git revision, renderer version, machine, UTC time
+double peak_resident_mib();            // this process's peak resident set so far (getrusage), MiB
 }  // namespace pathlab

@@ -50,6 +50,7 @@ void run_render(const RenderOptions& o) {
   bar.finish();
 
   const auto mean = film.mean_image();
+  const double peak_rendering = peak_resident_mib();  // before the image module is loaded
   const int w = film.width(), h = film.height();
   write_atomically(out, [&](const fs::path& tmp) { write_exr(tmp, mean, w, h); });
   fs::path png = out;
@@ -69,6 +70,7 @@ void run_render(const RenderOptions& o) {
                {"height", h},
                {"mean_value", film.mean_luminance()},
                {"stats", stats.to_json()},
+               {"memory", {{"peak_resident_mib_rendering", peak_rendering}, {"peak_resident_mib", peak_resident_mib()}}},
                {"provenance", provenance()}};
   fs::path meta_file = out;
   meta_file.replace_extension(".json");

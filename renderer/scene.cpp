@@ -33,6 +33,19 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
   m_first_light.assign(m_desc.shapes.size(), kNoLight);
   for (std::uint32_t si = 0; si < m_desc.shapes.size(); ++si) {
     const ShapeDesc& s = m_desc.shapes[si];
+    m_triangle_base.push_back(static_cast<std::uint32_t>(m_triangles.size()));
+    if (s.kind == ShapeDesc::Kind::Triangles) {
+      for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
+        TriangleRecord t{triangle_vertex(s, prim, 0), triangle_vertex(s, prim, 1), triangle_vertex(s, prim, 2), Vec3::Zero(), false};
+        const Vec3 n = (t.b - t.a).cross(t.c - t.a);
+        const float len = n.norm();
+        if (len > 0.0f) {
+          t.n = n / len;
+          t.has_normal = true;
+        }
+        m_triangles.push_back(t);
+      }
+    }
     const std::uint32_t geom = s.kind == ShapeDesc::Kind::Sphere ? m_accel.add_sphere(s.center, s.radius)
                                                                  : m_accel.add_triangles(s.positions, s.indices);
     if (m_geom_to_shape.size() <= geom) m_geom_to_shape.resize(geom + 1, kNoLight);
@@ -43,12 +56,20 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
     // Power of a uniform one-sided emitter: Le * area * pi.
     if (s.kind == ShapeDesc::Kind::Sphere) {
       const float area = 4.0f * kPi * s.radius * s.radius;
-      m_lights.push_back({Light::Kind::Sphere, si, 0, area});
+      Light l{Light::Kind::Sphere, si, 0, area};
+      l.Le = s.emission;
+      m_lights.push_back(l);
       power.push_back(le * area * M_PI);
     } else {
       for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
         const float area = triangle_area(s, prim);
-        m_lights.push_back({Light::Kind::Triangle, si, prim, area});
+        Light l{Light::Kind::Triangle, si, prim, area};
+        l.a = triangle_vertex(s, prim, 0);
+        l.e1 = triangle_vertex(s, prim, 1) - l.a;
+        l.e2 = triangle_vertex(s, prim, 2) - l.a;
+        l.n = l.e1.cross(l.e2).normalized();
+        l.Le = s.emission;
+        m_lights.push_back(l);
         power.push_back(le * area * M_PI);  // zero-area triangles get weight 0 and are never chosen
       }
     }
@@ -96,13 +117,11 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray, bool coherent) const 
     h.p = s.center + s.radius * h.ng;
   } else {
     // Barycentric interpolation of the vertices is exact up to rounding, unlike o + t d far from o.
-    // The normal is recomputed from the winding (counter-clockwise = front), whatever Embree's convention.
+    // The normal is the winding's (counter-clockwise = front), whatever Embree's convention.
     const float u = rh->uv.x(), v = rh->uv.y();
-    const Vec3 a = triangle_vertex(s, h.prim, 0), b = triangle_vertex(s, h.prim, 1), c = triangle_vertex(s, h.prim, 2);
-    h.p = (1.0f - u - v) * a + u * b + v * c;
-    const Vec3 n = (b - a).cross(c - a);
-    const float len = n.norm();
-    h.ng = len > 0.0f ? Vec3(n / len) : rh->ng;
+    const TriangleRecord& tri = m_triangles[m_triangle_base[si] + h.prim];
+    h.p = (1.0f - u - v) * tri.a + u * tri.b + v * tri.c;
+    h.ng = tri.has_normal ? tri.n : rh->ng.normalized();
   }
   return h;
 }
@@ -135,14 +154,11 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
     const Vec3 wi = sample_uniform_sphere(u);
     return LightSample{wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi};
   }
-  const ShapeDesc& s = m_desc.shapes[light.shape];
   if (light.kind == Light::Kind::Triangle) {
     // Uniform in area, converted to solid angle: pdf_w = pdf_A d^2 / |cos theta_light|.
     const Vec2 b = sample_uniform_triangle(u);
-    const Vec3 a = triangle_vertex(s, light.prim, 0), e1 = triangle_vertex(s, light.prim, 1) - a,
-               e2 = triangle_vertex(s, light.prim, 2) - a;
-    const Vec3 y = a + b.x() * e1 + b.y() * e2;
-    const Vec3 n = e1.cross(e2).normalized();
+    const Vec3 y = light.a + b.x() * light.e1 + b.y() * light.e2;
+    const Vec3& n = light.n;
     const Vec3 d = y - ref;
     const float dist2 = d.squaredNorm();
     if (!(dist2 > 0.0f)) return std::nullopt;
@@ -152,8 +168,9 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
     if (!(cos_l > 0.0f)) return std::nullopt;  // the back side does not emit
     const float pdf = pmf * dist2 / (cos_l * light.area);
     if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
-    return LightSample{wi, dist, s.emission, pdf, y, n};
+    return LightSample{wi, dist, light.Le, pdf, y, n};
   }
+  const ShapeDesc& s = m_desc.shapes[light.shape];
   // Sphere: uniform in the cone of directions it subtends (pbrt-v4, Sphere::Sample with a reference point).
   const Vec3d dc = (s.center - ref).cast<double>();
   const double d2 = dc.squaredNorm(), r2 = static_cast<double>(s.radius) * s.radius;

@@ -64,11 +64,22 @@ struct LightSample {
   Vec3 p, n;     // the sampled point and its normal (unused for the background)
 };
 
+// A light source: one emitting triangle (its vertex a, edges e1, e2 and unit normal copied here, so a
+// sample touches one record), one emitting sphere, or the background.
 struct Light {
   enum class Kind { Triangle, Sphere, Background };
   Kind kind;
   std::uint32_t shape = 0, prim = 0;
   float area = 0.0f;
+  Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
+  Color Le = Color::Zero();
+};
+
+// What shading a triangle hit needs, gathered in one record: the vertices (for the barycentric hit
+// point) and the unit geometric normal of the counter-clockwise winding (valid unless degenerate).
+struct TriangleRecord {
+  Vec3 a, b, c, n;
+  bool has_normal;
 };
 
 class Scene {
@@ -116,6 +127,8 @@ class Scene {
   SceneDesc m_desc;
   Accel m_accel;
   std::vector<std::uint32_t> m_geom_to_shape;
+  std::vector<TriangleRecord> m_triangles;     // every shape's triangles, back to back
+  std::vector<std::uint32_t> m_triangle_base;  // per shape: the index of its first triangle record
   std::vector<std::uint32_t> m_first_light;  // per shape: its first light entry, or kNoLight
   std::vector<Light> m_lights;
   DiscreteDistribution m_light_selection;

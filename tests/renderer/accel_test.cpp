@@ -14,7 +14,7 @@ TEST(Accel, TriangleHitDistanceAndNormal) {
   ASSERT_TRUE(hit);
   EXPECT_EQ(hit->geom_id, id);
   EXPECT_FLOAT_EQ(hit->t, 5.0f);
-  EXPECT_NEAR(std::abs(hit->ng.z()), 1.0f, 1e-6f);
+  EXPECT_NEAR(std::abs(hit->ng.normalized().z()), 1.0f, 1e-6f);
   EXPECT_FALSE(a.intersect(Ray{Vec3(0, 0, 0), Vec3(0, 0, -1), kInf}));
   EXPECT_FALSE(a.intersect(Ray{Vec3(0, 0, 0), Vec3(0, 0, 1), 4.9f}));  // tmax respected
 }

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "film.h"
+#include "test_util.h"
 
 namespace pathlab {
 
@@ -29,6 +31,23 @@ TEST(Film, ExrRoundTripIsExact) {
   ASSERT_EQ(rh, h);
   for (std::size_t i = 0; i < rgb.size(); ++i) EXPECT_EQ(back[i], rgb[i]) << i;
   std::filesystem::remove(file);
+}
+
+// OpenImageIO sits in a module loaded on the first image read or write: a command that touches no
+// image runs without it, and one that needs it and cannot load it fails with one line, status 1.
+TEST(ImageModule, IsLoadedOnlyWhenAnImageIsReadOrWritten) {
+  const std::string missing = "PATHLAB_IMAGE_MODULE=/nonexistent/libpathlab_imageio.so ";
+  std::string out;
+  EXPECT_EQ(test::run_command(missing + test::kBinary + " algorithms", &out), 0) << out;
+  EXPECT_EQ(test::run_command(missing + test::kBinary + " experiment " + test::kSourceDir +
+                                  "/configs/experiments/demo.json --list-jobs", &out), 0) << out;
+  const auto dir = test::scratch_dir("image_module");
+  EXPECT_EQ(test::run_command(missing + test::kBinary + " render --scene " + test::kSourceDir +
+                                  "/configs/scenes/furnace.json --algorithm v1.1 --spp 1 --width 4 --out " +
+                                  (dir / "x.exr").string(), &out), 1);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  EXPECT_NE(out.find("cannot load the image module /nonexistent/libpathlab_imageio.so"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
 }
 
 }  // namespace pathlab
