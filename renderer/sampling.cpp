@@ -4,23 +4,6 @@
 
 namespace pathlab {
 
-Vec3 sample_cosine_hemisphere(const Vec2& u) {
-  // Malley's method: uniform on the disk (Shirley-Chiu concentric map), projected up.
-  const float a = 2.0f * u.x() - 1.0f, b = 2.0f * u.y() - 1.0f;
-  float r = 0.0f, phi = 0.0f;
-  if (a != 0.0f || b != 0.0f) {
-    if (a * a > b * b) {
-      r = a;
-      phi = (kPi / 4.0f) * (b / a);
-    } else {
-      r = b;
-      phi = kPi / 2.0f - (kPi / 4.0f) * (a / b);
-    }
-  }
-  const float x = r * std::cos(phi), y = r * std::sin(phi);
-  return Vec3(x, y, safe_sqrt(1.0f - x * x - y * y));
-}
-
 Vec3 sample_uniform_sphere(const Vec2& u) {
   const float z = 1.0f - 2.0f * u.x();
   const float r = safe_sqrt(1.0f - z * z);
@@ -79,8 +62,15 @@ DiscreteDistribution::DiscreteDistribution(std::span<const double> weights) {
 
 std::size_t DiscreteDistribution::sample(float& u) const {
   const double uu = u;
-  const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), uu);
-  std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(it - m_cdf.begin()), m_cdf.size() - 1);
+  // The first entry whose CDF exceeds u (upper_bound): a linear scan for the few lights of a typical
+  // scene, a binary search beyond.
+  std::size_t i = 0;
+  if (m_cdf.size() <= 16) {
+    while (i + 1 < m_cdf.size() && !(uu < m_cdf[i])) ++i;
+  } else {
+    const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), uu);
+    i = std::min<std::size_t>(static_cast<std::size_t>(it - m_cdf.begin()), m_cdf.size() - 1);
+  }
   // Skip zero-weight entries that upper_bound can land on only through rounding.
   while (m_pmf[i] == 0.0f && i + 1 < m_pmf.size()) ++i;
   const double lo = i == 0 ? 0.0 : m_cdf[i - 1];

@@ -10,7 +10,18 @@
 namespace pathlab {
 
 // Cosine-weighted hemisphere around +z (uniform in projected solid angle): pdf = cos(theta) / pi.
-Vec3 sample_cosine_hemisphere(const Vec2& u);
+inline Vec3 sample_cosine_hemisphere(const Vec2& u) {
+  // Malley's method: uniform on the disk (Shirley-Chiu concentric map), projected up. Written with
+  // selects rather than branches: which wedge u falls in is a coin flip the branch predictor loses.
+  const float a = 2.0f * u.x() - 1.0f, b = 2.0f * u.y() - 1.0f;
+  const bool horizontal = a * a > b * b;
+  const float r0 = horizontal ? a : b;
+  const float phi0 = horizontal ? (kPi / 4.0f) * (b / a) : kPi / 2.0f - (kPi / 4.0f) * (a / b);
+  const bool centre = a == 0.0f && b == 0.0f;
+  const float r = centre ? 0.0f : r0, phi = centre ? 0.0f : phi0;
+  const float x = r * std::cos(phi), y = r * std::sin(phi);
+  return Vec3(x, y, safe_sqrt(1.0f - x * x - y * y));
+}
 inline float pdf_cosine_hemisphere(const Vec3& w) { return w.z() > 0.0f ? w.z() * kInvPi : 0.0f; }
 
 // Uniform on the unit sphere: pdf = 1 / (4 pi).

@@ -97,10 +97,6 @@ PixelBounds Scene::pixel_bounds() const {
   return b;
 }
 
-float Scene::offset_scale(const Vec3& p) const {
-  return 0x1p-15f * std::max(p.cwiseAbs().maxCoeff(), 1e-3f * m_radius);
-}
-
 std::optional<SurfaceHit> Scene::intersect(const Ray& ray, bool coherent) const {
   const auto rh = m_accel.intersect(ray, coherent);
   if (!rh) return std::nullopt;
@@ -124,25 +120,6 @@ std::optional<SurfaceHit> Scene::intersect(const Ray& ray, bool coherent) const 
     h.ng = tri.has_normal ? tri.n : rh->ng.normalized();
   }
   return h;
-}
-
-Ray Scene::spawn_ray(const SurfaceHit& from, const Vec3& d) const {
-  const float eps = offset_scale(from.p);
-  const Vec3 o = from.p + (d.dot(from.ng) >= 0.0f ? eps : -eps) * from.ng;
-  return Ray{o, d, kInf};
-}
-
-Ray Scene::shadow_ray(const SurfaceHit& from, const LightSample& ls) const {
-  Ray r = spawn_ray(from, ls.wi);
-  if (std::isinf(ls.dist)) return r;
-  // Stop short of the light point by its own offset so the emitter does not occlude itself.
-  r.tmax = std::max(0.0f, (ls.p - r.o).norm() - offset_scale(ls.p));
-  return r;
-}
-
-Color Scene::emitted(const SurfaceHit& h, const Vec3& wo) const {
-  const ShapeDesc& s = m_desc.shapes[h.shape];
-  return h.ng.dot(wo) > 0.0f ? s.emission : Color::Zero();
 }
 
 std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u) const {

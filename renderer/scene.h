@@ -99,15 +99,25 @@ class Scene {
   std::optional<SurfaceHit> intersect(const Ray& ray, bool coherent = false) const;
   // The shadow ray from a surface point (offset along ng) to a light sample, stopping short of the light
   // point by its own offset (tmax = 0 when the two are closer than that); infinite toward the background.
-  Ray shadow_ray(const SurfaceHit& from, const LightSample& ls) const;
+  Ray shadow_ray(const SurfaceHit& from, const LightSample& ls) const {
+    Ray r = spawn_ray(from, ls.wi);
+    if (std::isinf(ls.dist)) return r;
+    r.tmax = std::max(0.0f, (ls.p - r.o).norm() - offset_scale(ls.p));
+    return r;
+  }
   // True when anything lies on the ray's segment (0, tmax).
   bool occluded(const Ray& ray) const { return ray.tmax > 0.0f && m_accel.occluded(ray.o, ray.d, ray.tmax); }
   const Accel& accel() const { return m_accel; }
   // A ray leaving a surface point, its origin offset to the side of ng that d points to.
-  Ray spawn_ray(const SurfaceHit& from, const Vec3& d) const;
+  Ray spawn_ray(const SurfaceHit& from, const Vec3& d) const {
+    const float eps = offset_scale(from.p);
+    return Ray{from.p + (d.dot(from.ng) >= 0.0f ? eps : -eps) * from.ng, d, kInf};
+  }
 
   // Emitted radiance leaving a hit point toward direction wo (pointing away from the surface).
-  Color emitted(const SurfaceHit& h, const Vec3& wo) const;
+  Color emitted(const SurfaceHit& h, const Vec3& wo) const {
+    return h.ng.dot(wo) > 0.0f ? m_desc.shapes[h.shape].emission : Color::Zero();
+  }
   bool is_emitter(const SurfaceHit& h) const { return m_first_light[h.shape] != kNoLight; }
 
   // Luminaire sampling from a reference point, light chosen in proportion to power; nullopt when the
@@ -120,7 +130,7 @@ class Scene {
 
   // The origin offset used against self-intersection at p: a few thousand ulps of the coordinate,
   // with a floor scaled to the scene so points near the origin are safe too.
-  float offset_scale(const Vec3& p) const;
+  float offset_scale(const Vec3& p) const { return 0x1p-15f * std::max(p.cwiseAbs().maxCoeff(), 1e-3f * m_radius); }
 
  private:
   static constexpr std::uint32_t kNoLight = 0xffffffffu;

@@ -84,21 +84,6 @@ Heuristic read_heuristic(JsonReader& r) {
 
 const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "balance"; }
 
-float mis_weight(float pdf_a, float pdf_b, Heuristic h) {
-  if (h == Heuristic::Power) {
-    // Scale by the larger density first so the squares neither overflow nor underflow.
-    const float m = std::max(pdf_a, pdf_b);
-    if (!(m > 0.0f)) return 0.0f;
-    if (std::isinf(m)) return std::isinf(pdf_a) ? 1.0f : 0.0f;
-    const float a = pdf_a / m, b = pdf_b / m;
-    return a * a / (a * a + b * b);
-  }
-  const float s = pdf_a + pdf_b;
-  if (!(s > 0.0f)) return 0.0f;
-  if (std::isinf(s)) return std::isinf(pdf_a) ? 1.0f : 0.0f;
-  return pdf_a / s;
-}
-
 Roulette Roulette::read(JsonReader& r) {
   Roulette rr;
   const std::string mode = r.choice("rr", "throughput", {"constant", "throughput", "albedo"});
@@ -123,21 +108,6 @@ json Roulette::describe() const {
     j["q_max"] = q_max;
   }
   return j;
-}
-
-std::optional<float> Roulette::survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const {
-  if (depth >= max_depth) {
-    ++ctx.counters.depth_cap_hits;
-    return std::nullopt;
-  }
-  double p = q;
-  if (mode == Mode::Throughput) p = std::clamp(static_cast<double>(beta.maxCoeff()), q_min, q_max);
-  else if (mode == Mode::Albedo) p = std::clamp(static_cast<double>(m.albedo().maxCoeff()), q_min, q_max);
-  if (ctx.sampler.next_1d() >= p) {
-    ++ctx.counters.rr_terminations;
-    return std::nullopt;
-  }
-  return static_cast<float>(p);
 }
 
 }  // namespace pathlab::integrators

@@ -68,7 +68,20 @@ Heuristic read_heuristic(JsonReader& r);
 const char* to_string(Heuristic h);
 // The MIS weight of strategy a against b for one sample each: balance p_a / (p_a + p_b), power
 // p_a^2 / (p_a^2 + p_b^2) (Veach 1997, ch. 9). The two weights of one direction sum to 1.
-float mis_weight(float pdf_a, float pdf_b, Heuristic h);
+inline float mis_weight(float pdf_a, float pdf_b, Heuristic h) {
+  if (h == Heuristic::Power) {
+    // Scale by the larger density first so the squares neither overflow nor underflow.
+    const float m = std::max(pdf_a, pdf_b);
+    if (!(m > 0.0f)) return 0.0f;
+    if (std::isinf(m)) return std::isinf(pdf_a) ? 1.0f : 0.0f;
+    const float a = pdf_a / m, b = pdf_b / m;
+    return a * a / (a * a + b * b);
+  }
+  const float s = pdf_a + pdf_b;
+  if (!(s > 0.0f)) return 0.0f;
+  if (std::isinf(s)) return std::isinf(pdf_a) ? 1.0f : 0.0f;
+  return pdf_a / s;
+}
 
 // Russian roulette: a vertex is shaded with probability q and the survivors' estimates divided by q.
 // q is constant, the path throughput's largest channel, or the vertex's largest albedo, clamped to
@@ -85,6 +98,21 @@ struct Roulette {
   // Returns q when the vertex at `depth` (0 = camera hit) is to be shaded, nullopt when the path ends.
   std::optional<float> survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const;
 };
+
+inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const {
+  if (depth >= max_depth) {
+    ++ctx.counters.depth_cap_hits;
+    return std::nullopt;
+  }
+  double p = q;
+  if (mode == Mode::Throughput) p = std::clamp(static_cast<double>(beta.maxCoeff()), q_min, q_max);
+  else if (mode == Mode::Albedo) p = std::clamp(static_cast<double>(m.albedo().maxCoeff()), q_min, q_max);
+  if (ctx.sampler.next_1d() >= p) {
+    ++ctx.counters.rr_terminations;
+    return std::nullopt;
+  }
+  return static_cast<float>(p);
+}
 
 // The parameters shared by the roulette versions (v0.5, v0.75, v1.0) and, with the MIS heuristic, by
 // v1.0m and v1.1; each file documents the keys in its own table.
