@@ -117,6 +117,9 @@ void run_bench(const BenchOptions& o) {
   if (o.width < 8 || o.spp < 1 || o.threads < 1 || o.memory_width < 8)
     throw ConfigError("bench: expected --width >= 8, --spp >= 1, --threads >= 1, --memory-width >= 8");
   ensure_writable_directory(o.out);
+  // First, while this process is small: Linux carries a process's peak resident size across exec, so a
+  // child forked later would report this process's recorded rays and films as its own.
+  const PeakMemory memory = child_peak_memory(o);
   SceneDesc d = load_scene_desc(o.scene);
   d.width = d.height = o.width;
   const Scene scene(std::move(d));
@@ -134,12 +137,22 @@ void run_bench(const BenchOptions& o) {
   }
   replay(scene, rays, o.threads);  // warm-up
   const double raw = replay(scene, rays, o.threads);
+  // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
+  const char* kind_names[] = {"camera", "indirect", "shadow"};
+  double raw_by_kind[3] = {0, 0, 0};
+  std::size_t count_by_kind[3] = {0, 0, 0};
+  for (int k = 0; k < 3; ++k) {
+    std::vector<RecordedRay> subset;
+    for (const auto& r : rays)
+      if (static_cast<int>(r.kind) == k) subset.push_back(r);
+    count_by_kind[k] = subset.size();
+    if (!subset.empty()) raw_by_kind[k] = replay(scene, subset, o.threads);
+  }
   // (b) each version at the full settings.
   std::vector<VersionRun> runs;
   for (const auto& [name, info] : Registry::entries()) runs.push_back(time_version(scene, name, o, o.threads));
   const VersionRun one = time_version(scene, "v1.1", o, 1);
   const VersionRun two = time_version(scene, "v1.1", o, o.threads);
-  const PeakMemory memory = child_peak_memory(o);
 
   const VersionRun* v11 = nullptr;
   for (const auto& r : runs)
@@ -147,6 +160,8 @@ void run_bench(const BenchOptions& o) {
   std::ostringstream csv, md;
   csv << "metric,version,threads,value\n";
   csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << raw * 1e-6 << "\n";
+  for (int k = 0; k < 3; ++k)
+    csv << "raw_embree_mrays_per_s_" << kind_names[k] << ",v1.1-mix," << o.threads << "," << raw_by_kind[k] * 1e-6 << "\n";
   for (const auto& r : runs) {
     csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
     csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
@@ -164,7 +179,10 @@ void run_bench(const BenchOptions& o) {
   for (const auto& r : runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample << " |\n";
   md << "\n| measure | value |\n|---|---|\n"
-     << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays), Mrays/s | " << raw * 1e-6 << " |\n"
+     << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays), Mrays/s | " << raw * 1e-6 << " |\n";
+  for (int k = 0; k < 3; ++k)
+    md << "| raw Embree, its " << kind_names[k] << " rays alone (" << count_by_kind[k] << "), Mrays/s | " << raw_by_kind[k] * 1e-6 << " |\n";
+  md
      << "| v1.1 rays/s over raw Embree rays/s | " << v11->rays_per_s / raw << " |\n"
      << "| v1.1 time 1 thread / " << o.threads << " threads | " << one.seconds / two.seconds << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
