@@ -117,6 +117,43 @@ std::optional<RayHit> Accel::intersect(const Ray& ray, bool coherent) const {
                 rh.hit.primID};
 }
 
+void Accel::intersect_packet(const Ray* rays, int n, std::optional<RayHit>* hits) const {
+  static_assert(kPacketSize == 8, "intersect_packet is written for rtcIntersect8");
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(32) int valid[8];
+  alignas(32) RTCRayHit8 rh;
+  for (int i = 0; i < 8; ++i) {
+    // Inactive lanes repeat lane 0 (Embree ignores them; their values only need to be finite).
+    const Ray& r = rays[i < n ? i : 0];
+    valid[i] = i < n ? -1 : 0;
+    rh.ray.org_x[i] = r.o.x();
+    rh.ray.org_y[i] = r.o.y();
+    rh.ray.org_z[i] = r.o.z();
+    rh.ray.dir_x[i] = r.d.x();
+    rh.ray.dir_y[i] = r.d.y();
+    rh.ray.dir_z[i] = r.d.z();
+    rh.ray.tnear[i] = 0.0f;
+    rh.ray.tfar[i] = r.tmax;
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xffffffffu;
+    rh.ray.id[i] = static_cast<unsigned>(i);
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect8(valid, m_impl->scene, &ctx, &rh);
+  for (int i = 0; i < n; ++i) {
+    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+      hits[i] = std::nullopt;
+    } else {
+      hits[i] = RayHit{rh.ray.tfar[i], Vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]), Vec2(rh.hit.u[i], rh.hit.v[i]),
+                       rh.hit.geomID[i], rh.hit.primID[i]};
+    }
+  }
+}
+
 bool Accel::occluded(const Vec3& o, const Vec3& d, float tmax) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);

@@ -34,6 +34,10 @@ class Accel {
 
   // Closest hit in (0, ray.tmax]; the caller offsets ray origins (see offset_origin in scene.h).
   std::optional<RayHit> intersect(const Ray& ray, bool coherent = false) const;
+  // Closest hits of n <= kPacketSize coherent rays traced together (rtcIntersect8, the coherent flag):
+  // camera rays through one pixel. Lane i gives the same hit as intersect(rays[i], true).
+  static constexpr int kPacketSize = 8;
+  void intersect_packet(const Ray* rays, int n, std::optional<RayHit>* hits) const;
   // True when anything lies on the segment (0, tmax).
   bool occluded(const Vec3& o, const Vec3& d, float tmax) const;
 

@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,11 +16,23 @@
 
 namespace pathlab {
 
+// A camera ray with its first hit: the render loop traces the camera rays of a pixel together, in one
+// Embree packet, and hands each sample its own.
+struct CameraSample {
+  Ray ray;
+  std::optional<SurfaceHit> hit;
+};
+
 class Integrator {
  public:
   virtual ~Integrator() = default;
-  // One sample of the radiance arriving along a camera ray (the ray is not yet traced).
-  virtual Color radiance(const Ray& camera_ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const = 0;
+  // One sample of the radiance arriving along a camera ray, whose first hit is already traced (the
+  // version still counts the camera ray, through camera_hit in integrators/common.h).
+  virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const = 0;
+  // The same for a ray not yet traced (tests and benchmarks that trace one sample at a time).
+  Color radiance(const Ray& camera_ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const {
+    return radiance(CameraSample{camera_ray, scene.intersect(camera_ray, /*coherent=*/true)}, scene, sampler, counters);
+  }
   // The effective parameters, echoed into every result's metadata.
   virtual json describe() const = 0;
 };

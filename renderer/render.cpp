@@ -29,31 +29,44 @@ double process_cpu_seconds() {
 }
 
 // Film pixel (fx, fy) is image pixel (fx + b.x0, fy + b.y0); the random stream is keyed by the image
-// pixel, so a crop renders exactly the pixels of the full image.
+// pixel, so a crop renders exactly the pixels of the full image. The camera rays of a pixel go to Embree
+// in packets of Accel::kPacketSize (coherent: they share the origin and nearly the direction); each
+// sample then continues on its own from its hit.
 void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, const PixelBounds& b,
                  int x0, int y0, int x1, int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays) {
+  constexpr int kPacket = Accel::kPacketSize;
   const int w = scene.desc().width, h = scene.desc().height;
+  Sampler samplers[kPacket];
+  Ray camera_rays[kPacket];
+  std::optional<SurfaceHit> hits[kPacket];
+  const std::uint32_t end = st.first_sample + st.spp;
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
       const int x = fx + b.x0, y = fy + b.y0;
       const std::size_t image_pixel = static_cast<std::size_t>(y) * w + x;
       const std::size_t pixel = static_cast<std::size_t>(fy) * film.width() + fx;
-      for (std::uint32_t s = st.first_sample; s < st.first_sample + st.spp; ++s) {
-        Sampler sampler(st.seed, image_pixel, s);
-        const Vec2 u = sampler.next_2d();  // drawn for both filters, so the streams stay aligned
-        const Vec2 jitter = st.filter == RenderSettings::PixelFilter::Box ? u : Vec2(0.5f, 0.5f);
-        const Ray ray = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
-                                                    static_cast<float>(y) + jitter.y(), w, h);
-        PathCounters counters;
-        counters.recorder = rays;
-        const Color L = integrator.radiance(ray, scene, sampler, counters);
-        stats.rays.add(counters);
-        ++stats.samples;
-        ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
-        if (L.isNaN().any()) ++stats.nan_samples;
-        else if (!is_finite(L)) ++stats.inf_samples;
-        else if ((L < 0.0f).any()) ++stats.negative_samples;
-        else film.add(pixel, L);
+      for (std::uint32_t s0 = st.first_sample; s0 < end; s0 += kPacket) {
+        const int n = static_cast<int>(std::min<std::uint32_t>(kPacket, end - s0));
+        for (int i = 0; i < n; ++i) {
+          samplers[i] = Sampler(st.seed, image_pixel, s0 + static_cast<std::uint32_t>(i));
+          const Vec2 u = samplers[i].next_2d();  // drawn for both filters, so the streams stay aligned
+          const Vec2 jitter = st.filter == RenderSettings::PixelFilter::Box ? u : Vec2(0.5f, 0.5f);
+          camera_rays[i] = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
+                                                       static_cast<float>(y) + jitter.y(), w, h);
+        }
+        scene.intersect_packet(camera_rays, n, hits);
+        for (int i = 0; i < n; ++i) {
+          PathCounters counters;
+          counters.recorder = rays;
+          const Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i]}, scene, samplers[i], counters);
+          stats.rays.add(counters);
+          ++stats.samples;
+          ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
+          if (L.isNaN().any()) ++stats.nan_samples;
+          else if (!is_finite(L)) ++stats.inf_samples;
+          else if ((L < 0.0f).any()) ++stats.negative_samples;
+          else film.add(pixel, L);
+        }
       }
     }
   }

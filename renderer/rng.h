@@ -19,6 +19,7 @@ inline constexpr std::uint64_t mix64(std::uint64_t z) {
 
 class Sampler {
  public:
+  Sampler() = default;  // a placeholder, to be assigned a keyed stream
   Sampler(std::uint64_t seed, std::uint64_t pixel, std::uint64_t sample_index)
       : m_rng(mix64(mix64(seed) ^ (pixel * 0x9e3779b97f4a7c15ULL)) ^ sample_index,
               mix64(seed + 0x632be59bd9b4e019ULL) ^ pixel) {}

@@ -100,6 +100,17 @@ PixelBounds Scene::pixel_bounds() const {
 std::optional<SurfaceHit> Scene::intersect(const Ray& ray, bool coherent) const {
   const auto rh = m_accel.intersect(ray, coherent);
   if (!rh) return std::nullopt;
+  return surface_hit(ray, *rh);
+}
+
+void Scene::intersect_packet(const Ray* rays, int n, std::optional<SurfaceHit>* hits) const {
+  std::optional<RayHit> rh[Accel::kPacketSize];
+  m_accel.intersect_packet(rays, n, rh);
+  for (int i = 0; i < n; ++i) hits[i] = rh[i] ? std::optional<SurfaceHit>(surface_hit(rays[i], *rh[i])) : std::nullopt;
+}
+
+SurfaceHit Scene::surface_hit(const Ray& ray, const RayHit& hit) const {
+  const RayHit* rh = &hit;
   const std::uint32_t si = m_geom_to_shape[rh->geom_id];
   const ShapeDesc& s = m_desc.shapes[si];
   SurfaceHit h;

@@ -97,6 +97,9 @@ class Scene {
   float radius() const { return m_radius; }
 
   std::optional<SurfaceHit> intersect(const Ray& ray, bool coherent = false) const;
+  // Up to Accel::kPacketSize coherent rays (camera rays of one pixel) in one Embree packet; the same
+  // hits as intersect(rays[i], true).
+  void intersect_packet(const Ray* rays, int n, std::optional<SurfaceHit>* hits) const;
   // The shadow ray from a surface point (offset along ng) to a light sample, stopping short of the light
   // point by its own offset (tmax = 0 when the two are closer than that); infinite toward the background.
   Ray shadow_ray(const SurfaceHit& from, const LightSample& ls) const {
@@ -134,6 +137,7 @@ class Scene {
 
  private:
   static constexpr std::uint32_t kNoLight = 0xffffffffu;
+  SurfaceHit surface_hit(const Ray& ray, const RayHit& rh) const;
   SceneDesc m_desc;
   Accel m_accel;
   std::vector<std::uint32_t> m_geom_to_shape;

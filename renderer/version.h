@@ -3,5 +3,7 @@
 namespace pathlab {
 // The git revision of the build ("abc123def456", "-dirty" when tracked files differ), for result metadata.
 const char* git_revision();
-inline constexpr const char* kRendererVersion = "0.1.0";
+// Part of every reference cache key: bump it whenever rendered values change. 0.2.0: camera rays traced
+// in Embree packets (sphere hits differ from 0.1.0 in the last bits).
+inline constexpr const char* kRendererVersion = "0.2.0";
 }  // namespace pathlab

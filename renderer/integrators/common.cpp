@@ -18,12 +18,11 @@ void record(PathContext& ctx, const Ray& r, RecordedRay::Kind kind) {
 }
 }  // namespace
 
-std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray) {
-  record(ctx, ray, RecordedRay::Kind::Camera);
+const std::optional<SurfaceHit>& camera_hit(PathContext& ctx, const CameraSample& camera) {
+  record(ctx, camera.ray, RecordedRay::Kind::Camera);
   ++ctx.counters.camera_rays;
-  auto hit = ctx.scene.intersect(ray, /*coherent=*/true);
-  if (hit) ++ctx.counters.vertices;
-  return hit;
+  if (camera.hit) ++ctx.counters.vertices;
+  return camera.hit;
 }
 
 std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray, bool path_vertex) {

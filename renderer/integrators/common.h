@@ -26,9 +26,10 @@ struct ShadingPoint {
 };
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& wo);
 
-// Traces a ray and counts it under its kind; a hit counts as a vertex of the path unless the ray only
-// probes for emission (v1.0m's B1 ray).
-std::optional<SurfaceHit> trace_camera(PathContext& ctx, const Ray& ray);
+// The camera ray's hit (traced by the render loop), counted like a traced ray; then a traced ray
+// counted under its kind. A hit counts as a vertex of the path unless the ray only probes for emission
+// (v1.0m's B1 ray).
+const std::optional<SurfaceHit>& camera_hit(PathContext& ctx, const CameraSample& camera);
 std::optional<SurfaceHit> trace_indirect(PathContext& ctx, const Ray& ray, bool path_vertex = true);
 
 // Radiance arriving along a traced ray from its hit (or the background): emission only.
@@ -155,11 +156,12 @@ Color roulette_ray_radiance_est(PathContext& ctx, const Roulette& rr, SampleDire
 
 // The camera ray of the v1.x versions: L = Le(x) + L_r(x), the first hit always shaded.
 template <typename Reflected>
-Color first_hit_radiance(PathContext& ctx, const Ray& ray, Reflected reflected_radiance_est) {
-  const auto x = trace_camera(ctx, ray);
-  const Color Le = emitted_toward(ctx.scene, x, ray.d);
+Color first_hit_radiance(PathContext& ctx, const CameraSample& camera, Reflected reflected_radiance_est) {
+  const auto& x = camera_hit(ctx, camera);
+  const Vec3& d = camera.ray.d;
+  const Color Le = emitted_toward(ctx.scene, x, d);
   if (!x) return Le;
-  return Le + reflected_radiance_est(make_shading_point(ctx.scene, *x, -ray.d), 0, Color::Ones());
+  return Le + reflected_radiance_est(make_shading_point(ctx.scene, *x, -d), 0, Color::Ones());
 }
 
 // The indirect term of the v1.x versions: the reflected radiance at the point y that a B ray (direction

@@ -23,9 +23,9 @@ class V0Brute final : public Integrator {
 
   json describe() const override { return {{"max_depth", m_p.max_depth}}; }
 
-  Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
-    return ray_radiance_est(ctx, trace_camera(ctx, ray), ray.d, 0);
+    return ray_radiance_est(ctx, camera_hit(ctx, camera), camera.ray.d, 0);
   }
 
  private:

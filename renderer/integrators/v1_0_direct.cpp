@@ -25,9 +25,9 @@ class V10Direct final : public Integrator {
   json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const Ray& ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
-    return first_hit_radiance(ctx, ray, [&](const ShadingPoint& x, int depth, const Color& beta) {
+    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
     });
   }
