@@ -60,7 +60,7 @@ DiscreteDistribution::DiscreteDistribution(std::span<const double> weights) {
   m_cdf.back() = 1.0;
 }
 
-std::size_t DiscreteDistribution::sample(float& u) const {
+std::size_t DiscreteDistribution::sample_index(float u) const {
   const double uu = u;
   // The first entry whose CDF exceeds u (upper_bound): a linear scan for the few lights of a typical
   // scene, a binary search beyond.
@@ -73,6 +73,12 @@ std::size_t DiscreteDistribution::sample(float& u) const {
   }
   // Skip zero-weight entries that upper_bound can land on only through rounding.
   while (m_pmf[i] == 0.0f && i + 1 < m_pmf.size()) ++i;
+  return i;
+}
+
+std::size_t DiscreteDistribution::sample(float& u) const {
+  const std::size_t i = sample_index(u);
+  const double uu = u;
   const double lo = i == 0 ? 0.0 : m_cdf[i - 1];
   const double width = m_cdf[i] - lo;
   u = width > 0.0 ? static_cast<float>(std::min((uu - lo) / width, 0.99999994)) : 0.0f;

@@ -48,6 +48,8 @@ class DiscreteDistribution {
   explicit DiscreteDistribution(std::span<const double> weights);
   // Returns the index; rescales u to a fresh uniform in [0, 1) for reuse.
   std::size_t sample(float& u) const;
+  // The same index, without the rescaling (for a u that is not reused).
+  std::size_t sample_index(float u) const;
   float pmf(std::size_t i) const { return m_pmf[i]; }
   std::size_t size() const { return m_pmf.size(); }
   bool empty() const { return m_pmf.empty(); }

@@ -135,7 +135,7 @@ SurfaceHit Scene::surface_hit(const Ray& ray, const RayHit& hit) const {
 
 std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u) const {
   if (m_lights.empty()) return std::nullopt;
-  const std::size_t li = m_light_selection.sample(u_select);
+  const std::size_t li = m_light_selection.sample_index(u_select);
   const float pmf = m_light_selection.pmf(li);
   const Light& light = m_lights[li];
   if (light.kind == Light::Kind::Background) {

@@ -132,6 +132,33 @@ TEST(Sampling, DiscreteDistributionChiSquare) {
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2;
 }
 
+// Short tables are searched linearly, long ones by bisection: both must return the entry whose CDF
+// interval holds u (the constructor's CDF, recomputed here), skip zero weights, and agree with sample().
+TEST(Sampling, DiscreteDistributionLinearAndBinarySearchFindTheSameEntry) {
+  for (std::size_t n : {std::size_t{5}, std::size_t{16}, std::size_t{17}, std::size_t{40}}) {
+    Sampler rng(11, n, 0);
+    std::vector<double> w(n);
+    for (std::size_t k = 0; k < n; ++k) w[k] = k % 4 == 1 ? 0.0 : 0.1 + rng.next_1d();
+    const DiscreteDistribution d(w);
+    std::vector<double> cdf(n);
+    double total = 0.0, acc = 0.0;
+    for (double x : w) total += x;
+    for (std::size_t k = 0; k < n; ++k) cdf[k] = (acc += w[k]) / total;
+    cdf.back() = 1.0;
+    for (int i = 0; i < 20000; ++i) {
+      float u = rng.next_1d();
+      const std::size_t k = d.sample_index(u);
+      ASSERT_LT(k, n);
+      EXPECT_GT(w[k], 0.0) << "n " << n << " u " << u;
+      EXPECT_LT(static_cast<double>(u), cdf[k]) << "n " << n;
+      if (k > 0) {
+        EXPECT_GE(static_cast<double>(u), cdf[k - 1]) << "n " << n;
+      }
+      EXPECT_EQ(d.sample(u), k);
+    }
+  }
+}
+
 TEST(Sampling, DiscreteDistributionRejectsBadWeights) {
   EXPECT_THROW(DiscreteDistribution(std::vector<double>{}), std::invalid_argument);
   EXPECT_THROW(DiscreteDistribution(std::vector<double>{0.0, 0.0}), std::invalid_argument);
