@@ -5,6 +5,6 @@ if(PATHLAB_BUILD_TESTS)
   # A benchmark is not a test: CI only checks that the binary runs, very briefly.
   add_test(NAME benchmarks.kernels_run COMMAND pathlab_kernels --benchmark_min_time=0.001)
   add_test(NAME benchmarks.bench_command_runs
-           COMMAND $<TARGET_FILE:pathlab> bench --width 16 --spp 2 --memory-width 16 --out ${CMAKE_BINARY_DIR}/perf
+           COMMAND $<TARGET_FILE:pathlab> bench --width 16 --spp 2 --memory-width 16 --repeats 1 --out ${CMAKE_BINARY_DIR}/perf
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endif()

@@ -30,7 +30,7 @@ namespace {
 
 struct BenchOptions {
   std::string scene = "configs/scenes/cornell-box.json", out = "results/perf";
-  int width = 256, spp = 64, threads = 2, memory_width = 512;
+  int width = 256, spp = 64, threads = 2, memory_width = 512, repeats = 3;
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -114,8 +114,8 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
 }
 
 void run_bench(const BenchOptions& o) {
-  if (o.width < 8 || o.spp < 1 || o.threads < 1 || o.memory_width < 8)
-    throw ConfigError("bench: expected --width >= 8, --spp >= 1, --threads >= 1, --memory-width >= 8");
+  if (o.width < 8 || o.spp < 1 || o.threads < 1 || o.memory_width < 8 || o.repeats < 1)
+    throw ConfigError("bench: expected --width >= 8, --spp >= 1, --threads >= 1, --memory-width >= 8, --repeats >= 1");
   ensure_writable_directory(o.out);
   // First, while this process is small: Linux carries a process's peak resident size across exec, so a
   // child forked later would report this process's recorded rays and films as its own.
@@ -136,7 +136,15 @@ void run_bench(const BenchOptions& o) {
     render(scene, *integ, st, film);
   }
   replay(scene, rays, o.threads);  // warm-up
-  const double raw = replay(scene, rays, o.threads);
+  // The headline ratio: replay and v1.1 render interleaved, o.repeats times each, the best of each
+  // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
+  double raw = 0.0;
+  VersionRun v11_best{"v1.1", 1e300, 0, 0, 0};
+  for (int r = 0; r < o.repeats; ++r) {
+    raw = std::max(raw, replay(scene, rays, o.threads));
+    const VersionRun v = time_version(scene, "v1.1", o, o.threads);
+    if (v.seconds < v11_best.seconds) v11_best = v;
+  }
   // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
   const char* kind_names[] = {"camera", "indirect", "shadow"};
   double raw_by_kind[3] = {0, 0, 0};
@@ -150,9 +158,15 @@ void run_bench(const BenchOptions& o) {
   }
   // (b) each version at the full settings.
   std::vector<VersionRun> runs;
-  for (const auto& [name, info] : Registry::entries()) runs.push_back(time_version(scene, name, o, o.threads));
-  const VersionRun one = time_version(scene, "v1.1", o, 1);
-  const VersionRun two = time_version(scene, "v1.1", o, o.threads);
+  for (const auto& [name, info] : Registry::entries())
+    runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
+  // Thread scaling, interleaved the same way.
+  VersionRun one{"v1.1", 1e300, 0, 0, 0}, two{"v1.1", 1e300, 0, 0, 0};
+  for (int r = 0; r < o.repeats; ++r) {
+    const VersionRun a = time_version(scene, "v1.1", o, 1), b = time_version(scene, "v1.1", o, o.threads);
+    if (a.seconds < one.seconds) one = a;
+    if (b.seconds < two.seconds) two = b;
+  }
 
   const VersionRun* v11 = nullptr;
   for (const auto& r : runs)
@@ -174,7 +188,8 @@ void run_bench(const BenchOptions& o) {
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
      << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
-     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run.\n\n"
+     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run;"
+     << " the replay, v1.1 and thread-scaling figures are the best of " << o.repeats << " interleaved repetitions.\n\n"
      << "| version | Mrays/s | Msamples/s | rays/sample |\n|---|---|---|---|\n";
   for (const auto& r : runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample << " |\n";
@@ -189,6 +204,18 @@ void run_bench(const BenchOptions& o) {
      << memory.rendering_mib << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, whole process (with the EXR and PNG writes), MiB | "
      << memory.process_mib << " |\n";
+  // The performance issue's targets, judged on this run.
+  const double ratio = v11->rays_per_s / raw, scaling = one.seconds / two.seconds;
+  const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
+  auto verdict = [](bool met) { return met ? "met" : "not met"; };
+  md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
+     << "| v1.1 rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | " << verdict(ratio >= 0.70) << " |\n"
+     << "| 2 threads >= 1.9 x as fast as 1 | " << scaling << " | " << verdict(scaling >= 1.9) << " |\n"
+     << "| v1.1 >= 3 million samples/s | " << v11->samples_per_s * 1e-6 << " million | " << verdict(v11->samples_per_s >= 3e6) << " |\n"
+     << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
+     << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb) << " |\n"
+     << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
+     << verdict(memory.process_mib <= 64 * mb) << " |\n";
   write_text_atomically(fs::path(o.out) / "bench.csv", csv.str());
   write_text_atomically(fs::path(o.out) / "bench.md", md.str());
   std::cout << md.str();
@@ -204,6 +231,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--spp", o->spp, "Samples per pixel (default 64)");
   cmd->add_option("--threads", o->threads, "Threads (default 2)");
   cmd->add_option("--memory-width", o->memory_width, "Image size of the peak-memory render (default 512)");
+  cmd->add_option("--repeats", o->repeats, "Interleaved repetitions of the headline measurements, best kept (default 3)");
   cmd->add_option("--out", o->out, "Output folder (default results/perf)");
   cmd->callback([o] { run_bench(*o); });
 }

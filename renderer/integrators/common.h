@@ -142,9 +142,9 @@ Color roulette_ray_radiance_est(PathContext& ctx, const Roulette& rr, SampleDire
                                 const std::optional<SurfaceHit>& x, const Vec3& d, int depth, const Color& beta) {
   const Color Le = emitted_toward(ctx.scene, x, d);
   if (!x) return Le;
-  const ShadingPoint xs = make_shading_point(ctx.scene, *x, -d);
-  const auto q = rr.survive(ctx, depth, beta, *xs.material);
+  const auto q = rr.survive(ctx, depth, beta, ctx.scene.material(*x));
   if (!q) return Le;
+  const ShadingPoint xs = make_shading_point(ctx.scene, *x, -d);  // only for the survivors
   // L_r(x) / q, with the reflected sample inline.
   ++ctx.counters.bounces;
   const auto s = sample(ctx, xs);
@@ -172,9 +172,9 @@ Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSam
                         const std::optional<SurfaceHit>& y, int depth, const Color& beta, Reflected reflected_radiance_est) {
   if (!y) return Color::Zero();
   const Color beta_y = beta * b.weight;
-  const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);
-  const auto q = rr.survive(ctx, depth + 1, beta_y, *ys.material);
+  const auto q = rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y));
   if (!q) return Color::Zero();
+  const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);  // only for the survivors
   return b.weight / *q * reflected_radiance_est(ys, depth + 1, beta_y / *q);
 }
 
