@@ -3,10 +3,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -27,15 +27,41 @@ std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
+bool all_digits(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// Slurm's time formats: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS (each field digits), or
+// UNLIMITED / INFINITE.
+bool valid_time_limit(const std::string& t) {
+  if (t == "UNLIMITED" || t == "INFINITE") return true;
+  std::string rest = t;
+  bool with_days = false;
+  if (const auto dash = t.find('-'); dash != std::string::npos) {
+    if (!all_digits(t.substr(0, dash))) return false;
+    rest = t.substr(dash + 1);
+    with_days = true;
+  }
+  std::vector<std::string> fields;
+  std::size_t start = 0;
+  for (std::size_t colon; (colon = rest.find(':', start)) != std::string::npos; start = colon + 1)
+    fields.push_back(rest.substr(start, colon - start));
+  fields.push_back(rest.substr(start));
+  if (fields.size() > 3) return false;
+  return std::all_of(fields.begin(), fields.end(), all_digits) || (with_days && fields.size() == 1 && all_digits(fields[0]));
+}
+
+bool valid_partition(const std::string& p) {
+  return std::all_of(p.begin(), p.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == ',' || c == '-';
+  });
+}
+
 void validate(const SlurmOptions& o) {
-  // Slurm's time formats: minutes, minutes:seconds, hours:minutes:seconds, days-hours,
-  // days-hours:minutes, days-hours:minutes:seconds; or UNLIMITED / INFINITE.
-  static const std::regex time_re(R"(^(\d+|\d+:\d+|\d+:\d+:\d+|\d+-\d+|\d+-\d+:\d+|\d+-\d+:\d+:\d+|UNLIMITED|INFINITE)$)");
-  static const std::regex partition_re(R"(^[A-Za-z0-9_.,-]+$)");
-  if (!o.time_limit.empty() && !std::regex_match(o.time_limit, time_re))
+  if (!o.time_limit.empty() && !valid_time_limit(o.time_limit))
     throw ConfigError("pathlab slurm: --time " + o.time_limit +
                       ": expected a Slurm time limit (MINUTES, HH:MM:SS or D-HH:MM:SS)");
-  if (!o.partition.empty() && !std::regex_match(o.partition, partition_re))
+  if (!o.partition.empty() && !valid_partition(o.partition))
     throw ConfigError("pathlab slurm: --partition " + o.partition + ": expected a partition name (letters, digits, _ . , -)");
   if (o.cpus < 1 || o.reference_cpus < 1) throw ConfigError("pathlab slurm: --cpus: expected at least 1");
   if (o.max_array_size < 1) throw ConfigError("pathlab slurm: --max-array-size: expected at least 1");

@@ -163,7 +163,13 @@ TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
   EXPECT_NE(submit.find("--dependency=afterok:$runs0:$runs1 --kill-on-invalid-dep=yes merge.sbatch"), std::string::npos) << submit;
   EXPECT_TRUE(fs::exists(dir / "out/plan.json"));
   // Bad options: one-line ConfigErrors naming the option.
-  for (auto bad : {std::pair<std::string, std::string>{"time", "two hours"}, {"time", "1:2:3:4"}, {"partition", "a b"}}) {
+  for (const char* good : {"90", "10:00", "2:00:00", "1-12", "1-02:00", "1-02:00:00", "UNLIMITED"}) {
+    SlurmOptions g = o;
+    g.time_limit = good;
+    EXPECT_NO_THROW(write_slurm_scripts(c, plan_experiment(c), g)) << good;
+  }
+  for (auto bad : {std::pair<std::string, std::string>{"time", "two hours"}, {"time", "1:2:3:4"}, {"time", "1-"},
+                   {"time", "-5"}, {"time", "1:"}, {"time", "1-2:3:4:5"}, {"partition", "a b"}, {"partition", "a\nb"}}) {
     SlurmOptions b = o;
     (bad.first == "time" ? b.time_limit : b.partition) = bad.second;
     try {
