@@ -3,6 +3,10 @@
 // Run: build/release/benchmarks/pathlab_kernels (CI only checks that it runs, with a tiny min time).
 #include <benchmark/benchmark.h>
 
+#include <optional>
+#include <vector>
+
+#include "accel.h"
 #include "integrator.h"
 #include "material.h"
 #include "render.h"
@@ -43,6 +47,28 @@ void BM_CosineHemisphere(benchmark::State& state) {
 }
 BENCHMARK(BM_CosineHemisphere);
 
+void BM_UniformSphere(benchmark::State& state) {
+  Sampler s(1, 2, 3);
+  for (auto _ : state) benchmark::DoNotOptimize(sample_uniform_sphere(s.next_2d()));
+}
+BENCHMARK(BM_UniformSphere);
+
+void BM_UniformTriangle(benchmark::State& state) {
+  Sampler s(1, 2, 3);
+  for (auto _ : state) benchmark::DoNotOptimize(sample_uniform_triangle(s.next_2d()));
+}
+BENCHMARK(BM_UniformTriangle);
+
+// Light selection: the linear scan up to 16 entries, bisection beyond (arg: number of entries).
+void BM_DiscreteDistribution(benchmark::State& state) {
+  std::vector<double> w(static_cast<std::size_t>(state.range(0)));
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = 1.0 + static_cast<double>(i % 7);
+  const DiscreteDistribution d(w);
+  Sampler s(1, 2, 3);
+  for (auto _ : state) benchmark::DoNotOptimize(d.sample_index(s.next_1d()));
+}
+BENCHMARK(BM_DiscreteDistribution)->Arg(2)->Arg(16)->Arg(1024);
+
 void BM_PowerCosine(benchmark::State& state) {
   Sampler s(1, 2, 3);
   const double n = static_cast<double>(state.range(0));
@@ -55,6 +81,25 @@ void BM_UniformCone(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(sample_uniform_cone(s.next_2d(), 1e-3));
 }
 BENCHMARK(BM_UniformCone);
+
+void BM_BrdfSampleDiffuse(benchmark::State& state) {
+  const Material m = Material::diffuse(Color::Constant(0.7f));
+  const Vec3 wo = Vec3(0.3f, 0.1f, 0.9f).normalized();
+  Sampler s(1, 2, 3);
+  for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, wo, s.next_2d(), s.next_1d()));
+}
+BENCHMARK(BM_BrdfSampleDiffuse);
+
+void BM_BrdfEvalDiffuse(benchmark::State& state) {
+  const Material m = Material::diffuse(Color::Constant(0.7f));
+  const Vec3 wo = Vec3(0.3f, 0.1f, 0.9f).normalized();
+  Sampler s(1, 2, 3);
+  for (auto _ : state) {
+    const Vec3 wi = sample_cosine_hemisphere(s.next_2d());
+    benchmark::DoNotOptimize(bsdf_eval(m, wo, wi) + bsdf_pdf(m, wo, wi));
+  }
+}
+BENCHMARK(BM_BrdfEvalDiffuse);
 
 void BM_BrdfSampleGlossy(benchmark::State& state) {
   const Material m = Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 1000.0);
@@ -90,6 +135,49 @@ void BM_EmbreeIntersect(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(scene.accel().intersect(Ray{o, sample_uniform_sphere(s.next_2d()), kInf}));
 }
 BENCHMARK(BM_EmbreeIntersect);
+
+// Camera rays of a 64 x 64 image, 8 jittered per pixel, made before timing.
+constexpr int kPacketPixels = 64 * 64;
+const std::vector<Ray>& camera_rays() {
+  static const std::vector<Ray> rays = [] {
+    std::vector<Ray> r;
+    r.reserve(Accel::kPacketSize * kPacketPixels);
+    Sampler s(1, 2, 3);
+    for (int p = 0; p < kPacketPixels; ++p)
+      for (int i = 0; i < Accel::kPacketSize; ++i)
+        r.push_back(cornell().camera().generate_ray(static_cast<float>(p % 64) + s.next_1d(),
+                                                    static_cast<float>(p / 64) + s.next_1d(), 64, 64));
+    return r;
+  }();
+  return rays;
+}
+
+// Those camera rays one at a time (rtcIntersect1, coherent flag); items are rays.
+void BM_EmbreeIntersectCamera(benchmark::State& state) {
+  const std::vector<Ray>& rays = camera_rays();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(cornell().accel().intersect(rays[i], /*coherent=*/true));
+    i = (i + 1) % rays.size();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EmbreeIntersectCamera);
+
+// The same rays a pixel's 8 at a time in one packet (rtcIntersect8), as the render loop traces them;
+// items are rays, so items/s compare with BM_EmbreeIntersectCamera's.
+void BM_EmbreeIntersectPacket(benchmark::State& state) {
+  const std::vector<Ray>& rays = camera_rays();
+  std::optional<RayHit> hits[Accel::kPacketSize];
+  int p = 0;
+  for (auto _ : state) {
+    cornell().accel().intersect_packet(rays.data() + Accel::kPacketSize * p, Accel::kPacketSize, hits);
+    benchmark::DoNotOptimize(hits);
+    p = (p + 1) % kPacketPixels;
+  }
+  state.SetItemsProcessed(state.iterations() * Accel::kPacketSize);
+}
+BENCHMARK(BM_EmbreeIntersectPacket);
 
 void BM_EmbreeOccluded(benchmark::State& state) {
   const Scene& scene = cornell();

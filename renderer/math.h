@@ -27,6 +27,15 @@ inline bool is_black(const Color& c) { return c[0] == 0.0f && c[1] == 0.0f && c[
 inline bool is_finite(const Color& c) { return std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2]); }
 inline float safe_sqrt(float x) { return std::sqrt(std::max(0.0f, x)); }
 
+// sin and cos of t in [-pi/4, pi/4], by their Taylor polynomials to t^11 and t^12 (the omitted terms are
+// below 2e-9 there, under half an ulp of the result): about four times cheaper than the libm call,
+// which range-reduces arbitrary arguments. Tested against std::sin and std::cos in math_test.cpp.
+inline void sincos_quarter_pi(float t, float& s, float& c) {
+  const float t2 = t * t;
+  s = t * (1.0f + t2 * (-1.0f / 6 + t2 * (1.0f / 120 + t2 * (-1.0f / 5040 + t2 * (1.0f / 362880 + t2 * (-1.0f / 39916800))))));
+  c = 1.0f + t2 * (-0.5f + t2 * (1.0f / 24 + t2 * (-1.0f / 720 + t2 * (1.0f / 40320 + t2 * (-1.0f / 3628800 + t2 * (1.0f / 479001600))))));
+}
+
 inline Vec3 reflect(const Vec3& w, const Vec3& n) { return 2.0f * w.dot(n) * n - w; }
 
 // An orthonormal basis around a unit normal (Duff et al. 2017, "Building an orthonormal basis, revisited").

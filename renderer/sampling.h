@@ -13,13 +13,16 @@ namespace pathlab {
 inline Vec3 sample_cosine_hemisphere(const Vec2& u) {
   // Malley's method: uniform on the disk (Shirley-Chiu concentric map), projected up. Written with
   // selects rather than branches: which wedge u falls in is a coin flip the branch predictor loses.
+  // The angle is phi = t in the horizontal wedges and pi/2 - t in the vertical ones, t = (pi/4) ratio in
+  // [-pi/4, pi/4], so cos and sin of phi are those of t, swapped in the vertical wedges.
   const float a = 2.0f * u.x() - 1.0f, b = 2.0f * u.y() - 1.0f;
   const bool horizontal = a * a > b * b;
-  const float r0 = horizontal ? a : b;
-  const float phi0 = horizontal ? (kPi / 4.0f) * (b / a) : kPi / 2.0f - (kPi / 4.0f) * (a / b);
   const bool centre = a == 0.0f && b == 0.0f;
-  const float r = centre ? 0.0f : r0, phi = centre ? 0.0f : phi0;
-  const float x = r * std::cos(phi), y = r * std::sin(phi);
+  const float r = centre ? 0.0f : horizontal ? a : b;
+  const float t = centre ? 0.0f : (kPi / 4.0f) * (horizontal ? b / a : a / b);
+  float sin_t, cos_t;
+  sincos_quarter_pi(t, sin_t, cos_t);
+  const float x = r * (horizontal ? cos_t : sin_t), y = r * (horizontal ? sin_t : cos_t);
   return Vec3(x, y, safe_sqrt(1.0f - x * x - y * y));
 }
 inline float pdf_cosine_hemisphere(const Vec3& w) { return w.z() > 0.0f ? w.z() * kInvPi : 0.0f; }

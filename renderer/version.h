@@ -4,6 +4,7 @@ namespace pathlab {
 // The git revision of the build ("abc123def456", "-dirty" when tracked files differ), for result metadata.
 const char* git_revision();
 // Part of every reference cache key: bump it whenever rendered values change. 0.2.0: camera rays traced
-// in Embree packets (sphere hits differ from 0.1.0 in the last bits).
-inline constexpr const char* kRendererVersion = "0.2.0";
+// in Embree packets (sphere hits differ from 0.1.0 in the last bits). 0.3.0: cosine-weighted directions
+// through a polynomial sin and cos (within 6.6e-8 of the exact values).
+inline constexpr const char* kRendererVersion = "0.3.0";
 }  // namespace pathlab

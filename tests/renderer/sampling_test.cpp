@@ -30,6 +30,48 @@ TEST(Sampling, CosineHemisphereChiSquare) {
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2 << " dof " << r.dof;
 }
 
+// The polynomial sin and cos of the concentric map against double-precision libm, on a grid of 200001
+// points of [-pi/4, pi/4]: within 1 ulp of 1 (1.2e-7) everywhere (measured: 6.6e-8).
+TEST(Sampling, SinCosQuarterPiMatchesLibm) {
+  double worst_s = 0.0, worst_c = 0.0;
+  for (int i = -100000; i <= 100000; ++i) {
+    const float t = static_cast<float>(i) * (kPi / 4.0f) / 100000.0f;
+    float s, c;
+    sincos_quarter_pi(t, s, c);
+    worst_s = std::max(worst_s, std::abs(s - std::sin(static_cast<double>(t))));
+    worst_c = std::max(worst_c, std::abs(c - std::cos(static_cast<double>(t))));
+  }
+  EXPECT_LT(worst_s, 1.2e-7);
+  EXPECT_LT(worst_c, 1.2e-7);
+}
+
+// The concentric map written with selects and the polynomial against its textbook form (Shirley and
+// Chiu 1997: the wedge by branches, the angle through double-precision libm), point by point.
+TEST(Sampling, CosineHemisphereMatchesTheConcentricMap) {
+  Sampler rng(5, 0, 0);
+  double worst_xy = 0.0, worst_z = 0.0;
+  for (int i = 0; i < 100000; ++i) {
+    const Vec2 u = rng.next_2d();
+    const double a = 2.0 * u.x() - 1.0, b = 2.0 * u.y() - 1.0;
+    double r = 0.0, phi = 0.0;
+    if (a * a > b * b) {
+      r = a;
+      phi = M_PI / 4 * (b / a);
+    } else if (b != 0.0) {
+      r = b;
+      phi = M_PI / 2 - M_PI / 4 * (a / b);
+    }
+    const double x = r * std::cos(phi), y = r * std::sin(phi);
+    const Vec3 w = sample_cosine_hemisphere(u);
+    worst_xy = std::max({worst_xy, std::abs(w.x() - x), std::abs(w.y() - y)});
+    worst_z = std::max(worst_z, std::abs(w.z() - std::sqrt(std::max(0.0, 1.0 - x * x - y * y))));
+  }
+  EXPECT_LT(worst_xy, 3e-7);  // a few ulp of the radius
+  // z = sqrt(1 - rho^2) amplifies the rounding of rho^2 near the rim (dz = d(rho^2) / 2z, z >= 5e-4 for
+  // 24-bit u), hence the looser figure.
+  EXPECT_LT(worst_z, 2e-4);
+}
+
 TEST(Sampling, CosineHemispherePdfIntegratesToOne) {
   EXPECT_NEAR(integrate_over_sphere([](const Vec3& w) { return pdf_cosine_hemisphere(w); }), 1.0, 0.01);
 }
