@@ -146,7 +146,7 @@ void add_experiment_commands(CLI::App& app) {
   });
 
   auto so = std::make_shared<SlurmCommandOptions>();
-  auto* slurm = app.add_subcommand("slurm", "Write (and with --submit, submit) the sbatch scripts of an experiment: reference array, run array, merge");
+  auto* slurm = app.add_subcommand("slurm", "Write (and with --submit, submit) the sbatch scripts of an experiment: reference array, run arrays, merge");
   slurm->add_option("config", so->config, "Experiment file (JSON)")->required();
   slurm->add_option("--out", so->out, "Output folder (default results/<experiment name>); the scripts go to OUT/slurm/");
   slurm->add_option("--cache", so->cache, "Reference cache folder (default results/cache)");

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -72,6 +73,7 @@ struct ArrayScript {
   std::string job_name;
   std::size_t first_job = 0, tasks = 0;
   int cpus = 1;
+  std::optional<std::size_t> reference;  // run arrays: the reference job (= task of the reference array) all its tasks need
 };
 
 std::string sbatch_script(const ExperimentConfig& c, const SlurmOptions& o, const fs::path& log_dir,
@@ -112,11 +114,17 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
                                   " --out " + shell_quote(out.string()) + " --cache " + shell_quote(cache.string()) +
                                   " --threads \"${SLURM_CPUS_PER_TASK:-1}\"";
   std::vector<ArrayScript> arrays;
-  if (plan.reference_jobs > 0) arrays.push_back({"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus});
-  for (std::size_t first = plan.reference_jobs, k = 0; first < plan.jobs.size(); first += o.max_array_size, ++k) {
-    const std::size_t tasks = std::min(o.max_array_size, plan.jobs.size() - first);
-    arrays.push_back({"runs-" + std::to_string(k), "pathlab-" + c.name + "-runs", first, tasks, o.cpus});
+  if (plan.reference_jobs > 0)
+    arrays.push_back({"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus, std::nullopt});
+  // Run arrays: contiguous runs that need the same reference (the plan nests runs inside scenes), at most
+  // max_array_size tasks each, so a scene's runs start as soon as its own reference is done.
+  for (std::size_t first = plan.reference_jobs; first < plan.jobs.size();) {
+    const std::optional<std::size_t> needs = plan.jobs[first].needs;
+    std::size_t end = first + 1;
+    while (end < plan.jobs.size() && end - first < o.max_array_size && plan.jobs[end].needs == needs) ++end;
+    arrays.push_back({"runs-" + std::to_string(result.run_arrays), "pathlab-" + c.name + "-runs", first, end - first, o.cpus, needs});
     ++result.run_arrays;
+    first = end;
   }
   for (const ArrayScript& a : arrays) {
     const std::string comment = "array task i runs job " + std::to_string(a.first_job) + " + i (" +
@@ -142,14 +150,16 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
     << "cd " << shell_quote(result.dir.string()) << "\n"
     << "submit() { local id; id=$(sbatch --parsable \"$@\"); echo \"${id%%;*}\"; }\n"
     << ": > submitted.txt\n";
+  // A run array waits for its one reference task (afterok:JOBID_TASK), not the whole reference array.
   std::string run_ids;
-  bool have_refs = plan.reference_jobs > 0;
-  if (have_refs) {
+  if (plan.reference_jobs > 0) {
     s << "refs=$(submit references.sbatch)\n"
       << "echo \"references $refs\" | tee -a submitted.txt\n";
   }
   for (std::size_t k = 0; k < result.run_arrays; ++k) {
-    s << "runs" << k << "=$(submit " << (have_refs ? "--dependency=afterok:$refs --kill-on-invalid-dep=yes " : "")
+    const ArrayScript& a = arrays[arrays.size() - result.run_arrays + k];
+    s << "runs" << k << "=$(submit "
+      << (a.reference ? "--dependency=afterok:${refs}_" + std::to_string(*a.reference) + " --kill-on-invalid-dep=yes " : "")
       << "runs-" << k << ".sbatch)\n"
       << "echo \"runs $runs" << k << "\" | tee -a submitted.txt\n";
     run_ids += ":$runs" + std::to_string(k);

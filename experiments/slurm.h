@@ -1,10 +1,12 @@
 // `pathlab slurm CONFIG`: an experiment's jobs as Slurm job arrays. Writes, under OUT/slurm/:
 //   references.sbatch   array task i runs reference job i (absent when every reference is analytic)
-//   runs-K.sbatch       array task i runs job OFFSET_K + i; K > 0 only when the runs exceed the largest
-//                       array Slurm accepts (MaxArraySize, default 1001 tasks)
+//   runs-K.sbatch       array task i runs job OFFSET_K + i: one array per scene's runs (they need one
+//                       reference), split further when they exceed --max-array-size (Slurm's
+//                       MaxArraySize, default 1001 tasks)
 //   merge.sbatch        `pathlab merge OUT`
-//   submit.sh           submits them in order: the run arrays with --dependency=afterok on the reference
-//                       array, the merge with afterok on every run array (--kill-on-invalid-dep=yes, so
+//   submit.sh           submits them in order: each run array with --dependency=afterok on its own
+//                       reference task (JOBID_TASK; none for an analytic reference), so a scene's runs
+//                       start when its reference is done, the merge with afterok on every run array (--kill-on-invalid-dep=yes, so
 //                       a failed task cancels what depends on it instead of leaving it pending forever),
 //                       and records the job ids in OUT/slurm/submitted.txt
 // Every path in the scripts is absolute (the binary, the config, OUT, the cache): compute nodes must see

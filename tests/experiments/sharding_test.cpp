@@ -142,25 +142,31 @@ TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
   o.time_limit = "1-02:00:00";
   o.cpus = 4;
   o.reference_cpus = 8;
-  o.max_array_size = 10;  // 16 runs: two run arrays, of 10 and 6 tasks
+  o.max_array_size = 6;  // 8 runs per scene: the box's in arrays of 6 and 2 (after its reference), the furnace's in 6 and 2
   const SlurmScripts s = write_slurm_scripts(c, plan_experiment(c), o);
-  EXPECT_EQ(s.run_arrays, 2u);
+  EXPECT_EQ(s.run_arrays, 4u);
   const std::string refs = slurp(s.dir / "references.sbatch"), runs0 = slurp(s.dir / "runs-0.sbatch"),
-                    runs1 = slurp(s.dir / "runs-1.sbatch"), merge = slurp(s.dir / "merge.sbatch"),
-                    submit = slurp(s.submit);
+                    runs1 = slurp(s.dir / "runs-1.sbatch"), runs2 = slurp(s.dir / "runs-2.sbatch"),
+                    merge = slurp(s.dir / "merge.sbatch"), submit = slurp(s.submit);
   EXPECT_NE(refs.find("#SBATCH --array=0-0\n"), std::string::npos) << refs;
   EXPECT_NE(refs.find("#SBATCH --cpus-per-task=8\n"), std::string::npos) << refs;
   EXPECT_NE(refs.find("--job \"$((0 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << refs;
-  EXPECT_NE(runs0.find("#SBATCH --array=0-9\n"), std::string::npos) << runs0;
+  EXPECT_NE(runs0.find("#SBATCH --array=0-5\n"), std::string::npos) << runs0;
   EXPECT_NE(runs0.find("--job \"$((1 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs0;
-  EXPECT_NE(runs1.find("#SBATCH --array=0-5\n"), std::string::npos) << runs1;
-  EXPECT_NE(runs1.find("--job \"$((11 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs1;
+  EXPECT_NE(runs1.find("#SBATCH --array=0-1\n"), std::string::npos) << runs1;
+  EXPECT_NE(runs1.find("--job \"$((7 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs1;
+  EXPECT_NE(runs2.find("#SBATCH --array=0-5\n"), std::string::npos) << runs2;  // the furnace: a new array
+  EXPECT_NE(runs2.find("--job \"$((9 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs2;
   EXPECT_NE(runs1.find("#SBATCH --partition=gpu-long\n#SBATCH --time=1-02:00:00\n"), std::string::npos) << runs1;
   EXPECT_NE(runs0.find("#SBATCH --output=" + (fs::absolute(dir) / "out/slurm/logs/%x-%A_%a.out").lexically_normal().string()),
             std::string::npos) << runs0;
   EXPECT_NE(merge.find(" merge '" + fs::absolute(dir / "out").lexically_normal().string() + "'"), std::string::npos) << merge;
-  EXPECT_NE(submit.find("--dependency=afterok:$refs --kill-on-invalid-dep=yes runs-0.sbatch"), std::string::npos) << submit;
-  EXPECT_NE(submit.find("--dependency=afterok:$runs0:$runs1 --kill-on-invalid-dep=yes merge.sbatch"), std::string::npos) << submit;
+  // The box's runs wait for task 0 of the reference array; the furnace's (analytic reference) for nothing.
+  EXPECT_NE(submit.find("runs0=$(submit --dependency=afterok:${refs}_0 --kill-on-invalid-dep=yes runs-0.sbatch)"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("runs1=$(submit --dependency=afterok:${refs}_0 --kill-on-invalid-dep=yes runs-1.sbatch)"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("runs2=$(submit runs-2.sbatch)"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("runs3=$(submit runs-3.sbatch)"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("--dependency=afterok:$runs0:$runs1:$runs2:$runs3 --kill-on-invalid-dep=yes merge.sbatch"), std::string::npos) << submit;
   EXPECT_TRUE(fs::exists(dir / "out/plan.json"));
   // Bad options: one-line ConfigErrors naming the option.
   for (const char* good : {"90", "10:00", "2:00:00", "1-12", "1-02:00", "1-02:00:00", "UNLIMITED"}) {

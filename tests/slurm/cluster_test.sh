@@ -2,7 +2,7 @@
 # End-to-end test of the Slurm scale-out on a real single-node cluster (slurmctld, slurmd and munge from
 # Debian), started in a scratch folder and stopped by PID at the end:
 #   1. starts munged, slurmctld and slurmd (foreground mode, in the background) on free loopback ports;
-#   2. submits a small experiment with `pathlab slurm --submit` (reference array, run array, merge) and
+#   2. submits a small experiment with `pathlab slurm --submit` (reference array, run arrays, merge) and
 #      waits for the merge job;
 #   3. runs the same config locally and compares runs.csv, summary.csv and costs.csv column by column
 #      (timings aside) with compare_results.py;
