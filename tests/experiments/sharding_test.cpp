@@ -2,6 +2,7 @@
 // tests/slurm/cluster_test.sh submits them to a real cluster).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -130,6 +131,54 @@ TEST(Sharding, ARunJobWaitsForItsReferenceAndMergeNamesTheMissingJobs) {
   std::ofstream(shard_path(dir / "out", 9)) << shard.dump();
   EXPECT_EQ(merge_shards(dir / "out").runs_merged, 1u);
   EXPECT_THROW(merge_shards(dir / "nothing-here"), ConfigError);
+}
+
+// A run job reads its reference from the cache's raw copy (KEY.ref) without loading the image module:
+// with the module made unloadable (PATHLAB_IMAGE_MODULE pointing nowhere) it still succeeds, and
+// without the raw copy it cannot. A damaged copy falls back to the EXRs and is rewritten.
+TEST(Sharding, RunJobsReadTheReferenceWithoutTheImageModule) {
+  const fs::path dir = scratch("raw_reference");
+  tiny_config(dir);
+  const std::string exp = (dir / "exp.json").string(), out = (dir / "o").string(), cache = (dir / "cache").string();
+  const std::string job = test::kBinary + " experiment " + exp + " --out " + out + " --cache " + cache + " --job ";
+  const std::string no_module = "PATHLAB_IMAGE_MODULE=/nonexistent/libpathlab_imageio.so ";
+  std::string log;
+  ASSERT_EQ(test::run_command(job + "0", &log), 0) << log;  // the reference: EXRs, JSON and the raw copy
+  fs::path raw;
+  for (const auto& e : fs::directory_iterator(dir / "cache"))
+    if (e.path().extension() == ".ref") raw = e.path();
+  ASSERT_FALSE(raw.empty());
+  const std::string bytes = slurp(raw);
+  EXPECT_EQ(bytes.size(), 20 + 12 + 2 * 3 * 8 * 8 * sizeof(float));  // header, then mean and variance of 8 x 8
+  EXPECT_EQ(test::run_command(no_module + job + "1", &log), 0) << log;
+  fs::remove(raw);
+  EXPECT_NE(test::run_command(no_module + job + "2", &log), 0) << log;  // the EXRs need the module
+  EXPECT_EQ(test::run_command(job + "2", &log), 0) << log;              // which rewrites the raw copy
+  EXPECT_EQ(slurp(raw), bytes);
+  std::ofstream(raw, std::ios::binary) << bytes.substr(0, bytes.size() / 2);  // truncated
+  EXPECT_EQ(test::run_command(job + "3", &log), 0) << log;
+  EXPECT_EQ(slurp(raw), bytes);
+  // Every run of the box agrees with a local run whose reference never left memory.
+  const ExperimentConfig c = tiny_config(dir);
+  run_experiment(c, options(dir / "local", dir / "cache-local"));
+  for (int n = 4; n <= 8; ++n) EXPECT_EQ(test::run_command(no_module + job + std::to_string(n), &log), 0) << log;
+  const Table local = read_csv(dir / "local/runs.csv");
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(local.columns.begin(), local.columns.end(), name) - local.columns.begin());
+  };
+  const std::size_t fp = column("fingerprint"), mse = column("mse"), bias = column("bias");
+  ASSERT_LT(std::max({fp, mse, bias}), local.columns.size());
+  std::size_t compared = 0;
+  for (int n = 1; n <= 8; ++n) {
+    const json row = load_json_file(dir / "o/shards" / ("job-" + std::to_string(n) + ".json"))["row"];
+    for (const auto& r : local.rows)
+      if (r[fp] == row["fingerprint"].get<std::string>()) {
+        EXPECT_EQ(r[mse], row["mse"].get<std::string>()) << "job " << n;
+        EXPECT_EQ(r[bias], row["bias"].get<std::string>()) << "job " << n;
+        ++compared;
+      }
+  }
+  EXPECT_EQ(compared, 8u);
 }
 
 TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
