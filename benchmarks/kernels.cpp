@@ -41,23 +41,15 @@ void BM_SamplerConstruction(benchmark::State& state) {
 }
 BENCHMARK(BM_SamplerConstruction);
 
-void BM_CosineHemisphere(benchmark::State& state) {
+// A warping routine of sampling.h on one stream of uniform 2D samples.
+template <auto Warp>
+void BM_Warp(benchmark::State& state) {
   Sampler s(1, 2, 3);
-  for (auto _ : state) benchmark::DoNotOptimize(sample_cosine_hemisphere(s.next_2d()));
+  for (auto _ : state) benchmark::DoNotOptimize(Warp(s.next_2d()));
 }
-BENCHMARK(BM_CosineHemisphere);
-
-void BM_UniformSphere(benchmark::State& state) {
-  Sampler s(1, 2, 3);
-  for (auto _ : state) benchmark::DoNotOptimize(sample_uniform_sphere(s.next_2d()));
-}
-BENCHMARK(BM_UniformSphere);
-
-void BM_UniformTriangle(benchmark::State& state) {
-  Sampler s(1, 2, 3);
-  for (auto _ : state) benchmark::DoNotOptimize(sample_uniform_triangle(s.next_2d()));
-}
-BENCHMARK(BM_UniformTriangle);
+BENCHMARK_TEMPLATE(BM_Warp, sample_cosine_hemisphere);
+BENCHMARK_TEMPLATE(BM_Warp, sample_uniform_sphere);
+BENCHMARK_TEMPLATE(BM_Warp, sample_uniform_triangle);
 
 // Light selection: the linear scan up to 16 entries, bisection beyond (arg: number of entries).
 void BM_DiscreteDistribution(benchmark::State& state) {
@@ -82,43 +74,28 @@ void BM_UniformCone(benchmark::State& state) {
 }
 BENCHMARK(BM_UniformCone);
 
-void BM_BrdfSampleDiffuse(benchmark::State& state) {
-  const Material m = Material::diffuse(Color::Constant(0.7f));
-  const Vec3 wo = Vec3(0.3f, 0.1f, 0.9f).normalized();
-  Sampler s(1, 2, 3);
-  for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, wo, s.next_2d(), s.next_1d()));
+// BRDF sampling and evaluation per material: arg 0 diffuse, 1 glossy (n = 1000).
+Material bench_material(std::int64_t kind) {
+  return kind == 0 ? Material::diffuse(Color::Constant(0.7f)) : Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 1000.0);
 }
-BENCHMARK(BM_BrdfSampleDiffuse);
+const Vec3 kBenchWo = Vec3(0.3f, 0.1f, 0.9f).normalized();
 
-void BM_BrdfEvalDiffuse(benchmark::State& state) {
-  const Material m = Material::diffuse(Color::Constant(0.7f));
-  const Vec3 wo = Vec3(0.3f, 0.1f, 0.9f).normalized();
+void BM_BrdfSample(benchmark::State& state) {
+  const Material m = bench_material(state.range(0));
+  Sampler s(1, 2, 3);
+  for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, kBenchWo, s.next_2d(), s.next_1d()));
+}
+BENCHMARK(BM_BrdfSample)->ArgName("glossy")->Arg(0)->Arg(1);
+
+void BM_BrdfEval(benchmark::State& state) {
+  const Material m = bench_material(state.range(0));
   Sampler s(1, 2, 3);
   for (auto _ : state) {
     const Vec3 wi = sample_cosine_hemisphere(s.next_2d());
-    benchmark::DoNotOptimize(bsdf_eval(m, wo, wi) + bsdf_pdf(m, wo, wi));
+    benchmark::DoNotOptimize(bsdf_eval(m, kBenchWo, wi) + bsdf_pdf(m, kBenchWo, wi));
   }
 }
-BENCHMARK(BM_BrdfEvalDiffuse);
-
-void BM_BrdfSampleGlossy(benchmark::State& state) {
-  const Material m = Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 1000.0);
-  const Vec3 wo = Vec3(0.3f, 0.1f, 0.9f).normalized();
-  Sampler s(1, 2, 3);
-  for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, wo, s.next_2d(), s.next_1d()));
-}
-BENCHMARK(BM_BrdfSampleGlossy);
-
-void BM_BrdfEvalGlossy(benchmark::State& state) {
-  const Material m = Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 1000.0);
-  const Vec3 wo = Vec3(0.3f, 0.1f, 0.9f).normalized();
-  Sampler s(1, 2, 3);
-  for (auto _ : state) {
-    const Vec3 wi = sample_cosine_hemisphere(s.next_2d());
-    benchmark::DoNotOptimize(bsdf_eval(m, wo, wi) + bsdf_pdf(m, wo, wi));
-  }
-}
-BENCHMARK(BM_BrdfEvalGlossy);
+BENCHMARK(BM_BrdfEval)->ArgName("glossy")->Arg(0)->Arg(1);
 
 void BM_LightSample(benchmark::State& state) {
   const Scene& scene = cornell();
