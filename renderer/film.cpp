@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 
@@ -63,8 +64,10 @@ std::vector<float> Film::variance_image() const {
 
 namespace {
 
-// The image module (image_io/oiio_module.cpp), loaded on first use. Its path is fixed at build time;
-// the environment variable PATHLAB_IMAGE_MODULE overrides it (an installed copy elsewhere).
+// The image module (image_io/oiio_module.cpp), loaded on first use from, in this order: the path in the
+// environment variable PATHLAB_IMAGE_MODULE; lib/ beside the executable's bin/ (the build tree's layout,
+// kept by a copied or installed bin/ + lib/ pair, say on a cluster's shared file system); the build-time
+// path.
 struct ImageModule {
   pathlab_image_write_fn* write = nullptr;
   pathlab_image_read_rgb_fn* read_rgb = nullptr;
@@ -78,7 +81,13 @@ struct ImageModule {
  private:
   static ImageModule load() {
     const char* env = std::getenv("PATHLAB_IMAGE_MODULE");
-    const std::string path = env && *env ? env : PATHLAB_IMAGE_MODULE;
+    std::string path = env && *env ? env : PATHLAB_IMAGE_MODULE;
+    if (!(env && *env)) {
+      std::error_code ec;
+      const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+      const std::filesystem::path beside = exe.parent_path().parent_path() / "lib" / std::filesystem::path(path).filename();
+      if (!ec && std::filesystem::exists(beside, ec)) path = beside.string();
+    }
     void* h = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (!h) throw std::runtime_error("cannot load the image module " + path + ": " + ::dlerror());
     auto sym = [&](const char* name) {

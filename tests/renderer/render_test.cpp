@@ -50,6 +50,28 @@ TEST(Render, SeedsChangeTheImageAndProgressiveRenderingMatchesOneShot) {
   EXPECT_NE(one.mean(0)[0], other.mean(0)[0]);
 }
 
+// A copied bin/ + lib/ pair loads its own image module (lib/ beside bin/) before the build tree's: a
+// broken module there is reported by its path; the real one copied there writes the image.
+TEST(Render, ACopiedBinaryLoadsTheImageModuleBesideIt) {
+  const fs::path dir = test::scratch_dir("render_relocated");
+  fs::create_directories(dir / "bin");
+  fs::create_directories(dir / "lib");
+  fs::copy_file(test::kBinary, dir / "bin/pathlab");
+  fs::permissions(dir / "bin/pathlab", fs::perms::owner_all);
+  const fs::path module = fs::path(test::kBinary).parent_path().parent_path() / "lib/libpathlab_imageio.so";
+  ASSERT_TRUE(fs::exists(module)) << module;
+  std::ofstream(dir / "lib/libpathlab_imageio.so") << "not a shared library\n";
+  const std::string render = "env -u PATHLAB_IMAGE_MODULE " + (dir / "bin/pathlab").string() + " render --scene " + test::kSourceDir +
+                             "/configs/scenes/cornell-box.json --algorithm v1.1 --spp 1 --width 8 --out " + (dir / "out.exr").string();
+  std::string out;
+  EXPECT_NE(test::run_command(render, &out), 0) << out;
+  EXPECT_NE(out.find((dir / "lib/libpathlab_imageio.so").string()), std::string::npos) << out;
+  fs::copy_file(module, dir / "lib/libpathlab_imageio.so", fs::copy_options::overwrite_existing);
+  EXPECT_EQ(test::run_command(render, &out), 0) << out;
+  EXPECT_TRUE(fs::exists(dir / "out.exr"));
+  EXPECT_TRUE(fs::exists(dir / "out.png"));
+}
+
 TEST(Render, InvalidSamplesAreExcludedAndCounted) {
   // An integrator that returns NaN, Inf and negative values for chosen pixels.
   struct Broken final : Integrator {
