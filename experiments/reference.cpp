@@ -130,9 +130,10 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
   const fs::path exr = cache_dir / (ref.key + ".exr"), var = cache_dir / (ref.key + ".variance.exr"),
                  meta = cache_dir / (ref.key + ".json"), raw = cache_dir / (ref.key + ".ref");
   std::error_code ec;
-  if (fs::exists(meta, ec) && read_raw_reference(raw, w, h, ref.mean, ref.variance)) {
+  const bool have_meta = fs::exists(meta, ec);  // written last: without it the rest may be incomplete
+  if (have_meta && read_raw_reference(raw, w, h, ref.mean, ref.variance)) {
     ref.from_cache = true;
-  } else if (fs::exists(exr, ec) && fs::exists(var, ec) && fs::exists(meta, ec)) {
+  } else if (have_meta && fs::exists(exr, ec) && fs::exists(var, ec)) {
     // A cache from before the raw copies (or with a damaged one): the EXRs, then the raw copy for next time.
     int rw = 0, rh = 0, vw = 0, vh = 0;
     ref.mean = read_image(exr, rw, rh);

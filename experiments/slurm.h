@@ -6,8 +6,9 @@
 //   merge.sbatch        `pathlab merge OUT`
 //   submit.sh           submits them in order: each run array with --dependency=afterok on its own
 //                       reference task (JOBID_TASK; none for an analytic reference), so a scene's runs
-//                       start when its reference is done, the merge with afterok on every run array (--kill-on-invalid-dep=yes, so
-//                       a failed task cancels what depends on it instead of leaving it pending forever),
+//                       start when its reference is done, and the merge with afterok on every run array
+//                       (--kill-on-invalid-dep=yes, so a failed task cancels what depends on it instead
+//                       of leaving it pending forever),
 //                       and records the job ids in OUT/slurm/submitted.txt
 // Every path in the scripts is absolute (the binary, the config, OUT, the cache): compute nodes must see
 // them under the same names (a shared file system), as Slurm sites provide.

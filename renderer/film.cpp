@@ -80,9 +80,10 @@ struct ImageModule {
 
  private:
   static ImageModule load() {
-    const char* env = std::getenv("PATHLAB_IMAGE_MODULE");
-    std::string path = env && *env ? env : PATHLAB_IMAGE_MODULE;
-    if (!(env && *env)) {
+    std::string path = PATHLAB_IMAGE_MODULE;
+    if (const char* env = std::getenv("PATHLAB_IMAGE_MODULE"); env && *env) {
+      path = env;
+    } else {
       std::error_code ec;
       const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
       const std::filesystem::path beside = exe.parent_path().parent_path() / "lib" / std::filesystem::path(path).filename();

@@ -28,8 +28,8 @@ inline bool is_finite(const Color& c) { return std::isfinite(c[0]) && std::isfin
 inline float safe_sqrt(float x) { return std::sqrt(std::max(0.0f, x)); }
 
 // sin and cos of t in [-pi/4, pi/4], by their Taylor polynomials to t^11 and t^12 (the omitted terms are
-// below 2e-9 there, under half an ulp of the result): about four times cheaper than the libm call,
-// which range-reduces arbitrary arguments. Tested against std::sin and std::cos in math_test.cpp.
+// below 2e-9 there, under half an ulp of the result), without the range reduction of the libm call.
+// Tested against std::sin and std::cos in tests/renderer/sampling_test.cpp (worst error 6.6e-8).
 inline void sincos_quarter_pi(float t, float& s, float& c) {
   const float t2 = t * t;
   s = t * (1.0f + t2 * (-1.0f / 6 + t2 * (1.0f / 120 + t2 * (-1.0f / 5040 + t2 * (1.0f / 362880 + t2 * (-1.0f / 39916800))))));
