@@ -17,14 +17,4 @@ Camera::Camera(const Vec3& position, const Vec3& target, const Vec3& up, float f
   m_tan_half = std::tan(0.5f * fov_y_degrees * kPi / 180.0f);
 }
 
-Ray Camera::generate_ray(float x, float y, int width, int height) const {
-  const float aspect = static_cast<float>(width) / static_cast<float>(height);
-  const float sx = (2.0f * x / static_cast<float>(width) - 1.0f) * m_tan_half * aspect;
-  const float sy = (1.0f - 2.0f * y / static_cast<float>(height)) * m_tan_half;
-  Vec3 d = m_forward;
-  d += sx * m_right;
-  d += sy * m_up;
-  return Ray{m_position, d.normalized(), kInf};
-}
-
 }  // namespace pathlab

@@ -11,8 +11,17 @@ class Camera {
   Camera() = default;
   Camera(const Vec3& position, const Vec3& target, const Vec3& up, float fov_y_degrees);
 
-  // A ray through film position (x, y) in pixels, (0, 0) the top-left corner of the image.
-  Ray generate_ray(float x, float y, int width, int height) const;
+  // A ray through film position (x, y) in pixels, (0, 0) the top-left corner of the image. Inline, so a
+  // caller's loop over one image computes the divisions by its size once.
+  Ray generate_ray(float x, float y, int width, int height) const {
+    const float aspect = static_cast<float>(width) / static_cast<float>(height);
+    const float sx = (2.0f * x / static_cast<float>(width) - 1.0f) * m_tan_half * aspect;
+    const float sy = (1.0f - 2.0f * y / static_cast<float>(height)) * m_tan_half;
+    Vec3 d = m_forward;
+    d += sx * m_right;
+    d += sy * m_up;
+    return Ray{m_position, unit(d), kInf};
+  }
   const Vec3& position() const { return m_position; }
   float fov_y_degrees() const { return m_fov_y; }
 

@@ -26,14 +26,17 @@ inline float luminance(const Color& c) { return 0.2126f * c[0] + 0.7152f * c[1] 
 inline bool is_black(const Color& c) { return c[0] == 0.0f && c[1] == 0.0f && c[2] == 0.0f; }
 inline bool is_finite(const Color& c) { return std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2]); }
 inline float safe_sqrt(float x) { return std::sqrt(std::max(0.0f, x)); }
+// v / |v| with one division (Eigen's normalized() divides each coordinate); within an ulp of it.
+// For a nonzero finite v only: the caller knows the length is positive.
+inline Vec3 unit(const Vec3& v) { return v * (1.0f / std::sqrt(v.squaredNorm())); }
 
-// sin and cos of t in [-pi/4, pi/4], by their Taylor polynomials to t^11 and t^12 (the omitted terms are
-// below 2e-9 there, under half an ulp of the result), without the range reduction of the libm call.
-// Tested against std::sin and std::cos in tests/renderer/sampling_test.cpp (worst error 6.6e-8).
+// sin and cos of t in [-pi/4, pi/4] by the minimax polynomials of Cephes' sinf and cosf (S. L. Moshier,
+// Cephes Math Library, 1984-2000: degree 7 and 8 on this interval), without the libm call's range
+// reduction. Tested against double-precision libm in tests/renderer/sampling_test.cpp.
 inline void sincos_quarter_pi(float t, float& s, float& c) {
-  const float t2 = t * t;
-  s = t * (1.0f + t2 * (-1.0f / 6 + t2 * (1.0f / 120 + t2 * (-1.0f / 5040 + t2 * (1.0f / 362880 + t2 * (-1.0f / 39916800))))));
-  c = 1.0f + t2 * (-0.5f + t2 * (1.0f / 24 + t2 * (-1.0f / 720 + t2 * (1.0f / 40320 + t2 * (-1.0f / 3628800 + t2 * (1.0f / 479001600))))));
+  const float z = t * t;
+  s = t + t * z * ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f);
+  c = 1.0f - 0.5f * z + z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f);
 }
 
 inline Vec3 reflect(const Vec3& w, const Vec3& n) { return 2.0f * w.dot(n) * n - w; }

@@ -37,11 +37,6 @@ double pdf_power_cosine(double cos_alpha, double exponent) {
   return (exponent + 1.0) / (2.0 * M_PI) * std::pow(std::min(cos_alpha, 1.0), exponent);
 }
 
-Vec2 sample_uniform_triangle(const Vec2& u) {
-  const float su = std::sqrt(u.x());
-  return Vec2(su * (1.0f - u.y()), su * u.y());
-}
-
 DiscreteDistribution::DiscreteDistribution(std::span<const double> weights) {
   double total = 0.0;
   for (double w : weights) {

@@ -23,7 +23,8 @@ inline Vec3 sample_cosine_hemisphere(const Vec2& u) {
   float sin_t, cos_t;
   sincos_quarter_pi(t, sin_t, cos_t);
   const float x = r * (horizontal ? cos_t : sin_t), y = r * (horizontal ? sin_t : cos_t);
-  return Vec3(x, y, safe_sqrt(1.0f - x * x - y * y));
+  // x^2 + y^2 = r^2, so z needs neither x nor y: its square root runs beside the polynomials.
+  return Vec3(x, y, safe_sqrt((1.0f - r) * (1.0f + r)));
 }
 inline float pdf_cosine_hemisphere(const Vec3& w) { return w.z() > 0.0f ? w.z() * kInvPi : 0.0f; }
 
@@ -42,7 +43,10 @@ double pdf_power_cosine(double cos_alpha, double exponent);
 
 // Uniform on a triangle, as barycentrics (b1, b2) of the second and third vertices (Heitz 2019 is not
 // needed at this scale; the square-root warp of Turk 1990 is exact).
-Vec2 sample_uniform_triangle(const Vec2& u);
+inline Vec2 sample_uniform_triangle(const Vec2& u) {
+  const float su = std::sqrt(u.x());
+  return Vec2(su * (1.0f - u.y()), su * u.y());
+}
 
 // A discrete distribution over weights, sampled by inversion of its CDF.
 class DiscreteDistribution {

@@ -68,6 +68,7 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
         l.e1 = triangle_vertex(s, prim, 1) - l.a;
         l.e2 = triangle_vertex(s, prim, 2) - l.a;
         l.n = l.e1.cross(l.e2).normalized();
+        l.inv_area = area > 0.0f ? 1.0f / area : 0.0f;
         l.Le = s.emission;
         m_lights.push_back(l);
         power.push_back(le * area * M_PI);  // zero-area triangles get weight 0 and are never chosen
@@ -151,10 +152,14 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
     const float dist2 = d.squaredNorm();
     if (!(dist2 > 0.0f)) return std::nullopt;
     const float dist = std::sqrt(dist2);
-    const Vec3 wi = d / dist;
-    const float cos_l = -n.dot(wi);
-    if (!(cos_l > 0.0f)) return std::nullopt;  // the back side does not emit
-    const float pdf = pmf * dist2 / (cos_l * light.area);
+    const float nd = -n.dot(d);                // dist cos_theta_light, beside the square root
+    if (!(nd > 0.0f)) return std::nullopt;     // the back side does not emit
+    // One division for both: m = 1 / (dist nd), so 1/dist = nd m and d^2 / cos_theta_light = d^2 dist m.
+    // pdf overflows (and the sample is dropped) only beyond dist ~ 7e12, where float geometry has long
+    // lost its meaning.
+    const float m = 1.0f / (dist * nd);
+    const Vec3 wi = d * (nd * m);
+    const float pdf = pmf * light.inv_area * dist2 * (dist2 * m);
     if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
     return LightSample{wi, dist, light.Le, pdf, y, n};
   }

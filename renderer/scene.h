@@ -70,7 +70,7 @@ struct Light {
   enum class Kind { Triangle, Sphere, Background };
   Kind kind;
   std::uint32_t shape = 0, prim = 0;
-  float area = 0.0f;
+  float area = 0.0f, inv_area = 0.0f;  // inv_area: triangles only (0 for a zero-area one, never chosen)
   Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
   Color Le = Color::Zero();
 };

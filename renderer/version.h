@@ -5,6 +5,8 @@ namespace pathlab {
 const char* git_revision();
 // Part of every reference cache key: bump it whenever rendered values change. 0.2.0: camera rays traced
 // in Embree packets (sphere hits differ from 0.1.0 in the last bits). 0.3.0: cosine-weighted directions
-// through a polynomial sin and cos (within 6.6e-8 of the exact values).
-inline constexpr const char* kRendererVersion = "0.3.0";
+// through a polynomial sin and cos (within 6.6e-8 of the exact values). 0.4.0: fewer divisions and
+// square roots (one division in triangle-light sampling, no renormalisation of BRDF-sampled directions,
+// 1/q multiplied in the roulette, Cephes' sin and cos polynomials, z of the cosine map from its radius).
+inline constexpr const char* kRendererVersion = "0.4.0";
 }  // namespace pathlab

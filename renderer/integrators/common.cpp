@@ -42,7 +42,11 @@ std::optional<DirectionSample> sample_brdf(PathContext& ctx, const ShadingPoint&
   const float u_lobe = ctx.sampler.next_1d();
   const auto bs = bsdf_sample(*x.material, x.wo_local, u, u_lobe);
   if (!bs) return std::nullopt;
-  return DirectionSample{x.frame.to_world(bs->wi).normalized(), bs->weight, bs->pdf, bs->delta};
+  // A unit vector in an orthonormal frame stays unit to a few ulps, and each bounce samples afresh, so
+  // nothing accumulates; only a delta lobe's direction derives from the previous one (a chain of
+  // mirrors), and it is renormalised.
+  const Vec3 wi = x.frame.to_world(bs->wi);
+  return DirectionSample{bs->delta ? unit(wi) : wi, bs->weight, bs->pdf, bs->delta};
 }
 
 std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, const ShadingPoint& x) {
@@ -50,7 +54,7 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
   if (wi.z() <= 0.0f) return std::nullopt;
   // f cos / (cos / pi) = f pi; a delta lobe has f = 0 off its direction, so it reflects nothing here.
   const Color weight = bsdf_eval(*x.material, x.wo_local, wi) * kPi;
-  return DirectionSample{x.frame.to_world(wi).normalized(), weight, pdf_cosine_hemisphere(wi), false};
+  return DirectionSample{x.frame.to_world(wi), weight, pdf_cosine_hemisphere(wi), false};  // unit: see above
 }
 
 std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const ShadingPoint& x) {

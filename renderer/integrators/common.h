@@ -150,8 +150,9 @@ Color roulette_ray_radiance_est(PathContext& ctx, const Roulette& rr, SampleDire
   const auto s = sample(ctx, xs);
   if (!s) return Le;
   const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(xs.hit, s->wi));
-  const Color beta_y = beta / *q * s->weight;
-  return Le + s->weight / *q * roulette_ray_radiance_est(ctx, rr, sample, y, s->wi, depth + 1, beta_y);
+  const float inv_q = 1.0f / *q;
+  const Color beta_y = beta * inv_q * s->weight;
+  return Le + s->weight * inv_q * roulette_ray_radiance_est(ctx, rr, sample, y, s->wi, depth + 1, beta_y);
 }
 
 // The camera ray of the v1.x versions: L = Le(x) + L_r(x), the first hit always shaded.
@@ -175,7 +176,8 @@ Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSam
   const auto q = rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y));
   if (!q) return Color::Zero();
   const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);  // only for the survivors
-  return b.weight / *q * reflected_radiance_est(ys, depth + 1, beta_y / *q);
+  const float inv_q = 1.0f / *q;
+  return b.weight * inv_q * reflected_radiance_est(ys, depth + 1, beta_y * inv_q);
 }
 
 }  // namespace pathlab::integrators

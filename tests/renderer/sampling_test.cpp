@@ -31,7 +31,7 @@ TEST(Sampling, CosineHemisphereChiSquare) {
 }
 
 // The polynomial sin and cos of the concentric map against double-precision libm, on a grid of 200001
-// points of [-pi/4, pi/4]: within 1 ulp of 1 (1.2e-7) everywhere (measured: 6.6e-8).
+// points of [-pi/4, pi/4]: within 1 ulp of 1 (1.2e-7) everywhere (measured: 4.4e-8 for sin, 7.3e-8 for cos).
 TEST(Sampling, SinCosQuarterPiMatchesLibm) {
   double worst_s = 0.0, worst_c = 0.0;
   for (int i = -100000; i <= 100000; ++i) {
