@@ -37,12 +37,13 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Replays recorded rays through Embree alone (no shading), with the given thread count; returns rays/s.
-double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int threads) {
+// Replays recorded rays through Embree alone (no shading), `passes` times over, with the given thread
+// count; returns rays/s.
+double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int threads, int passes = 1) {
   std::atomic<std::uint64_t> hits{0};
   tbb::task_arena arena(threads);
   const auto t0 = std::chrono::steady_clock::now();
-  arena.execute([&] {
+  for (int pass = 0; pass < passes; ++pass) arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4096), [&](const auto& range) {
       enable_flush_to_zero();
       std::uint64_t local = 0;
@@ -60,7 +61,7 @@ double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int thre
   });
   const double t = seconds_since(t0);
   if (hits.load() == 0) std::cerr << "bench: no ray hit anything\n";
-  return static_cast<double>(rays.size()) / t;
+  return static_cast<double>(rays.size()) * passes / t;
 }
 
 // Peak resident memory of a child `pathlab render` at the given width, in MiB: while rendering (scene,
@@ -126,11 +127,16 @@ void run_bench(const BenchOptions& o) {
 
   // (a) the renderer's own ray mix for v1.1, recorded at a few spp and replayed through Embree alone.
   std::vector<RecordedRay> rays;
+  const int recorded_spp = std::min(o.spp, 8);
+  // Replayed as often as it takes to trace as many rays as the render does, so that both are timed over
+  // windows of about the same length and meet the same share of a shared machine's interruptions (a
+  // 0.1 s replay against a 1.3 s render would let the best short window stand for raw Embree).
+  const int passes = std::max(1, (o.spp + recorded_spp / 2) / recorded_spp);
   {
     const auto integ = Registry::create("v1.1", json::object(), "bench");
     Film film = make_film(scene);
     RenderSettings st;
-    st.spp = static_cast<std::uint32_t>(std::min(o.spp, 8));
+    st.spp = static_cast<std::uint32_t>(recorded_spp);
     st.seed = 1;
     st.record_rays = &rays;
     render(scene, *integ, st, film);
@@ -138,10 +144,11 @@ void run_bench(const BenchOptions& o) {
   replay(scene, rays, o.threads);  // warm-up
   // The headline ratio: replay and v1.1 render interleaved, o.repeats times each, the best of each
   // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
-  double raw = 0.0;
+  double raw = 0.0, raw_one_pass = 0.0;
   VersionRun v11_best{"v1.1", 1e300, 0, 0, 0};
   for (int r = 0; r < o.repeats; ++r) {
-    raw = std::max(raw, replay(scene, rays, o.threads));
+    raw_one_pass = std::max(raw_one_pass, replay(scene, rays, o.threads));
+    raw = std::max(raw, replay(scene, rays, o.threads, passes));
     const VersionRun v = time_version(scene, "v1.1", o, o.threads);
     if (v.seconds < v11_best.seconds) v11_best = v;
   }
@@ -154,7 +161,7 @@ void run_bench(const BenchOptions& o) {
     for (const auto& r : rays)
       if (static_cast<int>(r.kind) == k) subset.push_back(r);
     count_by_kind[k] = subset.size();
-    if (!subset.empty()) raw_by_kind[k] = replay(scene, subset, o.threads);
+    if (!subset.empty()) raw_by_kind[k] = replay(scene, subset, o.threads, passes);
   }
   // (b) each version at the full settings.
   std::vector<VersionRun> runs;
@@ -174,6 +181,7 @@ void run_bench(const BenchOptions& o) {
   std::ostringstream csv, md;
   csv << "metric,version,threads,value\n";
   csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << raw * 1e-6 << "\n";
+  csv << "raw_embree_mrays_per_s_one_pass,v1.1-mix," << o.threads << "," << raw_one_pass * 1e-6 << "\n";
   for (int k = 0; k < 3; ++k)
     csv << "raw_embree_mrays_per_s_" << kind_names[k] << ",v1.1-mix," << o.threads << "," << raw_by_kind[k] * 1e-6 << "\n";
   for (const auto& r : runs) {
@@ -194,7 +202,9 @@ void run_bench(const BenchOptions& o) {
   for (const auto& r : runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample << " |\n";
   md << "\n| measure | value |\n|---|---|\n"
-     << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays), Mrays/s | " << raw * 1e-6 << " |\n";
+     << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays at " << recorded_spp << " spp) replayed "
+     << passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << raw * 1e-6 << " |\n"
+     << "| the same, one pass, Mrays/s | " << raw_one_pass * 1e-6 << " |\n";
   for (int k = 0; k < 3; ++k)
     md << "| raw Embree, its " << kind_names[k] << " rays alone (" << count_by_kind[k] << "), Mrays/s | " << raw_by_kind[k] * 1e-6 << " |\n";
   md

@@ -154,9 +154,8 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
     const float dist = std::sqrt(dist2);
     const float nd = -n.dot(d);                // dist cos_theta_light, beside the square root
     if (!(nd > 0.0f)) return std::nullopt;     // the back side does not emit
-    // One division for both: m = 1 / (dist nd), so 1/dist = nd m and d^2 / cos_theta_light = d^2 dist m.
-    // pdf overflows (and the sample is dropped) only beyond dist ~ 7e12, where float geometry has long
-    // lost its meaning.
+    // One division for both: m = 1 / (dist nd), so 1/dist = nd m and dist / nd = dist^2 m, hence
+    // dist^2 / cos_theta_light = dist^2 (dist^2 m). dist nd overflows only where dist^2 itself would.
     const float m = 1.0f / (dist * nd);
     const Vec3 wi = d * (nd * m);
     const float pdf = pmf * light.inv_area * dist2 * (dist2 * m);
