@@ -113,19 +113,21 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
   const std::string job_command = "exec " + shell_quote(exe) + " experiment " + shell_quote(config.string()) +
                                   " --out " + shell_quote(out.string()) + " --cache " + shell_quote(cache.string()) +
                                   " --threads \"${SLURM_CPUS_PER_TASK:-1}\"";
-  std::vector<ArrayScript> arrays;
+  std::vector<ArrayScript> arrays;  // the reference array (if any), then the run arrays
   if (plan.reference_jobs > 0)
     arrays.push_back({"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus, std::nullopt});
+  const std::size_t first_run_array = arrays.size();
   // Run arrays: contiguous runs that need the same reference (the plan nests runs inside scenes), at most
   // max_array_size tasks each, so a scene's runs start as soon as its own reference is done.
   for (std::size_t first = plan.reference_jobs; first < plan.jobs.size();) {
     const std::optional<std::size_t> needs = plan.jobs[first].needs;
     std::size_t end = first + 1;
     while (end < plan.jobs.size() && end - first < o.max_array_size && plan.jobs[end].needs == needs) ++end;
-    arrays.push_back({"runs-" + std::to_string(result.run_arrays), "pathlab-" + c.name + "-runs", first, end - first, o.cpus, needs});
-    ++result.run_arrays;
+    arrays.push_back({"runs-" + std::to_string(arrays.size() - first_run_array), "pathlab-" + c.name + "-runs", first,
+                      end - first, o.cpus, needs});
     first = end;
   }
+  result.run_arrays = arrays.size() - first_run_array;
   for (const ArrayScript& a : arrays) {
     const std::string comment = "array task i runs job " + std::to_string(a.first_job) + " + i (" +
                                 std::to_string(a.tasks) + " tasks; see pathlab experiment CONFIG --list-jobs)";
@@ -157,7 +159,7 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
       << "echo \"references $refs\" | tee -a submitted.txt\n";
   }
   for (std::size_t k = 0; k < result.run_arrays; ++k) {
-    const ArrayScript& a = arrays[arrays.size() - result.run_arrays + k];
+    const ArrayScript& a = arrays[first_run_array + k];
     s << "runs" << k << "=$(submit "
       << (a.reference ? "--dependency=afterok:${refs}_" + std::to_string(*a.reference) + " --kill-on-invalid-dep=yes " : "")
       << "runs-" << k << ".sbatch)\n"
