@@ -11,8 +11,8 @@ class Camera {
   Camera() = default;
   Camera(const Vec3& position, const Vec3& target, const Vec3& up, float fov_y_degrees);
 
-  // A ray through film position (x, y) in pixels, (0, 0) the top-left corner of the image. Inline, so a
-  // caller's loop over one image computes the divisions by its size once.
+  // A ray through film position (x, y) in pixels, (0, 0) the top-left corner of the image. Inline: the
+  // render loop calls it for every camera ray.
   Ray generate_ray(float x, float y, int width, int height) const {
     const float aspect = static_cast<float>(width) / static_cast<float>(height);
     const float sx = (2.0f * x / static_cast<float>(width) - 1.0f) * m_tan_half * aspect;

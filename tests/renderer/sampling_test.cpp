@@ -67,9 +67,9 @@ TEST(Sampling, CosineHemisphereMatchesTheConcentricMap) {
     worst_z = std::max(worst_z, std::abs(w.z() - std::sqrt(std::max(0.0, 1.0 - x * x - y * y))));
   }
   EXPECT_LT(worst_xy, 3e-7);  // a few ulp of the radius
-  // z = sqrt(1 - rho^2) amplifies the rounding of rho^2 near the rim (dz = d(rho^2) / 2z, z >= 5e-4 for
-  // 24-bit u), hence the looser figure.
-  EXPECT_LT(worst_z, 2e-4);
+  // z = sqrt((1 - r)(1 + r)) from the radius alone: four float roundings, three of them halved by the
+  // root, so within 2.5 x 6e-8 (measured: 5e-8).
+  EXPECT_LT(worst_z, 1.5e-7);
 }
 
 TEST(Sampling, CosineHemispherePdfIntegratesToOne) {
