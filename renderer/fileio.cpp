@@ -15,8 +15,15 @@ void ensure_writable_directory(const fs::path& dir_in) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
     throw ConfigError(dir.string() + ": expected an output folder, got a file");
-  if (!fs::exists(dir, ec) && !fs::create_directories(dir, ec))
-    throw ConfigError(dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  if (!fs::exists(dir, ec)) {
+    // The tasks of a sweep start together and may race to create the same folder: create_directories then
+    // returns false with no error for the loser, so success is judged by the folder being there afterwards.
+    fs::create_directories(dir, ec);
+    std::error_code ec_dir;
+    if (!fs::is_directory(dir, ec_dir))
+      throw ConfigError(dir.string() + ": cannot create the output folder (" +
+                        (ec ? ec.message() : std::string("it is missing after creation")) + ")");
+  }
   if (::access(dir.c_str(), W_OK | X_OK) != 0) throw ConfigError(dir.string() + ": the output folder is not writable");
 }
 

@@ -3,12 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <thread>
+#include <vector>
 
 #include "config.h"
 #include "csv.h"
 #include "driver.h"
+#include "fileio.h"
 #include "plan.h"
 #include "slurm.h"
 #include "test_util.h"
@@ -72,6 +76,38 @@ TEST(Plan, ReferencesFirstThenRunsEachNamingTheReferenceTheyNeed) {
   // The plan is a pure function of the config: planned twice, the same fingerprints.
   const ExperimentPlan q = plan_experiment(tiny_config(dir));
   for (std::size_t i = 0; i < p.jobs.size(); ++i) EXPECT_EQ(p.jobs[i].fingerprint, q.jobs[i].fingerprint);
+}
+
+// The tasks of a sweep start together (runs of an analytic scene wait for nothing) and each creates the
+// shared output folders: the one that loses the race finds them made and must go on. Four threads released
+// at once create the same fresh nested folder, 200 times; before the fix 205-246 of the 800 creations failed
+// with "cannot create the output folder (Success)".
+TEST(Sharding, TasksRacingToCreateTheSameFolderAllSucceed) {
+  const fs::path dir = scratch("race");
+  constexpr int kThreads = 4, kRounds = 200;
+  std::atomic<int> failures{0};
+  for (int round = 0; round < kRounds; ++round) {
+    const fs::path target = dir / std::to_string(round) / "sharded" / "shards";
+    std::atomic<int> waiting{kThreads};
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t)
+      threads.emplace_back([&] {
+        waiting.fetch_sub(1);
+        while (waiting.load() > 0) std::this_thread::yield();
+        try {
+          ensure_writable_directory(target);
+        } catch (const std::exception&) {
+          failures.fetch_add(1);
+        }
+      });
+    for (auto& th : threads) th.join();
+    ASSERT_TRUE(fs::is_directory(target)) << target;
+  }
+  EXPECT_EQ(failures.load(), 0) << "of " << kThreads * kRounds << " creations";
+  // A file in the way is still an error, and so is a folder that cannot be made.
+  std::ofstream(dir / "a-file") << "x";
+  EXPECT_THROW(ensure_writable_directory(dir / "a-file"), ConfigError);
+  EXPECT_THROW(ensure_writable_directory(dir / "a-file" / "below"), ConfigError);
 }
 
 TEST(Sharding, JobsThenMergeEqualALocalRunOnEveryMetricColumn) {
