@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
-project(pathlab VERSION 0.2.0 LANGUAGES CXX)
+# The version that results carry is kRendererVersion (renderer/version.h), part of every reference cache key.
+project(pathlab LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
