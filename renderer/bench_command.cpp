@@ -115,13 +115,22 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
 }
 
 void run_bench(const BenchOptions& o) {
-  if (o.width < 8 || o.spp < 1 || o.threads < 1 || o.memory_width < 8 || o.repeats < 1)
-    throw ConfigError("bench: expected --width >= 8, --spp >= 1, --threads >= 1, --memory-width >= 8, --repeats >= 1");
+  const auto check = [](const char* option, int value, int lo, int hi) {
+    if (value < lo || value > hi)
+      throw ConfigError(std::string("bench: ") + option + ": expected an integer in [" + std::to_string(lo) + ", " +
+                        std::to_string(hi) + "], got " + std::to_string(value));
+  };
+  check("--width", o.width, 8, 16384);
+  check("--memory-width", o.memory_width, 8, 16384);
+  check("--spp", o.spp, 1, 1 << 24);
+  check("--threads", o.threads, 1, 1024);
+  check("--repeats", o.repeats, 1, 100);
+  // The scene is read (and a bad one reported in one line) before the memory-measuring child renders it.
+  SceneDesc d = load_scene_desc(o.scene);
   ensure_writable_directory(o.out);
   // First, while this process is small: Linux carries a process's peak resident size across exec, so a
   // child forked later would report this process's recorded rays and films as its own.
   const PeakMemory memory = child_peak_memory(o);
-  SceneDesc d = load_scene_desc(o.scene);
   d.width = d.height = o.width;
   const Scene scene(std::move(d));
 

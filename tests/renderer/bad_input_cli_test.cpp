@@ -57,7 +57,13 @@ TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
         std::string("render --scene ") + scene + " --algorithm v1.1 --set q_max=2 --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --spp 1 --out /proc/pathlab/x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --spp lots --out /tmp/pathlab_x.exr",
-        std::string("experiment /nonexistent.json"), std::string("frobnicate")}) {
+        std::string("experiment /nonexistent.json"), std::string("frobnicate"),
+        // bench: a bad scene is reported before the memory-measuring child renders it
+        std::string("bench --scene /nonexistent.json --out /tmp/pathlab_bench_x"),
+        std::string("bench --scene ") + test::kSourceDir + "/tests/data/bad/scenes/unknown-top-key.json --out /tmp/pathlab_bench_x",
+        std::string("bench --width 4 --out /tmp/pathlab_bench_x"), std::string("bench --memory-width 100000 --out /tmp/pathlab_bench_x"),
+        std::string("bench --threads 0 --out /tmp/pathlab_bench_x"), std::string("bench --repeats 1000 --out /tmp/pathlab_bench_x"),
+        std::string("bench --spp 0 --out /tmp/pathlab_bench_x")}) {
     std::string output;
     EXPECT_EQ(test::run_command(test::kBinary + " " + args, &output), 2) << args << ": " << output;
     EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << args << ": " << output;
