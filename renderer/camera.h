@@ -11,17 +11,27 @@ class Camera {
   Camera() = default;
   Camera(const Vec3& position, const Vec3& target, const Vec3& up, float fov_y_degrees);
 
-  // A ray through film position (x, y) in pixels, (0, 0) the top-left corner of the image. Inline: the
-  // render loop calls it for every camera ray.
-  Ray generate_ray(float x, float y, int width, int height) const {
+  // The film's pixel-to-ray map at one resolution, (0, 0) the top-left corner of the image: the ray
+  // through film position (x, y) in pixels has direction d00 + x dx + y dy, normalised (the raster-to-
+  // camera transform of pbrt, folded into three vectors once per resolution). Inline: the render loop
+  // calls ray() for every camera ray.
+  struct Raster {
+    Vec3 o, d00, dx, dy;
+    Ray ray(float x, float y) const {
+      Vec3 d = d00;
+      d += x * dx;
+      d += y * dy;
+      return Ray{o, unit(d), kInf};
+    }
+  };
+  Raster raster(int width, int height) const {
+    // d = forward + sx right + sy up with sx = (2x/w - 1) tan(fov/2) aspect and sy = (1 - 2y/h) tan(fov/2).
     const float aspect = static_cast<float>(width) / static_cast<float>(height);
-    const float sx = (2.0f * x / static_cast<float>(width) - 1.0f) * m_tan_half * aspect;
-    const float sy = (1.0f - 2.0f * y / static_cast<float>(height)) * m_tan_half;
-    Vec3 d = m_forward;
-    d += sx * m_right;
-    d += sy * m_up;
-    return Ray{m_position, unit(d), kInf};
+    const float tx = m_tan_half * aspect;
+    return {m_position, m_forward - tx * m_right + m_tan_half * m_up, (2.0f * tx / static_cast<float>(width)) * m_right,
+            (-2.0f * m_tan_half / static_cast<float>(height)) * m_up};
   }
+  Ray generate_ray(float x, float y, int width, int height) const { return raster(width, height).ray(x, y); }
   const Vec3& position() const { return m_position; }
   float fov_y_degrees() const { return m_fov_y; }
 

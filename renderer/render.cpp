@@ -36,6 +36,7 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
                  int x0, int y0, int x1, int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays) {
   constexpr int kPacket = Accel::kPacketSize;
   const int w = scene.desc().width, h = scene.desc().height;
+  const Camera::Raster raster = scene.camera().raster(w, h);
   Sampler samplers[kPacket];
   Ray camera_rays[kPacket];
   std::optional<SurfaceHit> hits[kPacket];
@@ -51,8 +52,7 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
           samplers[i] = Sampler(st.seed, image_pixel, s0 + static_cast<std::uint32_t>(i));
           const Vec2 u = samplers[i].next_2d();  // drawn for both filters, so the streams stay aligned
           const Vec2 jitter = st.filter == RenderSettings::PixelFilter::Box ? u : Vec2(0.5f, 0.5f);
-          camera_rays[i] = scene.camera().generate_ray(static_cast<float>(x) + jitter.x(),
-                                                       static_cast<float>(y) + jitter.y(), w, h);
+          camera_rays[i] = raster.ray(static_cast<float>(x) + jitter.x(), static_cast<float>(y) + jitter.y());
         }
         scene.intersect_packet(camera_rays, n, hits);
         for (int i = 0; i < n; ++i) {

@@ -134,6 +134,25 @@ SurfaceHit Scene::surface_hit(const Ray& ray, const RayHit& hit) const {
   return h;
 }
 
+// Uniform in area, converted to solid angle: pdf_w = pmf / area * dist^2 / cos_theta_light, for the point
+// at offset d from the reference point. nd = -n.d = dist cos_theta_light sits beside the square root, and
+// one division serves both: m = 1 / (dist nd), so 1/dist = nd m and dist / nd = dist^2 m, hence
+// dist^2 / cos_theta_light = dist^2 (dist^2 m). dist nd overflows only where dist^2 itself would. The back
+// side does not emit; a zero-area triangle (inv_area = 0) is never chosen. The one formula for both the
+// sampled direction (sample_light) and a direction that hit the light (light_pdf).
+inline Scene::TriangleDensity Scene::triangle_density(const Light& light, float pmf, const Vec3& d) {
+  const float dist2 = d.squaredNorm();
+  const float nd = -light.n.dot(d);
+  if (!(dist2 > 0.0f) || !(nd > 0.0f)) return {};
+  TriangleDensity td;
+  td.dist = std::sqrt(dist2);
+  td.nd = nd;
+  td.m = 1.0f / (td.dist * nd);
+  const float pdf = pmf * light.inv_area * dist2 * (dist2 * td.m);
+  td.pdf = pdf > 0.0f && std::isfinite(pdf) ? pdf : 0.0f;
+  return td;
+}
+
 std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u) const {
   if (m_lights.empty()) return std::nullopt;
   const std::size_t li = m_light_selection.sample_index(u_select);
@@ -144,23 +163,12 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
     return LightSample{wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi};
   }
   if (light.kind == Light::Kind::Triangle) {
-    // Uniform in area, converted to solid angle: pdf_w = pdf_A d^2 / |cos theta_light|.
     const Vec2 b = sample_uniform_triangle(u);
     const Vec3 y = light.a + b.x() * light.e1 + b.y() * light.e2;
-    const Vec3& n = light.n;
     const Vec3 d = y - ref;
-    const float dist2 = d.squaredNorm();
-    if (!(dist2 > 0.0f)) return std::nullopt;
-    const float dist = std::sqrt(dist2);
-    const float nd = -n.dot(d);                // dist cos_theta_light, beside the square root
-    if (!(nd > 0.0f)) return std::nullopt;     // the back side does not emit
-    // One division for both: m = 1 / (dist nd), so 1/dist = nd m and dist / nd = dist^2 m, hence
-    // dist^2 / cos_theta_light = dist^2 (dist^2 m). dist nd overflows only where dist^2 itself would.
-    const float m = 1.0f / (dist * nd);
-    const Vec3 wi = d * (nd * m);
-    const float pdf = pmf * light.inv_area * dist2 * (dist2 * m);
-    if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
-    return LightSample{wi, dist, light.Le, pdf, y, n};
+    const TriangleDensity td = triangle_density(light, pmf, d);
+    if (!(td.pdf > 0.0f)) return std::nullopt;
+    return LightSample{d * (td.nd * td.m), td.dist, light.Le, td.pdf, y, light.n};  // 1/dist = nd m
   }
   const ShapeDesc& s = m_desc.shapes[light.shape];
   // Sphere: uniform in the cone of directions it subtends (pbrt-v4, Sphere::Sample with a reference point).
@@ -194,11 +202,7 @@ float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h) const {
     return static_cast<float>(m_light_selection.pmf(first) * pdf_uniform_cone(one_minus_cos_max));
   }
   const std::uint32_t li = first + h.prim;
-  const Vec3 d = h.p - ref;
-  const float dist2 = d.squaredNorm();
-  const float cos_l = -h.ng.dot(d) / std::sqrt(dist2);
-  if (!(cos_l > 0.0f) || !(m_lights[li].area > 0.0f)) return 0.0f;
-  return m_light_selection.pmf(li) * dist2 / (cos_l * m_lights[li].area);
+  return triangle_density(m_lights[li], m_light_selection.pmf(li), h.p - ref).pdf;
 }
 
 float Scene::background_pdf() const {

@@ -138,6 +138,12 @@ class Scene {
  private:
   static constexpr std::uint32_t kNoLight = 0xffffffffu;
   SurfaceHit surface_hit(const Ray& ray, const RayHit& rh) const;
+  // The solid-angle density of triangle light `light` (chosen with probability pmf) at offset d from the
+  // reference point; pdf = 0 when the light is not seen from its front.
+  struct TriangleDensity {
+    float pdf = 0.0f, dist = 0.0f, nd = 0.0f, m = 0.0f;  // nd = dist cos_theta_light, m = 1 / (dist nd)
+  };
+  static TriangleDensity triangle_density(const Light& light, float pmf, const Vec3& d);
   SceneDesc m_desc;
   Accel m_accel;
   std::vector<std::uint32_t> m_geom_to_shape;

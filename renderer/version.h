@@ -8,5 +8,7 @@ const char* git_revision();
 // through a polynomial sin and cos (within 6.6e-8 of the exact values). 0.4.0: fewer divisions and
 // square roots (one division in triangle-light sampling, no renormalisation of BRDF-sampled directions,
 // 1/q multiplied in the roulette, Cephes' sin and cos polynomials, z of the cosine map from its radius).
-inline constexpr const char* kRendererVersion = "0.4.0";
+// 0.5.0: a triangle light's density from one formula for sampled and hit directions (light_pdf took two
+// divisions and the hit's normal), camera rays from a raster map folded once per render.
+inline constexpr const char* kRendererVersion = "0.5.0";
 }  // namespace pathlab

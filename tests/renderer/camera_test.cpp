@@ -31,6 +31,29 @@ TEST(Camera, EdgesSpanTheFieldOfView) {
   EXPECT_NEAR(wide.d.x() / wide.d.z(), 2.0f * tan_half, 1e-5f);
 }
 
+// The raster's folded form d00 + x dx + y dy against the field-of-view formula evaluated in double,
+// d = forward + (2x/w - 1) tan(fov/2) aspect right + (1 - 2y/h) tan(fov/2) up, over a 3:2 film with an
+// oblique camera: the same unit directions to rounding (measured 1.4e-7).
+TEST(Camera, RasterMatchesTheFieldOfViewFormula) {
+  const Vec3 pos(1.0f, 2.0f, -3.0f), target(0.3f, 1.1f, 4.0f), up(0.1f, 1.0f, 0.2f);
+  const float fov = 52.0f;
+  const Camera cam(pos, target, up, fov);
+  const int w = 300, h = 200;
+  const Camera::Raster raster = cam.raster(w, h);
+  const Vec3d f = (target - pos).cast<double>().normalized();
+  const Vec3d r = f.cross(up.cast<double>()).normalized(), u = r.cross(f);
+  const double t = std::tan(0.5 * fov * 3.14159265358979323846 / 180.0), aspect = 1.5;
+  double worst = 0.0;
+  for (float y = 0.0f; y <= h; y += 12.5f)
+    for (float x = 0.0f; x <= w; x += 12.5f) {
+      const Ray ray = raster.ray(x, y);
+      const Vec3d d = (f + (2.0 * x / w - 1.0) * t * aspect * r + (1.0 - 2.0 * y / h) * t * u).normalized();
+      worst = std::max(worst, (ray.d.cast<double>() - d).norm());
+      EXPECT_EQ(ray.o, pos);
+    }
+  EXPECT_LT(worst, 1e-6) << "worst direction error";
+}
+
 TEST(Camera, CornellCameraRaysHitTheExpectedSurfaces) {
   const Scene scene(load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-box.json"));
   const int w = scene.desc().width, h = scene.desc().height;
