@@ -153,6 +153,21 @@ inline Scene::TriangleDensity Scene::triangle_density(const Light& light, float 
   return td;
 }
 
+// The cone of directions that sphere s subtends from the point at offset -dc (dc = centre - ref):
+// 1 - cos theta_max = sin^2 / (1 + cos), without cancellation for a distant sphere; 0 from inside. The one
+// formula for both the sampled direction (sample_light) and a direction that hit the sphere (light_pdf).
+inline Scene::SphereCone Scene::sphere_cone(const ShapeDesc& s, const Vec3d& dc) {
+  SphereCone c;
+  c.d2 = dc.squaredNorm();
+  c.r2 = static_cast<double>(s.radius) * s.radius;
+  if (c.d2 <= c.r2) return c;
+  const double sin2_max = c.r2 / c.d2;
+  c.one_minus_cos_max = sin2_max / (1.0 + std::sqrt(1.0 - sin2_max));
+  return c;
+}
+
+float Scene::SphereCone::pdf(float pmf) const { return static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max)); }
+
 std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u) const {
   if (m_lights.empty()) return std::nullopt;
   const std::size_t li = m_light_selection.sample_index(u_select);
@@ -173,19 +188,17 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
   const ShapeDesc& s = m_desc.shapes[light.shape];
   // Sphere: uniform in the cone of directions it subtends (pbrt-v4, Sphere::Sample with a reference point).
   const Vec3d dc = (s.center - ref).cast<double>();
-  const double d2 = dc.squaredNorm(), r2 = static_cast<double>(s.radius) * s.radius;
-  if (d2 <= r2) return std::nullopt;  // inside: the outward-emitting surface is invisible
-  const double sin2_max = r2 / d2;
-  const double one_minus_cos_max = sin2_max / (1.0 + std::sqrt(1.0 - sin2_max));
+  const SphereCone cone = sphere_cone(s, dc);
+  if (!(cone.one_minus_cos_max > 0.0)) return std::nullopt;  // inside: the outward-emitting surface is invisible
   const Vec3 axis = dc.normalized().cast<float>();
-  const Vec3 wi = Frame(axis).to_world(sample_uniform_cone(u, one_minus_cos_max)).normalized();
+  const Vec3 wi = Frame(axis).to_world(sample_uniform_cone(u, cone.one_minus_cos_max)).normalized();
   // Nearest intersection of ref + t wi with the sphere, in double: t = b - sqrt(r^2 - (d^2 - b^2)).
   const double b = dc.dot(wi.cast<double>());
-  const double h2 = std::max(0.0, d2 - b * b);
-  const double t = b - std::sqrt(std::max(0.0, r2 - h2));
+  const double h2 = std::max(0.0, cone.d2 - b * b);
+  const double t = b - std::sqrt(std::max(0.0, cone.r2 - h2));
   const Vec3 y = ref + static_cast<float>(t) * wi;
   const Vec3 n = (y - s.center).normalized();
-  const float pdf = static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max));
+  const float pdf = cone.pdf(pmf);
   if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
   return LightSample{wi, static_cast<float>(t), s.emission, pdf, y, n};
 }
@@ -195,11 +208,8 @@ float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h) const {
   if (first == kNoLight) return 0.0f;
   const ShapeDesc& s = m_desc.shapes[h.shape];
   if (s.kind == ShapeDesc::Kind::Sphere) {
-    const double d2 = (s.center - ref).cast<double>().squaredNorm(), r2 = static_cast<double>(s.radius) * s.radius;
-    if (d2 <= r2) return 0.0f;
-    const double sin2_max = r2 / d2;
-    const double one_minus_cos_max = sin2_max / (1.0 + std::sqrt(1.0 - sin2_max));
-    return static_cast<float>(m_light_selection.pmf(first) * pdf_uniform_cone(one_minus_cos_max));
+    const SphereCone cone = sphere_cone(s, (s.center - ref).cast<double>());
+    return cone.one_minus_cos_max > 0.0 ? cone.pdf(m_light_selection.pmf(first)) : 0.0f;
   }
   const std::uint32_t li = first + h.prim;
   return triangle_density(m_lights[li], m_light_selection.pmf(li), h.p - ref).pdf;

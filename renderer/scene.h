@@ -144,6 +144,12 @@ class Scene {
     float pdf = 0.0f, dist = 0.0f, nd = 0.0f, m = 0.0f;  // nd = dist cos_theta_light, m = 1 / (dist nd)
   };
   static TriangleDensity triangle_density(const Light& light, float pmf, const Vec3& d);
+  // The cone of directions a sphere subtends (one_minus_cos_max = 0 from inside it) and its density.
+  struct SphereCone {
+    double d2 = 0.0, r2 = 0.0, one_minus_cos_max = 0.0;  // squared distance to the centre, squared radius
+    float pdf(float pmf) const;                            // uniform in the cone, light selection included
+  };
+  static SphereCone sphere_cone(const ShapeDesc& s, const Vec3d& dc);
   SceneDesc m_desc;
   Accel m_accel;
   std::vector<std::uint32_t> m_geom_to_shape;
