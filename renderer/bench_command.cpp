@@ -115,16 +115,11 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
 }
 
 void run_bench(const BenchOptions& o) {
-  const auto check = [](const char* option, int value, int lo, int hi) {
-    if (value < lo || value > hi)
-      throw ConfigError(std::string("bench: ") + option + ": expected an integer in [" + std::to_string(lo) + ", " +
-                        std::to_string(hi) + "], got " + std::to_string(value));
-  };
-  check("--width", o.width, 8, 16384);
-  check("--memory-width", o.memory_width, 8, 16384);
-  check("--spp", o.spp, 1, 1 << 24);
-  check("--threads", o.threads, 1, 1024);
-  check("--repeats", o.repeats, 1, 100);
+  require_in_range("--width", o.width, 8, 16384);
+  require_in_range("--memory-width", o.memory_width, 8, 16384);
+  require_in_range("--spp", o.spp, 1, 1 << 24);
+  require_in_range("--threads", o.threads, 1, 1024);
+  require_in_range("--repeats", o.repeats, 1, 100);
   // The scene is read (and a bad one reported in one line) before the memory-measuring child renders it.
   SceneDesc d = load_scene_desc(o.scene);
   ensure_writable_directory(o.out);

@@ -42,6 +42,12 @@ json load_json_file(const fs::path& file) {
   }
 }
 
+void require_in_range(const std::string& option, std::int64_t value, std::int64_t lo, std::int64_t hi) {
+  if (value < lo || value > hi)
+    throw ConfigError(option + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                      std::to_string(value));
+}
+
 std::string describe_value(const json& v) {
   if (v.is_array()) return "an array of " + std::to_string(v.size());
   if (v.is_object()) return "an object";

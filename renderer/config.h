@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <set>
@@ -29,6 +30,9 @@ json load_json_file(const std::filesystem::path& file);
 
 // A short rendering of a JSON value for error messages ("-1", "\"abc\"", "an array").
 std::string describe_value(const json& v);
+
+// A command-line option's range: raises ConfigError "OPTION: expected an integer in [LO, HI], got VALUE".
+void require_in_range(const std::string& option, std::int64_t value, std::int64_t lo, std::int64_t hi);
 
 class JsonReader {
  public:

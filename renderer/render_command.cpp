@@ -24,8 +24,8 @@ struct RenderOptions {
 void run_render(const RenderOptions& o) {
   const fs::path out(o.out);
   if (out.extension() != ".exr") throw ConfigError(o.out + ": --out: expected a file name ending in .exr");
-  if (o.spp < 1 || o.spp > (1 << 24)) throw ConfigError("--spp: expected an integer in [1, 16777216], got " + std::to_string(o.spp));
-  if (o.threads < 0 || o.threads > 1024) throw ConfigError("--threads: expected an integer in [0, 1024], got " + std::to_string(o.threads));
+  require_in_range("--spp", o.spp, 1, 1 << 24);
+  require_in_range("--threads", o.threads, 0, 1024);
   if (o.seed < 0) throw ConfigError("--seed: expected an integer >= 0, got " + std::to_string(o.seed));
   if (o.width < 0 || o.width > 16384 || o.height < 0 || o.height > 16384)
     throw ConfigError("--width/--height: expected integers in [1, 16384]");
