@@ -11,13 +11,16 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "commands.h"
 #include "config.h"
 #include "fileio.h"
+#include "film.h"
 #include "metadata.h"
 #include "render.h"
 #include "scene_loader.h"
@@ -96,6 +99,63 @@ PeakMemory child_peak_memory(const BenchOptions& o) {
   return {rendering, static_cast<double>(usage.ru_maxrss) / 1024.0};  // ru_maxrss is in KiB on Linux
 }
 
+// What loading the image module alone costs: a forked child (no exec, no render) reads its resident
+// size and the shared objects it maps, loads OpenImageIO through the module, and reports its peak
+// resident size's growth and how many shared objects came with it. This is the floor under the
+// whole-process figure of any run that reads or writes an image.
+struct ImageModuleCost {
+  double added_mib;
+  long added_shared_objects;
+};
+
+// VmRSS or VmHWM of this process from /proc/self/status, KiB.
+long status_kib(const char* key) {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
+  return -1;
+}
+
+// Distinct mapped files whose name contains ".so" (shared objects), from /proc/self/maps.
+long mapped_shared_objects() {
+  std::ifstream in("/proc/self/maps");
+  std::set<std::string> names;
+  for (std::string line; std::getline(in, line);) {
+    const auto slash = line.find('/');
+    if (slash != std::string::npos && line.find(".so", slash) != std::string::npos) names.insert(line.substr(slash));
+  }
+  return static_cast<long>(names.size());
+}
+
+ImageModuleCost image_module_cost() {
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error("bench: cannot create a pipe");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    const long rss0 = status_kib("VmRSS:"), so0 = mapped_shared_objects();
+    int rc = 0;
+    try {
+      load_image_module();
+    } catch (const std::exception&) {
+      rc = 1;
+    }
+    const long hwm = status_kib("VmHWM:"), so1 = mapped_shared_objects();
+    const long out[3] = {rss0, hwm, so1 - so0};
+    if (::write(fds[1], out, sizeof out) != static_cast<ssize_t>(sizeof out)) rc = 1;
+    ::_exit(rc);
+  }
+  ::close(fds[1]);
+  long in[3] = {0, 0, 0};
+  const ssize_t got = ::read(fds[0], in, sizeof in);
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (got != static_cast<ssize_t>(sizeof in) || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || in[0] < 0 || in[1] < 0)
+    throw std::runtime_error("bench: the image module could not be loaded for its memory measurement");
+  return {static_cast<double>(in[1] - in[0]) / 1024.0, in[2]};
+}
+
 struct VersionRun {
   std::string name;
   double seconds, rays_per_s, samples_per_s, rays_per_sample;
@@ -126,6 +186,7 @@ void run_bench(const BenchOptions& o) {
   // First, while this process is small: Linux carries a process's peak resident size across exec, so a
   // child forked later would report this process's recorded rays and films as its own.
   const PeakMemory memory = child_peak_memory(o);
+  const ImageModuleCost image_module = image_module_cost();
   d.width = d.height = o.width;
   const Scene scene(std::move(d));
 
@@ -197,6 +258,8 @@ void run_bench(const BenchOptions& o) {
   csv << "thread_scaling,v1.1," << o.threads << "," << one.seconds / two.seconds << "\n";
   csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << memory.rendering_mib << "\n";
   csv << "peak_memory_mib_process_" << o.memory_width << ",v1.1," << o.threads << "," << memory.process_mib << "\n";
+  csv << "image_module_load_mib,none,1," << image_module.added_mib << "\n";
+  csv << "image_module_shared_objects,none,1," << image_module.added_shared_objects << "\n";
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
      << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
@@ -217,7 +280,9 @@ void run_bench(const BenchOptions& o) {
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
      << memory.rendering_mib << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, whole process (with the EXR and PNG writes), MiB | "
-     << memory.process_mib << " |\n";
+     << memory.process_mib << " |\n"
+     << "| of which loading the image module alone (OpenImageIO and the " << image_module.added_shared_objects
+     << " shared objects it brings), MiB | " << image_module.added_mib << " |\n";
   // The performance issue's targets, judged on this run.
   const double ratio = v11->rays_per_s / raw, scaling = one.seconds / two.seconds;
   const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
@@ -229,7 +294,8 @@ void run_bench(const BenchOptions& o) {
      << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
      << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb) << " |\n"
      << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
-     << verdict(memory.process_mib <= 64 * mb) << " |\n";
+     << verdict(memory.process_mib <= 64 * mb)
+     << (image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
   write_text_atomically(fs::path(o.out) / "bench.csv", csv.str());
   write_text_atomically(fs::path(o.out) / "bench.md", md.str());
   std::cout << md.str();

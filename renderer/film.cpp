@@ -116,6 +116,8 @@ void write_image(const std::filesystem::path& file, const void* pixels, int widt
 
 }  // namespace
 
+void load_image_module() { ImageModule::get(); }
+
 void write_exr(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height) {
   if (rgb.size() != 3ull * width * height) throw std::invalid_argument(file.string() + ": image size mismatch");
   write_image(file, rgb.data(), width, height, false);

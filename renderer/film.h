@@ -47,5 +47,8 @@ void write_exr(const std::filesystem::path& file, const std::vector<float>& rgb,
 void write_png(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height);
 // Reads an RGB(A) float image; returns the first three channels.
 std::vector<float> read_image(const std::filesystem::path& file, int& width, int& height);
+// Loads the image module (OpenImageIO and the libraries it links) now rather than at the first image
+// read or write; raises std::runtime_error as they would. `pathlab bench` uses it to measure its cost.
+void load_image_module();
 
 }  // namespace pathlab
