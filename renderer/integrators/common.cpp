@@ -57,7 +57,7 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
   return DirectionSample{x.frame.to_world(wi), weight, pdf_cosine_hemisphere(wi), false};  // unit: see above
 }
 
-std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const ShadingPoint& x) {
+std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const ShadingPoint& x) {
   const Scene& scene = ctx.scene;
   const float u_select = ctx.sampler.next_1d();
   const Vec2 u = ctx.sampler.next_2d();
@@ -66,12 +66,15 @@ std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const Sha
   if (!ls) return std::nullopt;
   const Vec3 wi = x.frame.to_local(ls->wi);
   const Color f = bsdf_eval(*x.material, x.wo_local, wi);
-  if (is_black(f) || wi.z() <= 0.0f) return std::nullopt;  // no contribution: skip the shadow ray
+  if (is_black(f) || wi.z() <= 0.0f) return std::nullopt;  // no contribution: no shadow ray
+  return DirectLightSample{f * ls->Le * (wi.z() / ls->pdf), ls->pdf, bsdf_pdf(*x.material, x.wo_local, wi),
+                           scene.shadow_ray(x.hit, *ls)};
+}
+
+bool unoccluded(PathContext& ctx, const DirectLightSample& ls) {
   ++ctx.counters.shadow_rays;
-  const Ray shadow = scene.shadow_ray(x.hit, *ls);
-  record(ctx, shadow, RecordedRay::Kind::Shadow);
-  if (scene.occluded(shadow)) return std::nullopt;
-  return DirectLightSample{f * ls->Le * (wi.z() / ls->pdf), ls->pdf, bsdf_pdf(*x.material, x.wo_local, wi)};
+  record(ctx, ls.shadow, RecordedRay::Kind::Shadow);
+  return !ctx.scene.occluded(ls.shadow);
 }
 
 EmissionFound emission_found(const Scene& scene, const ShadingPoint& x, const std::optional<SurfaceHit>& y,

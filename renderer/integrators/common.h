@@ -49,12 +49,18 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
 
 // One luminaire sample L at a non-delta shading point: f cos Le / p_L if unoccluded, with the densities
 // that MIS needs (p_L of the light strategy, p_B the BRDF strategy would have for the same direction).
+// Drawn in two steps: draw_direct_light takes the random numbers and weighs the sample (nullopt when it
+// contributes nothing, so no shadow ray is needed), unoccluded traces its shadow ray. A version draws its
+// BRDF sample between the two, so that the two samples' arithmetic, independent of each other, runs
+// back to back instead of on either side of a ray query; the random numbers are drawn in the same order.
 struct DirectLightSample {
   Color value;
   float pdf_light;
   float pdf_brdf;
+  Ray shadow;
 };
-std::optional<DirectLightSample> sample_direct_light(PathContext& ctx, const ShadingPoint& x);
+std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const ShadingPoint& x);
+bool unoccluded(PathContext& ctx, const DirectLightSample& ls);
 
 // The emission a BRDF-sampled ray from x found, with the density the light strategy has for it.
 struct EmissionFound {

@@ -45,8 +45,10 @@ class V10mMis final : public Integrator {
       L += b->weight * emitted_toward(ctx.scene, y, b->wi);
       return L + indirect(ctx, *b, y, depth, beta);
     }
-    if (const auto ls = sample_direct_light(ctx, x)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
-    if (const auto b1 = sample_brdf(ctx, x)) {
+    const auto ls = draw_direct_light(ctx, x);
+    const auto b1 = sample_brdf(ctx, x);
+    if (ls && unoccluded(ctx, *ls)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
+    if (b1) {
       const auto y1 = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b1->wi), /*path_vertex=*/false);
       const EmissionFound e = emission_found(ctx.scene, x, y1, b1->wi);
       if (!is_black(e.Le)) L += b1->weight * e.Le * mis_weight(b1->pdf, e.pdf_light, m_p.heuristic);
