@@ -159,6 +159,7 @@ ImageModuleCost image_module_cost() {
 struct VersionRun {
   std::string name;
   double seconds, rays_per_s, samples_per_s, rays_per_sample;
+  double mean_vertices, share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
 };
 
 VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads) {
@@ -170,8 +171,11 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
   st.threads = threads;
   st.seed = 1;
   const RenderStats s = render(scene, *integ, st, film);
+  std::uint64_t deeper = 0;  // more than 6 vertices: a vertex at depth 6 or beyond
+  for (std::size_t k = 7; k < s.path_length_histogram.size(); ++k) deeper += s.path_length_histogram[k];
   return {name, s.wall_seconds, static_cast<double>(s.total_rays()) / s.wall_seconds,
-          static_cast<double>(s.samples) / s.wall_seconds, static_cast<double>(s.total_rays()) / s.samples};
+          static_cast<double>(s.samples) / s.wall_seconds, static_cast<double>(s.total_rays()) / s.samples,
+          s.mean_path_length(), static_cast<double>(deeper) / static_cast<double>(s.samples)};
 }
 
 void run_bench(const BenchOptions& o) {
@@ -210,7 +214,7 @@ void run_bench(const BenchOptions& o) {
   // The headline ratio: replay and v1.1 render interleaved, o.repeats times each, the best of each
   // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
   double raw = 0.0, raw_one_pass = 0.0;
-  VersionRun v11_best{"v1.1", 1e300, 0, 0, 0};
+  VersionRun v11_best{"v1.1", 1e300, 0, 0, 0, 0, 0};
   for (int r = 0; r < o.repeats; ++r) {
     raw_one_pass = std::max(raw_one_pass, replay(scene, rays, o.threads));
     raw = std::max(raw, replay(scene, rays, o.threads, passes));
@@ -233,7 +237,7 @@ void run_bench(const BenchOptions& o) {
   for (const auto& [name, info] : Registry::entries())
     runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
   // Thread scaling, interleaved the same way.
-  VersionRun one{"v1.1", 1e300, 0, 0, 0}, two{"v1.1", 1e300, 0, 0, 0};
+  VersionRun one{"v1.1", 1e300, 0, 0, 0, 0, 0}, two{"v1.1", 1e300, 0, 0, 0, 0, 0};
   for (int r = 0; r < o.repeats; ++r) {
     const VersionRun a = time_version(scene, "v1.1", o, 1), b = time_version(scene, "v1.1", o, o.threads);
     if (a.seconds < one.seconds) one = a;
@@ -253,6 +257,8 @@ void run_bench(const BenchOptions& o) {
     csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
     csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
     csv << "rays_per_sample," << r.name << "," << o.threads << "," << r.rays_per_sample << "\n";
+    csv << "mean_path_vertices," << r.name << "," << o.threads << "," << r.mean_vertices << "\n";
+    csv << "share_of_paths_deeper_than_5," << r.name << "," << o.threads << "," << r.share_deeper_than_5 << "\n";
   }
   csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << v11->rays_per_s / raw << "\n";
   csv << "thread_scaling,v1.1," << o.threads << "," << one.seconds / two.seconds << "\n";
@@ -265,9 +271,12 @@ void run_bench(const BenchOptions& o) {
      << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
      << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run;"
      << " the replay, v1.1 and thread-scaling figures are the best of " << o.repeats << " interleaved repetitions.\n\n"
-     << "| version | Mrays/s | Msamples/s | rays/sample |\n|---|---|---|---|\n";
+     << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
+     << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
+     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 |\n|---|---|---|---|---|---|\n";
   for (const auto& r : runs)
-    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample << " |\n";
+    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample
+       << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
   md << "\n| measure | value |\n|---|---|\n"
      << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays at " << recorded_spp << " spp) replayed "
      << passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << raw * 1e-6 << " |\n"
