@@ -57,11 +57,12 @@ DiscreteDistribution::DiscreteDistribution(std::span<const double> weights) {
 
 std::size_t DiscreteDistribution::sample_index(float u) const {
   const double uu = u;
-  // The first entry whose CDF exceeds u (upper_bound): a linear scan for the few lights of a typical
-  // scene, a binary search beyond.
+  // The first entry whose CDF exceeds u (upper_bound): for the few lights of a typical scene, the count
+  // of CDF values at or below u, without branches (a scan's exit branch is a coin toss for two equal
+  // lights, mispredicted half the time); a binary search beyond.
   std::size_t i = 0;
   if (m_cdf.size() <= 16) {
-    while (i + 1 < m_cdf.size() && !(uu < m_cdf[i])) ++i;
+    for (std::size_t k = 0; k + 1 < m_cdf.size(); ++k) i += static_cast<std::size_t>(!(uu < m_cdf[k]));
   } else {
     const auto it = std::upper_bound(m_cdf.begin(), m_cdf.end(), uu);
     i = std::min<std::size_t>(static_cast<std::size_t>(it - m_cdf.begin()), m_cdf.size() - 1);

@@ -174,10 +174,10 @@ TEST(Sampling, DiscreteDistributionChiSquare) {
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2;
 }
 
-// Short tables are searched linearly, long ones by bisection: both must return the entry whose CDF
+// Short tables are counted without branches, long ones searched by bisection: both must return the entry whose CDF
 // interval holds u (the constructor's CDF, recomputed here), skip zero weights, and agree with sample().
 TEST(Sampling, DiscreteDistributionLinearAndBinarySearchFindTheSameEntry) {
-  for (std::size_t n : {std::size_t{5}, std::size_t{16}, std::size_t{17}, std::size_t{40}}) {
+  for (std::size_t n : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{5}, std::size_t{16}, std::size_t{17}, std::size_t{40}}) {
     Sampler rng(11, n, 0);
     std::vector<double> w(n);
     for (std::size_t k = 0; k < n; ++k) w[k] = k % 4 == 1 ? 0.0 : 0.1 + rng.next_1d();
