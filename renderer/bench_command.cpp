@@ -178,6 +178,153 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
           s.mean_path_length(), static_cast<double>(deeper) / static_cast<double>(s.samples)};
 }
 
+// Everything one bench run measures.
+struct BenchResults {
+  PeakMemory memory;
+  ImageModuleCost image_module;
+  std::size_t recorded_rays = 0;
+  int recorded_spp = 0, passes = 0;
+  double raw = 0.0, raw_one_pass = 0.0;  // raw Embree rays/s on v1.1's recorded mix
+  double raw_by_kind[3] = {0, 0, 0};
+  std::size_t count_by_kind[3] = {0, 0, 0};
+  std::vector<VersionRun> runs;  // one per version, v1.1's the best of the interleaved repetitions
+  VersionRun one, two;           // v1.1 on one thread and on o.threads, the best of each
+  const VersionRun& v11() const {
+    for (const auto& r : runs)
+      if (r.name == "v1.1") return r;
+    throw std::logic_error("bench: v1.1 is not registered");
+  }
+};
+constexpr const char* kRayKindNames[] = {"camera", "indirect", "shadow"};
+
+BenchResults measure(const BenchOptions& o, SceneDesc d) {
+  BenchResults res;
+  // First, while this process is small: Linux carries a process's peak resident size across exec, so a
+  // child forked later would report this process's recorded rays and films as its own.
+  res.memory = child_peak_memory(o);
+  res.image_module = image_module_cost();
+  d.width = d.height = o.width;
+  const Scene scene(std::move(d));
+
+  // (a) the renderer's own ray mix for v1.1, recorded at a few spp and replayed through Embree alone.
+  std::vector<RecordedRay> rays;
+  res.recorded_spp = std::min(o.spp, 8);
+  // Replayed as often as it takes to trace as many rays as the render does, so that both are timed over
+  // windows of about the same length and meet the same share of a shared machine's interruptions (a
+  // 0.1 s replay against a 1.3 s render would let the best short window stand for raw Embree).
+  res.passes = std::max(1, (o.spp + res.recorded_spp / 2) / res.recorded_spp);
+  {
+    const auto integ = Registry::create("v1.1", json::object(), "bench");
+    Film film = make_film(scene);
+    RenderSettings st;
+    st.spp = static_cast<std::uint32_t>(res.recorded_spp);
+    st.seed = 1;
+    st.record_rays = &rays;
+    render(scene, *integ, st, film);
+  }
+  res.recorded_rays = rays.size();
+  replay(scene, rays, o.threads);  // warm-up
+  // The headline ratio: replay and v1.1 render interleaved, o.repeats times each, the best of each
+  // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
+  const VersionRun none{"v1.1", 1e300, 0, 0, 0, 0, 0};
+  VersionRun v11_best = none;
+  for (int r = 0; r < o.repeats; ++r) {
+    res.raw_one_pass = std::max(res.raw_one_pass, replay(scene, rays, o.threads));
+    res.raw = std::max(res.raw, replay(scene, rays, o.threads, res.passes));
+    const VersionRun v = time_version(scene, "v1.1", o, o.threads);
+    if (v.seconds < v11_best.seconds) v11_best = v;
+  }
+  // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
+  for (int k = 0; k < 3; ++k) {
+    std::vector<RecordedRay> subset;
+    for (const auto& r : rays)
+      if (static_cast<int>(r.kind) == k) subset.push_back(r);
+    res.count_by_kind[k] = subset.size();
+    if (!subset.empty()) res.raw_by_kind[k] = replay(scene, subset, o.threads, res.passes);
+  }
+  // (b) each version at the full settings.
+  for (const auto& [name, info] : Registry::entries())
+    res.runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
+  // Thread scaling, interleaved the same way.
+  res.one = res.two = none;
+  for (int r = 0; r < o.repeats; ++r) {
+    const VersionRun a = time_version(scene, "v1.1", o, 1), b = time_version(scene, "v1.1", o, o.threads);
+    if (a.seconds < res.one.seconds) res.one = a;
+    if (b.seconds < res.two.seconds) res.two = b;
+  }
+  return res;
+}
+
+std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
+  std::ostringstream csv;
+  csv << "metric,version,threads,value\n";
+  csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << res.raw * 1e-6 << "\n";
+  csv << "raw_embree_mrays_per_s_one_pass,v1.1-mix," << o.threads << "," << res.raw_one_pass * 1e-6 << "\n";
+  for (int k = 0; k < 3; ++k)
+    csv << "raw_embree_mrays_per_s_" << kRayKindNames[k] << ",v1.1-mix," << o.threads << "," << res.raw_by_kind[k] * 1e-6 << "\n";
+  for (const auto& r : res.runs) {
+    csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
+    csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
+    csv << "rays_per_sample," << r.name << "," << o.threads << "," << r.rays_per_sample << "\n";
+    csv << "mean_path_vertices," << r.name << "," << o.threads << "," << r.mean_vertices << "\n";
+    csv << "share_of_paths_deeper_than_5," << r.name << "," << o.threads << "," << r.share_deeper_than_5 << "\n";
+  }
+  csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << res.v11().rays_per_s / res.raw << "\n";
+  csv << "thread_scaling,v1.1," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
+  csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.rendering_mib << "\n";
+  csv << "peak_memory_mib_process_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.process_mib << "\n";
+  csv << "image_module_load_mib,none,1," << res.image_module.added_mib << "\n";
+  csv << "image_module_shared_objects,none,1," << res.image_module.added_shared_objects << "\n";
+  return csv.str();
+}
+
+std::string bench_md(const BenchOptions& o, const BenchResults& res) {
+  const PeakMemory& memory = res.memory;
+  const ImageModuleCost& image_module = res.image_module;
+  const VersionRun& v11 = res.v11();
+  std::ostringstream md;
+  const json machine = machine_description();
+  md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
+     << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
+     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run;"
+     << " the replay, v1.1 and thread-scaling figures are the best of " << o.repeats << " interleaved repetitions.\n\n"
+     << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
+     << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
+     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 |\n|---|---|---|---|---|---|\n";
+  for (const auto& r : res.runs)
+    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample
+       << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
+  md << "\n| measure | value |\n|---|---|\n"
+     << "| raw Embree, v1.1's recorded ray mix (" << res.recorded_rays << " rays at " << res.recorded_spp << " spp) replayed "
+     << res.passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << res.raw * 1e-6 << " |\n"
+     << "| the same, one pass, Mrays/s | " << res.raw_one_pass * 1e-6 << " |\n";
+  for (int k = 0; k < 3; ++k)
+    md << "| raw Embree, its " << kRayKindNames[k] << " rays alone (" << res.count_by_kind[k] << "), Mrays/s | "
+       << res.raw_by_kind[k] * 1e-6 << " |\n";
+  const double ratio = v11.rays_per_s / res.raw, scaling = res.one.seconds / res.two.seconds;
+  md << "| v1.1 rays/s over raw Embree rays/s | " << ratio << " |\n"
+     << "| v1.1 time 1 thread / " << o.threads << " threads | " << scaling << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
+     << memory.rendering_mib << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, whole process (with the EXR and PNG writes), MiB | "
+     << memory.process_mib << " |\n"
+     << "| of which loading the image module alone (OpenImageIO and the " << image_module.added_shared_objects
+     << " shared objects it brings), MiB | " << image_module.added_mib << " |\n";
+  // The performance issue's targets, judged on this run.
+  const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
+  auto verdict = [](bool met) { return met ? "met" : "not met"; };
+  md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
+     << "| v1.1 rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | " << verdict(ratio >= 0.70) << " |\n"
+     << "| 2 threads >= 1.9 x as fast as 1 | " << scaling << " | " << verdict(scaling >= 1.9) << " |\n"
+     << "| v1.1 >= 3 million samples/s | " << v11.samples_per_s * 1e-6 << " million | " << verdict(v11.samples_per_s >= 3e6) << " |\n"
+     << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
+     << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb) << " |\n"
+     << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
+     << verdict(memory.process_mib <= 64 * mb)
+     << (image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
+  return md.str();
+}
+
 void run_bench(const BenchOptions& o) {
   require_in_range("--width", o.width, 8, 16384);
   require_in_range("--memory-width", o.memory_width, 8, 16384);
@@ -187,127 +334,11 @@ void run_bench(const BenchOptions& o) {
   // The scene is read (and a bad one reported in one line) before the memory-measuring child renders it.
   SceneDesc d = load_scene_desc(o.scene);
   ensure_writable_directory(o.out);
-  // First, while this process is small: Linux carries a process's peak resident size across exec, so a
-  // child forked later would report this process's recorded rays and films as its own.
-  const PeakMemory memory = child_peak_memory(o);
-  const ImageModuleCost image_module = image_module_cost();
-  d.width = d.height = o.width;
-  const Scene scene(std::move(d));
-
-  // (a) the renderer's own ray mix for v1.1, recorded at a few spp and replayed through Embree alone.
-  std::vector<RecordedRay> rays;
-  const int recorded_spp = std::min(o.spp, 8);
-  // Replayed as often as it takes to trace as many rays as the render does, so that both are timed over
-  // windows of about the same length and meet the same share of a shared machine's interruptions (a
-  // 0.1 s replay against a 1.3 s render would let the best short window stand for raw Embree).
-  const int passes = std::max(1, (o.spp + recorded_spp / 2) / recorded_spp);
-  {
-    const auto integ = Registry::create("v1.1", json::object(), "bench");
-    Film film = make_film(scene);
-    RenderSettings st;
-    st.spp = static_cast<std::uint32_t>(recorded_spp);
-    st.seed = 1;
-    st.record_rays = &rays;
-    render(scene, *integ, st, film);
-  }
-  replay(scene, rays, o.threads);  // warm-up
-  // The headline ratio: replay and v1.1 render interleaved, o.repeats times each, the best of each
-  // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
-  double raw = 0.0, raw_one_pass = 0.0;
-  VersionRun v11_best{"v1.1", 1e300, 0, 0, 0, 0, 0};
-  for (int r = 0; r < o.repeats; ++r) {
-    raw_one_pass = std::max(raw_one_pass, replay(scene, rays, o.threads));
-    raw = std::max(raw, replay(scene, rays, o.threads, passes));
-    const VersionRun v = time_version(scene, "v1.1", o, o.threads);
-    if (v.seconds < v11_best.seconds) v11_best = v;
-  }
-  // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
-  const char* kind_names[] = {"camera", "indirect", "shadow"};
-  double raw_by_kind[3] = {0, 0, 0};
-  std::size_t count_by_kind[3] = {0, 0, 0};
-  for (int k = 0; k < 3; ++k) {
-    std::vector<RecordedRay> subset;
-    for (const auto& r : rays)
-      if (static_cast<int>(r.kind) == k) subset.push_back(r);
-    count_by_kind[k] = subset.size();
-    if (!subset.empty()) raw_by_kind[k] = replay(scene, subset, o.threads, passes);
-  }
-  // (b) each version at the full settings.
-  std::vector<VersionRun> runs;
-  for (const auto& [name, info] : Registry::entries())
-    runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
-  // Thread scaling, interleaved the same way.
-  VersionRun one{"v1.1", 1e300, 0, 0, 0, 0, 0}, two{"v1.1", 1e300, 0, 0, 0, 0, 0};
-  for (int r = 0; r < o.repeats; ++r) {
-    const VersionRun a = time_version(scene, "v1.1", o, 1), b = time_version(scene, "v1.1", o, o.threads);
-    if (a.seconds < one.seconds) one = a;
-    if (b.seconds < two.seconds) two = b;
-  }
-
-  const VersionRun* v11 = nullptr;
-  for (const auto& r : runs)
-    if (r.name == "v1.1") v11 = &r;
-  std::ostringstream csv, md;
-  csv << "metric,version,threads,value\n";
-  csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << raw * 1e-6 << "\n";
-  csv << "raw_embree_mrays_per_s_one_pass,v1.1-mix," << o.threads << "," << raw_one_pass * 1e-6 << "\n";
-  for (int k = 0; k < 3; ++k)
-    csv << "raw_embree_mrays_per_s_" << kind_names[k] << ",v1.1-mix," << o.threads << "," << raw_by_kind[k] * 1e-6 << "\n";
-  for (const auto& r : runs) {
-    csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
-    csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
-    csv << "rays_per_sample," << r.name << "," << o.threads << "," << r.rays_per_sample << "\n";
-    csv << "mean_path_vertices," << r.name << "," << o.threads << "," << r.mean_vertices << "\n";
-    csv << "share_of_paths_deeper_than_5," << r.name << "," << o.threads << "," << r.share_deeper_than_5 << "\n";
-  }
-  csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << v11->rays_per_s / raw << "\n";
-  csv << "thread_scaling,v1.1," << o.threads << "," << one.seconds / two.seconds << "\n";
-  csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << memory.rendering_mib << "\n";
-  csv << "peak_memory_mib_process_" << o.memory_width << ",v1.1," << o.threads << "," << memory.process_mib << "\n";
-  csv << "image_module_load_mib,none,1," << image_module.added_mib << "\n";
-  csv << "image_module_shared_objects,none,1," << image_module.added_shared_objects << "\n";
-  const json machine = machine_description();
-  md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
-     << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
-     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run;"
-     << " the replay, v1.1 and thread-scaling figures are the best of " << o.repeats << " interleaved repetitions.\n\n"
-     << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
-     << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
-     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 |\n|---|---|---|---|---|---|\n";
-  for (const auto& r : runs)
-    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample
-       << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
-  md << "\n| measure | value |\n|---|---|\n"
-     << "| raw Embree, v1.1's recorded ray mix (" << rays.size() << " rays at " << recorded_spp << " spp) replayed "
-     << passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << raw * 1e-6 << " |\n"
-     << "| the same, one pass, Mrays/s | " << raw_one_pass * 1e-6 << " |\n";
-  for (int k = 0; k < 3; ++k)
-    md << "| raw Embree, its " << kind_names[k] << " rays alone (" << count_by_kind[k] << "), Mrays/s | " << raw_by_kind[k] * 1e-6 << " |\n";
-  md
-     << "| v1.1 rays/s over raw Embree rays/s | " << v11->rays_per_s / raw << " |\n"
-     << "| v1.1 time 1 thread / " << o.threads << " threads | " << one.seconds / two.seconds << " |\n"
-     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
-     << memory.rendering_mib << " |\n"
-     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, whole process (with the EXR and PNG writes), MiB | "
-     << memory.process_mib << " |\n"
-     << "| of which loading the image module alone (OpenImageIO and the " << image_module.added_shared_objects
-     << " shared objects it brings), MiB | " << image_module.added_mib << " |\n";
-  // The performance issue's targets, judged on this run.
-  const double ratio = v11->rays_per_s / raw, scaling = one.seconds / two.seconds;
-  const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
-  auto verdict = [](bool met) { return met ? "met" : "not met"; };
-  md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
-     << "| v1.1 rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | " << verdict(ratio >= 0.70) << " |\n"
-     << "| 2 threads >= 1.9 x as fast as 1 | " << scaling << " | " << verdict(scaling >= 1.9) << " |\n"
-     << "| v1.1 >= 3 million samples/s | " << v11->samples_per_s * 1e-6 << " million | " << verdict(v11->samples_per_s >= 3e6) << " |\n"
-     << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
-     << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb) << " |\n"
-     << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
-     << verdict(memory.process_mib <= 64 * mb)
-     << (image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
-  write_text_atomically(fs::path(o.out) / "bench.csv", csv.str());
-  write_text_atomically(fs::path(o.out) / "bench.md", md.str());
-  std::cout << md.str();
+  const BenchResults res = measure(o, std::move(d));
+  const std::string md = bench_md(o, res);
+  write_text_atomically(fs::path(o.out) / "bench.csv", bench_csv(o, res));
+  write_text_atomically(fs::path(o.out) / "bench.md", md);
+  std::cout << md;
 }
 
 }  // namespace
