@@ -41,17 +41,9 @@ AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::
   return a;
 }
 
-}  // namespace
-
-ExperimentConfig load_experiment(const fs::path& file) {
-  ExperimentConfig c;
-  c.file = file;
-  c.source = load_json_file(file);
-  const std::string f = file.string();
-  JsonReader r(c.source, f);
-  c.name = r.string("name", file.stem().string());
-  if (!valid_label(c.name)) r.fail_value("name", "1 to 64 letters, digits or . - _ +");
-
+// The keys of an experiment file, read in this order by load_experiment (each helper reads a group).
+// Scene files, relative to the experiment file, distinct by stem; returns the stems.
+std::set<std::string> read_scenes(JsonReader& r, const fs::path& file, const std::string& f, ExperimentConfig& c) {
   const json& scenes = r.array("scenes");
   if (scenes.empty()) r.fail_value("scenes", "a non-empty array of scene file paths");
   std::set<std::string> scene_names;
@@ -68,6 +60,10 @@ ExperimentConfig load_experiment(const fs::path& file) {
     c.scenes.push_back(p);
   }
 
+  return scene_names;
+}
+
+void read_algorithms(JsonReader& r, const std::string& f, ExperimentConfig& c) {
   const json& algos = r.array("algorithms");
   if (algos.empty()) r.fail_value("algorithms", "a non-empty array");
   std::set<std::string> labels;
@@ -78,6 +74,10 @@ ExperimentConfig load_experiment(const fs::path& file) {
       throw ConfigError(f + ": " + where + "/label: expected a label unique in the experiment, got \"" + c.algorithms.back().label + "\" twice (set \"label\")");
   }
 
+}
+
+// Equal-spp (increasing sample counts) or equal-time (budgets in seconds).
+void read_schedule(JsonReader& r, const std::string& f, ExperimentConfig& c) {
   const std::string mode = r.choice("mode", "equal-spp", {"equal-spp", "equal-time"});
   c.equal_time = mode == "equal-time";
   if (c.equal_time) {
@@ -102,8 +102,9 @@ ExperimentConfig load_experiment(const fs::path& file) {
       c.spp.push_back(v);
     }
   }
-  c.trials = static_cast<int>(r.integer("trials", 3, 1, 1000));
+}
 
+void read_resolution(JsonReader& r, ExperimentConfig& c) {
   if (r.has("resolution")) {
     const json& res = r.raw("resolution");
     if (res.is_number_integer() && res.get<std::int64_t>() >= 1 && res.get<std::int64_t>() <= 16384) {
@@ -118,6 +119,9 @@ ExperimentConfig load_experiment(const fs::path& file) {
     }
   }
 
+}
+
+void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
   if (r.has("crop")) {
     JsonReader crop = r.object("crop");
     const json& m = r.raw("crop");
@@ -129,6 +133,9 @@ ExperimentConfig load_experiment(const fs::path& file) {
     }
   }
 
+}
+
+void read_reference(JsonReader& r, ExperimentConfig& c) {
   if (r.has("reference")) {
     JsonReader ref = r.object("reference");
     ReferenceSpec& rs = c.reference;
@@ -143,6 +150,25 @@ ExperimentConfig load_experiment(const fs::path& file) {
     rs.seed = static_cast<std::uint64_t>(ref.integer("seed", static_cast<std::int64_t>(rs.seed), 0, (1ll << 62)));
     ref.finish();
   }
+}
+
+}  // namespace
+
+ExperimentConfig load_experiment(const fs::path& file) {
+  ExperimentConfig c;
+  c.file = file;
+  c.source = load_json_file(file);
+  const std::string f = file.string();
+  JsonReader r(c.source, f);
+  c.name = r.string("name", file.stem().string());
+  if (!valid_label(c.name)) r.fail_value("name", "1 to 64 letters, digits or . - _ +");
+  const std::set<std::string> scene_names = read_scenes(r, file, f, c);
+  read_algorithms(r, f, c);
+  read_schedule(r, f, c);
+  c.trials = static_cast<int>(r.integer("trials", 3, 1, 1000));
+  read_resolution(r, c);
+  read_crops(r, f, scene_names, c);
+  read_reference(r, c);
   c.reference.effective = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference")->describe();
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
   if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference &&
