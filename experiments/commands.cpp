@@ -71,9 +71,7 @@ void print_jobs(const experiments::ExperimentConfig& config) {
   std::cout << "# " << plan["reference_jobs"].get<std::size_t>() << " reference jobs, " << plan["run_jobs"].get<std::size_t>()
             << " run jobs; run one with --job N\n";
 }
-}  // namespace
 
-namespace {
 // plot and check are Python programs under analysis/ that read only the result files; the binary hands
 // over to Debian's interpreter (which has numpy and matplotlib), keeping one command-line interface.
 [[noreturn]] void exec_analysis(const std::string& script, const std::string& dir) {
@@ -82,9 +80,9 @@ namespace {
   execl(python, python, path.c_str(), dir.c_str(), static_cast<char*>(nullptr));
   throw std::runtime_error(std::string("cannot run ") + python + " " + path + ": " + std::strerror(errno));
 }
-}  // namespace
 
-void add_experiment_commands(CLI::App& app) {
+// plot and check: the analysis scripts, given the experiment's output folder.
+void add_analysis_commands(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   auto* plot = app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
   plot->add_option("dir", *dir, "Experiment output folder")->required();
@@ -92,7 +90,9 @@ void add_experiment_commands(CLI::App& app) {
   auto* check = app.add_subcommand("check", "Regression check that MIS beats plain sampling; exit 0 when all criteria hold");
   check->add_option("dir", *dir, "Experiment output folder")->required();
   check->callback([dir] { exec_analysis("check.py", *dir); });
+}
 
+void add_run_command(CLI::App& app) {
   auto o = std::make_shared<ExperimentOptions>();
   auto* cmd = app.add_subcommand("experiment", "Run an experiment: spp sweeps against cached references, CSV out");
   cmd->add_option("config", o->config, "Experiment file (JSON)")->required();
@@ -128,7 +128,10 @@ void add_experiment_commands(CLI::App& app) {
               << " reused, " << (r.complete ? "complete" : "incomplete (rerun to continue)") << "; outputs in "
               << r.out_dir.string() << "/\n";
   });
+}
 
+void add_merge_command(CLI::App& app) {
+  auto dir = std::make_shared<std::string>();
   auto* merge = app.add_subcommand("merge", "Assemble the shards of a sharded experiment (--job, Slurm) into runs.csv, summary.csv, costs.csv");
   merge->add_option("dir", *dir, "Experiment output folder (with plan.json and shards/)")->required();
   merge->callback([dir] {
@@ -144,7 +147,9 @@ void add_experiment_commands(CLI::App& app) {
     }
     std::cout << "merge: " << r.runs_merged << " runs; runs.csv, summary.csv, costs.csv in " << *dir << "/\n";
   });
+}
 
+void add_slurm_command(CLI::App& app) {
   auto so = std::make_shared<SlurmCommandOptions>();
   auto* slurm = app.add_subcommand("slurm", "Write (and with --submit, submit) the sbatch scripts of an experiment: reference array, run arrays, merge");
   slurm->add_option("config", so->config, "Experiment file (JSON)")->required();
@@ -178,6 +183,15 @@ void add_experiment_commands(CLI::App& app) {
       std::exit(1);
     }
   });
+}
+
+}  // namespace
+
+void add_experiment_commands(CLI::App& app) {
+  add_analysis_commands(app);
+  add_run_command(app);
+  add_merge_command(app);
+  add_slurm_command(app);
 }
 
 }  // namespace pathlab
