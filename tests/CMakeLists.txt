@@ -29,6 +29,12 @@ target_compile_definitions(pathlab_tests PRIVATE
 add_dependencies(pathlab_tests pathlab)
 gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 
+# "No allocation in the sample loop": its own binary, whose counting operator new serves only it.
+add_executable(pathlab_alloc_tests allocations/sample_loop_test.cpp)
+target_link_libraries(pathlab_alloc_tests PRIVATE pathlab_renderer GTest::gtest GTest::gtest_main)
+target_compile_definitions(pathlab_alloc_tests PRIVATE PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(pathlab_alloc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+
 # analysis/: the check against synthetic CSVs (it must fail where MIS is worse), and plot.
 add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_analysis.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
