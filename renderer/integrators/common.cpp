@@ -58,6 +58,7 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
 }
 
 std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const ShadingPoint& x) {
+  if (x.material->is_delta()) return std::nullopt;
   const Scene& scene = ctx.scene;
   const float u_select = ctx.sampler.next_1d();
   const Vec2 u = ctx.sampler.next_2d();

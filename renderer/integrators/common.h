@@ -47,10 +47,11 @@ std::optional<DirectionSample> sample_brdf(PathContext& ctx, const ShadingPoint&
 // Uniform in projected solid angle whatever the BRDF (v0, v0.5): pdf = cos / pi, weight = f pi.
 std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, const ShadingPoint& x);
 
-// One luminaire sample L at a non-delta shading point: f cos Le / p_L if unoccluded, with the densities
-// that MIS needs (p_L of the light strategy, p_B the BRDF strategy would have for the same direction).
-// Drawn in two steps: draw_direct_light takes the random numbers and weighs the sample (nullopt when it
-// contributes nothing, so no shadow ray is needed), unoccluded traces its shadow ray. A version draws its
+// One luminaire sample L at a shading point: f cos Le / p_L if unoccluded, with the densities that MIS
+// needs (p_L of the light strategy, p_B the BRDF strategy would have for the same direction). Drawn in
+// two steps: draw_direct_light takes the random numbers and weighs the sample (nullopt when it
+// contributes nothing, so no shadow ray is needed; at a delta vertex, which no light sample can reach,
+// without drawing any), unoccluded traces its shadow ray. A version draws its
 // BRDF sample between the two, so that the two samples' arithmetic, independent of each other, runs
 // back to back instead of on either side of a ray query; the random numbers are drawn in the same order.
 struct DirectLightSample {

@@ -38,7 +38,7 @@ class V10Direct final : public Integrator {
   Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
     ++ctx.counters.bounces;
     Color L = Color::Zero();
-    const auto ls = x.material->is_delta() ? std::nullopt : draw_direct_light(ctx, x);
+    const auto ls = draw_direct_light(ctx, x);
     const auto b = sample_brdf(ctx, x);
     if (ls && unoccluded(ctx, *ls)) L += ls->value;
     if (!b) return L;

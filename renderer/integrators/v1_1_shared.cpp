@@ -40,7 +40,7 @@ class V11Shared final : public Integrator {
   Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
     ++ctx.counters.bounces;
     Color L = Color::Zero();
-    const auto ls = x.material->is_delta() ? std::nullopt : draw_direct_light(ctx, x);
+    const auto ls = draw_direct_light(ctx, x);
     const auto b = sample_brdf(ctx, x);
     if (ls && unoccluded(ctx, *ls)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
     if (!b) return L;
