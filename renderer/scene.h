@@ -100,13 +100,26 @@ class Scene {
   // Up to Accel::kPacketSize coherent rays (camera rays of one pixel) in one Embree packet; the same
   // hits as intersect(rays[i], true).
   void intersect_packet(const Ray* rays, int n, std::optional<SurfaceHit>* hits) const;
-  // The shadow ray from a surface point (offset along ng) to a light sample, stopping short of the light
-  // point by its own offset (tmax = 0 when the two are closer than that); infinite toward the background.
+  // A segment between two points, for every ray that must stop short of a known point: shadow rays to
+  // luminaire samples, and connections between subpath vertices. Both ends are offset, each along its
+  // own unit normal (zero for a point on no surface, such as a pinhole) by offset_scale, to the side the
+  // other end lies on; the direction and length then come from the offset ends, and tmax stops a
+  // relative kShadowEpsilon short of the far one. The offset ends lie strictly on the facing sides of
+  // both tangent planes, so the segment crosses neither: neither end's own surface (a plane, or a convex
+  // sphere seen from outside) can occlude it, at any angle. Rounding in forming the ends is a few ulps of
+  // the coordinates, far below the 2^-15 relative offset.
+  Ray spawn_ray_to(const Vec3& p0, const Vec3& n0, const Vec3& p1, const Vec3& n1) const {
+    const Vec3 o = offset_toward(p0, n0, p1), e = offset_toward(p1, n1, p0);
+    const Vec3 d = e - o;
+    const float len = d.norm();
+    if (!(len > 0.0f)) return Ray{o, Vec3::UnitZ(), 0.0f};
+    return Ray{o, d / len, len * (1.0f - kShadowEpsilon)};
+  }
+  // The shadow ray from a surface point to a light sample (spawn_ray_to); toward the background, an
+  // infinite ray along the sample's direction.
   Ray shadow_ray(const SurfaceHit& from, const LightSample& ls) const {
-    Ray r = spawn_ray(from, ls.wi);
-    if (std::isinf(ls.dist)) return r;
-    r.tmax = std::max(0.0f, (ls.p - r.o).norm() - offset_scale(ls.p));
-    return r;
+    if (std::isinf(ls.dist)) return spawn_ray(from, ls.wi);
+    return spawn_ray_to(from.p, from.ng, ls.p, ls.n);
   }
   // True when anything lies on the ray's segment (0, tmax).
   bool occluded(const Ray& ray) const { return ray.tmax > 0.0f && m_accel.occluded(ray.o, ray.d, ray.tmax); }
@@ -134,6 +147,13 @@ class Scene {
   // The origin offset used against self-intersection at p: a few thousand ulps of the coordinate,
   // with a floor scaled to the scene so points near the origin are safe too.
   float offset_scale(const Vec3& p) const { return 0x1p-15f * std::max(p.cwiseAbs().maxCoeff(), 1e-3f * m_radius); }
+  // The relative shortening of a segment's tmax (spawn_ray_to), as pbrt-v4's ShadowEpsilon.
+  static constexpr float kShadowEpsilon = 1e-4f;
+  // p moved by offset_scale along +-n, to the side `toward` lies on (p itself when n is zero).
+  Vec3 offset_toward(const Vec3& p, const Vec3& n, const Vec3& toward) const {
+    const float eps = offset_scale(p);
+    return p + ((toward - p).dot(n) >= 0.0f ? eps : -eps) * n;
+  }
 
  private:
   static constexpr std::uint32_t kNoLight = 0xffffffffu;

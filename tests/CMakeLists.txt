@@ -16,6 +16,7 @@ add_executable(pathlab_tests
   renderer/integrators/agreement_test.cpp
   renderer/integrators/furnace_test.cpp
   renderer/integrators/ladder_test.cpp
+  renderer/integrators/luminaire_test.cpp
   experiments/driver_test.cpp
   experiments/metrics_test.cpp
   experiments/sharding_test.cpp
