@@ -15,7 +15,7 @@ def _convert(row):
     out = {}
     for k, v in row.items():
         try:
-            out[k] = float(v) if k not in ("scene", "algorithm", "label", "mode", "experiment", "fingerprint", "seed") else v
+            out[k] = float(v) if k not in ("scene", "algorithm", "label", "sampler", "mode", "experiment", "fingerprint", "seed") else v
         except ValueError:
             out[k] = v
     return out

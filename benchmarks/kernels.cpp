@@ -27,24 +27,32 @@ const Scene& cornell() {
 }
 
 void BM_Rng(benchmark::State& state) {
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   for (auto _ : state) benchmark::DoNotOptimize(s.next_1d());
 }
 BENCHMARK(BM_Rng);
 
-void BM_SamplerConstruction(benchmark::State& state) {
-  std::uint64_t i = 0;
+// Each registered sampler: starting a pixel sample and drawing the pixel 2D plus 12 more dimensions
+// (6 pairs and 6 single values, about a three-bounce path of v1.1).
+void BM_SamplerSample(benchmark::State& state, const char* name) {
+  const auto s = SamplerRegistry::create({name, json::object()}, {1, 0, 64});
+  std::uint32_t i = 0;
   for (auto _ : state) {
-    Sampler s(1, i++, 7);
-    benchmark::DoNotOptimize(s.next_u32());
+    s->start_pixel_sample(i / 64, i % 64);
+    ++i;
+    float acc = s->next_2d().x();
+    for (int d = 0; d < 6; ++d) acc += s->next_2d().y() + s->next_1d();
+    benchmark::DoNotOptimize(acc);
   }
 }
-BENCHMARK(BM_SamplerConstruction);
+BENCHMARK_CAPTURE(BM_SamplerSample, independent, "independent");
+BENCHMARK_CAPTURE(BM_SamplerSample, stratified, "stratified");
+BENCHMARK_CAPTURE(BM_SamplerSample, sobol, "sobol");
 
 // A warping routine of sampling.h on one stream of uniform 2D samples.
 template <auto Warp>
 void BM_Warp(benchmark::State& state) {
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   for (auto _ : state) benchmark::DoNotOptimize(Warp(s.next_2d()));
 }
 BENCHMARK_TEMPLATE(BM_Warp, sample_cosine_hemisphere);
@@ -56,20 +64,20 @@ void BM_DiscreteDistribution(benchmark::State& state) {
   std::vector<double> w(static_cast<std::size_t>(state.range(0)));
   for (std::size_t i = 0; i < w.size(); ++i) w[i] = 1.0 + static_cast<double>(i % 7);
   const DiscreteDistribution d(w);
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   for (auto _ : state) benchmark::DoNotOptimize(d.sample_index(s.next_1d()));
 }
 BENCHMARK(BM_DiscreteDistribution)->Arg(2)->Arg(16)->Arg(1024);
 
 void BM_PowerCosine(benchmark::State& state) {
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   const double n = static_cast<double>(state.range(0));
   for (auto _ : state) benchmark::DoNotOptimize(sample_power_cosine(s.next_2d(), n));
 }
 BENCHMARK(BM_PowerCosine)->Arg(10)->Arg(100000);
 
 void BM_UniformCone(benchmark::State& state) {
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   for (auto _ : state) benchmark::DoNotOptimize(sample_uniform_cone(s.next_2d(), 1e-3));
 }
 BENCHMARK(BM_UniformCone);
@@ -82,14 +90,14 @@ const Vec3 kBenchWo = Vec3(0.3f, 0.1f, 0.9f).normalized();
 
 void BM_BrdfSample(benchmark::State& state) {
   const Material m = bench_material(state.range(0));
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, kBenchWo, s.next_2d(), s.next_1d()));
 }
 BENCHMARK(BM_BrdfSample)->ArgName("glossy")->Arg(0)->Arg(1);
 
 void BM_BrdfEval(benchmark::State& state) {
   const Material m = bench_material(state.range(0));
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   for (auto _ : state) {
     const Vec3 wi = sample_cosine_hemisphere(s.next_2d());
     benchmark::DoNotOptimize(bsdf_eval(m, kBenchWo, wi) + bsdf_pdf(m, kBenchWo, wi));
@@ -99,7 +107,7 @@ BENCHMARK(BM_BrdfEval)->ArgName("glossy")->Arg(0)->Arg(1);
 
 void BM_LightSample(benchmark::State& state) {
   const Scene& scene = cornell();
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   const Vec3 p(278, 0.01f, 279);
   for (auto _ : state) benchmark::DoNotOptimize(scene.sample_light(p, s.next_1d(), s.next_2d()));
 }
@@ -107,7 +115,7 @@ BENCHMARK(BM_LightSample);
 
 void BM_EmbreeIntersect(benchmark::State& state) {
   const Scene& scene = cornell();
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   const Vec3 o(278, 273, 279);
   for (auto _ : state) benchmark::DoNotOptimize(scene.accel().intersect(Ray{o, sample_uniform_sphere(s.next_2d()), kInf}));
 }
@@ -119,7 +127,7 @@ const std::vector<Ray>& camera_rays() {
   static const std::vector<Ray> rays = [] {
     std::vector<Ray> r;
     r.reserve(Accel::kPacketSize * kPacketPixels);
-    Sampler s(1, 2, 3);
+    Rng s(1, 2, 3);
     for (int p = 0; p < kPacketPixels; ++p)
       for (int i = 0; i < Accel::kPacketSize; ++i)
         r.push_back(cornell().camera().generate_ray(static_cast<float>(p % 64) + s.next_1d(),
@@ -158,7 +166,7 @@ BENCHMARK(BM_EmbreeIntersectPacket);
 
 void BM_EmbreeOccluded(benchmark::State& state) {
   const Scene& scene = cornell();
-  Sampler s(1, 2, 3);
+  Rng s(1, 2, 3);
   const Vec3 o(278, 273, 279);
   for (auto _ : state) benchmark::DoNotOptimize(scene.accel().occluded(o, sample_uniform_sphere(s.next_2d()), 200.0f));
 }
@@ -167,13 +175,14 @@ BENCHMARK(BM_EmbreeOccluded);
 void BM_PathSample(benchmark::State& state, const char* version) {
   const Scene& scene = cornell();
   const auto integ = Registry::create(version, std::string(version) == "v0" ? json{{"max_depth", 5}} : json::object(), "bench");
-  std::uint64_t i = 0;
+  const auto s = SamplerRegistry::create({"independent", json::object()}, {1, 0, 1u << 20});
+  std::uint32_t i = 0;
   for (auto _ : state) {
-    Sampler s(1, i % 4096, i / 4096);
+    s->start_pixel_sample(i % 4096, i / 4096);
     ++i;
     PathCounters c;
     const Ray ray = scene.camera().generate_ray(static_cast<float>(i % 64) + 0.5f, static_cast<float>((i / 64) % 64) + 0.5f, 64, 64);
-    benchmark::DoNotOptimize(integ->radiance(ray, scene, s, c));
+    benchmark::DoNotOptimize(integ->radiance(ray, scene, *s, c));
   }
 }
 BENCHMARK_CAPTURE(BM_PathSample, v0, "v0");

@@ -29,7 +29,8 @@ const std::vector<std::pair<std::string, std::string>>& run_columns() {
       {"experiment", "experiment name"},
       {"scene", "scene file stem"},
       {"algorithm", "registered version name"},
-      {"label", "the algorithm entry's label (unique per experiment)"},
+      {"label", "the algorithm entry's label (unique per experiment; names the sampler unless only the default)"},
+      {"sampler", "registered sampler name (pathlab samplers)"},
       {"mode", "equal-spp or equal-time"},
       {"budget_s", "time budget in seconds (equal-time), 0 otherwise"},
       {"spp", "samples per pixel rendered (reached, in equal-time mode)"},
@@ -73,11 +74,12 @@ struct RenderOutcome {
 
 // Equal spp: one render. Equal time: passes of 1, 1, 2, 4, ... spp until the budget is spent (the next
 // pass is skipped when its predicted time would overrun the budget).
-RenderOutcome render_point(const Scene& scene, const Integrator& integ, const ExperimentConfig& c, const SweepPoint& pt,
-                           std::uint64_t seed) {
+RenderOutcome render_point(const Scene& scene, const Integrator& integ, const SamplerSpec& sampler,
+                           const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
   RenderSettings st;
   st.seed = seed;
+  st.sampler = sampler;
   st.threads = c.threads;
   st.filter = c.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   if (!c.equal_time) {
@@ -111,6 +113,7 @@ std::map<std::string, std::string> make_row(const ExperimentConfig& c, const std
           {"scene", scene},
           {"algorithm", a.algorithm},
           {"label", a.label},
+          {"sampler", a.sampler.name},
           {"mode", c.equal_time ? "equal-time" : "equal-spp"},
           {"budget_s", fmt(pt.budget)},
           {"spp", fmt(static_cast<std::uint64_t>(o.spp))},
@@ -189,7 +192,7 @@ RunRecord render_run(const ExperimentConfig& c, const ExperimentPlan& p, const J
   const SweepPoint& pt = p.points[j.point];
   const std::string& scene_name = p.scene_names[j.scene];
   const auto integ = Registry::create(a.algorithm, a.params, c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
-  const RenderOutcome o = render_point(scene, *integ, c, pt, j.seed);
+  const RenderOutcome o = render_point(scene, *integ, a.sampler, c, pt, j.seed);
   const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
   Table one;
   for (const auto& [name, doc] : run_columns()) one.columns.push_back(name);

@@ -63,17 +63,50 @@ std::set<std::string> read_scenes(JsonReader& r, const fs::path& file, const std
   return scene_names;
 }
 
+SamplerSpec read_sampler(const json& v, const std::string& file, const std::string& where) {
+  SamplerSpec s;
+  if (v.is_string()) {
+    s.name = v.get<std::string>();
+  } else if (v.is_object()) {
+    JsonReader r(v, file, where);
+    s.name = r.string("sampler");
+    if (r.has("params")) {
+      r.object("params");
+      s.params = v.at("params");
+    }
+    r.finish();
+  } else {
+    throw ConfigError(file + ": " + where + ": expected a sampler name or {sampler, params}, got " + describe_value(v));
+  }
+  SamplerRegistry::validate(s, file, where);
+  return s;
+}
+
+// The algorithms, each run with every sampler of "samplers" (default: the independent one alone).
 void read_algorithms(JsonReader& r, const std::string& f, ExperimentConfig& c) {
   const json& algos = r.array("algorithms");
   if (algos.empty()) r.fail_value("algorithms", "a non-empty array");
+  std::vector<SamplerSpec> samplers = {SamplerSpec{}};
+  const bool default_samplers = !r.has("samplers");
+  if (!default_samplers) {
+    const json& list = r.array("samplers");
+    if (list.empty()) r.fail_value("samplers", "a non-empty array of sampler names");
+    samplers.clear();
+    for (std::size_t i = 0; i < list.size(); ++i) samplers.push_back(read_sampler(list[i], f, "/samplers/" + std::to_string(i)));
+  }
   std::set<std::string> labels;
   for (std::size_t i = 0; i < algos.size(); ++i) {
     const std::string where = "/algorithms/" + std::to_string(i);
-    c.algorithms.push_back(read_algorithm(algos[i], f, where));
-    if (!labels.insert(c.algorithms.back().label).second)
-      throw ConfigError(f + ": " + where + "/label: expected a label unique in the experiment, got \"" + c.algorithms.back().label + "\" twice (set \"label\")");
+    const AlgorithmSpec a = read_algorithm(algos[i], f, where);
+    for (const SamplerSpec& s : samplers) {
+      AlgorithmSpec as = a;
+      as.sampler = s;
+      if (!default_samplers) as.label += "+" + s.name;
+      if (!labels.insert(as.label).second)
+        throw ConfigError(f + ": " + where + "/label: expected a label unique in the experiment, got \"" + as.label + "\" twice (set \"label\")");
+      c.algorithms.push_back(as);
+    }
   }
-
 }
 
 // Equal-spp (increasing sample counts) or equal-time (budgets in seconds).

@@ -2,10 +2,13 @@
 //   name          string, default: the file's stem; names the output folder results/<name>/
 //   scenes        [path, ...] relative to the experiment file
 //   algorithms    [name | {algorithm, params, label}, ...]; labels must be unique
+//   samplers      [name | {sampler, params}, ...] (default ["independent"]): every algorithm runs with each;
+//                 unless the list is the default, labels become "<label>+<sampler>"
 //   spp           [n, ...] increasing (equal-spp mode)
 //   trials        independent seeds per point (default 3)
 //   resolution    [width, height], or a height (each scene keeps its aspect ratio); default the scene's
-//   reference     {algorithm, params, spp, seed} | {analytic: value}; a scene with analytic_radiance
+//   reference     {algorithm, params, spp, seed} | {analytic: value}, always with the independent sampler
+//                 (its per-pixel variance is then that of its mean); a scene with analytic_radiance
 //                 uses it unless "use_analytic": false
 //   allow_noisy_reference  accept a reference below 16 x the largest swept spp (default false)
 //   mode          "equal-spp" (default) | "equal-time" with time_budgets [seconds, ...]
@@ -22,6 +25,7 @@
 #include <vector>
 
 #include "config.h"
+#include "sampler.h"
 
 namespace pathlab::experiments {
 
@@ -29,7 +33,8 @@ struct AlgorithmSpec {
   std::string algorithm;
   json params = json::object();  // as given
   json effective;                // describe() of the constructed integrator: defaults filled in
-  std::string label;
+  std::string label;  // unique; "<label>+<sampler>" when the experiment names more than the default sampler
+  SamplerSpec sampler;
 };
 
 struct ReferenceSpec {

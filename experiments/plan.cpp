@@ -77,7 +77,7 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
                            {"spp", p.points[pi].spp}, {"budget", p.points[pi].budget}, {"seed", j.seed},
                            {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
                            {"ref_spp", c.reference.spp}, {"point_filter", c.point_filter}, {"ref_seed", c.reference.seed},
-                           {"use_analytic", c.reference.use_analytic}, {"label", a.label}, {"experiment", c.name},
+                           {"use_analytic", c.reference.use_analytic}, {"label", a.label}, {"experiment", c.name}, {"sampler", a.sampler.describe()},
                            {"trial", t}, {"images", c.write_images}};
           j.fingerprint = hash_text(fp.dump());
           p.jobs.push_back(j);
@@ -96,6 +96,7 @@ json plan_to_json(const ExperimentConfig& c, const ExperimentPlan& p) {
                     {"scene", p.scene_names[j.scene]},
                     {"algorithm", ref ? c.reference.algorithm : c.algorithms[j.algorithm].algorithm},
                     {"label", ref ? "reference" : c.algorithms[j.algorithm].label},
+                    {"sampler", ref ? "independent" : c.algorithms[j.algorithm].sampler.name},
                     {"spp", ref ? c.reference.spp : p.points[j.point].spp},
                     {"budget_s", ref ? 0.0 : p.points[j.point].budget},
                     {"trial", ref ? json() : json(j.trial)},

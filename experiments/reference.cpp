@@ -103,7 +103,8 @@ std::string reference_key(const std::string& scene_hash, int width, int height, 
   const json key = {{"scene", scene_hash},        {"width", width},   {"height", height}, {"crop", crop},
                     {"point_filter", point_filter},
                     {"algorithm", spec.algorithm}, {"params", spec.effective}, {"spp", spec.spp},
-                    {"seed", spec.seed},          {"renderer_version", kRendererVersion}};
+                    {"seed", spec.seed},          {"sampler", "independent"},
+                    {"renderer_version", kRendererVersion}};
   return hash_text(key.dump());
 }
 

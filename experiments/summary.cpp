@@ -31,7 +31,7 @@ double num(const Table& t, std::size_t row, const std::string& col) { return std
 
 Table summarise_runs(const Table& runs) {
   Table s;
-  s.columns = {"scene", "algorithm", "label", "mode", "budget_s", "point_spp", "trials"};
+  s.columns = {"scene", "algorithm", "label", "sampler", "mode", "budget_s", "point_spp", "trials"};
   for (const auto& m : kSummarised) {
     s.columns.push_back(m + "_mean");
     s.columns.push_back(m + "_ci95");
@@ -43,7 +43,7 @@ Table summarise_runs(const Table& runs) {
                                                   : std::vector<std::string>{"scene", "label", "spp"});
   for (const auto& g : groups) {
     std::map<std::string, std::string> row;
-    for (const char* k : {"scene", "algorithm", "label", "mode", "budget_s"}) row[k] = runs.rows[g[0]][runs.column(k)];
+    for (const char* k : {"scene", "algorithm", "label", "sampler", "mode", "budget_s"}) row[k] = runs.rows[g[0]][runs.column(k)];
     row["point_spp"] = equal_time ? "0" : runs.rows[g[0]][runs.column("spp")];
     row["trials"] = std::to_string(g.size());
     for (const auto& m : kSummarised) {
@@ -60,7 +60,7 @@ Table summarise_runs(const Table& runs) {
 
 Table cost_table(const Table& runs) {
   Table c;
-  c.columns = {"scene", "algorithm", "label", "runs", "samples", "camera_rays_per_sample", "shadow_rays_per_sample",
+  c.columns = {"scene", "algorithm", "label", "sampler", "runs", "samples", "camera_rays_per_sample", "shadow_rays_per_sample",
                "indirect_rays_per_sample", "rays_per_sample", "rays_per_bounce", "mean_path_length", "mrays_per_s",
                "msamples_per_s"};
   for (const auto& g : group_rows(runs, {"scene", "label"})) {
@@ -79,6 +79,7 @@ Table cost_table(const Table& runs) {
     c.add({{"scene", runs.rows[g[0]][runs.column("scene")]},
            {"algorithm", runs.rows[g[0]][runs.column("algorithm")]},
            {"label", runs.rows[g[0]][runs.column("label")]},
+           {"sampler", runs.rows[g[0]][runs.column("sampler")]},
            {"runs", std::to_string(g.size())},
            {"samples", fmt(samples)},
            {"camera_rays_per_sample", fmt(camera / samples)},

@@ -30,6 +30,10 @@ add_library(pathlab_renderer OBJECT
   scene.cpp
   scene_loader.cpp
   stats.cpp
+  samplers/independent.cpp
+  samplers/registry.cpp
+  samplers/sobol.cpp
+  samplers/stratified.cpp
   integrators/common.cpp
   integrators/v0_brute.cpp
   integrators/v0_5_roulette.cpp

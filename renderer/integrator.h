@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "config.h"
-#include "rng.h"
+#include "sampler.h"
 #include "scene.h"
 #include "stats.h"
 

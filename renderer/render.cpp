@@ -32,12 +32,14 @@ double process_cpu_seconds() {
 // pixel, so a crop renders exactly the pixels of the full image. The camera rays of a pixel go to Embree
 // in packets of Accel::kPacketSize (coherent: they share the origin and nearly the direction); each
 // sample then continues on its own from its hit.
-void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, const PixelBounds& b,
-                 int x0, int y0, int x1, int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays) {
+void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, const Sampler& prototype,
+                 const PixelBounds& b, int x0, int y0, int x1, int y1, Film& film, RenderStats& stats,
+                 std::vector<RecordedRay>* rays) {
   constexpr int kPacket = Accel::kPacketSize;
   const int w = scene.desc().width, h = scene.desc().height;
   const Camera::Raster raster = scene.camera().raster(w, h);
-  Sampler samplers[kPacket];
+  std::unique_ptr<Sampler> samplers[kPacket];  // one per sample in flight, made once per tile
+  for (auto& s : samplers) s = prototype.clone();
   Ray camera_rays[kPacket];
   std::optional<SurfaceHit> hits[kPacket];
   const std::uint32_t end = st.first_sample + st.spp;
@@ -49,8 +51,8 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
       for (std::uint32_t s0 = st.first_sample; s0 < end; s0 += kPacket) {
         const int n = static_cast<int>(std::min<std::uint32_t>(kPacket, end - s0));
         for (int i = 0; i < n; ++i) {
-          samplers[i] = Sampler(st.seed, image_pixel, s0 + static_cast<std::uint32_t>(i));
-          const Vec2 u = samplers[i].next_2d();  // drawn for both filters, so the streams stay aligned
+          samplers[i]->start_pixel_sample(image_pixel, s0 + static_cast<std::uint32_t>(i));
+          const Vec2 u = samplers[i]->next_2d();  // drawn for both filters, so the streams stay aligned
           const Vec2 jitter = st.filter == RenderSettings::PixelFilter::Box ? u : Vec2(0.5f, 0.5f);
           camera_rays[i] = raster.ray(static_cast<float>(x) + jitter.x(), static_cast<float>(y) + jitter.y());
         }
@@ -58,7 +60,7 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          const Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i]}, scene, samplers[i], counters);
+          const Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i]}, scene, *samplers[i], counters);
           stats.rays.add(counters);
           ++stats.samples;
           ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
@@ -89,6 +91,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
   std::vector<RenderStats> tile_stats(static_cast<std::size_t>(tiles));
   std::vector<std::vector<RecordedRay>> tile_rays(st.record_rays ? static_cast<std::size_t>(tiles) : 0);
+  const auto prototype = SamplerRegistry::create(st.sampler, {st.seed, st.first_sample, st.spp});
   std::atomic<int> done{0};
   std::mutex progress_mutex;
 
@@ -101,7 +104,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
       enable_flush_to_zero();
       for (int t = range.begin(); t != range.end(); ++t) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
-        render_tile(scene, integrator, st, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
+        render_tile(scene, integrator, st, *prototype, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
                     tile_stats[static_cast<std::size_t>(t)],
                     st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr);
         const int finished = ++done;

@@ -1,4 +1,4 @@
-// The tiled parallel render loop (oneTBB). Pixel values depend only on (seed, pixel, sample index), so
+// The tiled parallel render loop (oneTBB). Pixel values depend only on (sampler, seed, pixel, sample index), so
 // the image is bit-identical for any thread count; samples that are NaN, Inf or negative are excluded
 // from the film and counted in the returned RenderStats.
 #pragma once
@@ -8,6 +8,7 @@
 
 #include "film.h"
 #include "integrator.h"
+#include "sampler.h"
 
 namespace pathlab {
 
@@ -15,6 +16,7 @@ struct RenderSettings {
   std::uint32_t first_sample = 0;  // sample indices [first_sample, first_sample + spp): progressive rendering
   std::uint32_t spp = 16;
   std::uint64_t seed = 0;
+  SamplerSpec sampler;  // validated by whoever read it (SamplerRegistry::validate)
   int threads = 0;  // 0: all hardware threads
   int tile_size = 16;
   // Box: camera rays jittered uniformly over the pixel (the pixel-area integral, antialiased). Point: every

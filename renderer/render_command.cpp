@@ -1,4 +1,4 @@
-// `pathlab algorithms` and `pathlab render`.
+// `pathlab algorithms`, `pathlab samplers` and `pathlab render`.
 #include <iostream>
 
 #include "commands.h"
@@ -15,8 +15,8 @@ namespace fs = std::filesystem;
 namespace {
 
 struct RenderOptions {
-  std::string scene, algorithm, out;
-  std::vector<std::string> set;
+  std::string scene, algorithm, out, sampler = "independent";
+  std::vector<std::string> set, sampler_set;
   std::int64_t spp = 16, seed = 0, threads = 0, width = 0, height = 0;
   bool variance = false;
 };
@@ -36,6 +36,12 @@ void run_render(const RenderOptions& o) {
   else if (o.width > 0) desc.height = static_cast<int>(o.width);
   const json params = parse_overrides(o.set);
   auto integrator = Registry::create(o.algorithm, params, "--set", "");
+  const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set)};
+  SamplerRegistry::validate(sampler, "--sampler");
+  // The per-pixel sample variance / N is the variance of the mean only for independent samples.
+  if (o.variance && !SamplerRegistry::info(o.sampler).independent)
+    throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +
+                      "\" correlates a pixel's samples (render several --seed values and take the variance across them)");
   ensure_writable_directory(out.parent_path());
 
   const Scene scene(std::move(desc));
@@ -45,6 +51,7 @@ void run_render(const RenderOptions& o) {
   st.spp = static_cast<std::uint32_t>(o.spp);
   st.seed = static_cast<std::uint64_t>(o.seed);
   st.threads = static_cast<int>(o.threads);
+  st.sampler = sampler;
   st.progress = [&](double f) { bar.update(f); };
   const RenderStats stats = render(scene, *integrator, st, film);
   bar.finish();
@@ -63,6 +70,7 @@ void run_render(const RenderOptions& o) {
   json meta = {{"scene", o.scene},
                {"algorithm", o.algorithm},
                {"params", integrator->describe()},
+               {"sampler", sampler.describe()},
                {"spp", o.spp},
                {"seed", o.seed},
                {"threads", o.threads},
@@ -104,12 +112,21 @@ void add_renderer_commands(CLI::App& app) {
     for (const auto& [name, info] : Registry::entries()) std::cout << name << "  " << info.description << "\n";
   });
 
+  auto* samplers = app.add_subcommand("samplers", "List the registered samplers");
+  samplers->callback([] {
+    for (const auto& [name, info] : SamplerRegistry::entries())
+      std::cout << name << "  " << (info.independent ? "[independent samples]  " : "[correlated within a pixel]  ")
+                << info.description << "\n";
+  });
+
   auto o = std::make_shared<RenderOptions>();
   auto* render_cmd = app.add_subcommand("render", "Render a scene with one version; writes EXR, PNG preview and JSON");
   render_cmd->add_option("--scene", o->scene, "Scene file (JSON)")->required();
   render_cmd->add_option("--algorithm", o->algorithm, "Version name (see `pathlab algorithms`)")->required();
   render_cmd->add_option("--set", o->set, "Algorithm parameter key=value (repeatable)");
   render_cmd->add_option("--spp", o->spp, "Samples per pixel")->required();
+  render_cmd->add_option("--sampler", o->sampler, "Sampler name (see `pathlab samplers`; default independent)");
+  render_cmd->add_option("--sampler-set", o->sampler_set, "Sampler parameter key=value (repeatable)");
   render_cmd->add_option("--seed", o->seed, "Seed of the random streams (default 0)");
   render_cmd->add_option("--threads", o->threads, "Worker threads (default: all)");
   render_cmd->add_option("--width", o->width, "Image width (default: the scene's)");

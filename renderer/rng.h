@@ -1,5 +1,6 @@
-// The random stream of one sample: a pcg32 generator whose state and stream are a pure function of
-// (seed, pixel, sample index), so an image does not depend on the thread schedule or thread count.
+// Hashing and a plain pseudo-random stream. Rng is one pcg32 stream keyed by a hash of up to three
+// integers, for code that needs a stream of its own (tests, benchmarks, the samplers' jitter); the
+// values a version draws come from a Sampler (sampler.h).
 #pragma once
 
 #include <pcg_random.hpp>
@@ -10,22 +11,27 @@
 
 namespace pathlab {
 
-// splitmix64 finaliser (Steele et al. 2014): a bijective 64-bit mixer used to decorrelate the key.
+// splitmix64 finaliser (Steele et al. 2014): a bijective 64-bit mixer.
 inline constexpr std::uint64_t mix64(std::uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
 }
+// A hash of a key of several integers: each one mixed in after the previous ones are mixed.
+inline constexpr std::uint64_t hash_key(std::uint64_t a, std::uint64_t b, std::uint64_t c = 0, std::uint64_t d = 0) {
+  return mix64(mix64(mix64(mix64(a) + b) + c) + d);
+}
 
-class Sampler {
+// A uniform float in [0, 1) from the top 24 bits of a 32-bit value, so 1.0f is never returned; a value
+// whose top m bits are fixed maps into the same interval of width 2^-m (for m <= 24).
+inline float to_unit_float(std::uint32_t v) { return static_cast<float>(v >> 8) * 0x1p-24f; }
+
+class Rng {
  public:
-  Sampler() = default;  // a placeholder, to be assigned a keyed stream
-  Sampler(std::uint64_t seed, std::uint64_t pixel, std::uint64_t sample_index)
-      : m_rng(mix64(mix64(seed) ^ (pixel * 0x9e3779b97f4a7c15ULL)) ^ sample_index,
-              mix64(seed + 0x632be59bd9b4e019ULL) ^ pixel) {}
+  explicit Rng(std::uint64_t seed, std::uint64_t key1 = 0, std::uint64_t key2 = 0)
+      : m_rng(hash_key(seed, key1, key2), hash_key(seed, key1, key2, 0x632be59bd9b4e019ULL)) {}
 
-  // Uniform in [0, 1): the top 24 bits, so 1.0f is never returned.
-  float next_1d() { return static_cast<float>(m_rng() >> 8) * 0x1p-24f; }
+  float next_1d() { return to_unit_float(m_rng()); }
   Vec2 next_2d() {
     const float a = next_1d();
     return Vec2(a, next_1d());

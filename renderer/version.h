@@ -5,5 +5,5 @@ namespace pathlab {
 const char* git_revision();
 // Part of every reference cache key: bump it whenever rendered values change (CHANGELOG.md says what
 // each version changed).
-inline constexpr const char* kRendererVersion = "0.6.0";
+inline constexpr const char* kRendererVersion = "0.7.0";
 }  // namespace pathlab

@@ -10,6 +10,7 @@ add_executable(pathlab_tests
   renderer/material_test.cpp
   renderer/render_test.cpp
   renderer/rng_test.cpp
+  renderer/sampler_test.cpp
   renderer/sampling_test.cpp
   renderer/scene_loader_test.cpp
   renderer/scenes_test.cpp
@@ -17,6 +18,7 @@ add_executable(pathlab_tests
   renderer/integrators/furnace_test.cpp
   renderer/integrators/ladder_test.cpp
   renderer/integrators/luminaire_test.cpp
+  renderer/integrators/sampler_render_test.cpp
   experiments/driver_test.cpp
   experiments/metrics_test.cpp
   experiments/sharding_test.cpp

@@ -34,13 +34,14 @@ SceneDesc furnace_desc(float albedo, float Le, int resolution) {
 }
 
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
-                          std::uint64_t seed, int threads) {
+                          std::uint64_t seed, int threads, const std::string& sampler) {
   auto integrator = Registry::create(algorithm, params, "test");
   RenderResult r{make_film(scene), RenderStats()};
   RenderSettings st;
   st.spp = spp;
   st.seed = seed;
   st.threads = threads;
+  st.sampler = SamplerSpec{sampler, json::object()};
   r.stats = render(scene, *integrator, st, r.film);
   return r;
 }
@@ -219,5 +220,19 @@ double gamma_q(double s, double x) {
 
 double chi2_sf(double x, double k) { return gamma_q(0.5 * k, 0.5 * x); }
 double normal_two_sided(double z) { return std::erfc(std::abs(z) / std::sqrt(2.0)); }
+
+// 1 - integral of Student's t density over [-|t|, |t|], by Simpson's rule on 4000 intervals (the density is
+// smooth and the tests use |t| < 100, so the rule is exact to far below the significance levels used).
+double student_two_sided(double t, double dof) {
+  const double a = std::abs(t);
+  if (!(a > 0.0)) return 1.0;
+  const double c = std::exp(std::lgamma(0.5 * (dof + 1.0)) - std::lgamma(0.5 * dof)) / std::sqrt(dof * M_PI);
+  auto f = [&](double x) { return c * std::pow(1.0 + x * x / dof, -0.5 * (dof + 1.0)); };
+  const int n = 4000;
+  const double h = a / n;
+  double sum = f(0.0) + f(a);
+  for (int i = 1; i < n; ++i) sum += (i % 2 ? 4.0 : 2.0) * f(i * h);
+  return std::max(0.0, 1.0 - 2.0 * sum * h / 3.0);
+}
 
 }  // namespace pathlab::test

@@ -27,7 +27,7 @@ struct RenderResult {
   RenderStats stats;
 };
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
-                          std::uint64_t seed = 1, int threads = 0);
+                          std::uint64_t seed = 1, int threads = 0, const std::string& sampler = "independent");
 
 // Mean over pixels and channels of the film, and its standard error from the per-pixel variances.
 struct MeanEstimate {
@@ -71,5 +71,7 @@ double sidak(double alpha, double tests);
 double chi2_sf(double x, double k);
 // Two-sided normal tail: P(|Z| > z).
 double normal_two_sided(double z);
+// Two-sided tail of Student's t distribution: P(|T| > t) with `dof` degrees of freedom.
+double student_two_sided(double t, double dof);
 
 }  // namespace pathlab::test

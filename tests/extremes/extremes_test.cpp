@@ -135,7 +135,12 @@ TEST(Extremes, RouletteQOf0_05And0_99) {
       const auto r = test::render_scene(scene, v, json{{"rr", "constant"}, {"q", q}}, 256);
       expect_clean(r, v);
       const auto m = test::image_mean(r.film);
-      EXPECT_NEAR(m.mean, 1.0 / (1.0 - a), 3.0 * m.standard_error) << v << " q=" << q;
+      // v1.0's area-sampled light weight 1/d^2 has infinite variance in the furnace (shading points near an
+      // edge sample the adjacent face), so no standard error describes its mean at any q; its roulette is
+      // the others' (its unbiasedness is tested against exact answers in luminaire_test).
+      if (std::string(v) != "v1.0") {
+        EXPECT_NEAR(m.mean, 1.0 / (1.0 - a), 3.0 * m.standard_error) << v << " q=" << q;
+      }
       EXPECT_EQ(r.stats.rays.depth_cap_hits, 0u);
     }
   }

@@ -27,7 +27,7 @@ double direction_pdf(const Scene& scene, const Vec3& ref, const Vec3& w) {
 }
 
 void chi_square_light(const Scene& scene, const Vec3& ref, const Vec3& axis, double theta_max, std::uint64_t seed) {
-  Sampler rng(seed, 0, 0);
+  Rng rng(seed, 0, 0);
   auto sample = [&]() -> std::optional<Vec3> {
     const float u = rng.next_1d();
     const auto ls = scene.sample_light(ref, u, rng.next_2d());
@@ -91,7 +91,7 @@ TEST(LightSelection, ProportionalToPower) {
   const std::vector<double> power = {4.0 * M_PI, 8.0 * M_PI, 2.0 * M_PI * M_PI};
   const double total = power[0] + power[1] + power[2];
   std::vector<double> observed(3, 0.0), expected(3, 0.0);
-  Sampler rng(51, 0, 0);
+  Rng rng(51, 0, 0);
   const int n = 200000;
   for (int i = 0; i < n; ++i) {
     float u = rng.next_1d();

@@ -28,7 +28,7 @@ TEST_P(GlossyLobeTest, SampleMatchesPdf) {
   const auto c = GetParam();
   const Material m = Material::glossy(Color::Constant(c.kd), Color::Constant(1.0f - c.kd), c.exponent);
   const Vec3 wo = incident(c.theta_o);
-  Sampler rng(11, static_cast<std::uint64_t>(c.exponent), static_cast<std::uint64_t>(c.theta_o * 1000));
+  Rng rng(11, static_cast<std::uint64_t>(c.exponent), static_cast<std::uint64_t>(c.theta_o * 1000));
   auto sample = [&]() -> std::optional<Vec3> {
     const Vec2 u = rng.next_2d();
     const auto s = bsdf_sample(m, wo, u, rng.next_1d());
@@ -48,7 +48,7 @@ TEST_P(GlossyLobeTest, EnergyConservationAndWeights) {
   const auto c = GetParam();
   const Material m = Material::glossy(Color::Constant(c.kd), Color::Constant(1.0f - c.kd), c.exponent);
   const Vec3 wo = incident(c.theta_o);
-  Sampler rng(12, 0, 0);
+  Rng rng(12, 0, 0);
   const int n = 100000;
   double sum = 0.0, sum_sq = 0.0;
   for (int i = 0; i < n; ++i) {
@@ -79,7 +79,7 @@ TEST(Glossy, WhiteFurnaceAtNormalIncidence) {
   // At normal incidence the normalised lobe integrates exactly: int (n+2)/(2 pi) cos^(n+1) d omega = 1.
   for (double n : {1.0, 10.0, 1e3, 1e5}) {
     const Material m = Material::glossy(Color::Zero(), Color::Ones(), n);
-    Sampler rng(13, 0, 0);
+    Rng rng(13, 0, 0);
     const int samples = 100000;
     double sum = 0.0, sum_sq = 0.0;
     for (int i = 0; i < samples; ++i) {
@@ -95,7 +95,7 @@ TEST(Glossy, WhiteFurnaceAtNormalIncidence) {
 }
 
 TEST(Brdf, Reciprocity) {
-  Sampler rng(14, 0, 0);
+  Rng rng(14, 0, 0);
   const Material mats[] = {Material::diffuse(Color(0.7f, 0.5f, 0.2f)),
                            Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 30.0),
                            Material::glossy(Color::Zero(), Color::Ones(), 1e4)};
@@ -109,7 +109,7 @@ TEST(Brdf, Reciprocity) {
 
 TEST(Brdf, DiffuseAlbedoIsExact) {
   const Material m = Material::diffuse(Color(0.725f, 0.71f, 0.68f));
-  Sampler rng(15, 0, 0);
+  Rng rng(15, 0, 0);
   const auto s = bsdf_sample(m, incident(0.5), rng.next_2d(), rng.next_1d());
   ASSERT_TRUE(s);
   EXPECT_FLOAT_EQ(s->weight[0], 0.725f);  // f cos / pdf = albedo exactly

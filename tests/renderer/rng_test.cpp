@@ -8,7 +8,7 @@
 namespace pathlab {
 
 TEST(Rng, SameKeyGivesSameStream) {
-  Sampler a(42, 1234, 7), b(42, 1234, 7);
+  Rng a(42, 1234, 7), b(42, 1234, 7);
   for (int i = 0; i < 1000; ++i) ASSERT_EQ(a.next_u32(), b.next_u32());
 }
 
@@ -19,7 +19,7 @@ TEST(Rng, StreamsAreDistinctPerSeedPixelAndSample) {
   for (std::uint64_t seed : {0ull, 1ull, 2ull})
     for (std::uint64_t pixel = 0; pixel < 64; ++pixel)
       for (std::uint64_t s = 0; s < 64; ++s, ++keys) {
-        Sampler r(seed, pixel, s);
+        Rng r(seed, pixel, s);
         firsts.insert((static_cast<std::uint64_t>(r.next_u32()) << 32) | r.next_u32());
       }
   EXPECT_EQ(firsts.size(), static_cast<std::size_t>(keys));
@@ -30,7 +30,7 @@ TEST(Rng, NeighbouringStreamsAreUncorrelated) {
   const int n = 20000;
   double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
   for (int p = 0; p < n; ++p) {
-    Sampler a(5, p, 3), b(5, p + 1, 3);
+    Rng a(5, p, 3), b(5, p + 1, 3);
     a.next_1d();
     b.next_1d();
     const double x = a.next_1d(), y = b.next_1d();
@@ -43,7 +43,7 @@ TEST(Rng, NeighbouringStreamsAreUncorrelated) {
 TEST(Rng, UniformInUnitInterval) {
   // Chi-square over 100 bins, 1e6 draws, alpha = 0.01.
   std::vector<double> bins(100, 0.0);
-  Sampler r(9, 0, 0);
+  Rng r(9, 0, 0);
   const int n = 1000000;
   for (int i = 0; i < n; ++i) {
     const float u = r.next_1d();

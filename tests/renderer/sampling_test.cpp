@@ -15,7 +15,7 @@ constexpr int kSamples = 200000;
 
 // Monte Carlo estimate of the integral of a pdf over the sphere, with uniform directions: must be 1.
 double integrate_over_sphere(const std::function<double(const Vec3&)>& pdf, int n = 400000) {
-  Sampler rng(77, 0, 0);
+  Rng rng(77, 0, 0);
   double sum = 0.0;
   for (int i = 0; i < n; ++i) sum += pdf(sample_uniform_sphere(rng.next_2d())) / kUniformSpherePdf;
   return sum / n;
@@ -23,7 +23,7 @@ double integrate_over_sphere(const std::function<double(const Vec3&)>& pdf, int 
 }  // namespace
 
 TEST(Sampling, CosineHemisphereChiSquare) {
-  Sampler rng(1, 0, 0);
+  Rng rng(1, 0, 0);
   const auto r = test::chi_square_directions([&] { return std::optional<Vec3>(sample_cosine_hemisphere(rng.next_2d())); },
                                              [](const Vec3& w) { return pdf_cosine_hemisphere(w); }, Vec3::UnitZ(),
                                              M_PI / 2, kSamples);
@@ -48,7 +48,7 @@ TEST(Sampling, SinCosQuarterPiMatchesLibm) {
 // The concentric map written with selects and the polynomial against its textbook form (Shirley and
 // Chiu 1997: the wedge by branches, the angle through double-precision libm), point by point.
 TEST(Sampling, CosineHemisphereMatchesTheConcentricMap) {
-  Sampler rng(5, 0, 0);
+  Rng rng(5, 0, 0);
   double worst_xy = 0.0, worst_z = 0.0;
   for (int i = 0; i < 100000; ++i) {
     const Vec2 u = rng.next_2d();
@@ -77,7 +77,7 @@ TEST(Sampling, CosineHemispherePdfIntegratesToOne) {
 }
 
 TEST(Sampling, UniformSphereChiSquare) {
-  Sampler rng(2, 0, 0);
+  Rng rng(2, 0, 0);
   const auto r = test::chi_square_directions([&] { return std::optional<Vec3>(sample_uniform_sphere(rng.next_2d())); },
                                              [](const Vec3&) { return kUniformSpherePdf; }, Vec3::UnitZ(), M_PI,
                                              kSamples);
@@ -87,7 +87,7 @@ TEST(Sampling, UniformSphereChiSquare) {
 class ConeTest : public ::testing::TestWithParam<double> {};
 TEST_P(ConeTest, ChiSquareAndNormalisation) {
   const double omc = GetParam();  // 1 - cos(theta_max)
-  Sampler rng(3, 0, 0);
+  Rng rng(3, 0, 0);
   const Vec3 axis = Vec3(0.3f, -0.2f, 0.9f).normalized();
   const Frame f(axis);
   const double cos_max = 1.0 - omc;
@@ -100,7 +100,7 @@ TEST_P(ConeTest, ChiSquareAndNormalisation) {
       std::acos(cos_max) * (omc < 1e-3 ? 1.0 : 1.0), kSamples, 8, 16);
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2 << " dof " << r.dof;
   // Every sample lies in the cone, even for a cone of 1e-5 rad.
-  Sampler rng2(4, 0, 0);
+  Rng rng2(4, 0, 0);
   for (int i = 0; i < 10000; ++i) {
     const Vec3 w = sample_uniform_cone(rng2.next_2d(), omc);
     ASSERT_NEAR(w.norm(), 1.0f, 1e-6f);
@@ -112,7 +112,7 @@ INSTANTIATE_TEST_SUITE_P(Apertures, ConeTest, ::testing::Values(1.0, 0.1, 1e-3))
 class PowerCosineTest : public ::testing::TestWithParam<double> {};
 TEST_P(PowerCosineTest, ChiSquare) {
   const double n = GetParam();
-  Sampler rng(5, 0, 0);
+  Rng rng(5, 0, 0);
   const double theta_max = std::min(M_PI / 2, 5.0 / std::sqrt(n + 1.0));
   const auto r = test::chi_square_directions(
       [&] { return std::optional<Vec3>(sample_power_cosine(rng.next_2d(), n)); },
@@ -138,7 +138,7 @@ TEST(Sampling, PowerCosinePdfIntegratesToOne) {
 
 TEST(Sampling, UniformTriangleChiSquare) {
   // A 10 x 10 grid over the barycentric square: cells below the diagonal expect 2 N / 100, cells on it half.
-  Sampler rng(6, 0, 0);
+  Rng rng(6, 0, 0);
   std::vector<double> obs(100, 0.0), exp(100, 0.0);
   for (int i = 0; i < kSamples; ++i) {
     const Vec2 b = sample_uniform_triangle(rng.next_2d());
@@ -156,7 +156,7 @@ TEST(Sampling, DiscreteDistributionChiSquare) {
   const DiscreteDistribution d(w);
   double total = 0.0;
   for (double x : w) total += x;
-  Sampler rng(7, 0, 0);
+  Rng rng(7, 0, 0);
   std::vector<double> obs(w.size(), 0.0), exp(w.size(), 0.0);
   for (int i = 0; i < kSamples; ++i) {
     float u = rng.next_1d();
@@ -178,7 +178,7 @@ TEST(Sampling, DiscreteDistributionChiSquare) {
 // interval holds u (the constructor's CDF, recomputed here), skip zero weights, and agree with sample().
 TEST(Sampling, DiscreteDistributionLinearAndBinarySearchFindTheSameEntry) {
   for (std::size_t n : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{5}, std::size_t{16}, std::size_t{17}, std::size_t{40}}) {
-    Sampler rng(11, n, 0);
+    Rng rng(11, n, 0);
     std::vector<double> w(n);
     for (std::size_t k = 0; k < n; ++k) w[k] = k % 4 == 1 ? 0.0 : 0.1 + rng.next_1d();
     const DiscreteDistribution d(w);

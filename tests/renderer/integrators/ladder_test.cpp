@@ -4,6 +4,7 @@
 
 #include "integrators/common.h"
 #include "scene_loader.h"
+#include "rng.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -36,7 +37,7 @@ TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
 TEST(Mis, WeightsOfBothStrategiesSumToOne) {
   // Densities from real configurations: a tiny and a huge light seen from random points, and BRDF
   // densities of lobes from diffuse to n = 1e5; plus extreme raw values.
-  Sampler rng(21, 0, 0);
+  Rng rng(21, 0, 0);
   std::vector<std::pair<float, float>> pairs = {{1e-30f, 1e30f}, {0.0f, 3.0f}, {kInf, 1.0f}, {1e-38f, 1e-38f}};
   for (float radius : {1e-5f, 1e3f}) {
     SceneDesc d;

@@ -6,8 +6,8 @@
 //     through the receiver and that edge, valid for a polygon wholly above the receiver's horizon;
 //   sphere of radius r whose centre is at distance d and angle theta from the normal, wholly above the
 //     horizon: E = pi L (r / d)^2 cos theta.
-// Each estimate passes a two-sided z-test against the exact value (independent samples of one pcg32
-// stream), Sidak-corrected alpha = 0.01 over every (case, version) pair: |z| < 3.8 for 13 cases and 6
+// Each estimate passes a two-sided z-test against the exact value (independent samples of the
+// `independent` sampler), Sidak-corrected alpha = 0.01 over every (case, version) pair: |z| < 3.8 for 13 cases and 6
 // versions, where a bound of 3 standard errors would flag one correct pair in five runs of this suite.
 // The versions that sample luminaires also resolve 0.1% (3 standard errors <= 0.1% of the value), which is
 // the size of the loss that shadow rays stopping on their own light caused at (0.8, 0, 0). And every
@@ -17,6 +17,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "rng.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -121,7 +122,7 @@ struct Estimate {
 };
 Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& receiver, std::uint64_t seed) {
   const Ray camera{receiver + Vec3(0, 1e-2f, 0), Vec3(0, -1, 0), kInf};
-  Sampler sampler(seed, 0, 0);  // one stream, drawn in sequence: independent samples
+  const auto sampler = SamplerRegistry::create({"independent", json::object()}, {seed, 0, 1});
   PathCounters counters;
   double sum = 0.0, sum2 = 0.0;
   std::uint64_t n = 0;
@@ -129,7 +130,8 @@ Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& 
   // at 1e6 samples (a luminaire miss costs them nothing, and they are held to their own 3 standard errors).
   for (std::uint64_t budget = 8000000; n < budget;) {
     for (int i = 0; i < 250000; ++i, ++n) {
-      const double v = integrator.radiance(camera, scene, sampler, counters).mean();
+      sampler->start_pixel_sample(0, static_cast<std::uint32_t>(n));
+      const double v = integrator.radiance(camera, scene, *sampler, counters).mean();
       sum += v;
       sum2 += v * v;
     }
@@ -175,7 +177,7 @@ TEST_P(LuminaireTest, NoClearLightSampleIsOccluded) {
   const Scene scene = make_scene(c);
   const auto hit = scene.intersect(Ray{c.receiver + Vec3(0, 1e-2f, 0), Vec3(0, -1, 0), kInf});
   ASSERT_TRUE(hit);
-  Sampler rng(7, 0, 0);
+  Rng rng(7, 0, 0);
   int samples = 0, occluded = 0;
   for (int i = 0; i < 100000; ++i) {
     const float u = rng.next_1d();

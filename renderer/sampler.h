@@ -1,0 +1,89 @@
+// The sampler interface every version draws its random numbers from, and the registry of samplers.
+//
+// The render loop starts a sampler at (pixel, sample index); the values are then drawn in order, one
+// dimension per call: next_1d() takes one, next_2d() one pair (stratified and quasi-Monte Carlo samplers
+// stratify the two values of a pair jointly). The order is fixed and documented once, here:
+//   1. the pixel position (2D), drawn by the render loop for every filter, so the streams stay aligned;
+//   2. then per shaded vertex, in the order the version's code draws them (integrators/common.h):
+//      light selection (1D) and light position (2D) when the version samples luminaires (none at a
+//      delta vertex); the BRDF direction (2D) and lobe (1D), or the projected-solid-angle direction (2D);
+//      the roulette (1D) at the next vertex; v1.0m draws its second BRDF sample after the first.
+// Because a path's length and branches depend on earlier values, the same dimension can serve different
+// purposes in different samples; every sampler here pads (its dimensions are independent of each other
+// within a sample), so each sample is still a uniform point of [0,1)^n and every estimator stays unbiased.
+//
+// Independence: `independent` gives i.i.d. samples within a pixel, so a pixel's sample variance / N is
+// the variance of its mean. The others give samples of one pixel that are dependent by design; their
+// per-pixel variance is not that of the mean, and nothing reports it as such (samplers() tells which).
+// Pixels and seeds are independent for every sampler: each (seed, pixel) has its own scrambles.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config.h"
+#include "math.h"
+
+namespace pathlab {
+
+// What a sampler is constructed for: one render call's seed and its sample indices
+// [first_sample, first_sample + spp) of every pixel.
+struct SamplerSetup {
+  std::uint64_t seed = 0;
+  std::uint32_t first_sample = 0;
+  std::uint32_t spp = 1;
+};
+
+class Sampler {
+ public:
+  virtual ~Sampler() = default;
+  // Begins sample `index` of image pixel `pixel` at dimension 0.
+  virtual void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) = 0;
+  virtual float next_1d() = 0;  // uniform in [0, 1)
+  virtual Vec2 next_2d() = 0;   // uniform in [0, 1)^2
+  virtual std::unique_ptr<Sampler> clone() const = 0;
+};
+
+struct SamplerInfo {
+  std::string name;
+  std::string description;  // one line
+  bool independent;          // samples of one pixel are independent (per-pixel variance is that of the mean)
+  // Reads the parameters (the caller calls finish()) and returns what constructs the sampler per render.
+  std::function<std::function<std::unique_ptr<Sampler>(const SamplerSetup&)>(JsonReader&)> make;
+};
+
+// A sampler chosen by name with its parameters, validated when it is read.
+struct SamplerSpec {
+  std::string name = "independent";
+  json params = json::object();
+  json describe() const;  // {"sampler": name, "params": {...}}
+};
+
+class SamplerRegistry {
+ public:
+  static bool add(SamplerInfo info);
+  static const std::map<std::string, SamplerInfo>& entries();
+  static std::vector<std::string> names();
+  static const SamplerInfo& info(const std::string& name);  // the name must be registered
+  // Checks the name and parameters; errors raise ConfigError naming `source` and the JSON path `where`
+  // ("FILE: /samplers/1/sampler: unknown sampler ...").
+  static void validate(const SamplerSpec& spec, const std::string& source, const std::string& where = "");
+  static std::unique_ptr<Sampler> create(const SamplerSpec& spec, const SamplerSetup& setup);
+};
+
+// Self-registration, one line at the end of a sampler file:
+//   PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", independent, "one-line description");
+template <typename T>
+std::function<std::unique_ptr<Sampler>(const SamplerSetup&)> make_sampler(JsonReader& r) {
+  const typename T::Params p = T::Params::read(r);
+  return [p](const SamplerSetup& s) -> std::unique_ptr<Sampler> { return std::make_unique<T>(p, s); };
+}
+#define PATHLAB_REGISTER_SAMPLER(Type, name, independent, description) \
+  static const bool registered_##Type =                                 \
+      ::pathlab::SamplerRegistry::add({name, description, independent, &::pathlab::make_sampler<Type>})
+
+}  // namespace pathlab

@@ -1,0 +1,80 @@
+// Whole renders with every sampler:
+//   unbiased: the white furnace (albedo 0.5, Le 1: exact 2; v0 with its cap: 2 (1 - 0.5^(N+1))) through
+//     every version with every sampler; the image mean over 8 seeds (independent scrambles) passes a
+//     t-test (7 degrees of freedom) with the variance across seeds, Sidak-corrected alpha = 0.01 over versions x samplers;
+//   honest variance: with the independent sampler the variance of a pixel across seeds matches what the
+//     renders' own per-pixel variance of the mean predicts (the ratio, pooled over 4096 pixels with 7
+//     degrees of freedom each, has a standard deviation of 0.008; the band is [0.96, 1.04]);
+//   deterministic: byte-identical films for 1 and 2 threads.
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace {
+json params_for(const std::string& version) { return version == "v0" ? json{{"max_depth", 20}} : json::object(); }
+double furnace_exact(const std::string& version) { return version == "v0" ? 2.0 * (1.0 - std::pow(0.5, 21)) : 2.0; }
+}  // namespace
+
+class SamplerRenderTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryVersion) {
+  const std::string& sampler = GetParam();
+  const Scene scene(test::furnace_desc(0.5f, 1.0f, 8));
+  const auto versions = Registry::names();
+  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
+  for (const auto& v : versions) {
+    const int seeds = 8;
+    double s = 0.0, s2 = 0.0;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const double m = test::image_mean(test::render_scene(scene, v, params_for(v), 64, seed, 0, sampler).film).mean;
+      s += m;
+      s2 += m * m;
+    }
+    const double mean = s / seeds, se = std::sqrt((s2 / seeds - mean * mean) / (seeds - 1));
+    if (!(se > 0.0)) {  // v0 in the furnace: every path returns the same truncated sum
+      EXPECT_NEAR(mean, furnace_exact(v), 1e-6) << v << " with " << sampler;
+      continue;
+    }
+    const double t = (mean - furnace_exact(v)) / se;
+    EXPECT_GT(test::student_two_sided(t, seeds - 1), alpha) << v << " with " << sampler << ": " << mean << " +/- " << se;
+  }
+}
+
+TEST_P(SamplerRenderTest, ThreadCountDoesNotChangeTheImage) {
+  const std::string& sampler = GetParam();
+  const Scene scene(test::furnace_desc(0.5f, 1.0f, 20));
+  for (const char* v : {"v0.75", "v1.1"}) {
+    const auto a = test::render_scene(scene, v, json::object(), 12, 3, 1, sampler);
+    const auto b = test::render_scene(scene, v, json::object(), 12, 3, 2, sampler);
+    for (std::size_t p = 0; p < a.film.pixel_count(); ++p) ASSERT_TRUE((a.film.mean(p) == b.film.mean(p)).all()) << v << " " << sampler;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EverySampler, SamplerRenderTest, ::testing::ValuesIn(SamplerRegistry::names()),
+                         [](const auto& info) { return info.param; });
+
+TEST(IndependentSamplerRender, VarianceAcrossSeedsMatchesTheRendersOwnVariance) {
+  const Scene scene(test::furnace_desc(0.5f, 1.0f, 64));
+  const int seeds = 8;
+  std::vector<test::RenderResult> r;
+  for (int seed = 1; seed <= seeds; ++seed) r.push_back(test::render_scene(scene, "v1.1", json::object(), 256, seed));
+  double across = 0.0, predicted = 0.0;
+  for (std::size_t p = 0; p < r[0].film.pixel_count(); ++p) {
+    double s = 0.0, s2 = 0.0, v = 0.0;
+    for (const auto& x : r) {
+      s += x.film.mean(p)[0];
+      s2 += x.film.mean(p)[0] * x.film.mean(p)[0];
+      v += x.film.variance_of_mean(p)[0];
+    }
+    across += (s2 - s * s / seeds) / (seeds - 1);
+    predicted += v / seeds;
+  }
+  const double ratio = across / predicted;
+  EXPECT_GE(ratio, 0.96);
+  EXPECT_LE(ratio, 1.04);
+  std::cout << "variance across seeds / predicted: " << ratio << "\n";
+}
+
+}  // namespace pathlab
