@@ -31,9 +31,11 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 namespace pathlab {
 
 // Allocations made by one render of `spp` samples per pixel (the film is made before counting).
-std::uint64_t allocations_of_render(const Scene& scene, const Integrator& integ, std::uint32_t spp, int threads) {
+std::uint64_t allocations_of_render(const Scene& scene, const Integrator& integ, const std::string& sampler,
+                                    std::uint32_t spp, int threads) {
   Film film = make_film(scene);
   RenderSettings st;
+  st.sampler.name = sampler;
   st.spp = spp;
   st.threads = threads;
   st.seed = 3;
@@ -45,7 +47,8 @@ std::uint64_t allocations_of_render(const Scene& scene, const Integrator& integ,
 }
 
 // 16 x 16 pixels at 4 and at 64 spp (16 times the samples, bounces and rays): the same count for every
-// version on the box and on Veach's scene (sphere lights, glossy plates), on one thread and on two. (An
+// version with every sampler on the box and on Veach's scene (sphere lights, glossy plates), on one
+// thread and on two; the samplers are made per tile, before its sample loop. (An
 // allocation per v1.1 bounce, put in to try the test, turned 1860 allocations into 31025.)
 TEST(Allocations, NoneInTheSampleLoop) {
   for (const char* file : {"cornell-box.json", "veach-mis.json"}) {
@@ -55,13 +58,14 @@ TEST(Allocations, NoneInTheSampleLoop) {
     const Scene scene(std::move(d));
     for (const auto& [name, info] : Registry::entries()) {
       const auto integ = Registry::create(name, name == "v0" ? json{{"max_depth", 5}} : json::object(), "test");
-      for (int threads : {1, 2}) {
-        allocations_of_render(scene, *integ, 1, threads);  // warm-up: first-use allocations of the thread pool
-        const std::uint64_t few = allocations_of_render(scene, *integ, 4, threads);
-        const std::uint64_t many = allocations_of_render(scene, *integ, 64, threads);
-        EXPECT_EQ(few, many) << file << " " << name << " threads " << threads;
-        EXPECT_LT(many, 16u * 16u) << file << " " << name;  // fewer than one per pixel: per-render records only
-      }
+      for (const auto& sampler : SamplerRegistry::names())
+        for (int threads : {1, 2}) {
+          allocations_of_render(scene, *integ, sampler, 1, threads);  // warm-up: first-use allocations of the pool
+          const std::uint64_t few = allocations_of_render(scene, *integ, sampler, 4, threads);
+          const std::uint64_t many = allocations_of_render(scene, *integ, sampler, 64, threads);
+          EXPECT_EQ(few, many) << file << " " << name << " " << sampler << " threads " << threads;
+          EXPECT_LT(many, 16u * 16u) << file << " " << name;  // fewer than one per pixel: per-render records only
+        }
     }
   }
 }
