@@ -162,7 +162,8 @@ struct VersionRun {
   double mean_vertices, share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
 };
 
-VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads) {
+VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
+                        const std::string& sampler = "independent") {
   const json params = name == "v0" ? json{{"max_depth", 5}} : json::object();
   const auto integ = Registry::create(name, params, "bench");
   Film film = make_film(scene);
@@ -170,6 +171,7 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
   st.spp = static_cast<std::uint32_t>(o.spp);
   st.threads = threads;
   st.seed = 1;
+  st.sampler.name = sampler;
   const RenderStats s = render(scene, *integ, st, film);
   std::uint64_t deeper = 0;  // more than 6 vertices: a vertex at depth 6 or beyond
   for (std::size_t k = 7; k < s.path_length_histogram.size(); ++k) deeper += s.path_length_histogram[k];
@@ -189,6 +191,12 @@ struct BenchResults {
   std::size_t count_by_kind[3] = {0, 0, 0};
   std::vector<VersionRun> runs;  // one per version, v1.1's the best of the interleaved repetitions
   VersionRun one, two;           // v1.1 on one thread and on o.threads, the best of each
+  std::vector<std::pair<std::string, VersionRun>> samplers;  // v1.1 with each sampler, interleaved, the best of each
+  double independent_samples_per_s() const {
+    for (const auto& [name, r] : samplers)
+      if (name == "independent") return r.samples_per_s;
+    throw std::logic_error("bench: the independent sampler is not registered");
+  }
   const VersionRun& v11() const {
     for (const auto& r : runs)
       if (r.name == "v1.1") return r;
@@ -245,6 +253,13 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   // (b) each version at the full settings.
   for (const auto& [name, info] : Registry::entries())
     res.runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
+  // v1.1 with each sampler, interleaved the same way, so their ratios come from one stretch of time.
+  for (const auto& sampler : SamplerRegistry::names()) res.samplers.push_back({sampler, none});
+  for (int r = 0; r < o.repeats; ++r)
+    for (auto& [sampler, best] : res.samplers) {
+      const VersionRun v = time_version(scene, "v1.1", o, o.threads, sampler);
+      if (v.seconds < best.seconds) best = v;
+    }
   // Thread scaling, interleaved the same way.
   res.one = res.two = none;
   for (int r = 0; r < o.repeats; ++r) {
@@ -268,6 +283,11 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
     csv << "rays_per_sample," << r.name << "," << o.threads << "," << r.rays_per_sample << "\n";
     csv << "mean_path_vertices," << r.name << "," << o.threads << "," << r.mean_vertices << "\n";
     csv << "share_of_paths_deeper_than_5," << r.name << "," << o.threads << "," << r.share_deeper_than_5 << "\n";
+  }
+  const double independent = res.independent_samples_per_s();
+  for (const auto& [sampler, r] : res.samplers) {
+    csv << "msamples_per_s_sampler_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
+    csv << "samples_per_s_over_independent_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s / independent << "\n";
   }
   csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << res.v11().rays_per_s / res.raw << "\n";
   csv << "thread_scaling,v1.1," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
@@ -294,6 +314,10 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   for (const auto& r : res.runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample
        << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
+  md << "\nv1.1 with each sampler (best of " << o.repeats << " interleaved repetitions):\n\n"
+     << "| sampler | Msamples/s | samples/s over independent's |\n|---|---|---|\n";
+  for (const auto& [sampler, r] : res.samplers)
+    md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | " << r.samples_per_s / res.independent_samples_per_s() << " |\n";
   md << "\n| measure | value |\n|---|---|\n"
      << "| raw Embree, v1.1's recorded ray mix (" << res.recorded_rays << " rays at " << res.recorded_spp << " spp) replayed "
      << res.passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << res.raw * 1e-6 << " |\n"
