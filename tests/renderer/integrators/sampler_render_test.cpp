@@ -5,9 +5,13 @@
 //   honest variance: with the independent sampler the variance of a pixel across seeds matches what the
 //     renders' own per-pixel variance of the mean predicts (the ratio, pooled over 4096 pixels with 7
 //     degrees of freedom each, has a standard deviation of 0.008; the band is [0.96, 1.04]);
+//   agreeing: on the Cornell box (16 x 16, box filter) the image mean of every version with every sampler,
+//     over 8 seeds, passes a t-test against an independent v1.1 reference at 16384 spp (the variance: across
+//     seeds plus the reference's own), Sidak-corrected alpha = 0.01 over versions x samplers;
 //   deterministic: byte-identical films for 1 and 2 threads.
 #include <gtest/gtest.h>
 
+#include "scene_loader.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -15,6 +19,29 @@ namespace pathlab {
 namespace {
 json params_for(const std::string& version) { return version == "v0" ? json{{"max_depth", 20}} : json::object(); }
 double furnace_exact(const std::string& version) { return version == "v0" ? 2.0 * (1.0 - std::pow(0.5, 21)) : 2.0; }
+
+// The mean over 8 seeds of the image mean, with its standard error across the seeds.
+test::MeanEstimate mean_over_seeds(const Scene& scene, const std::string& v, const json& params, std::uint32_t spp,
+                                   const std::string& sampler) {
+  const int seeds = 8;
+  double s = 0.0, s2 = 0.0;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const double m = test::image_mean(test::render_scene(scene, v, params, spp, seed, 0, sampler).film).mean;
+    s += m;
+    s2 += m * m;
+  }
+  const double mean = s / seeds;
+  return {mean, std::sqrt(std::max(0.0, s2 / seeds - mean * mean) / (seeds - 1))};
+}
+
+const Scene& cornell16() {
+  static const Scene scene = [] {
+    SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-box.json");
+    d.width = d.height = 16;
+    return Scene(std::move(d));
+  }();
+  return scene;
+}
 }  // namespace
 
 class SamplerRenderTest : public ::testing::TestWithParam<std::string> {};
@@ -25,20 +52,29 @@ TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryVersion) {
   const auto versions = Registry::names();
   const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
   for (const auto& v : versions) {
-    const int seeds = 8;
-    double s = 0.0, s2 = 0.0;
-    for (int seed = 1; seed <= seeds; ++seed) {
-      const double m = test::image_mean(test::render_scene(scene, v, params_for(v), 64, seed, 0, sampler).film).mean;
-      s += m;
-      s2 += m * m;
-    }
-    const double mean = s / seeds, se = std::sqrt((s2 / seeds - mean * mean) / (seeds - 1));
+    const auto [mean, se] = mean_over_seeds(scene, v, params_for(v), 64, sampler);
     if (!(se > 0.0)) {  // v0 in the furnace: every path returns the same truncated sum
       EXPECT_NEAR(mean, furnace_exact(v), 1e-6) << v << " with " << sampler;
       continue;
     }
     const double t = (mean - furnace_exact(v)) / se;
-    EXPECT_GT(test::student_two_sided(t, seeds - 1), alpha) << v << " with " << sampler << ": " << mean << " +/- " << se;
+    EXPECT_GT(test::student_two_sided(t, 7), alpha) << v << " with " << sampler << ": " << mean << " +/- " << se;
+  }
+}
+
+TEST_P(SamplerRenderTest, CornellBoxImageMeanAgreesWithV11ForEveryVersion) {
+  const std::string& sampler = GetParam();
+  static const test::MeanEstimate reference =
+      test::image_mean(test::render_scene(cornell16(), "v1.1", json::object(), 16384, 1000).film);
+  const auto versions = Registry::names();
+  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
+  for (const auto& v : versions) {
+    // Without light sampling a pixel finds the small light rarely: 4 times the samples.
+    const std::uint32_t spp = v.rfind("v0", 0) == 0 ? 1024 : 256;
+    const auto m = mean_over_seeds(cornell16(), v, v == "v0" ? json{{"max_depth", 40}} : json::object(), spp, sampler);
+    const double t = (m.mean - reference.mean) / std::hypot(m.standard_error, reference.standard_error);
+    EXPECT_GT(test::student_two_sided(t, 7), alpha)
+        << v << " with " << sampler << ": " << m.mean << " +/- " << m.standard_error << " against " << reference.mean;
   }
 }
 
