@@ -22,8 +22,16 @@ import numpy as np  # noqa: E402
 COLOURS = {"v0": "#7f7f7f", "v0.5": "#bcbd22", "v0.75": "#2ca02c", "v1.0": "#1f77b4", "v1.0m": "#d62728", "v1.1": "#9467bd"}
 
 
+# The version sets the colour, the sampler the line style.
+LINESTYLES = {"independent": "-", "stratified": "--", "sobol": ":"}
+
+
 def colour(res, scene, label, i):
     return COLOURS.get(res.algorithm_of(scene, label), plt.cm.tab10(i % 10))
+
+
+def linestyle(res, scene, label):
+    return LINESTYLES.get(res.sampler_of(scene, label), "-.")
 
 
 def caption(fig, res, what):
@@ -45,7 +53,8 @@ def plot_rmse_vs_spp(res, scene, out):
         ci = np.array([r["rmse_ci95"] for r in rows])
         slope = convergence_slope(rows)
         c = colour(res, scene, label, i)
-        ax.plot(spp, rmse, "o-", color=c, ms=3, lw=1.4, label=f"{label} (slope {slope:+.2f})")
+        ax.plot(spp, rmse, marker="o", ls=linestyle(res, scene, label), color=c, ms=3, lw=1.4,
+                label=f"{label} (slope {slope:+.2f})")
         ax.fill_between(spp, np.maximum(rmse - ci, rmse * 1e-3), rmse + ci, color=c, alpha=0.15, lw=0)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
@@ -69,8 +78,9 @@ def plot_time_views(res, scene, out):
         eff = np.array([r["efficiency_time_mean"] for r in rows])
         eff_ci = np.array([r["efficiency_time_ci95"] for r in rows])
         c = colour(res, scene, label, i)
-        a.plot(t, rmse, "o-", color=c, ms=3, lw=1.4, label=label)
-        b.plot(x, eff, "o-", color=c, ms=3, lw=1.4, label=label)
+        ls = linestyle(res, scene, label)
+        a.plot(t, rmse, marker="o", ls=ls, color=c, ms=3, lw=1.4, label=label)
+        b.plot(x, eff, marker="o", ls=ls, color=c, ms=3, lw=1.4, label=label)
         b.fill_between(x, np.maximum(eff - eff_ci, eff * 1e-3), eff + eff_ci, color=c, alpha=0.15, lw=0)
     for ax in (a, b):
         ax.set_xscale("log")

@@ -63,6 +63,12 @@ class Results:
                 return r["algorithm"]
         return None
 
+    def sampler_of(self, scene, label):
+        for r in self.summary:
+            if r["scene"] == scene and r["label"] == label:
+                return r.get("sampler", "independent")
+        return None
+
     def series(self, scene, label):
         """Summary rows of one (scene, label), sorted by spp (or budget)."""
         rows = [r for r in self.summary if r["scene"] == scene and r["label"] == label]

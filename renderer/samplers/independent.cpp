@@ -7,6 +7,6 @@
 namespace pathlab {
 
 PATHLAB_REGISTER_SAMPLER(IndependentSampler, "independent", true,
-                         "independent uniform values (pcg32, one stream per pixel, sample i at offset i 2^16)");
+                         "independent uniform values: a counter-based hash of (seed, pixel, sample, dimension) (splitmix64)");
 
 }  // namespace pathlab

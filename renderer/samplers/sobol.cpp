@@ -27,36 +27,43 @@ class SobolSampler final : public Sampler {
   SobolSampler(Params p, const SamplerSetup& s) : m_p(p), m_seed(s.seed) {}
 
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) override {
+    if (pixel != m_pixel || !m_has_pixel) m_pixel_hash = hash_key(m_seed, pixel);
     m_pixel = pixel;
+    m_has_pixel = true;
     m_index = index;
+    m_reversed_index = sobol::reverse_bits(index);
     m_dim = 0;
   }
+  // With w = LK(reverse(i)) the shuffled index i' = Owen(i) = reverse(w) in bit-reversed form:
+  //   x = Owen(dimension0(i')) = reverse(LK(reverse(dimension0(i')))) = reverse(LK(reverse(w)))
+  //   y = Owen(dimension1(i')) = reverse(LK(reverse(dimension1(reverse(w))))) = reverse(LK(dimension1_reversed(w)))
+  // reverse(i) is kept per sample.
   float next_1d() override {
+    if (!m_p.scramble) return to_unit_float(sobol::dimension0(m_index));
     const std::uint64_t h = next_hash();
-    return to_unit_float(scrambled(sobol::dimension0(shuffled(h)), h >> 32));
+    const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
+    return to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32))));
   }
   Vec2 next_2d() override {
+    if (!m_p.scramble) return Vec2(to_unit_float(sobol::dimension0(m_index)), to_unit_float(sobol::dimension1(m_index)));
     const std::uint64_t h = next_hash();
-    const std::uint32_t i = shuffled(h);
-    const std::uint64_t h2 = mix64(h);
-    return Vec2(to_unit_float(scrambled(sobol::dimension0(i), h >> 32)),
-                to_unit_float(scrambled(sobol::dimension1(i), h2 >> 32)));
+    const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
+    const std::uint32_t seed_y = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
+    return Vec2(to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32)))),
+                to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::dimension1_reversed(w), seed_y))));
   }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
-  std::uint64_t next_hash() { return hash_key(m_seed, m_pixel, m_dim++); }
-  std::uint32_t shuffled(std::uint64_t h) const {
-    return m_p.scramble ? sobol::owen_scramble(m_index, static_cast<std::uint32_t>(h)) : m_index;
-  }
-  std::uint32_t scrambled(std::uint32_t v, std::uint64_t seed) const {
-    return m_p.scramble ? sobol::owen_scramble(v, static_cast<std::uint32_t>(seed)) : v;
-  }
+  // Per dimension: the pixel's hash (kept across its samples) mixed with the dimension. The low half
+  // seeds the index shuffle, the high half the first value's scramble, a multiple of it the second's.
+  std::uint64_t next_hash() { return mix64(m_pixel_hash + 0x9e3779b97f4a7c15ULL * ++m_dim); }
 
   Params m_p;
   std::uint64_t m_seed;
-  std::uint64_t m_pixel = 0;
-  std::uint32_t m_index = 0, m_dim = 0;
+  std::uint64_t m_pixel = 0, m_pixel_hash = 0;
+  bool m_has_pixel = false;
+  std::uint32_t m_index = 0, m_reversed_index = 0, m_dim = 0;
 };
 
 PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", false,

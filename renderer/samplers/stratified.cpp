@@ -70,6 +70,8 @@ class StratifiedSampler final : public Sampler {
   }
 
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) override {
+    if (pixel != m_pixel || !m_has_pixel) m_pixel_hash = hash_key(m_seed, pixel);
+    m_has_pixel = true;
     m_pixel = pixel;
     m_k = (index - m_first) % m_n;
     m_dim = 0;
@@ -88,13 +90,15 @@ class StratifiedSampler final : public Sampler {
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<StratifiedSampler>(*this); }
 
  private:
-  std::uint32_t next_permutation_seed() { return static_cast<std::uint32_t>(hash_key(m_seed, m_pixel, m_dim++) >> 32); }
+  // Per dimension: the pixel's hash (kept across its samples) mixed with the dimension.
+  std::uint32_t next_permutation_seed() { return static_cast<std::uint32_t>(mix64(m_pixel_hash + 0x9e3779b97f4a7c15ULL * ++m_dim) >> 32); }
   float offset() { return m_p.jitter ? m_jitter.next_1d() : 0.5f; }
 
   Params m_p;
   std::uint64_t m_seed;
   std::uint32_t m_first, m_n, m_nx = 1, m_ny = 1;
-  std::uint64_t m_pixel = 0;
+  std::uint64_t m_pixel = 0, m_pixel_hash = 0;
+  bool m_has_pixel = false;
   std::uint32_t m_k = 0, m_dim = 0;
   IndependentSampler m_jitter;
 };
