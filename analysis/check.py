@@ -1,116 +1,346 @@
 #!/usr/bin/python3
-"""pathlab check DIR: the regression check that MIS beats plain sampling.
+"""pathlab check DIR: the regression check, as paired statistical tests of what each scene is for.
 
-Exits 0 when every criterion holds and 1 otherwise (one line per failed criterion), after printing a
-table that shows why. Criteria (each applies where its scenes and versions are in the experiment):
-  1. veach-mis: v1.0m and v1.1 have a lower mean RMSE than both plain strategies (v1.0, light sampling;
-     v0.75, BRDF sampling) at every spp >= 4, with non-overlapping 95% confidence intervals.
-  2. every scene: the RMSE of v1.0m and v1.1 is at most 10% above that of the best plain strategy, at
-     every spp >= 4.
-  3. every scene: v1.1's ray efficiency 1 / (MSE x rays per pixel) is at least v1.0m's at every spp >= 4
-     (rays rather than seconds, so that machine noise cannot flip the verdict).
-  4. cornell-box: every unbiased version's convergence slope (RMSE against spp on log-log axes, fitted
-     on the trial-mean MSE for spp >= 4) is within -0.5 +/- 0.1; on other scenes slopes are reported,
-     not judged; v0's (biased) is reported only.
+The unit of pairing. Trials share their seeds across versions (common random numbers), and every
+(spp, trial) point has a seed of its own, so for an equal-spp experiment the pairs
+  d = log MSE_A - log MSE_B   over every (spp >= min_spp, trial)
+are independent of each other (they assume nothing of the samples within a pixel: each run's MSE is one
+number). Pooling spp multiplies the pairs: the demo's 3 trials x 7 spp give 21 pairs, so an exact test can
+reach p = 2^-21 where 3 trials alone stop at 1/8.
+
+Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults below):
+  beats      A beats B: one-sided exact Wilcoxon signed-rank test of H0 "median d >= 0" (metric "mse", or
+             "mse_x_rays" for ray efficiency 1 / (MSE x rays per pixel));
+  not_worse  A is not worse than each of `than` by more than `margin` in MSE: the same test on
+             d - log(1 + margin), H0 "median >= 0" (a non-inferiority test);
+  slope      each algorithm's RMSE slope against spp lies in `band`: two one-sided t-tests (TOST) on the
+             least-squares slope of 0.5 log MSE on log spp over every run, H0 "slope outside the band".
+An expectation holds when its H0 is rejected by Holm's step-down procedure over all the expectations of
+the run at family-wise level alpha ("check": {"alpha"}, default 0.01). The effect size is the geometric
+mean MSE ratio exp(mean d) with a 95% bootstrap interval over the pairs (fixed seed).
+
+Findings are printed, never failed on: the other MIS-against-plain comparisons (ratio, interval and a
+two-sided p), and N x MSE against spp for each version with its drift (slope of log(N MSE) on log N, 95%
+interval, from the reference-noise-corrected MSE; an unbiased version with independent samples is flat).
 """
+import math
 import os
+import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import convergence_slope, fail, results_from_argv  # noqa: E402
+from results import fail, results_from_argv  # noqa: E402
 
-MIS = ("v1.0m", "v1.1")
-PLAIN = ("v1.0", "v0.75")
-UNBIASED = ("v0.5", "v0.75", "v1.0", "v1.0m", "v1.1")
-MIN_SPP = 4
+DEFAULT_EXPECTATIONS = {
+    "*": [
+        {"test": "not_worse", "a": "v1.1", "than": ["v1.0", "v0.75"], "margin": 0.10},
+        {"test": "beats", "a": "v1.1", "b": "v1.0m", "metric": "mse_x_rays"},
+    ],
+    "veach-mis": [
+        {"test": "beats", "a": "v1.1", "b": "v0.75"},
+        {"test": "beats", "a": "v1.1", "b": "v1.0"},
+        {"test": "beats", "a": "v1.0m", "b": "v0.75"},
+        {"test": "beats", "a": "v1.0m", "b": "v1.0"},
+    ],
+    "cornell-box": [{"test": "slope", "algorithms": ["v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"], "band": [-0.6, -0.4]}],
+}
+FINDING_PAIRS = [("v1.0m", "v0.75"), ("v1.0m", "v1.0"), ("v1.1", "v0.75"), ("v1.1", "v1.0"), ("v1.1", "v1.0m")]
 
 
-def by_spp(res, scene, algorithm):
-    label = res.label_for(scene, algorithm)
-    if label is None:
-        return None
-    return {int(r["point_spp"]): r for r in res.series(scene, label) if r["point_spp"] >= MIN_SPP}
+# --- exact and approximate tests -------------------------------------------------------------------------
+
+def wilcoxon_less(d):
+    """One-sided exact Wilcoxon signed-rank p-value of H0 'median(d) >= 0' against 'median(d) < 0'.
+
+    Zeros are dropped; ties get mid-ranks, and the exact null distribution is taken over the doubled ranks
+    (integers) by dynamic programming."""
+    d = [x for x in d if x != 0.0]
+    n = len(d)
+    if n == 0:
+        return 1.0
+    order = sorted(range(n), key=lambda i: abs(d[i]))
+    ranks = [0.0] * n
+    i = 0
+    while i < n:
+        j = i
+        while j + 1 < n and abs(d[order[j + 1]]) == abs(d[order[i]]):
+            j += 1
+        for k in range(i, j + 1):
+            ranks[order[k]] = (i + j) / 2.0 + 1.0
+        i = j + 1
+    r2 = [int(round(2 * r)) for r in ranks]
+    w_plus = sum(r for r, x in zip(r2, d) if x > 0)
+    total = sum(r2)
+    counts = [0] * (total + 1)
+    counts[0] = 1
+    for r in r2:
+        for s in range(total, r - 1, -1):
+            counts[s] += counts[s - r]
+    # P(W+ <= observed) under H0 (each sign equally likely).
+    return sum(counts[: w_plus + 1]) / float(2 ** n)
 
 
-def efficiency(r):
-    return 1.0 / (r["mse_mean"] * r["rays_pp_mean"]) if r["mse_mean"] > 0 and r["rays_pp_mean"] > 0 else float("inf")
+def wilcoxon_two_sided(d):
+    return min(1.0, 2.0 * min(wilcoxon_less(d), wilcoxon_less([-x for x in d])))
+
+
+def _betacf(a, b, x):
+    """Continued fraction of the incomplete beta function (Lentz's method)."""
+    tiny, qab, qap, qam = 1e-300, a + b, a + 1.0, a - 1.0
+    c, dd = 1.0, 1.0 - qab * x / qap
+    dd = 1.0 / (dd if abs(dd) > tiny else tiny)
+    h = dd
+    for m in range(1, 400):
+        m2 = 2 * m
+        aa = m * (b - m) * x / ((qam + m2) * (a + m2))
+        dd = 1.0 + aa * dd
+        dd = 1.0 / (dd if abs(dd) > tiny else tiny)
+        c = 1.0 + aa / c if abs(1.0 + aa / c) > tiny else tiny
+        h *= dd * c
+        aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
+        dd = 1.0 + aa * dd
+        dd = 1.0 / (dd if abs(dd) > tiny else tiny)
+        c = 1.0 + aa / c if abs(1.0 + aa / c) > tiny else tiny
+        delta = dd * c
+        h *= delta
+        if abs(delta - 1.0) < 1e-14:
+            break
+    return h
+
+
+def _betai(a, b, x):
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    lbt = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log(1.0 - x)
+    if x < (a + 1.0) / (a + b + 2.0):
+        return math.exp(lbt) * _betacf(a, b, x) / a
+    return 1.0 - math.exp(lbt) * _betacf(b, a, 1.0 - x) / b
+
+
+def t_sf(t, dof):
+    """P(T > t) for Student's t with dof degrees of freedom."""
+    tail = 0.5 * _betai(0.5 * dof, 0.5, dof / (dof + t * t))
+    return tail if t > 0 else 1.0 - tail
+
+
+def slope_fit(points):
+    """Least-squares slope of y on x with its standard error and degrees of freedom."""
+    n = len(points)
+    mx = sum(p[0] for p in points) / n
+    my = sum(p[1] for p in points) / n
+    sxx = sum((p[0] - mx) ** 2 for p in points)
+    b = sum((p[0] - mx) * (p[1] - my) for p in points) / sxx
+    resid = sum((p[1] - my - b * (p[0] - mx)) ** 2 for p in points)
+    dof = n - 2
+    se = math.sqrt(resid / dof / sxx) if dof > 0 else float("inf")
+    return b, se, dof
+
+
+def t_quantile(q, dof):
+    """The t quantile of upper tail q, by bisection on t_sf."""
+    lo, hi = 0.0, 1e3
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if t_sf(mid, dof) > q:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def bootstrap_ratio(d, seed=1, rounds=4000):
+    """exp(mean d) with a 95% percentile bootstrap interval over the pairs."""
+    rng = random.Random(seed)
+    n = len(d)
+    means = sorted(sum(d[rng.randrange(n)] for _ in range(n)) / n for _ in range(rounds))
+    return math.exp(sum(d) / n), math.exp(means[int(0.025 * rounds)]), math.exp(means[int(0.975 * rounds) - 1])
+
+
+def holm(pvalues, alpha):
+    """Which hypotheses Holm's step-down procedure rejects at family-wise level alpha, and the adjusted p."""
+    m = len(pvalues)
+    order = sorted(range(m), key=lambda i: pvalues[i])
+    rejected, adjusted, running, stop = [False] * m, [1.0] * m, 0.0, False
+    for k, i in enumerate(order):
+        running = max(running, min(1.0, (m - k) * pvalues[i]))
+        adjusted[i] = running
+        if not stop and pvalues[i] <= alpha / (m - k):
+            rejected[i] = True
+        else:
+            stop = True
+    return rejected, adjusted
+
+
+# --- the data -----------------------------------------------------------------------------------------
+
+class Runs:
+    """The run rows of one experiment, indexed by (scene, version, spp, trial); a version is a label or,
+    where no label is named so, the label that runs that algorithm."""
+
+    def __init__(self, res, min_spp):
+        self.res, self.min_spp = res, min_spp
+        self.rows = {}
+        for r in res.runs:
+            self.rows[(r["scene"], r["label"], int(r["spp"]), int(r["trial"]))] = r
+
+    def label(self, scene, name):
+        labels = self.res.labels(scene)
+        if name in labels:
+            return name
+        return self.res.label_for(scene, name)
+
+    def pairs(self, scene, a, b, metric="mse"):
+        la, lb = self.label(scene, a), self.label(scene, b)
+        if la is None or lb is None:
+            return None
+        d = []
+        for (s, label, spp, trial), ra in self.rows.items():
+            if s != scene or label != la or spp < self.min_spp:
+                continue
+            rb = self.rows.get((scene, lb, spp, trial))
+            if rb is None or ra["mse"] <= 0 or rb["mse"] <= 0:
+                continue
+            va, vb = ra["mse"], rb["mse"]
+            if metric == "mse_x_rays":
+                va, vb = va * ra["rays_pp"], vb * rb["rays_pp"]
+            d.append(math.log(va) - math.log(vb))
+        return d
+
+    def slope_points(self, scene, name):
+        la = self.label(scene, name)
+        if la is None:
+            return None
+        return [(math.log(spp), 0.5 * math.log(r["mse"])) for (s, label, spp, _), r in self.rows.items()
+                if s == scene and label == la and spp >= self.min_spp and r["mse"] > 0]
+
+
+# --- the check ------------------------------------------------------------------------------------------
+
+def expectation_tests(runs, expectations, scenes, margin_default):
+    """One test per (scene, expectation, compared pair): (description, p, ratio interval or slope text)."""
+    tests = []
+    for scene in scenes:
+        for e in expectations.get("*", []) + expectations.get(scene, []):
+            kind = e["test"]
+            if kind == "beats":
+                metric = e.get("metric", "mse")
+                d = runs.pairs(scene, e["a"], e["b"], metric)
+                what = "ray efficiency" if metric == "mse_x_rays" else "MSE"
+                if d:
+                    ratio = bootstrap_ratio(d)
+                    tests.append((f"{scene}: {e['a']} beats {e['b']} in {what}", wilcoxon_less(d),
+                                  f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"))
+            elif kind == "not_worse":
+                margin = e.get("margin", margin_default)
+                for b in e["than"]:
+                    d = runs.pairs(scene, e["a"], b)
+                    if d:
+                        ratio = bootstrap_ratio(d)
+                        p = wilcoxon_less([x - math.log(1.0 + margin) for x in d])
+                        tests.append((f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
+                                      f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"))
+            elif kind == "slope":
+                lo, hi = e["band"]
+                for a in e["algorithms"]:
+                    pts = runs.slope_points(scene, a)
+                    if pts and len(pts) > 2:
+                        b, se, dof = slope_fit(pts)
+                        p = max(t_sf((b - lo) / se, dof), t_sf((hi - b) / se, dof))
+                        half = t_quantile(0.025, dof) * se
+                        tests.append((f"{scene}: {a} RMSE slope in [{lo}, {hi}]", p,
+                                      f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"))
+    return tests
+
+
+def findings(runs, scenes, covered):
+    lines = []
+    for scene in scenes:
+        for a, b in FINDING_PAIRS:
+            if (scene, a, b) in covered:
+                continue
+            d = runs.pairs(scene, a, b)
+            if not d:
+                continue
+            ratio = bootstrap_ratio(d)
+            lines.append(f"  {scene}: {a} / {b} MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], "
+                         f"two-sided Wilcoxon p = {wilcoxon_two_sided(d):.2g} ({len(d)} pairs)")
+    return lines
+
+
+def drift_diagnostics(res, runs, scenes):
+    """N x MSE per spp (trial mean, 95% t interval) and the slope of log(N MSE) on log N for each version.
+
+    MSE here is mse_corrected: the reference's own noise (its per-pixel variance of the mean, valid since
+    references use the independent sampler) is subtracted, else it alone would make N MSE grow with N."""
+    lines = []
+    for scene in scenes:
+        for label in res.labels(scene):
+            by_spp = {}
+            for (s, l, spp, _), r in runs.rows.items():
+                if s == scene and l == label and spp >= runs.min_spp and r["mse_corrected"] > 0:
+                    by_spp.setdefault(spp, []).append(spp * r["mse_corrected"])
+            if len(by_spp) < 3:
+                continue
+            pts = [(math.log(spp), math.log(v)) for spp, vs in by_spp.items() for v in vs]
+            b, se, dof = slope_fit(pts)
+            half = t_quantile(0.025, dof) * se
+            verdict = "flat" if b - half <= 0.0 <= b + half else "DRIFT"
+            spps = sorted(by_spp)
+            ends = []
+            for spp in (spps[0], spps[-1]):
+                v = by_spp[spp]
+                m = sum(v) / len(v)
+                ci = t_quantile(0.025, len(v) - 1) * math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1) / len(v)) if len(v) > 1 else float("nan")
+                ends.append(f"{m:.3g} +/- {ci:.2g} at {spp}")
+            lines.append(f"  {scene} {label}: N MSE {ends[0]}, {ends[1]} spp; drift {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}] {verdict}")
+    return lines
 
 
 def main(argv):
     res = results_from_argv(argv, "check")
     if res.equal_time:
-        fail(f"{argv[1]}: expected an equal-spp experiment (the check compares RMSE at equal spp)")
-    failures = []
+        fail(f"{argv[1]}: expected an equal-spp experiment (the check pairs runs at equal spp)")
+    config = res.manifest.get("config", {}).get("check", {})
+    alpha = float(config.get("alpha", 0.01))
+    margin = float(config.get("margin", 0.10))
+    runs = Runs(res, int(config.get("min_spp", 4)))
+    expectations = config.get("expectations", DEFAULT_EXPECTATIONS)
+    scenes = res.scenes()
     print(f"pathlab check: experiment {res.name}, revision {res.revision}")
+    print(f"  expectations {'of the experiment file' if 'expectations' in config else '(defaults)'}; paired exact"
+          f" Wilcoxon signed-rank and TOST slope tests over (spp >= {runs.min_spp}, trial) pairs, Holm-corrected at"
+          f" family-wise alpha = {alpha}")
 
-    for scene in res.scenes():
-        series = {a: by_spp(res, scene, a) for a in UNBIASED + ("v0",)}
-        spps = sorted(set().union(*[set(s) for s in series.values() if s]))
-        print(f"\n{scene}: RMSE mean +/- 95% CI (spp >= {MIN_SPP})")
-        present = [a for a in ("v0",) + UNBIASED if series[a]]
-        print("  spp  " + "".join(f"{a:>22}" for a in present))
-        for spp in spps:
-            cells = []
-            for a in present:
-                r = series[a].get(spp)
-                cells.append(f"{r['rmse_mean']:>12.4g} +/- {r['rmse_ci95']:<7.2g}" if r else f"{'-':>22}")
-            print(f"  {spp:<5}" + "".join(cells))
-
-        have_mis = [a for a in MIS if series[a]]
-        have_plain = [a for a in PLAIN if series[a]]
-        for spp in spps:
-            plain_rows = [series[p][spp] for p in have_plain if spp in series[p]]
-            if not plain_rows:
-                continue
-            best = min(r["rmse_mean"] for r in plain_rows)
-            for m in have_mis:
-                r = series[m].get(spp)
-                if r is None:
-                    continue
-                # Criterion 2: within 10% of the best plain strategy.
-                if r["rmse_mean"] > 1.10 * best:
-                    failures.append(f"{scene} spp {spp}: {m} RMSE {r['rmse_mean']:.4g} is more than 10% above the best plain strategy's {best:.4g}")
-                # Criterion 1: on veach-mis, strictly better than both, CIs apart.
-                if scene == "veach-mis":
-                    for p in have_plain:
-                        q = series[p].get(spp)
-                        if q is None:
-                            continue
-                        if not (r["rmse_mean"] + r["rmse_ci95"] < q["rmse_mean"] - q["rmse_ci95"]):
-                            failures.append(f"veach-mis spp {spp}: {m} RMSE {r['rmse_mean']:.4g} +/- {r['rmse_ci95']:.2g} does not beat {p} {q['rmse_mean']:.4g} +/- {q['rmse_ci95']:.2g} with non-overlapping 95% CIs")
-            # Criterion 3: v1.1's ray efficiency at least v1.0m's.
-            if series["v1.1"] and series["v1.0m"] and spp in series["v1.1"] and spp in series["v1.0m"]:
-                e11, e10m = efficiency(series["v1.1"][spp]), efficiency(series["v1.0m"][spp])
-                if e11 < e10m:
-                    failures.append(f"{scene} spp {spp}: v1.1 ray efficiency {e11:.4g} is below v1.0m's {e10m:.4g}")
-
-        if series["v1.1"] and series["v1.0m"]:
-            ratios = [efficiency(series["v1.1"][s]) / efficiency(series["v1.0m"][s]) for s in spps
-                      if s in series["v1.1"] and s in series["v1.0m"]]
-            if ratios:
-                print(f"  ray efficiency v1.1 / v1.0m: min {min(ratios):.3g}, max {max(ratios):.3g}")
-        slopes = []
-        for a in ("v0",) + UNBIASED:
-            label = res.label_for(scene, a)
-            if label is None:
-                continue
-            slope = convergence_slope(res.series(scene, label), MIN_SPP)
-            judged = scene == "cornell-box" and a != "v0"
-            verdict = ""
-            if judged:
-                ok = abs(slope + 0.5) <= 0.1
-                verdict = " ok" if ok else " FAIL"
-                if not ok:
-                    failures.append(f"cornell-box: {a} convergence slope {slope:.3f} is outside -0.5 +/- 0.1")
-            slopes.append(f"{a} {slope:+.3f}{verdict}")
-        print("  slopes: " + ", ".join(slopes) + ("" if scene == "cornell-box" else " (reported, not judged)"))
-
+    tests = expectation_tests(runs, expectations, scenes, margin)
+    rejected, adjusted = holm([t[1] for t in tests], alpha)
     print()
-    if failures:
-        for f in failures:
-            print("FAILED: " + f)
+    for (what, p, effect), ok, padj in zip(tests, rejected, adjusted):
+        print(f"  {'holds ' if ok else 'FAILED'} {what}: {effect}; p = {p:.2g}, Holm-adjusted {padj:.2g}")
+    covered = set()
+    for scene in scenes:
+        for e in expectations.get("*", []) + expectations.get(scene, []):
+            if e["test"] == "beats" and e.get("metric", "mse") == "mse":
+                covered.add((scene, e["a"], e["b"]))
+    lines = findings(runs, scenes, covered)
+    if lines:
+        print("\nfindings (not expectations; reported, not judged):")
+        print("\n".join(lines))
+    print("\nN x MSE against spp (an unbiased version with independent samples is flat; drift = slope of log(N MSE)"
+          " on log N with its 95% interval):")
+    print("\n".join(drift_diagnostics(res, runs, scenes)))
+    print()
+    failed = [t[0] for t, ok in zip(tests, rejected) if not ok]
+    if not tests:
+        print("pathlab check: no expectation applies to this experiment's scenes and versions")
         return 1
-    print("pathlab check: all criteria hold")
+    if failed:
+        for f in failed:
+            print("FAILED: " + f)
+        print(f"pathlab check: {len(failed)} of {len(tests)} expectations not shown at family-wise alpha = {alpha}")
+        return 1
+    print(f"pathlab check: all {len(tests)} expectations hold (Holm, family-wise alpha = {alpha})")
     return 0
 
 

@@ -185,6 +185,65 @@ void read_reference(JsonReader& r, ExperimentConfig& c) {
   }
 }
 
+// An algorithm named by an expectation: one of the experiment's labels or algorithm names.
+std::string read_version_name(JsonReader& r, const std::string& key, const ExperimentConfig& c) {
+  const std::string name = r.string(key);
+  for (const auto& a : c.algorithms)
+    if (a.label == name || a.algorithm == name) return name;
+  r.fail_value(key, "an algorithm or label of the experiment");
+}
+
+std::vector<std::string> read_version_list(JsonReader& r, const std::string& key, const ExperimentConfig& c) {
+  const json& list = r.array(key);
+  if (list.empty()) r.fail_value(key, "a non-empty array of algorithms");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    JsonReader one(json{{"name", list[i]}}, r.file(), r.key_path(key) + "/" + std::to_string(i));
+    if (!list[i].is_string()) one.fail_value("name", "an algorithm name");
+    out.push_back(read_version_name(one, "name", c));
+  }
+  return out;
+}
+
+// "check": {alpha, min_spp, expectations: {scene stem or "*": [expectation, ...]}}, read by `pathlab check`
+// (analysis/check.py documents the tests). Validated here so that a typo fails when the experiment starts.
+void read_check(JsonReader& r, const std::set<std::string>& scene_names, const ExperimentConfig& c) {
+  if (!r.has("check")) return;
+  JsonReader check = r.object("check");
+  check.in_range("alpha", 0.01, 1e-6, 0.5);
+  check.integer("min_spp", 4, 1, 1 << 20);
+  check.in_range("margin", 0.10, 0.0, 10.0);
+  if (check.has("expectations")) {
+    JsonReader ex = check.object("expectations");
+    const json& m = check.raw("expectations");
+    for (auto it = m.begin(); it != m.end(); ++it) {
+      if (it.key() == "comment") continue;
+      if (it.key() != "*" && !scene_names.count(it.key()))
+        ex.fail(it.key(), "expected \"*\" or the file stem of one of the experiment's scenes");
+      for (JsonReader& e : ex.object_array(it.key())) {
+        const std::string test = e.choice("test", "", {"beats", "not_worse", "slope"});
+        if (test == "beats") {
+          read_version_name(e, "a", c);
+          read_version_name(e, "b", c);
+          e.choice("metric", "mse", {"mse", "mse_x_rays"});
+        } else if (test == "not_worse") {
+          read_version_name(e, "a", c);
+          read_version_list(e, "than", c);
+          e.in_range("margin", 0.10, 0.0, 10.0);
+        } else {
+          read_version_list(e, "algorithms", c);
+          const json& band = e.array("band");
+          if (band.size() != 2 || !band[0].is_number() || !band[1].is_number() || !(band[0].get<double>() < band[1].get<double>()))
+            e.fail_value("band", "[lo, hi] with lo < hi");
+        }
+        e.finish();
+      }
+    }
+    ex.finish();
+  }
+  check.finish();
+}
+
 }  // namespace
 
 ExperimentConfig load_experiment(const fs::path& file) {
@@ -213,6 +272,7 @@ ExperimentConfig load_experiment(const fs::path& file) {
   c.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 0, (1ll << 62)));
   c.threads = static_cast<int>(r.integer("threads", 0, 0, 1024));
   c.write_images = r.boolean("write_images", false);
+  read_check(r, scene_names, c);
   r.finish();
   return c;
 }

@@ -15,6 +15,7 @@
 //   crop          {scene stem: [x0, x1, y0, y1]}: measure (and render) only that window of the scene
 //   pixel_filter  "box" (default: jittered over the pixel) | "point" (pixel centres: no pixel-coverage noise)
 //   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
+//   check         {alpha, min_spp, margin, expectations}: what `pathlab check` tests (analysis/check.py)
 #pragma once
 
 #include <array>

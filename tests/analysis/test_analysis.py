@@ -52,52 +52,105 @@ def run(script, folder):
     return subprocess.run([PY, os.path.join(ANALYSIS, script), folder], capture_output=True, text=True)
 
 
+RUN_COLS = ["experiment", "scene", "algorithm", "label", "sampler", "mode", "spp", "trial", "mse", "mse_corrected", "rays_pp"]
+# MSE at 1 spp per scene and version: on the box light sampling and MIS within 3% of each other, BRDF
+# sampling far behind; on Veach's plates MIS far ahead of both plain strategies.
+MSE_AT_1SPP = {"cornell-box": {"v0.5": 0.5, "v0.75": 0.5, "v1.0": 0.0075, "v1.0m": 0.0077, "v1.1": 0.0078},
+               "veach-mis": {"v0.5": 9e3, "v0.75": 40.0, "v1.0": 30.0, "v1.0m": 5.5, "v1.1": 5.5}}
+
+
+def write_runs(folder, trials=3, spps=(1, 2, 4, 8, 16, 32, 64, 128, 256), scale=None, slope=None, seed=7, sigma=0.02):
+    """Synthetic runs at the demo's budget: MSE = c / spp with lognormal trial noise (sd `sigma` of log MSE,
+    like paired runs under common random numbers); `scale` multiplies some versions' MSE, `slope` sets one
+    version's RMSE slope on the box ({version: slope})."""
+    import random
+    rng = random.Random(seed)
+    scale, slope = scale or {}, slope or {}
+    summary = []
+    with open(os.path.join(folder, "runs.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, RUN_COLS)
+        w.writeheader()
+        for scene, consts in MSE_AT_1SPP.items():
+            for alg, c in consts.items():
+                for spp in spps:
+                    k = slope.get(alg) if scene == "cornell-box" else None
+                    mse = c * scale.get(alg, 1.0) * (spp ** (2 * k) if k is not None else 1.0 / spp)
+                    for t in range(trials):
+                        m = mse * math.exp(rng.gauss(0.0, sigma))
+                        w.writerow({"experiment": "synthetic", "scene": scene, "algorithm": alg, "label": alg,
+                                    "sampler": "independent", "mode": "equal-spp", "spp": spp, "trial": t, "mse": m,
+                                    "mse_corrected": m, "rays_pp": RAYS_PER_SAMPLE[alg] * spp})
+                    summary.append((scene, alg, spp, mse))
+    with open(os.path.join(folder, "summary.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, SUMMARY_COLS)
+        w.writeheader()
+        for scene, alg, spp, mse in summary:
+            row = {k: 0 for k in SUMMARY_COLS}
+            row.update(scene=scene, algorithm=alg, label=alg, mode="equal-spp", point_spp=spp, trials=trials,
+                       rmse_mean=math.sqrt(mse), mse_mean=mse, spp_mean=spp, rays_pp_mean=RAYS_PER_SAMPLE[alg] * spp)
+            w.writerow(row)
+    with open(os.path.join(folder, "costs.csv"), "w") as f:
+        f.write(",".join(COST_COLS) + "\n")
+
+
 class CheckTest(unittest.TestCase):
-    def test_fails_where_mis_is_worse(self):
-        with tempfile.TemporaryDirectory() as d:
-            write_experiment(d, {"v0.5": 1.0, "v0.75": 0.5, "v1.0": 0.3, "v1.0m": 0.6, "v1.1": 0.6})
-            r = run("check.py", d)
-            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
-            failed = [l for l in r.stdout.splitlines() if l.startswith("FAILED:")]
-            self.assertTrue(any("veach-mis spp 4: v1.1" in l and "non-overlapping" in l for l in failed), r.stdout)
-            self.assertTrue(any("more than 10% above the best plain strategy" in l for l in failed), r.stdout)
-
-    def test_fails_when_v11_spends_rays_less_well(self):
-        with tempfile.TemporaryDirectory() as d:
-            # v1.1 no better per sample than plain, and worse per ray than v1.0m.
-            write_experiment(d, {"v0.5": 1.0, "v0.75": 0.5, "v1.0": 0.5, "v1.0m": 0.1, "v1.1": 0.2})
-            r = run("check.py", d)
-            self.assertEqual(r.returncode, 1)
-            self.assertIn("v1.1 ray efficiency", r.stdout)
-
-    def test_fails_on_a_wrong_slope(self):
-        with tempfile.TemporaryDirectory() as d:
-            write_experiment(d, {"v0.5": 1.0, "v0.75": 0.5, "v1.0": 0.5, "v1.0m": 0.1, "v1.1": 0.1})
-            rows = list(csv.DictReader(open(os.path.join(d, "summary.csv"))))
-            for r in rows:  # v0.5 on the Cornell box converges at spp^-0.25
-                if r["scene"] == "cornell-box" and r["algorithm"] == "v0.5":
-                    spp = float(r["point_spp"])
-                    r["mse_mean"] = str(1.0 / math.sqrt(spp))
-                    r["rmse_mean"] = str(spp ** -0.25)
-            with open(os.path.join(d, "summary.csv"), "w", newline="") as f:
-                w = csv.DictWriter(f, SUMMARY_COLS)
-                w.writeheader()
-                w.writerows(rows)
-            r = run("check.py", d)
-            self.assertEqual(r.returncode, 1)
-            self.assertIn("cornell-box: v0.5 convergence slope -0.250 is outside -0.5 +/- 0.1", r.stdout)
+    """The check's size and power at the demo's budget (3 trials, spp 1 to 256)."""
 
     def test_passes_where_mis_is_better(self):
+        for seed in range(5):
+            with tempfile.TemporaryDirectory() as d:
+                write_runs(d, seed=seed)
+                r = run("check.py", d)
+                self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+                self.assertIn("expectations hold (Holm, family-wise alpha = 0.01)", r.stdout)
+
+    def test_rejects_mis_made_20_percent_worse(self):
         with tempfile.TemporaryDirectory() as d:
-            write_experiment(d, {"v0.5": 1.0, "v0.75": 0.5, "v1.0": 0.5, "v1.0m": 0.1, "v1.1": 0.1})
+            write_runs(d, scale={"v1.1": 1.2, "v1.0m": 1.2})
             r = run("check.py", d)
-            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-            self.assertIn("all criteria hold", r.stdout)
+            self.assertEqual(r.returncode, 1, r.stdout)
+            self.assertIn("FAILED: cornell-box: v1.1 is not worse than v1.0 by more than 10% in MSE", r.stdout)
+
+    def test_rejects_slopes_off_by_0_15(self):
+        for wrong in (-0.35, -0.65):
+            with tempfile.TemporaryDirectory() as d:
+                write_runs(d, slope={"v1.0": wrong})
+                r = run("check.py", d)
+                self.assertEqual(r.returncode, 1, r.stdout)
+                self.assertIn("FAILED: cornell-box: v1.0 RMSE slope in [-0.6, -0.4]", r.stdout)
+
+    def test_rejects_mis_that_does_not_beat_plain_on_veach(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d, scale={"v1.0m": 40.0 / 5.5})  # v1.0m as good as BRDF sampling, not better
+            r = run("check.py", d)
+            self.assertEqual(r.returncode, 1, r.stdout)
+            self.assertIn("FAILED: veach-mis: v1.0m beats v0.75 in MSE", r.stdout)
+
+    def test_findings_are_reported_not_failed(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d)
+            r = run("check.py", d)
+            self.assertIn("cornell-box: v1.0m / v1.0 MSE ratio", r.stdout)
+            self.assertIn("two-sided Wilcoxon p", r.stdout)
 
     def test_missing_folder_is_a_usage_error(self):
         r = run("check.py", "/nonexistent")
         self.assertEqual(r.returncode, 2)
         self.assertEqual(len(r.stderr.strip().splitlines()), 1)
+
+
+class StatisticsTest(unittest.TestCase):
+    def test_wilcoxon_exact_values(self):
+        sys.path.insert(0, ANALYSIS)
+        import check
+        # All n differences negative: p = 2^-n; one positive of the smallest rank: p = 2 / 2^n.
+        self.assertAlmostEqual(check.wilcoxon_less([-1.0, -2.0, -3.0]), 1 / 8)
+        self.assertAlmostEqual(check.wilcoxon_less([0.5, -2.0, -3.0]), 2 / 8)
+        self.assertAlmostEqual(check.wilcoxon_less([1.0, 2.0, 3.0]), 1.0)
+        # Student's t: P(T > 2.015) = 0.05 for 5 degrees of freedom; Holm rejects in order.
+        self.assertAlmostEqual(check.t_sf(2.015048, 5), 0.05, places=5)
+        self.assertEqual(check.holm([0.001, 0.04, 0.03], 0.05)[0], [True, False, False])
+        self.assertEqual(check.holm([0.001, 0.02, 0.03], 0.05)[0], [True, True, True])
 
 
 class PlotTest(unittest.TestCase):
