@@ -98,22 +98,53 @@ def plot_time_views(res, scene, out):
     save(fig, out, f"{scene}-time")
 
 
-def cost_tables(res, out):
+def cost_tables(res, out, baseline="v0.75"):
     cols = ["scene", "label", "camera_rays_per_sample", "shadow_rays_per_sample", "indirect_rays_per_sample",
-            "rays_per_sample", "rays_per_bounce", "mean_path_length", "mrays_per_s", "msamples_per_s"]
-    heads = ["scene", "version", "camera", "shadow", "indirect", "rays / sample", "rays / bounce", "path length",
-             "Mrays/s", "Msamples/s"]
-    md = [f"Rays per sample (= per pixel per spp) by kind, experiment `{res.name}`, revision `{res.revision}`.", "",
+            "rays_per_sample", "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length", "mrays_per_s",
+            "msamples_per_s"]
+    heads = ["scene", "version", "camera", "shadow", "indirect", "rays / sample", "samples / bounce",
+             "shadow rays / bounce", "path length", "Mrays/s", "Msamples/s"]
+    md = [f"Rays per sample (= per pixel per spp) by kind, experiment `{res.name}`, revision `{res.revision}`."
+          " Samples per bounce count luminaire samples and BRDF rays (the design figure: 2 for v1.1, 3 for v1.0m);"
+          " shadow rays per bounce count the shadow rays actually traced (a light sample that cannot contribute"
+          " traces none).", "",
           "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     csv_lines = [",".join(cols)]
     for r in res.costs:
-        cells = [r["scene"], r["label"]] + [f"{r[c]:.3f}" for c in cols[2:]]
+        cells = [r["scene"], r["label"]] + [f"{r.get(c, float('nan')):.3f}" for c in cols[2:]]
         md.append("| " + " | ".join(cells) + " |")
         csv_lines.append(",".join(cells))
+    md += efficiency_table(res, baseline)
     with open(os.path.join(out, "costs.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     with open(os.path.join(out, "costs.csv"), "w") as f:
         f.write("\n".join(csv_lines) + "\n")
+
+
+def efficiency_table(res, baseline):
+    """Per scene, at its largest spp: efficiency 1 / (mean MSE x mean cost) per version, normalised to the
+    baseline version (= 1), with the delta-method 95% interval of summary.csv (over independent trials)."""
+    md = ["", f"Efficiency at each scene's largest spp, normalised to {baseline} = 1 (1 / (mean MSE x mean time) and"
+              " 1 / (mean MSE x mean rays per pixel); the interval is the version's own 95% delta-method interval,"
+              " scaled the same way):", "",
+          "| scene | version | per time | per ray |", "|---|---|---|---|"]
+    for scene in res.scenes():
+        rows = {}
+        for label in res.labels(scene):
+            series = res.series(scene, label)
+            if series:
+                rows[label] = series[-1]
+        base_label = res.label_for(scene, baseline) if baseline not in rows else baseline
+        base = rows.get(base_label)
+        if base is None or base["efficiency_time_mean"] <= 0 or base["efficiency_rays_mean"] <= 0:
+            continue
+        for label, r in rows.items():
+            t = r["efficiency_time_mean"] / base["efficiency_time_mean"]
+            t_ci = r["efficiency_time_ci95"] / base["efficiency_time_mean"]
+            y = r["efficiency_rays_mean"] / base["efficiency_rays_mean"]
+            y_ci = r["efficiency_rays_ci95"] / base["efficiency_rays_mean"]
+            md.append(f"| {scene} | {label} | {t:.3g} +/- {t_ci:.2g} | {y:.3g} +/- {y_ci:.2g} |")
+    return md
 
 
 def image_grid(res, scene, out):

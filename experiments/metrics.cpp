@@ -41,6 +41,24 @@ double student_t975(int dof) {
   return 1.960;
 }
 
+MeanCi efficiency_ci95(const std::vector<double>& mse, const std::vector<double>& cost) {
+  const std::size_t n = mse.size();
+  double m = 0, c = 0;
+  for (std::size_t i = 0; i < n; ++i) m += mse[i] / n, c += cost[i] / n;
+  if (!(m > 0) || !(c > 0)) return {0.0, 0.0};
+  const double e = 1.0 / (m * c);
+  if (n < 2) return {e, 0.0};
+  double vm = 0, vc = 0, cov = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    vm += (mse[i] - m) * (mse[i] - m);
+    vc += (cost[i] - c) * (cost[i] - c);
+    cov += (mse[i] - m) * (cost[i] - c);
+  }
+  const double k = 1.0 / ((n - 1.0) * n);  // sample (co)variances divided by n: those of the means
+  const double var_log = std::max(0.0, vm * k / (m * m) + vc * k / (c * c) - 2.0 * cov * k / (m * c));
+  return {e, e * student_t975(static_cast<int>(n) - 1) * std::sqrt(var_log)};
+}
+
 MeanCi mean_ci95(const std::vector<double>& values) {
   MeanCi out;
   if (values.empty()) return out;

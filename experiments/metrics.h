@@ -23,6 +23,11 @@ struct MeanCi {
   double mean = 0, half_width = 0;
 };
 MeanCi mean_ci95(const std::vector<double>& values);
+// Efficiency 1 / (mean(mse) mean(cost)) over trials (not the mean of per-trial reciprocals, which the
+// heavy-tailed MSE of a few trials inflates), with the half-width of a 95% interval by the delta method on
+// log E = -log mean(mse) - log mean(cost): Var = Var(m)/m^2 + Var(c)/c^2 - 2 Cov(m, c)/(m c) of the means,
+// with Student's t for the trial count. Trials are independent (distinct seeds).
+MeanCi efficiency_ci95(const std::vector<double>& mse, const std::vector<double>& cost);
 double student_t975(int dof);
 
 }  // namespace pathlab::experiments

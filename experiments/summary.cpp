@@ -46,10 +46,16 @@ Table summarise_runs(const Table& runs) {
     for (const char* k : {"scene", "algorithm", "label", "sampler", "mode", "budget_s"}) row[k] = runs.rows[g[0]][runs.column(k)];
     row["point_spp"] = equal_time ? "0" : runs.rows[g[0]][runs.column("spp")];
     row["trials"] = std::to_string(g.size());
-    for (const auto& m : kSummarised) {
+    auto column = [&](const std::string& m) {
       std::vector<double> v;
       for (auto r : g) v.push_back(num(runs, r, m));
-      const MeanCi ci = mean_ci95(v);
+      return v;
+    };
+    for (const auto& m : kSummarised) {
+      // Efficiencies from the means of their parts (metrics.h), the rest as trial means.
+      const MeanCi ci = m == "efficiency_time"   ? efficiency_ci95(column("mse"), column("wall_s"))
+                        : m == "efficiency_rays" ? efficiency_ci95(column("mse"), column("rays_pp"))
+                                                 : mean_ci95(column(m));
       row[m + "_mean"] = fmt(ci.mean);
       row[m + "_ci95"] = fmt(ci.half_width);
     }
@@ -61,10 +67,10 @@ Table summarise_runs(const Table& runs) {
 Table cost_table(const Table& runs) {
   Table c;
   c.columns = {"scene", "algorithm", "label", "sampler", "runs", "samples", "camera_rays_per_sample", "shadow_rays_per_sample",
-               "indirect_rays_per_sample", "rays_per_sample", "rays_per_bounce", "mean_path_length", "mrays_per_s",
+               "indirect_rays_per_sample", "rays_per_sample", "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length", "mrays_per_s",
                "msamples_per_s"};
   for (const auto& g : group_rows(runs, {"scene", "label"})) {
-    double samples = 0, camera = 0, shadow = 0, indirect = 0, wall = 0, rpb = 0, len = 0;
+    double samples = 0, camera = 0, shadow = 0, indirect = 0, wall = 0, rpb = 0, len = 0, srpb = 0;
     for (auto r : g) {
       const double px = num(runs, r, "width") * num(runs, r, "height");
       samples += num(runs, r, "samples");
@@ -73,6 +79,7 @@ Table cost_table(const Table& runs) {
       indirect += num(runs, r, "indirect_rays_pp") * px;
       wall += num(runs, r, "wall_s");
       rpb += num(runs, r, "rays_per_bounce") * num(runs, r, "samples");
+      srpb += num(runs, r, "shadow_rays_per_bounce") * num(runs, r, "samples");
       len += num(runs, r, "mean_path_length") * num(runs, r, "samples");
     }
     const double total = camera + shadow + indirect;
@@ -87,6 +94,7 @@ Table cost_table(const Table& runs) {
            {"indirect_rays_per_sample", fmt(indirect / samples)},
            {"rays_per_sample", fmt(total / samples)},
            {"rays_per_bounce", fmt(rpb / samples)},
+           {"shadow_rays_per_bounce", fmt(srpb / samples)},
            {"mean_path_length", fmt(len / samples)},
            {"mrays_per_s", fmt(wall > 0 ? total / wall * 1e-6 : 0.0)},
            {"msamples_per_s", fmt(wall > 0 ? samples / wall * 1e-6 : 0.0)}});

@@ -39,22 +39,30 @@ TEST(Summary, MeansAndCostsFromATinyTable) {
   runs.columns = {"scene", "algorithm", "label", "sampler", "mode", "budget_s", "spp", "width", "height", "mse", "rmse",
                   "relmse", "mae", "bias", "mse_corrected", "wall_s", "rays_pp", "efficiency_time",
                   "efficiency_rays", "samples", "camera_rays_pp", "shadow_rays_pp", "indirect_rays_pp",
-                  "rays_per_bounce", "mean_path_length"};
+                  "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length"};
   for (int t = 0; t < 2; ++t)
     runs.add({{"scene", "s"}, {"algorithm", "v1.1"}, {"label", "v1.1"}, {"sampler", "independent"}, {"mode", "equal-spp"},
               {"budget_s", "0"}, {"spp", "4"}, {"width", "2"}, {"height", "2"}, {"mse", t ? "3" : "1"}, {"rmse", "1"}, {"relmse", "1"},
               {"mae", "1"}, {"bias", "0"}, {"mse_corrected", "1"}, {"wall_s", "0.5"}, {"rays_pp", "16"},
               {"efficiency_time", "1"}, {"efficiency_rays", "1"}, {"samples", "16"}, {"camera_rays_pp", "4"},
-              {"shadow_rays_pp", "4"}, {"indirect_rays_pp", "8"}, {"rays_per_bounce", "2"}, {"mean_path_length", "3"}});
+              {"shadow_rays_pp", "4"}, {"indirect_rays_pp", "8"}, {"rays_per_bounce", "2"}, {"shadow_rays_per_bounce", "0.5"},
+              {"mean_path_length", "3"}});
   const Table s = summarise_runs(runs);
   ASSERT_EQ(s.rows.size(), 1u);
   EXPECT_EQ(s.rows[0][s.column("trials")], "2");
   EXPECT_EQ(s.rows[0][s.column("mse_mean")], "2");
   EXPECT_EQ(s.rows[0][s.column("mse_ci95")], fmt(12.706 * 1.0));  // sd sqrt(2), n = 2
+  // Efficiency from the means: 1 / (mean mse 2 x wall 0.5) = 1, where the mean of the per-trial
+  // reciprocals 1 / (1 x 0.5) and 1 / (3 x 0.5) would be 4/3. Its delta-method half-width: Var(mean mse)
+  // = 2 / 2 = 1, over mean^2 = 4 gives var(log E) = 1/4 (the time is constant), so 12.706 x 1 x 0.5.
+  EXPECT_EQ(s.rows[0][s.column("efficiency_time_mean")], "1");
+  EXPECT_EQ(s.rows[0][s.column("efficiency_time_ci95")], fmt(12.706 * 0.5));
+  EXPECT_EQ(s.rows[0][s.column("efficiency_rays_mean")], fmt(1.0 / (2.0 * 16.0)));
   const Table c = cost_table(runs);
   ASSERT_EQ(c.rows.size(), 1u);
   EXPECT_EQ(c.rows[0][c.column("rays_per_sample")], "4");  // 16 rays per pixel at 4 spp
   EXPECT_EQ(c.rows[0][c.column("shadow_rays_per_sample")], "1");
+  EXPECT_EQ(c.rows[0][c.column("shadow_rays_per_bounce")], "0.5");
   EXPECT_EQ(c.rows[0][c.column("mrays_per_s")], fmt(2 * 64 / 1.0 * 1e-6));
 }
 
