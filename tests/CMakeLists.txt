@@ -47,6 +47,12 @@ add_test(NAME analysis.check_experiment
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(analysis.check_experiment PROPERTIES TIMEOUT 600)
 
+# The check's size: the demo's experiment with 5 experiment seeds passes the check every time.
+add_test(NAME analysis.demo_seeds
+         COMMAND bash tests/analysis/demo_seeds.sh $<TARGET_FILE:pathlab> ${CMAKE_BINARY_DIR}/demo-seeds
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(analysis.demo_seeds PROPERTIES TIMEOUT 900)
+
 # The Slurm scale-out on a real single-node cluster started by the script (needs root; exit 77 skips).
 add_test(NAME slurm.cluster COMMAND bash tests/slurm/cluster_test.sh $<TARGET_FILE:pathlab>
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
