@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct RenderOptions {
-  std::string scene, algorithm, out, sampler = "independent";
+  std::string scene, algorithm, out, sampler = "independent", pixel_filter = "box";
   std::vector<std::string> set, sampler_set;
   std::int64_t spp = 16, seed = 0, threads = 0, width = 0, height = 0;
   bool variance = false;
@@ -26,6 +26,8 @@ void run_render(const RenderOptions& o) {
   if (out.extension() != ".exr") throw ConfigError(o.out + ": --out: expected a file name ending in .exr");
   require_in_range("--spp", o.spp, 1, 1 << 24);
   require_in_range("--threads", o.threads, 0, 1024);
+  if (o.pixel_filter != "box" && o.pixel_filter != "point")
+    throw ConfigError("--pixel-filter: expected box or point, got \"" + o.pixel_filter + "\"");
   if (o.seed < 0) throw ConfigError("--seed: expected an integer >= 0, got " + std::to_string(o.seed));
   if (o.width < 0 || o.width > 16384 || o.height < 0 || o.height > 16384)
     throw ConfigError("--width/--height: expected integers in [1, 16384]");
@@ -52,6 +54,7 @@ void run_render(const RenderOptions& o) {
   st.seed = static_cast<std::uint64_t>(o.seed);
   st.threads = static_cast<int>(o.threads);
   st.sampler = sampler;
+  st.filter = o.pixel_filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   st.progress = [&](double f) { bar.update(f); };
   const RenderStats stats = render(scene, *integrator, st, film);
   bar.finish();
@@ -71,6 +74,7 @@ void run_render(const RenderOptions& o) {
                {"algorithm", o.algorithm},
                {"params", integrator->describe()},
                {"sampler", sampler.describe()},
+               {"pixel_filter", o.pixel_filter},
                {"spp", o.spp},
                {"seed", o.seed},
                {"threads", o.threads},
@@ -129,6 +133,7 @@ void add_renderer_commands(CLI::App& app) {
   render_cmd->add_option("--sampler-set", o->sampler_set, "Sampler parameter key=value (repeatable)");
   render_cmd->add_option("--seed", o->seed, "Seed of the random streams (default 0)");
   render_cmd->add_option("--threads", o->threads, "Worker threads (default: all)");
+  render_cmd->add_option("--pixel-filter", o->pixel_filter, "box (default: jittered over the pixel) or point (pixel centres)");
   render_cmd->add_option("--width", o->width, "Image width (default: the scene's)");
   render_cmd->add_option("--height", o->height, "Image height (default: the width, or the scene's)");
   render_cmd->add_option("--out", o->out, "Output EXR file")->required();
