@@ -163,8 +163,8 @@ struct VersionRun {
 };
 
 VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
-                        const std::string& sampler = "independent") {
-  const json params = name == "v0" ? json{{"max_depth", 5}} : json::object();
+                        const std::string& sampler = "independent", json params = json::object()) {
+  if (name == "v0") params["max_depth"] = 5;
   const auto integ = Registry::create(name, params, "bench");
   Film film = make_film(scene);
   RenderSettings st;
@@ -192,6 +192,7 @@ struct BenchResults {
   std::vector<VersionRun> runs;  // one per version, v1.1's the best of the interleaved repetitions
   VersionRun one, two;           // v1.1 on one thread and on o.threads, the best of each
   std::vector<std::pair<std::string, VersionRun>> samplers;  // v1.1 with each sampler, interleaved, the best of each
+  VersionRun area, solid_angle;  // v1.1 with each light sampling strategy, interleaved, the best of each
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
@@ -260,6 +261,14 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
       const VersionRun v = time_version(scene, "v1.1", o, o.threads, sampler);
       if (v.seconds < best.seconds) best = v;
     }
+  // v1.1 with area and with solid-angle light sampling, interleaved the same way.
+  res.area = res.solid_angle = none;
+  for (int r = 0; r < o.repeats; ++r) {
+    const VersionRun a = time_version(scene, "v1.1", o, o.threads);
+    const VersionRun s = time_version(scene, "v1.1", o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
+    if (a.seconds < res.area.seconds) res.area = a;
+    if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
+  }
   // Thread scaling, interleaved the same way.
   res.one = res.two = none;
   for (int r = 0; r < o.repeats; ++r) {
@@ -289,6 +298,9 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
     csv << "msamples_per_s_sampler_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
     csv << "samples_per_s_over_independent_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s / independent << "\n";
   }
+  csv << "msamples_per_s_light_sampling_area,v1.1," << o.threads << "," << res.area.samples_per_s * 1e-6 << "\n";
+  csv << "msamples_per_s_light_sampling_solid_angle,v1.1," << o.threads << "," << res.solid_angle.samples_per_s * 1e-6 << "\n";
+  csv << "solid_angle_over_area_samples_per_s,v1.1," << o.threads << "," << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
   csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << res.v11().rays_per_s / res.raw << "\n";
   csv << "thread_scaling,v1.1," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
   csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.rendering_mib << "\n";
@@ -318,6 +330,9 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
      << "| sampler | Msamples/s | samples/s over independent's |\n|---|---|---|\n";
   for (const auto& [sampler, r] : res.samplers)
     md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | " << r.samples_per_s / res.independent_samples_per_s() << " |\n";
+  md << "\nv1.1 with each light sampling strategy (best of " << o.repeats << " interleaved repetitions): area "
+     << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle " << res.solid_angle.samples_per_s * 1e-6
+     << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s << " of area's).\n";
   md << "\n| measure | value |\n|---|---|\n"
      << "| raw Embree, v1.1's recorded ray mix (" << res.recorded_rays << " rays at " << res.recorded_spp << " spp) replayed "
      << res.passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << res.raw * 1e-6 << " |\n"

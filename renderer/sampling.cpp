@@ -21,6 +21,37 @@ Vec3 sample_uniform_cone(const Vec2& u, double one_minus_cos_max) {
               static_cast<float>(cos_t));
 }
 
+double spherical_triangle_area(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const double num = std::abs(a.dot(b.cross(c)));
+  const double den = 1.0 + a.dot(b) + b.dot(c) + c.dot(a);
+  return std::abs(2.0 * std::atan2(num, den));
+}
+
+Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec2& u) {
+  // Interior angles from the normals of the great circles through each pair of vertices.
+  const Vec3d n_ab = a.cross(b).normalized(), n_bc = b.cross(c).normalized(), n_ca = c.cross(a).normalized();
+  const double alpha = std::acos(std::clamp(-n_ab.dot(n_ca), -1.0, 1.0));
+  const double beta = std::acos(std::clamp(-n_bc.dot(n_ab), -1.0, 1.0));
+  const double gamma = std::acos(std::clamp(-n_ca.dot(n_bc), -1.0, 1.0));
+  const double area = alpha + beta + gamma - M_PI;
+  // The sub-triangle of area u.x Omega: its third vertex c_hat on the arc from a to c.
+  const double a_hat = static_cast<double>(u.x()) * area;
+  const double s = std::sin(a_hat - alpha), t = std::cos(a_hat - alpha);
+  const double uu = t - std::cos(alpha);
+  const double vv = s + std::sin(alpha) * a.dot(b);  // cos of the arc c between a and b
+  const double den = (vv * s + uu * t) * std::sin(alpha);
+  const double q = std::clamp(den != 0.0 ? ((vv * t - uu * s) * std::cos(alpha) - vv) / den : 1.0, -1.0, 1.0);
+  const Vec3d c_perp = c - c.dot(a) * a;
+  const double c_perp_len = c_perp.norm();
+  const Vec3d c_hat = c_perp_len > 0.0 ? Vec3d(q * a + std::sqrt(std::max(0.0, 1.0 - q * q)) * (c_perp / c_perp_len)) : a;
+  // Along the arc from b to c_hat: cos of the angle to b uniform in [cos(b, c_hat), 1].
+  const double z = 1.0 - static_cast<double>(u.y()) * (1.0 - c_hat.dot(b));
+  const Vec3d h_perp = c_hat - c_hat.dot(b) * b;
+  const double h_perp_len = h_perp.norm();
+  if (!(h_perp_len > 0.0)) return b;
+  return (z * b + std::sqrt(std::max(0.0, 1.0 - z * z)) * (h_perp / h_perp_len)).normalized();
+}
+
 Vec3 sample_power_cosine(const Vec2& u, double exponent) {
   // Inversion of the CDF of cos^n: cos(alpha) = xi^(1/(n+1)); 1 - cos via expm1 keeps sharp lobes exact.
   const double xi = std::max(static_cast<double>(u.x()), 1e-300);

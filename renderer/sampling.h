@@ -48,6 +48,16 @@ inline Vec2 sample_uniform_triangle(const Vec2& u) {
   return Vec2(su * (1.0f - u.y()), su * u.y());
 }
 
+// The solid angle of the spherical triangle with unit vertices a, b, c (Van Oosterom and Strackee 1983):
+// tan(Omega / 2) = |a . (b x c)| / (1 + a.b + b.c + c.a), accurate for tiny and for large triangles.
+double spherical_triangle_area(const Vec3d& a, const Vec3d& b, const Vec3d& c);
+
+// A direction uniform in solid angle within the spherical triangle of unit vertices a, b, c (Arvo 1995,
+// "Stratified sampling of spherical triangles"): u.x picks the sub-triangle A, B, C' of area u.x Omega
+// (C' on the arc AC), u.y the point on the arc from B to C' whose distribution makes the density uniform.
+// pdf = 1 / Omega. Computed in double; precise for Omega above about 1e-4 sr (callers fall back below).
+Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec2& u);
+
 // A discrete distribution over weights, sampled by inversion of its CDF.
 class DiscreteDistribution {
  public:

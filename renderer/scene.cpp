@@ -166,9 +166,22 @@ inline Scene::SphereCone Scene::sphere_cone(const ShapeDesc& s, const Vec3d& dc)
   return c;
 }
 
+Scene::SphericalTriangle Scene::spherical_triangle(const Light& light, const Vec3& ref) {
+  SphericalTriangle st;
+  const Vec3d r = ref.cast<double>(), a = light.a.cast<double>();
+  st.front = light.n.cast<double>().dot(r - a) > 0.0;
+  st.a = (a - r).normalized();
+  st.b = (a + light.e1.cast<double>() - r).normalized();
+  st.c = (a + light.e2.cast<double>() - r).normalized();
+  st.area = spherical_triangle_area(st.a, st.b, st.c);
+  st.usable = st.front && st.area >= kMinSphericalArea && st.area <= kMaxSphericalArea && std::isfinite(st.area);
+  return st;
+}
+
 float Scene::SphereCone::pdf(float pmf) const { return static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max)); }
 
-std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u) const {
+std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u,
+                                              LightSampling strategy) const {
   if (m_lights.empty()) return std::nullopt;
   const std::size_t li = m_light_selection.sample_index(u_select);
   const float pmf = m_light_selection.pmf(li);
@@ -176,6 +189,21 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
   if (light.kind == Light::Kind::Background) {
     const Vec3 wi = sample_uniform_sphere(u);
     return LightSample{wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi};
+  }
+  if (light.kind == Light::Kind::Triangle && strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+    // Uniform in the subtended solid angle: pdf = pmf / Omega; the point is where the direction meets the
+    // triangle's plane.
+    const SphericalTriangle st = spherical_triangle(light, ref);
+    if (!st.front) return std::nullopt;
+    if (st.usable) {
+      const Vec3d w = sample_spherical_triangle(st.a, st.b, st.c, u);
+      const Vec3d n = light.n.cast<double>();
+      const double t = n.dot(light.a.cast<double>() - ref.cast<double>()) / n.dot(w);
+      const float pdf = static_cast<float>(pmf / st.area);
+      if (!(t > 0.0) || !std::isfinite(t) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+      const Vec3 wf = w.cast<float>();
+      return LightSample{wf, static_cast<float>(t), light.Le, pdf, ref + static_cast<float>(t) * wf, light.n};
+    }
   }
   if (light.kind == Light::Kind::Triangle) {
     const Vec2 b = sample_uniform_triangle(u);
@@ -203,7 +231,7 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
   return LightSample{wi, static_cast<float>(t), s.emission, pdf, y, n};
 }
 
-float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h) const {
+float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strategy) const {
   const std::uint32_t first = m_first_light[h.shape];
   if (first == kNoLight) return 0.0f;
   const ShapeDesc& s = m_desc.shapes[h.shape];
@@ -212,7 +240,13 @@ float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h) const {
     return cone.one_minus_cos_max > 0.0 ? cone.pdf(m_light_selection.pmf(first)) : 0.0f;
   }
   const std::uint32_t li = first + h.prim;
-  return triangle_density(m_lights[li], m_light_selection.pmf(li), h.p - ref).pdf;
+  const Light& light = m_lights[li];
+  if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+    const SphericalTriangle st = spherical_triangle(light, ref);
+    if (!st.front) return 0.0f;
+    if (st.usable) return static_cast<float>(m_light_selection.pmf(li) / st.area);
+  }
+  return triangle_density(light, m_light_selection.pmf(li), h.p - ref).pdf;
 }
 
 float Scene::background_pdf() const {

@@ -64,6 +64,11 @@ struct LightSample {
   Vec3 p, n;     // the sampled point and its normal (unused for the background)
 };
 
+// How a triangle light is sampled from a reference point: uniformly in its area (the density converted to
+// solid angle by dist^2 / cos, unbounded near the light), or uniformly in the solid angle it subtends
+// (Arvo 1995; bounded). Spheres always sample their cone, the background its sphere of directions.
+enum class LightSampling { Area, SolidAngle };
+
 // A light source: one emitting triangle (its vertex a, edges e1, e2 and unit normal copied here, so a
 // sample touches one record), one emitting sphere, or the background.
 struct Light {
@@ -138,9 +143,15 @@ class Scene {
 
   // Luminaire sampling from a reference point, light chosen in proportion to power; nullopt when the
   // sampled point cannot emit toward ref (its back side, or ref inside a sphere light).
-  std::optional<LightSample> sample_light(const Vec3& ref, float u_select, const Vec2& u) const;
-  // The density sample_light has for the direction from ref to the emitter point at `h`.
-  float light_pdf(const Vec3& ref, const SurfaceHit& h) const;
+  std::optional<LightSample> sample_light(const Vec3& ref, float u_select, const Vec2& u,
+                                         LightSampling strategy = LightSampling::Area) const;
+  // The density sample_light has, with the same strategy, for the direction from ref to the emitter point
+  // at `h`.
+  float light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strategy = LightSampling::Area) const;
+  // Solid-angle sampling falls back to area sampling for a triangle that subtends less than this (where
+  // Arvo's construction loses precision) or more (nearly a hemisphere), as pbrt-v4 does with the same
+  // bounds; the density is then exactly the area strategy's, for sampled and hit directions alike.
+  static constexpr double kMinSphericalArea = 3e-4, kMaxSphericalArea = 6.22;
   // The density sample_light has for a background direction (0 without a background light).
   float background_pdf() const;
 
@@ -170,6 +181,14 @@ class Scene {
     float pdf(float pmf) const;                            // uniform in the cone, light selection included
   };
   static SphereCone sphere_cone(const ShapeDesc& s, const Vec3d& dc);
+  // The triangle as seen from ref: its unit vertex directions and solid angle; `usable` when ref sees its
+  // front and the solid angle is within [kMinSphericalArea, kMaxSphericalArea].
+  struct SphericalTriangle {
+    Vec3d a, b, c;
+    double area = 0.0;
+    bool front = false, usable = false;
+  };
+  static SphericalTriangle spherical_triangle(const Light& light, const Vec3& ref);
   SceneDesc m_desc;
   Accel m_accel;
   std::vector<std::uint32_t> m_geom_to_shape;

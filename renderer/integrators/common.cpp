@@ -63,7 +63,7 @@ std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const Shadi
   const float u_select = ctx.sampler.next_1d();
   const Vec2 u = ctx.sampler.next_2d();
   ++ctx.counters.light_samples;
-  const auto ls = scene.sample_light(x.hit.p, u_select, u);
+  const auto ls = scene.sample_light(x.hit.p, u_select, u, ctx.light_sampling);
   if (!ls) return std::nullopt;
   const Vec3 wi = x.frame.to_local(ls->wi);
   const Color f = bsdf_eval(*x.material, x.wo_local, wi);
@@ -78,11 +78,12 @@ bool unoccluded(PathContext& ctx, const DirectLightSample& ls) {
   return !ctx.scene.occluded(ls.shadow);
 }
 
-EmissionFound emission_found(const Scene& scene, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
+EmissionFound emission_found(const PathContext& ctx, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
                              const Vec3& wi) {
+  const Scene& scene = ctx.scene;
   if (!y) return {scene.background(), scene.background_pdf()};
   const Color Le = scene.emitted(*y, -wi);
-  return {Le, is_black(Le) ? 0.0f : scene.light_pdf(x.hit.p, *y)};
+  return {Le, is_black(Le) ? 0.0f : scene.light_pdf(x.hit.p, *y, ctx.light_sampling)};
 }
 
 Heuristic read_heuristic(JsonReader& r) {
@@ -90,6 +91,13 @@ Heuristic read_heuristic(JsonReader& r) {
 }
 
 const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "balance"; }
+
+LightSampling read_light_sampling(JsonReader& r) {
+  return r.choice("light_sampling", "area", {"area", "solid_angle"}) == "solid_angle" ? LightSampling::SolidAngle
+                                                                                        : LightSampling::Area;
+}
+
+const char* to_string(LightSampling s) { return s == LightSampling::SolidAngle ? "solid_angle" : "area"; }
 
 Roulette Roulette::read(JsonReader& r) {
   Roulette rr;

@@ -15,6 +15,7 @@ struct PathContext {
   const Scene& scene;
   Sampler& sampler;
   PathCounters& counters;
+  LightSampling light_sampling = LightSampling::Area;  // of the versions that sample luminaires
 };
 
 // A hit prepared for shading: surfaces are two-sided, so the frame's normal is turned toward wo.
@@ -68,7 +69,7 @@ struct EmissionFound {
   Color Le;
   float pdf_light;
 };
-EmissionFound emission_found(const Scene& scene, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
+EmissionFound emission_found(const PathContext& ctx, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
                              const Vec3& wi);
 
 enum class Heuristic { Balance, Power };
@@ -122,20 +123,35 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
   return static_cast<float>(p);
 }
 
-// The parameters shared by the roulette versions (v0.5, v0.75, v1.0) and, with the MIS heuristic, by
-// v1.0m and v1.1; each file documents the keys in its own table.
+// The parameters of the roulette versions (v0.5, v0.75); v1.0 adds the light sampling strategy, v1.0m
+// and v1.1 the MIS heuristic too; each file documents the keys in its own table.
 struct RouletteParams {
   Roulette rr;
   static RouletteParams read(JsonReader& r) { return {Roulette::read(r)}; }
   json describe() const { return rr.describe(); }
 };
+LightSampling read_light_sampling(JsonReader& r);
+const char* to_string(LightSampling s);
+// The parameters of v1.0: the roulette's and the luminaire sampling strategy.
+struct DirectParams {
+  Roulette rr;
+  LightSampling light_sampling = LightSampling::Area;
+  static DirectParams read(JsonReader& r) { return {Roulette::read(r), read_light_sampling(r)}; }
+  json describe() const {
+    json j = rr.describe();
+    j["light_sampling"] = to_string(light_sampling);
+    return j;
+  }
+};
 struct MisParams {
   Roulette rr;
   Heuristic heuristic = Heuristic::Balance;
-  static MisParams read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r)}; }
+  LightSampling light_sampling = LightSampling::Area;
+  static MisParams read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r), read_light_sampling(r)}; }
   json describe() const {
     json j = rr.describe();
     j["heuristic"] = to_string(heuristic);
+    j["light_sampling"] = to_string(light_sampling);
     return j;
   }
 };

@@ -13,20 +13,21 @@
 // | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
 // | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
 // | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+// | light_sampling | "area" or "solid_angle"        | area       | triangle lights: uniform in area or in solid angle (Scene::LightSampling) |
 #include "common.h"
 
 namespace pathlab::integrators {
 
 class V10Direct final : public Integrator {
  public:
-  using Params = RouletteParams;
+  using Params = DirectParams;
   explicit V10Direct(Params p) : m_p(p) {}
 
   json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
-    PathContext ctx{scene, sampler, counters};
+    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
     });

@@ -25,7 +25,7 @@ class V10mMis final : public Integrator {
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
-    PathContext ctx{scene, sampler, counters};
+    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
     });
@@ -50,7 +50,7 @@ class V10mMis final : public Integrator {
     if (ls && unoccluded(ctx, *ls)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
     if (b1) {
       const auto y1 = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b1->wi), /*path_vertex=*/false);
-      const EmissionFound e = emission_found(ctx.scene, x, y1, b1->wi);
+      const EmissionFound e = emission_found(ctx, x, y1, b1->wi);
       if (!is_black(e.Le)) L += b1->weight * e.Le * mis_weight(b1->pdf, e.pdf_light, m_p.heuristic);
     }
     const auto b2 = sample_brdf(ctx, x);

@@ -7,6 +7,7 @@
 // | key        | type                               | default    | meaning                                     |
 // |------------|------------------------------------|------------|---------------------------------------------|
 // | heuristic  | "balance" or "power"               | balance    | MIS weighting of the L and B samples        |
+// | light_sampling | "area" or "solid_angle"        | area       | triangle lights: uniform in area or in solid angle (Scene::LightSampling) |
 // | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
 // | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
 // | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
@@ -25,7 +26,7 @@ class V11Shared final : public Integrator {
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
-    PathContext ctx{scene, sampler, counters};
+    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
     });
@@ -45,7 +46,7 @@ class V11Shared final : public Integrator {
     if (ls && unoccluded(ctx, *ls)) L += ls->value * mis_weight(ls->pdf_light, ls->pdf_brdf, m_p.heuristic);
     if (!b) return L;
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
-    const EmissionFound e = emission_found(ctx.scene, x, y, b->wi);
+    const EmissionFound e = emission_found(ctx, x, y, b->wi);
     if (!is_black(e.Le)) L += b->weight * e.Le * (b->delta ? 1.0f : mis_weight(b->pdf, e.pdf_light, m_p.heuristic));
     return L + roulette_indirect(ctx, m_p.rr, *b, y, depth, beta, [&](const ShadingPoint& ys, int d, const Color& bt) {
              return reflected_radiance_est(ctx, ys, d, bt);

@@ -59,6 +59,8 @@ TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
         std::string("render --scene ") + scene + " --algorithm v1.1 --spp lots --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --sampler halton --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --pixel-filter gauss --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --set light_sampling=cone --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v0.75 --set light_sampling=area --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --sampler sobol --sampler-set scramble=xor --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --sampler sobol --variance --spp 1 --out /tmp/pathlab_x.exr",
         std::string("experiment /nonexistent.json"), std::string("frobnicate"),

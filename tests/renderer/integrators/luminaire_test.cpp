@@ -7,8 +7,9 @@
 //   sphere of radius r whose centre is at distance d and angle theta from the normal, wholly above the
 //     horizon: E = pi L (r / d)^2 cos theta.
 // Each estimate passes a two-sided z-test against the exact value (independent samples of the
-// `independent` sampler), Sidak-corrected alpha = 0.01 over every (case, version) pair: |z| < 3.8 for 13 cases and 6
-// versions, where a bound of 3 standard errors would flag one correct pair in five runs of this suite.
+// `independent` sampler), Sidak-corrected alpha = 0.01 over every (case, configuration) pair: 13 cases x
+// (6 versions + the 3 that sample luminaires again with solid-angle sampling), |z| < 3.9, where a bound
+// of 3 standard errors would flag a correct pair in about every fourth run of this suite.
 // The versions that sample luminaires also resolve 0.1% (3 standard errors <= 0.1% of the value), which is
 // the size of the loss that shadow rays stopping on their own light caused at (0.8, 0, 0). And every
 // luminaire sample from the receiver, whose segment is clear of other geometry, is unoccluded.
@@ -143,12 +144,27 @@ Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& 
   return {m, std::sqrt(std::max(0.0, sum2 / n - m * m) / (n - 1)), counters.shadow_rays};
 }
 
-// A function, not a constant: the registry fills during static initialisation of another library.
-double alpha() { return test::sidak(0.01, static_cast<double>(cases().size() * Registry::names().size())); }
-
 json default_params(const std::string& name) {
   return name == "v0" ? json{{"max_depth", 2}} : json::object();  // v0's cap is required; 1 bounce is exact here
 }
+
+// Every registered version with its defaults, and again with solid-angle light sampling where it takes
+// the key. A function, not a constant: the registry fills during static initialisation of another library.
+std::vector<std::pair<std::string, json>> configurations() {
+  std::vector<std::pair<std::string, json>> out;
+  for (const std::string& name : Registry::names()) {
+    out.push_back({name, default_params(name)});
+    json solid = default_params(name);
+    solid["light_sampling"] = "solid_angle";
+    try {
+      Registry::create(name, solid, "luminaire_test");
+      out.push_back({name, solid});
+    } catch (const ConfigError&) {
+    }
+  }
+  return out;
+}
+double alpha() { return test::sidak(0.01, static_cast<double>(cases().size() * configurations().size())); }
 }  // namespace
 
 class LuminaireTest : public ::testing::TestWithParam<LuminaireCase> {};
@@ -159,8 +175,9 @@ TEST_P(LuminaireTest, EveryVersionMatchesTheExactIrradiance) {
   const double exact = kAlbedo / M_PI * exact_irradiance(c);
   ASSERT_GT(exact, 0.0);
   std::uint64_t seed = 100;
-  for (const std::string& name : Registry::names()) {
-    const auto integrator = Registry::create(name, default_params(name), "luminaire_test");
+  for (const auto& [version, params] : configurations()) {
+    const auto integrator = Registry::create(version, params, "luminaire_test");
+    const std::string name = version + (params.contains("light_sampling") ? " (solid angle)" : "");
     const Estimate e = estimate(scene, *integrator, c.receiver, ++seed);
     const double z = (e.mean - exact) / e.standard_error;
     EXPECT_GT(test::normal_two_sided(z), alpha())
