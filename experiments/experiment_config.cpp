@@ -198,7 +198,8 @@ std::vector<std::string> read_version_list(JsonReader& r, const std::string& key
   if (list.empty()) r.fail_value(key, "a non-empty array of algorithms");
   std::vector<std::string> out;
   for (std::size_t i = 0; i < list.size(); ++i) {
-    JsonReader one(json{{"name", list[i]}}, r.file(), r.key_path(key) + "/" + std::to_string(i));
+    const json entry = {{"name", list[i]}};  // the reader keeps a reference: it must outlive it
+    JsonReader one(entry, r.file(), r.key_path(key) + "/" + std::to_string(i));
     if (!list[i].is_string()) one.fail_value("name", "an algorithm name");
     out.push_back(read_version_name(one, "name", c));
   }
