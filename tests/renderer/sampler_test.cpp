@@ -78,16 +78,21 @@ TEST(IndependentSampler, PerPixelMeansHaveTheVarianceOfIndependentSamples) {
     double ratio = 0.0;
     const double p = worst_variance_p(*s, n, 4000, 32, &ratio);
     EXPECT_GT(p, alpha) << "N = " << n << ": 12 N Var(mean) = " << ratio;
+    std::cout << "independent, N = " << n << ": worst 12 N Var(mean) over 32 dimensions " << ratio << " (p = " << p << ")\n";
   }
 }
 
 TEST(IndependentSampler, TheReplacedKeyedStreamFailsTheSameTest) {
-  // The test has the power to see the defect: at N = 256 the old construction's 12 N Var(mean) lies far
-  // from 1 in some of the first 8 dimensions.
+  // The test has the power to see the defect: at N = 256, 1024 and 4096 the old construction's
+  // 12 N Var(mean) lies far from 1 in some of the first 8 dimensions.
   LegacyKeyedStream old(11);
-  double ratio = 0.0;
-  const double p = worst_variance_p(old, 256, 4000, 8, &ratio);
-  EXPECT_LT(p, 1e-6) << "12 N Var(mean) = " << ratio;
+  for (int n : {256, 1024, 4096}) {
+    double ratio = 0.0;
+    const double p = worst_variance_p(old, n, 4000, 8, &ratio);
+    EXPECT_LT(p, 1e-6) << "N = " << n << ": 12 N Var(mean) = " << ratio;
+    std::cout << "replaced keyed stream, N = " << n << ": worst 12 N Var(mean) over 8 dimensions " << ratio
+              << " (p = " << p << ")\n";
+  }
 }
 
 TEST(IndependentSampler, NoCorrelationBetweenDimensionsOrSamples) {
