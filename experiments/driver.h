@@ -57,7 +57,7 @@ std::filesystem::path shard_path(const std::filesystem::path& out_dir, std::size
 // Writes OUT/plan.json unless it already holds this plan.
 void write_plan(const ExperimentConfig& config, const ExperimentPlan& plan, const std::filesystem::path& out_dir);
 
-// The columns of runs.csv, summary.csv and costs.csv, each with its meaning (README "Experiment outputs").
+// The columns of runs.csv, summary.csv and costs.csv, each with its meaning (docs/experiments.md).
 const std::vector<std::pair<std::string, std::string>>& run_columns();
 
 }  // namespace pathlab::experiments

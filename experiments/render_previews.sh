@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the scene previews of results/scenes/ (README "Scenes"): every scene with v1.1 at 256 x 256
+# Regenerates the scene previews of results/scenes/ (docs/scenes.md): every scene with v1.1 at 256 x 256
 # (veach-mis at 384 x 256), and the caustic study of cornell-mirror: a high-spp reference and every
 # version at 16 spp. Usage: experiments/render_previews.sh [path/to/pathlab]
 set -euo pipefail

@@ -1,4 +1,4 @@
-// The JSON scene format (configs/scenes/*.json), read strictly: see docs in README "Scene files".
+// The JSON scene format (configs/scenes/*.json), read strictly: documented in docs/scenes.md.
 //   camera      {position, look_at | direction, up = [0,1,0], fov_y | focal_length + film_size}
 //   film        {width, height, crop = [x0, x1, y0, y1] fractions (pbrt's cropwindow)}
 //   materials   {name: {type: diffuse, albedo} | {type: glossy, diffuse, specular, exponent | roughness}
