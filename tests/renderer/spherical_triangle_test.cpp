@@ -3,11 +3,13 @@
 // (binned in the triangle's barycentric parametrisation) for a small, a large, a grazing and a nearly
 // degenerate triangle; the density integrates to 1; the
 // solid angle matches a numerical integration; the scene's sampled and hit densities agree, and the MIS
-// weights of L and B sum to 1 with them. alpha = 0.01, Sidak-corrected over the 6 chi-square tests here.
+// weights of L and B sum to 1 with them; and the two strategies agree pixel by pixel on two scenes.
+// alpha = 0.01, Sidak-corrected over the 6 chi-square tests here (and per test below).
 #include <gtest/gtest.h>
 
 #include "rng.h"
 #include "sampling.h"
+#include "scene_loader.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -192,5 +194,52 @@ TEST(SolidAngleLight, ExtremesStayFinite) {
     }
   }
 }
+
+}  // namespace pathlab
+
+namespace pathlab {
+
+// Solid-angle and area light sampling agree pixel by pixel: v1.0 and v1.1 on the Cornell box and on its
+// large-light variant (16 x 16, 2048 spp, independent sampler, so the per-pixel variance of the mean is
+// valid), a z-test of each pixel and channel against the area-sampled image, Sidak-corrected alpha = 0.01
+// over all of them; at least 99% of pixels pass (the method of agreement_test).
+class LightSamplingAgreementTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(LightSamplingAgreementTest, SolidAngleAgreesWithAreaPerPixel) {
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + GetParam() + ".json");
+  d.width = d.height = 16;
+  const Scene scene(std::move(d));
+  for (const char* v : {"v1.0", "v1.1"}) {
+    const auto area = test::render_scene(scene, v, json::object(), 2048, 5);
+    const auto solid = test::render_scene(scene, v, json{{"light_sampling", "solid_angle"}}, 2048, 6);
+    const double alpha = test::sidak(0.01, 3.0 * 16 * 16 * 2 * 2);
+    int failed = 0;
+    for (std::size_t p = 0; p < area.film.pixel_count(); ++p) {
+      bool ok = true;
+      for (int c = 0; c < 3; ++c) {
+        const double a = area.film.mean(p)[c], b = solid.film.mean(p)[c];
+        const double var = area.film.variance_of_mean(p)[c] + solid.film.variance_of_mean(p)[c];
+        if (var == 0.0) {
+          ok = ok && std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a));
+          continue;
+        }
+        ok = ok && test::normal_two_sided((a - b) / std::sqrt(var)) > alpha;
+      }
+      failed += ok ? 0 : 1;
+    }
+    EXPECT_LE(failed, static_cast<int>(area.film.pixel_count() / 100)) << v << " on " << GetParam();
+    const auto ma = test::image_mean(area.film), ms = test::image_mean(solid.film);
+    EXPECT_GT(test::normal_two_sided((ma.mean - ms.mean) / std::hypot(ma.standard_error, ms.standard_error)), 0.01 / 4)
+        << v << " on " << GetParam() << ": image means " << ma.mean << " and " << ms.mean;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, LightSamplingAgreementTest, ::testing::Values("cornell-box", "cornell-large-light"),
+                         [](const auto& info) {
+                           std::string s = info.param;
+                           for (char& c : s)
+                             if (c == '-') c = '_';
+                           return s;
+                         });
 
 }  // namespace pathlab
