@@ -22,6 +22,26 @@ inline constexpr std::uint64_t hash_key(std::uint64_t a, std::uint64_t b, std::u
   return mix64(mix64(mix64(mix64(a) + b) + c) + d);
 }
 
+// The hash of (seed, pixel) that every sampler keys its values with, kept while consecutive samples stay
+// in one pixel (the render loop starts all samples of a pixel in a row), and the per-dimension keys mixed
+// from it.
+class PixelHash {
+ public:
+  explicit PixelHash(std::uint64_t seed) : m_seed(seed) {}
+  std::uint64_t operator()(std::uint64_t pixel) {
+    if (pixel != m_pixel || !m_valid) m_hash = hash_key(m_seed, pixel);
+    m_pixel = pixel;
+    m_valid = true;
+    return m_hash;
+  }
+  // The key of dimension d (counted from 1) of the pixel last hashed.
+  std::uint64_t dimension(std::uint32_t d) const { return mix64(m_hash + 0x9e3779b97f4a7c15ULL * d); }
+
+ private:
+  std::uint64_t m_seed, m_pixel = 0, m_hash = 0;
+  bool m_valid = false;
+};
+
 // A uniform float in [0, 1) from the top 24 bits of a 32-bit value, so 1.0f is never returned; a value
 // whose top m bits are fixed maps into the same interval of width 2^-m (for m <= 24).
 inline float to_unit_float(std::uint32_t v) { return static_cast<float>(v >> 8) * 0x1p-24f; }

@@ -18,13 +18,10 @@ class IndependentSampler final : public Sampler {
   struct Params {
     static Params read(JsonReader&) { return {}; }
   };
-  IndependentSampler(Params, const SamplerSetup& s) : m_seed(s.seed) {}
+  IndependentSampler(Params, const SamplerSetup& s) : m_pixel_hash(s.seed) {}
 
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) override {
-    if (pixel != m_pixel || !m_has_pixel) m_pixel_hash = hash_key(m_seed, pixel);
-    m_pixel = pixel;
-    m_has_pixel = true;
-    m_state = mix64(m_pixel_hash + kSampleGamma * (static_cast<std::uint64_t>(index) + 1));
+    m_state = mix64(m_pixel_hash(pixel) + kSampleGamma * (static_cast<std::uint64_t>(index) + 1));
   }
   float next_1d() override { return to_unit_float(static_cast<std::uint32_t>(next_u64() >> 32)); }
   Vec2 next_2d() override {
@@ -38,9 +35,8 @@ class IndependentSampler final : public Sampler {
   static constexpr std::uint64_t kSampleGamma = 0xd1b54a32d192ed03ULL;  // another odd constant, for sample starts
   std::uint64_t next_u64() { return mix64(m_state += kGamma); }
 
-  std::uint64_t m_seed;
-  std::uint64_t m_pixel = 0, m_pixel_hash = 0, m_state = 0;
-  bool m_has_pixel = false;
+  PixelHash m_pixel_hash;
+  std::uint64_t m_state = 0;
 };
 
 }  // namespace pathlab

@@ -24,12 +24,10 @@ class SobolSampler final : public Sampler {
     bool scramble = true;
     static Params read(JsonReader& r) { return {r.choice("scramble", "owen", {"owen", "none"}) == "owen"}; }
   };
-  SobolSampler(Params p, const SamplerSetup& s) : m_p(p), m_seed(s.seed) {}
+  SobolSampler(Params p, const SamplerSetup& s) : m_p(p), m_pixel_hash(s.seed) {}
 
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) override {
-    if (pixel != m_pixel || !m_has_pixel) m_pixel_hash = hash_key(m_seed, pixel);
-    m_pixel = pixel;
-    m_has_pixel = true;
+    m_pixel_hash(pixel);
     m_index = index;
     m_reversed_index = sobol::reverse_bits(index);
     m_dim = 0;
@@ -57,12 +55,10 @@ class SobolSampler final : public Sampler {
  private:
   // Per dimension: the pixel's hash (kept across its samples) mixed with the dimension. The low half
   // seeds the index shuffle, the high half the first value's scramble, a multiple of it the second's.
-  std::uint64_t next_hash() { return mix64(m_pixel_hash + 0x9e3779b97f4a7c15ULL * ++m_dim); }
+  std::uint64_t next_hash() { return m_pixel_hash.dimension(++m_dim); }
 
   Params m_p;
-  std::uint64_t m_seed;
-  std::uint64_t m_pixel = 0, m_pixel_hash = 0;
-  bool m_has_pixel = false;
+  PixelHash m_pixel_hash;
   std::uint32_t m_index = 0, m_reversed_index = 0, m_dim = 0;
 };
 

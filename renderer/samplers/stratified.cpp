@@ -62,7 +62,7 @@ class StratifiedSampler final : public Sampler {
     static Params read(JsonReader& r) { return {r.boolean("jitter", true)}; }
   };
   StratifiedSampler(Params p, const SamplerSetup& s)
-      : m_p(p), m_seed(s.seed), m_first(s.first_sample), m_n(std::max<std::uint32_t>(1, s.spp)),
+      : m_p(p), m_pixel_hash(s.seed), m_first(s.first_sample), m_n(std::max<std::uint32_t>(1, s.spp)),
         m_jitter({}, s) {
     m_ny = static_cast<std::uint32_t>(std::sqrt(static_cast<double>(m_n)));
     while (m_n % m_ny != 0) --m_ny;
@@ -70,9 +70,7 @@ class StratifiedSampler final : public Sampler {
   }
 
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) override {
-    if (pixel != m_pixel || !m_has_pixel) m_pixel_hash = hash_key(m_seed, pixel);
-    m_has_pixel = true;
-    m_pixel = pixel;
+    m_pixel_hash(pixel);
     m_k = (index - m_first) % m_n;
     m_dim = 0;
     m_jitter.start_pixel_sample(pixel, index);
@@ -91,14 +89,12 @@ class StratifiedSampler final : public Sampler {
 
  private:
   // Per dimension: the pixel's hash (kept across its samples) mixed with the dimension.
-  std::uint32_t next_permutation_seed() { return static_cast<std::uint32_t>(mix64(m_pixel_hash + 0x9e3779b97f4a7c15ULL * ++m_dim) >> 32); }
+  std::uint32_t next_permutation_seed() { return static_cast<std::uint32_t>(m_pixel_hash.dimension(++m_dim) >> 32); }
   float offset() { return m_p.jitter ? m_jitter.next_1d() : 0.5f; }
 
   Params m_p;
-  std::uint64_t m_seed;
+  PixelHash m_pixel_hash;
   std::uint32_t m_first, m_n, m_nx = 1, m_ny = 1;
-  std::uint64_t m_pixel = 0, m_pixel_hash = 0;
-  bool m_has_pixel = false;
   std::uint32_t m_k = 0, m_dim = 0;
   IndependentSampler m_jitter;
 };
