@@ -31,35 +31,48 @@ class SobolSampler final : public Sampler {
     m_index = index;
     m_reversed_index = sobol::reverse_bits(index);
     m_dim = 0;
+    m_batch_first = ~0u - kBatch;  // no dimension is in the batch
   }
   // With w = LK(reverse(i)) the shuffled index i' = Owen(i) = reverse(w) in bit-reversed form:
   //   x = Owen(dimension0(i')) = reverse(LK(reverse(dimension0(i')))) = reverse(LK(reverse(w)))
   //   y = Owen(dimension1(i')) = reverse(LK(reverse(dimension1(reverse(w))))) = reverse(LK(dimension1_reversed(w)))
-  // reverse(i) is kept per sample.
-  float next_1d() override {
-    if (!m_p.scramble) return to_unit_float(sobol::dimension0(m_index));
-    const std::uint64_t h = next_hash();
-    const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
-    return to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32))));
-  }
-  Vec2 next_2d() override {
-    if (!m_p.scramble) return Vec2(to_unit_float(sobol::dimension0(m_index)), to_unit_float(sobol::dimension1(m_index)));
-    const std::uint64_t h = next_hash();
-    const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
-    const std::uint32_t seed_y = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
-    return Vec2(to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32)))),
-                to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::dimension1_reversed(w), seed_y))));
-  }
+  // reverse(i) is kept per sample. A 1D value is the x of its dimension's pair.
+  float next_1d() override { return slot(++m_dim).x(); }
+  Vec2 next_2d() override { return slot(++m_dim); }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
-  // Per dimension: the pixel's hash (kept across its samples) mixed with the dimension. The low half
-  // seeds the index shuffle, the high half the first value's scramble, a multiple of it the second's.
-  std::uint64_t next_hash() { return m_pixel_hash.dimension(++m_dim); }
+  // The pairs are computed kBatch dimensions at a time: their hash chains are independent of each other,
+  // so the processor overlaps them instead of waiting on one chain of multiplies per call. The values do
+  // not depend on the batching.
+  static constexpr std::uint32_t kBatch = 4;
+  Vec2 slot(std::uint32_t d) {
+    if (d - m_batch_first >= kBatch) fill(d);
+    return m_batch[d - m_batch_first];
+  }
+  // Per dimension d: the pixel's hash (kept across its samples) mixed with d. The low half seeds the
+  // index shuffle, the high half the first value's scramble, a multiple of it the second's.
+  void fill(std::uint32_t first) {
+    m_batch_first = first;
+    if (!m_p.scramble) {
+      const Vec2 raw(to_unit_float(sobol::dimension0(m_index)), to_unit_float(sobol::dimension1(m_index)));
+      for (auto& v : m_batch) v = raw;
+      return;
+    }
+    for (std::uint32_t k = 0; k < kBatch; ++k) {
+      const std::uint64_t h = m_pixel_hash.dimension(first + k);
+      const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
+      const std::uint32_t seed_y = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
+      m_batch[k] = Vec2(
+          to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32)))),
+          to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::dimension1_reversed(w), seed_y))));
+    }
+  }
 
   Params m_p;
   PixelHash m_pixel_hash;
-  std::uint32_t m_index = 0, m_reversed_index = 0, m_dim = 0;
+  std::uint32_t m_index = 0, m_reversed_index = 0, m_dim = 0, m_batch_first = 0;
+  Vec2 m_batch[kBatch];
 };
 
 PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", false,
