@@ -58,9 +58,7 @@ find_path(PCG_INCLUDE_DIR pcg_random.hpp REQUIRED)
 add_subdirectory(renderer)
 add_subdirectory(experiments)
 
-add_executable(pathlab renderer/main.cpp)
-target_link_libraries(pathlab PRIVATE pathlab_experiments pathlab_renderer)
-set_target_properties(pathlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_subdirectory(app)
 
 if(PATHLAB_BUILD_TESTS)
   enable_testing()

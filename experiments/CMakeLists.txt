@@ -1,5 +1,4 @@
 add_library(pathlab_experiments STATIC
-  commands.cpp
   csv.cpp
   driver.cpp
   experiment_config.cpp
@@ -10,4 +9,3 @@ add_library(pathlab_experiments STATIC
   summary.cpp)
 target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)
-target_compile_definitions(pathlab_experiments PRIVATE PATHLAB_ANALYSIS_DIR="${CMAKE_SOURCE_DIR}/analysis")

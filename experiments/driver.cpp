@@ -10,6 +10,7 @@
 #include "csv.h"
 #include "fileio.h"
 #include "film.h"
+#include "image_io/image_io.h"
 #include "integrator.h"
 #include "metadata.h"
 #include "metrics.h"

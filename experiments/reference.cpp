@@ -7,6 +7,7 @@
 
 #include "fileio.h"
 #include "film.h"
+#include "image_io/image_io.h"
 #include "integrator.h"
 #include "metadata.h"
 #include "render.h"

@@ -15,17 +15,16 @@ set_target_properties(pathlab_imageio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAK
 
 add_library(pathlab_renderer OBJECT
   accel.cpp
-  bench_command.cpp
   camera.cpp
   config.cpp
   fileio.cpp
   film.cpp
+  image_io/image_io.cpp
   material.cpp
   metadata.cpp
   progress.cpp
   registry.cpp
   render.cpp
-  render_command.cpp
   sampling.cpp
   scene.cpp
   scene_loader.cpp
@@ -44,7 +43,6 @@ add_library(pathlab_renderer OBJECT
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
 add_dependencies(pathlab_renderer pathlab_version pathlab_imageio)
 target_compile_definitions(pathlab_renderer PRIVATE PATHLAB_IMAGE_MODULE="$<TARGET_FILE:pathlab_imageio>")
-target_include_directories(pathlab_renderer PUBLIC ${CMAKE_SOURCE_DIR}/renderer ${CMAKE_SOURCE_DIR} ${PCG_INCLUDE_DIR})
+target_include_directories(pathlab_renderer PUBLIC ${CMAKE_SOURCE_DIR}/renderer ${PCG_INCLUDE_DIR})
 target_link_libraries(pathlab_renderer PUBLIC
-  embree Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb CLI11::CLI11
-  tinyobjloader::tinyobjloader Threads::Threads ${CMAKE_DL_LIBS})
+  embree Eigen3::Eigen nlohmann_json::nlohmann_json TBB::tbb tinyobjloader::tinyobjloader Threads::Threads ${CMAKE_DL_LIBS})

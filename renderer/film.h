@@ -2,7 +2,6 @@
 // of valid samples, so the mean and the per-pixel variance of the mean are both available.
 #pragma once
 
-#include <filesystem>
 #include <vector>
 
 #include "math.h"
@@ -40,15 +39,5 @@ class Film {
   std::vector<Color3d> m_sum, m_sum_sq;
   std::vector<std::uint64_t> m_count;
 };
-
-// Writes linear float RGB (3 channels) as OpenEXR; raises std::runtime_error on failure.
-void write_exr(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height);
-// Writes an 8-bit sRGB preview (clamped, no tone mapping beyond exposure 1).
-void write_png(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height);
-// Reads an RGB(A) float image; returns the first three channels.
-std::vector<float> read_image(const std::filesystem::path& file, int& width, int& height);
-// Loads the image module (OpenImageIO and the libraries it links) now rather than at the first image
-// read or write; raises std::runtime_error as they would. `pathlab bench` uses it to measure its cost.
-void load_image_module();
 
 }  // namespace pathlab

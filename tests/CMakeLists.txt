@@ -58,3 +58,6 @@ set_tests_properties(analysis.demo_seeds PROPERTIES TIMEOUT 900)
 add_test(NAME slurm.cluster COMMAND bash tests/slurm/cluster_test.sh $<TARGET_FILE:pathlab>
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(slurm.cluster PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+# The layers: renderer/ includes nothing from experiments/ or app/, experiments/ nothing from app/.
+add_test(NAME layers.includes COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)

@@ -1,8 +1,8 @@
-// The image module: the only code that uses OpenImageIO, built as a shared module that film.cpp loads
+// The image module: the only code that uses OpenImageIO, built as a shared module that image_io.cpp loads
 // with dlopen on the first image read or write. Debian's OpenImageIO links about 260 libraries (GDAL,
 // OpenVDB, DCMTK, codecs) whose loading and static initialisation cost about 0.4 s and 130 MiB of
 // resident memory per process; commands that touch no image (listing, planning, merging, the Slurm
-// scripts, rendering until the final write) no longer pay for them. The interface is plain C so the
+// scripts, rendering until the final write) do not pay for them. The interface is plain C so the
 // loader needs no OpenImageIO header; see image_io.h for the contract.
 #include <OpenImageIO/imageio.h>
 

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "film.h"
+#include "image_io/image_io.h"
 #include "test_util.h"
 
 namespace pathlab {

@@ -21,6 +21,7 @@
 #include "config.h"
 #include "fileio.h"
 #include "film.h"
+#include "image_io/image_io.h"
 #include "metadata.h"
 #include "render.h"
 #include "scene_loader.h"

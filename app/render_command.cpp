@@ -1,8 +1,9 @@
-// `pathlab algorithms`, `pathlab samplers` and `pathlab render`.
+// `pathlab render`: one scene, one version, one sampler; writes the EXR, a PNG preview and a JSON record.
 #include <iostream>
 
 #include "commands.h"
 #include "fileio.h"
+#include "image_io/image_io.h"
 #include "metadata.h"
 #include "progress.h"
 #include "render.h"
@@ -94,35 +95,9 @@ void run_render(const RenderOptions& o) {
   std::cout << ")\n";
 }
 
-void run_scenes(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw ConfigError(dir + ": --dir: expected a folder of scene files");
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".json") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) {
-    const SceneDesc d = load_scene_desc(f);
-    std::cout << f.stem().string() << "  " << d.width << "x" << d.height << "  "
-              << (d.purpose.empty() ? "(no purpose given)" : d.purpose) << "\n";
-  }
-}
-
 }  // namespace
 
-void add_renderer_commands(CLI::App& app) {
-  auto* algorithms = app.add_subcommand("algorithms", "List the registered versions of the ladder");
-  algorithms->callback([] {
-    for (const auto& [name, info] : Registry::entries()) std::cout << name << "  " << info.description << "\n";
-  });
-
-  auto* samplers = app.add_subcommand("samplers", "List the registered samplers");
-  samplers->callback([] {
-    for (const auto& [name, info] : SamplerRegistry::entries())
-      std::cout << name << "  " << (info.independent ? "[independent samples]  " : "[correlated within a pixel]  ")
-                << info.description << "\n";
-  });
-
+void add_render_command(CLI::App& app) {
   auto o = std::make_shared<RenderOptions>();
   auto* render_cmd = app.add_subcommand("render", "Render a scene with one version; writes EXR, PNG preview and JSON");
   render_cmd->add_option("--scene", o->scene, "Scene file (JSON)")->required();
@@ -140,10 +115,6 @@ void add_renderer_commands(CLI::App& app) {
   render_cmd->add_flag("--variance", o->variance, "Also write the per-pixel variance of the mean (FILE.variance.exr)");
   render_cmd->callback([o] { run_render(*o); });
 
-  auto dir = std::make_shared<std::string>("configs/scenes");
-  auto* scenes = app.add_subcommand("scenes", "List the scenes with their default resolution and one-line purpose");
-  scenes->add_option("--dir", *dir, "Folder of scene files (default configs/scenes)");
-  scenes->callback([dir] { run_scenes(*dir); });
 }
 
 }  // namespace pathlab

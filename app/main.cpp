@@ -5,14 +5,17 @@
 
 #include "commands.h"
 #include "config.h"
-#include "experiments/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"pathlab: a testbed for variance and convergence experiments in Monte Carlo path tracing"};
   app.require_subcommand(1);
-  pathlab::add_renderer_commands(app);
-  pathlab::add_experiment_commands(app);
+  pathlab::add_catalog_commands(app);
+  pathlab::add_render_command(app);
   pathlab::add_bench_command(app);
+  pathlab::add_experiment_command(app);
+  pathlab::add_merge_command(app);
+  pathlab::add_slurm_command(app);
+  pathlab::add_analysis_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
