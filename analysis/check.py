@@ -44,7 +44,6 @@ DEFAULT_EXPECTATIONS = {
     ],
     "cornell-box": [{"test": "slope", "algorithms": ["v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"], "band": [-0.6, -0.4]}],
 }
-FINDING_PAIRS = [("v1.0m", "v0.75"), ("v1.0m", "v1.0"), ("v1.1", "v0.75"), ("v1.1", "v1.0"), ("v1.1", "v1.0m")]
 
 
 # --- exact and approximate tests -------------------------------------------------------------------------
@@ -254,10 +253,15 @@ def expectation_tests(runs, expectations, scenes, margin_default):
     return tests
 
 
-def findings(runs, scenes, covered):
+def finding_pairs(versions):
+    """Each rung of the ladder against the rung below it, in the registry's order (by name)."""
+    return [(versions[i], versions[i - 1]) for i in range(1, len(versions))]
+
+
+def findings(runs, scenes, covered, versions):
     lines = []
     for scene in scenes:
-        for a, b in FINDING_PAIRS:
+        for a, b in finding_pairs(versions):
             if (scene, a, b) in covered:
                 continue
             d = runs.pairs(scene, a, b)
@@ -323,7 +327,7 @@ def main(argv):
         for e in expectations.get("*", []) + expectations.get(scene, []):
             if e["test"] == "beats" and e.get("metric", "mse") == "mse":
                 covered.add((scene, e["a"], e["b"]))
-    lines = findings(runs, scenes, covered)
+    lines = findings(runs, scenes, covered, res.versions())
     if lines:
         print("\nfindings (not expectations; reported, not judged):")
         print("\n".join(lines))

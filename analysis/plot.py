@@ -19,7 +19,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-COLOURS = {"v0": "#7f7f7f", "v0.5": "#bcbd22", "v0.75": "#2ca02c", "v1.0": "#1f77b4", "v1.0m": "#d62728", "v1.1": "#9467bd"}
+# The version sets the colour: its place among the versions the experiment ran, in the registry's order
+# (by name, so the ladder's order), on one fixed palette.
+PALETTE = ["#7f7f7f", "#bcbd22", "#2ca02c", "#1f77b4", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#ff7f0e"]
 
 
 # The version sets the colour, the sampler the line style.
@@ -27,7 +29,9 @@ LINESTYLES = {"independent": "-", "stratified": "--", "sobol": ":"}
 
 
 def colour(res, scene, label, i):
-    return COLOURS.get(res.algorithm_of(scene, label), plt.cm.tab10(i % 10))
+    versions = res.versions()
+    a = res.algorithm_of(scene, label)
+    return PALETTE[versions.index(a) % len(PALETTE)] if a in versions else plt.cm.tab10(i % 10)
 
 
 def linestyle(res, scene, label):

@@ -57,6 +57,10 @@ class Results:
                 seen.append(r["label"])
         return seen
 
+    def versions(self):
+        """The versions this experiment ran, in the registry's order (sorted by name)."""
+        return sorted({r["algorithm"] for r in self.runs})
+
     def algorithm_of(self, scene, label):
         for r in self.summary:
             if r["scene"] == scene and r["label"] == label:

@@ -28,12 +28,46 @@ void run_scenes(const std::string& dir) {
   }
 }
 
+// A version's effective parameters with every default filled in; a biased version's required max_depth
+// (AlgorithmTraits::unbiased) has no default and is shown as "required".
+json default_params(const AlgorithmInfo& info) {
+  if (info.traits.unbiased) return Registry::create(info.name, json::object(), "defaults")->describe();
+  json p = Registry::create(info.name, json{{"max_depth", 0}}, "defaults")->describe();
+  p["max_depth"] = "required";
+  return p;
+}
+
+// Every version with its description, traits and effective defaults, for scripts (analysis/, the previews).
+json algorithms_json() {
+  json out = json::array();
+  for (const auto& [name, info] : Registry::entries())
+    out.push_back({{"name", name},
+                   {"description", info.description},
+                   {"unbiased", info.traits.unbiased},
+                   {"samples_lights", info.traits.samples_lights},
+                   {"params", default_params(info)}});
+  return out;
+}
+
 }  // namespace
 
 void add_catalog_commands(CLI::App& app) {
   auto* algorithms = app.add_subcommand("algorithms", "List the registered versions of the ladder");
-  algorithms->callback([] {
-    for (const auto& [name, info] : Registry::entries()) std::cout << name << "  " << info.description << "\n";
+  auto as_json = std::make_shared<bool>(false), params = std::make_shared<bool>(false);
+  algorithms->add_flag("--json", *as_json, "Print name, description, traits and default parameters as JSON");
+  algorithms->add_flag("--params", *params, "Print every parameter of each version with its effective default");
+  algorithms->callback([as_json, params] {
+    if (*as_json) {
+      std::cout << algorithms_json().dump(2) << "\n";
+      return;
+    }
+    for (const auto& [name, info] : Registry::entries()) {
+      std::cout << name << "  " << info.description << "\n";
+      if (!*params) continue;
+      const json defaults = default_params(info);
+      for (const auto& [key, value] : defaults.items())
+        std::cout << "    " << key << " = " << (value.is_string() ? value.get<std::string>() : value.dump()) << "\n";
+    }
   });
 
   auto* samplers = app.add_subcommand("samplers", "List the registered samplers");

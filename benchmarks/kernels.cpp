@@ -34,7 +34,7 @@ BENCHMARK(BM_Rng);
 
 // Each registered sampler: starting a pixel sample and drawing the pixel 2D plus 12 more dimensions
 // (6 pairs and 6 single values, about a three-bounce path of v1.1).
-void BM_SamplerSample(benchmark::State& state, const char* name) {
+void BM_SamplerSample(benchmark::State& state, const std::string& name) {
   const auto s = SamplerRegistry::create({name, json::object()}, {1, 0, 64});
   std::uint32_t i = 0;
   for (auto _ : state) {
@@ -45,9 +45,6 @@ void BM_SamplerSample(benchmark::State& state, const char* name) {
     benchmark::DoNotOptimize(acc);
   }
 }
-BENCHMARK_CAPTURE(BM_SamplerSample, independent, "independent");
-BENCHMARK_CAPTURE(BM_SamplerSample, stratified, "stratified");
-BENCHMARK_CAPTURE(BM_SamplerSample, sobol, "sobol");
 
 // A warping routine of sampling.h on one stream of uniform 2D samples.
 template <auto Warp>
@@ -172,9 +169,11 @@ void BM_EmbreeOccluded(benchmark::State& state) {
 }
 BENCHMARK(BM_EmbreeOccluded);
 
-void BM_PathSample(benchmark::State& state, const char* version) {
+// One path sample of a version (a biased version capped at 5 bounces).
+void BM_PathSample(benchmark::State& state, const std::string& version) {
   const Scene& scene = cornell();
-  const auto integ = Registry::create(version, std::string(version) == "v0" ? json{{"max_depth", 5}} : json::object(), "bench");
+  const bool unbiased = Registry::info(version).traits.unbiased;
+  const auto integ = Registry::create(version, unbiased ? json::object() : json{{"max_depth", 5}}, "bench");
   const auto s = SamplerRegistry::create({"independent", json::object()}, {1, 0, 1u << 20});
   std::uint32_t i = 0;
   for (auto _ : state) {
@@ -185,14 +184,18 @@ void BM_PathSample(benchmark::State& state, const char* version) {
     benchmark::DoNotOptimize(integ->radiance(ray, scene, *s, c));
   }
 }
-BENCHMARK_CAPTURE(BM_PathSample, v0, "v0");
-BENCHMARK_CAPTURE(BM_PathSample, v0_5, "v0.5");
-BENCHMARK_CAPTURE(BM_PathSample, v0_75, "v0.75");
-BENCHMARK_CAPTURE(BM_PathSample, v1_0, "v1.0");
-BENCHMARK_CAPTURE(BM_PathSample, v1_0m, "v1.0m");
-BENCHMARK_CAPTURE(BM_PathSample, v1_1, "v1.1");
-
 }  // namespace
 }  // namespace pathlab
 
-BENCHMARK_MAIN();
+// The per-version and per-sampler kernels come from the registries.
+int main(int argc, char** argv) {
+  for (const auto& s : pathlab::SamplerRegistry::names())
+    benchmark::RegisterBenchmark(("BM_SamplerSample/" + s).c_str(), [s](benchmark::State& st) { pathlab::BM_SamplerSample(st, s); });
+  for (const auto& v : pathlab::Registry::names())
+    benchmark::RegisterBenchmark(("BM_PathSample/" + v).c_str(), [v](benchmark::State& st) { pathlab::BM_PathSample(st, v); });
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

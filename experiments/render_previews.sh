@@ -19,10 +19,13 @@ done
 "$bin" render --scene configs/scenes/cornell-mirror.json --algorithm v1.1 --spp 8192 --seed 2 --width 256 \
   --out "$tmp/mirror-ref.exr"
 cp "$tmp/mirror-ref.png" "$out/cornell-mirror-reference-8192spp.png"
-for v in v0 v0.5 v0.75 v1.0 v1.0m v1.1; do
-  extra=()
-  [ "$v" = v0 ] && extra=(--set max_depth=20)
+# Every registered version; a biased one (its max_depth required) is capped at 20 bounces.
+"$bin" algorithms --json | /usr/bin/python3 -c '
+import json, sys
+for v in json.load(sys.stdin): print(v["name"], "" if v["unbiased"] else "--set max_depth=20")' >"$tmp/versions"
+while read -r v extra_args; do
+  read -ra extra <<<"$extra_args"
   "$bin" render --scene configs/scenes/cornell-mirror.json --algorithm "$v" "${extra[@]}" --spp 16 --seed 3 \
     --width 256 --out "$tmp/mirror-$v.exr"
   cp "$tmp/mirror-$v.png" "$out/cornell-mirror-$v-16spp.png"
-done
+done <"$tmp/versions"

@@ -37,9 +37,17 @@ class Integrator {
   virtual json describe() const = 0;
 };
 
+// What the version-generic code (tests, the bench, the analysis) needs to know about a version; each
+// integrator class declares `static constexpr AlgorithmTraits kTraits`.
+struct AlgorithmTraits {
+  bool unbiased = true;         // false: only the required max_depth stops it, and the truncation is its bias
+  bool samples_lights = false;  // next-event estimation: a luminaire sample at every non-delta vertex
+};
+
 struct AlgorithmInfo {
   std::string name;
   std::string description;  // one line
+  AlgorithmTraits traits;
   std::function<std::unique_ptr<Integrator>(JsonReader&)> make;  // reads the Params; the caller calls finish()
 };
 
@@ -48,19 +56,21 @@ class Registry {
   static bool add(AlgorithmInfo info);
   static const std::map<std::string, AlgorithmInfo>& entries();
   static std::vector<std::string> names();
+  static const AlgorithmInfo& info(const std::string& name);  // the name must be registered
   // Builds a version from its parameters; unknown names and parameters raise ConfigError naming `source`
   // and the JSON path `where` (e.g. "/algorithms/2").
   static std::unique_ptr<Integrator> create(const std::string& name, const json& params, const std::string& source,
                                             const std::string& where = "");
 };
 
-// Self-registration, one line at the end of an integrator file:
+// Self-registration, one line at the end of an integrator file (the traits come from Type::kTraits):
 //   PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "one-line description");
 template <typename T>
 std::unique_ptr<Integrator> make_integrator(JsonReader& r) {
   return std::make_unique<T>(T::Params::read(r));
 }
 #define PATHLAB_REGISTER_ALGORITHM(Type, name, description) \
-  static const bool registered_##Type = ::pathlab::Registry::add({name, description, &::pathlab::make_integrator<Type>})
+  static const bool registered_##Type =                    \
+      ::pathlab::Registry::add({name, description, Type::kTraits, &::pathlab::make_integrator<Type>})
 
 }  // namespace pathlab

@@ -22,6 +22,8 @@ std::vector<std::string> Registry::names() {
   return out;
 }
 
+const AlgorithmInfo& Registry::info(const std::string& name) { return table().at(name); }
+
 std::unique_ptr<Integrator> Registry::create(const std::string& name, const json& params, const std::string& source,
                                              const std::string& where) {
   const auto it = table().find(name);

@@ -1,5 +1,7 @@
 #include "test_util.h"
 
+#include <cctype>
+
 #include <gtest/gtest.h>
 
 #include "config.h"
@@ -11,6 +13,25 @@
 #include <sstream>
 
 namespace pathlab::test {
+
+std::vector<std::string> versions() { return Registry::names(); }
+
+std::vector<std::string> unbiased_versions() {
+  std::vector<std::string> out;
+  for (const auto& [name, info] : Registry::entries())
+    if (info.traits.unbiased) out.push_back(name);
+  return out;
+}
+
+json test_params(const std::string& version, int max_depth) {
+  return Registry::info(version).traits.unbiased ? json::object() : json{{"max_depth", max_depth}};
+}
+
+std::string gtest_name(std::string name) {
+  for (auto& ch : name)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return name;
+}
 
 SceneDesc furnace_desc(float albedo, float Le, int resolution) {
   SceneDesc d;

@@ -95,7 +95,15 @@ inline float mis_weight(float pdf_a, float pdf_b, Heuristic h) {
 // Russian roulette: a vertex is shaded with probability q and the survivors' estimates divided by q.
 // q is constant, the path throughput's largest channel, or the vertex's largest albedo, clamped to
 // [q_min, q_max] with q_max < 1 so no path is certain to go on. An optional safety cap on the depth
-// ends the rest: each cap hit is truncation bias and is counted.
+// ends the rest: each cap hit is truncation bias and is counted. Its keys, shared by every version but v0:
+//
+// | key        | type                               | default    | meaning                                      |
+// |------------|------------------------------------|------------|----------------------------------------------|
+// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
+// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
+// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
+// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
+// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
 struct Roulette {
   enum class Mode { Constant, Throughput, Albedo };
   Mode mode = Mode::Throughput;
@@ -123,8 +131,13 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
   return static_cast<float>(p);
 }
 
-// The parameters of the roulette versions (v0.5, v0.75); v1.0 adds the light sampling strategy, v1.0m
-// and v1.1 the MIS heuristic too; each file documents the keys in its own table.
+// The parameter sets of the versions: RouletteParams (the roulette's keys), DirectParams (with
+// light_sampling) and MisParams (with light_sampling and heuristic):
+//
+// | key            | type                    | default | meaning                                                       |
+// |----------------|-------------------------|---------|---------------------------------------------------------------|
+// | light_sampling | "area" or "solid_angle" | area    | triangle lights: uniform in area or in solid angle             |
+// | heuristic      | "balance" or "power"    | balance | MIS weighting of the luminaire and BRDF samples of direct light |
 struct RouletteParams {
   Roulette rr;
   static RouletteParams read(JsonReader& r) { return {Roulette::read(r)}; }
@@ -132,7 +145,6 @@ struct RouletteParams {
 };
 LightSampling read_light_sampling(JsonReader& r);
 const char* to_string(LightSampling s);
-// The parameters of v1.0: the roulette's and the luminaire sampling strategy.
 struct DirectParams {
   Roulette rr;
   LightSampling light_sampling = LightSampling::Area;

@@ -4,19 +4,14 @@
 // survivors are divided by q, so the expectation is the untruncated sum. Directions stay uniform in
 // projected solid angle. Unbiased, up to the safety cap (each of whose hits is counted).
 //
-// | key        | type                               | default    | meaning                                     |
-// |------------|------------------------------------|------------|---------------------------------------------|
-// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
-// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
-// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
-// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
-// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+// Parameters: RouletteParams (integrators/common.h).
 #include "common.h"
 
 namespace pathlab::integrators {
 
 class V05Roulette final : public Integrator {
  public:
+  static constexpr AlgorithmTraits kTraits{};
   using Params = RouletteParams;
   explicit V05Roulette(Params p) : m_p(p) {}
 

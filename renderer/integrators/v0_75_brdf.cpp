@@ -4,19 +4,14 @@
 // surfaces, the cos^n lobe (mixed with the cosine lobe by albedo) for glossy ones, the mirror direction
 // for mirrors. Emission is found only by BRDF-sampled rays hitting emitters. Unbiased.
 //
-// | key        | type                               | default    | meaning                                     |
-// |------------|------------------------------------|------------|---------------------------------------------|
-// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
-// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
-// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
-// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
-// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+// Parameters: RouletteParams (integrators/common.h).
 #include "common.h"
 
 namespace pathlab::integrators {
 
 class V075Brdf final : public Integrator {
  public:
+  static constexpr AlgorithmTraits kTraits{};
   using Params = RouletteParams;
   explicit V075Brdf(Params p) : m_p(p) {}
 

@@ -15,6 +15,7 @@ namespace pathlab::integrators {
 
 class V0Brute final : public Integrator {
  public:
+  static constexpr AlgorithmTraits kTraits{.unbiased = false};
   struct Params {
     int max_depth = 0;
     static Params read(JsonReader& r) { return {static_cast<int>(r.integer("max_depth", 0, 100000))}; }

@@ -6,20 +6,14 @@
 // luminaire sampling is impossible, so there B counts the emission too (as pbrt-v4's simplepath does).
 // Two rays per bounce. Unbiased.
 //
-// | key        | type                               | default    | meaning                                     |
-// |------------|------------------------------------|------------|---------------------------------------------|
-// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
-// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
-// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
-// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
-// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
-// | light_sampling | "area" or "solid_angle"        | area       | triangle lights: uniform in area or in solid angle (Scene::LightSampling) |
+// Parameters: DirectParams (integrators/common.h).
 #include "common.h"
 
 namespace pathlab::integrators {
 
 class V10Direct final : public Integrator {
  public:
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true};
   using Params = DirectParams;
   explicit V10Direct(Params p) : m_p(p) {}
 

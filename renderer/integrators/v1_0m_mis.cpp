@@ -4,20 +4,14 @@
 // one BRDF sample B1 whose emission is weighted by the heuristic. The indirect light is estimated by a
 // second, independent BRDF sample B2 that counts reflected radiance only. Three rays per bounce.
 //
-// | key        | type                               | default    | meaning                                     |
-// |------------|------------------------------------|------------|---------------------------------------------|
-// | heuristic  | "balance" or "power"               | balance    | MIS weighting of the L and B1 samples       |
-// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
-// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
-// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
-// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
-// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+// Parameters: MisParams (integrators/common.h).
 #include "common.h"
 
 namespace pathlab::integrators {
 
 class V10mMis final : public Integrator {
  public:
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true};
   using Params = MisParams;
   explicit V10mMis(Params p) : m_p(p) {}
 

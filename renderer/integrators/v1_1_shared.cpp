@@ -4,21 +4,14 @@
 // its emission is the BRDF strategy's half of a two-sample MIS estimate of direct lighting, and the
 // reflected light at the point it hits is the indirect estimate. Two rays per bounce (one shadow, one B).
 //
-// | key        | type                               | default    | meaning                                     |
-// |------------|------------------------------------|------------|---------------------------------------------|
-// | heuristic  | "balance" or "power"               | balance    | MIS weighting of the L and B samples        |
-// | light_sampling | "area" or "solid_angle"        | area       | triangle lights: uniform in area or in solid angle (Scene::LightSampling) |
-// | rr         | "constant", "throughput", "albedo" | throughput | how the roulette probability q is chosen     |
-// | q          | number in (0, 1)                   | 0.8        | q for rr = constant                          |
-// | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
-// | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
-// | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+// Parameters: MisParams (integrators/common.h).
 #include "common.h"
 
 namespace pathlab::integrators {
 
 class V11Shared final : public Integrator {
  public:
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true};
   using Params = MisParams;
   explicit V11Shared(Params p) : m_p(p) {}
 

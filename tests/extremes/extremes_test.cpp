@@ -7,8 +7,8 @@
 namespace pathlab {
 
 namespace {
-const std::vector<std::string> kVersions = {"v0", "v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"};
-json params_for(const std::string& v) { return v == "v0" ? json{{"max_depth", 8}} : json::object(); }
+
+json params_for(const std::string& v) { return test::test_params(v, 8); }
 
 void expect_clean(const test::RenderResult& r, const std::string& what) {
   EXPECT_EQ(r.stats.nan_samples, 0u) << what;
@@ -69,7 +69,7 @@ TEST(Extremes, TinySphereLightOfRadius1eMinus5OfTheScene) {
   d.camera = Camera(Vec3(3.0f, 5, 0.01f), Vec3(0.3f, 0, 0), Vec3::UnitY(), 0.001f);  // beside the light
   const Scene scene(d);
   const double exact = 0.5 * L * r * r / (h * h);
-  for (const auto& v : kVersions) {
+  for (const auto& v : test::versions()) {
     const auto res = render_centre(scene, v, 4096);
     expect_clean(res, v);
     if (v.rfind("v1", 0) == 0) {  // luminaire sampling finds the light every time
@@ -86,7 +86,7 @@ TEST(Extremes, LightCoveringTheHemisphere) {
   d.shapes.push_back(quad(Vec3(-s, h, -s), Vec3(s, h, -s), Vec3(s, h, s), Vec3(-s, h, s), 1, Color::Constant(L)));
   d.camera = Camera(Vec3(0.3f, 0.5f, 0.01f), Vec3(0.3f, 0, 0), Vec3::UnitZ(), 0.01f);
   const Scene scene(d);
-  for (const auto& v : kVersions) {
+  for (const auto& v : test::versions()) {
     const auto res = render_centre(scene, v, 2048);
     expect_clean(res, v);
     // v1.0 is the documented failure here: it samples the emitter uniformly by area, so all but ~1e-6
@@ -111,7 +111,7 @@ TEST(Extremes, GlossyExponentsOf1e6AndZero) {
     d.width = d.height = 8;
     d.camera = Camera(Vec3(0.3f, 3, 0), Vec3(0, 0, 0), Vec3::UnitY(), 30.0f);
     const Scene scene(d);
-    for (const auto& v : kVersions) expect_clean(test::render_scene(scene, v, params_for(v), 64), v + " n=" + std::to_string(n));
+    for (const auto& v : test::versions()) expect_clean(test::render_scene(scene, v, params_for(v), 64), v + " n=" + std::to_string(n));
   }
 }
 
@@ -122,7 +122,7 @@ TEST(Extremes, GrazingCamera) {
   d.width = d.height = 4;
   d.camera = Camera(Vec3(-900.0f, 1e-4f, 0), Vec3(900.0f, 0.0f, 0), Vec3::UnitY(), 1e-3f);
   const Scene scene(d);
-  for (const auto& v : kVersions) expect_clean(test::render_scene(scene, v, params_for(v), 64), v);
+  for (const auto& v : test::versions()) expect_clean(test::render_scene(scene, v, params_for(v), 64), v);
 }
 
 TEST(Extremes, RouletteQOf0_05And0_99) {
@@ -131,7 +131,7 @@ TEST(Extremes, RouletteQOf0_05And0_99) {
   // (a^4 < q^3). So q = 0.05 runs in a furnace of albedo 0.1 (exact 1/0.9), q = 0.99 in one of 0.5.
   for (const auto& [q, a] : {std::pair{0.05, 0.1f}, std::pair{0.99, 0.5f}}) {
     const Scene scene(test::furnace_desc(a, 1.0f, 8));
-    for (const char* v : {"v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"}) {
+    for (const auto& v : test::unbiased_versions()) {
       const auto r = test::render_scene(scene, v, json{{"rr", "constant"}, {"q", q}}, 256);
       expect_clean(r, v);
       const auto m = test::image_mean(r.film);
@@ -150,7 +150,7 @@ TEST(Extremes, RadianceScalesOf1eMinus8And1e8ScaleTheErrorLinearly) {
   // The same seeds on the furnace with Le scaled: roulette decisions do not depend on Le, so every pixel,
   // and so the RMSE against the analytic value, scales by exactly the same factor (to float rounding).
   const Scene base(test::furnace_desc(0.8f, 1.0f, 8));
-  for (const auto& v : kVersions) {
+  for (const auto& v : test::versions()) {
     const auto r1 = test::render_scene(base, v, params_for(v), 16, 4);
     for (float scale : {1e-8f, 1e8f}) {
       const Scene scaled(test::furnace_desc(0.8f, scale, 8));
@@ -193,7 +193,7 @@ TEST(Extremes, DegenerateTrianglesAreHarmless) {
   d.camera = Camera(Vec3(0.3f, 5, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 40.0f);
   const Scene scene(d);
   EXPECT_EQ(scene.light_selection().pmf(0), 0.0f);
-  for (const auto& v : kVersions) expect_clean(test::render_scene(scene, v, params_for(v), 32), v);
+  for (const auto& v : test::versions()) expect_clean(test::render_scene(scene, v, params_for(v), 32), v);
 }
 
 TEST(Extremes, CameraInsideGeometry) {
@@ -203,7 +203,7 @@ TEST(Extremes, CameraInsideGeometry) {
   d.width = d.height = 4;
   d.camera = Camera(Vec3(0, 3, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 60.0f);
   const Scene scene(d);
-  for (const auto& v : kVersions) {
+  for (const auto& v : test::versions()) {
     const auto r = test::render_scene(scene, v, params_for(v), 16);
     expect_clean(r, v);
     EXPECT_EQ(r.film.mean_luminance(), 0.0) << v;
@@ -219,7 +219,7 @@ TEST(Extremes, RaysEscapingToTheBackground) {
   d.background = Color(0.25f, 0.5f, 1.0f);
   d.camera = Camera(Vec3::Zero(), Vec3(0, 0, 1), Vec3::UnitY(), 30.0f);
   const Scene scene(d);
-  for (const auto& v : kVersions) {
+  for (const auto& v : test::versions()) {
     const auto r = test::render_scene(scene, v, params_for(v), 8);
     expect_clean(r, v);
     for (std::size_t p = 0; p < r.film.pixel_count(); ++p) {

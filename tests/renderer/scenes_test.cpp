@@ -30,14 +30,14 @@ TEST_P(SceneVersionTest, RendersWithoutInvalidSamples) {
   d.height = 12;
   d.width = static_cast<int>(std::lround(12 * aspect));
   const Scene scene(std::move(d));
-  const json params = version == "v0" ? json{{"max_depth", 20}} : json::object();
+  const json params = test::test_params(version, 20);
   const auto r = test::render_scene(scene, version, params, 16, 5);
   EXPECT_EQ(r.stats.nan_samples, 0u);
   EXPECT_EQ(r.stats.inf_samples, 0u);
   EXPECT_EQ(r.stats.negative_samples, 0u);
   EXPECT_EQ(r.stats.samples, static_cast<std::uint64_t>(scene.desc().width) * scene.desc().height * 16);
   // Light-sampling versions see every scene's light at once; BRDF sampling may miss the small light at 16 spp.
-  if (version.rfind("v1", 0) == 0) {
+  if (Registry::info(version).traits.samples_lights) {
     EXPECT_GT(r.film.mean_luminance(), 0.0);
   }
   for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_TRUE(r.film.mean(p).allFinite());
@@ -45,12 +45,9 @@ TEST_P(SceneVersionTest, RendersWithoutInvalidSamples) {
 
 INSTANTIATE_TEST_SUITE_P(AllScenesAllVersions, SceneVersionTest,
                          ::testing::Combine(::testing::ValuesIn(scene_names()),
-                                            ::testing::Values("v0", "v0.5", "v0.75", "v1.0", "v1.0m", "v1.1")),
+                                            ::testing::ValuesIn(test::versions())),
                          [](const auto& info) {
-                           std::string n = std::get<0>(info.param) + "_" + std::get<1>(info.param);
-                           for (auto& ch : n)
-                             if (ch == '.' || ch == '-') ch = '_';
-                           return n;
+                           return test::gtest_name(std::get<0>(info.param) + "_" + std::get<1>(info.param));
                          });
 
 TEST(Scenes, FurnaceConfigCarriesItsAnalyticAnswer) {

@@ -1,4 +1,4 @@
-// The six versions agree on the Cornell box: a per-pixel z-test of each version against a v1.1
+// Every registered version agrees on the Cornell box: a per-pixel z-test of each version against a v1.1
 // reference (the method of Mitsuba's render regression tests), Sidak-corrected alpha = 0.01 over the
 // pixels and channels; at least 99% of pixels must pass.
 #include <gtest/gtest.h>
@@ -32,13 +32,14 @@ class AgreementTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   const std::string& name = GetParam();
-  // v0 needs a depth cap: with albedos <= 0.725 and an open box, the tail beyond 40 bounces is below
-  // 0.725^40 = 2.6e-6 of the image, far below the per-pixel noise at these sample counts.
-  const json params = name == "v0" ? json{{"max_depth", 40}} : json::object();
+  // A biased version gets a depth cap: with albedos <= 0.725 and an open box, the tail beyond 40 bounces
+  // is below 0.725^40 = 2.6e-6 of the image, far below the per-pixel noise at these sample counts.
+  const json params = test::test_params(name, 40);
   // Without light sampling, pixels lit only indirectly (the blocks' front faces) are heavy-tailed: at
   // 2048 spp v0.5 finds the light in 1 sample of 2048 there, and a z-test on so few non-zero samples is
-  // not normal. v0.x get 8 times the samples of the light-sampling versions.
-  const auto r = test::render_scene(cornell(), name, params, name.rfind("v0", 0) == 0 ? 16384 : 2048, 7);
+  // not normal. Versions that do not sample lights get 8 times the samples.
+  const bool nee = Registry::info(name).traits.samples_lights;
+  const auto r = test::render_scene(cornell(), name, params, nee ? 2048 : 16384, 7);
   const Film& ref = reference().film;
   const double alpha = test::sidak(0.01, 3.0 * kRes * kRes);
   int failed = 0;
@@ -65,11 +66,7 @@ TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   EXPECT_LE(failed, static_cast<int>(0.01 * kRes * kRes)) << name << ": " << failed << " pixels failed" << report;
 }
 
-INSTANTIATE_TEST_SUITE_P(Versions, AgreementTest, ::testing::Values("v0", "v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"),
-                         [](const auto& info) {
-                           std::string n = info.param;
-                           for (auto& ch : n) if (ch == '.') ch = '_';
-                           return n;
-                         });
+INSTANTIATE_TEST_SUITE_P(Versions, AgreementTest, ::testing::ValuesIn(test::versions()),
+                         [](const auto& info) { return test::gtest_name(info.param); });
 
 }  // namespace pathlab

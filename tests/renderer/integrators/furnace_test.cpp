@@ -31,15 +31,14 @@ TEST_P(FurnaceTest, UnbiasedVersionsConvergeToLeOverOneMinusA) {
 
 std::vector<FurnaceCase> furnace_cases() {
   std::vector<FurnaceCase> out;
-  for (const char* a : {"v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"})
+  for (const auto& a : test::unbiased_versions())
     for (float albedo : {0.3f, 0.8f, 0.95f}) out.push_back({a, albedo});
   return out;
 }
 INSTANTIATE_TEST_SUITE_P(Versions, FurnaceTest, ::testing::ValuesIn(furnace_cases()),
                          [](const auto& info) {
-                           std::string n = info.param.algorithm + "_a" + std::to_string(static_cast<int>(info.param.albedo * 100));
-                           for (auto& ch : n) if (ch == '.') ch = '_';
-                           return n;
+                           return test::gtest_name(info.param.algorithm + "_a" +
+                                                   std::to_string(static_cast<int>(info.param.albedo * 100)));
                          });
 
 TEST(FurnaceV0, BiasIsExactlyTheMissingTail) {

@@ -12,14 +12,23 @@ namespace pathlab {
 using integrators::Heuristic;
 using integrators::mis_weight;
 
-TEST(Registry, ListsTheSixVersions) {
+TEST(Registry, AlgorithmsListsEveryVersion) {
   const auto names = Registry::names();
-  for (const char* v : {"v0", "v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"})
-    EXPECT_NE(std::find(names.begin(), names.end(), v), names.end()) << v;
   std::string out;
   ASSERT_EQ(test::run_command(test::kBinary + " algorithms", &out), 0);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), static_cast<long>(names.size()));
-  EXPECT_NE(out.find("v1.0m  direct lighting by MIS"), std::string::npos) << out;
+  for (const auto& [name, info] : Registry::entries())
+    EXPECT_NE(out.find(name + "  " + info.description + "\n"), std::string::npos) << out;
+  // --json carries each version's traits and effective defaults.
+  ASSERT_EQ(test::run_command(test::kBinary + " algorithms --json 2>/dev/null", &out), 0);
+  const json j = json::parse(out);
+  ASSERT_EQ(j.size(), names.size());
+  for (const json& v : j) {
+    const auto& info = Registry::info(v["name"].get<std::string>());
+    EXPECT_EQ(v["unbiased"].get<bool>(), info.traits.unbiased);
+    if (info.traits.unbiased) EXPECT_EQ(v["params"], Registry::create(info.name, json::object(), "x")->describe());
+    else EXPECT_EQ(v["params"]["max_depth"], "required");
+  }
 }
 
 TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
@@ -27,7 +36,9 @@ TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
     Registry::create("v2", json::object(), "exp.json", "/algorithms/0");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "exp.json: /algorithms/0/algorithm: unknown algorithm \"v2\" (registered: v0, v0.5, v0.75, v1.0, v1.0m, v1.1)");
+    std::string list;
+    for (const auto& n : Registry::names()) list += (list.empty() ? "" : ", ") + n;
+    EXPECT_EQ(std::string(e.what()), "exp.json: /algorithms/0/algorithm: unknown algorithm \"v2\" (registered: " + list + ")");
   }
   EXPECT_THROW(Registry::create("v1.1", json{{"heuristik", "power"}}, "x"), ConfigError);
   EXPECT_THROW(Registry::create("v1.1", json{{"q_max", 1.0}}, "x"), ConfigError);  // q bounded away from 1

@@ -145,7 +145,7 @@ Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& 
 }
 
 json default_params(const std::string& name) {
-  return name == "v0" ? json{{"max_depth", 2}} : json::object();  // v0's cap is required; 1 bounce is exact here
+  return test::test_params(name, 2);  // a biased version's cap is required; 1 bounce is exact here
 }
 
 // Every registered version with its defaults, and again with solid-angle light sampling where it takes

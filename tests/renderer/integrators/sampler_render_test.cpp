@@ -17,8 +17,11 @@
 namespace pathlab {
 
 namespace {
-json params_for(const std::string& version) { return version == "v0" ? json{{"max_depth", 20}} : json::object(); }
-double furnace_exact(const std::string& version) { return version == "v0" ? 2.0 * (1.0 - std::pow(0.5, 21)) : 2.0; }
+json params_for(const std::string& version) { return test::test_params(version, 20); }
+// Albedo 0.5, Le 1: 2, or truncated after the 20 bounces of a biased version's cap, 2 (1 - 0.5^21).
+double furnace_exact(const std::string& version) {
+  return Registry::info(version).traits.unbiased ? 2.0 : 2.0 * (1.0 - std::pow(0.5, 21));
+}
 
 // The mean over 8 seeds of the image mean, with its standard error across the seeds.
 test::MeanEstimate mean_over_seeds(const Scene& scene, const std::string& v, const json& params, std::uint32_t spp,
@@ -53,7 +56,7 @@ TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryVersion) {
   const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
   for (const auto& v : versions) {
     const auto [mean, se] = mean_over_seeds(scene, v, params_for(v), 64, sampler);
-    if (!(se > 0.0)) {  // v0 in the furnace: every path returns the same truncated sum
+    if (!(se > 0.0)) {  // a depth-capped version in the furnace: every path returns the same truncated sum
       EXPECT_NEAR(mean, furnace_exact(v), 1e-6) << v << " with " << sampler;
       continue;
     }
@@ -70,8 +73,8 @@ TEST_P(SamplerRenderTest, CornellBoxImageMeanAgreesWithV11ForEveryVersion) {
   const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
   for (const auto& v : versions) {
     // Without light sampling a pixel finds the small light rarely: 4 times the samples.
-    const std::uint32_t spp = v.rfind("v0", 0) == 0 ? 1024 : 256;
-    const auto m = mean_over_seeds(cornell16(), v, v == "v0" ? json{{"max_depth", 40}} : json::object(), spp, sampler);
+    const std::uint32_t spp = Registry::info(v).traits.samples_lights ? 256 : 1024;
+    const auto m = mean_over_seeds(cornell16(), v, test::test_params(v, 40), spp, sampler);
     const double t = (m.mean - reference.mean) / std::hypot(m.standard_error, reference.standard_error);
     EXPECT_GT(test::student_two_sided(t, 7), alpha)
         << v << " with " << sampler << ": " << m.mean << " +/- " << m.standard_error << " against " << reference.mean;
