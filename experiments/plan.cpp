@@ -43,7 +43,7 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
   std::vector<std::optional<std::size_t>> reference_job(c.scenes.size());
   for (std::size_t si = 0; si < c.scenes.size(); ++si) {
     const SceneDesc d = load_at_resolution(c, c.scenes[si]);
-    p.scene_hashes.push_back(hash_files(scene_dependencies(c.scenes[si])));
+    p.scene_hashes.push_back(scene_content_hash(c.scenes[si]));
     p.scene_names.push_back(c.scenes[si].stem().string());
     if (analytic_reference_value(c, d)) {
       p.reference_keys.push_back("analytic");

@@ -10,6 +10,7 @@
 #include "image_io/image_io.h"
 #include "integrator.h"
 #include "metadata.h"
+#include "scene_loader.h"
 #include "render.h"
 #include "version.h"
 
@@ -83,6 +84,13 @@ std::string hash_text(const std::string& text) {
   Fnv128 h;
   h.update(text.data(), text.size());
   return h.hex();
+}
+
+std::string scene_content_hash(const fs::path& scene_file) {
+  std::vector<fs::path> objs;
+  for (const auto& f : scene_dependencies(scene_file))
+    if (f.extension() != ".json") objs.push_back(f);
+  return hash_text(load_scene_json(scene_file).dump() + hash_files(objs));
 }
 
 std::string hash_files(const std::vector<fs::path>& files) {

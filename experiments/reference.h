@@ -25,6 +25,9 @@ struct Reference {
 
 // 128-bit FNV-1a of the files' bytes, as 32 hex digits.
 std::string hash_files(const std::vector<std::filesystem::path>& files);
+// What a scene renders from: its JSON with the "extends" chain resolved (so formatting and the split into
+// files do not matter) and the bytes of every OBJ it includes.
+std::string scene_content_hash(const std::filesystem::path& scene_file);
 std::string hash_text(const std::string& text);
 
 // The seed space of references is disjoint from the trials' (its top bit is set).

@@ -150,7 +150,101 @@ std::array<float, 4> read_crop(const json& v, const std::string& file, const std
   return {v[0].get<float>(), v[1].get<float>(), v[2].get<float>(), v[3].get<float>()};
 }
 
-SceneDesc load_scene_desc(const fs::path& file) { return parse_scene_desc(load_json_file(file), file); }
+namespace {
+
+constexpr int kMaxExtendsDepth = 16;
+
+// Shapes merge by name; `file` and the JSON path name the overriding entry in messages.
+void merge_shapes(json& base, const json& over, const std::string& file) {
+  if (!over.is_array()) throw ConfigError(file + ": /shapes: expected an array of shapes, got " + describe_value(over));
+  if (!base.is_array()) base = json::array();
+  for (std::size_t i = 0; i < over.size(); ++i) {
+    const json& entry = over[i];
+    const std::string where = file + ": /shapes/" + std::to_string(i);
+    if (!entry.is_object()) throw ConfigError(where + ": expected a shape object, got " + describe_value(entry));
+    const bool remove = entry.contains("remove");
+    if (remove && !(entry["remove"].is_boolean() && entry["remove"].get<bool>()))
+      throw ConfigError(where + "/remove: expected true, got " + describe_value(entry["remove"]));
+    std::vector<std::size_t> matches;
+    if (entry.contains("name") && entry["name"].is_string())
+      for (std::size_t j = 0; j < base.size(); ++j)
+        if (base[j].is_object() && base[j].value("name", json()) == entry["name"]) matches.push_back(j);
+    if (matches.size() > 1)
+      throw ConfigError(where + "/name: the extended scene has " + std::to_string(matches.size()) + " shapes named " +
+                        entry["name"].dump() + "; expected a unique name to override");
+    if (remove) {
+      if (matches.empty() || entry.size() != 2)
+        throw ConfigError(where + ": expected {\"name\": a shape of the extended scene, \"remove\": true}");
+      base.erase(base.begin() + static_cast<std::ptrdiff_t>(matches[0]));
+    } else if (!matches.empty()) {
+      base[matches[0]].merge_patch(entry);  // RFC 7386, like the other keys
+    } else {
+      base.push_back(entry);
+    }
+  }
+}
+
+// An OBJ path of `from_dir`'s file, made valid from `to_dir`.
+void rebase_obj_paths(json& root, const fs::path& from_dir, const fs::path& to_dir) {
+  if (!root.contains("shapes") || !root["shapes"].is_array() || from_dir == to_dir) return;
+  for (auto& shape : root["shapes"])
+    if (shape.is_object() && shape.value("type", "") == "obj" && shape.contains("file") && shape["file"].is_string()) {
+      const fs::path f = shape["file"].get<std::string>();
+      if (f.is_relative()) shape["file"] = (from_dir / f).lexically_normal().lexically_relative(to_dir).string();
+    }
+}
+
+json resolve(const json& root, const fs::path& file, std::vector<fs::path>& chain) {
+  if (!root.is_object() || !root.contains("extends")) return root;
+  const std::string where = file.string() + ": /extends";
+  const json& ext = root["extends"];
+  if (!ext.is_string() || ext.get<std::string>().empty())
+    throw ConfigError(where + ": expected the file name of a scene to extend, got " + describe_value(ext));
+  const fs::path base_file = (file.parent_path() / ext.get<std::string>()).lexically_normal();
+  std::error_code ec;
+  if (!fs::is_regular_file(base_file, ec))
+    throw ConfigError(where + ": expected an existing scene file, " + base_file.string() + " is not one");
+  const fs::path canonical = fs::weakly_canonical(base_file, ec);
+  for (const auto& f : chain)
+    if (f == canonical) throw ConfigError(where + ": " + base_file.string() + " extends, directly or not, " + file.string() + " (a cycle)");
+  if (chain.size() >= kMaxExtendsDepth)
+    throw ConfigError(where + ": more than " + std::to_string(kMaxExtendsDepth) + " scenes extend one another");
+  chain.push_back(canonical);
+  json merged = resolve(load_json_file(base_file), base_file, chain);
+  if (!merged.is_object()) throw ConfigError(base_file.string() + ": expected a JSON object (a scene)");
+  rebase_obj_paths(merged, base_file.parent_path(), file.parent_path());
+  json patch = root;
+  patch.erase("extends");
+  if (patch.contains("shapes")) {
+    merge_shapes(merged["shapes"], patch["shapes"], file.string());
+    patch.erase("shapes");
+  }
+  merged.merge_patch(patch);  // RFC 7386
+  return merged;
+}
+
+// The scene files of an "extends" chain, the file itself first.
+std::vector<fs::path> extends_chain(const fs::path& file) {
+  std::vector<fs::path> out{file};
+  json root = load_json_file(file);
+  while (root.is_object() && root.contains("extends") && root["extends"].is_string() && out.size() <= kMaxExtendsDepth) {
+    out.push_back((out.back().parent_path() / root["extends"].get<std::string>()).lexically_normal());
+    root = load_json_file(out.back());
+  }
+  return out;
+}
+
+}  // namespace
+
+json resolve_scene_json(const json& root, const fs::path& file) {
+  std::error_code ec;
+  std::vector<fs::path> chain{fs::weakly_canonical(file, ec)};
+  return resolve(root, file, chain);
+}
+
+json load_scene_json(const fs::path& file) { return resolve_scene_json(load_json_file(file), file); }
+
+SceneDesc load_scene_desc(const fs::path& file) { return parse_scene_desc(load_scene_json(file), file); }
 
 SceneDesc parse_scene_desc(const json& root, const fs::path& file) {
   JsonReader r(root, file.string());
@@ -187,8 +281,8 @@ SceneDesc parse_scene_desc(const json& root, const fs::path& file) {
 }
 
 std::vector<fs::path> scene_dependencies(const fs::path& file) {
-  std::vector<fs::path> out{file};
-  const json root = load_json_file(file);
+  std::vector<fs::path> out = extends_chain(file);
+  const json root = load_scene_json(file);
   if (root.contains("shapes") && root["shapes"].is_array())
     for (const auto& s : root["shapes"])
       if (s.is_object() && s.value("type", "") == "obj" && s.contains("file") && s["file"].is_string())

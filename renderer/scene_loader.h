@@ -9,6 +9,11 @@
 //   background  [r,g,b] constant radiance of escaping rays (default black)
 //   analytic_radiance  [r,g,b] the exact value of every pixel, for analytic scenes (the furnace)
 //   purpose, comment   free text; purpose is the one line `pathlab scenes` prints
+//   extends     a scene file (relative to this one) that this file overrides:
+//                 shapes merge by name: an entry whose name is a shape of the extended scene patches it
+//                 in place, as below ({name, remove: true} deletes it); any other entry is appended;
+//                 every other key is a JSON merge patch (RFC 7386): objects merge key by key, this file
+//                 winning, null deletes a key, any other value (arrays included) replaces the old one.
 #pragma once
 
 #include <filesystem>
@@ -23,10 +28,16 @@ std::array<float, 4> read_crop(const json& v, const std::string& file, const std
 
 // Parses and validates a scene file; every problem raises ConfigError naming the file and JSON path.
 SceneDesc load_scene_desc(const std::filesystem::path& file);
+// A scene file's JSON with its "extends" chain resolved (one document without "extends"); the relative
+// OBJ paths of extended files are made relative to `file`'s folder. The second form resolves parsed JSON
+// as if it were read from `file`.
+json load_scene_json(const std::filesystem::path& file);
+json resolve_scene_json(const json& root, const std::filesystem::path& file);
 // The same from parsed JSON; `file` names the source in messages and anchors relative OBJ paths.
 SceneDesc parse_scene_desc(const json& root, const std::filesystem::path& file);
 
-// The files a scene's content depends on (the scene itself and every OBJ it includes), for cache keys.
+// The files a scene's content depends on (the scene, the scenes it extends and every OBJ it includes), for
+// cache keys.
 std::vector<std::filesystem::path> scene_dependencies(const std::filesystem::path& file);
 
 }  // namespace pathlab

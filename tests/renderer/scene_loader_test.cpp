@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "config.h"
@@ -64,6 +65,67 @@ TEST(SceneLoader, CommandLineRejectsBadSceneWithOneLineAndStatusTwo) {
     EXPECT_EQ(status, 2) << out;
     EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
     EXPECT_NE(out.find(name), std::string::npos) << out;
+  }
+}
+
+}  // namespace pathlab
+
+namespace pathlab {
+
+// "extends": shapes patched, removed and appended by name, other keys merge-patched (RFC 7386), and the
+// chain's files among the dependencies; a shape name the base holds twice cannot be overridden.
+TEST(SceneLoader, ExtendsMergesByTheDocumentedRules) {
+  const auto dir = test::scratch_dir("extends");
+  const json base = {{"camera", {{"position", {0, 0, 5}}, {"look_at", {0, 0, 0}}, {"fov_y", 40}}},
+                     {"film", {{"width", 8}, {"height", 8}}},
+                     {"materials", {{"white", {{"type", "diffuse"}, {"albedo", 0.5}}}}},
+                     {"shapes",
+                      {{{"name", "a"}, {"type", "sphere"}, {"center", {0, 0, 0}}, {"radius", 1}, {"material", "white"},
+                        {"emission", {1, 1, 1}}},
+                       {{"name", "b"}, {"type", "sphere"}, {"center", {2, 0, 0}}, {"radius", 1}, {"material", "white"}},
+                       {{"name", "c"}, {"type", "sphere"}, {"center", {4, 0, 0}}, {"radius", 1}, {"material", "white"}}}}};
+  std::ofstream(dir / "base.json") << base.dump();
+  const json child = {{"extends", "base.json"},
+                      {"camera", {{"fov_y", 30}}},
+                      {"film", {{"height", nullptr}}},
+                      {"shapes", {{{"name", "b"}, {"radius", 0.5}}, {{"name", "c"}, {"remove", true}},
+                                  {{"name", "d"}, {"type", "sphere"}, {"center", {6, 0, 0}}, {"radius", 1}, {"material", "white"}}}}};
+  fs::create_directories(dir / "sub");
+  std::ofstream(dir / "sub" / "child.json") << json{{"extends", "../mid.json"}}.dump();
+  std::ofstream(dir / "mid.json") << child.dump();
+  const json r = load_scene_json(dir / "sub" / "child.json");
+  EXPECT_EQ(r["camera"]["fov_y"], 30);
+  EXPECT_EQ(r["camera"]["position"], json({0, 0, 5}));
+  EXPECT_FALSE(r["film"].contains("height"));
+  ASSERT_EQ(r["shapes"].size(), 3u);
+  EXPECT_EQ(r["shapes"][0]["name"], "a");
+  EXPECT_EQ(r["shapes"][1]["radius"], 0.5);
+  EXPECT_EQ(r["shapes"][1]["center"], json({2, 0, 0}));
+  EXPECT_EQ(r["shapes"][2]["name"], "d");
+  const auto deps = scene_dependencies(dir / "sub" / "child.json");
+  ASSERT_EQ(deps.size(), 3u);
+  EXPECT_EQ(deps[2].filename(), "base.json");
+  EXPECT_EQ(load_scene_desc(dir / "sub" / "child.json").shapes.size(), 3u);
+
+  json dup = base;
+  dup["shapes"][2]["name"] = "b";
+  std::ofstream(dir / "dup.json") << dup.dump();
+  std::ofstream(dir / "over-dup.json") << json{{"extends", "dup.json"}, {"shapes", {{{"name", "b"}, {"radius", 2}}}}}.dump();
+  try {
+    load_scene_json(dir / "over-dup.json");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/shapes/0/name: the extended scene has 2 shapes named \"b\""), std::string::npos) << e.what();
+  }
+}
+
+// The committed variants are short files over cornell-box.json.
+TEST(SceneLoader, CornellVariantsAreShortExtensions) {
+  for (const char* n : {"cornell-glossy", "cornell-large-light", "cornell-mirror", "cornell-sky", "cornell-small-light"}) {
+    const std::string path = test::kSourceDir + "/configs/scenes/" + n + ".json";
+    const std::string text = test::read_file_bytes(path);
+    EXPECT_LE(std::count(text.begin(), text.end(), '\n'), 60) << n;
+    EXPECT_EQ(load_json_file(path)["extends"], "cornell-box.json") << n;
   }
 }
 
