@@ -8,22 +8,32 @@ import math
 import os
 import sys
 
-NUMERIC = {"budget_s", "point_spp", "trials", "spp", "trial", "width", "height", "runs", "samples"}
+# runs.csv's text columns come from the folder's columns.json (the driver's one schema); these serve a
+# folder without one. Every other column is a number; summary.csv and costs.csv carry runs.csv's
+# identifying text columns and numbers.
+FALLBACK_TEXT = {"scene", "algorithm", "label", "sampler", "mode", "experiment", "fingerprint", "seed"}
 
 
-def _convert(row):
+def text_columns(folder):
+    path = os.path.join(folder, "columns.json")
+    if not os.path.isfile(path):
+        return FALLBACK_TEXT
+    return {c["name"] for c in json.load(open(path)) if c["kind"] == "text"}
+
+
+def _convert(row, text):
     out = {}
     for k, v in row.items():
         try:
-            out[k] = float(v) if k not in ("scene", "algorithm", "label", "sampler", "mode", "experiment", "fingerprint", "seed") else v
+            out[k] = v if k in text else float(v)
         except ValueError:
             out[k] = v
     return out
 
 
-def read_table(path):
+def read_table(path, text=FALLBACK_TEXT):
     with open(path, newline="") as f:
-        return [_convert(r) for r in csv.DictReader(f)]
+        return [_convert(r, text) for r in csv.DictReader(f)]
 
 
 class Results:
@@ -34,9 +44,10 @@ class Results:
         for name in ("runs.csv", "summary.csv", "costs.csv"):
             if not os.path.isfile(os.path.join(folder, name)):
                 raise FileNotFoundError(f"{folder}: expected {name} (a finished experiment's output folder)")
-        self.runs = read_table(os.path.join(folder, "runs.csv"))
-        self.summary = read_table(os.path.join(folder, "summary.csv"))
-        self.costs = read_table(os.path.join(folder, "costs.csv"))
+        text = text_columns(folder)
+        self.runs = read_table(os.path.join(folder, "runs.csv"), text)
+        self.summary = read_table(os.path.join(folder, "summary.csv"), text | FALLBACK_TEXT)
+        self.costs = read_table(os.path.join(folder, "costs.csv"), text | FALLBACK_TEXT)
         manifest = os.path.join(folder, "manifest.json")
         self.manifest = json.load(open(manifest)) if os.path.isfile(manifest) else {}
         self.name = self.manifest.get("experiment", os.path.basename(os.path.normpath(folder)))

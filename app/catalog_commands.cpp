@@ -1,9 +1,11 @@
-// `pathlab algorithms`, `pathlab samplers` and `pathlab scenes`: what the registries and the scene folder hold.
+// `pathlab algorithms`, `pathlab samplers`, `pathlab scenes` and `pathlab columns`: what the registries, the
+// scene folder and the experiment outputs' schema hold.
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 
 #include "commands.h"
+#include "driver.h"
 #include "integrator.h"
 #include "sampler.h"
 #include "scene_loader.h"
@@ -75,6 +77,23 @@ void add_catalog_commands(CLI::App& app) {
     for (const auto& [name, info] : SamplerRegistry::entries())
       std::cout << name << "  " << (info.independent ? "[independent samples]  " : "[correlated within a pixel]  ")
                 << info.description << "\n";
+  });
+
+  auto* columns = app.add_subcommand("columns", "List the columns of an experiment's runs.csv with their meanings");
+  auto format = std::make_shared<std::string>("text");
+  columns->add_option("--format", *format, "text (default), json (as OUT/columns.json) or markdown (docs/experiments.md)")
+      ->check(CLI::IsMember({"text", "json", "markdown"}));
+  columns->callback([format] {
+    if (*format == "json") {
+      std::cout << experiments::columns_json().dump(1) << "\n";
+      return;
+    }
+    if (*format == "markdown") std::cout << "| column | kind | meaning |\n|---|---|---|\n";
+    for (const auto& c : experiments::run_columns()) {
+      const char* kind = c.kind == experiments::Column::Kind::Text ? "text" : "number";
+      if (*format == "markdown") std::cout << "| `" << c.name << "` | " << kind << " | " << c.meaning << " |\n";
+      else std::cout << c.name << "  [" << kind << "]  " << c.meaning << "\n";
+    }
   });
 
   auto dir = std::make_shared<std::string>("configs/scenes");

@@ -4,7 +4,7 @@
 #include <CLI/CLI.hpp>
 
 namespace pathlab {
-void add_catalog_commands(CLI::App& app);     // algorithms, samplers, scenes
+void add_catalog_commands(CLI::App& app);     // algorithms, samplers, scenes, columns
 void add_render_command(CLI::App& app);       // render
 void add_bench_command(CLI::App& app);        // bench
 void add_experiment_command(CLI::App& app);   // experiment

@@ -2,6 +2,7 @@ add_library(pathlab_experiments STATIC
   csv.cpp
   driver.cpp
   experiment_config.cpp
+  hash.cpp
   metrics.cpp
   plan.cpp
   reference.cpp

@@ -1,6 +1,8 @@
 #include "driver.h"
 
 #include <chrono>
+#include <functional>
+#include <optional>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -25,45 +27,104 @@ namespace pathlab::experiments {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::pair<std::string, std::string>>& run_columns() {
-  static const std::vector<std::pair<std::string, std::string>> cols = {
-      {"experiment", "experiment name"},
-      {"scene", "scene file stem"},
-      {"algorithm", "registered version name"},
-      {"label", "the algorithm entry's label (unique per experiment; names the sampler unless only the default)"},
-      {"sampler", "registered sampler name (pathlab samplers)"},
-      {"mode", "equal-spp or equal-time"},
-      {"budget_s", "time budget in seconds (equal-time), 0 otherwise"},
-      {"spp", "samples per pixel rendered (reached, in equal-time mode)"},
-      {"trial", "trial index, 0-based"},
-      {"seed", "seed of the trial's random streams"},
-      {"width", "image width"},
-      {"height", "image height"},
-      {"mse", "mean squared error over pixels and channels"},
-      {"rmse", "sqrt(mse)"},
-      {"relmse", "mean (x - r)^2 / (r + 0.01)^2"},
-      {"mae", "mean absolute error"},
-      {"bias", "mean signed error x - r (a bias estimate)"},
-      {"mse_corrected", "mse minus the reference's mean per-pixel variance of its mean"},
-      {"reference_noise", "the reference's mean per-pixel variance of its mean (0 when analytic)"},
-      {"wall_s", "wall-clock seconds of the render"},
-      {"cpu_s", "process CPU seconds of the render"},
-      {"samples", "camera samples traced"},
-      {"camera_rays_pp", "camera rays per pixel"},
-      {"shadow_rays_pp", "shadow rays per pixel"},
-      {"indirect_rays_pp", "indirect (BRDF-sampled) rays per pixel"},
-      {"rays_pp", "all rays per pixel"},
-      {"rays_per_bounce", "(luminaire samples + indirect rays) per bounce: the design figure (2 for v1.1, 3 for v1.0m)"},
-      {"shadow_rays_per_bounce", "shadow rays actually traced per bounce (a light sample that cannot contribute traces none)"},
-      {"mean_path_length", "surface hits per camera sample"},
-      {"mrays_per_s", "million rays per wall-clock second"},
-      {"invalid_samples", "NaN, Inf or negative samples (excluded from the image)"},
-      {"depth_cap_hits", "paths cut by a depth cap (truncation bias)"},
-      {"efficiency_time", "1 / (mse x wall_s): what a user waits for"},
-      {"efficiency_rays", "1 / (mse x rays_pp): deterministic for fixed seeds"},
-      {"fingerprint", "hash of everything that determines the run's metrics (for resuming)"},
+// What a run's row is computed from.
+struct RunContext {
+  const ExperimentConfig& config;
+  const std::string& scene;
+  const AlgorithmSpec& algorithm;
+  const SweepPoint& point;
+  int trial;
+  std::uint64_t seed;
+  const Film& film;
+  const RenderStats& stats;
+  std::uint32_t spp;
+  const ErrorMetrics& metrics;
+  const Reference& reference;
+  const std::string& fingerprint;
+
+  double pixels() const { return static_cast<double>(film.pixel_count()); }
+  double rays_pp() const { return static_cast<double>(stats.total_rays()) / pixels(); }
+  double per_bounce(std::uint64_t n) const {
+    const double b = static_cast<double>(stats.rays.bounces);
+    return b > 0 ? static_cast<double>(n) / b : 0.0;
+  }
+};
+
+// The one schema of runs.csv: every column's name, meaning, kind and value, in file order. The CSV
+// header, each row, shard rows, `pathlab columns`, OUT/columns.json (which analysis/ reads) and the table
+// in docs/experiments.md all come from this list.
+const std::vector<Column>& run_columns() {
+  using R = const RunContext&;
+  static const std::vector<Column> cols = {
+      {"experiment", "experiment name", Column::Kind::Text, [](R r) { return r.config.name; }},
+      {"scene", "scene file stem", Column::Kind::Text, [](R r) { return r.scene; }},
+      {"algorithm", "registered version name", Column::Kind::Text, [](R r) { return r.algorithm.algorithm; }},
+      {"label", "the algorithm entry's label (unique per experiment; names the sampler unless only the default)",
+       Column::Kind::Text, [](R r) { return r.algorithm.label; }},
+      {"sampler", "registered sampler name (pathlab samplers)", Column::Kind::Text,
+       [](R r) { return r.algorithm.sampler.name; }},
+      {"mode", "equal-spp or equal-time", Column::Kind::Text,
+       [](R r) { return std::string(r.config.equal_time ? "equal-time" : "equal-spp"); }},
+      {"budget_s", "time budget in seconds (equal-time), 0 otherwise", Column::Kind::Number,
+       [](R r) { return fmt(r.point.budget); }},
+      {"spp", "samples per pixel rendered (reached, in equal-time mode)", Column::Kind::Number,
+       [](R r) { return fmt(static_cast<std::uint64_t>(r.spp)); }},
+      {"trial", "trial index, 0-based", Column::Kind::Number, [](R r) { return std::to_string(r.trial); }},
+      {"seed", "seed of the trial's random streams", Column::Kind::Text, [](R r) { return fmt(r.seed); }},
+      {"width", "image width", Column::Kind::Number, [](R r) { return std::to_string(r.film.width()); }},
+      {"height", "image height", Column::Kind::Number, [](R r) { return std::to_string(r.film.height()); }},
+      {"mse", "mean squared error over pixels and channels", Column::Kind::Number, [](R r) { return fmt(r.metrics.mse); }},
+      {"rmse", "sqrt(mse)", Column::Kind::Number, [](R r) { return fmt(r.metrics.rmse); }},
+      {"relmse", "mean (x - r)^2 / (r + 0.01)^2", Column::Kind::Number, [](R r) { return fmt(r.metrics.relmse); }},
+      {"mae", "mean absolute error", Column::Kind::Number, [](R r) { return fmt(r.metrics.mae); }},
+      {"bias", "mean signed error x - r (a bias estimate)", Column::Kind::Number, [](R r) { return fmt(r.metrics.bias); }},
+      {"mse_corrected", "mse minus the reference's mean per-pixel variance of its mean", Column::Kind::Number,
+       [](R r) { return fmt(r.metrics.mse_corrected); }},
+      {"reference_noise", "the reference's mean per-pixel variance of its mean (0 when analytic)", Column::Kind::Number,
+       [](R r) { return fmt(r.reference.mean_variance); }},
+      {"wall_s", "wall-clock seconds of the render", Column::Kind::Number, [](R r) { return fmt(r.stats.wall_seconds); }},
+      {"cpu_s", "process CPU seconds of the render", Column::Kind::Number, [](R r) { return fmt(r.stats.cpu_seconds); }},
+      {"samples", "camera samples traced", Column::Kind::Number, [](R r) { return fmt(r.stats.samples); }},
+      {"camera_rays_pp", "camera rays per pixel", Column::Kind::Number,
+       [](R r) { return fmt(static_cast<double>(r.stats.rays.camera_rays) / r.pixels()); }},
+      {"shadow_rays_pp", "shadow rays per pixel", Column::Kind::Number,
+       [](R r) { return fmt(static_cast<double>(r.stats.rays.shadow_rays) / r.pixels()); }},
+      {"indirect_rays_pp", "indirect (BRDF-sampled) rays per pixel", Column::Kind::Number,
+       [](R r) { return fmt(static_cast<double>(r.stats.rays.indirect_rays) / r.pixels()); }},
+      {"rays_pp", "all rays per pixel", Column::Kind::Number, [](R r) { return fmt(r.rays_pp()); }},
+      {"rays_per_bounce", "(luminaire samples + indirect rays) per bounce: the design figure (2 for v1.1, 3 for v1.0m)",
+       Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.rays.light_samples + r.stats.rays.indirect_rays)); }},
+      {"shadow_rays_per_bounce", "shadow rays actually traced per bounce (a light sample that cannot contribute traces none)",
+       Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.rays.shadow_rays)); }},
+      {"mean_path_length", "surface hits per camera sample", Column::Kind::Number,
+       [](R r) { return fmt(r.stats.mean_path_length()); }},
+      {"mrays_per_s", "million rays per wall-clock second", Column::Kind::Number, [](R r) {
+         const RenderStats& s = r.stats;
+         return fmt(s.wall_seconds > 0 ? static_cast<double>(s.total_rays()) / s.wall_seconds * 1e-6 : 0.0);
+       }},
+      {"invalid_samples", "NaN, Inf or negative samples (excluded from the image)", Column::Kind::Number,
+       [](R r) { return fmt(r.stats.invalid_samples()); }},
+      {"depth_cap_hits", "paths cut by a depth cap (truncation bias)", Column::Kind::Number,
+       [](R r) { return fmt(r.stats.rays.depth_cap_hits); }},
+      {"efficiency_time", "1 / (mse x wall_s): what a user waits for", Column::Kind::Number, [](R r) {
+         const double mse = r.metrics.mse, t = r.stats.wall_seconds;
+         return fmt(mse > 0 && t > 0 ? 1.0 / (mse * t) : 0.0);
+       }},
+      {"efficiency_rays", "1 / (mse x rays_pp): deterministic for fixed seeds", Column::Kind::Number, [](R r) {
+         const double mse = r.metrics.mse, rays = r.rays_pp();
+         return fmt(mse > 0 && rays > 0 ? 1.0 / (mse * rays) : 0.0);
+       }},
+      {"fingerprint", "hash of everything that determines the run's metrics (for resuming)", Column::Kind::Text,
+       [](R r) { return r.fingerprint; }},
   };
   return cols;
+}
+
+json columns_json() {
+  json out = json::array();
+  for (const auto& c : run_columns())
+    out.push_back({{"name", c.name}, {"meaning", c.meaning}, {"kind", c.kind == Column::Kind::Text ? "text" : "number"}});
+  return out;
 }
 
 namespace {
@@ -104,50 +165,6 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Sa
   return out;
 }
 
-std::map<std::string, std::string> make_row(const ExperimentConfig& c, const std::string& scene, const AlgorithmSpec& a,
-                                            const SweepPoint& pt, int trial, std::uint64_t seed, const RenderOutcome& o,
-                                            const ErrorMetrics& m, const Reference& ref, const std::string& fingerprint) {
-  const double px = static_cast<double>(o.film.pixel_count());
-  const RenderStats& s = o.stats;
-  const double rays_pp = static_cast<double>(s.total_rays()) / px;
-  const double bounces = static_cast<double>(s.rays.bounces);
-  return {{"experiment", c.name},
-          {"scene", scene},
-          {"algorithm", a.algorithm},
-          {"label", a.label},
-          {"sampler", a.sampler.name},
-          {"mode", c.equal_time ? "equal-time" : "equal-spp"},
-          {"budget_s", fmt(pt.budget)},
-          {"spp", fmt(static_cast<std::uint64_t>(o.spp))},
-          {"trial", std::to_string(trial)},
-          {"seed", fmt(seed)},
-          {"width", std::to_string(o.film.width())},
-          {"height", std::to_string(o.film.height())},
-          {"mse", fmt(m.mse)},
-          {"rmse", fmt(m.rmse)},
-          {"relmse", fmt(m.relmse)},
-          {"mae", fmt(m.mae)},
-          {"bias", fmt(m.bias)},
-          {"mse_corrected", fmt(m.mse_corrected)},
-          {"reference_noise", fmt(ref.mean_variance)},
-          {"wall_s", fmt(s.wall_seconds)},
-          {"cpu_s", fmt(s.cpu_seconds)},
-          {"samples", fmt(s.samples)},
-          {"camera_rays_pp", fmt(static_cast<double>(s.rays.camera_rays) / px)},
-          {"shadow_rays_pp", fmt(static_cast<double>(s.rays.shadow_rays) / px)},
-          {"indirect_rays_pp", fmt(static_cast<double>(s.rays.indirect_rays) / px)},
-          {"rays_pp", fmt(rays_pp)},
-          {"rays_per_bounce", fmt(bounces > 0 ? static_cast<double>(s.rays.light_samples + s.rays.indirect_rays) / bounces : 0.0)},
-          {"shadow_rays_per_bounce", fmt(bounces > 0 ? static_cast<double>(s.rays.shadow_rays) / bounces : 0.0)},
-          {"mean_path_length", fmt(s.mean_path_length())},
-          {"mrays_per_s", fmt(s.wall_seconds > 0 ? static_cast<double>(s.total_rays()) / s.wall_seconds * 1e-6 : 0.0)},
-          {"invalid_samples", fmt(s.invalid_samples())},
-          {"depth_cap_hits", fmt(s.rays.depth_cap_hits)},
-          {"efficiency_time", fmt(m.mse > 0 && s.wall_seconds > 0 ? 1.0 / (m.mse * s.wall_seconds) : 0.0)},
-          {"efficiency_rays", fmt(m.mse > 0 && rays_pp > 0 ? 1.0 / (m.mse * rays_pp) : 0.0)},
-          {"fingerprint", fingerprint}};
-}
-
 void write_images(const fs::path& out, const std::string& scene, const std::string& label, const SweepPoint& pt, int trial,
                   const Film& film, const Reference& ref) {
   const fs::path dir = out / "images" / scene;
@@ -160,17 +177,16 @@ void write_images(const fs::path& out, const std::string& scene, const std::stri
   write_atomically(dir / (stem + "-sqerr.exr"), [&](const fs::path& t) { write_exr(t, err, film.width(), film.height()); });
 }
 
-}  // namespace
-
-
-namespace {
-
 json reference_record(const Reference& ref) {
   return {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
 }
 
 fs::path output_dir(const ExperimentConfig& c, const DriverOptions& opt) {
   return opt.out_dir.empty() ? fs::path("results") / c.name : opt.out_dir;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void write_reference_image(const ExperimentConfig& c, const fs::path& out, const std::string& scene_name,
@@ -182,136 +198,212 @@ void write_reference_image(const ExperimentConfig& c, const fs::path& out, const
   write_atomically(dir / "reference.exr", [&](const fs::path& t) { write_exr(t, ref.mean, b.width(), b.height()); });
 }
 
-struct RunRecord {
-  std::vector<std::string> row;  // in run_columns() order
-  double rmse = 0.0, wall_s = 0.0;
-  std::uint32_t spp = 0;
+// Executes the jobs of one plan: the one code path of a local run and of `--job N`. Each scene is built
+// once per process from the plan's parsed description, and its reference obtained once.
+class JobExecutor {
+ public:
+  JobExecutor(const ExperimentConfig& c, const ExperimentPlan& p, const DriverOptions& opt)
+      : m_c(c), m_p(p), m_opt(opt), m_out(output_dir(c, opt)), m_scenes(p.scenes.size()), m_refs(p.scenes.size()) {}
+
+  const fs::path& out_dir() const { return m_out; }
+
+  // Job n's result as a shard: {job, kind, scene, fingerprint, reference, row (runs)}; `line` gets one
+  // line for the log. A run needs its scene's reference: rendered here if may_render_reference, else it
+  // must be in the cache.
+  json execute(std::size_t n, bool may_render_reference, std::string* line) {
+    const Job& j = m_p.jobs[n];
+    const bool is_reference = j.kind == Job::Kind::Reference;
+    const std::string& scene_name = m_p.scene_names[j.scene];
+    const Reference& ref = reference(j.scene, is_reference || may_render_reference);
+    if (ref.mean.empty())
+      throw ConfigError(m_c.file.string() + ": --job " + std::to_string(n) + " needs the reference of " + scene_name +
+                        ", which is not in " + m_opt.cache_dir.string() + " yet: run its reference job " +
+                        std::to_string(*j.needs) + " first (--job " + std::to_string(*j.needs) + ")");
+    json shard = {{"job", n},
+                  {"kind", is_reference ? "reference" : "run"},
+                  {"scene", scene_name},
+                  {"fingerprint", j.fingerprint},
+                  {"reference", reference_record(ref)}};
+    if (is_reference) {
+      if (line) *line = "reference for " + scene_name + ": " + ref.key + (ref.from_cache ? " (cached)" : "");
+      return shard;
+    }
+    const AlgorithmSpec& a = m_c.algorithms[j.algorithm];
+    const SweepPoint& pt = m_p.points[j.point];
+    const auto integ = Registry::create(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
+    const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed);
+    const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
+    const RunContext ctx{m_c, scene_name, a, pt, j.trial, j.seed, o.film, o.stats, o.spp, m, ref, j.fingerprint};
+    json row = json::object();
+    for (const auto& col : run_columns()) row[col.name] = col.value(ctx);
+    shard["row"] = row;
+    if (m_c.write_images) write_images(m_out, scene_name, a.label, pt, j.trial, o.film, ref);
+    if (line)
+      *line = scene_name + " " + a.label + (m_c.equal_time ? " budget=" + fmt(pt.budget) + "s" : "") + " spp=" +
+              std::to_string(o.spp) + " trial=" + std::to_string(j.trial) + " rmse=" + fmt(m.rmse) + " (" +
+              fmt(o.stats.wall_seconds) + " s)";
+    return shard;
+  }
+
+ private:
+  const Scene& scene(std::size_t si) {
+    if (!m_scenes[si]) m_scenes[si].emplace(SceneDesc(m_p.scenes[si]));
+    return *m_scenes[si];
+  }
+  const Reference& reference(std::size_t si, bool may_render) {
+    if (m_refs[si] && !m_refs[si]->mean.empty()) return *m_refs[si];
+    const std::string& name = m_p.scene_names[si];
+    const bool show = may_render && ProgressBar::stderr_is_terminal();
+    ProgressBar bar("reference " + name, show);
+    if (m_opt.log && !show && may_render) *m_opt.log << "reference for " << name << " ..." << std::endl;
+    m_refs[si] = obtain_reference(m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); },
+                                  may_render);
+    bar.finish();
+    if (!m_refs[si]->mean.empty()) write_reference_image(m_c, m_out, name, scene(si), *m_refs[si]);
+    return *m_refs[si];
+  }
+
+  const ExperimentConfig& m_c;
+  const ExperimentPlan& m_p;
+  const DriverOptions& m_opt;
+  fs::path m_out;
+  std::vector<std::optional<Scene>> m_scenes;
+  std::vector<std::optional<Reference>> m_refs;
 };
 
-// Renders run job `j` of the plan against its scene's reference; writes its images when asked for.
-RunRecord render_run(const ExperimentConfig& c, const ExperimentPlan& p, const Job& j, const Scene& scene,
-                     const Reference& ref, const fs::path& out) {
-  const AlgorithmSpec& a = c.algorithms[j.algorithm];
-  const SweepPoint& pt = p.points[j.point];
-  const std::string& scene_name = p.scene_names[j.scene];
-  const auto integ = Registry::create(a.algorithm, a.params, c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
-  const RenderOutcome o = render_point(scene, *integ, a.sampler, c, pt, j.seed);
-  const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
-  Table one;
-  for (const auto& [name, doc] : run_columns()) one.columns.push_back(name);
-  one.add(make_row(c, scene_name, a, pt, j.trial, j.seed, o, m, ref, j.fingerprint));
-  if (c.write_images) write_images(out, scene_name, a.label, pt, j.trial, o.film, ref);
-  return {one.rows[0], m.rmse, o.stats.wall_seconds, o.spp};
-}
+// The outputs of an experiment assembled from its plan (plan.json's form) and the shards present: rows
+// in plan order, the references by scene, and what is missing. The one assembly of a local run and of a
+// merge.
+struct Assembly {
+  Table runs;
+  json references = json::object();
+  std::vector<std::size_t> missing_runs, missing_references;
+  std::size_t runs_total = 0;
+  bool complete() const { return missing_runs.empty(); }
+};
 
-Table empty_runs_table() {
-  Table t;
-  for (const auto& [name, doc] : run_columns()) t.columns.push_back(name);
-  return t;
-}
-
-// runs.csv always; summary.csv and costs.csv once every run is in; manifest.json last.
-void write_outputs(const fs::path& out, const Table& runs, bool complete, const json& manifest) {
-  write_csv(out / "runs.csv", runs);
-  if (complete) {
-    write_csv(out / "summary.csv", summarise_runs(runs));
-    write_csv(out / "costs.csv", cost_table(runs));
+Assembly assemble(const json& plan, const std::function<std::optional<json>(std::size_t)>& shard_of) {
+  Assembly out;
+  for (const auto& c : run_columns()) out.runs.columns.push_back(c.name);
+  for (const json& job : plan["jobs"]) {
+    const bool is_run = job.value("kind", "") == "run";
+    const std::size_t n = job.value("job", std::size_t{0});
+    out.runs_total += is_run ? 1 : 0;
+    const std::optional<json> shard = shard_of(n);
+    bool ok = false;
+    if (shard && shard->is_object() && shard->value("fingerprint", "") == job.value("fingerprint", "-")) {
+      const std::string scene = job.value("scene", "");
+      if (shard->contains("reference") && (!out.references.contains(scene) || !is_run))
+        out.references[scene] = (*shard)["reference"];
+      if (!is_run) {
+        ok = true;
+      } else if (shard->contains("row") && (*shard)["row"].is_object()) {
+        const json& r = (*shard)["row"];
+        std::map<std::string, std::string> row;
+        for (const auto& c : run_columns())
+          if (r.contains(c.name) && r[c.name].is_string()) row[c.name] = r[c.name];
+        if (row.size() == run_columns().size()) {
+          out.runs.add(row);
+          ok = true;
+        }
+      }
+    }
+    if (!ok) (is_run ? out.missing_runs : out.missing_references).push_back(n);
   }
-  write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
+  return out;
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+// The one writer of an experiment's outputs: runs.csv and columns.json always; summary.csv and costs.csv
+// once every run is in; manifest.json last.
+void write_outputs(const fs::path& out, const json& plan, const Assembly& a, const json& counts, double wall_seconds) {
+  write_csv(out / "runs.csv", a.runs);
+  write_text_atomically(out / "columns.json", columns_json().dump(1) + "\n");
+  if (a.complete()) {
+    write_csv(out / "summary.csv", summarise_runs(a.runs));
+    write_csv(out / "costs.csv", cost_table(a.runs));
+  }
+  json manifest = {{"experiment", plan.value("experiment", "")},
+                   {"config_file", plan.value("config_file", "")},
+                   {"config", plan.value("config", json())},
+                   {"complete", a.complete()},
+                   {"runs", a.runs_total},
+                   {"runs_present", a.runs.rows.size()},
+                   {"missing_jobs", a.missing_runs},
+                   {"references", a.references},
+                   {"wall_seconds", wall_seconds},
+                   {"provenance", provenance()}};
+  manifest.update(counts);
+  write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
 }
 
 }  // namespace
 
 DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  DriverResult result;
-  result.out_dir = output_dir(c, opt);
-  ensure_writable_directory(result.out_dir);
   const ExperimentPlan plan = plan_experiment(c);
+  const json plan_json = plan_to_json(c, plan);
+  JobExecutor exec(c, plan, opt);
+  DriverResult result;
+  result.out_dir = exec.out_dir();
+  ensure_writable_directory(result.out_dir);
 
-  Table runs = empty_runs_table();
-  std::map<std::string, std::vector<std::string>> finished;  // fingerprint -> row
+  // The shards of this run, in memory: the finished rows of an earlier run (by fingerprint, from
+  // runs.csv) and the jobs executed now.
+  std::map<std::size_t, json> shards;
   if (!opt.fresh) {
     const Table old = read_csv(result.out_dir / "runs.csv");
-    if (old.columns == runs.columns)
-      for (const auto& r : old.rows) finished[r.back()] = r;
+    std::vector<std::string> names;
+    for (const auto& col : run_columns()) names.push_back(col.name);
+    if (old.columns == names) {
+      std::map<std::string, const std::vector<std::string>*> by_fingerprint;
+      for (const auto& r : old.rows) by_fingerprint[r.back()] = &r;
+      for (std::size_t i = plan.reference_jobs; i < plan.jobs.size(); ++i)
+        if (const auto it = by_fingerprint.find(plan.jobs[i].fingerprint); it != by_fingerprint.end()) {
+          json row = json::object();
+          for (std::size_t k = 0; k < names.size(); ++k) row[names[k]] = (*it->second)[k];
+          shards[i] = {{"fingerprint", plan.jobs[i].fingerprint}, {"row", row}};
+        }
+    }
   }
-  std::vector<std::size_t> run_jobs;
-  for (std::size_t i = plan.reference_jobs; i < plan.jobs.size(); ++i) run_jobs.push_back(i);
-  result.runs_total = run_jobs.size();
-  auto is_done = [&](std::size_t i) { return finished.count(plan.jobs[i].fingerprint) > 0; };
-  auto rebuild_rows = [&] {
-    runs.rows.clear();
-    for (std::size_t i : run_jobs)
-      if (is_done(i)) runs.rows.push_back(finished[plan.jobs[i].fingerprint]);
+  result.runs_total = plan.run_jobs();
+  result.runs_reused = shards.size();
+  auto shard_of = [&](std::size_t n) -> std::optional<json> {
+    const auto it = shards.find(n);
+    return it == shards.end() ? std::nullopt : std::optional<json>(it->second);
   };
-  for (std::size_t i : run_jobs) result.runs_reused += is_done(i) ? 1 : 0;
+  auto counts = [&] { return json{{"runs_rendered_now", result.runs_done_now}, {"runs_reused", result.runs_reused}}; };
 
   ProgressBar bar("experiment " + c.name, ProgressBar::stderr_is_terminal());
   const bool log = opt.log && !bar.enabled();
-  json reference_keys = json::object();
-  for (std::size_t si = 0; si < c.scenes.size(); ++si) {
-    bool any_missing = false;
-    for (std::size_t i : run_jobs) any_missing = any_missing || (plan.jobs[i].scene == si && !is_done(i));
-    if (!any_missing) continue;
-    const std::string& scene_name = plan.scene_names[si];
-    const Scene scene(load_at_resolution(c, c.scenes[si]));
-    if (log) *opt.log << "reference for " << scene_name << " ..." << std::endl;
-    ProgressBar ref_bar("reference " + scene_name, ProgressBar::stderr_is_terminal());
-    const Reference ref = obtain_reference(c, plan.scene_hashes[si], scene, opt.cache_dir, [&](double f) { ref_bar.update(f); });
-    ref_bar.finish();
-    write_reference_image(c, result.out_dir, scene_name, scene, ref);
-    reference_keys[scene_name] = reference_record(ref);
-    if (log) *opt.log << "reference for " << scene_name << ": " << ref.key << (ref.from_cache ? " (cached)" : "") << std::endl;
-    for (std::size_t i : run_jobs) {
-      const Job& j = plan.jobs[i];
-      if (j.scene != si || is_done(i)) continue;
-      if (opt.max_runs >= 0 && static_cast<std::int64_t>(result.runs_done_now) >= opt.max_runs) break;
-      const RunRecord rec = render_run(c, plan, j, scene, ref, result.out_dir);
-      finished[j.fingerprint] = rec.row;
+  // References first, for the scenes that still have runs to do; then the runs, in plan order.
+  for (std::size_t n = 0; n < plan.jobs.size(); ++n) {
+    const Job& j = plan.jobs[n];
+    if (shards.count(n)) continue;
+    if (j.kind == Job::Kind::Reference) {
+      bool needed = false;
+      for (std::size_t i = plan.reference_jobs; i < plan.jobs.size(); ++i)
+        needed = needed || (plan.jobs[i].scene == j.scene && !shards.count(i));
+      if (!needed) continue;
+    } else if (opt.max_runs >= 0 && static_cast<std::int64_t>(result.runs_done_now) >= opt.max_runs) {
+      break;
+    }
+    std::string line;
+    shards[n] = exec.execute(n, /*may_render_reference=*/true, &line);
+    if (j.kind == Job::Kind::Run) {
       ++result.runs_done_now;
-      rebuild_rows();
-      write_csv(result.out_dir / "runs.csv", runs);
-      const std::size_t finished_count = result.runs_reused + result.runs_done_now;
-      bar.update(static_cast<double>(finished_count) / result.runs_total);
-      if (log)
-        *opt.log << "[" << finished_count << "/" << result.runs_total << "] " << scene_name << " "
-                 << c.algorithms[j.algorithm].label
-                 << (c.equal_time ? " budget=" + fmt(plan.points[j.point].budget) + "s" : "") << " spp=" << rec.spp
-                 << " trial=" << j.trial << " rmse=" << fmt(rec.rmse) << " (" << fmt(rec.wall_s) << " s)" << std::endl;
+      write_csv(result.out_dir / "runs.csv", assemble(plan_json, shard_of).runs);
+      const std::size_t finished = result.runs_reused + result.runs_done_now;
+      bar.update(static_cast<double>(finished) / static_cast<double>(result.runs_total));
+      if (log) *opt.log << "[" << finished << "/" << result.runs_total << "] " << line << std::endl;
+    } else if (log) {
+      *opt.log << line << std::endl;
     }
   }
   bar.finish();
-  rebuild_rows();
-  result.complete = runs.rows.size() == run_jobs.size();
-  const json manifest = {{"experiment", c.name},
-                         {"config_file", c.file.string()},
-                         {"config", c.source},
-                         {"complete", result.complete},
-                         {"runs", result.runs_total},
-                         {"runs_rendered_now", result.runs_done_now},
-                         {"runs_reused", result.runs_reused},
-                         {"references", reference_keys},
-                         {"wall_seconds", seconds_since(t0)},
-                         {"provenance", provenance()}};
-  write_outputs(result.out_dir, runs, result.complete, manifest);
+  const Assembly a = assemble(plan_json, shard_of);
+  result.complete = a.complete();
+  write_outputs(result.out_dir, plan_json, a, counts(), seconds_since(t0));
   return result;
-}
-
-fs::path shard_path(const fs::path& out_dir, std::size_t job) {
-  return out_dir / "shards" / ("job-" + std::to_string(job) + ".json");
-}
-
-void write_plan(const ExperimentConfig& c, const ExperimentPlan& plan, const fs::path& out_dir) {
-  ensure_writable_directory(out_dir);
-  const std::string text = plan_to_json(c, plan).dump(1) + "\n";
-  std::ifstream in(out_dir / "plan.json", std::ios::binary);
-  const std::string old((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (old != text) write_text_atomically(out_dir / "plan.json", text);
 }
 
 JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int64_t index) {
@@ -321,15 +413,15 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
     throw ConfigError(c.file.string() + ": --job " + std::to_string(index) + ": expected a job index from 0 to " +
                       std::to_string(plan.jobs.size() - 1) + " (see --list-jobs)");
   const auto n = static_cast<std::size_t>(index);
-  const Job& j = plan.jobs[n];
+  JobExecutor exec(c, plan, opt);
   JobResult result;
-  result.out_dir = output_dir(c, opt);
+  result.out_dir = exec.out_dir();
   result.shard = shard_path(result.out_dir, n);
   write_plan(c, plan, result.out_dir);
   ensure_writable_directory(result.shard.parent_path());
   if (!opt.fresh && fs::exists(result.shard)) {
     try {
-      if (load_json_file(result.shard).value("fingerprint", "") == j.fingerprint) {
+      if (load_json_file(result.shard).value("fingerprint", "") == plan.jobs[n].fingerprint) {
         result.reused = true;
         return result;
       }
@@ -337,33 +429,7 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
       // an unreadable shard is replaced
     }
   }
-  const std::string& scene_name = plan.scene_names[j.scene];
-  const Scene scene(load_at_resolution(c, c.scenes[j.scene]));
-  const bool is_reference = j.kind == Job::Kind::Reference;
-  ProgressBar ref_bar("reference " + scene_name, is_reference && ProgressBar::stderr_is_terminal());
-  const Reference ref = obtain_reference(c, plan.scene_hashes[j.scene], scene, opt.cache_dir,
-                                         [&](double f) { ref_bar.update(f); }, /*may_render=*/is_reference);
-  ref_bar.finish();
-  if (ref.mean.empty())
-    throw ConfigError(c.file.string() + ": --job " + std::to_string(n) + " needs the reference of " + scene_name +
-                      ", which is not in " + opt.cache_dir.string() + " yet: run its reference job " +
-                      std::to_string(*j.needs) + " first (--job " + std::to_string(*j.needs) + ")");
-  json shard = {{"job", n},
-                {"kind", is_reference ? "reference" : "run"},
-                {"scene", scene_name},
-                {"fingerprint", j.fingerprint},
-                {"reference", reference_record(ref)}};
-  if (is_reference) {
-    write_reference_image(c, result.out_dir, scene_name, scene, ref);
-    result.description = "reference for " + scene_name + ": " + ref.key + (ref.from_cache ? " (cached)" : "");
-  } else {
-    const RunRecord rec = render_run(c, plan, j, scene, ref, result.out_dir);
-    json row = json::object();
-    for (std::size_t k = 0; k < run_columns().size(); ++k) row[run_columns()[k].first] = rec.row[k];
-    shard["row"] = row;
-    result.description = scene_name + " " + c.algorithms[j.algorithm].label + " spp=" + std::to_string(rec.spp) +
-                         " trial=" + std::to_string(j.trial) + " rmse=" + fmt(rec.rmse);
-  }
+  json shard = exec.execute(n, /*may_render_reference=*/false, &result.description);
   shard["wall_seconds"] = seconds_since(t0);
   shard["provenance"] = provenance();
   write_text_atomically(result.shard, shard.dump(1) + "\n");
@@ -380,48 +446,19 @@ MergeResult merge_shards(const fs::path& dir) {
   const json plan = load_json_file(plan_file);
   if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())
     throw ConfigError(plan_file.string() + ": /jobs: expected the job list written by pathlab");
-  MergeResult result;
-  Table runs = empty_runs_table();
-  json references = json::object();
-  for (const json& job : plan["jobs"]) {
-    const bool is_run = job.value("kind", "") == "run";
-    const std::size_t n = job.value("job", std::size_t{0});
-    result.runs_total += is_run ? 1 : 0;
+  const Assembly a = assemble(plan, [&](std::size_t n) -> std::optional<json> {
     const fs::path file = shard_path(dir, n);
-    bool ok = false;
-    if (fs::exists(file, ec)) {
-      const json shard = load_json_file(file);
-      if (shard.is_object() && shard.value("fingerprint", "") == job.value("fingerprint", "-")) {
-        if (!references.contains(job.value("scene", "")) || !is_run)
-          references[job.value("scene", "")] = shard.value("reference", json());
-        if (!is_run) {
-          ok = true;
-        } else if (shard.contains("row") && shard["row"].is_object()) {
-          std::map<std::string, std::string> row;
-          for (const auto& [name, doc] : run_columns())
-            if (shard["row"].contains(name) && shard["row"][name].is_string()) row[name] = shard["row"][name];
-          if (row.size() == run_columns().size()) {
-            runs.add(row);
-            ok = true;
-          }
-        }
-      }
-    }
-    if (!ok) (is_run ? result.missing_runs : result.missing_references).push_back(n);
-  }
-  result.runs_merged = runs.rows.size();
-  result.complete = result.missing_runs.empty();
-  const json manifest = {{"experiment", plan.value("experiment", "")},
-                         {"config_file", plan.value("config_file", "")},
-                         {"config", plan.value("config", json())},
-                         {"complete", result.complete},
-                         {"runs", result.runs_total},
-                         {"runs_merged_from_shards", result.runs_merged},
-                         {"missing_jobs", result.missing_runs},
-                         {"references", references},
-                         {"wall_seconds", seconds_since(t0)},
-                         {"provenance", provenance()}};
-  write_outputs(dir, runs, result.complete, manifest);
+    std::error_code e;
+    if (!fs::exists(file, e)) return std::nullopt;
+    return load_json_file(file);
+  });
+  MergeResult result;
+  result.runs_total = a.runs_total;
+  result.runs_merged = a.runs.rows.size();
+  result.missing_runs = a.missing_runs;
+  result.missing_references = a.missing_references;
+  result.complete = a.complete();
+  write_outputs(dir, plan, a, json{{"runs_merged_from_shards", result.runs_merged}}, seconds_since(t0));
   return result;
 }
 

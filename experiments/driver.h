@@ -1,10 +1,14 @@
 // The experiment driver: renders every (scene, algorithm, spp or time budget, trial) of a config against
 // its scene's reference, and writes runs.csv, summary.csv, costs.csv and manifest.json to the output
-// folder. Every write is atomic and runs.csv is rewritten after each run, so a killed experiment loses
-// at most the run in flight; rerunning the config skips the finished runs.
+// folder. There is one way to run a job and one way to assemble the outputs: a local run executes the
+// plan's jobs in this process and assembles their results as they come, a sharded run executes one job
+// per process into a shard file, and `merge` assembles the shards; both go through the same code.
+// Every write is atomic and runs.csv is rewritten after each run, so a killed experiment loses at most
+// the run in flight; rerunning the config skips the finished runs.
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -53,11 +57,17 @@ struct MergeResult {
 };
 MergeResult merge_shards(const std::filesystem::path& dir);
 
-std::filesystem::path shard_path(const std::filesystem::path& out_dir, std::size_t job);
-// Writes OUT/plan.json unless it already holds this plan.
-void write_plan(const ExperimentConfig& config, const ExperimentPlan& plan, const std::filesystem::path& out_dir);
-
-// The columns of runs.csv, summary.csv and costs.csv, each with its meaning (docs/experiments.md).
-const std::vector<std::pair<std::string, std::string>>& run_columns();
+// One column of runs.csv: its name, meaning, kind and how its value is computed from a run.
+struct RunContext;
+struct Column {
+  enum class Kind { Text, Number };
+  std::string name, meaning;
+  Kind kind;
+  std::function<std::string(const RunContext&)> value;
+};
+// The schema of runs.csv, in file order (driver.cpp); summary.csv and costs.csv aggregate its columns.
+const std::vector<Column>& run_columns();
+// The schema as JSON, [{name, meaning, kind: "text" | "number"}], as OUT/columns.json holds it.
+json columns_json();
 
 }  // namespace pathlab::experiments

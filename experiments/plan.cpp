@@ -1,7 +1,10 @@
 #include "plan.h"
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 
+#include "fileio.h"
 #include "reference.h"
 #include "rng.h"
 #include "scene_loader.h"
@@ -42,7 +45,8 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
   }
   std::vector<std::optional<std::size_t>> reference_job(c.scenes.size());
   for (std::size_t si = 0; si < c.scenes.size(); ++si) {
-    const SceneDesc d = load_at_resolution(c, c.scenes[si]);
+    p.scenes.push_back(load_at_resolution(c, c.scenes[si]));
+    const SceneDesc& d = p.scenes.back();
     p.scene_hashes.push_back(scene_content_hash(c.scenes[si]));
     p.scene_names.push_back(c.scenes[si].stem().string());
     if (analytic_reference_value(c, d)) {
@@ -113,6 +117,18 @@ json plan_to_json(const ExperimentConfig& c, const ExperimentPlan& p) {
           {"run_jobs", p.run_jobs()},
           {"references", refs},
           {"jobs", jobs}};
+}
+
+fs::path shard_path(const fs::path& out_dir, std::size_t job) {
+  return out_dir / "shards" / ("job-" + std::to_string(job) + ".json");
+}
+
+void write_plan(const ExperimentConfig& c, const ExperimentPlan& plan, const fs::path& out_dir) {
+  ensure_writable_directory(out_dir);
+  const std::string text = plan_to_json(c, plan).dump(1) + "\n";
+  std::ifstream in(out_dir / "plan.json", std::ios::binary);
+  const std::string old((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (old != text) write_text_atomically(out_dir / "plan.json", text);
 }
 
 }  // namespace pathlab::experiments

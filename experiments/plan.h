@@ -36,6 +36,7 @@ struct Job {
 struct ExperimentPlan {
   std::vector<SweepPoint> points;
   std::vector<std::string> scene_names;   // file stems
+  std::vector<SceneDesc> scenes;          // parsed once, at the experiment's resolution and crop
   std::vector<std::string> scene_hashes;  // of the scene file and the files it includes
   std::vector<std::string> reference_keys;  // per scene: cache key, or "analytic"
   std::vector<Job> jobs;
@@ -51,5 +52,10 @@ SceneDesc load_at_resolution(const ExperimentConfig& config, const std::filesyst
 
 // The plan as JSON (plan.json of a sharded output folder; `--list-jobs` prints the same facts).
 json plan_to_json(const ExperimentConfig& config, const ExperimentPlan& plan);
+
+// OUT/shards/job-N.json, where a sharded run keeps job N's result.
+std::filesystem::path shard_path(const std::filesystem::path& out_dir, std::size_t job);
+// Writes OUT/plan.json unless it already holds this plan.
+void write_plan(const ExperimentConfig& config, const ExperimentPlan& plan, const std::filesystem::path& out_dir);
 
 }  // namespace pathlab::experiments

@@ -1,5 +1,7 @@
 #include "reference.h"
 
+#include "hash.h"
+
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -19,24 +21,6 @@ namespace pathlab::experiments {
 namespace fs = std::filesystem;
 
 namespace {
-struct Fnv128 {
-  // Two independent 64-bit FNV-1a lanes (different offset bases) make a 128-bit key.
-  std::uint64_t a = 0xcbf29ce484222325ULL, b = 0x84222325cbf29ce4ULL;
-  void update(const char* data, std::size_t n) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto c = static_cast<unsigned char>(data[i]);
-      a = (a ^ c) * 0x100000001b3ULL;
-      b = (b ^ c) * 0x100000001b3ULL;
-      b ^= b >> 29;
-    }
-  }
-  std::string hex() const {
-    std::ostringstream os;
-    os << std::hex << std::setfill('0') << std::setw(16) << a << std::setw(16) << b;
-    return os.str();
-  }
-};
-
 // The cache's own raw copy of a reference, KEY.ref: the line "pathlab-reference 1", a byte-order mark
 // (uint32 0x01020304), width and height (uint32), then the mean and the variance images (float32 RGB,
 // row-major), in the writer's byte order. Run jobs read it without loading the image module, which costs
@@ -79,33 +63,6 @@ bool read_raw_reference(const fs::path& file, int w, int h, std::vector<float>& 
   return true;
 }
 }  // namespace
-
-std::string hash_text(const std::string& text) {
-  Fnv128 h;
-  h.update(text.data(), text.size());
-  return h.hex();
-}
-
-std::string scene_content_hash(const fs::path& scene_file) {
-  std::vector<fs::path> objs;
-  for (const auto& f : scene_dependencies(scene_file))
-    if (f.extension() != ".json") objs.push_back(f);
-  return hash_text(load_scene_json(scene_file).dump() + hash_files(objs));
-}
-
-std::string hash_files(const std::vector<fs::path>& files) {
-  Fnv128 h;
-  for (const auto& f : files) {
-    std::ifstream in(f, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    const std::string s = ss.str();
-    const std::string len = std::to_string(s.size()) + ":";
-    h.update(len.data(), len.size());
-    h.update(s.data(), s.size());
-  }
-  return h.hex();
-}
 
 std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
                           bool point_filter, const ReferenceSpec& spec) {

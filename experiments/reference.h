@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "experiment_config.h"
+#include "hash.h"
 #include "scene.h"
 
 namespace pathlab::experiments {
@@ -22,13 +23,6 @@ struct Reference {
   std::vector<float> mean, variance;  // RGB; variance empty for an analytic reference
   double mean_variance = 0.0;         // mean over pixels and channels of the variance of the mean
 };
-
-// 128-bit FNV-1a of the files' bytes, as 32 hex digits.
-std::string hash_files(const std::vector<std::filesystem::path>& files);
-// What a scene renders from: its JSON with the "extends" chain resolved (so formatting and the split into
-// files do not matter) and the bytes of every OBJ it includes.
-std::string scene_content_hash(const std::filesystem::path& scene_file);
-std::string hash_text(const std::string& text);
 
 // The seed space of references is disjoint from the trials' (its top bit is set).
 inline std::uint64_t reference_seed(std::uint64_t seed) { return seed | (1ull << 63); }

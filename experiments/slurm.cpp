@@ -11,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "driver.h"
+#include "plan.h"
 #include "fileio.h"
 #include "version.h"
 

@@ -205,3 +205,23 @@ TEST(ExperimentConfig, CommandLineExitsTwoAndLeavesResultsUntouched) {
 }
 
 }  // namespace pathlab::experiments
+
+namespace pathlab::experiments {
+
+// The schema is written once: the docs' table is what `pathlab columns --format markdown` prints, and an
+// experiment's columns.json lists the CSV header's columns in order.
+TEST(Columns, DocsTableIsTheSchema) {
+  std::string out;
+  ASSERT_EQ(test::run_command(test::kBinary + " columns --format markdown 2>/dev/null", &out), 0);
+  const std::string doc = test::read_file_bytes(test::kSourceDir + "/docs/experiments.md");
+  const std::string begin = "<!-- columns: begin -->\n", end = "<!-- columns: end -->";
+  const auto a = doc.find(begin), b = doc.find(end);
+  ASSERT_NE(a, std::string::npos);
+  ASSERT_NE(b, std::string::npos);
+  EXPECT_EQ(doc.substr(a + begin.size(), b - a - begin.size()), out) << "regenerate docs/experiments.md's table";
+  const json cols = columns_json();
+  ASSERT_EQ(cols.size(), run_columns().size());
+  for (std::size_t i = 0; i < cols.size(); ++i) EXPECT_EQ(cols[i]["name"], run_columns()[i].name);
+}
+
+}  // namespace pathlab::experiments

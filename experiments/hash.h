@@ -1,0 +1,17 @@
+// The content hashes that key the plan's jobs and the reference cache: 128-bit FNV-1a, as 32 hex digits.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace pathlab::experiments {
+
+std::string hash_text(const std::string& text);
+// Of the files' bytes, each prefixed by its length.
+std::string hash_files(const std::vector<std::filesystem::path>& files);
+// What a scene renders from: its JSON with the "extends" chain resolved (so formatting and the split into
+// files do not matter) and the bytes of every OBJ it includes.
+std::string scene_content_hash(const std::filesystem::path& scene_file);
+
+}  // namespace pathlab::experiments
