@@ -26,10 +26,12 @@ namespace {
 
 void add_analysis_commands(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
-  auto* plot = app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
+  auto* plot =
+      app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
   plot->add_option("dir", *dir, "Experiment output folder")->required();
   plot->callback([dir] { exec_analysis("plot.py", *dir); });
-  auto* check = app.add_subcommand("check", "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); exit 0 when all hold");
+  auto* check = app.add_subcommand(
+      "check", "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); exit 0 when all hold");
   check->add_option("dir", *dir, "Experiment output folder")->required();
   check->callback([dir] { exec_analysis("check.py", *dir); });
 }

@@ -1,12 +1,12 @@
 // `pathlab bench`: the renderer's throughput against raw Embree for the same ray mix, thread scaling and
 // peak memory, measured in one run on one scene (these machines are shared: only ratios measured
 // together are meaningful). Writes bench.csv and bench.md to --out.
+#include <fcntl.h>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -47,22 +47,23 @@ double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int thre
   std::atomic<std::uint64_t> hits{0};
   tbb::task_arena arena(threads);
   const auto t0 = std::chrono::steady_clock::now();
-  for (int pass = 0; pass < passes; ++pass) arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4096), [&](const auto& range) {
-      enable_flush_to_zero();
-      std::uint64_t local = 0;
-      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-        const RecordedRay& r = rays[i];
-        const Vec3 o(r.o[0], r.o[1], r.o[2]), d(r.d[0], r.d[1], r.d[2]);
-        if (r.kind == RecordedRay::Kind::Shadow) {
-          local += scene.accel().occluded(o, d, r.tmax);
-        } else {
-          local += scene.accel().intersect(Ray{o, d, r.tmax}, r.kind == RecordedRay::Kind::Camera).has_value();
+  for (int pass = 0; pass < passes; ++pass)
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4096), [&](const auto& range) {
+        enable_flush_to_zero();
+        std::uint64_t local = 0;
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const RecordedRay& r = rays[i];
+          const Vec3 o(r.o[0], r.o[1], r.o[2]), d(r.d[0], r.d[1], r.d[2]);
+          if (r.kind == RecordedRay::Kind::Shadow) {
+            local += scene.accel().occluded(o, d, r.tmax);
+          } else {
+            local += scene.accel().intersect(Ray{o, d, r.tmax}, r.kind == RecordedRay::Kind::Camera).has_value();
+          }
         }
-      }
-      hits += local;
+        hits += local;
+      });
     });
-  });
   const double t = seconds_since(t0);
   if (hits.load() == 0) std::cerr << "bench: no ray hit anything\n";
   return static_cast<double>(rays.size()) * passes / t;
@@ -96,7 +97,8 @@ PeakMemory child_peak_memory(const BenchOptions& o) {
     rendering = load_json_file(meta)["memory"]["peak_resident_mib_rendering"].get<double>();
   std::error_code ec;
   for (const char* ext : {".exr", ".png", ".json"}) fs::remove(fs::path(tmp).replace_extension(ext), ec);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("bench: the memory-measuring render failed");
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("bench: the memory-measuring render failed");
   return {rendering, static_cast<double>(usage.ru_maxrss) / 1024.0};  // ru_maxrss is in KiB on Linux
 }
 
@@ -152,7 +154,8 @@ ImageModuleCost image_module_cost() {
   ::close(fds[0]);
   int status = 0;
   ::waitpid(pid, &status, 0);
-  if (got != static_cast<ssize_t>(sizeof in) || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || in[0] < 0 || in[1] < 0)
+  if (got != static_cast<ssize_t>(sizeof in) || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || in[0] < 0 ||
+      in[1] < 0)
     throw std::runtime_error("bench: the image module could not be loaded for its memory measurement");
   return {static_cast<double>(in[1] - in[0]) / 1024.0, in[2]};
 }
@@ -160,7 +163,8 @@ ImageModuleCost image_module_cost() {
 struct VersionRun {
   std::string name;
   double seconds, rays_per_s, samples_per_s, rays_per_sample;
-  double mean_vertices, share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
+  double mean_vertices,
+      share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
 };
 
 VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
@@ -176,9 +180,13 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
   const RenderStats s = render(scene, *integ, st, film);
   std::uint64_t deeper = 0;  // more than 6 vertices: a vertex at depth 6 or beyond
   for (std::size_t k = 7; k < s.path_length_histogram.size(); ++k) deeper += s.path_length_histogram[k];
-  return {name, s.wall_seconds, static_cast<double>(s.total_rays()) / s.wall_seconds,
-          static_cast<double>(s.samples) / s.wall_seconds, static_cast<double>(s.total_rays()) / s.samples,
-          s.mean_path_length(), static_cast<double>(deeper) / static_cast<double>(s.samples)};
+  return {name,
+          s.wall_seconds,
+          static_cast<double>(s.total_rays()) / s.wall_seconds,
+          static_cast<double>(s.samples) / s.wall_seconds,
+          static_cast<double>(s.total_rays()) / s.samples,
+          s.mean_path_length(),
+          static_cast<double>(deeper) / static_cast<double>(s.samples)};
 }
 
 // Everything one bench run measures.
@@ -266,7 +274,8 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   res.area = res.solid_angle = none;
   for (int r = 0; r < o.repeats; ++r) {
     const VersionRun a = time_version(scene, "v1.1", o, o.threads);
-    const VersionRun s = time_version(scene, "v1.1", o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
+    const VersionRun s =
+        time_version(scene, "v1.1", o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
     if (a.seconds < res.area.seconds) res.area = a;
     if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
   }
@@ -286,7 +295,8 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << res.raw * 1e-6 << "\n";
   csv << "raw_embree_mrays_per_s_one_pass,v1.1-mix," << o.threads << "," << res.raw_one_pass * 1e-6 << "\n";
   for (int k = 0; k < 3; ++k)
-    csv << "raw_embree_mrays_per_s_" << kRayKindNames[k] << ",v1.1-mix," << o.threads << "," << res.raw_by_kind[k] * 1e-6 << "\n";
+    csv << "raw_embree_mrays_per_s_" << kRayKindNames[k] << ",v1.1-mix," << o.threads << ","
+        << res.raw_by_kind[k] * 1e-6 << "\n";
   for (const auto& r : res.runs) {
     csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
     csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
@@ -297,14 +307,18 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   const double independent = res.independent_samples_per_s();
   for (const auto& [sampler, r] : res.samplers) {
     csv << "msamples_per_s_sampler_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
-    csv << "samples_per_s_over_independent_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s / independent << "\n";
+    csv << "samples_per_s_over_independent_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s / independent
+        << "\n";
   }
   csv << "msamples_per_s_light_sampling_area,v1.1," << o.threads << "," << res.area.samples_per_s * 1e-6 << "\n";
-  csv << "msamples_per_s_light_sampling_solid_angle,v1.1," << o.threads << "," << res.solid_angle.samples_per_s * 1e-6 << "\n";
-  csv << "solid_angle_over_area_samples_per_s,v1.1," << o.threads << "," << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
+  csv << "msamples_per_s_light_sampling_solid_angle,v1.1," << o.threads << "," << res.solid_angle.samples_per_s * 1e-6
+      << "\n";
+  csv << "solid_angle_over_area_samples_per_s,v1.1," << o.threads << ","
+      << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
   csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << res.v11().rays_per_s / res.raw << "\n";
   csv << "thread_scaling,v1.1," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
-  csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.rendering_mib << "\n";
+  csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.rendering_mib
+      << "\n";
   csv << "peak_memory_mib_process_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.process_mib << "\n";
   csv << "image_module_load_mib,none,1," << res.image_module.added_mib << "\n";
   csv << "image_module_shared_objects,none,1," << res.image_module.added_shared_objects << "\n";
@@ -319,24 +333,28 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
      << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
-     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>() << ". All figures from one run;"
+     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>()
+     << ". All figures from one run;"
      << " the replay, v1.1 and thread-scaling figures are the best of " << o.repeats << " interleaved repetitions.\n\n"
      << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
      << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
-     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 |\n|---|---|---|---|---|---|\n";
+     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 "
+        "|\n|---|---|---|---|---|---|\n";
   for (const auto& r : res.runs)
-    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | " << r.rays_per_sample
-       << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
+    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | "
+       << r.rays_per_sample << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
   md << "\nv1.1 with each sampler (best of " << o.repeats << " interleaved repetitions):\n\n"
      << "| sampler | Msamples/s | samples/s over independent's |\n|---|---|---|\n";
   for (const auto& [sampler, r] : res.samplers)
-    md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | " << r.samples_per_s / res.independent_samples_per_s() << " |\n";
+    md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | "
+       << r.samples_per_s / res.independent_samples_per_s() << " |\n";
   md << "\nv1.1 with each light sampling strategy (best of " << o.repeats << " interleaved repetitions): area "
      << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle " << res.solid_angle.samples_per_s * 1e-6
      << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s << " of area's).\n";
   md << "\n| measure | value |\n|---|---|\n"
-     << "| raw Embree, v1.1's recorded ray mix (" << res.recorded_rays << " rays at " << res.recorded_spp << " spp) replayed "
-     << res.passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | " << res.raw * 1e-6 << " |\n"
+     << "| raw Embree, v1.1's recorded ray mix (" << res.recorded_rays << " rays at " << res.recorded_spp
+     << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | "
+     << res.raw * 1e-6 << " |\n"
      << "| the same, one pass, Mrays/s | " << res.raw_one_pass * 1e-6 << " |\n";
   for (int k = 0; k < 3; ++k)
     md << "| raw Embree, its " << kRayKindNames[k] << " rays alone (" << res.count_by_kind[k] << "), Mrays/s | "
@@ -346,8 +364,8 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
      << "| v1.1 time 1 thread / " << o.threads << " threads | " << scaling << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
      << memory.rendering_mib << " |\n"
-     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, whole process (with the EXR and PNG writes), MiB | "
-     << memory.process_mib << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width
+     << " render, whole process (with the EXR and PNG writes), MiB | " << memory.process_mib << " |\n"
      << "| of which loading the image module alone (OpenImageIO and the " << image_module.added_shared_objects
      << " shared objects it brings), MiB | " << image_module.added_mib << " |\n";
   // The performance issue's targets, judged on this run.
@@ -356,9 +374,11 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
      << "| v1.1 rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | " << verdict(ratio >= 0.70) << " |\n"
      << "| 2 threads >= 1.9 x as fast as 1 | " << scaling << " | " << verdict(scaling >= 1.9) << " |\n"
-     << "| v1.1 >= 3 million samples/s | " << v11.samples_per_s * 1e-6 << " million | " << verdict(v11.samples_per_s >= 3e6) << " |\n"
+     << "| v1.1 >= 3 million samples/s | " << v11.samples_per_s * 1e-6 << " million | "
+     << verdict(v11.samples_per_s >= 3e6) << " |\n"
      << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
-     << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb) << " |\n"
+     << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb)
+     << " |\n"
      << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
      << verdict(memory.process_mib <= 64 * mb)
      << (image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
@@ -385,13 +405,15 @@ void run_bench(const BenchOptions& o) {
 
 void add_bench_command(CLI::App& app) {
   auto o = std::make_shared<BenchOptions>();
-  auto* cmd = app.add_subcommand("bench", "Throughput against raw Embree for the same ray mix, thread scaling, peak memory");
+  auto* cmd =
+      app.add_subcommand("bench", "Throughput against raw Embree for the same ray mix, thread scaling, peak memory");
   cmd->add_option("--scene", o->scene, "Scene (default configs/scenes/cornell-box.json)");
   cmd->add_option("--width", o->width, "Square image size (default 256)");
   cmd->add_option("--spp", o->spp, "Samples per pixel (default 64)");
   cmd->add_option("--threads", o->threads, "Threads (default 2)");
   cmd->add_option("--memory-width", o->memory_width, "Image size of the peak-memory render (default 512)");
-  cmd->add_option("--repeats", o->repeats, "Interleaved repetitions of the headline measurements, best kept (default 3)");
+  cmd->add_option("--repeats", o->repeats,
+                  "Interleaved repetitions of the headline measurements, best kept (default 3)");
   cmd->add_option("--out", o->out, "Output folder (default results/perf)");
   cmd->callback([o] { run_bench(*o); });
 }

@@ -81,7 +81,8 @@ void add_catalog_commands(CLI::App& app) {
 
   auto* columns = app.add_subcommand("columns", "List the columns of an experiment's runs.csv with their meanings");
   auto format = std::make_shared<std::string>("text");
-  columns->add_option("--format", *format, "text (default), json (as OUT/columns.json) or markdown (docs/experiments.md)")
+  columns
+      ->add_option("--format", *format, "text (default), json (as OUT/columns.json) or markdown (docs/experiments.md)")
       ->check(CLI::IsMember({"text", "json", "markdown"}));
   columns->callback([format] {
     if (*format == "json") {
@@ -91,8 +92,10 @@ void add_catalog_commands(CLI::App& app) {
     if (*format == "markdown") std::cout << "| column | kind | meaning |\n|---|---|---|\n";
     for (const auto& c : experiments::run_columns()) {
       const char* kind = c.kind == experiments::Column::Kind::Text ? "text" : "number";
-      if (*format == "markdown") std::cout << "| `" << c.name << "` | " << kind << " | " << c.meaning << " |\n";
-      else std::cout << c.name << "  [" << kind << "]  " << c.meaning << "\n";
+      if (*format == "markdown")
+        std::cout << "| `" << c.name << "` | " << kind << " | " << c.meaning << " |\n";
+      else
+        std::cout << c.name << "  [" << kind << "]  " << c.meaning << "\n";
     }
   });
 

@@ -4,11 +4,11 @@
 #include <CLI/CLI.hpp>
 
 namespace pathlab {
-void add_catalog_commands(CLI::App& app);     // algorithms, samplers, scenes, columns
-void add_render_command(CLI::App& app);       // render
-void add_bench_command(CLI::App& app);        // bench
-void add_experiment_command(CLI::App& app);   // experiment
-void add_merge_command(CLI::App& app);        // merge
-void add_slurm_command(CLI::App& app);        // slurm
-void add_analysis_commands(CLI::App& app);    // plot, check
+void add_catalog_commands(CLI::App& app);    // algorithms, samplers, scenes, columns
+void add_render_command(CLI::App& app);      // render
+void add_bench_command(CLI::App& app);       // bench
+void add_experiment_command(CLI::App& app);  // experiment
+void add_merge_command(CLI::App& app);       // merge
+void add_slurm_command(CLI::App& app);       // slurm
+void add_analysis_commands(CLI::App& app);   // plot, check
 }  // namespace pathlab

@@ -53,8 +53,8 @@ void print_jobs(const experiments::ExperimentConfig& config) {
     for (std::size_t k = 0; k < r.size(); ++k) line += k + 1 < r.size() ? column(r[k], width[k] + 2) : r[k];
     std::cout << line << "\n";
   }
-  std::cout << "# " << plan["reference_jobs"].get<std::size_t>() << " reference jobs, " << plan["run_jobs"].get<std::size_t>()
-            << " run jobs; run one with --job N\n";
+  std::cout << "# " << plan["reference_jobs"].get<std::size_t>() << " reference jobs, "
+            << plan["run_jobs"].get<std::size_t>() << " run jobs; run one with --job N\n";
 }
 
 }  // namespace
@@ -67,11 +67,14 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--cache", o->cache, "Reference cache folder (default results/cache)");
   cmd->add_flag("--fresh", o->fresh, "Start over instead of skipping the finished runs");
   auto* max_runs = cmd->add_option("--max-runs", o->max_runs, "Stop after this many new runs (resumable; for tests)");
-  cmd->add_option("--threads", o->threads, "Render threads (overrides the config's threads; 0: all)")->check(CLI::NonNegativeNumber);
-  auto* list = cmd->add_flag("--list-jobs", o->list_jobs, "Print the experiment's jobs (index, kind, scene, algorithm, spp, trial) and exit");
-  auto* job = cmd->add_option("--job", o->job, "Run only job N of --list-jobs and write its shard OUT/shards/job-N.json")
-      ->excludes(list)
-      ->excludes(max_runs);
+  cmd->add_option("--threads", o->threads, "Render threads (overrides the config's threads; 0: all)")
+      ->check(CLI::NonNegativeNumber);
+  auto* list = cmd->add_flag("--list-jobs", o->list_jobs,
+                             "Print the experiment's jobs (index, kind, scene, algorithm, spp, trial) and exit");
+  auto* job =
+      cmd->add_option("--job", o->job, "Run only job N of --list-jobs and write its shard OUT/shards/job-N.json")
+          ->excludes(list)
+          ->excludes(max_runs);
   cmd->callback([o, job] {
     const auto config = load_with_threads(o->config, o->threads);
     if (o->list_jobs) {

@@ -1,6 +1,5 @@
 // The pathlab binary: one executable, one subcommand per job (see README "Commands").
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "commands.h"

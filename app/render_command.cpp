@@ -35,16 +35,19 @@ void run_render(const RenderOptions& o) {
 
   SceneDesc desc = load_scene_desc(o.scene);
   if (o.width > 0) desc.width = static_cast<int>(o.width);
-  if (o.height > 0) desc.height = static_cast<int>(o.height);
-  else if (o.width > 0) desc.height = static_cast<int>(o.width);
+  if (o.height > 0)
+    desc.height = static_cast<int>(o.height);
+  else if (o.width > 0)
+    desc.height = static_cast<int>(o.width);
   const json params = parse_overrides(o.set);
   auto integrator = Registry::create(o.algorithm, params, "--set", "");
   const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set)};
   SamplerRegistry::validate(sampler, "--sampler");
   // The per-pixel sample variance / N is the variance of the mean only for independent samples.
   if (o.variance && !SamplerRegistry::info(o.sampler).independent)
-    throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +
-                      "\" correlates a pixel's samples (render several --seed values and take the variance across them)");
+    throw ConfigError(
+        "--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +
+        "\" correlates a pixel's samples (render several --seed values and take the variance across them)");
   ensure_writable_directory(out.parent_path());
 
   const Scene scene(std::move(desc));
@@ -71,20 +74,21 @@ void run_render(const RenderOptions& o) {
   var.replace_extension(".variance.exr");
   if (o.variance) write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, film.variance_image(), w, h); });
 
-  json meta = {{"scene", o.scene},
-               {"algorithm", o.algorithm},
-               {"params", integrator->describe()},
-               {"sampler", sampler.describe()},
-               {"pixel_filter", o.pixel_filter},
-               {"spp", o.spp},
-               {"seed", o.seed},
-               {"threads", o.threads},
-               {"width", w},
-               {"height", h},
-               {"mean_value", film.mean_luminance()},
-               {"stats", stats.to_json()},
-               {"memory", {{"peak_resident_mib_rendering", peak_rendering}, {"peak_resident_mib", peak_resident_mib()}}},
-               {"provenance", provenance()}};
+  json meta = {
+      {"scene", o.scene},
+      {"algorithm", o.algorithm},
+      {"params", integrator->describe()},
+      {"sampler", sampler.describe()},
+      {"pixel_filter", o.pixel_filter},
+      {"spp", o.spp},
+      {"seed", o.seed},
+      {"threads", o.threads},
+      {"width", w},
+      {"height", h},
+      {"mean_value", film.mean_luminance()},
+      {"stats", stats.to_json()},
+      {"memory", {{"peak_resident_mib_rendering", peak_rendering}, {"peak_resident_mib", peak_resident_mib()}}},
+      {"provenance", provenance()}};
   fs::path meta_file = out;
   meta_file.replace_extension(".json");
   write_text_atomically(meta_file, meta.dump(2) + "\n");
@@ -108,13 +112,13 @@ void add_render_command(CLI::App& app) {
   render_cmd->add_option("--sampler-set", o->sampler_set, "Sampler parameter key=value (repeatable)");
   render_cmd->add_option("--seed", o->seed, "Seed of the random streams (default 0)");
   render_cmd->add_option("--threads", o->threads, "Worker threads (default: all)");
-  render_cmd->add_option("--pixel-filter", o->pixel_filter, "box (default: jittered over the pixel) or point (pixel centres)");
+  render_cmd->add_option("--pixel-filter", o->pixel_filter,
+                         "box (default: jittered over the pixel) or point (pixel centres)");
   render_cmd->add_option("--width", o->width, "Image width (default: the scene's)");
   render_cmd->add_option("--height", o->height, "Image height (default: the width, or the scene's)");
   render_cmd->add_option("--out", o->out, "Output EXR file")->required();
   render_cmd->add_flag("--variance", o->variance, "Also write the per-pixel variance of the mean (FILE.variance.exr)");
   render_cmd->callback([o] { run_render(*o); });
-
 }
 
 }  // namespace pathlab

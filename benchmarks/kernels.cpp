@@ -81,7 +81,8 @@ BENCHMARK(BM_UniformCone);
 
 // BRDF sampling and evaluation per material: arg 0 diffuse, 1 glossy (n = 1000).
 Material bench_material(std::int64_t kind) {
-  return kind == 0 ? Material::diffuse(Color::Constant(0.7f)) : Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 1000.0);
+  return kind == 0 ? Material::diffuse(Color::Constant(0.7f))
+                   : Material::glossy(Color::Constant(0.2f), Color::Constant(0.7f), 1000.0);
 }
 const Vec3 kBenchWo = Vec3(0.3f, 0.1f, 0.9f).normalized();
 
@@ -114,7 +115,8 @@ void BM_EmbreeIntersect(benchmark::State& state) {
   const Scene& scene = cornell();
   Rng s(1, 2, 3);
   const Vec3 o(278, 273, 279);
-  for (auto _ : state) benchmark::DoNotOptimize(scene.accel().intersect(Ray{o, sample_uniform_sphere(s.next_2d()), kInf}));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(scene.accel().intersect(Ray{o, sample_uniform_sphere(s.next_2d()), kInf}));
 }
 BENCHMARK(BM_EmbreeIntersect);
 
@@ -180,7 +182,8 @@ void BM_PathSample(benchmark::State& state, const std::string& version) {
     s->start_pixel_sample(i % 4096, i / 4096);
     ++i;
     PathCounters c;
-    const Ray ray = scene.camera().generate_ray(static_cast<float>(i % 64) + 0.5f, static_cast<float>((i / 64) % 64) + 0.5f, 64, 64);
+    const Ray ray = scene.camera().generate_ray(static_cast<float>(i % 64) + 0.5f,
+                                                static_cast<float>((i / 64) % 64) + 0.5f, 64, 64);
     benchmark::DoNotOptimize(integ->radiance(ray, scene, *s, c));
   }
 }
@@ -190,9 +193,11 @@ void BM_PathSample(benchmark::State& state, const std::string& version) {
 // The per-version and per-sampler kernels come from the registries.
 int main(int argc, char** argv) {
   for (const auto& s : pathlab::SamplerRegistry::names())
-    benchmark::RegisterBenchmark(("BM_SamplerSample/" + s).c_str(), [s](benchmark::State& st) { pathlab::BM_SamplerSample(st, s); });
+    benchmark::RegisterBenchmark(("BM_SamplerSample/" + s).c_str(),
+                                 [s](benchmark::State& st) { pathlab::BM_SamplerSample(st, s); });
   for (const auto& v : pathlab::Registry::names())
-    benchmark::RegisterBenchmark(("BM_PathSample/" + v).c_str(), [v](benchmark::State& st) { pathlab::BM_PathSample(st, v); });
+    benchmark::RegisterBenchmark(("BM_PathSample/" + v).c_str(),
+                                 [v](benchmark::State& st) { pathlab::BM_PathSample(st, v); });
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -1,11 +1,11 @@
 #include "driver.h"
 
 #include <chrono>
-#include <functional>
-#include <optional>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <set>
 
@@ -73,17 +73,21 @@ const std::vector<Column>& run_columns() {
       {"seed", "seed of the trial's random streams", Column::Kind::Text, [](R r) { return fmt(r.seed); }},
       {"width", "image width", Column::Kind::Number, [](R r) { return std::to_string(r.film.width()); }},
       {"height", "image height", Column::Kind::Number, [](R r) { return std::to_string(r.film.height()); }},
-      {"mse", "mean squared error over pixels and channels", Column::Kind::Number, [](R r) { return fmt(r.metrics.mse); }},
+      {"mse", "mean squared error over pixels and channels", Column::Kind::Number,
+       [](R r) { return fmt(r.metrics.mse); }},
       {"rmse", "sqrt(mse)", Column::Kind::Number, [](R r) { return fmt(r.metrics.rmse); }},
       {"relmse", "mean (x - r)^2 / (r + 0.01)^2", Column::Kind::Number, [](R r) { return fmt(r.metrics.relmse); }},
       {"mae", "mean absolute error", Column::Kind::Number, [](R r) { return fmt(r.metrics.mae); }},
-      {"bias", "mean signed error x - r (a bias estimate)", Column::Kind::Number, [](R r) { return fmt(r.metrics.bias); }},
+      {"bias", "mean signed error x - r (a bias estimate)", Column::Kind::Number,
+       [](R r) { return fmt(r.metrics.bias); }},
       {"mse_corrected", "mse minus the reference's mean per-pixel variance of its mean", Column::Kind::Number,
        [](R r) { return fmt(r.metrics.mse_corrected); }},
       {"reference_noise", "the reference's mean per-pixel variance of its mean (0 when analytic)", Column::Kind::Number,
        [](R r) { return fmt(r.reference.mean_variance); }},
-      {"wall_s", "wall-clock seconds of the render", Column::Kind::Number, [](R r) { return fmt(r.stats.wall_seconds); }},
-      {"cpu_s", "process CPU seconds of the render", Column::Kind::Number, [](R r) { return fmt(r.stats.cpu_seconds); }},
+      {"wall_s", "wall-clock seconds of the render", Column::Kind::Number,
+       [](R r) { return fmt(r.stats.wall_seconds); }},
+      {"cpu_s", "process CPU seconds of the render", Column::Kind::Number,
+       [](R r) { return fmt(r.stats.cpu_seconds); }},
       {"samples", "camera samples traced", Column::Kind::Number, [](R r) { return fmt(r.stats.samples); }},
       {"camera_rays_pp", "camera rays per pixel", Column::Kind::Number,
        [](R r) { return fmt(static_cast<double>(r.stats.rays.camera_rays) / r.pixels()); }},
@@ -93,12 +97,15 @@ const std::vector<Column>& run_columns() {
        [](R r) { return fmt(static_cast<double>(r.stats.rays.indirect_rays) / r.pixels()); }},
       {"rays_pp", "all rays per pixel", Column::Kind::Number, [](R r) { return fmt(r.rays_pp()); }},
       {"rays_per_bounce", "(luminaire samples + indirect rays) per bounce: the design figure (2 for v1.1, 3 for v1.0m)",
-       Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.rays.light_samples + r.stats.rays.indirect_rays)); }},
-      {"shadow_rays_per_bounce", "shadow rays actually traced per bounce (a light sample that cannot contribute traces none)",
+       Column::Kind::Number,
+       [](R r) { return fmt(r.per_bounce(r.stats.rays.light_samples + r.stats.rays.indirect_rays)); }},
+      {"shadow_rays_per_bounce",
+       "shadow rays actually traced per bounce (a light sample that cannot contribute traces none)",
        Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.rays.shadow_rays)); }},
       {"mean_path_length", "surface hits per camera sample", Column::Kind::Number,
        [](R r) { return fmt(r.stats.mean_path_length()); }},
-      {"mrays_per_s", "million rays per wall-clock second", Column::Kind::Number, [](R r) {
+      {"mrays_per_s", "million rays per wall-clock second", Column::Kind::Number,
+       [](R r) {
          const RenderStats& s = r.stats;
          return fmt(s.wall_seconds > 0 ? static_cast<double>(s.total_rays()) / s.wall_seconds * 1e-6 : 0.0);
        }},
@@ -106,11 +113,13 @@ const std::vector<Column>& run_columns() {
        [](R r) { return fmt(r.stats.invalid_samples()); }},
       {"depth_cap_hits", "paths cut by a depth cap (truncation bias)", Column::Kind::Number,
        [](R r) { return fmt(r.stats.rays.depth_cap_hits); }},
-      {"efficiency_time", "1 / (mse x wall_s): what a user waits for", Column::Kind::Number, [](R r) {
+      {"efficiency_time", "1 / (mse x wall_s): what a user waits for", Column::Kind::Number,
+       [](R r) {
          const double mse = r.metrics.mse, t = r.stats.wall_seconds;
          return fmt(mse > 0 && t > 0 ? 1.0 / (mse * t) : 0.0);
        }},
-      {"efficiency_rays", "1 / (mse x rays_pp): deterministic for fixed seeds", Column::Kind::Number, [](R r) {
+      {"efficiency_rays", "1 / (mse x rays_pp): deterministic for fixed seeds", Column::Kind::Number,
+       [](R r) {
          const double mse = r.metrics.mse, rays = r.rays_pp();
          return fmt(mse > 0 && rays > 0 ? 1.0 / (mse * rays) : 0.0);
        }},
@@ -123,7 +132,8 @@ const std::vector<Column>& run_columns() {
 json columns_json() {
   json out = json::array();
   for (const auto& c : run_columns())
-    out.push_back({{"name", c.name}, {"meaning", c.meaning}, {"kind", c.kind == Column::Kind::Text ? "text" : "number"}});
+    out.push_back(
+        {{"name", c.name}, {"meaning", c.meaning}, {"kind", c.kind == Column::Kind::Text ? "text" : "number"}});
   return out;
 }
 
@@ -165,16 +175,18 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Sa
   return out;
 }
 
-void write_images(const fs::path& out, const std::string& scene, const std::string& label, const SweepPoint& pt, int trial,
-                  const Film& film, const Reference& ref) {
+void write_images(const fs::path& out, const std::string& scene, const std::string& label, const SweepPoint& pt,
+                  int trial, const Film& film, const Reference& ref) {
   const fs::path dir = out / "images" / scene;
   fs::create_directories(dir);
-  const std::string stem = label + (pt.spp ? "-spp" + std::to_string(pt.spp) : "-t" + fmt(pt.budget) + "s") + "-trial" + std::to_string(trial);
+  const std::string stem = label + (pt.spp ? "-spp" + std::to_string(pt.spp) : "-t" + fmt(pt.budget) + "s") + "-trial" +
+                           std::to_string(trial);
   const auto img = film.mean_image();
   std::vector<float> err(img.size());
   for (std::size_t i = 0; i < img.size(); ++i) err[i] = (img[i] - ref.mean[i]) * (img[i] - ref.mean[i]);
   write_atomically(dir / (stem + ".exr"), [&](const fs::path& t) { write_exr(t, img, film.width(), film.height()); });
-  write_atomically(dir / (stem + "-sqerr.exr"), [&](const fs::path& t) { write_exr(t, err, film.width(), film.height()); });
+  write_atomically(dir / (stem + "-sqerr.exr"),
+                   [&](const fs::path& t) { write_exr(t, err, film.width(), film.height()); });
 }
 
 json reference_record(const Reference& ref) {
@@ -230,7 +242,8 @@ class JobExecutor {
     }
     const AlgorithmSpec& a = m_c.algorithms[j.algorithm];
     const SweepPoint& pt = m_p.points[j.point];
-    const auto integ = Registry::create(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
+    const auto integ =
+        Registry::create(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
     const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed);
     const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
     const RunContext ctx{m_c, scene_name, a, pt, j.trial, j.seed, o.film, o.stats, o.spp, m, ref, j.fingerprint};
@@ -239,8 +252,8 @@ class JobExecutor {
     shard["row"] = row;
     if (m_c.write_images) write_images(m_out, scene_name, a.label, pt, j.trial, o.film, ref);
     if (line)
-      *line = scene_name + " " + a.label + (m_c.equal_time ? " budget=" + fmt(pt.budget) + "s" : "") + " spp=" +
-              std::to_string(o.spp) + " trial=" + std::to_string(j.trial) + " rmse=" + fmt(m.rmse) + " (" +
+      *line = scene_name + " " + a.label + (m_c.equal_time ? " budget=" + fmt(pt.budget) + "s" : "") +
+              " spp=" + std::to_string(o.spp) + " trial=" + std::to_string(j.trial) + " rmse=" + fmt(m.rmse) + " (" +
               fmt(o.stats.wall_seconds) + " s)";
     return shard;
   }
@@ -256,8 +269,8 @@ class JobExecutor {
     const bool show = may_render && ProgressBar::stderr_is_terminal();
     ProgressBar bar("reference " + name, show);
     if (m_opt.log && !show && may_render) *m_opt.log << "reference for " << name << " ..." << std::endl;
-    m_refs[si] = obtain_reference(m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); },
-                                  may_render);
+    m_refs[si] = obtain_reference(
+        m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); }, may_render);
     bar.finish();
     if (!m_refs[si]->mean.empty()) write_reference_image(m_c, m_out, name, scene(si), *m_refs[si]);
     return *m_refs[si];
@@ -441,7 +454,8 @@ MergeResult merge_shards(const fs::path& dir) {
   const fs::path plan_file = dir / "plan.json";
   std::error_code ec;
   if (!fs::is_regular_file(plan_file, ec))
-    throw ConfigError(dir.string() + ": expected the output folder of a sharded experiment, with a plan.json "
+    throw ConfigError(dir.string() +
+                      ": expected the output folder of a sharded experiment, with a plan.json "
                       "(written by pathlab experiment CONFIG --job N and by pathlab slurm)");
   const json plan = load_json_file(plan_file);
   if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())

@@ -19,11 +19,11 @@
 namespace pathlab::experiments {
 
 struct DriverOptions {
-  std::filesystem::path out_dir;                        // default results/<name>
+  std::filesystem::path out_dir;  // default results/<name>
   std::filesystem::path cache_dir = "results/cache";
-  bool fresh = false;                                   // ignore finished runs and start over
-  std::int64_t max_runs = -1;                           // stop after this many new runs (for tests); -1: all
-  std::ostream* log = nullptr;                          // plain progress lines when not on a terminal
+  bool fresh = false;           // ignore finished runs and start over
+  std::int64_t max_runs = -1;   // stop after this many new runs (for tests); -1: all
+  std::ostream* log = nullptr;  // plain progress lines when not on a terminal
 };
 
 struct DriverResult {

@@ -32,12 +32,14 @@ AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::
     a.label = r.string("label", "");
     r.finish();
   } else {
-    throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " + describe_value(v));
+    throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " +
+                      describe_value(v));
   }
   a.effective = Registry::create(a.algorithm, a.params, file, where)->describe();
   if (a.label.empty()) a.label = a.algorithm;
   if (!valid_label(a.label))
-    throw ConfigError(file + ": " + where + "/label: expected 1 to 64 letters, digits or . - _ +, got \"" + a.label + "\"");
+    throw ConfigError(file + ": " + where + "/label: expected 1 to 64 letters, digits or . - _ +, got \"" + a.label +
+                      "\"");
   return a;
 }
 
@@ -49,14 +51,16 @@ std::set<std::string> read_scenes(JsonReader& r, const fs::path& file, const std
   std::set<std::string> scene_names;
   for (std::size_t i = 0; i < scenes.size(); ++i) {
     const std::string where = "/scenes/" + std::to_string(i);
-    if (!scenes[i].is_string()) throw ConfigError(f + ": " + where + ": expected a scene file path, got " + describe_value(scenes[i]));
+    if (!scenes[i].is_string())
+      throw ConfigError(f + ": " + where + ": expected a scene file path, got " + describe_value(scenes[i]));
     const fs::path p = file.parent_path() / scenes[i].get<std::string>();
     std::error_code ec;
     if (!fs::is_regular_file(p, ec))
       throw ConfigError(f + ": " + where + ": expected an existing scene file, got " + p.string() +
                         (fs::is_directory(p, ec) ? " (a directory)" : " (not found)"));
     if (!scene_names.insert(p.stem().string()).second)
-      throw ConfigError(f + ": " + where + ": expected scenes with distinct file names, got " + p.stem().string() + " twice");
+      throw ConfigError(f + ": " + where + ": expected scenes with distinct file names, got " + p.stem().string() +
+                        " twice");
     c.scenes.push_back(p);
   }
 
@@ -92,7 +96,8 @@ void read_algorithms(JsonReader& r, const std::string& f, ExperimentConfig& c) {
     const json& list = r.array("samplers");
     if (list.empty()) r.fail_value("samplers", "a non-empty array of sampler names");
     samplers.clear();
-    for (std::size_t i = 0; i < list.size(); ++i) samplers.push_back(read_sampler(list[i], f, "/samplers/" + std::to_string(i)));
+    for (std::size_t i = 0; i < list.size(); ++i)
+      samplers.push_back(read_sampler(list[i], f, "/samplers/" + std::to_string(i)));
   }
   std::set<std::string> labels;
   for (std::size_t i = 0; i < algos.size(); ++i) {
@@ -103,7 +108,8 @@ void read_algorithms(JsonReader& r, const std::string& f, ExperimentConfig& c) {
       as.sampler = s;
       if (!default_samplers) as.label += "+" + s.name;
       if (!labels.insert(as.label).second)
-        throw ConfigError(f + ": " + where + "/label: expected a label unique in the experiment, got \"" + as.label + "\" twice (set \"label\")");
+        throw ConfigError(f + ": " + where + "/label: expected a label unique in the experiment, got \"" + as.label +
+                          "\" twice (set \"label\")");
       c.algorithms.push_back(as);
     }
   }
@@ -119,7 +125,8 @@ void read_schedule(JsonReader& r, const std::string& f, ExperimentConfig& c) {
     if (b.empty()) r.fail_value("time_budgets", "a non-empty array of seconds");
     for (std::size_t i = 0; i < b.size(); ++i) {
       if (!b[i].is_number() || !(b[i].get<double>() > 0.0) || b[i].get<double>() > 86400.0)
-        throw ConfigError(f + ": /time_budgets/" + std::to_string(i) + ": expected a time budget in seconds in (0, 86400], got " + describe_value(b[i]));
+        throw ConfigError(f + ": /time_budgets/" + std::to_string(i) +
+                          ": expected a time budget in seconds in (0, 86400], got " + describe_value(b[i]));
       c.time_budgets.push_back(b[i].get<double>());
     }
   } else {
@@ -128,10 +135,12 @@ void read_schedule(JsonReader& r, const std::string& f, ExperimentConfig& c) {
     if (s.empty()) r.fail_value("spp", "a non-empty array of sample counts");
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (!s[i].is_number_integer() || s[i].get<std::int64_t>() < 1 || s[i].get<std::int64_t>() > (1 << 20))
-        throw ConfigError(f + ": /spp/" + std::to_string(i) + ": expected an integer in [1, 1048576], got " + describe_value(s[i]));
+        throw ConfigError(f + ": /spp/" + std::to_string(i) + ": expected an integer in [1, 1048576], got " +
+                          describe_value(s[i]));
       const auto v = static_cast<std::uint32_t>(s[i].get<std::int64_t>());
       if (!c.spp.empty() && v <= c.spp.back())
-        throw ConfigError(f + ": /spp/" + std::to_string(i) + ": expected increasing sample counts, got " + std::to_string(v) + " after " + std::to_string(c.spp.back()));
+        throw ConfigError(f + ": /spp/" + std::to_string(i) + ": expected increasing sample counts, got " +
+                          std::to_string(v) + " after " + std::to_string(c.spp.back()));
       c.spp.push_back(v);
     }
   }
@@ -151,7 +160,6 @@ void read_resolution(JsonReader& r, ExperimentConfig& c) {
       r.fail_value("resolution", "[width, height] or a height, integers in [1, 16384]");
     }
   }
-
 }
 
 void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
@@ -165,7 +173,6 @@ void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>
       c.crop[it.key()] = read_crop(crop.raw(it.key()), f, "/crop/" + it.key());
     }
   }
-
 }
 
 void read_reference(JsonReader& r, ExperimentConfig& c) {
@@ -234,7 +241,8 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         } else {
           read_version_list(e, "algorithms", c);
           const json& band = e.array("band");
-          if (band.size() != 2 || !band[0].is_number() || !band[1].is_number() || !(band[0].get<double>() < band[1].get<double>()))
+          if (band.size() != 2 || !band[0].is_number() || !band[1].is_number() ||
+              !(band[0].get<double>() < band[1].get<double>()))
             e.fail_value("band", "[lo, hi] with lo < hi");
         }
         e.finish();

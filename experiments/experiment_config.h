@@ -34,7 +34,7 @@ struct AlgorithmSpec {
   std::string algorithm;
   json params = json::object();  // as given
   json effective;                // describe() of the constructed integrator: defaults filled in
-  std::string label;  // unique; "<label>+<sampler>" when the experiment names more than the default sampler
+  std::string label;             // unique; "<label>+<sampler>" when the experiment names more than the default sampler
   SamplerSpec sampler;
 };
 
@@ -56,7 +56,7 @@ struct ExperimentConfig {
   std::vector<AlgorithmSpec> algorithms;
   std::vector<std::uint32_t> spp;
   int trials = 3;
-  int width = 0, height = 0;  // 0: the scene's own; height only: keep each scene's aspect ratio
+  int width = 0, height = 0;                         // 0: the scene's own; height only: keep each scene's aspect ratio
   std::map<std::string, std::array<float, 4>> crop;  // by scene stem
   bool point_filter = false;
   ReferenceSpec reference;

@@ -53,7 +53,8 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
       p.reference_keys.push_back("analytic");
       continue;
     }
-    p.reference_keys.push_back(reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter, c.reference));
+    p.reference_keys.push_back(
+        reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter, c.reference));
     Job j;
     j.kind = Job::Kind::Reference;
     j.scene = si;
@@ -76,13 +77,26 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
           j.trial = t;
           j.seed = trial_seed(c, pi, t);
           j.needs = reference_job[si];
-          const json fp = {{"scene", p.scene_hashes[si]}, {"algorithm", a.algorithm}, {"params", a.effective},
-                           {"w", c.width}, {"h", c.height}, {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
-                           {"spp", p.points[pi].spp}, {"budget", p.points[pi].budget}, {"seed", j.seed},
-                           {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
-                           {"ref_spp", c.reference.spp}, {"point_filter", c.point_filter}, {"ref_seed", c.reference.seed},
-                           {"use_analytic", c.reference.use_analytic}, {"label", a.label}, {"experiment", c.name}, {"sampler", a.sampler.describe()},
-                           {"trial", t}, {"images", c.write_images}};
+          const json fp = {
+              {"scene", p.scene_hashes[si]},
+              {"algorithm", a.algorithm},
+              {"params", a.effective},
+              {"w", c.width},
+              {"h", c.height},
+              {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
+              {"spp", p.points[pi].spp},
+              {"budget", p.points[pi].budget},
+              {"seed", j.seed},
+              {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
+              {"ref_spp", c.reference.spp},
+              {"point_filter", c.point_filter},
+              {"ref_seed", c.reference.seed},
+              {"use_analytic", c.reference.use_analytic},
+              {"label", a.label},
+              {"experiment", c.name},
+              {"sampler", a.sampler.describe()},
+              {"trial", t},
+              {"images", c.write_images}};
           j.fingerprint = hash_text(fp.dump());
           p.jobs.push_back(j);
         }

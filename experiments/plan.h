@@ -35,9 +35,9 @@ struct Job {
 
 struct ExperimentPlan {
   std::vector<SweepPoint> points;
-  std::vector<std::string> scene_names;   // file stems
-  std::vector<SceneDesc> scenes;          // parsed once, at the experiment's resolution and crop
-  std::vector<std::string> scene_hashes;  // of the scene file and the files it includes
+  std::vector<std::string> scene_names;     // file stems
+  std::vector<SceneDesc> scenes;            // parsed once, at the experiment's resolution and crop
+  std::vector<std::string> scene_hashes;    // of the scene file and the files it includes
   std::vector<std::string> reference_keys;  // per scene: cache key, or "analytic"
   std::vector<Job> jobs;
   std::size_t reference_jobs = 0;  // jobs [0, reference_jobs) are references

@@ -1,7 +1,5 @@
 #include "reference.h"
 
-#include "hash.h"
-
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -9,11 +7,12 @@
 
 #include "fileio.h"
 #include "film.h"
+#include "hash.h"
 #include "image_io/image_io.h"
 #include "integrator.h"
 #include "metadata.h"
-#include "scene_loader.h"
 #include "render.h"
+#include "scene_loader.h"
 #include "version.h"
 
 namespace pathlab::experiments {
@@ -28,7 +27,8 @@ namespace {
 constexpr char kRawMagic[] = "pathlab-reference 1\n";
 constexpr std::uint32_t kByteOrder = 0x01020304u;
 
-void write_raw_reference(const fs::path& file, int w, int h, const std::vector<float>& mean, const std::vector<float>& var) {
+void write_raw_reference(const fs::path& file, int w, int h, const std::vector<float>& mean,
+                         const std::vector<float>& var) {
   write_atomically(file, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     const std::uint32_t dims[3] = {kByteOrder, static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)};
@@ -51,8 +51,8 @@ bool read_raw_reference(const fs::path& file, int w, int h, std::vector<float>& 
   std::uint32_t dims[3];
   in.read(magic, sizeof magic);
   in.read(reinterpret_cast<char*>(dims), sizeof dims);
-  if (!in || std::string(magic, sizeof magic) != std::string(kRawMagic, sizeof kRawMagic - 1) || dims[0] != kByteOrder ||
-      dims[1] != static_cast<std::uint32_t>(w) || dims[2] != static_cast<std::uint32_t>(h))
+  if (!in || std::string(magic, sizeof magic) != std::string(kRawMagic, sizeof kRawMagic - 1) ||
+      dims[0] != kByteOrder || dims[1] != static_cast<std::uint32_t>(w) || dims[2] != static_cast<std::uint32_t>(h))
     return false;
   std::vector<float> m(n), v(n);
   in.read(reinterpret_cast<char*>(m.data()), static_cast<std::streamsize>(n * sizeof(float)));
@@ -66,10 +66,16 @@ bool read_raw_reference(const fs::path& file, int w, int h, std::vector<float>& 
 
 std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
                           bool point_filter, const ReferenceSpec& spec) {
-  const json key = {{"scene", scene_hash},        {"width", width},   {"height", height}, {"crop", crop},
+  const json key = {{"scene", scene_hash},
+                    {"width", width},
+                    {"height", height},
+                    {"crop", crop},
                     {"point_filter", point_filter},
-                    {"algorithm", spec.algorithm}, {"params", spec.effective}, {"spp", spec.spp},
-                    {"seed", spec.seed},          {"sampler", "independent"},
+                    {"algorithm", spec.algorithm},
+                    {"params", spec.effective},
+                    {"spp", spec.spp},
+                    {"seed", spec.seed},
+                    {"sampler", "independent"},
                     {"renderer_version", kRendererVersion}};
   return hash_text(key.dump());
 }
@@ -92,8 +98,8 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     ref.mean.assign(n, static_cast<float>(*analytic));
     return ref;
   }
-  ref.key = reference_key(scene_hash, scene.desc().width, scene.desc().height, scene.desc().crop,
-                          config.point_filter, config.reference);
+  ref.key = reference_key(scene_hash, scene.desc().width, scene.desc().height, scene.desc().crop, config.point_filter,
+                          config.reference);
   const fs::path exr = cache_dir / (ref.key + ".exr"), var = cache_dir / (ref.key + ".variance.exr"),
                  meta = cache_dir / (ref.key + ".json"), raw = cache_dir / (ref.key + ".ref");
   std::error_code ec;
@@ -120,7 +126,8 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
   if (!ref.from_cache && !may_render) return ref;
   if (!ref.from_cache) {
     ensure_writable_directory(cache_dir);
-    const auto integrator = Registry::create(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
+    const auto integrator =
+        Registry::create(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
     Film film = make_film(scene);
     RenderSettings st;
     st.spp = config.reference.spp;
@@ -134,9 +141,14 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     write_atomically(exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
     write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
     write_raw_reference(raw, w, h, ref.mean, ref.variance);
-    const json m = {{"scene_hash", scene_hash}, {"width", w}, {"height", h}, {"algorithm", config.reference.algorithm},
-                    {"params", config.reference.effective}, {"spp", config.reference.spp},
-                    {"seed", reference_seed(config.reference.seed)}, {"stats", stats.to_json()},
+    const json m = {{"scene_hash", scene_hash},
+                    {"width", w},
+                    {"height", h},
+                    {"algorithm", config.reference.algorithm},
+                    {"params", config.reference.effective},
+                    {"spp", config.reference.spp},
+                    {"seed", reference_seed(config.reference.seed)},
+                    {"stats", stats.to_json()},
                     {"provenance", provenance()}};
     write_text_atomically(meta, m.dump(2) + "\n");
   }

@@ -17,7 +17,7 @@
 namespace pathlab::experiments {
 
 struct Reference {
-  std::string key;       // cache key (hex), or "analytic"
+  std::string key;  // cache key (hex), or "analytic"
   bool analytic = false;
   bool from_cache = false;
   std::vector<float> mean, variance;  // RGB; variance empty for an analytic reference

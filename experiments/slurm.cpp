@@ -11,8 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "plan.h"
 #include "fileio.h"
+#include "plan.h"
 #include "version.h"
 
 namespace pathlab::experiments {
@@ -49,12 +49,14 @@ bool valid_time_limit(const std::string& t) {
     fields.push_back(rest.substr(start, colon - start));
   fields.push_back(rest.substr(start));
   if (fields.size() > 3) return false;
-  return std::all_of(fields.begin(), fields.end(), all_digits) || (with_days && fields.size() == 1 && all_digits(fields[0]));
+  return std::all_of(fields.begin(), fields.end(), all_digits) ||
+         (with_days && fields.size() == 1 && all_digits(fields[0]));
 }
 
 bool valid_partition(const std::string& p) {
   return std::all_of(p.begin(), p.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == ',' || c == '-';
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
+           c == ',' || c == '-';
   });
 }
 
@@ -63,7 +65,8 @@ void validate(const SlurmOptions& o) {
     throw ConfigError("pathlab slurm: --time " + o.time_limit +
                       ": expected a Slurm time limit (MINUTES, HH:MM:SS or D-HH:MM:SS)");
   if (!o.partition.empty() && !valid_partition(o.partition))
-    throw ConfigError("pathlab slurm: --partition " + o.partition + ": expected a partition name (letters, digits, _ . , -)");
+    throw ConfigError("pathlab slurm: --partition " + o.partition +
+                      ": expected a partition name (letters, digits, _ . , -)");
   if (o.cpus < 1 || o.reference_cpus < 1) throw ConfigError("pathlab slurm: --cpus: expected at least 1");
   if (o.max_array_size < 1) throw ConfigError("pathlab slurm: --max-array-size: expected at least 1");
 }
@@ -73,7 +76,8 @@ struct ArrayScript {
   std::string job_name;
   std::size_t first_job = 0, tasks = 0;
   int cpus = 1;
-  std::optional<std::size_t> reference;  // run arrays: the reference job (= task of the reference array) all its tasks need
+  std::optional<std::size_t>
+      reference;  // run arrays: the reference job (= task of the reference array) all its tasks need
 };
 
 std::string sbatch_script(const ExperimentConfig& c, const SlurmOptions& o, const fs::path& log_dir,
@@ -115,7 +119,8 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
                                   " --threads \"${SLURM_CPUS_PER_TASK:-1}\"";
   std::vector<ArrayScript> arrays;  // the reference array (if any), then the run arrays
   if (plan.reference_jobs > 0)
-    arrays.push_back({"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus, std::nullopt});
+    arrays.push_back(
+        {"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus, std::nullopt});
   const std::size_t first_run_array = arrays.size();
   // Run arrays: contiguous runs that need the same reference (the plan nests runs inside scenes), at most
   // max_array_size tasks each, so a scene's runs start as soon as its own reference is done.
@@ -131,8 +136,9 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
   for (const ArrayScript& a : arrays) {
     const std::string comment = "array task i runs job " + std::to_string(a.first_job) + " + i (" +
                                 std::to_string(a.tasks) + " tasks; see pathlab experiment CONFIG --list-jobs)";
-    const std::string text = sbatch_script(c, o, logs, a.job_name, a.cpus, "0-" + std::to_string(a.tasks - 1), comment,
-                                           job_command + " --job \"$((" + std::to_string(a.first_job) + " + SLURM_ARRAY_TASK_ID))\"");
+    const std::string text =
+        sbatch_script(c, o, logs, a.job_name, a.cpus, "0-" + std::to_string(a.tasks - 1), comment,
+                      job_command + " --job \"$((" + std::to_string(a.first_job) + " + SLURM_ARRAY_TASK_ID))\"");
     const fs::path f = result.dir / (a.name + ".sbatch");
     write_text_atomically(f, text);
     result.files.push_back(f);
@@ -161,7 +167,8 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
   for (std::size_t k = 0; k < result.run_arrays; ++k) {
     const ArrayScript& a = arrays[first_run_array + k];
     s << "runs" << k << "=$(submit "
-      << (a.reference ? "--dependency=afterok:${refs}_" + std::to_string(*a.reference) + " --kill-on-invalid-dep=yes " : "")
+      << (a.reference ? "--dependency=afterok:${refs}_" + std::to_string(*a.reference) + " --kill-on-invalid-dep=yes "
+                      : "")
       << "runs-" << k << ".sbatch)\n"
       << "echo \"runs $runs" << k << "\" | tee -a submitted.txt\n";
     run_ids += ":$runs" + std::to_string(k);
@@ -171,7 +178,8 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
     << "echo \"merge $merge\" | tee -a submitted.txt\n";
   result.submit = result.dir / "submit.sh";
   write_text_atomically(result.submit, s.str());
-  fs::permissions(result.submit, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec, fs::perm_options::add);
+  fs::permissions(result.submit, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
+                  fs::perm_options::add);
   return result;
 }
 

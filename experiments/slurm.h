@@ -38,7 +38,8 @@ struct SlurmScripts {
 };
 
 // Validates the options (ConfigError naming the option) and writes the scripts and OUT/plan.json.
-SlurmScripts write_slurm_scripts(const ExperimentConfig& config, const ExperimentPlan& plan, const SlurmOptions& options);
+SlurmScripts write_slurm_scripts(const ExperimentConfig& config, const ExperimentPlan& plan,
+                                 const SlurmOptions& options);
 
 // Runs submit.sh; returns its exit status. Raises when sbatch is not on PATH.
 int submit_slurm_scripts(const SlurmScripts& scripts);

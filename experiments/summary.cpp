@@ -7,8 +7,17 @@
 namespace pathlab::experiments {
 
 namespace {
-const std::vector<std::string> kSummarised = {"mse", "rmse", "relmse", "mae", "bias", "mse_corrected", "spp",
-                                              "wall_s", "rays_pp", "efficiency_time", "efficiency_rays"};
+const std::vector<std::string> kSummarised = {"mse",
+                                              "rmse",
+                                              "relmse",
+                                              "mae",
+                                              "bias",
+                                              "mse_corrected",
+                                              "spp",
+                                              "wall_s",
+                                              "rays_pp",
+                                              "efficiency_time",
+                                              "efficiency_rays"};
 
 // Groups row indices by the values of `keys`, in order of first appearance.
 std::vector<std::vector<std::size_t>> group_rows(const Table& t, const std::vector<std::string>& keys) {
@@ -43,7 +52,8 @@ Table summarise_runs(const Table& runs) {
                                                   : std::vector<std::string>{"scene", "label", "spp"});
   for (const auto& g : groups) {
     std::map<std::string, std::string> row;
-    for (const char* k : {"scene", "algorithm", "label", "sampler", "mode", "budget_s"}) row[k] = runs.rows[g[0]][runs.column(k)];
+    for (const char* k : {"scene", "algorithm", "label", "sampler", "mode", "budget_s"})
+      row[k] = runs.rows[g[0]][runs.column(k)];
     row["point_spp"] = equal_time ? "0" : runs.rows[g[0]][runs.column("spp")];
     row["trials"] = std::to_string(g.size());
     auto column = [&](const std::string& m) {
@@ -66,8 +76,20 @@ Table summarise_runs(const Table& runs) {
 
 Table cost_table(const Table& runs) {
   Table c;
-  c.columns = {"scene", "algorithm", "label", "sampler", "runs", "samples", "camera_rays_per_sample", "shadow_rays_per_sample",
-               "indirect_rays_per_sample", "rays_per_sample", "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length", "mrays_per_s",
+  c.columns = {"scene",
+               "algorithm",
+               "label",
+               "sampler",
+               "runs",
+               "samples",
+               "camera_rays_per_sample",
+               "shadow_rays_per_sample",
+               "indirect_rays_per_sample",
+               "rays_per_sample",
+               "rays_per_bounce",
+               "shadow_rays_per_bounce",
+               "mean_path_length",
+               "mrays_per_s",
                "msamples_per_s"};
   for (const auto& g : group_rows(runs, {"scene", "label"})) {
     double samples = 0, camera = 0, shadow = 0, indirect = 0, wall = 0, rpb = 0, len = 0, srpb = 0;

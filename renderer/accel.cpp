@@ -26,10 +26,12 @@ Accel::Accel() : m_impl(std::make_unique<Impl>()) {
   // No "threads=N" here: Embree's TBB build turns it into a process-wide tbb::global_control that would
   // also cap the render loop's parallelism.
   m_impl->device = rtcNewDevice("set_affinity=0");
-  if (!m_impl->device) throw std::runtime_error("embree: cannot create device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  if (!m_impl->device)
+    throw std::runtime_error("embree: cannot create device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
   auto error_callback = [](void* user, RTCError code, const char* message) {
     auto* impl = static_cast<Impl*>(user);
-    if (impl->error.empty()) impl->error = "error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
+    if (impl->error.empty())
+      impl->error = "error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
   };
   rtcSetDeviceErrorFunction(m_impl->device, error_callback, m_impl.get());
   m_impl->scene = rtcNewScene(m_impl->device);
@@ -47,8 +49,8 @@ std::uint32_t Accel::add_triangles(std::span<const Vec3> positions, std::span<co
   RTCGeometry geom = rtcNewGeometry(m_impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   m_impl->raise_if_error();
   // Embree reads 16 bytes at the last vertex; the buffer it allocates is padded for that.
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), positions.size()));
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), positions.size()));
   auto* i = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                            3 * sizeof(unsigned), indices.size() / 3));
   if (!v || !i) {
@@ -148,8 +150,8 @@ void Accel::intersect_packet(const Ray* rays, int n, std::optional<RayHit>* hits
     if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
       hits[i] = std::nullopt;
     } else {
-      hits[i] = RayHit{rh.ray.tfar[i], Vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]), Vec2(rh.hit.u[i], rh.hit.v[i]),
-                       rh.hit.geomID[i], rh.hit.primID[i]};
+      hits[i] = RayHit{rh.ray.tfar[i], Vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]),
+                       Vec2(rh.hit.u[i], rh.hit.v[i]), rh.hit.geomID[i], rh.hit.primID[i]};
     }
   }
 }

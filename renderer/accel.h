@@ -14,8 +14,8 @@ namespace pathlab {
 
 struct RayHit {
   float t;
-  Vec3 ng;               // Embree's geometric normal, not normalised (the scene keeps its own unit normals)
-  Vec2 uv;               // Embree's barycentrics (triangles) or unused (spheres)
+  Vec3 ng;  // Embree's geometric normal, not normalised (the scene keeps its own unit normals)
+  Vec2 uv;  // Embree's barycentrics (triangles) or unused (spheres)
   std::uint32_t geom_id;
   std::uint32_t prim_id;
 };

@@ -38,14 +38,15 @@ json load_json_file(const fs::path& file) {
     // the experiment fuzzer: tests/fuzz/corpus/experiment/crash-number-overflow.json).
     std::string what = e.what();
     const auto pos = what.find("] ");
-    throw ConfigError(file.string() + ": expected valid JSON, got " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+    throw ConfigError(file.string() + ": expected valid JSON, got " +
+                      (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
 }
 
 void require_in_range(const std::string& option, std::int64_t value, std::int64_t lo, std::int64_t hi) {
   if (value < lo || value > hi)
-    throw ConfigError(option + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
-                      std::to_string(value));
+    throw ConfigError(option + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                      "], got " + std::to_string(value));
 }
 
 std::string describe_value(const json& v) {
@@ -60,7 +61,8 @@ std::string describe_value(const json& v) {
 JsonReader::JsonReader(const json& node, std::string file, std::string path)
     : m_node(node), m_file(std::move(file)), m_path(std::move(path)) {
   if (!m_node.is_object())
-    throw ConfigError(m_file + ": " + (m_path.empty() ? "/" : m_path) + ": expected an object, got " + describe_value(m_node));
+    throw ConfigError(m_file + ": " + (m_path.empty() ? "/" : m_path) + ": expected an object, got " +
+                      describe_value(m_node));
 }
 
 void JsonReader::fail(const std::string& key, const std::string& expected) const {
@@ -141,7 +143,8 @@ std::string JsonReader::string(const std::string& key, const std::string& fallba
   return has(key) ? string(key) : fallback;
 }
 
-std::string JsonReader::choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& options) {
+std::string JsonReader::choice(const std::string& key, const std::string& fallback,
+                               const std::vector<std::string>& options) {
   const std::string s = string(key, fallback);
   for (const auto& o : options)
     if (o == s) return s;
@@ -151,7 +154,9 @@ std::string JsonReader::choice(const std::string& key, const std::string& fallba
 }
 
 Vec3 JsonReader::vec3_at(const json& v, const std::string& kp) const {
-  auto bad = [&] { throw ConfigError(m_file + ": " + kp + ": expected an array of 3 finite numbers, got " + describe_value(v)); };
+  auto bad = [&] {
+    throw ConfigError(m_file + ": " + kp + ": expected an array of 3 finite numbers, got " + describe_value(v));
+  };
   if (!v.is_array() || v.size() != 3) bad();
   Vec3 out;
   for (int i = 0; i < 3; ++i) {
@@ -163,7 +168,9 @@ Vec3 JsonReader::vec3_at(const json& v, const std::string& kp) const {
   return out;
 }
 
-Vec3 JsonReader::vec3(const std::string& key) { return vec3_at(raw(key, "an array of 3 finite numbers"), key_path(key)); }
+Vec3 JsonReader::vec3(const std::string& key) {
+  return vec3_at(raw(key, "an array of 3 finite numbers"), key_path(key));
+}
 
 Color JsonReader::color(const std::string& key) {
   const json& v = raw(key);
@@ -203,7 +210,8 @@ std::vector<JsonReader> JsonReader::object_array(const std::string& key) {
   std::vector<JsonReader> out;
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (!v[i].is_object())
-      throw ConfigError(m_file + ": " + key_path(key) + "/" + std::to_string(i) + ": expected an object, got " + describe_value(v[i]));
+      throw ConfigError(m_file + ": " + key_path(key) + "/" + std::to_string(i) + ": expected an object, got " +
+                        describe_value(v[i]));
     out.emplace_back(v[i], m_file, key_path(key) + "/" + std::to_string(i));
   }
   return out;
@@ -214,8 +222,8 @@ void JsonReader::finish() const {
     if (it.key() == "comment" || m_read.count(it.key())) continue;
     std::string known;
     for (const auto& k : m_known) known += (known.empty() ? "" : ", ") + k;
-    throw ConfigError(m_file + ": " + key_path(it.key()) + ": unknown key (expected one of: " +
-                      (known.empty() ? "no other keys" : known) + ")");
+    throw ConfigError(m_file + ": " + key_path(it.key()) +
+                      ": unknown key (expected one of: " + (known.empty() ? "no other keys" : known) + ")");
   }
 }
 
@@ -223,8 +231,7 @@ json parse_overrides(const std::vector<std::string>& assignments) {
   json out = json::object();
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw ConfigError("--set " + a + ": expected key=value");
+    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + a + ": expected key=value");
     const std::string key = a.substr(0, eq), value = a.substr(eq + 1);
     json v = json::parse(value, nullptr, false);
     out[key] = v.is_discarded() ? json(value) : v;

@@ -3,11 +3,10 @@
 // rest, so a typo fails loudly. Every error is one line: "FILE: /json/path: expected ..., got ...".
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -50,7 +49,7 @@ class JsonReader {
   [[noreturn]] void fail(const std::string& key, const std::string& expected) const;
   [[noreturn]] void fail_value(const std::string& key, const std::string& expected) const;
 
-  double number(const std::string& key);                  // required finite number
+  double number(const std::string& key);                   // required finite number
   double number(const std::string& key, double fallback);  // optional finite number
   double positive(const std::string& key);
   double positive(const std::string& key, double fallback);
@@ -65,7 +64,7 @@ class JsonReader {
   Vec3 vec3(const std::string& key);
   // A point given as an element of an array read with array(); `key_path` names it in errors.
   Vec3 vec3_value(const json& v, const std::string& key_path) const { return vec3_at(v, key_path); }
-  Color color(const std::string& key);                       // finite, each channel >= 0
+  Color color(const std::string& key);  // finite, each channel >= 0
   Color color(const std::string& key, const Color& fallback);
   Color unit_color(const std::string& key, const Color& fallback);  // each channel in [0, 1]
   JsonReader object(const std::string& key);

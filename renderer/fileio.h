@@ -12,7 +12,8 @@ namespace pathlab {
 void ensure_writable_directory(const std::filesystem::path& dir);
 
 // Calls write(tmp) with a temporary path of the same extension, then renames tmp to `file`.
-void write_atomically(const std::filesystem::path& file, const std::function<void(const std::filesystem::path&)>& write);
+void write_atomically(const std::filesystem::path& file,
+                      const std::function<void(const std::filesystem::path&)>& write);
 void write_text_atomically(const std::filesystem::path& file, const std::string& text);
 
 }  // namespace pathlab

@@ -1,6 +1,5 @@
 #include "film.h"
 
-
 namespace pathlab {
 
 Film::Film(int width, int height)

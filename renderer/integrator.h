@@ -28,7 +28,8 @@ class Integrator {
   virtual ~Integrator() = default;
   // One sample of the radiance arriving along a camera ray, whose first hit is already traced (the
   // version still counts the camera ray, through camera_hit in integrators/common.h).
-  virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const = 0;
+  virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
+                         PathCounters& counters) const = 0;
   // The same for a ray not yet traced (tests and benchmarks that trace one sample at a time).
   Color radiance(const Ray& camera_ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const {
     return radiance(CameraSample{camera_ray, scene.intersect(camera_ray, /*coherent=*/true)}, scene, sampler, counters);
@@ -70,7 +71,7 @@ std::unique_ptr<Integrator> make_integrator(JsonReader& r) {
   return std::make_unique<T>(T::Params::read(r));
 }
 #define PATHLAB_REGISTER_ALGORITHM(Type, name, description) \
-  static const bool registered_##Type =                    \
+  static const bool registered_##Type =                     \
       ::pathlab::Registry::add({name, description, Type::kTraits, &::pathlab::make_integrator<Type>})
 
 }  // namespace pathlab

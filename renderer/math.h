@@ -4,7 +4,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,8 +13,8 @@ namespace pathlab {
 using Vec2 = Eigen::Vector2f;
 using Vec3 = Eigen::Vector3f;
 using Vec3d = Eigen::Vector3d;
-using Color = Eigen::Array3f;   // linear RGB radiance or reflectance
-using Color3d = Eigen::Array3d; // accumulation
+using Color = Eigen::Array3f;    // linear RGB radiance or reflectance
+using Color3d = Eigen::Array3d;  // accumulation
 
 inline constexpr float kPi = 3.14159265358979323846f;
 inline constexpr float kInvPi = 1.0f / kPi;

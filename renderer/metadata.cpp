@@ -30,7 +30,9 @@ nlohmann::json provenance() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   char buf[32];
   std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return {{"git_revision", git_revision()}, {"renderer_version", kRendererVersion}, {"machine", machine_description()},
+  return {{"git_revision", git_revision()},
+          {"renderer_version", kRendererVersion},
+          {"machine", machine_description()},
           {"time_utc", buf}};
 }
 

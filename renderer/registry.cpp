@@ -30,7 +30,8 @@ std::unique_ptr<Integrator> Registry::create(const std::string& name, const json
   if (it == table().end()) {
     std::string list;
     for (const auto& n : names()) list += (list.empty() ? "" : ", ") + n;
-    throw ConfigError(source + ": " + where + "/algorithm: unknown algorithm \"" + name + "\" (registered: " + list + ")");
+    throw ConfigError(source + ": " + where + "/algorithm: unknown algorithm \"" + name + "\" (registered: " + list +
+                      ")");
   }
   const json p = params.is_null() ? json::object() : params;
   JsonReader r(p, source, where + "/params");

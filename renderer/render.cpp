@@ -4,14 +4,14 @@
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
+#include <pmmintrin.h>
+#include <xmmintrin.h>
 
 #include <atomic>
 #include <chrono>
 #include <ctime>
 #include <mutex>
 #include <stdexcept>
-#include <xmmintrin.h>
-#include <pmmintrin.h>
 
 namespace pathlab {
 
@@ -64,10 +64,14 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
           stats.rays.add(counters);
           ++stats.samples;
           ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
-          if (L.isNaN().any()) ++stats.nan_samples;
-          else if (!is_finite(L)) ++stats.inf_samples;
-          else if ((L < 0.0f).any()) ++stats.negative_samples;
-          else film.add(pixel, L);
+          if (L.isNaN().any())
+            ++stats.nan_samples;
+          else if (!is_finite(L))
+            ++stats.inf_samples;
+          else if ((L < 0.0f).any())
+            ++stats.negative_samples;
+          else
+            film.add(pixel, L);
         }
       }
     }

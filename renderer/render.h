@@ -17,14 +17,14 @@ struct RenderSettings {
   std::uint32_t spp = 16;
   std::uint64_t seed = 0;
   SamplerSpec sampler;  // validated by whoever read it (SamplerRegistry::validate)
-  int threads = 0;  // 0: all hardware threads
+  int threads = 0;      // 0: all hardware threads
   int tile_size = 16;
   // Box: camera rays jittered uniformly over the pixel (the pixel-area integral, antialiased). Point: every
   // ray through the pixel centre, so the image carries only light-transport noise and no pixel-coverage
   // noise (which is the same for every estimator and would dilute comparisons between them).
   enum class PixelFilter { Box, Point };
   PixelFilter filter = PixelFilter::Box;
-  std::function<void(double)> progress;  // called with the finished fraction; may be empty
+  std::function<void(double)> progress;             // called with the finished fraction; may be empty
   std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
 };
 

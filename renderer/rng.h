@@ -3,9 +3,8 @@
 // values a version draws come from a Sampler (sampler.h).
 #pragma once
 
-#include <pcg_random.hpp>
-
 #include <cstdint>
+#include <pcg_random.hpp>
 
 #include "math.h"
 

@@ -51,7 +51,7 @@ class Sampler {
 struct SamplerInfo {
   std::string name;
   std::string description;  // one line
-  bool independent;          // samples of one pixel are independent (per-pixel variance is that of the mean)
+  bool independent;         // samples of one pixel are independent (per-pixel variance is that of the mean)
   // Reads the parameters (the caller calls finish()) and returns what constructs the sampler per render.
   std::function<std::function<std::unique_ptr<Sampler>(const SamplerSetup&)>(JsonReader&)> make;
 };
@@ -83,7 +83,7 @@ std::function<std::unique_ptr<Sampler>(const SamplerSetup&)> make_sampler(JsonRe
   return [p](const SamplerSetup& s) -> std::unique_ptr<Sampler> { return std::make_unique<T>(p, s); };
 }
 #define PATHLAB_REGISTER_SAMPLER(Type, name, independent, description) \
-  static const bool registered_##Type =                                 \
+  static const bool registered_##Type =                                \
       ::pathlab::SamplerRegistry::add({name, description, independent, &::pathlab::make_sampler<Type>})
 
 }  // namespace pathlab

@@ -43,7 +43,8 @@ Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, 
   const double q = std::clamp(den != 0.0 ? ((vv * t - uu * s) * std::cos(alpha) - vv) / den : 1.0, -1.0, 1.0);
   const Vec3d c_perp = c - c.dot(a) * a;
   const double c_perp_len = c_perp.norm();
-  const Vec3d c_hat = c_perp_len > 0.0 ? Vec3d(q * a + std::sqrt(std::max(0.0, 1.0 - q * q)) * (c_perp / c_perp_len)) : a;
+  const Vec3d c_hat =
+      c_perp_len > 0.0 ? Vec3d(q * a + std::sqrt(std::max(0.0, 1.0 - q * q)) * (c_perp / c_perp_len)) : a;
   // Along the arc from b to c_hat: cos of the angle to b uniform in [cos(b, c_hat), 1].
   const double z = 1.0 - static_cast<double>(u.y()) * (1.0 - c_hat.dot(b));
   const Vec3d h_perp = c_hat - c_hat.dot(b) * b;
@@ -71,7 +72,8 @@ double pdf_power_cosine(double cos_alpha, double exponent) {
 DiscreteDistribution::DiscreteDistribution(std::span<const double> weights) {
   double total = 0.0;
   for (double w : weights) {
-    if (!(w >= 0.0) || !std::isfinite(w)) throw std::invalid_argument("discrete distribution: weight must be finite and >= 0");
+    if (!(w >= 0.0) || !std::isfinite(w))
+      throw std::invalid_argument("discrete distribution: weight must be finite and >= 0");
     total += w;
   }
   if (weights.empty() || !(total > 0.0)) throw std::invalid_argument("discrete distribution: weights sum to zero");

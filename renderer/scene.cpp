@@ -5,7 +5,9 @@
 namespace pathlab {
 
 namespace {
-inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) { return s.positions[s.indices[3 * prim + k]]; }
+inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) {
+  return s.positions[s.indices[3 * prim + k]];
+}
 float triangle_area(const ShapeDesc& s, std::uint32_t prim) {
   const Vec3 a = triangle_vertex(s, prim, 0), b = triangle_vertex(s, prim, 1), c = triangle_vertex(s, prim, 2);
   return 0.5f * (b - a).cross(c - a).norm();
@@ -36,7 +38,8 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
     m_triangle_base.push_back(static_cast<std::uint32_t>(m_triangles.size()));
     if (s.kind == ShapeDesc::Kind::Triangles) {
       for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
-        TriangleRecord t{triangle_vertex(s, prim, 0), triangle_vertex(s, prim, 1), triangle_vertex(s, prim, 2), Vec3::Zero(), false};
+        TriangleRecord t{triangle_vertex(s, prim, 0), triangle_vertex(s, prim, 1), triangle_vertex(s, prim, 2),
+                         Vec3::Zero(), false};
         const Vec3 n = (t.b - t.a).cross(t.c - t.a);
         const float len = n.norm();
         if (len > 0.0f) {
@@ -83,8 +86,10 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
   }
   double total = 0.0;
   for (double w : power) total += w;
-  if (total > 0.0) m_light_selection = DiscreteDistribution(power);
-  else m_lights.clear();
+  if (total > 0.0)
+    m_light_selection = DiscreteDistribution(power);
+  else
+    m_lights.clear();
   m_accel.commit();
 }
 
@@ -181,7 +186,7 @@ Scene::SphericalTriangle Scene::spherical_triangle(const Light& light, const Vec
 float Scene::SphereCone::pdf(float pmf) const { return static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max)); }
 
 std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u,
-                                              LightSampling strategy) const {
+                                               LightSampling strategy) const {
   if (m_lights.empty()) return std::nullopt;
   const std::size_t li = m_light_selection.sample_index(u_select);
   const float pmf = m_light_selection.pmf(li);

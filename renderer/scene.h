@@ -22,9 +22,9 @@ struct ShapeDesc {
   std::string name;
   std::uint32_t material = 0;
   Color emission = Color::Zero();  // uniform, one-sided (the side the geometric normal points to)
-  std::vector<Vec3> positions;      // triangles: counter-clockwise seen from the front
+  std::vector<Vec3> positions;     // triangles: counter-clockwise seen from the front
   std::vector<std::uint32_t> indices;
-  Vec3 center = Vec3::Zero();       // sphere; its normal points outwards
+  Vec3 center = Vec3::Zero();  // sphere; its normal points outwards
   float radius = 0.0f;
 };
 
@@ -57,11 +57,11 @@ struct SurfaceHit {
 };
 
 struct LightSample {
-  Vec3 wi;       // unit direction from the reference point to the light
-  float dist;    // distance to the sampled point (infinity for the background)
-  Color Le;      // emitted radiance toward the reference point
-  float pdf;     // solid-angle density, light selection included
-  Vec3 p, n;     // the sampled point and its normal (unused for the background)
+  Vec3 wi;     // unit direction from the reference point to the light
+  float dist;  // distance to the sampled point (infinity for the background)
+  Color Le;    // emitted radiance toward the reference point
+  float pdf;   // solid-angle density, light selection included
+  Vec3 p, n;   // the sampled point and its normal (unused for the background)
 };
 
 // How a triangle light is sampled from a reference point: uniformly in its area (the density converted to
@@ -144,7 +144,7 @@ class Scene {
   // Luminaire sampling from a reference point, light chosen in proportion to power; nullopt when the
   // sampled point cannot emit toward ref (its back side, or ref inside a sphere light).
   std::optional<LightSample> sample_light(const Vec3& ref, float u_select, const Vec2& u,
-                                         LightSampling strategy = LightSampling::Area) const;
+                                          LightSampling strategy = LightSampling::Area) const;
   // The density sample_light has, with the same strategy, for the direction from ref to the emitter point
   // at `h`.
   float light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strategy = LightSampling::Area) const;
@@ -178,7 +178,7 @@ class Scene {
   // The cone of directions a sphere subtends (one_minus_cos_max = 0 from inside it) and its density.
   struct SphereCone {
     double d2 = 0.0, r2 = 0.0, one_minus_cos_max = 0.0;  // squared distance to the centre, squared radius
-    float pdf(float pmf) const;                            // uniform in the cone, light selection included
+    float pdf(float pmf) const;                          // uniform in the cone, light selection included
   };
   static SphereCone sphere_cone(const ShapeDesc& s, const Vec3d& dc);
   // The triangle as seen from ref: its unit vertex directions and solid angle; `usable` when ref sees its
@@ -194,7 +194,7 @@ class Scene {
   std::vector<std::uint32_t> m_geom_to_shape;
   std::vector<TriangleRecord> m_triangles;     // every shape's triangles, back to back
   std::vector<std::uint32_t> m_triangle_base;  // per shape: the index of its first triangle record
-  std::vector<std::uint32_t> m_first_light;  // per shape: its first light entry, or kNoLight
+  std::vector<std::uint32_t> m_first_light;    // per shape: its first light entry, or kNoLight
   std::vector<Light> m_lights;
   DiscreteDistribution m_light_selection;
   std::uint32_t m_background_light = kNoLight;

@@ -15,7 +15,8 @@ namespace {
 Camera read_camera(JsonReader r) {
   const Vec3 position = r.vec3("position");
   Vec3 target;
-  if (r.has("look_at") == r.has("direction")) r.fail("look_at", "expected exactly one of \"look_at\" and \"direction\"");
+  if (r.has("look_at") == r.has("direction"))
+    r.fail("look_at", "expected exactly one of \"look_at\" and \"direction\"");
   if (r.has("look_at")) {
     target = r.vec3("look_at");
     if (!((target - position).norm() > 0.0f)) r.fail_value("look_at", "a point different from the position");
@@ -36,9 +37,12 @@ Camera read_camera(JsonReader r) {
     const double f = r.positive("focal_length");
     double film;
     const json& fs_v = r.raw("film_size");
-    if (fs_v.is_array() && fs_v.size() == 2 && fs_v[1].is_number()) film = fs_v[1].get<double>();
-    else if (fs_v.is_number()) film = fs_v.get<double>();
-    else r.fail_value("film_size", "a number or [width, height]");
+    if (fs_v.is_array() && fs_v.size() == 2 && fs_v[1].is_number())
+      film = fs_v[1].get<double>();
+    else if (fs_v.is_number())
+      film = fs_v.get<double>();
+    else
+      r.fail_value("film_size", "a number or [width, height]");
     if (!(film > 0.0) || !std::isfinite(film)) r.fail_value("film_size", "a positive film size");
     fov = 2.0 * std::atan(0.5 * film / f) * 180.0 / M_PI;
   }
@@ -56,7 +60,8 @@ Material read_material(JsonReader r) {
   } else {
     const Color kd = r.unit_color("diffuse", Color::Zero());
     const Color ks = r.unit_color("specular", Color::Constant(1.0f) - kd);
-    if (((kd + ks) > 1.0f + 1e-6f).any()) r.fail_value("specular", "diffuse + specular <= 1 per channel (energy conservation)");
+    if (((kd + ks) > 1.0f + 1e-6f).any())
+      r.fail_value("specular", "diffuse + specular <= 1 per channel (energy conservation)");
     double n;
     if (r.has("roughness")) {
       // Beckmann alpha to Phong exponent, n = 2 / alpha^2 - 2 (Walter et al. 2007).
@@ -112,7 +117,8 @@ ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& m
   } else if (type == "quad") {
     const json& v = r.array("vertices");
     if (v.size() != 4) r.fail_value("vertices", "an array of 4 points");
-    for (std::size_t k = 0; k < 4; ++k) s.positions.push_back(r.vec3_value(v[k], r.key_path("vertices") + "/" + std::to_string(k)));
+    for (std::size_t k = 0; k < 4; ++k)
+      s.positions.push_back(r.vec3_value(v[k], r.key_path("vertices") + "/" + std::to_string(k)));
     s.indices = {0, 1, 2, 0, 2, 3};
   } else if (type == "triangles") {
     const json& v = r.array("vertices");
@@ -143,10 +149,14 @@ ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& m
 
 std::array<float, 4> read_crop(const json& v, const std::string& file, const std::string& key_path) {
   bool ok = v.is_array() && v.size() == 4;
-  for (std::size_t i = 0; ok && i < 4; ++i) ok = v[i].is_number() && v[i].get<double>() >= 0.0 && v[i].get<double>() <= 1.0;
+  for (std::size_t i = 0; ok && i < 4; ++i)
+    ok = v[i].is_number() && v[i].get<double>() >= 0.0 && v[i].get<double>() <= 1.0;
   ok = ok && v[0].get<double>() < v[1].get<double>() && v[2].get<double>() < v[3].get<double>();
   if (!ok)
-    throw ConfigError(file + ": " + key_path + ": expected [x0, x1, y0, y1] fractions of the image with 0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1, got " + describe_value(v));
+    throw ConfigError(
+        file + ": " + key_path +
+        ": expected [x0, x1, y0, y1] fractions of the image with 0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1, got " +
+        describe_value(v));
   return {v[0].get<float>(), v[1].get<float>(), v[2].get<float>(), v[3].get<float>()};
 }
 
@@ -206,7 +216,9 @@ json resolve(const json& root, const fs::path& file, std::vector<fs::path>& chai
     throw ConfigError(where + ": expected an existing scene file, " + base_file.string() + " is not one");
   const fs::path canonical = fs::weakly_canonical(base_file, ec);
   for (const auto& f : chain)
-    if (f == canonical) throw ConfigError(where + ": " + base_file.string() + " extends, directly or not, " + file.string() + " (a cycle)");
+    if (f == canonical)
+      throw ConfigError(where + ": " + base_file.string() + " extends, directly or not, " + file.string() +
+                        " (a cycle)");
   if (chain.size() >= kMaxExtendsDepth)
     throw ConfigError(where + ": more than " + std::to_string(kMaxExtendsDepth) + " scenes extend one another");
   chain.push_back(canonical);
@@ -227,7 +239,8 @@ json resolve(const json& root, const fs::path& file, std::vector<fs::path>& chai
 std::vector<fs::path> extends_chain(const fs::path& file) {
   std::vector<fs::path> out{file};
   json root = load_json_file(file);
-  while (root.is_object() && root.contains("extends") && root["extends"].is_string() && out.size() <= kMaxExtendsDepth) {
+  while (root.is_object() && root.contains("extends") && root["extends"].is_string() &&
+         out.size() <= kMaxExtendsDepth) {
     out.push_back((out.back().parent_path() / root["extends"].get<std::string>()).lexically_normal());
     root = load_json_file(out.back());
   }
@@ -276,7 +289,9 @@ SceneDesc parse_scene_desc(const json& root, const fs::path& file) {
 
   bool any_light = desc.background.mean() > 0.0f;
   for (const auto& s : desc.shapes) any_light = any_light || s.emission.mean() > 0.0f;
-  if (!any_light) r.fail("shapes", "expected at least one emitter (a shape with a non-zero \"emission\") or a non-zero \"background\"");
+  if (!any_light)
+    r.fail("shapes",
+           "expected at least one emitter (a shape with a non-zero \"emission\") or a non-zero \"background\"");
   return desc;
 }
 

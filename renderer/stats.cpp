@@ -32,13 +32,18 @@ nlohmann::json RenderStats::to_json() const {
   const double n = samples ? static_cast<double>(samples) : 1.0;
   return {
       {"samples", samples},
-      {"rays", {{"camera", rays.camera_rays}, {"shadow", rays.shadow_rays}, {"indirect", rays.indirect_rays},
-                {"total", total_rays()}}},
+      {"rays",
+       {{"camera", rays.camera_rays},
+        {"shadow", rays.shadow_rays},
+        {"indirect", rays.indirect_rays},
+        {"total", total_rays()}}},
       {"rays_per_sample", static_cast<double>(total_rays()) / n},
       {"light_samples", rays.light_samples},
       {"vertices", rays.vertices},
       {"bounces", rays.bounces},
-      {"rays_per_bounce", rays.bounces ? static_cast<double>(rays.light_samples + rays.indirect_rays) / static_cast<double>(rays.bounces) : 0.0},
+      {"rays_per_bounce",
+       rays.bounces ? static_cast<double>(rays.light_samples + rays.indirect_rays) / static_cast<double>(rays.bounces)
+                    : 0.0},
       {"mean_path_length", mean_path_length()},
       {"rr_terminations", rays.rr_terminations},
       {"depth_cap_hits", rays.depth_cap_hits},

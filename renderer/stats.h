@@ -3,9 +3,8 @@
 #pragma once
 
 #include <cstdint>
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <vector>
 
 namespace pathlab {
 
@@ -19,13 +18,13 @@ struct RecordedRay {
 struct PathCounters {
   std::vector<RecordedRay>* recorder = nullptr;  // when set, every traced ray is appended
   std::uint64_t camera_rays = 0;
-  std::uint64_t shadow_rays = 0;     // rtcOccluded queries actually traced
-  std::uint64_t indirect_rays = 0;   // rtcIntersect queries after the camera ray (BRDF-sampled rays)
-  std::uint64_t light_samples = 0;   // luminaire samples drawn (a shadow ray is skipped when it cannot contribute)
-  std::uint64_t vertices = 0;        // surface hits of the path (its length in vertices)
-  std::uint64_t bounces = 0;         // vertices at which the estimator sampled reflected light
-  std::uint64_t rr_terminations = 0; // paths ended by Russian roulette
-  std::uint64_t depth_cap_hits = 0;  // paths cut by a depth cap: each one is truncation bias
+  std::uint64_t shadow_rays = 0;      // rtcOccluded queries actually traced
+  std::uint64_t indirect_rays = 0;    // rtcIntersect queries after the camera ray (BRDF-sampled rays)
+  std::uint64_t light_samples = 0;    // luminaire samples drawn (a shadow ray is skipped when it cannot contribute)
+  std::uint64_t vertices = 0;         // surface hits of the path (its length in vertices)
+  std::uint64_t bounces = 0;          // vertices at which the estimator sampled reflected light
+  std::uint64_t rr_terminations = 0;  // paths ended by Russian roulette
+  std::uint64_t depth_cap_hits = 0;   // paths cut by a depth cap: each one is truncation bias
   void add(const PathCounters& o);
 };
 

@@ -1,16 +1,15 @@
 #include "test_util.h"
 
-#include <cctype>
-
 #include <gtest/gtest.h>
 
-#include "config.h"
-
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+
+#include "config.h"
 
 namespace pathlab::test {
 
@@ -44,8 +43,8 @@ SceneDesc furnace_desc(float albedo, float Le, int resolution) {
   box.name = "furnace";
   box.positions.assign(v.begin(), v.end());
   // Quads (a, b, c, e) listed counter-clockwise as seen from inside.
-  const std::array<std::array<std::uint32_t, 4>, 6> faces = {{{0, 1, 2, 3}, {4, 7, 6, 5}, {0, 4, 5, 1},
-                                                             {3, 2, 6, 7}, {0, 3, 7, 4}, {1, 5, 6, 2}}};
+  const std::array<std::array<std::uint32_t, 4>, 6> faces = {
+      {{0, 1, 2, 3}, {4, 7, 6, 5}, {0, 4, 5, 1}, {3, 2, 6, 7}, {0, 3, 7, 4}, {1, 5, 6, 2}}};
   for (const auto& f : faces) box.indices.insert(box.indices.end(), {f[0], f[1], f[2], f[0], f[2], f[3]});
   box.emission = Color::Constant(Le);
   d.shapes = {box};
@@ -130,8 +129,8 @@ ChiSquareResult chi_square(const std::vector<double>& observed, const std::vecto
 }
 
 ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>& sample,
-                                      const std::function<double(const Vec3&)>& pdf, const Vec3& axis,
-                                      double theta_max, int samples, int n_theta, int n_phi) {
+                                      const std::function<double(const Vec3&)>& pdf, const Vec3& axis, double theta_max,
+                                      int samples, int n_theta, int n_phi) {
   const Frame frame(axis.normalized());
   const double omc_max = 1.0 - std::cos(theta_max);  // bins are uniform in 1 - cos(theta)
   const int bins = n_theta * n_phi;
@@ -143,7 +142,8 @@ ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>
       continue;
     }
     const Vec3 l = frame.to_local(*w);
-    const double theta = std::atan2(std::hypot(static_cast<double>(l.x()), static_cast<double>(l.y())), static_cast<double>(l.z()));
+    const double theta =
+        std::atan2(std::hypot(static_cast<double>(l.x()), static_cast<double>(l.y())), static_cast<double>(l.z()));
     const double omc = 2.0 * std::sin(0.5 * theta) * std::sin(0.5 * theta);
     if (theta > theta_max) {
       observed[bins] += 1;
@@ -167,15 +167,18 @@ ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>
       double integral = 0.0;
       for (int si = 0; si < kSub; ++si)
         for (int sj = 0; sj < kSub; ++sj) {
-          const double a0 = omc_max * (it * kSub + si) / (n_theta * kSub), a1 = omc_max * (it * kSub + si + 1) / (n_theta * kSub);
-          const double p0 = 2.0 * M_PI * (ip * kSub + sj) / (n_phi * kSub), p1 = 2.0 * M_PI * (ip * kSub + sj + 1) / (n_phi * kSub);
+          const double a0 = omc_max * (it * kSub + si) / (n_theta * kSub),
+                       a1 = omc_max * (it * kSub + si + 1) / (n_theta * kSub);
+          const double p0 = 2.0 * M_PI * (ip * kSub + sj) / (n_phi * kSub),
+                       p1 = 2.0 * M_PI * (ip * kSub + sj + 1) / (n_phi * kSub);
           double cell = 0.0;
           for (int i = 0; i < 6; ++i)
             for (int j = 0; j < 6; ++j) {
               const double omc = 0.5 * (a0 + a1) + 0.5 * (a1 - a0) * x[i];
               const double phi = 0.5 * (p0 + p1) + 0.5 * (p1 - p0) * x[j];
               const double cos_t = 1.0 - omc, sin_t = std::sqrt(std::max(0.0, omc * (2.0 - omc)));
-              const Vec3 l(static_cast<float>(sin_t * std::cos(phi)), static_cast<float>(sin_t * std::sin(phi)), static_cast<float>(cos_t));
+              const Vec3 l(static_cast<float>(sin_t * std::cos(phi)), static_cast<float>(sin_t * std::sin(phi)),
+                           static_cast<float>(cos_t));
               cell += wq[i] * wq[j] * pdf(frame.to_world(l));
             }
           integral += cell * 0.25 * (a1 - a0) * (p1 - p0);

@@ -63,8 +63,8 @@ struct ChiSquareResult {
   double p_value;
 };
 ChiSquareResult chi_square_directions(const std::function<std::optional<Vec3>()>& sample,
-                                      const std::function<double(const Vec3&)>& pdf, const Vec3& axis,
-                                      double theta_max, int samples, int n_theta = 16, int n_phi = 24);
+                                      const std::function<double(const Vec3&)>& pdf, const Vec3& axis, double theta_max,
+                                      int samples, int n_theta = 16, int n_phi = 24);
 // Chi-square of observed counts against expected counts (pooling bins expecting fewer than 5).
 ChiSquareResult chi_square(const std::vector<double>& observed, const std::vector<double>& expected);
 

@@ -36,7 +36,8 @@ struct ImageModule {
     } else {
       std::error_code ec;
       const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-      const std::filesystem::path beside = exe.parent_path().parent_path() / "lib" / std::filesystem::path(path).filename();
+      const std::filesystem::path beside =
+          exe.parent_path().parent_path() / "lib" / std::filesystem::path(path).filename();
       if (!ec && std::filesystem::exists(beside, ec)) path = beside.string();
     }
     void* h = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);

@@ -94,7 +94,7 @@ const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "b
 
 LightSampling read_light_sampling(JsonReader& r) {
   return r.choice("light_sampling", "area", {"area", "solid_angle"}) == "solid_angle" ? LightSampling::SolidAngle
-                                                                                        : LightSampling::Area;
+                                                                                      : LightSampling::Area;
 }
 
 const char* to_string(LightSampling s) { return s == LightSampling::SolidAngle ? "solid_angle" : "area"; }
@@ -115,9 +115,12 @@ Roulette Roulette::read(JsonReader& r) {
 }
 
 json Roulette::describe() const {
-  json j = {{"rr", mode == Mode::Constant ? "constant" : mode == Mode::Albedo ? "albedo" : "throughput"},
+  json j = {{"rr", mode == Mode::Constant ? "constant"
+                   : mode == Mode::Albedo ? "albedo"
+                                          : "throughput"},
             {"max_depth", max_depth}};
-  if (mode == Mode::Constant) j["q"] = q;
+  if (mode == Mode::Constant)
+    j["q"] = q;
   else {
     j["q_min"] = q_min;
     j["q_max"] = q_max;

@@ -122,8 +122,10 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
     return std::nullopt;
   }
   double p = q;
-  if (mode == Mode::Throughput) p = std::clamp(static_cast<double>(beta.maxCoeff()), q_min, q_max);
-  else if (mode == Mode::Albedo) p = std::clamp(static_cast<double>(m.albedo().maxCoeff()), q_min, q_max);
+  if (mode == Mode::Throughput)
+    p = std::clamp(static_cast<double>(beta.maxCoeff()), q_min, q_max);
+  else if (mode == Mode::Albedo)
+    p = std::clamp(static_cast<double>(m.albedo().maxCoeff()), q_min, q_max);
   if (ctx.sampler.next_1d() >= p) {
     ++ctx.counters.rr_terminations;
     return std::nullopt;
@@ -134,10 +136,10 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
 // The parameter sets of the versions: RouletteParams (the roulette's keys), DirectParams (with
 // light_sampling) and MisParams (with light_sampling and heuristic):
 //
-// | key            | type                    | default | meaning                                                       |
-// |----------------|-------------------------|---------|---------------------------------------------------------------|
-// | light_sampling | "area" or "solid_angle" | area    | triangle lights: uniform in area or in solid angle             |
-// | heuristic      | "balance" or "power"    | balance | MIS weighting of the luminaire and BRDF samples of direct light |
+// | key            | type                    | default | meaning                                                  |
+// |----------------|-------------------------|---------|----------------------------------------------------------|
+// | light_sampling | "area" or "solid_angle" | area    | triangle lights: uniform in area or in solid angle       |
+// | heuristic      | "balance" or "power"    | balance | MIS weighting of the luminaire and BRDF direct-light rays |
 struct RouletteParams {
   Roulette rr;
   static RouletteParams read(JsonReader& r) { return {Roulette::read(r)}; }
@@ -205,7 +207,8 @@ Color first_hit_radiance(PathContext& ctx, const CameraSample& camera, Reflected
 //   f cos / p_B [xi < q] L_r(y) / q.
 template <typename Reflected>
 Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSample& b,
-                        const std::optional<SurfaceHit>& y, int depth, const Color& beta, Reflected reflected_radiance_est) {
+                        const std::optional<SurfaceHit>& y, int depth, const Color& beta,
+                        Reflected reflected_radiance_est) {
   if (!y) return Color::Zero();
   const Color beta_y = beta * b.weight;
   const auto q = rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y));

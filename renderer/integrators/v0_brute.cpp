@@ -24,7 +24,8 @@ class V0Brute final : public Integrator {
 
   json describe() const override { return {{"max_depth", m_p.max_depth}}; }
 
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
+                 PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters};
     return ray_radiance_est(ctx, camera_hit(ctx, camera), camera.ray.d, 0);
   }
@@ -53,6 +54,8 @@ class V0Brute final : public Integrator {
   Params m_p;
 };
 
-PATHLAB_REGISTER_ALGORITHM(V0Brute, "v0", "brute-force recursion, directions uniform in projected solid angle, stopped only by max_depth (biased)");
+PATHLAB_REGISTER_ALGORITHM(
+    V0Brute, "v0",
+    "brute-force recursion, directions uniform in projected solid angle, stopped only by max_depth (biased)");
 
 }  // namespace pathlab::integrators

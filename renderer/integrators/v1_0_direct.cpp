@@ -20,7 +20,8 @@ class V10Direct final : public Integrator {
   json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
+                 PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
@@ -47,6 +48,8 @@ class V10Direct final : public Integrator {
   Params m_p;
 };
 
-PATHLAB_REGISTER_ALGORITHM(V10Direct, "v1.0", "direct lighting by luminaire sampling (L) + a BRDF ray B counting reflected light only (Kajiya): 2 rays per bounce");
+PATHLAB_REGISTER_ALGORITHM(V10Direct, "v1.0",
+                           "direct lighting by luminaire sampling (L) + a BRDF ray B counting reflected light only "
+                           "(Kajiya): 2 rays per bounce");
 
 }  // namespace pathlab::integrators

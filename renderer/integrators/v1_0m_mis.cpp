@@ -18,7 +18,8 @@ class V10mMis final : public Integrator {
   json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
+                 PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
@@ -64,6 +65,8 @@ class V10mMis final : public Integrator {
   Params m_p;
 };
 
-PATHLAB_REGISTER_ALGORITHM(V10mMis, "v1.0m", "direct lighting by MIS of L and B (balance heuristic) + a separate B ray for indirect: 3 rays per bounce");
+PATHLAB_REGISTER_ALGORITHM(
+    V10mMis, "v1.0m",
+    "direct lighting by MIS of L and B (balance heuristic) + a separate B ray for indirect: 3 rays per bounce");
 
 }  // namespace pathlab::integrators

@@ -18,7 +18,8 @@ class V11Shared final : public Integrator {
   json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters) const override {
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
+                 PathCounters& counters) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);
@@ -49,6 +50,8 @@ class V11Shared final : public Integrator {
   Params m_p;
 };
 
-PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "direct lighting by MIS (L + B, balance heuristic) sharing the B ray with the indirect estimate: 2 rays per bounce");
+PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1",
+                           "direct lighting by MIS (L + B, balance heuristic) sharing the B ray with the indirect "
+                           "estimate: 2 rays per bounce");
 
 }  // namespace pathlab::integrators

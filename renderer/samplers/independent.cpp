@@ -6,7 +6,8 @@
 
 namespace pathlab {
 
-PATHLAB_REGISTER_SAMPLER(IndependentSampler, "independent", true,
-                         "independent uniform values: a counter-based hash of (seed, pixel, sample, dimension) (splitmix64)");
+PATHLAB_REGISTER_SAMPLER(
+    IndependentSampler, "independent", true,
+    "independent uniform values: a counter-based hash of (seed, pixel, sample, dimension) (splitmix64)");
 
 }  // namespace pathlab

@@ -31,7 +31,8 @@ void SamplerRegistry::validate(const SamplerSpec& spec, const std::string& sourc
   if (it == table().end()) {
     std::string list;
     for (const auto& n : names()) list += (list.empty() ? "" : ", ") + n;
-    throw ConfigError(source + ": " + where + "/sampler: unknown sampler \"" + spec.name + "\" (registered: " + list + ")");
+    throw ConfigError(source + ": " + where + "/sampler: unknown sampler \"" + spec.name + "\" (registered: " + list +
+                      ")");
   }
   const json params = spec.params.is_null() ? json::object() : spec.params;  // the reader keeps a reference
   JsonReader r(params, source, where + "/params");

@@ -12,9 +12,10 @@
 // | key      | type             | default | meaning                                                     |
 // |----------|------------------|---------|-------------------------------------------------------------|
 // | scramble | "owen" or "none" | owen    | none: the raw points, the same in every pixel (biased; tests) |
+#include "sobol.h"
+
 #include "../rng.h"
 #include "../sampler.h"
-#include "sobol.h"
 
 namespace pathlab {
 
@@ -63,9 +64,9 @@ class SobolSampler final : public Sampler {
       const std::uint64_t h = m_pixel_hash.dimension(first + k);
       const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
       const std::uint32_t seed_y = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
-      m_batch[k] = Vec2(
-          to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32)))),
-          to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::dimension1_reversed(w), seed_y))));
+      m_batch[k] = Vec2(to_unit_float(sobol::reverse_bits(
+                            sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32)))),
+                        to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::dimension1_reversed(w), seed_y))));
     }
   }
 
@@ -75,7 +76,8 @@ class SobolSampler final : public Sampler {
   Vec2 m_batch[kBatch];
 };
 
-PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", false,
-                         "Owen-scrambled Sobol' (0,2)-sequence per dimension pair, index shuffled per pair (Burley 2020)");
+PATHLAB_REGISTER_SAMPLER(
+    SobolSampler, "sobol", false,
+    "Owen-scrambled Sobol' (0,2)-sequence per dimension pair, index shuffled per pair (Burley 2020)");
 
 }  // namespace pathlab

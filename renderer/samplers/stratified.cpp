@@ -62,8 +62,7 @@ class StratifiedSampler final : public Sampler {
     static Params read(JsonReader& r) { return {r.boolean("jitter", true)}; }
   };
   StratifiedSampler(Params p, const SamplerSetup& s)
-      : m_p(p), m_pixel_hash(s.seed), m_first(s.first_sample), m_n(std::max<std::uint32_t>(1, s.spp)),
-        m_jitter({}, s) {
+      : m_p(p), m_pixel_hash(s.seed), m_first(s.first_sample), m_n(std::max<std::uint32_t>(1, s.spp)), m_jitter({}, s) {
     m_ny = static_cast<std::uint32_t>(std::sqrt(static_cast<double>(m_n)));
     while (m_n % m_ny != 0) --m_ny;
     m_nx = m_n / m_ny;
@@ -99,7 +98,8 @@ class StratifiedSampler final : public Sampler {
   IndependentSampler m_jitter;
 };
 
-PATHLAB_REGISTER_SAMPLER(StratifiedSampler, "stratified", false,
-                         "jittered strata per dimension (N strata in 1D, an nx x ny = N grid in 2D), randomly permuted per dimension");
+PATHLAB_REGISTER_SAMPLER(
+    StratifiedSampler, "stratified", false,
+    "jittered strata per dimension (N strata in 1D, an nx x ny = N grid in 2D), randomly permuted per dimension");
 
 }  // namespace pathlab

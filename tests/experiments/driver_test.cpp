@@ -1,4 +1,6 @@
 // The experiment driver end to end on tiny configs: convergence slope, reference caching, resuming.
+#include "driver.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -6,7 +8,6 @@
 
 #include "config.h"
 #include "csv.h"
-#include "driver.h"
 #include "test_util.h"
 
 namespace pathlab::experiments {
@@ -78,7 +79,7 @@ TEST(Driver, RmseFallsAtSlopeMinusOneHalfForAnUnbiasedVersion) {
 TEST(Driver, ReferenceIsCachedAndInvalidatedWhenTheSceneChanges) {
   const fs::path dir = scratch("cache");
   fs::copy_file(test::kSourceDir + "/configs/scenes/cornell-box.json", dir / "box.json");
-  const json cfg = {{"scenes", {"box.json"}}, {"algorithms", {"v1.1"}}, {"spp", {1, 2}}, {"trials", 1},
+  const json cfg = {{"scenes", {"box.json"}}, {"algorithms", {"v1.1"}},    {"spp", {1, 2}}, {"trials", 1},
                     {"resolution", 8},        {"reference", {{"spp", 64}}}};
   const fs::path config = write_config(dir, cfg);
   run(config, dir / "out", dir / "cache");
@@ -106,12 +107,15 @@ TEST(Driver, ReferenceIsCachedAndInvalidatedWhenTheSceneChanges) {
 
 TEST(Driver, InterruptedAndResumedEqualsUninterrupted) {
   const fs::path dir = scratch("resume");
-  const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json", test::kSourceDir + "/configs/scenes/furnace.json"}},
-                    {"algorithms", {"v1.0", {{"algorithm", "v0.5"}, {"params", {{"rr", "constant"}, {"q", 0.7}}}, {"label", "rr07"}}}},
-                    {"spp", {1, 4}},
-                    {"trials", 2},
-                    {"resolution", 8},
-                    {"reference", {{"spp", 64}}}};
+  const json cfg = {
+      {"scenes",
+       {test::kSourceDir + "/configs/scenes/cornell-box.json", test::kSourceDir + "/configs/scenes/furnace.json"}},
+      {"algorithms",
+       {"v1.0", {{"algorithm", "v0.5"}, {"params", {{"rr", "constant"}, {"q", 0.7}}}, {"label", "rr07"}}}},
+      {"spp", {1, 4}},
+      {"trials", 2},
+      {"resolution", 8},
+      {"reference", {{"spp", 64}}}};
   const fs::path config = write_config(dir, cfg);
   const auto whole = run(config, dir / "whole", dir / "cache");
   ASSERT_TRUE(whole.complete);
@@ -130,7 +134,8 @@ TEST(Driver, InterruptedAndResumedEqualsUninterrupted) {
   EXPECT_EQ(metric_columns(read_csv(dir / "whole/runs.csv")), metric_columns(read_csv(dir / "parts/runs.csv")));
   const Table a = read_csv(dir / "whole/summary.csv"), b = read_csv(dir / "parts/summary.csv");
   EXPECT_EQ(a.rows.size(), b.rows.size());
-  for (std::size_t i = 0; i < a.rows.size(); ++i) EXPECT_EQ(a.rows[i][a.column("mse_mean")], b.rows[i][b.column("mse_mean")]);
+  for (std::size_t i = 0; i < a.rows.size(); ++i)
+    EXPECT_EQ(a.rows[i][a.column("mse_mean")], b.rows[i][b.column("mse_mean")]);
 }
 
 TEST(Driver, KilledProcessLosesAtMostTheRunInFlight) {

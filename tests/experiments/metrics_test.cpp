@@ -1,9 +1,10 @@
+#include "metrics.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "csv.h"
-#include "metrics.h"
 #include "summary.h"
 
 namespace pathlab::experiments {
@@ -36,16 +37,58 @@ TEST(Metrics, ConfidenceIntervalUsesStudentT) {
 
 TEST(Summary, MeansAndCostsFromATinyTable) {
   Table runs;
-  runs.columns = {"scene", "algorithm", "label", "sampler", "mode", "budget_s", "spp", "width", "height", "mse", "rmse",
-                  "relmse", "mae", "bias", "mse_corrected", "wall_s", "rays_pp", "efficiency_time",
-                  "efficiency_rays", "samples", "camera_rays_pp", "shadow_rays_pp", "indirect_rays_pp",
-                  "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length"};
+  runs.columns = {"scene",
+                  "algorithm",
+                  "label",
+                  "sampler",
+                  "mode",
+                  "budget_s",
+                  "spp",
+                  "width",
+                  "height",
+                  "mse",
+                  "rmse",
+                  "relmse",
+                  "mae",
+                  "bias",
+                  "mse_corrected",
+                  "wall_s",
+                  "rays_pp",
+                  "efficiency_time",
+                  "efficiency_rays",
+                  "samples",
+                  "camera_rays_pp",
+                  "shadow_rays_pp",
+                  "indirect_rays_pp",
+                  "rays_per_bounce",
+                  "shadow_rays_per_bounce",
+                  "mean_path_length"};
   for (int t = 0; t < 2; ++t)
-    runs.add({{"scene", "s"}, {"algorithm", "v1.1"}, {"label", "v1.1"}, {"sampler", "independent"}, {"mode", "equal-spp"},
-              {"budget_s", "0"}, {"spp", "4"}, {"width", "2"}, {"height", "2"}, {"mse", t ? "3" : "1"}, {"rmse", "1"}, {"relmse", "1"},
-              {"mae", "1"}, {"bias", "0"}, {"mse_corrected", "1"}, {"wall_s", "0.5"}, {"rays_pp", "16"},
-              {"efficiency_time", "1"}, {"efficiency_rays", "1"}, {"samples", "16"}, {"camera_rays_pp", "4"},
-              {"shadow_rays_pp", "4"}, {"indirect_rays_pp", "8"}, {"rays_per_bounce", "2"}, {"shadow_rays_per_bounce", "0.5"},
+    runs.add({{"scene", "s"},
+              {"algorithm", "v1.1"},
+              {"label", "v1.1"},
+              {"sampler", "independent"},
+              {"mode", "equal-spp"},
+              {"budget_s", "0"},
+              {"spp", "4"},
+              {"width", "2"},
+              {"height", "2"},
+              {"mse", t ? "3" : "1"},
+              {"rmse", "1"},
+              {"relmse", "1"},
+              {"mae", "1"},
+              {"bias", "0"},
+              {"mse_corrected", "1"},
+              {"wall_s", "0.5"},
+              {"rays_pp", "16"},
+              {"efficiency_time", "1"},
+              {"efficiency_rays", "1"},
+              {"samples", "16"},
+              {"camera_rays_pp", "4"},
+              {"shadow_rays_pp", "4"},
+              {"indirect_rays_pp", "8"},
+              {"rays_per_bounce", "2"},
+              {"shadow_rays_per_bounce", "0.5"},
               {"mean_path_length", "3"}});
   const Table s = summarise_runs(runs);
   ASSERT_EQ(s.rows.size(), 1u);

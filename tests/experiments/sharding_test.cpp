@@ -26,13 +26,15 @@ fs::path scratch(const std::string& name) { return test::scratch_dir("sharding_"
 
 // One scene with a rendered reference, one analytic (the furnace): 1 reference job, 2 x 2 x 2 x 2 runs.
 ExperimentConfig tiny_config(const fs::path& dir) {
-  const json cfg = {{"name", "tiny"},
-                    {"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json", test::kSourceDir + "/configs/scenes/furnace.json"}},
-                    {"algorithms", {"v1.1", "v0.75"}},
-                    {"spp", {1, 4}},
-                    {"trials", 2},
-                    {"resolution", 8},
-                    {"reference", {{"spp", 64}}}};
+  const json cfg = {
+      {"name", "tiny"},
+      {"scenes",
+       {test::kSourceDir + "/configs/scenes/cornell-box.json", test::kSourceDir + "/configs/scenes/furnace.json"}},
+      {"algorithms", {"v1.1", "v0.75"}},
+      {"spp", {1, 4}},
+      {"trials", 2},
+      {"resolution", 8},
+      {"reference", {{"spp", 64}}}};
   std::ofstream(dir / "exp.json") << cfg.dump(2);
   return load_experiment(dir / "exp.json");
 }
@@ -134,7 +136,8 @@ TEST(Sharding, JobsThenMergeEqualALocalRunOnEveryMetricColumn) {
   const json manifest = load_json_file(dir / "sharded/manifest.json");
   EXPECT_TRUE(manifest["complete"].get<bool>());
   EXPECT_EQ(manifest["references"]["furnace"]["key"], "analytic");
-  EXPECT_EQ(manifest["references"]["cornell-box"]["key"], load_json_file(dir / "local/manifest.json")["references"]["cornell-box"]["key"]);
+  EXPECT_EQ(manifest["references"]["cornell-box"]["key"],
+            load_json_file(dir / "local/manifest.json")["references"]["cornell-box"]["key"]);
   // A rerun of a finished job keeps its shard.
   EXPECT_TRUE(run_job(c, o, 3).reused);
 }
@@ -200,7 +203,8 @@ TEST(Sharding, RunJobsReadTheReferenceWithoutTheImageModule) {
   for (int n = 4; n <= 8; ++n) EXPECT_EQ(test::run_command(no_module + job + std::to_string(n), &log), 0) << log;
   const Table local = read_csv(dir / "local/runs.csv");
   const auto column = [&](const std::string& name) {
-    return static_cast<std::size_t>(std::find(local.columns.begin(), local.columns.end(), name) - local.columns.begin());
+    return static_cast<std::size_t>(std::find(local.columns.begin(), local.columns.end(), name) -
+                                    local.columns.begin());
   };
   const std::size_t fp = column("fingerprint"), mse = column("mse"), bias = column("bias");
   ASSERT_LT(std::max({fp, mse, bias}), local.columns.size());
@@ -227,7 +231,8 @@ TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
   o.time_limit = "1-02:00:00";
   o.cpus = 4;
   o.reference_cpus = 8;
-  o.max_array_size = 6;  // 8 runs per scene: the box's in arrays of 6 and 2 (after its reference), the furnace's in 6 and 2
+  o.max_array_size =
+      6;  // 8 runs per scene: the box's in arrays of 6 and 2 (after its reference), the furnace's in 6 and 2
   const SlurmScripts s = write_slurm_scripts(c, plan_experiment(c), o);
   EXPECT_EQ(s.run_arrays, 4u);
   const std::string refs = slurp(s.dir / "references.sbatch"), runs0 = slurp(s.dir / "runs-0.sbatch"),
@@ -243,15 +248,24 @@ TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
   EXPECT_NE(runs2.find("#SBATCH --array=0-5\n"), std::string::npos) << runs2;  // the furnace: a new array
   EXPECT_NE(runs2.find("--job \"$((9 + SLURM_ARRAY_TASK_ID))\""), std::string::npos) << runs2;
   EXPECT_NE(runs1.find("#SBATCH --partition=gpu-long\n#SBATCH --time=1-02:00:00\n"), std::string::npos) << runs1;
-  EXPECT_NE(runs0.find("#SBATCH --output=" + (fs::absolute(dir) / "out/slurm/logs/%x-%A_%a.out").lexically_normal().string()),
-            std::string::npos) << runs0;
-  EXPECT_NE(merge.find(" merge '" + fs::absolute(dir / "out").lexically_normal().string() + "'"), std::string::npos) << merge;
+  EXPECT_NE(
+      runs0.find("#SBATCH --output=" + (fs::absolute(dir) / "out/slurm/logs/%x-%A_%a.out").lexically_normal().string()),
+      std::string::npos)
+      << runs0;
+  EXPECT_NE(merge.find(" merge '" + fs::absolute(dir / "out").lexically_normal().string() + "'"), std::string::npos)
+      << merge;
   // The box's runs wait for task 0 of the reference array; the furnace's (analytic reference) for nothing.
-  EXPECT_NE(submit.find("runs0=$(submit --dependency=afterok:${refs}_0 --kill-on-invalid-dep=yes runs-0.sbatch)"), std::string::npos) << submit;
-  EXPECT_NE(submit.find("runs1=$(submit --dependency=afterok:${refs}_0 --kill-on-invalid-dep=yes runs-1.sbatch)"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("runs0=$(submit --dependency=afterok:${refs}_0 --kill-on-invalid-dep=yes runs-0.sbatch)"),
+            std::string::npos)
+      << submit;
+  EXPECT_NE(submit.find("runs1=$(submit --dependency=afterok:${refs}_0 --kill-on-invalid-dep=yes runs-1.sbatch)"),
+            std::string::npos)
+      << submit;
   EXPECT_NE(submit.find("runs2=$(submit runs-2.sbatch)"), std::string::npos) << submit;
   EXPECT_NE(submit.find("runs3=$(submit runs-3.sbatch)"), std::string::npos) << submit;
-  EXPECT_NE(submit.find("--dependency=afterok:$runs0:$runs1:$runs2:$runs3 --kill-on-invalid-dep=yes merge.sbatch"), std::string::npos) << submit;
+  EXPECT_NE(submit.find("--dependency=afterok:$runs0:$runs1:$runs2:$runs3 --kill-on-invalid-dep=yes merge.sbatch"),
+            std::string::npos)
+      << submit;
   EXPECT_TRUE(fs::exists(dir / "out/plan.json"));
   // Bad options: one-line ConfigErrors naming the option.
   for (const char* good : {"90", "10:00", "2:00:00", "1-12", "1-02:00", "1-02:00:00", "UNLIMITED"}) {
@@ -259,8 +273,14 @@ TEST(Slurm, ScriptsChainTheReferenceArrayTheRunArraysAndTheMerge) {
     g.time_limit = good;
     EXPECT_NO_THROW(write_slurm_scripts(c, plan_experiment(c), g)) << good;
   }
-  for (auto bad : {std::pair<std::string, std::string>{"time", "two hours"}, {"time", "1:2:3:4"}, {"time", "1-"},
-                   {"time", "-5"}, {"time", "1:"}, {"time", "1-2:3:4:5"}, {"partition", "a b"}, {"partition", "a\nb"}}) {
+  for (auto bad : {std::pair<std::string, std::string>{"time", "two hours"},
+                   {"time", "1:2:3:4"},
+                   {"time", "1-"},
+                   {"time", "-5"},
+                   {"time", "1:"},
+                   {"time", "1-2:3:4:5"},
+                   {"partition", "a b"},
+                   {"partition", "a\nb"}}) {
     SlurmOptions b = o;
     (bad.first == "time" ? b.time_limit : b.partition) = bad.second;
     try {
@@ -277,7 +297,8 @@ TEST(Slurm, CommandLineErrorsExitTwoWithOneLine) {
   tiny_config(dir);
   const std::string exp = (dir / "exp.json").string();
   std::string out;
-  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + exp + " --job 40 --out " + (dir / "o").string(), &out), 2);
+  EXPECT_EQ(test::run_command(test::kBinary + " experiment " + exp + " --job 40 --out " + (dir / "o").string(), &out),
+            2);
   EXPECT_NE(out.find("--job 40: expected a job index from 0 to 16"), std::string::npos) << out;
   EXPECT_EQ(test::run_command(test::kBinary + " experiment " + exp + " --job 1 --list-jobs", &out), 2);
   EXPECT_EQ(test::run_command(test::kBinary + " slurm " + exp + " --time soon --out " + (dir / "o").string(), &out), 2);

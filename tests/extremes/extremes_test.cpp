@@ -17,7 +17,8 @@ void expect_clean(const test::RenderResult& r, const std::string& what) {
   for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_TRUE(r.film.mean(p).allFinite()) << what;
 }
 
-ShapeDesc quad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, std::uint32_t material, Color emission = Color::Zero()) {
+ShapeDesc quad(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, std::uint32_t material,
+               Color emission = Color::Zero()) {
   ShapeDesc s;
   s.positions = {a, b, c, d};
   s.indices = {0, 1, 2, 0, 2, 3};
@@ -48,8 +49,16 @@ SceneDesc floor_scene(float albedo) {
   return d;
 }
 
-test::RenderResult render_centre(const Scene& scene, const std::string& v, std::uint32_t spp, const json& extra = json::object()) {
-  auto integ = Registry::create(v, [&] { json p = params_for(v); p.update(extra); return p; }(), "test");
+test::RenderResult render_centre(const Scene& scene, const std::string& v, std::uint32_t spp,
+                                 const json& extra = json::object()) {
+  auto integ = Registry::create(
+      v,
+      [&] {
+        json p = params_for(v);
+        p.update(extra);
+        return p;
+      }(),
+      "test");
   test::RenderResult r{make_film(scene), RenderStats()};
   RenderSettings st;
   st.spp = spp;
@@ -111,7 +120,8 @@ TEST(Extremes, GlossyExponentsOf1e6AndZero) {
     d.width = d.height = 8;
     d.camera = Camera(Vec3(0.3f, 3, 0), Vec3(0, 0, 0), Vec3::UnitY(), 30.0f);
     const Scene scene(d);
-    for (const auto& v : test::versions()) expect_clean(test::render_scene(scene, v, params_for(v), 64), v + " n=" + std::to_string(n));
+    for (const auto& v : test::versions())
+      expect_clean(test::render_scene(scene, v, params_for(v), 64), v + " n=" + std::to_string(n));
   }
 }
 

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "accel.h"
+
+#include <gtest/gtest.h>
 
 namespace pathlab {
 

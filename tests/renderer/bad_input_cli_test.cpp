@@ -30,7 +30,8 @@ void run_corpus(const std::string& kind, const std::function<std::string(const f
     EXPECT_EQ(status, 2) << it.key() << ": " << output;
     EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << it.key() << ": " << output;
     EXPECT_NE(output.find(file.string()), std::string::npos) << it.key() << ": " << output;
-    for (const char* f : {"out.exr", "runs.csv", "summary.csv"}) EXPECT_EQ(test::read_file_bytes(out / f), keep) << it.key() << " touched " << f;
+    for (const char* f : {"out.exr", "runs.csv", "summary.csv"})
+      EXPECT_EQ(test::read_file_bytes(out / f), keep) << it.key() << " touched " << f;
   }
   fs::remove_all(out);
 }
@@ -38,13 +39,15 @@ void run_corpus(const std::string& kind, const std::function<std::string(const f
 
 TEST(BadInputCli, EveryMalformedSceneGivesOneLineAndStatusTwo) {
   run_corpus("scenes", [](const fs::path& file, const fs::path& out) {
-    return test::kBinary + " render --scene " + file.string() + " --algorithm v1.1 --spp 1 --out " + (out / "out.exr").string();
+    return test::kBinary + " render --scene " + file.string() + " --algorithm v1.1 --spp 1 --out " +
+           (out / "out.exr").string();
   });
 }
 
 TEST(BadInputCli, EveryMalformedExperimentGivesOneLineAndStatusTwo) {
   run_corpus("experiments", [](const fs::path& file, const fs::path& out) {
-    return test::kBinary + " experiment " + file.string() + " --out " + out.string() + " --cache " + (out / "cache").string();
+    return test::kBinary + " experiment " + file.string() + " --out " + out.string() + " --cache " +
+           (out / "cache").string();
   });
 }
 
@@ -58,17 +61,25 @@ TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
         std::string("render --scene ") + scene + " --algorithm v1.1 --spp 1 --out /proc/pathlab/x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --spp lots --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --sampler halton --spp 1 --out /tmp/pathlab_x.exr",
-        std::string("render --scene ") + scene + " --algorithm v1.1 --pixel-filter gauss --spp 1 --out /tmp/pathlab_x.exr",
-        std::string("render --scene ") + scene + " --algorithm v1.1 --set light_sampling=cone --spp 1 --out /tmp/pathlab_x.exr",
-        std::string("render --scene ") + scene + " --algorithm v0.75 --set light_sampling=area --spp 1 --out /tmp/pathlab_x.exr",
-        std::string("render --scene ") + scene + " --algorithm v1.1 --sampler sobol --sampler-set scramble=xor --spp 1 --out /tmp/pathlab_x.exr",
-        std::string("render --scene ") + scene + " --algorithm v1.1 --sampler sobol --variance --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --pixel-filter gauss --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --set light_sampling=cone --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v0.75 --set light_sampling=area --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --sampler sobol --sampler-set scramble=xor --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --sampler sobol --variance --spp 1 --out /tmp/pathlab_x.exr",
         std::string("experiment /nonexistent.json"), std::string("frobnicate"),
         // bench: a bad scene is reported before the memory-measuring child renders it
         std::string("bench --scene /nonexistent.json --out /tmp/pathlab_bench_x"),
-        std::string("bench --scene ") + test::kSourceDir + "/tests/data/bad/scenes/unknown-top-key.json --out /tmp/pathlab_bench_x",
-        std::string("bench --width 4 --out /tmp/pathlab_bench_x"), std::string("bench --memory-width 100000 --out /tmp/pathlab_bench_x"),
-        std::string("bench --threads 0 --out /tmp/pathlab_bench_x"), std::string("bench --repeats 1000 --out /tmp/pathlab_bench_x"),
+        std::string("bench --scene ") + test::kSourceDir +
+            "/tests/data/bad/scenes/unknown-top-key.json --out /tmp/pathlab_bench_x",
+        std::string("bench --width 4 --out /tmp/pathlab_bench_x"),
+        std::string("bench --memory-width 100000 --out /tmp/pathlab_bench_x"),
+        std::string("bench --threads 0 --out /tmp/pathlab_bench_x"),
+        std::string("bench --repeats 1000 --out /tmp/pathlab_bench_x"),
         std::string("bench --spp 0 --out /tmp/pathlab_bench_x")}) {
     std::string output;
     EXPECT_EQ(test::run_command(test::kBinary + " " + args, &output), 2) << args << ": " << output;

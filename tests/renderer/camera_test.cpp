@@ -1,6 +1,7 @@
+#include "camera.h"
+
 #include <gtest/gtest.h>
 
-#include "camera.h"
 #include "scene_loader.h"
 #include "test_util.h"
 

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "config.h"
+
+#include <gtest/gtest.h>
 
 namespace pathlab {
 
@@ -22,12 +22,16 @@ TEST(JsonReader, ReadsTypedValuesAndRejectsUnknownKeys) {
 TEST(JsonReader, MessagesNameFilePathAndExpectation) {
   const json j = json::parse(R"({"n": -1, "v": [1, 2], "s": 3, "o": {"k": "NaN"}})");
   JsonReader r(j, "g.json");
-  EXPECT_THROW({
-    try { r.positive("n"); } catch (const ConfigError& e) {
-      EXPECT_STREQ(e.what(), "g.json: /n: expected a positive number, got -1");
-      throw;
-    }
-  }, ConfigError);
+  EXPECT_THROW(
+      {
+        try {
+          r.positive("n");
+        } catch (const ConfigError& e) {
+          EXPECT_STREQ(e.what(), "g.json: /n: expected a positive number, got -1");
+          throw;
+        }
+      },
+      ConfigError);
   EXPECT_THROW(r.vec3("v"), ConfigError);
   EXPECT_THROW(r.string("s"), ConfigError);
   JsonReader o = r.object("o");

@@ -1,9 +1,10 @@
+#include "film.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 
-#include "film.h"
 #include "image_io/image_io.h"
 #include "test_util.h"
 
@@ -41,11 +42,16 @@ TEST(ImageModule, IsLoadedOnlyWhenAnImageIsReadOrWritten) {
   std::string out;
   EXPECT_EQ(test::run_command(missing + test::kBinary + " algorithms", &out), 0) << out;
   EXPECT_EQ(test::run_command(missing + test::kBinary + " experiment " + test::kSourceDir +
-                                  "/configs/experiments/demo.json --list-jobs", &out), 0) << out;
+                                  "/configs/experiments/demo.json --list-jobs",
+                              &out),
+            0)
+      << out;
   const auto dir = test::scratch_dir("image_module");
   EXPECT_EQ(test::run_command(missing + test::kBinary + " render --scene " + test::kSourceDir +
                                   "/configs/scenes/furnace.json --algorithm v1.1 --spp 1 --width 4 --out " +
-                                  (dir / "x.exr").string(), &out), 1);
+                                  (dir / "x.exr").string(),
+                              &out),
+            1);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
   EXPECT_NE(out.find("cannot load the image module /nonexistent/libpathlab_imageio.so"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));

@@ -34,8 +34,8 @@ void chi_square_light(const Scene& scene, const Vec3& ref, const Vec3& axis, dou
     if (!ls) return std::nullopt;
     return ls->wi;
   };
-  const auto r = test::chi_square_directions(sample, [&](const Vec3& w) { return direction_pdf(scene, ref, w); }, axis,
-                                             theta_max, 200000, 16, 24);
+  const auto r = test::chi_square_directions(
+      sample, [&](const Vec3& w) { return direction_pdf(scene, ref, w); }, axis, theta_max, 200000, 16, 24);
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2 << " dof " << r.dof;
 }
 }  // namespace
@@ -51,7 +51,8 @@ TEST_P(QuadLightTest, DirectionsFollowTheSolidAnglePdf) {
   // The cone around the axis toward the centre that holds the whole quad.
   const Vec3 axis = (Vec3(0, 0, distance) - ref).normalized();
   double theta_max = 0.0;
-  for (const Vec3& c : d.shapes[0].positions) theta_max = std::max(theta_max, std::acos(std::min(1.0f, axis.dot((c - ref).normalized()))) * 1.0);
+  for (const Vec3& c : d.shapes[0].positions)
+    theta_max = std::max(theta_max, std::acos(std::min(1.0f, axis.dot((c - ref).normalized()))) * 1.0);
   chi_square_light(scene, ref, axis, std::min(M_PI, theta_max * 1.02), 31 + static_cast<std::uint64_t>(distance));
 }
 INSTANTIATE_TEST_SUITE_P(NearAndFar, QuadLightTest, ::testing::Values(0.5f, 100.0f));
@@ -103,7 +104,8 @@ TEST(LightSelection, ProportionalToPower) {
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2;
   // And the pmf each light reports sums, per shape, to its share of the power.
   std::vector<double> pmf(3, 0.0);
-  for (std::size_t li = 0; li < scene.lights().size(); ++li) pmf[scene.lights()[li].shape] += scene.light_selection().pmf(li);
+  for (std::size_t li = 0; li < scene.lights().size(); ++li)
+    pmf[scene.lights()[li].shape] += scene.light_selection().pmf(li);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(pmf[k], power[k] / total, 1e-6);
 }
 

@@ -1,8 +1,9 @@
 // The BRDFs: sampling matches pdf (chi-square, alpha = 0.01 Sidak-corrected over this file), the pdf
 // integrates to at most 1, reciprocity, energy conservation and the white furnace of the glossy lobe.
+#include "material.h"
+
 #include <gtest/gtest.h>
 
-#include "material.h"
 #include "rng.h"
 #include "sampling.h"
 #include "test_util.h"
@@ -11,7 +12,9 @@ namespace pathlab {
 
 namespace {
 const double kAlpha = test::sidak(0.01, 14);
-Vec3 incident(double theta) { return Vec3(static_cast<float>(std::sin(theta)), 0.0f, static_cast<float>(std::cos(theta))); }
+Vec3 incident(double theta) {
+  return Vec3(static_cast<float>(std::sin(theta)), 0.0f, static_cast<float>(std::cos(theta)));
+}
 }  // namespace
 
 struct LobeCase {
@@ -20,7 +23,9 @@ struct LobeCase {
   float kd;
 };
 
-void PrintTo(const LobeCase& c, std::ostream* os) { *os << "n=" << c.exponent << " theta=" << c.theta_o << " kd=" << c.kd; }
+void PrintTo(const LobeCase& c, std::ostream* os) {
+  *os << "n=" << c.exponent << " theta=" << c.theta_o << " kd=" << c.kd;
+}
 
 class GlossyLobeTest : public ::testing::TestWithParam<LobeCase> {};
 
@@ -67,8 +72,8 @@ TEST_P(GlossyLobeTest, EnergyConservationAndWeights) {
 
 INSTANTIATE_TEST_SUITE_P(ExponentsAndIncidence, GlossyLobeTest,
                          ::testing::Values(LobeCase{1, 0.3, 0.0f}, LobeCase{10, 0.0, 0.0f}, LobeCase{10, 1.2, 0.3f},
-                                           LobeCase{1e3, 0.7, 0.0f}, LobeCase{1e3, 1.5, 0.0f},
-                                           LobeCase{1e5, 0.4, 0.0f}, LobeCase{1e5, 1.5707, 0.0f}),
+                                           LobeCase{1e3, 0.7, 0.0f}, LobeCase{1e3, 1.5, 0.0f}, LobeCase{1e5, 0.4, 0.0f},
+                                           LobeCase{1e5, 1.5707, 0.0f}),
                          [](const auto& info) {
                            return "n" + std::to_string(static_cast<long>(info.param.exponent)) + "_theta" +
                                   std::to_string(static_cast<int>(info.param.theta_o * 1000)) + "mrad_kd" +

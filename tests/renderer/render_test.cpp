@@ -61,8 +61,9 @@ TEST(Render, ACopiedBinaryLoadsTheImageModuleBesideIt) {
   const fs::path module = fs::path(test::kBinary).parent_path().parent_path() / "lib/libpathlab_imageio.so";
   ASSERT_TRUE(fs::exists(module)) << module;
   std::ofstream(dir / "lib/libpathlab_imageio.so") << "not a shared library\n";
-  const std::string render = "env -u PATHLAB_IMAGE_MODULE " + (dir / "bin/pathlab").string() + " render --scene " + test::kSourceDir +
-                             "/configs/scenes/cornell-box.json --algorithm v1.1 --spp 1 --width 8 --out " + (dir / "out.exr").string();
+  const std::string render =
+      "env -u PATHLAB_IMAGE_MODULE " + (dir / "bin/pathlab").string() + " render --scene " + test::kSourceDir +
+      "/configs/scenes/cornell-box.json --algorithm v1.1 --spp 1 --width 8 --out " + (dir / "out.exr").string();
   std::string out;
   EXPECT_NE(test::run_command(render, &out), 0) << out;
   EXPECT_NE(out.find((dir / "lib/libpathlab_imageio.so").string()), std::string::npos) << out;

@@ -1,8 +1,9 @@
+#include "rng.h"
+
 #include <gtest/gtest.h>
 
 #include <set>
 
-#include "rng.h"
 #include "test_util.h"
 
 namespace pathlab {

@@ -29,7 +29,8 @@ class LegacyKeyedStream final : public Sampler {
  public:
   explicit LegacyKeyedStream(std::uint64_t seed) : m_seed(seed) {}
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t i) override {
-    m_rng = pcg32(mix64(mix64(m_seed) ^ (pixel * 0x9e3779b97f4a7c15ULL)) ^ i, mix64(m_seed + 0x632be59bd9b4e019ULL) ^ pixel);
+    m_rng = pcg32(mix64(mix64(m_seed) ^ (pixel * 0x9e3779b97f4a7c15ULL)) ^ i,
+                  mix64(m_seed + 0x632be59bd9b4e019ULL) ^ pixel);
   }
   float next_1d() override { return to_unit_float(m_rng()); }
   Vec2 next_2d() override {
@@ -78,7 +79,8 @@ TEST(IndependentSampler, PerPixelMeansHaveTheVarianceOfIndependentSamples) {
     double ratio = 0.0;
     const double p = worst_variance_p(*s, n, 4000, 32, &ratio);
     EXPECT_GT(p, alpha) << "N = " << n << ": 12 N Var(mean) = " << ratio;
-    std::cout << "independent, N = " << n << ": worst 12 N Var(mean) over 32 dimensions " << ratio << " (p = " << p << ")\n";
+    std::cout << "independent, N = " << n << ": worst 12 N Var(mean) over 32 dimensions " << ratio << " (p = " << p
+              << ")\n";
   }
 }
 
@@ -119,7 +121,8 @@ TEST(IndependentSampler, NoCorrelationBetweenDimensionsOrSamples) {
   for (int k = 0; k < 32; ++k) {
     const double cnt = k < 16 ? count_dim : count_smp;
     const double r = sd[k] / cnt;  // 12 E[(u - 1/2)(v - 1/2)]: the correlation of two uniforms
-    EXPECT_GT(test::normal_two_sided(r * std::sqrt(cnt)), alpha) << (k < 16 ? "dimensions " : "samples, dimension ") << k % 16 << ": r = " << r;
+    EXPECT_GT(test::normal_two_sided(r * std::sqrt(cnt)), alpha)
+        << (k < 16 ? "dimensions " : "samples, dimension ") << k % 16 << ": r = " << r;
   }
 }
 
@@ -141,7 +144,8 @@ TEST(StratifiedSampler, EveryStratumOfEveryDimensionHoldsOneSample) {
           seen[d + 1].insert(static_cast<std::uint32_t>(w.y() * ny) * nx + static_cast<std::uint32_t>(w.x() * nx));
         }
       }
-      for (int d = 0; d < 8; ++d) EXPECT_EQ(seen[d].size(), n) << "N = " << n << " (" << nx << " x " << ny << "), dimension " << d;
+      for (int d = 0; d < 8; ++d)
+        EXPECT_EQ(seen[d].size(), n) << "N = " << n << " (" << nx << " x " << ny << "), dimension " << d;
     }
   }
 }
@@ -239,7 +243,9 @@ TEST(Samplers, RegistryListsEverySamplerAndRejectsBadInput) {
     SamplerRegistry::validate({"halton", json::object()}, "exp.json", "/samplers/1");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "exp.json: /samplers/1/sampler: unknown sampler \"halton\" (registered: independent, sobol, stratified)");
+    EXPECT_STREQ(
+        e.what(),
+        "exp.json: /samplers/1/sampler: unknown sampler \"halton\" (registered: independent, sobol, stratified)");
   }
   EXPECT_THROW(SamplerRegistry::validate({"sobol", json{{"scramble", "xor"}}}, "x"), ConfigError);
   EXPECT_THROW(SamplerRegistry::validate({"stratified", json{{"jitter", 2}}}, "x"), ConfigError);

@@ -1,9 +1,10 @@
 // Chi-square goodness of fit (alpha = 0.01, Sidak-corrected over the tests of this file) and pdf
 // normalisation of every warping routine in sampling.h. Fixed seeds: the tests never flake.
+#include "sampling.h"
+
 #include <gtest/gtest.h>
 
 #include "rng.h"
-#include "sampling.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -24,9 +25,9 @@ double integrate_over_sphere(const std::function<double(const Vec3&)>& pdf, int 
 
 TEST(Sampling, CosineHemisphereChiSquare) {
   Rng rng(1, 0, 0);
-  const auto r = test::chi_square_directions([&] { return std::optional<Vec3>(sample_cosine_hemisphere(rng.next_2d())); },
-                                             [](const Vec3& w) { return pdf_cosine_hemisphere(w); }, Vec3::UnitZ(),
-                                             M_PI / 2, kSamples);
+  const auto r = test::chi_square_directions(
+      [&] { return std::optional<Vec3>(sample_cosine_hemisphere(rng.next_2d())); },
+      [](const Vec3& w) { return pdf_cosine_hemisphere(w); }, Vec3::UnitZ(), M_PI / 2, kSamples);
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2 << " dof " << r.dof;
 }
 
@@ -78,9 +79,9 @@ TEST(Sampling, CosineHemispherePdfIntegratesToOne) {
 
 TEST(Sampling, UniformSphereChiSquare) {
   Rng rng(2, 0, 0);
-  const auto r = test::chi_square_directions([&] { return std::optional<Vec3>(sample_uniform_sphere(rng.next_2d())); },
-                                             [](const Vec3&) { return kUniformSpherePdf; }, Vec3::UnitZ(), M_PI,
-                                             kSamples);
+  const auto r =
+      test::chi_square_directions([&] { return std::optional<Vec3>(sample_uniform_sphere(rng.next_2d())); },
+                                  [](const Vec3&) { return kUniformSpherePdf; }, Vec3::UnitZ(), M_PI, kSamples);
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2 << " dof " << r.dof;
 }
 
@@ -114,10 +115,10 @@ TEST_P(PowerCosineTest, ChiSquare) {
   const double n = GetParam();
   Rng rng(5, 0, 0);
   const double theta_max = std::min(M_PI / 2, 5.0 / std::sqrt(n + 1.0));
-  const auto r = test::chi_square_directions(
-      [&] { return std::optional<Vec3>(sample_power_cosine(rng.next_2d(), n)); },
-      [&](const Vec3& w) { return pdf_power_cosine(static_cast<double>(w.z()), n); }, Vec3::UnitZ(), theta_max,
-      kSamples);
+  const auto r =
+      test::chi_square_directions([&] { return std::optional<Vec3>(sample_power_cosine(rng.next_2d(), n)); },
+                                  [&](const Vec3& w) { return pdf_power_cosine(static_cast<double>(w.z()), n); },
+                                  Vec3::UnitZ(), theta_max, kSamples);
   EXPECT_GT(r.p_value, kAlpha) << "n " << n << " chi2 " << r.chi2 << " dof " << r.dof;
 }
 INSTANTIATE_TEST_SUITE_P(Exponents, PowerCosineTest, ::testing::Values(1.0, 10.0, 1e3, 1e5));
@@ -146,7 +147,8 @@ TEST(Sampling, UniformTriangleChiSquare) {
     obs[std::min(9, static_cast<int>(b.x() * 10)) * 10 + std::min(9, static_cast<int>(b.y() * 10))] += 1;
   }
   for (int i = 0; i < 10; ++i)
-    for (int j = 0; j < 10; ++j) exp[i * 10 + j] = i + j < 9 ? 2.0 * kSamples / 100 : i + j == 9 ? kSamples / 100.0 : 0.0;
+    for (int j = 0; j < 10; ++j)
+      exp[i * 10 + j] = i + j < 9 ? 2.0 * kSamples / 100 : i + j == 9 ? kSamples / 100.0 : 0.0;
   const auto r = test::chi_square(obs, exp);
   EXPECT_GT(r.p_value, kAlpha) << "chi2 " << r.chi2;
 }
@@ -177,7 +179,8 @@ TEST(Sampling, DiscreteDistributionChiSquare) {
 // Short tables are counted without branches, long ones searched by bisection: both must return the entry whose CDF
 // interval holds u (the constructor's CDF, recomputed here), skip zero weights, and agree with sample().
 TEST(Sampling, DiscreteDistributionLinearAndBinarySearchFindTheSameEntry) {
-  for (std::size_t n : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{5}, std::size_t{16}, std::size_t{17}, std::size_t{40}}) {
+  for (std::size_t n : {std::size_t{1}, std::size_t{2}, std::size_t{3}, std::size_t{5}, std::size_t{16},
+                        std::size_t{17}, std::size_t{40}}) {
     Rng rng(11, n, 0);
     std::vector<double> w(n);
     for (std::size_t k = 0; k < n; ++k) w[k] = k % 4 == 1 ? 0.0 : 0.1 + rng.next_1d();

@@ -1,10 +1,11 @@
+#include "scene_loader.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <fstream>
 
 #include "config.h"
-#include "scene_loader.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -46,7 +47,8 @@ TEST(SceneLoader, ObjMeshesLoadRelativeToTheScene) {
   std::ofstream(dir / "tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n";
   std::ofstream(dir / "scene.json") << R"({"camera": {"position": [0.5, 0.5, 3], "look_at": [0.5, 0.5, 0], "fov_y": 30},
     "materials": {"m": {"type": "diffuse"}},
-    "shapes": [{"type": "obj", "file": "tri.obj", "material": "m", "emission": [1, 1, 1], "scale": 2, "translate": [-0.5, -0.5, 0]}]})";
+    "shapes": [{"type": "obj", "file": "tri.obj", "material": "m", "emission": [1, 1, 1], "scale": 2,
+                "translate": [-0.5, -0.5, 0]}]})";
   const SceneDesc d = load_scene_desc(dir / "scene.json");
   ASSERT_EQ(d.shapes.size(), 1u);
   EXPECT_EQ(d.shapes[0].indices.size(), 6u);  // the quad face triangulated
@@ -76,20 +78,28 @@ namespace pathlab {
 // chain's files among the dependencies; a shape name the base holds twice cannot be overridden.
 TEST(SceneLoader, ExtendsMergesByTheDocumentedRules) {
   const auto dir = test::scratch_dir("extends");
-  const json base = {{"camera", {{"position", {0, 0, 5}}, {"look_at", {0, 0, 0}}, {"fov_y", 40}}},
-                     {"film", {{"width", 8}, {"height", 8}}},
-                     {"materials", {{"white", {{"type", "diffuse"}, {"albedo", 0.5}}}}},
-                     {"shapes",
-                      {{{"name", "a"}, {"type", "sphere"}, {"center", {0, 0, 0}}, {"radius", 1}, {"material", "white"},
-                        {"emission", {1, 1, 1}}},
-                       {{"name", "b"}, {"type", "sphere"}, {"center", {2, 0, 0}}, {"radius", 1}, {"material", "white"}},
-                       {{"name", "c"}, {"type", "sphere"}, {"center", {4, 0, 0}}, {"radius", 1}, {"material", "white"}}}}};
+  const json base = {
+      {"camera", {{"position", {0, 0, 5}}, {"look_at", {0, 0, 0}}, {"fov_y", 40}}},
+      {"film", {{"width", 8}, {"height", 8}}},
+      {"materials", {{"white", {{"type", "diffuse"}, {"albedo", 0.5}}}}},
+      {"shapes",
+       {{{"name", "a"},
+         {"type", "sphere"},
+         {"center", {0, 0, 0}},
+         {"radius", 1},
+         {"material", "white"},
+         {"emission", {1, 1, 1}}},
+        {{"name", "b"}, {"type", "sphere"}, {"center", {2, 0, 0}}, {"radius", 1}, {"material", "white"}},
+        {{"name", "c"}, {"type", "sphere"}, {"center", {4, 0, 0}}, {"radius", 1}, {"material", "white"}}}}};
   std::ofstream(dir / "base.json") << base.dump();
-  const json child = {{"extends", "base.json"},
-                      {"camera", {{"fov_y", 30}}},
-                      {"film", {{"height", nullptr}}},
-                      {"shapes", {{{"name", "b"}, {"radius", 0.5}}, {{"name", "c"}, {"remove", true}},
-                                  {{"name", "d"}, {"type", "sphere"}, {"center", {6, 0, 0}}, {"radius", 1}, {"material", "white"}}}}};
+  const json child = {
+      {"extends", "base.json"},
+      {"camera", {{"fov_y", 30}}},
+      {"film", {{"height", nullptr}}},
+      {"shapes",
+       {{{"name", "b"}, {"radius", 0.5}},
+        {{"name", "c"}, {"remove", true}},
+        {{"name", "d"}, {"type", "sphere"}, {"center", {6, 0, 0}}, {"radius", 1}, {"material", "white"}}}}};
   fs::create_directories(dir / "sub");
   std::ofstream(dir / "sub" / "child.json") << json{{"extends", "../mid.json"}}.dump();
   std::ofstream(dir / "mid.json") << child.dump();
@@ -110,18 +120,22 @@ TEST(SceneLoader, ExtendsMergesByTheDocumentedRules) {
   json dup = base;
   dup["shapes"][2]["name"] = "b";
   std::ofstream(dir / "dup.json") << dup.dump();
-  std::ofstream(dir / "over-dup.json") << json{{"extends", "dup.json"}, {"shapes", {{{"name", "b"}, {"radius", 2}}}}}.dump();
+  std::ofstream(dir / "over-dup.json")
+      << json{{"extends", "dup.json"}, {"shapes", {{{"name", "b"}, {"radius", 2}}}}}.dump();
   try {
     load_scene_json(dir / "over-dup.json");
     FAIL();
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("/shapes/0/name: the extended scene has 2 shapes named \"b\""), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/shapes/0/name: the extended scene has 2 shapes named \"b\""),
+              std::string::npos)
+        << e.what();
   }
 }
 
 // The committed variants are short files over cornell-box.json.
 TEST(SceneLoader, CornellVariantsAreShortExtensions) {
-  for (const char* n : {"cornell-glossy", "cornell-large-light", "cornell-mirror", "cornell-sky", "cornell-small-light"}) {
+  for (const char* n :
+       {"cornell-glossy", "cornell-large-light", "cornell-mirror", "cornell-sky", "cornell-small-light"}) {
     const std::string path = test::kSourceDir + "/configs/scenes/" + n + ".json";
     const std::string text = test::read_file_bytes(path);
     EXPECT_LE(std::count(text.begin(), text.end(), '\n'), 60) << n;

@@ -44,8 +44,7 @@ TEST_P(SceneVersionTest, RendersWithoutInvalidSamples) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllScenesAllVersions, SceneVersionTest,
-                         ::testing::Combine(::testing::ValuesIn(scene_names()),
-                                            ::testing::ValuesIn(test::versions())),
+                         ::testing::Combine(::testing::ValuesIn(scene_names()), ::testing::ValuesIn(test::versions())),
                          [](const auto& info) {
                            return test::gtest_name(std::get<0>(info.param) + "_" + std::get<1>(info.param));
                          });

@@ -56,17 +56,18 @@ test::ChiSquareResult chi_square_barycentric(const Vec3d& pa, const Vec3d& pb, c
     const double d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2), d20 = q.dot(e1), d21 = q.dot(e2);
     const double den = d00 * d11 - d01 * d01;
     const double beta = (d11 * d20 - d01 * d21) / den, gamma = (d00 * d21 - d01 * d20) / den;
-    const int i = std::clamp(static_cast<int>(beta * k), 0, k - 1), j = std::clamp(static_cast<int>(gamma * k), 0, k - 1);
+    const int i = std::clamp(static_cast<int>(beta * k), 0, k - 1),
+              j = std::clamp(static_cast<int>(gamma * k), 0, k - 1);
     observed[i * k + std::min(j, k - 1 - i)] += 1;  // rounding at the hypotenuse: its own diagonal cell
   }
   return test::chi_square(observed, expected);
 }
 
 std::vector<TriangleCase> cases() {
-  return {{"Small", Vec3(0.3f, 0.1f, 10), Vec3(-0.2f, 0.3f, 10), Vec3(0.0f, -0.3f, 10.2f)},     // ~1.4e-3 sr
-          {"Large", Vec3(1, 0, 0.3f), Vec3(-0.5f, 0.87f, 0.3f), Vec3(-0.5f, -0.87f, 0.3f)},    // ~3.5 sr
-          {"Grazing", Vec3(1, -1, 0.05f), Vec3(1, 1, 0.05f), Vec3(3, 0, 0.3f)},               // seen edge-on
-          {"NearlyDegenerate", Vec3(1, 0, 1), Vec3(1, 0.02f, 1), Vec3(-1, 0, 1)}};            // a 1:100 sliver
+  return {{"Small", Vec3(0.3f, 0.1f, 10), Vec3(-0.2f, 0.3f, 10), Vec3(0.0f, -0.3f, 10.2f)},  // ~1.4e-3 sr
+          {"Large", Vec3(1, 0, 0.3f), Vec3(-0.5f, 0.87f, 0.3f), Vec3(-0.5f, -0.87f, 0.3f)},  // ~3.5 sr
+          {"Grazing", Vec3(1, -1, 0.05f), Vec3(1, 1, 0.05f), Vec3(3, 0, 0.3f)},              // seen edge-on
+          {"NearlyDegenerate", Vec3(1, 0, 1), Vec3(1, 0.02f, 1), Vec3(-1, 0, 1)}};           // a 1:100 sliver
 }
 }  // namespace
 
@@ -74,10 +75,12 @@ class SphericalTriangleTest : public ::testing::TestWithParam<TriangleCase> {};
 
 TEST_P(SphericalTriangleTest, DirectionsAreUniformInSolidAngle) {
   const TriangleCase& t = GetParam();
-  const Vec3d a = t.a.cast<double>().normalized(), b = t.b.cast<double>().normalized(), c = t.c.cast<double>().normalized();
+  const Vec3d a = t.a.cast<double>().normalized(), b = t.b.cast<double>().normalized(),
+              c = t.c.cast<double>().normalized();
   Rng rng(61, 0, 0);
-  const auto r = chi_square_barycentric(t.a.cast<double>(), t.b.cast<double>(), t.c.cast<double>(),
-                                        [&] { return sample_spherical_triangle(a, b, c, rng.next_2d()); }, 200000);
+  const auto r = chi_square_barycentric(
+      t.a.cast<double>(), t.b.cast<double>(), t.c.cast<double>(),
+      [&] { return sample_spherical_triangle(a, b, c, rng.next_2d()); }, 200000);
   EXPECT_GT(r.p_value, kAlpha) << t.name << ": Omega " << spherical_triangle_area(a, b, c) << ", chi2 " << r.chi2
                                << " dof " << r.dof;
 }
@@ -86,7 +89,8 @@ TEST_P(SphericalTriangleTest, SolidAngleAndNormalisation) {
   // The density 1 / Omega integrates to 1 over the sphere: Monte Carlo with 4e6 uniform directions,
   // within 4 standard errors (the hit fraction is binomial).
   const TriangleCase& t = GetParam();
-  const Vec3d a = t.a.cast<double>().normalized(), b = t.b.cast<double>().normalized(), c = t.c.cast<double>().normalized();
+  const Vec3d a = t.a.cast<double>().normalized(), b = t.b.cast<double>().normalized(),
+              c = t.c.cast<double>().normalized();
   const double area = spherical_triangle_area(a, b, c);
   Rng rng(62, 0, 0);
   const int n = 4000000;

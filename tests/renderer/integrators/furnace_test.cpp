@@ -35,11 +35,9 @@ std::vector<FurnaceCase> furnace_cases() {
     for (float albedo : {0.3f, 0.8f, 0.95f}) out.push_back({a, albedo});
   return out;
 }
-INSTANTIATE_TEST_SUITE_P(Versions, FurnaceTest, ::testing::ValuesIn(furnace_cases()),
-                         [](const auto& info) {
-                           return test::gtest_name(info.param.algorithm + "_a" +
-                                                   std::to_string(static_cast<int>(info.param.albedo * 100)));
-                         });
+INSTANTIATE_TEST_SUITE_P(Versions, FurnaceTest, ::testing::ValuesIn(furnace_cases()), [](const auto& info) {
+  return test::gtest_name(info.param.algorithm + "_a" + std::to_string(static_cast<int>(info.param.albedo * 100)));
+});
 
 TEST(FurnaceV0, BiasIsExactlyTheMissingTail) {
   // Every v0 path in the closed furnace has the same value, so the standard error is 0 and the check is
@@ -56,8 +54,6 @@ TEST(FurnaceV0, BiasIsExactlyTheMissingTail) {
     }
 }
 
-TEST(FurnaceV0, RequiresMaxDepth) {
-  EXPECT_THROW(Registry::create("v0", json::object(), "test"), ConfigError);
-}
+TEST(FurnaceV0, RequiresMaxDepth) { EXPECT_THROW(Registry::create("v0", json::object(), "test"), ConfigError); }
 
 }  // namespace pathlab

@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "integrators/common.h"
-#include "scene_loader.h"
 #include "rng.h"
+#include "scene_loader.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -26,8 +26,10 @@ TEST(Registry, AlgorithmsListsEveryVersion) {
   for (const json& v : j) {
     const auto& info = Registry::info(v["name"].get<std::string>());
     EXPECT_EQ(v["unbiased"].get<bool>(), info.traits.unbiased);
-    if (info.traits.unbiased) EXPECT_EQ(v["params"], Registry::create(info.name, json::object(), "x")->describe());
-    else EXPECT_EQ(v["params"]["max_depth"], "required");
+    if (info.traits.unbiased)
+      EXPECT_EQ(v["params"], Registry::create(info.name, json::object(), "x")->describe());
+    else
+      EXPECT_EQ(v["params"]["max_depth"], "required");
   }
 }
 
@@ -38,7 +40,8 @@ TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
   } catch (const ConfigError& e) {
     std::string list;
     for (const auto& n : Registry::names()) list += (list.empty() ? "" : ", ") + n;
-    EXPECT_EQ(std::string(e.what()), "exp.json: /algorithms/0/algorithm: unknown algorithm \"v2\" (registered: " + list + ")");
+    EXPECT_EQ(std::string(e.what()),
+              "exp.json: /algorithms/0/algorithm: unknown algorithm \"v2\" (registered: " + list + ")");
   }
   EXPECT_THROW(Registry::create("v1.1", json{{"heuristik", "power"}}, "x"), ConfigError);
   EXPECT_THROW(Registry::create("v1.1", json{{"q_max", 1.0}}, "x"), ConfigError);  // q bounded away from 1
@@ -150,7 +153,8 @@ SceneDesc mirror_scene() {
 
 TEST(Mirror, LightSamplingVersionsStillSeeTheLightInAMirror) {
   const Scene scene(mirror_scene());
-  ASSERT_GT(scene.light_pdf(Vec3::Zero(), *scene.intersect(Ray{Vec3(0, 0, 1e-3f), Vec3(1, 0, 1).normalized(), kInf})), 0.0f);
+  ASSERT_GT(scene.light_pdf(Vec3::Zero(), *scene.intersect(Ray{Vec3(0, 0, 1e-3f), Vec3(1, 0, 1).normalized(), kInf})),
+            0.0f);
   const std::size_t centre = 4 * 9 + 4;
   // v1.x count the emission a mirror's B ray finds before any roulette: exact. v0.75's roulette at the
   // camera vertex makes its value 0 or R Le / q: its mean is within 4 standard errors of R Le.

@@ -60,11 +60,17 @@ std::vector<LuminaireCase> cases() {
   const float a = 80.0f * kPi / 180.0f;
   const Vec3 steep = Vec3(std::cos(a), std::sin(a), 0) * 0.5f;
   c.push_back({"SquareSteep80", Vec3(3, 0, 0), square(Vec3(0, 1, 0), steep, z)});
-  c.push_back({"TriangleOverhead", Vec3(0.2f, 0, -0.1f), {Vec3(-0.5f, 1, -0.5f), Vec3(0.5f, 1, -0.5f), Vec3(0, 1, 0.6f)}});
-  c.push_back({"TriangleFarSide", Vec3(4, 0, 1), {Vec3(-0.5f, 0.8f, -0.5f), Vec3(0.5f, 0.8f, -0.5f), Vec3(0, 0.8f, 0.6f)}});
+  c.push_back(
+      {"TriangleOverhead", Vec3(0.2f, 0, -0.1f), {Vec3(-0.5f, 1, -0.5f), Vec3(0.5f, 1, -0.5f), Vec3(0, 1, 0.6f)}});
+  c.push_back(
+      {"TriangleFarSide", Vec3(4, 0, 1), {Vec3(-0.5f, 0.8f, -0.5f), Vec3(0.5f, 0.8f, -0.5f), Vec3(0, 0.8f, 0.6f)}});
   // Long slivers (40:1), one across the view and one along it.
-  c.push_back({"SliverAcross", Vec3(2, 0, 0), {Vec3(-0.025f, 1, -1), Vec3(0.025f, 1, -1), Vec3(0.025f, 1, 1), Vec3(-0.025f, 1, 1)}});
-  c.push_back({"SliverAlong", Vec3(2.5f, 0, 0), {Vec3(-1, 1, -0.025f), Vec3(1, 1, -0.025f), Vec3(1, 1, 0.025f), Vec3(-1, 1, 0.025f)}});
+  c.push_back({"SliverAcross",
+               Vec3(2, 0, 0),
+               {Vec3(-0.025f, 1, -1), Vec3(0.025f, 1, -1), Vec3(0.025f, 1, 1), Vec3(-0.025f, 1, 1)}});
+  c.push_back({"SliverAlong",
+               Vec3(2.5f, 0, 0),
+               {Vec3(-1, 1, -0.025f), Vec3(1, 1, -0.025f), Vec3(1, 1, 0.025f), Vec3(-1, 1, 0.025f)}});
   // Spheres: distance 3 at 70 and 80 degrees from the normal (elevations 20 and 10 degrees).
   for (const float deg : {70.0f, 80.0f}) {
     const float th = deg * kPi / 180.0f;

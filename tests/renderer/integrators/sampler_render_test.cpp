@@ -1,7 +1,8 @@
 // Whole renders with every sampler:
 //   unbiased: the white furnace (albedo 0.5, Le 1: exact 2; v0 with its cap: 2 (1 - 0.5^(N+1))) through
 //     every version with every sampler; the image mean over 8 seeds (independent scrambles) passes a
-//     t-test (7 degrees of freedom) with the variance across seeds, Sidak-corrected alpha = 0.01 over versions x samplers;
+//     t-test (7 degrees of freedom) with the variance across seeds, Sidak-corrected alpha = 0.01 over versions x
+//     samplers;
 //   honest variance: with the independent sampler the variance of a pixel across seeds matches what the
 //     renders' own per-pixel variance of the mean predicts (the ratio, pooled over 4096 pixels with 7
 //     degrees of freedom each, has a standard deviation of 0.008; the band is [0.96, 1.04]);
@@ -87,7 +88,8 @@ TEST_P(SamplerRenderTest, ThreadCountDoesNotChangeTheImage) {
   for (const char* v : {"v0.75", "v1.1"}) {
     const auto a = test::render_scene(scene, v, json::object(), 12, 3, 1, sampler);
     const auto b = test::render_scene(scene, v, json::object(), 12, 3, 2, sampler);
-    for (std::size_t p = 0; p < a.film.pixel_count(); ++p) ASSERT_TRUE((a.film.mean(p) == b.film.mean(p)).all()) << v << " " << sampler;
+    for (std::size_t p = 0; p < a.film.pixel_count(); ++p)
+      ASSERT_TRUE((a.film.mean(p) == b.film.mean(p)).all()) << v << " " << sampler;
   }
 }
 
