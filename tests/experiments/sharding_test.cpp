@@ -82,8 +82,8 @@ TEST(Plan, ReferencesFirstThenRunsEachNamingTheReferenceTheyNeed) {
 
 // The tasks of a sweep start together (runs of an analytic scene wait for nothing) and each creates the
 // shared output folders: the one that loses the race finds them made and must go on. Four threads released
-// at once create the same fresh nested folder, 200 times; before the fix 205-246 of the 800 creations failed
-// with "cannot create the output folder (Success)".
+// at once create the same fresh nested folder, 200 times (a racy create-then-check fails about a quarter of
+// the 800 creations with "cannot create the output folder (Success)").
 TEST(Sharding, TasksRacingToCreateTheSameFolderAllSucceed) {
   const fs::path dir = scratch("race");
   constexpr int kThreads = 4, kRounds = 200;
