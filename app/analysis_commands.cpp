@@ -1,39 +1,70 @@
 // `pathlab plot` and `pathlab check`: the analysis scripts under analysis/, given an experiment's output
 // folder; they read only its result files.
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
+#include <iostream>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 
 namespace pathlab {
 
 namespace {
-// plot and check are Python programs under analysis/ that read only the result files; the binary hands
-// over to Debian's interpreter (which has numpy and matplotlib), keeping one command-line interface.
-[[noreturn]] void exec_analysis(const std::string& script, const std::string& dir) {
+// plot, check and report are Python programs under analysis/ that read only the result files; the binary
+// hands over to Debian's interpreter (which has numpy and matplotlib), keeping one command-line interface.
+[[noreturn]] void exec_analysis(const std::string& script, const std::vector<std::string>& args) {
   const std::string path = std::string(PATHLAB_ANALYSIS_DIR) + "/" + script;
   const char* python = "/usr/bin/python3";
-  execl(python, python, path.c_str(), dir.c_str(), static_cast<char*>(nullptr));
+  std::vector<char*> argv{const_cast<char*>(python), const_cast<char*>(path.c_str())};
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  execv(python, argv.data());
   throw std::runtime_error(std::string("cannot run ") + python + " " + path + ": " + std::strerror(errno));
 }
 
 }  // namespace
+
+int run_analysis_script(const std::string& script, const std::vector<std::string>& args) {
+  std::cout.flush();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error(std::string("cannot start ") + script + ": " + std::strerror(errno));
+  if (pid == 0) {
+    try {
+      exec_analysis(script, args);
+    } catch (const std::exception& e) {
+      std::cerr << "pathlab: " << e.what() << "\n";
+    }
+    _exit(127);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
+}
 
 void add_analysis_commands(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   auto* plot =
       app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
   plot->add_option("dir", *dir, "Experiment output folder")->required();
-  plot->callback([dir] { exec_analysis("plot.py", *dir); });
+  plot->callback([dir] { exec_analysis("plot.py", {*dir}); });
   auto* check = app.add_subcommand(
       "check", "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); exit 0 when all hold");
   check->add_option("dir", *dir, "Experiment output folder")->required();
-  check->callback([dir] { exec_analysis("check.py", *dir); });
+  check->callback([dir] { exec_analysis("check.py", {*dir}); });
+  auto spp = std::make_shared<int>(16);
+  auto* report = app.add_subcommand(
+      "report", "Write DIR/report.html: plots, tables, the check and an image comparison, opened from the file system");
+  report->add_option("dir", *dir, "Experiment output folder")->required();
+  report->add_option("--spp", *spp, "The spp of the image comparison (default: the available one nearest 16)")
+      ->check(CLI::PositiveNumber);
+  report->callback([dir, spp] { exec_analysis("report.py", {*dir, "--spp", std::to_string(*spp)}); });
 }
 
 }  // namespace pathlab

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 namespace pathlab {
 void add_catalog_commands(CLI::App& app);    // algorithms, samplers, scenes, columns
@@ -10,5 +12,8 @@ void add_bench_command(CLI::App& app);       // bench
 void add_experiment_command(CLI::App& app);  // experiment
 void add_merge_command(CLI::App& app);       // merge
 void add_slurm_command(CLI::App& app);       // slurm
-void add_analysis_commands(CLI::App& app);   // plot, check
+void add_analysis_commands(CLI::App& app);   // plot, check, report
+
+// Runs analysis/SCRIPT (plot.py, check.py, report.py) with ARGS in a child process; returns its exit status.
+int run_analysis_script(const std::string& script, const std::vector<std::string>& args);
 }  // namespace pathlab

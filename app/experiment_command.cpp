@@ -13,7 +13,7 @@ namespace pathlab {
 namespace {
 struct ExperimentOptions {
   std::string config, out, cache = "results/cache";
-  bool fresh = false, list_jobs = false;
+  bool fresh = false, list_jobs = false, report = false;
   std::int64_t max_runs = -1, job = -1;
   int threads = -1;
 };
@@ -66,6 +66,8 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output folder (default results/<experiment name>)");
   cmd->add_option("--cache", o->cache, "Reference cache folder (default results/cache)");
   cmd->add_flag("--fresh", o->fresh, "Start over instead of skipping the finished runs");
+  cmd->add_flag("--report", o->report,
+                "When complete, also write the plots and OUT/report.html (pathlab plot, report)");
   auto* max_runs = cmd->add_option("--max-runs", o->max_runs, "Stop after this many new runs (resumable; for tests)");
   cmd->add_option("--threads", o->threads, "Render threads (overrides the config's threads; 0: all)")
       ->check(CLI::NonNegativeNumber);
@@ -97,6 +99,11 @@ void add_experiment_command(CLI::App& app) {
     std::cout << "experiment " << config.name << ": " << r.runs_done_now << " runs rendered, " << r.runs_reused
               << " reused, " << (r.complete ? "complete" : "incomplete (rerun to continue)") << "; outputs in "
               << r.out_dir.string() << "/\n";
+    if (o->report && r.complete) {
+      const std::string dir = r.out_dir.string();
+      if (run_analysis_script("plot.py", {dir}) != 0 || run_analysis_script("report.py", {dir}) != 0)
+        throw std::runtime_error("the plots or the report of " + dir + " could not be written");
+    }
   });
 }
 

@@ -52,7 +52,15 @@ set_tests_properties(analysis.check_experiment PROPERTIES TIMEOUT 600)
 add_test(NAME analysis.demo_seeds
          COMMAND bash tests/analysis/demo_seeds.sh $<TARGET_FILE:pathlab> ${CMAKE_BINARY_DIR}/demo-seeds
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(analysis.demo_seeds PROPERTIES TIMEOUT 900)
+set_tests_properties(analysis.demo_seeds PROPERTIES TIMEOUT 900 FIXTURES_SETUP demo_outputs)
+
+# The report of the demo (seed 1's outputs) in a real headless Chromium over the DevTools protocol;
+# screenshots go to report-screenshots/.
+add_test(NAME report.browser
+         COMMAND /usr/bin/python3 tests/report/report_test.py $<TARGET_FILE:pathlab> ${CMAKE_BINARY_DIR}/demo-seeds/demo-seed-1
+                 ${CMAKE_BINARY_DIR}/report-screenshots
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(report.browser PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED demo_outputs)
 
 # The Slurm scale-out on a real single-node cluster started by the script (needs root; exit 77 skips).
 add_test(NAME slurm.cluster COMMAND bash tests/slurm/cluster_test.sh $<TARGET_FILE:pathlab>

@@ -1,0 +1,231 @@
+#!/usr/bin/env python3
+"""`pathlab report DIR`: one self-contained HTML page per experiment, DIR/report.html.
+
+It reads only the results folder (like plot and check): the CSV files, the manifest, the plots that `pathlab plot`
+wrote, the check's verdicts (computed here by check.py's own code) and, when the experiment wrote images, the
+reference and each label's EXR at one spp. Linear float data goes to DIR/report/<scene>.js as base64 float32 RGB;
+the page tone-maps it for display only (sRGB with an exposure) and shows the linear values under the cursor.
+Nothing is fetched over a network; the page opens from the file system.
+
+Usage: report.py DIR [--spp N]   (default: the experiment's spp nearest 16 for which images exist)
+"""
+import base64
+import contextlib
+import html
+import io
+import json
+import os
+import re
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results import Results, fail  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def md_table_to_html(lines):
+    rows = [[c.strip() for c in l.strip().strip("|").split("|")] for l in lines if l.strip().startswith("|")]
+    rows = [r for r in rows if not all(re.fullmatch(r"-+", c) for c in r)]
+    if not rows:
+        return ""
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in rows[0])
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows[1:])
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def costs_sections(folder):
+    """The tables of plots/costs.md (costs, then efficiency), each with the paragraph above it."""
+    path = os.path.join(folder, "plots", "costs.md")
+    if not os.path.isfile(path):
+        return []
+    out, para, table = [], [], []
+    for line in open(path).read().splitlines() + [""]:
+        if line.strip().startswith("|"):
+            table.append(line)
+            continue
+        if table:
+            out.append((" ".join(para), table))
+            para, table = [], []
+        if line.strip():
+            para.append(line.strip())
+        elif not table:
+            para = para if para else []
+    return out
+
+
+def filter_rows(table_lines, scene):
+    """The header, the separator and the rows of one scene (first column)."""
+    keep = table_lines[:2]
+    keep += [l for l in table_lines[2:] if l.strip().strip("|").split("|")[0].strip() == scene]
+    return keep
+
+
+def check_output(folder):
+    import check  # noqa: E402  (analysis/check.py)
+    buf = io.StringIO()
+    status = 0
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+        try:
+            status = check.main(["check", folder])
+        except SystemExit as e:
+            status = e.code if isinstance(e.code, int) else 1
+    return status, buf.getvalue()
+
+
+def read_exr(path):
+    import numpy as np
+    import OpenImageIO as oiio
+    img = oiio.ImageInput.open(path)
+    if img is None:
+        raise IOError(f"{path}: {oiio.geterror()}")
+    spec = img.spec()
+    px = np.asarray(img.read_image(format="float"), dtype=np.float32)[..., :3]
+    img.close()
+    return spec.width, spec.height, np.ascontiguousarray(px)
+
+
+def image_spp(folder, res, scene, wanted):
+    """The spp of the comparison: `wanted` if every label has trial 0 there, else the available one nearest 16."""
+    d = os.path.join(folder, "images", scene)
+    if not os.path.isdir(d):
+        return None
+    have = None
+    for label in res.labels(scene):
+        s = {int(m.group(1)) for f in os.listdir(d) for m in [re.fullmatch(re.escape(label) + r"-spp(\d+)-trial0\.exr", f)] if m}
+        have = s if have is None else have & s
+    if not have:
+        return None
+    if wanted in have:
+        return wanted
+    return min(have, key=lambda s: (abs(__import__("math").log2(s) - 4), s))
+
+
+def write_scene_data(folder, res, scene, spp, out_dir):
+    d = os.path.join(folder, "images", scene)
+    names, arrays = ["reference"], [read_exr(os.path.join(d, "reference.exr"))]
+    for label in res.labels(scene):
+        names.append(label)
+        arrays.append(read_exr(os.path.join(d, f"{label}-spp{spp}-trial0.exr")))
+    w, h = arrays[0][0], arrays[0][1]
+    if any(a[0] != w or a[1] != h for a in arrays):
+        fail(f"pathlab report: {d}: images of different sizes")
+    data = {"scene": scene, "width": w, "height": h, "spp": spp, "names": names,
+            "images": [base64.b64encode(a[2].tobytes()).decode("ascii") for a in arrays]}
+    name = re.sub(r"[^A-Za-z0-9_-]", "_", scene) + ".js"
+    with open(os.path.join(out_dir, name), "w") as f:
+        f.write("window.PATHLAB_REPORT = window.PATHLAB_REPORT || {};\n")
+        f.write(f"window.PATHLAB_REPORT[{json.dumps(scene)}] = {json.dumps(data)};\n")
+    return "report/" + name, names
+
+
+def machine_line(prov):
+    m = prov.get("machine", {})
+    if not isinstance(m, dict):
+        return str(m)
+    return f"{m.get('cpu', '?')}, {m.get('hardware_threads', '?')} threads, host {m.get('host', '?')}"
+
+
+def main(argv):
+    args = argv[1:]
+    wanted = 16
+    if "--spp" in args:
+        i = args.index("--spp")
+        try:
+            wanted = int(args[i + 1])
+            if wanted < 1:
+                raise ValueError
+        except (IndexError, ValueError):
+            fail("pathlab report: --spp: expected a positive integer")
+        del args[i:i + 2]
+    if len(args) != 1:
+        fail("usage: pathlab report DIR [--spp N] (an experiment's output folder)")
+    folder = args[0]
+    try:
+        res = Results(folder)
+    except (FileNotFoundError, KeyError, ValueError) as e:
+        fail(f"pathlab report: {e}")
+    out_dir = os.path.join(folder, "report")
+    os.makedirs(out_dir, exist_ok=True)
+    man = res.manifest
+    prov = man.get("provenance", {})
+    status, check_text = check_output(folder)
+    costs = costs_sections(folder)
+
+    sections, scripts, nav = [], [], []
+    for si, scene in enumerate(res.scenes()):
+        sid = f"scene-{si}"
+        nav.append(f'<a href="#{sid}">{html.escape(scene)}</a>')
+        parts = [f'<section class="scene" id="{sid}" data-scene="{html.escape(scene)}"><h2>{html.escape(scene)}</h2>']
+        plots = [p for p in (f"{scene}-rmse-spp.png", f"{scene}-time.png") if os.path.isfile(os.path.join(folder, "plots", p))]
+        if plots:
+            parts.append('<div class="plots">' + "".join(
+                f'<img src="plots/{html.escape(p)}" alt="{html.escape(p)}">' for p in plots) + "</div>")
+        for para, table in costs:
+            rows = filter_rows(table, scene)
+            if len(rows) > 2:
+                parts.append(f'<p class="note">{html.escape(para)}</p>' + md_table_to_html(rows))
+        lines = [l for l in check_text.splitlines() if l.strip().startswith(("holds", "FAILED")) or f" {scene}" in l or l.strip().startswith(scene + ":")]
+        lines = [l for l in lines if scene in l]
+        if lines:
+            parts.append("<h3>Check</h3><pre class=\"check\">" + html.escape("\n".join(lines)) + "</pre>")
+        spp = image_spp(folder, res, scene, wanted)
+        if spp is not None and os.path.isfile(os.path.join(folder, "images", scene, "reference.exr")):
+            src, names = write_scene_data(folder, res, scene, spp, out_dir)
+            scripts.append(src)
+            keys = " ".join(f"<kbd>{i + 1}</kbd> {html.escape(n)}" for i, n in enumerate(names[:9]))
+            parts.append(f'''<h3>Images at {spp} spp (trial 0) against the reference</h3>
+<div class="viewer" data-scene="{html.escape(scene)}">
+  <div class="controls">
+    <label>left <select class="pick-a"></select></label>
+    <label>right <select class="pick-b"></select></label>
+    <label>split <input class="split" type="range" min="0" max="1000" value="500"></label>
+    <label>exposure <input class="exposure" type="range" min="-80" max="80" value="0"> <span class="ev">0.0</span> EV</label>
+    <label><input class="error" type="checkbox"> error map</label>
+    <select class="metric"><option value="se">squared error</option><option value="rel">relMSE</option></select>
+    <button class="reset">fit</button>
+  </div>
+  <canvas class="view" width="640" height="400" tabindex="0"></canvas>
+  <div class="colorbar"><canvas width="256" height="12"></canvas><span class="lo"></span><span class="hi"></span></div>
+  <div class="pixel-info">hover a pixel</div>
+  <p class="keys">Keys: {keys} pick the left image (shift: the right); <kbd>e</kbd> error map; <kbd>+</kbd>/<kbd>-</kbd>
+  exposure; <kbd>f</kbd> fit. Wheel zooms, drag pans (both sides together).</p>
+</div>''')
+        else:
+            parts.append('<p class="note">No images: run the experiment with <code>"write_images": true</code>.</p>')
+        parts.append("</section>")
+        sections.append("\n".join(parts))
+
+    config = json.dumps(man.get("config", {}), indent=1)
+    verdict = "passed" if status == 0 else "failed"
+    m = re.search(r"family-wise alpha = ([0-9.eE-]+)", check_text)
+    alpha = m.group(1) if m else "?"
+    page = f'''<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>pathlab report: {html.escape(res.name)}</title>
+<style>{open(os.path.join(HERE, "report.css")).read()}</style>
+</head><body>
+<header><h1>pathlab report: {html.escape(res.name)}</h1>
+<p>revision <code>{html.escape(str(prov.get("git_revision", "unknown")))}</code>,
+machine {html.escape(machine_line(prov))}, {html.escape(str(prov.get("time_utc", "")))},
+renderer {html.escape(str(prov.get("renderer_version", "")))};
+regression check <b class="verdict {verdict}">{verdict}</b> (paired exact tests, Holm, family-wise alpha = {alpha}).</p>
+<nav>{" ".join(nav)}</nav></header>
+<details><summary>Experiment config</summary><pre>{html.escape(config)}</pre></details>
+<details><summary>Check output</summary><pre>{html.escape(check_text)}</pre></details>
+{"".join(sections)}
+{"".join(f'<script src="{html.escape(s)}"></script>' for s in scripts)}
+<script>{open(os.path.join(HERE, "report.js")).read()}</script>
+</body></html>
+'''
+    path = os.path.join(folder, "report.html")
+    with open(path + ".tmp", "w") as f:
+        f.write(page)
+    os.replace(path + ".tmp", path)
+    print(f"report: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
