@@ -254,8 +254,8 @@ def expectation_tests(runs, expectations, scenes, margin_default):
 
 
 def finding_pairs(versions):
-    """Each rung of the ladder against the rung below it, in the registry's order (by name)."""
-    return [(versions[i], versions[i - 1]) for i in range(1, len(versions))]
+    """Each rung of the ladder against every rung below it, in the registry's order (by name)."""
+    return [(a, b) for i, a in enumerate(versions) for b in versions[:i]]
 
 
 def findings(runs, scenes, covered, versions):
@@ -327,7 +327,9 @@ def main(argv):
         for e in expectations.get("*", []) + expectations.get(scene, []):
             if e["test"] == "beats" and e.get("metric", "mse") == "mse":
                 covered.add((scene, e["a"], e["b"]))
-    lines = findings(runs, scenes, covered, res.versions())
+    # Versions whose paths a depth cap cut (a truncated, biased estimate) are left out of the findings.
+    capped = {r["algorithm"] for r in res.runs if float(r.get("depth_cap_hits", 0) or 0) > 0}
+    lines = findings(runs, scenes, covered, [v for v in res.versions() if v not in capped])
     if lines:
         print("\nfindings (not expectations; reported, not judged):")
         print("\n".join(lines))

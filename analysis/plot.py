@@ -19,8 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-# The version sets the colour: its place among the versions the experiment ran, in the registry's order
-# (by name, so the ladder's order), on one fixed palette.
+# The version sets the colour: its place in the registry (the manifest's list of registered versions, in
+# name order, so the ladder's), on one fixed palette, so a version keeps its colour across experiments.
 PALETTE = ["#7f7f7f", "#bcbd22", "#2ca02c", "#1f77b4", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#ff7f0e"]
 
 
@@ -29,7 +29,7 @@ LINESTYLES = {"independent": "-", "stratified": "--", "sobol": ":"}
 
 
 def colour(res, scene, label, i):
-    versions = res.versions()
+    versions = res.registered_versions()
     a = res.algorithm_of(scene, label)
     return PALETTE[versions.index(a) % len(PALETTE)] if a in versions else plt.cm.tab10(i % 10)
 

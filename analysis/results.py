@@ -72,6 +72,10 @@ class Results:
         """The versions this experiment ran, in the registry's order (sorted by name)."""
         return sorted({r["algorithm"] for r in self.runs})
 
+    def registered_versions(self):
+        """Every version registered when the experiment ran (the manifest's list), else the versions it ran."""
+        return self.manifest.get("registered_versions") or self.versions()
+
     def algorithm_of(self, scene, label):
         for r in self.summary:
             if r["scene"] == scene and r["label"] == label:

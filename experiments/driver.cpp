@@ -344,6 +344,7 @@ void write_outputs(const fs::path& out, const json& plan, const Assembly& a, con
                    {"missing_jobs", a.missing_runs},
                    {"references", a.references},
                    {"wall_seconds", wall_seconds},
+                   {"registered_versions", Registry::names()},
                    {"provenance", provenance()}};
   manifest.update(counts);
   write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
