@@ -69,3 +69,7 @@ set_tests_properties(slurm.cluster PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # The layers: renderer/ includes nothing from experiments/ or app/, experiments/ nothing from app/.
 add_test(NAME layers.includes COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+
+# The format docs name every key the scene and experiment loaders read.
+add_test(NAME docs.formats COMMAND /usr/bin/python3 tests/docs/formats_test.py ${CMAKE_SOURCE_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
