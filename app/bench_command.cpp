@@ -9,11 +9,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -201,6 +203,8 @@ struct BenchResults {
   std::vector<VersionRun> runs;  // one per version, v1.1's the best of the interleaved repetitions
   VersionRun one, two;           // v1.1 on one thread and on o.threads, the best of each
   std::vector<std::pair<std::string, VersionRun>> samplers;  // v1.1 with each sampler, interleaved, the best of each
+  // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to back).
+  std::map<std::string, std::vector<double>> sampler_ratios;
   VersionRun area, solid_angle;  // v1.1 with each light sampling strategy, interleaved, the best of each
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
@@ -265,11 +269,17 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
     res.runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
   // v1.1 with each sampler, interleaved the same way, so their ratios come from one stretch of time.
   for (const auto& sampler : SamplerRegistry::names()) res.samplers.push_back({sampler, none});
-  for (int r = 0; r < o.repeats; ++r)
+  for (int r = 0; r < o.repeats; ++r) {
+    double independent = 0.0;
     for (auto& [sampler, best] : res.samplers) {
       const VersionRun v = time_version(scene, "v1.1", o, o.threads, sampler);
       if (v.seconds < best.seconds) best = v;
+      if (sampler == "independent")
+        independent = v.samples_per_s;
+      else if (independent > 0.0)
+        res.sampler_ratios[sampler].push_back(v.samples_per_s / independent);
     }
+  }
   // v1.1 with area and with solid-angle light sampling, interleaved the same way.
   res.area = res.solid_angle = none;
   for (int r = 0; r < o.repeats; ++r) {
@@ -307,6 +317,12 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   const double independent = res.independent_samples_per_s();
   for (const auto& [sampler, r] : res.samplers) {
     csv << "msamples_per_s_sampler_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
+    if (res.sampler_ratios.count(sampler)) {
+      std::vector<double> q = res.sampler_ratios.at(sampler);
+      std::sort(q.begin(), q.end());
+      const double median = q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
+      csv << "samples_per_s_over_independent_median_" << sampler << ",v1.1," << o.threads << "," << median << "\n";
+    }
     csv << "samples_per_s_over_independent_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s / independent
         << "\n";
   }
@@ -343,11 +359,22 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   for (const auto& r : res.runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | "
        << r.rays_per_sample << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
-  md << "\nv1.1 with each sampler (best of " << o.repeats << " interleaved repetitions):\n\n"
-     << "| sampler | Msamples/s | samples/s over independent's |\n|---|---|---|\n";
-  for (const auto& [sampler, r] : res.samplers)
+  md << "\nv1.1 with each sampler (best of " << o.repeats << " interleaved repetitions; and the ratio to the"
+     << " independent sampler timed just before it in each repetition, median and range):\n\n"
+     << "| sampler | Msamples/s | samples/s over independent's (best over best) | per repetition: median [min, max] |\n"
+     << "|---|---|---|---|\n";
+  for (const auto& [sampler, r] : res.samplers) {
     md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | "
-       << r.samples_per_s / res.independent_samples_per_s() << " |\n";
+       << r.samples_per_s / res.independent_samples_per_s() << " | ";
+    std::vector<double> q = res.sampler_ratios.count(sampler) ? res.sampler_ratios.at(sampler) : std::vector<double>{};
+    if (q.empty()) {
+      md << "- |\n";
+      continue;
+    }
+    std::sort(q.begin(), q.end());
+    const double median = q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
+    md << median << " [" << q.front() << ", " << q.back() << "] |\n";
+  }
   md << "\nv1.1 with each light sampling strategy (best of " << o.repeats << " interleaved repetitions): area "
      << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle " << res.solid_angle.samples_per_s * 1e-6
      << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s << " of area's).\n";

@@ -42,9 +42,10 @@ gtest_discover_tests(pathlab_alloc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} D
 # analysis/: the check against synthetic CSVs (it must fail where MIS is worse), and plot.
 add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_analysis.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-# The regression check CI runs: the small fixed-seed experiment, its plots, and `pathlab check`.
+# The regression check CI runs: the small fixed-seed experiment, its plots and report (--report), and
+# `pathlab check`.
 add_test(NAME analysis.check_experiment
-         COMMAND bash -c "set -e; '$<TARGET_FILE:pathlab>' experiment configs/experiments/check.json --fresh --out '${CMAKE_BINARY_DIR}/check' --cache '${CMAKE_BINARY_DIR}/cache'; '$<TARGET_FILE:pathlab>' plot '${CMAKE_BINARY_DIR}/check'; '$<TARGET_FILE:pathlab>' check '${CMAKE_BINARY_DIR}/check'"
+         COMMAND bash -c "set -e; '$<TARGET_FILE:pathlab>' experiment configs/experiments/check.json --fresh --out '${CMAKE_BINARY_DIR}/check' --cache '${CMAKE_BINARY_DIR}/cache' --report; test -s '${CMAKE_BINARY_DIR}/check/report.html'; '$<TARGET_FILE:pathlab>' check '${CMAKE_BINARY_DIR}/check'"
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(analysis.check_experiment PROPERTIES TIMEOUT 600)
 
