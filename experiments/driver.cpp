@@ -295,14 +295,14 @@ struct Assembly {
   bool complete() const { return missing_runs.empty(); }
 };
 
-Assembly assemble(const json& plan, const std::function<std::optional<json>(std::size_t)>& shard_of) {
+Assembly assemble(const json& plan, const std::function<const json*(std::size_t)>& shard_of) {
   Assembly out;
   for (const auto& c : run_columns()) out.runs.columns.push_back(c.name);
   for (const json& job : plan["jobs"]) {
     const bool is_run = job.value("kind", "") == "run";
     const std::size_t n = job.value("job", std::size_t{0});
     out.runs_total += is_run ? 1 : 0;
-    const std::optional<json> shard = shard_of(n);
+    const json* shard = shard_of(n);
     bool ok = false;
     if (shard && shard->is_object() && shard->value("fingerprint", "") == job.value("fingerprint", "-")) {
       const std::string scene = job.value("scene", "");
@@ -381,9 +381,9 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   }
   result.runs_total = plan.run_jobs();
   result.runs_reused = shards.size();
-  auto shard_of = [&](std::size_t n) -> std::optional<json> {
+  auto shard_of = [&](std::size_t n) -> const json* {
     const auto it = shards.find(n);
-    return it == shards.end() ? std::nullopt : std::optional<json>(it->second);
+    return it == shards.end() ? nullptr : &it->second;
   };
   auto counts = [&] { return json{{"runs_rendered_now", result.runs_done_now}, {"runs_reused", result.runs_reused}}; };
 
@@ -461,11 +461,12 @@ MergeResult merge_shards(const fs::path& dir) {
   const json plan = load_json_file(plan_file);
   if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())
     throw ConfigError(plan_file.string() + ": /jobs: expected the job list written by pathlab");
-  const Assembly a = assemble(plan, [&](std::size_t n) -> std::optional<json> {
+  std::map<std::size_t, json> loaded;
+  const Assembly a = assemble(plan, [&](std::size_t n) -> const json* {
     const fs::path file = shard_path(dir, n);
     std::error_code e;
-    if (!fs::exists(file, e)) return std::nullopt;
-    return load_json_file(file);
+    if (!fs::exists(file, e)) return nullptr;
+    return &(loaded[n] = load_json_file(file));
   });
   MergeResult result;
   result.runs_total = a.runs_total;
