@@ -14,6 +14,7 @@ import contextlib
 import html
 import io
 import json
+import math
 import os
 import re
 import sys
@@ -49,8 +50,6 @@ def costs_sections(folder):
             para, table = [], []
         if line.strip():
             para.append(line.strip())
-        elif not table:
-            para = para if para else []
     return out
 
 
@@ -98,7 +97,7 @@ def image_spp(folder, res, scene, wanted):
         return None
     if wanted in have:
         return wanted
-    return min(have, key=lambda s: (abs(__import__("math").log2(s) - 4), s))
+    return min(have, key=lambda s: (abs(math.log2(s) - 4), s))
 
 
 def write_scene_data(folder, res, scene, spp, out_dir):
@@ -165,8 +164,8 @@ def main(argv):
             rows = filter_rows(table, scene)
             if len(rows) > 2:
                 parts.append(f'<p class="note">{html.escape(para)}</p>' + md_table_to_html(rows))
-        lines = [l for l in check_text.splitlines() if l.strip().startswith(("holds", "FAILED")) or f" {scene}" in l or l.strip().startswith(scene + ":")]
-        lines = [l for l in lines if scene in l]
+        # The check's lines about this scene: its expectations, findings and drift lines all name it first.
+        lines = [l for l in check_text.splitlines() if re.search(r"(^|\s)" + re.escape(scene) + r"[ :]", l)]
         if lines:
             parts.append("<h3>Check</h3><pre class=\"check\">" + html.escape("\n".join(lines)) + "</pre>")
         spp = image_spp(folder, res, scene, wanted)
