@@ -272,7 +272,9 @@ class JobExecutor {
     m_refs[si] = obtain_reference(
         m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); }, may_render);
     bar.finish();
-    if (!m_refs[si]->mean.empty()) write_reference_image(m_c, m_out, name, scene(si), *m_refs[si]);
+    // The reference image is written where the reference is made or first used by a local run, not by every
+    // run job of a sweep.
+    if (may_render && !m_refs[si]->mean.empty()) write_reference_image(m_c, m_out, name, scene(si), *m_refs[si]);
     return *m_refs[si];
   }
 
