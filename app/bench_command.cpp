@@ -35,7 +35,8 @@ namespace fs = std::filesystem;
 namespace {
 
 struct BenchOptions {
-  std::string scene = "configs/scenes/cornell-box.json", out = "results/perf";
+  // The headline version: the one the performance targets are about (the ladder's top rung).
+  std::string scene = "configs/scenes/cornell-box.json", out = "results/perf", algorithm = "v1.1";
   int width = 256, spp = 64, threads = 2, memory_width = 512, repeats = 3;
 };
 
@@ -85,8 +86,8 @@ PeakMemory child_peak_memory(const BenchOptions& o) {
     const std::string w = std::to_string(o.memory_width), t = std::to_string(o.threads);
     const int null_fd = ::open("/dev/null", O_WRONLY);
     ::dup2(null_fd, 1);
-    ::execl(exe.c_str(), exe.c_str(), "render", "--scene", o.scene.c_str(), "--algorithm", "v1.1", "--spp", "4",
-            "--width", w.c_str(), "--threads", t.c_str(), "--out", tmp.c_str(), static_cast<char*>(nullptr));
+    ::execl(exe.c_str(), exe.c_str(), "render", "--scene", o.scene.c_str(), "--algorithm", o.algorithm.c_str(), "--spp",
+            "4", "--width", w.c_str(), "--threads", t.c_str(), "--out", tmp.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   int status = 0;
@@ -197,24 +198,24 @@ struct BenchResults {
   ImageModuleCost image_module;
   std::size_t recorded_rays = 0;
   int recorded_spp = 0, passes = 0;
-  double raw = 0.0, raw_one_pass = 0.0;  // raw Embree rays/s on v1.1's recorded mix
+  double raw = 0.0, raw_one_pass = 0.0;  // raw Embree rays/s on the headline version's recorded mix
   double raw_by_kind[3] = {0, 0, 0};
   std::size_t count_by_kind[3] = {0, 0, 0};
-  std::vector<VersionRun> runs;  // one per version, v1.1's the best of the interleaved repetitions
-  VersionRun one, two;           // v1.1 on one thread and on o.threads, the best of each
-  std::vector<std::pair<std::string, VersionRun>> samplers;  // v1.1 with each sampler, interleaved, the best of each
+  std::vector<VersionRun> runs;  // one per version, the headline's the best of the interleaved repetitions
+  VersionRun one, two;           // the headline version on one thread and on o.threads, the best of each
+  std::vector<std::pair<std::string, VersionRun>> samplers;  // the headline version with each sampler, the best of each
   // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to back).
   std::map<std::string, std::vector<double>> sampler_ratios;
-  VersionRun area, solid_angle;  // v1.1 with each light sampling strategy, interleaved, the best of each
+  VersionRun area, solid_angle;  // the headline version with each light sampling strategy, the best of each
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
     throw std::logic_error("bench: the independent sampler is not registered");
   }
-  const VersionRun& v11() const {
+  const VersionRun& headline(const std::string& algorithm) const {
     for (const auto& r : runs)
-      if (r.name == "v1.1") return r;
-    throw std::logic_error("bench: v1.1 is not registered");
+      if (r.name == algorithm) return r;
+    throw std::logic_error("bench: " + algorithm + " is not registered");
   }
 };
 constexpr const char* kRayKindNames[] = {"camera", "indirect", "shadow"};
@@ -228,7 +229,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   d.width = d.height = o.width;
   const Scene scene(std::move(d));
 
-  // (a) the renderer's own ray mix for v1.1, recorded at a few spp and replayed through Embree alone.
+  // (a) the renderer's own ray mix for the headline version, recorded at a few spp and replayed through Embree alone.
   std::vector<RecordedRay> rays;
   res.recorded_spp = std::min(o.spp, 8);
   // Replayed as often as it takes to trace as many rays as the render does, so that both are timed over
@@ -236,7 +237,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   // 0.1 s replay against a 1.3 s render would let the best short window stand for raw Embree).
   res.passes = std::max(1, (o.spp + res.recorded_spp / 2) / res.recorded_spp);
   {
-    const auto integ = Registry::create("v1.1", json::object(), "bench");
+    const auto integ = Registry::create(o.algorithm, json::object(), "bench");
     Film film = make_film(scene);
     RenderSettings st;
     st.spp = static_cast<std::uint32_t>(res.recorded_spp);
@@ -246,15 +247,15 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   }
   res.recorded_rays = rays.size();
   replay(scene, rays, o.threads);  // warm-up
-  // The headline ratio: replay and v1.1 render interleaved, o.repeats times each, the best of each
+  // The headline ratio: replay and the headline render interleaved, o.repeats times each, the best of each
   // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
-  const VersionRun none{"v1.1", 1e300, 0, 0, 0, 0, 0};
-  VersionRun v11_best = none;
+  const VersionRun none{o.algorithm, 1e300, 0, 0, 0, 0, 0};
+  VersionRun headline_best = none;
   for (int r = 0; r < o.repeats; ++r) {
     res.raw_one_pass = std::max(res.raw_one_pass, replay(scene, rays, o.threads));
     res.raw = std::max(res.raw, replay(scene, rays, o.threads, res.passes));
-    const VersionRun v = time_version(scene, "v1.1", o, o.threads);
-    if (v.seconds < v11_best.seconds) v11_best = v;
+    const VersionRun v = time_version(scene, o.algorithm, o, o.threads);
+    if (v.seconds < headline_best.seconds) headline_best = v;
   }
   // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
   for (int k = 0; k < 3; ++k) {
@@ -266,13 +267,13 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   }
   // (b) each version at the full settings.
   for (const auto& [name, info] : Registry::entries())
-    res.runs.push_back(name == "v1.1" ? v11_best : time_version(scene, name, o, o.threads));
-  // v1.1 with each sampler, interleaved the same way, so their ratios come from one stretch of time.
+    res.runs.push_back(name == o.algorithm ? headline_best : time_version(scene, name, o, o.threads));
+  // The headline version with each sampler, interleaved the same way, so their ratios come from one stretch of time.
   for (const auto& sampler : SamplerRegistry::names()) res.samplers.push_back({sampler, none});
   for (int r = 0; r < o.repeats; ++r) {
     double independent = 0.0;
     for (auto& [sampler, best] : res.samplers) {
-      const VersionRun v = time_version(scene, "v1.1", o, o.threads, sampler);
+      const VersionRun v = time_version(scene, o.algorithm, o, o.threads, sampler);
       if (v.seconds < best.seconds) best = v;
       if (sampler == "independent")
         independent = v.samples_per_s;
@@ -280,19 +281,20 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
         res.sampler_ratios[sampler].push_back(v.samples_per_s / independent);
     }
   }
-  // v1.1 with area and with solid-angle light sampling, interleaved the same way.
+  // The headline version with area and with solid-angle light sampling (when it samples lights),
+  // interleaved the same way.
   res.area = res.solid_angle = none;
-  for (int r = 0; r < o.repeats; ++r) {
-    const VersionRun a = time_version(scene, "v1.1", o, o.threads);
+  for (int r = 0; r < o.repeats && Registry::info(o.algorithm).traits.samples_lights; ++r) {
+    const VersionRun a = time_version(scene, o.algorithm, o, o.threads);
     const VersionRun s =
-        time_version(scene, "v1.1", o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
+        time_version(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
     if (a.seconds < res.area.seconds) res.area = a;
     if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
   }
   // Thread scaling, interleaved the same way.
   res.one = res.two = none;
   for (int r = 0; r < o.repeats; ++r) {
-    const VersionRun a = time_version(scene, "v1.1", o, 1), b = time_version(scene, "v1.1", o, o.threads);
+    const VersionRun a = time_version(scene, o.algorithm, o, 1), b = time_version(scene, o.algorithm, o, o.threads);
     if (a.seconds < res.one.seconds) res.one = a;
     if (b.seconds < res.two.seconds) res.two = b;
   }
@@ -302,10 +304,11 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
 std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   std::ostringstream csv;
   csv << "metric,version,threads,value\n";
-  csv << "raw_embree_mrays_per_s,v1.1-mix," << o.threads << "," << res.raw * 1e-6 << "\n";
-  csv << "raw_embree_mrays_per_s_one_pass,v1.1-mix," << o.threads << "," << res.raw_one_pass * 1e-6 << "\n";
+  csv << "raw_embree_mrays_per_s," << o.algorithm << "-mix," << o.threads << "," << res.raw * 1e-6 << "\n";
+  csv << "raw_embree_mrays_per_s_one_pass," << o.algorithm << "-mix," << o.threads << "," << res.raw_one_pass * 1e-6
+      << "\n";
   for (int k = 0; k < 3; ++k)
-    csv << "raw_embree_mrays_per_s_" << kRayKindNames[k] << ",v1.1-mix," << o.threads << ","
+    csv << "raw_embree_mrays_per_s_" << kRayKindNames[k] << "," << o.algorithm << "-mix," << o.threads << ","
         << res.raw_by_kind[k] * 1e-6 << "\n";
   for (const auto& r : res.runs) {
     csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
@@ -316,26 +319,33 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   }
   const double independent = res.independent_samples_per_s();
   for (const auto& [sampler, r] : res.samplers) {
-    csv << "msamples_per_s_sampler_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
+    csv << "msamples_per_s_sampler_" << sampler << "," << o.algorithm << "," << o.threads << ","
+        << r.samples_per_s * 1e-6 << "\n";
     if (res.sampler_ratios.count(sampler)) {
       std::vector<double> q = res.sampler_ratios.at(sampler);
       std::sort(q.begin(), q.end());
       const double median = q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
-      csv << "samples_per_s_over_independent_median_" << sampler << ",v1.1," << o.threads << "," << median << "\n";
+      csv << "samples_per_s_over_independent_median_" << sampler << "," << o.algorithm << "," << o.threads << ","
+          << median << "\n";
     }
-    csv << "samples_per_s_over_independent_" << sampler << ",v1.1," << o.threads << "," << r.samples_per_s / independent
-        << "\n";
+    csv << "samples_per_s_over_independent_" << sampler << "," << o.algorithm << "," << o.threads << ","
+        << r.samples_per_s / independent << "\n";
   }
-  csv << "msamples_per_s_light_sampling_area,v1.1," << o.threads << "," << res.area.samples_per_s * 1e-6 << "\n";
-  csv << "msamples_per_s_light_sampling_solid_angle,v1.1," << o.threads << "," << res.solid_angle.samples_per_s * 1e-6
-      << "\n";
-  csv << "solid_angle_over_area_samples_per_s,v1.1," << o.threads << ","
-      << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
-  csv << "renderer_over_raw_embree,v1.1," << o.threads << "," << res.v11().rays_per_s / res.raw << "\n";
-  csv << "thread_scaling,v1.1," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
-  csv << "peak_memory_mib_rendering_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.rendering_mib
-      << "\n";
-  csv << "peak_memory_mib_process_" << o.memory_width << ",v1.1," << o.threads << "," << res.memory.process_mib << "\n";
+  if (Registry::info(o.algorithm).traits.samples_lights) {
+    csv << "msamples_per_s_light_sampling_area," << o.algorithm << "," << o.threads << ","
+        << res.area.samples_per_s * 1e-6 << "\n";
+    csv << "msamples_per_s_light_sampling_solid_angle," << o.algorithm << "," << o.threads << ","
+        << res.solid_angle.samples_per_s * 1e-6 << "\n";
+    csv << "solid_angle_over_area_samples_per_s," << o.algorithm << "," << o.threads << ","
+        << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
+  }
+  csv << "renderer_over_raw_embree," << o.algorithm << "," << o.threads << ","
+      << res.headline(o.algorithm).rays_per_s / res.raw << "\n";
+  csv << "thread_scaling," << o.algorithm << "," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
+  csv << "peak_memory_mib_rendering_" << o.memory_width << "," << o.algorithm << "," << o.threads << ","
+      << res.memory.rendering_mib << "\n";
+  csv << "peak_memory_mib_process_" << o.memory_width << "," << o.algorithm << "," << o.threads << ","
+      << res.memory.process_mib << "\n";
   csv << "image_module_load_mib,none,1," << res.image_module.added_mib << "\n";
   csv << "image_module_shared_objects,none,1," << res.image_module.added_shared_objects << "\n";
   return csv.str();
@@ -344,14 +354,15 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
 std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   const PeakMemory& memory = res.memory;
   const ImageModuleCost& image_module = res.image_module;
-  const VersionRun& v11 = res.v11();
+  const VersionRun& v11 = res.headline(o.algorithm);
   std::ostringstream md;
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
      << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
      << " hardware threads), revision " << provenance()["git_revision"].get<std::string>()
      << ". All figures from one run;"
-     << " the replay, v1.1 and thread-scaling figures are the best of " << o.repeats << " interleaved repetitions.\n\n"
+     << " the replay, " << o.algorithm << " and thread-scaling figures are the best of " << o.repeats
+     << " interleaved repetitions.\n\n"
      << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
      << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
      << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 "
@@ -359,7 +370,8 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   for (const auto& r : res.runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | "
        << r.rays_per_sample << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
-  md << "\nv1.1 with each sampler (best of " << o.repeats << " interleaved repetitions; and the ratio to the"
+  md << "\n"
+     << o.algorithm << " with each sampler (best of " << o.repeats << " interleaved repetitions; and the ratio to the"
      << " independent sampler timed just before it in each repetition, median and range):\n\n"
      << "| sampler | Msamples/s | samples/s over independent's (best over best) | per repetition: median [min, max] |\n"
      << "|---|---|---|---|\n";
@@ -375,20 +387,23 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
     const double median = q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
     md << median << " [" << q.front() << ", " << q.back() << "] |\n";
   }
-  md << "\nv1.1 with each light sampling strategy (best of " << o.repeats << " interleaved repetitions): area "
-     << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle " << res.solid_angle.samples_per_s * 1e-6
-     << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s << " of area's).\n";
+  if (Registry::info(o.algorithm).traits.samples_lights)
+    md << "\n"
+       << o.algorithm << " with each light sampling strategy (best of " << o.repeats
+       << " interleaved repetitions): area " << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle "
+       << res.solid_angle.samples_per_s * 1e-6 << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s
+       << " of area's).\n";
   md << "\n| measure | value |\n|---|---|\n"
-     << "| raw Embree, v1.1's recorded ray mix (" << res.recorded_rays << " rays at " << res.recorded_spp
-     << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp << "-spp render, Mrays/s | "
-     << res.raw * 1e-6 << " |\n"
+     << "| raw Embree, " << o.algorithm << "'s recorded ray mix (" << res.recorded_rays << " rays at "
+     << res.recorded_spp << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp
+     << "-spp render, Mrays/s | " << res.raw * 1e-6 << " |\n"
      << "| the same, one pass, Mrays/s | " << res.raw_one_pass * 1e-6 << " |\n";
   for (int k = 0; k < 3; ++k)
     md << "| raw Embree, its " << kRayKindNames[k] << " rays alone (" << res.count_by_kind[k] << "), Mrays/s | "
        << res.raw_by_kind[k] * 1e-6 << " |\n";
   const double ratio = v11.rays_per_s / res.raw, scaling = res.one.seconds / res.two.seconds;
-  md << "| v1.1 rays/s over raw Embree rays/s | " << ratio << " |\n"
-     << "| v1.1 time 1 thread / " << o.threads << " threads | " << scaling << " |\n"
+  md << "| " << o.algorithm << " rays/s over raw Embree rays/s | " << ratio << " |\n"
+     << "| " << o.algorithm << " time 1 thread / " << o.threads << " threads | " << scaling << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
      << memory.rendering_mib << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width
@@ -399,9 +414,10 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
   auto verdict = [](bool met) { return met ? "met" : "not met"; };
   md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
-     << "| v1.1 rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | " << verdict(ratio >= 0.70) << " |\n"
+     << "| " << o.algorithm << " rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | "
+     << verdict(ratio >= 0.70) << " |\n"
      << "| 2 threads >= 1.9 x as fast as 1 | " << scaling << " | " << verdict(scaling >= 1.9) << " |\n"
-     << "| v1.1 >= 3 million samples/s | " << v11.samples_per_s * 1e-6 << " million | "
+     << "| " << o.algorithm << " >= 3 million samples/s | " << v11.samples_per_s * 1e-6 << " million | "
      << verdict(v11.samples_per_s >= 3e6) << " |\n"
      << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
      << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb)
@@ -418,6 +434,7 @@ void run_bench(const BenchOptions& o) {
   require_in_range("--spp", o.spp, 1, 1 << 24);
   require_in_range("--threads", o.threads, 1, 1024);
   require_in_range("--repeats", o.repeats, 1, 100);
+  Registry::create(o.algorithm, json::object(), "--algorithm");  // an unknown name: one line, exit 2
   // The scene is read (and a bad one reported in one line) before the memory-measuring child renders it.
   SceneDesc d = load_scene_desc(o.scene);
   ensure_writable_directory(o.out);
@@ -435,6 +452,7 @@ void add_bench_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("bench", "Throughput against raw Embree for the same ray mix, thread scaling, peak memory");
   cmd->add_option("--scene", o->scene, "Scene (default configs/scenes/cornell-box.json)");
+  cmd->add_option("--algorithm", o->algorithm, "The headline version the targets judge (default v1.1)");
   cmd->add_option("--width", o->width, "Square image size (default 256)");
   cmd->add_option("--spp", o->spp, "Samples per pixel (default 64)");
   cmd->add_option("--threads", o->threads, "Threads (default 2)");
