@@ -40,6 +40,10 @@ struct BenchOptions {
   int width = 256, spp = 64, threads = 2, memory_width = 512, repeats = 3;
 };
 
+double median_of_sorted(const std::vector<double>& q) {
+  return q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -204,7 +208,8 @@ struct BenchResults {
   std::vector<VersionRun> runs;  // one per version, the headline's the best of the interleaved repetitions
   VersionRun one, two;           // the headline version on one thread and on o.threads, the best of each
   std::vector<std::pair<std::string, VersionRun>> samplers;  // the headline version with each sampler, the best of each
-  // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to back).
+  // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to
+  // back), sorted.
   std::map<std::string, std::vector<double>> sampler_ratios;
   VersionRun area, solid_angle;  // the headline version with each light sampling strategy, the best of each
   double independent_samples_per_s() const {
@@ -281,6 +286,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
         res.sampler_ratios[sampler].push_back(v.samples_per_s / independent);
     }
   }
+  for (auto& [sampler, q] : res.sampler_ratios) std::sort(q.begin(), q.end());
   // The headline version with area and with solid-angle light sampling (when it samples lights),
   // interleaved the same way.
   res.area = res.solid_angle = none;
@@ -321,13 +327,9 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   for (const auto& [sampler, r] : res.samplers) {
     csv << "msamples_per_s_sampler_" << sampler << "," << o.algorithm << "," << o.threads << ","
         << r.samples_per_s * 1e-6 << "\n";
-    if (res.sampler_ratios.count(sampler)) {
-      std::vector<double> q = res.sampler_ratios.at(sampler);
-      std::sort(q.begin(), q.end());
-      const double median = q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
+    if (res.sampler_ratios.count(sampler))
       csv << "samples_per_s_over_independent_median_" << sampler << "," << o.algorithm << "," << o.threads << ","
-          << median << "\n";
-    }
+          << median_of_sorted(res.sampler_ratios.at(sampler)) << "\n";
     csv << "samples_per_s_over_independent_" << sampler << "," << o.algorithm << "," << o.threads << ","
         << r.samples_per_s / independent << "\n";
   }
@@ -378,14 +380,12 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   for (const auto& [sampler, r] : res.samplers) {
     md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | "
        << r.samples_per_s / res.independent_samples_per_s() << " | ";
-    std::vector<double> q = res.sampler_ratios.count(sampler) ? res.sampler_ratios.at(sampler) : std::vector<double>{};
-    if (q.empty()) {
+    if (!res.sampler_ratios.count(sampler)) {
       md << "- |\n";
       continue;
     }
-    std::sort(q.begin(), q.end());
-    const double median = q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
-    md << median << " [" << q.front() << ", " << q.back() << "] |\n";
+    const std::vector<double>& q = res.sampler_ratios.at(sampler);
+    md << median_of_sorted(q) << " [" << q.front() << ", " << q.back() << "] |\n";
   }
   if (Registry::info(o.algorithm).traits.samples_lights)
     md << "\n"
