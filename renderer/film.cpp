@@ -9,16 +9,31 @@ Film::Film(int width, int height)
       m_sum_sq(m_sum.size(), Color3d::Zero()),
       m_count(m_sum.size(), 0) {}
 
+void Film::allocate_splats() {
+  m_splat_sum.assign(m_count.size(), Color3d::Zero());
+  m_splat_sum_sq.assign(m_count.size(), Color3d::Zero());
+}
+
 void Film::merge(const Film& other) {
   for (std::size_t i = 0; i < m_count.size(); ++i) {
     m_sum[i] += other.m_sum[i];
     m_sum_sq[i] += other.m_sum_sq[i];
     m_count[i] += other.m_count[i];
   }
+  if (other.has_splats()) {
+    if (!has_splats()) allocate_splats();
+    for (std::size_t i = 0; i < m_count.size(); ++i) {
+      m_splat_sum[i] += other.m_splat_sum[i];
+      m_splat_sum_sq[i] += other.m_splat_sum_sq[i];
+    }
+  }
+  m_splat_spp += other.m_splat_spp;
 }
 
 Color3d Film::mean(std::size_t pixel) const {
-  return m_count[pixel] ? Color3d(m_sum[pixel] / static_cast<double>(m_count[pixel])) : Color3d::Zero();
+  Color3d m = m_count[pixel] ? Color3d(m_sum[pixel] / static_cast<double>(m_count[pixel])) : Color3d::Zero();
+  if (has_splats() && m_splat_spp > 0) m += m_splat_sum[pixel] / static_cast<double>(m_splat_spp);
+  return m;
 }
 
 Color3d Film::variance_of_mean(std::size_t pixel) const {
@@ -26,7 +41,12 @@ Color3d Film::variance_of_mean(std::size_t pixel) const {
   if (n < 2.0) return Color3d::Zero();
   const Color3d m = m_sum[pixel] / n;
   const Color3d s2 = ((m_sum_sq[pixel] - n * m * m) / (n - 1.0)).max(0.0);
-  return s2 / n;
+  Color3d v = s2 / n;
+  if (has_splats() && m_splat_spp > 0) {
+    const double ns = static_cast<double>(m_splat_spp);
+    v += m_splat_sum_sq[pixel] / (ns * ns);  // conservative: see film.h
+  }
+  return v;
 }
 
 double Film::mean_luminance() const {

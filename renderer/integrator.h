@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "config.h"
+#include "sample_sink.h"
 #include "sampler.h"
 #include "scene.h"
 #include "stats.h"
@@ -27,13 +28,19 @@ class Integrator {
  public:
   virtual ~Integrator() = default;
   // One sample of the radiance arriving along a camera ray, whose first hit is already traced (the
-  // version still counts the camera ray, through camera_hit in integrators/common.h).
-  virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
-                         PathCounters& counters) const = 0;
-  // The same for a ray not yet traced (tests and benchmarks that trace one sample at a time).
+  // version still counts the camera ray, through camera_hit in integrators/common.h). What the sample
+  // gives other pixels (light tracing) or auxiliary layers goes to `sink`; the ladder never uses it.
+  virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
+                         SampleSink& sink) const = 0;
+  // The same for a ray not yet traced (tests and benchmarks that trace one sample at a time; a version
+  // with light tracing then loses its splats, so such tests leave those versions out).
   Color radiance(const Ray& camera_ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const {
-    return radiance(CameraSample{camera_ray, scene.intersect(camera_ray, /*coherent=*/true)}, scene, sampler, counters);
+    SampleSink discarded;
+    return radiance(CameraSample{camera_ray, scene.intersect(camera_ray, /*coherent=*/true)}, scene, sampler, counters,
+                    discarded);
   }
+  // Names of the auxiliary layers the version writes into the sink (layer i + 1 is names[i]).
+  virtual std::vector<std::string> layers() const { return {}; }
   // The effective parameters, echoed into every result's metadata.
   virtual json describe() const = 0;
 };
@@ -43,6 +50,7 @@ class Integrator {
 struct AlgorithmTraits {
   bool unbiased = true;         // false: only the required max_depth stops it, and the truncation is its bias
   bool samples_lights = false;  // next-event estimation: a luminaire sample at every non-delta vertex
+  bool light_tracing = false;   // splats into other pixels: only the render loop gives its estimate
 };
 
 struct AlgorithmInfo {

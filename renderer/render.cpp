@@ -1,13 +1,15 @@
 #include "render.h"
 
-#include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <pmmintrin.h>
 #include <xmmintrin.h>
 
+#include <algorithm>
 #include <atomic>
+#include <map>
+#include <tuple>
 #include <chrono>
 #include <ctime>
 #include <mutex>
@@ -28,13 +30,119 @@ double process_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+// A tile's splats (sample_sink.h) in film-sized buffers, one per layer (0: the image), taken from a
+// pool on the tile's first splat and merged into the films in tile order (SplatMerger), so the sums
+// run in the same order for any thread count.
+struct TileSplats {
+  struct Layer {
+    std::vector<Color3d> sum, sum_sq;
+    std::size_t lo = SIZE_MAX, hi = 0;  // the touched pixel range
+  };
+  std::vector<Layer> layers;
+  TileSplats(std::size_t pixels, std::size_t n_layers) : layers(n_layers) {
+    for (auto& l : layers) {
+      l.sum.assign(pixels, Color3d::Zero());
+      l.sum_sq.assign(pixels, Color3d::Zero());
+    }
+  }
+  void add(std::size_t layer, std::size_t pixel, const Color3d& v) {
+    Layer& l = layers[layer];
+    l.sum[pixel] += v;
+    l.sum_sq[pixel] += v * v;
+    l.lo = std::min(l.lo, pixel);
+    l.hi = std::max(l.hi, pixel + 1);
+  }
+};
+
+class SplatMerger {
+ public:
+  SplatMerger(Film& film, std::vector<Film>* layers, std::size_t n_layers)
+      : m_film(film), m_layers(layers), m_n_layers(n_layers) {}
+  std::size_t layers() const { return m_n_layers; }
+  TileSplats* acquire() {
+    std::lock_guard lock(m_mutex);
+    if (m_free.empty()) {
+      m_all.push_back(std::make_unique<TileSplats>(m_film.pixel_count(), m_n_layers));
+      return m_all.back().get();
+    }
+    TileSplats* t = m_free.back();
+    m_free.pop_back();
+    return t;
+  }
+  // Tile `tile` is done (buf null when it splatted nothing): merges every finished tile from the next
+  // one in order on, and returns their buffers, cleared, to the pool.
+  void finish(int tile, TileSplats* buf) {
+    std::lock_guard lock(m_mutex);
+    m_pending[tile] = buf;
+    for (auto it = m_pending.find(m_next); it != m_pending.end(); it = m_pending.find(m_next)) {
+      if (TileSplats* b = it->second) {
+        for (std::size_t k = 0; k < b->layers.size(); ++k) {
+          TileSplats::Layer& l = b->layers[k];
+          Film& target = k == 0 ? m_film : (*m_layers)[k - 1];
+          for (std::size_t p = l.lo; p < l.hi; ++p) {
+            target.add_splats(p, l.sum[p], l.sum_sq[p]);
+            l.sum[p] = l.sum_sq[p] = Color3d::Zero();
+          }
+          l.lo = SIZE_MAX;
+          l.hi = 0;
+        }
+        m_free.push_back(b);
+      }
+      m_pending.erase(it);
+      ++m_next;
+    }
+  }
+
+ private:
+  Film& m_film;
+  std::vector<Film>* m_layers;
+  std::size_t m_n_layers;
+  std::mutex m_mutex;
+  std::vector<std::unique_ptr<TileSplats>> m_all;
+  std::vector<TileSplats*> m_free;
+  std::map<int, TileSplats*> m_pending;
+  int m_next = 0;
+};
+
+// One sample's sink entries: those of the image for its own pixel are folded into its value L; the
+// others are summed per (layer, pixel), checked, and added to the tile's buffers.
+void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int film_width, Color& L,
+                    TileSplats*& buf, SplatMerger& merger, RenderStats& stats) {
+  auto& e = sink.entries();
+  if (e.empty()) return;
+  std::sort(e.begin(), e.end(), [](const SampleSink::Entry& p, const SampleSink::Entry& q) {
+    return std::tie(p.layer, p.y, p.x) < std::tie(q.layer, q.y, q.x);
+  });
+  for (std::size_t i = 0; i < e.size();) {
+    Color v = e[i].value;
+    std::size_t j = i + 1;
+    for (; j < e.size() && e[j].layer == e[i].layer && e[j].x == e[i].x && e[j].y == e[i].y; ++j) v += e[j].value;
+    const SampleSink::Entry& at = e[i];
+    i = j;
+    if (at.layer == 0 && at.x == x && at.y == y) {
+      L += v;
+      continue;
+    }
+    if (at.layer >= merger.layers()) continue;                                  // a layer not asked for
+    if (at.x < b.x0 || at.x >= b.x1 || at.y < b.y0 || at.y >= b.y1) continue;  // outside the crop
+    if (!is_finite(v) || (v < 0.0f).any()) {
+      ++stats.invalid_splats;
+      continue;
+    }
+    if (!buf) buf = merger.acquire();
+    const std::size_t p = static_cast<std::size_t>(at.y - b.y0) * film_width + static_cast<std::size_t>(at.x - b.x0);
+    buf->add(at.layer, p, v.cast<double>());
+  }
+  sink.clear();
+}
+
 // Film pixel (fx, fy) is image pixel (fx + b.x0, fy + b.y0); the random stream is keyed by the image
 // pixel, so a crop renders exactly the pixels of the full image. The camera rays of a pixel go to Embree
 // in packets of Accel::kPacketSize (coherent: they share the origin and nearly the direction); each
 // sample then continues on its own from its hit.
-void render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st, const Sampler& prototype,
-                 const PixelBounds& b, int x0, int y0, int x1, int y1, Film& film, RenderStats& stats,
-                 std::vector<RecordedRay>* rays) {
+TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st,
+                        const Sampler& prototype, const PixelBounds& b, int x0, int y0, int x1, int y1, Film& film,
+                        RenderStats& stats, std::vector<RecordedRay>* rays, SampleSink& sink, SplatMerger& merger) {
   constexpr int kPacket = Accel::kPacketSize;
   const int w = scene.desc().width, h = scene.desc().height;
   const Camera::Raster raster = scene.camera().raster(w, h);
@@ -42,6 +150,7 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
   for (auto& s : samplers) s = prototype.clone();
   Ray camera_rays[kPacket];
   std::optional<SurfaceHit> hits[kPacket];
+  TileSplats* splats = nullptr;
   const std::uint32_t end = st.first_sample + st.spp;
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
@@ -60,7 +169,8 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          const Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i]}, scene, *samplers[i], counters);
+          Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i]}, scene, *samplers[i], counters, sink);
+          deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
           stats.rays.add(counters);
           ++stats.samples;
           ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
@@ -76,6 +186,7 @@ void render_tile(const Scene& scene, const Integrator& integrator, const RenderS
       }
     }
   }
+  return splats;
 }
 
 }  // namespace
@@ -98,27 +209,46 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   const auto prototype = SamplerRegistry::create(st.sampler, {st.seed, st.first_sample, st.spp});
   std::atomic<int> done{0};
   std::mutex progress_mutex;
+  std::uint64_t dropped = 0;
 
   // The recursive estimators go as deep as Russian roulette lets them: give workers a deep stack.
   tbb::global_control stack(tbb::global_control::thread_stack_size, 64u << 20);
   const int threads = st.threads > 0 ? st.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
+  // Workers take tiles in order from one counter, so a finished tile's splats wait for at most the
+  // tiles other workers are still on before they are merged (SplatMerger).
+  const std::size_t n_layers = st.layers ? 1 + integrator.layers().size() : 1;
+  if (st.layers) st.layers->assign(n_layers - 1, Film(w, h));
+  SplatMerger merger(film, st.layers, n_layers);
+  std::atomic<int> next_tile{0};
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
+    tbb::parallel_for(0, threads, 1, [&](int) {
       enable_flush_to_zero();
-      for (int t = range.begin(); t != range.end(); ++t) {
+      SampleSink sink(SampleSink::kCapacity);
+      for (int t = next_tile++; t < tiles; t = next_tile++) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
-        render_tile(scene, integrator, st, *prototype, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h), film,
-                    tile_stats[static_cast<std::size_t>(t)],
-                    st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr);
+        RenderStats& stats = tile_stats[static_cast<std::size_t>(t)];
+        TileSplats* splats = render_tile(scene, integrator, st, *prototype, bounds, x0, y0, std::min(x0 + ts, w),
+                                         std::min(y0 + ts, h), film, stats,
+                                         st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink,
+                                         merger);
+        merger.finish(t, splats);
         const int finished = ++done;
         if (st.progress) {
           std::lock_guard lock(progress_mutex);
           st.progress(static_cast<double>(finished) / tiles);
         }
       }
+      if (sink.dropped()) {
+        std::lock_guard lock(progress_mutex);
+        dropped += sink.dropped();
+      }
     });
   });
+  film.add_splat_spp(st.spp);
+  if (st.layers)
+    for (auto& l : *st.layers) l.add_splat_spp(st.spp);
+  if (dropped) throw std::runtime_error("render: a sample made more than SampleSink::kCapacity splats");
 
   RenderStats total;
   for (const auto& s : tile_stats) total.merge(s);

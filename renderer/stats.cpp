@@ -6,6 +6,8 @@ void PathCounters::add(const PathCounters& o) {
   camera_rays += o.camera_rays;
   shadow_rays += o.shadow_rays;
   indirect_rays += o.indirect_rays;
+  light_rays += o.light_rays;
+  light_vertices += o.light_vertices;
   light_samples += o.light_samples;
   vertices += o.vertices;
   bounces += o.bounces;
@@ -19,6 +21,7 @@ void RenderStats::merge(const RenderStats& o) {
   nan_samples += o.nan_samples;
   inf_samples += o.inf_samples;
   negative_samples += o.negative_samples;
+  invalid_splats += o.invalid_splats;
   for (std::size_t i = 0; i < kHistogramBins; ++i) path_length_histogram[i] += o.path_length_histogram[i];
   wall_seconds += o.wall_seconds;
   cpu_seconds += o.cpu_seconds;
@@ -36,10 +39,12 @@ nlohmann::json RenderStats::to_json() const {
        {{"camera", rays.camera_rays},
         {"shadow", rays.shadow_rays},
         {"indirect", rays.indirect_rays},
+        {"light", rays.light_rays},
         {"total", total_rays()}}},
       {"rays_per_sample", static_cast<double>(total_rays()) / n},
       {"light_samples", rays.light_samples},
       {"vertices", rays.vertices},
+      {"light_vertices", rays.light_vertices},
       {"bounces", rays.bounces},
       {"rays_per_bounce",
        rays.bounces ? static_cast<double>(rays.light_samples + rays.indirect_rays) / static_cast<double>(rays.bounces)
@@ -48,6 +53,7 @@ nlohmann::json RenderStats::to_json() const {
       {"rr_terminations", rays.rr_terminations},
       {"depth_cap_hits", rays.depth_cap_hits},
       {"invalid_samples", {{"nan", nan_samples}, {"inf", inf_samples}, {"negative", negative_samples}}},
+      {"invalid_splats", invalid_splats},
       {"path_length_histogram", path_length_histogram},
       {"wall_seconds", wall_seconds},
       {"cpu_seconds", cpu_seconds},

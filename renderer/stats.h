@@ -18,8 +18,10 @@ struct RecordedRay {
 struct PathCounters {
   std::vector<RecordedRay>* recorder = nullptr;  // when set, every traced ray is appended
   std::uint64_t camera_rays = 0;
-  std::uint64_t shadow_rays = 0;      // rtcOccluded queries actually traced
+  std::uint64_t shadow_rays = 0;      // rtcOccluded queries actually traced (bdpt: its connections)
   std::uint64_t indirect_rays = 0;    // rtcIntersect queries after the camera ray (BRDF-sampled rays)
+  std::uint64_t light_rays = 0;       // rtcIntersect queries of light subpaths (bdpt)
+  std::uint64_t light_vertices = 0;   // vertices of light subpaths, the point on the light included (bdpt)
   std::uint64_t light_samples = 0;    // luminaire samples drawn (a shadow ray is skipped when it cannot contribute)
   std::uint64_t vertices = 0;         // surface hits of the path (its length in vertices)
   std::uint64_t bounces = 0;          // vertices at which the estimator sampled reflected light
@@ -38,9 +40,12 @@ struct RenderStats {
   static constexpr std::size_t kHistogramBins = 65;
   RenderStats() : path_length_histogram(kHistogramBins, 0) {}
   void merge(const RenderStats& o);
+  std::uint64_t invalid_splats = 0;  // light-tracing splats that were NaN, Inf or negative (excluded)
   std::uint64_t invalid_samples() const { return nan_samples + inf_samples + negative_samples; }
   double mean_path_length() const;
-  std::uint64_t total_rays() const { return rays.camera_rays + rays.shadow_rays + rays.indirect_rays; }
+  std::uint64_t total_rays() const {
+    return rays.camera_rays + rays.shadow_rays + rays.indirect_rays + rays.light_rays;
+  }
   nlohmann::json to_json() const;
 };
 

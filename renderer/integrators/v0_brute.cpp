@@ -25,7 +25,8 @@ class V0Brute final : public Integrator {
   json describe() const override { return {{"max_depth", m_p.max_depth}}; }
 
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
-                 PathCounters& counters) const override {
+                 PathCounters& counters,
+                 SampleSink&) const override {
     PathContext ctx{scene, sampler, counters};
     return ray_radiance_est(ctx, camera_hit(ctx, camera), camera.ray.d, 0);
   }

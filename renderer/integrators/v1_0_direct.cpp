@@ -21,7 +21,8 @@ class V10Direct final : public Integrator {
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
-                 PathCounters& counters) const override {
+                 PathCounters& counters,
+                 SampleSink&) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, x, depth, beta);

@@ -76,7 +76,7 @@ TEST(Render, ACopiedBinaryLoadsTheImageModuleBesideIt) {
 TEST(Render, InvalidSamplesAreExcludedAndCounted) {
   // An integrator that returns NaN, Inf and negative values for chosen pixels.
   struct Broken final : Integrator {
-    Color radiance(const CameraSample& camera, const Scene&, Sampler&, PathCounters&) const override {
+    Color radiance(const CameraSample& camera, const Scene&, Sampler&, PathCounters&, SampleSink&) const override {
       const Ray& ray = camera.ray;
       if (ray.d.x() > 0.3f) return Color::Constant(std::numeric_limits<float>::quiet_NaN());
       if (ray.d.x() < -0.3f) return Color::Constant(-1.0f);

@@ -1,0 +1,48 @@
+// What one camera sample contributes besides the value radiance() returns for its own pixel: splats to the
+// pixel a light-subpath vertex projects to (bdpt's light tracing, t = 1), and values of auxiliary layers
+// (bdpt's per-strategy images). The integrator appends entries; the render loop folds the sample's
+// main-layer entries for its own pixel into its value and merges the rest into the film in a fixed order
+// (render.cpp), so images stay bit-identical for any thread count.
+//
+// Normalisation (pbrt-v4's convention): a film pixel's value is the mean of its own samples plus the sum of
+// the splats it received divided by the samples per pixel. With one light subpath per camera sample and the
+// camera's importance spread over the whole rendered film, that is the light-tracing estimate of the pixel.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "math.h"
+
+namespace pathlab {
+
+class SampleSink {
+ public:
+  struct Entry {
+    std::uint32_t layer;  // 0: the image; 1..: the integrator's layers(), in order
+    std::int32_t x, y;    // image pixel (full-image coordinates, before any crop)
+    Color value;
+  };
+  // The render loop's capacity: more entries than this in one sample are dropped and counted (a guard;
+  // bdpt's depth cap keeps its splats below it). A sink of capacity 0 drops everything.
+  static constexpr std::size_t kCapacity = 4096;
+
+  explicit SampleSink(std::size_t capacity = 0) : m_capacity(capacity) { m_entries.reserve(capacity); }
+  void add(std::uint32_t layer, int x, int y, const Color& value) {
+    if (m_entries.size() < m_capacity)
+      m_entries.push_back({layer, x, y, value});
+    else
+      ++m_dropped;
+  }
+  void clear() { m_entries.clear(); }
+  const std::vector<Entry>& entries() const { return m_entries; }
+  std::vector<Entry>& entries() { return m_entries; }
+  std::uint64_t dropped() const { return m_dropped; }
+
+ private:
+  std::size_t m_capacity;
+  std::vector<Entry> m_entries;
+  std::uint64_t m_dropped = 0;
+};
+
+}  // namespace pathlab
