@@ -60,6 +60,9 @@ void run_render(const RenderOptions& o) {
   st.sampler = sampler;
   st.filter = o.pixel_filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   st.progress = [&](double f) { bar.update(f); };
+  std::vector<Film> layers;
+  const std::vector<std::string> layer_names = integrator->layers();
+  if (!layer_names.empty()) st.layers = &layers;
   const RenderStats stats = render(scene, *integrator, st, film);
   bar.finish();
 
@@ -73,6 +76,14 @@ void run_render(const RenderOptions& o) {
   fs::path var = out;
   var.replace_extension(".variance.exr");
   if (o.variance) write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, film.variance_image(), w, h); });
+  // The version's auxiliary layers (bdpt's strategy images): FILE.<layer>.exr each.
+  json layer_files = json::array();
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    fs::path lf = out;
+    lf.replace_extension("." + layer_names[i] + ".exr");
+    write_atomically(lf, [&](const fs::path& tmp) { write_exr(tmp, layers[i].mean_image(), w, h); });
+    layer_files.push_back(lf.filename().string());
+  }
 
   json meta = {
       {"scene", o.scene},
@@ -86,6 +97,7 @@ void run_render(const RenderOptions& o) {
       {"width", w},
       {"height", h},
       {"mean_value", film.mean_luminance()},
+      {"layers", layer_files},
       {"stats", stats.to_json()},
       {"memory", {{"peak_resident_mib_rendering", peak_rendering}, {"peak_resident_mib", peak_resident_mib()}}},
       {"provenance", provenance()}};
@@ -95,6 +107,7 @@ void run_render(const RenderOptions& o) {
   std::cout << "wrote " << out.string() << ", " << png.string() << (o.variance ? ", " + var.string() : "") << ", "
             << meta_file.string() << " (" << stats.samples << " samples, " << stats.total_rays() << " rays, "
             << stats.wall_seconds << " s";
+  if (!layers.empty()) std::cout << ", " << layers.size() << " layer images";
   if (stats.invalid_samples()) std::cout << ", " << stats.invalid_samples() << " invalid samples excluded";
   std::cout << ")\n";
 }

@@ -33,6 +33,8 @@ add_library(pathlab_renderer OBJECT
   samplers/registry.cpp
   samplers/sobol.cpp
   samplers/stratified.cpp
+  integrators/bdpt.cpp
+  integrators/bdpt_weights.cpp
   integrators/common.cpp
   integrators/v0_brute.cpp
   integrators/v0_5_roulette.cpp

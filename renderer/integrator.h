@@ -22,6 +22,9 @@ namespace pathlab {
 struct CameraSample {
   Ray ray;
   std::optional<SurfaceHit> hit;
+  // The point pixel filter: the ray goes through the pixel centre, a delta in direction that light
+  // tracing cannot hit (bdpt then leaves out its t = 1 strategies).
+  bool pixel_centre = false;
 };
 
 class Integrator {

@@ -8,12 +8,12 @@
 
 #include <algorithm>
 #include <atomic>
-#include <map>
-#include <tuple>
 #include <chrono>
 #include <ctime>
+#include <map>
 #include <mutex>
 #include <stdexcept>
+#include <tuple>
 
 namespace pathlab {
 
@@ -106,8 +106,8 @@ class SplatMerger {
 
 // One sample's sink entries: those of the image for its own pixel are folded into its value L; the
 // others are summed per (layer, pixel), checked, and added to the tile's buffers.
-void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int film_width, Color& L,
-                    TileSplats*& buf, SplatMerger& merger, RenderStats& stats) {
+void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int film_width, Color& L, TileSplats*& buf,
+                    SplatMerger& merger, RenderStats& stats) {
   auto& e = sink.entries();
   if (e.empty()) return;
   std::sort(e.begin(), e.end(), [](const SampleSink::Entry& p, const SampleSink::Entry& q) {
@@ -123,7 +123,7 @@ void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int fi
       L += v;
       continue;
     }
-    if (at.layer >= merger.layers()) continue;                                  // a layer not asked for
+    if (at.layer >= merger.layers()) continue;                                 // a layer not asked for
     if (at.x < b.x0 || at.x >= b.x1 || at.y < b.y0 || at.y >= b.y1) continue;  // outside the crop
     if (!is_finite(v) || (v < 0.0f).any()) {
       ++stats.invalid_splats;
@@ -151,6 +151,7 @@ TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const 
   Ray camera_rays[kPacket];
   std::optional<SurfaceHit> hits[kPacket];
   TileSplats* splats = nullptr;
+  const bool point_filter = st.filter == RenderSettings::PixelFilter::Point;
   const std::uint32_t end = st.first_sample + st.spp;
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
@@ -169,7 +170,8 @@ TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const 
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i]}, scene, *samplers[i], counters, sink);
+          Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i], point_filter}, scene, *samplers[i],
+                                        counters, sink);
           deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
           stats.rays.add(counters);
           ++stats.samples;
@@ -228,10 +230,9 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
       for (int t = next_tile++; t < tiles; t = next_tile++) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
         RenderStats& stats = tile_stats[static_cast<std::size_t>(t)];
-        TileSplats* splats = render_tile(scene, integrator, st, *prototype, bounds, x0, y0, std::min(x0 + ts, w),
-                                         std::min(y0 + ts, h), film, stats,
-                                         st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink,
-                                         merger);
+        TileSplats* splats =
+            render_tile(scene, integrator, st, *prototype, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h),
+                        film, stats, st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink, merger);
         merger.finish(t, splats);
         const int finished = ++done;
         if (st.progress) {

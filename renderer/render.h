@@ -26,7 +26,7 @@ struct RenderSettings {
   PixelFilter filter = PixelFilter::Box;
   std::function<void(double)> progress;             // called with the finished fraction; may be empty
   std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
-  std::vector<Film>* layers = nullptr;  // when set, receives one film per Integrator::layers() entry
+  std::vector<Film>* layers = nullptr;              // when set, receives one film per Integrator::layers() entry
 };
 
 // A film covering the scene's crop window (the whole image unless cropped).

@@ -193,7 +193,8 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
   const Light& light = m_lights[li];
   if (light.kind == Light::Kind::Background) {
     const Vec3 wi = sample_uniform_sphere(u);
-    return LightSample{wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi};
+    return LightSample{
+        wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi, static_cast<std::uint32_t>(li)};
   }
   if (light.kind == Light::Kind::Triangle && strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
     // Uniform in the subtended solid angle: pdf = pmf / Omega; the point is where the direction meets the
@@ -207,7 +208,8 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
       const float pdf = static_cast<float>(pmf / st.area);
       if (!(t > 0.0) || !std::isfinite(t) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
       const Vec3 wf = w.cast<float>();
-      return LightSample{wf, static_cast<float>(t), light.Le, pdf, ref + static_cast<float>(t) * wf, light.n};
+      return LightSample{wf,      static_cast<float>(t),         light.Le, pdf, ref + static_cast<float>(t) * wf,
+                         light.n, static_cast<std::uint32_t>(li)};
     }
   }
   if (light.kind == Light::Kind::Triangle) {
@@ -216,7 +218,8 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
     const Vec3 d = y - ref;
     const TriangleDensity td = triangle_density(light, pmf, d);
     if (!(td.pdf > 0.0f)) return std::nullopt;
-    return LightSample{d * (td.nd * td.m), td.dist, light.Le, td.pdf, y, light.n};  // 1/dist = nd m
+    return LightSample{
+        d * (td.nd * td.m), td.dist, light.Le, td.pdf, y, light.n, static_cast<std::uint32_t>(li)};  // 1/dist = nd m
   }
   const ShapeDesc& s = m_desc.shapes[light.shape];
   // Sphere: uniform in the cone of directions it subtends (pbrt-v4, Sphere::Sample with a reference point).
@@ -233,7 +236,7 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, 
   const Vec3 n = (y - s.center).normalized();
   const float pdf = cone.pdf(pmf);
   if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
-  return LightSample{wi, static_cast<float>(t), s.emission, pdf, y, n};
+  return LightSample{wi, static_cast<float>(t), s.emission, pdf, y, n, static_cast<std::uint32_t>(li)};
 }
 
 float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strategy) const {

@@ -57,11 +57,12 @@ struct SurfaceHit {
 };
 
 struct LightSample {
-  Vec3 wi;     // unit direction from the reference point to the light
-  float dist;  // distance to the sampled point (infinity for the background)
-  Color Le;    // emitted radiance toward the reference point
-  float pdf;   // solid-angle density, light selection included
-  Vec3 p, n;   // the sampled point and its normal (unused for the background)
+  Vec3 wi;                  // unit direction from the reference point to the light
+  float dist;               // distance to the sampled point (infinity for the background)
+  Color Le;                 // emitted radiance toward the reference point
+  float pdf;                // solid-angle density, light selection included
+  Vec3 p, n;                // the sampled point and its normal (unused for the background)
+  std::uint32_t light = 0;  // the light entry sampled
 };
 
 // How a triangle light is sampled from a reference point: uniformly in its area (the density converted to
@@ -99,7 +100,17 @@ class Scene {
   bool has_lights() const { return !m_lights.empty(); }
   const std::vector<Light>& lights() const { return m_lights; }
   const DiscreteDistribution& light_selection() const { return m_light_selection; }
-  float radius() const { return m_radius; }
+  float radius() const { return m_radius; }  // of a sphere around the geometry's bounds
+  const Vec3& center() const { return m_center; }
+  // The light entry of an emitter hit, and that of the background (nullopt: none).
+  std::optional<std::uint32_t> light_index(const SurfaceHit& h) const {
+    const std::uint32_t first = m_first_light[h.shape];
+    if (first == kNoLight) return std::nullopt;
+    return m_desc.shapes[h.shape].kind == ShapeDesc::Kind::Sphere ? first : first + h.prim;
+  }
+  std::optional<std::uint32_t> background_light() const {
+    return m_background_light == kNoLight ? std::nullopt : std::optional<std::uint32_t>(m_background_light);
+  }
 
   std::optional<SurfaceHit> intersect(const Ray& ray, bool coherent = false) const;
   // Up to Accel::kPacketSize coherent rays (camera rays of one pixel) in one Embree packet; the same

@@ -259,4 +259,27 @@ double student_two_sided(double t, double dof) {
   return std::max(0.0, 1.0 - 2.0 * sum * h / 3.0);
 }
 
+PixelZTest pixel_z_test(const Film& film, const Film& reference, double alpha) {
+  PixelZTest out;
+  for (std::size_t p = 0; p < film.pixel_count(); ++p) {
+    bool ok = true;
+    for (int c = 0; c < 3; ++c) {
+      const double a = film.mean(p)[c], b = reference.mean(p)[c];
+      const double var = film.variance_of_mean(p)[c] + reference.variance_of_mean(p)[c];
+      if (var == 0.0) {
+        ok = ok && std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));
+        continue;
+      }
+      ok = ok && normal_two_sided((a - b) / std::sqrt(var)) > alpha;
+    }
+    if (!ok) {
+      ++out.failed;
+      std::ostringstream os;
+      os << "\n  pixel " << p << ": " << film.mean(p).transpose() << " vs reference " << reference.mean(p).transpose();
+      out.report += os.str();
+    }
+  }
+  return out;
+}
+
 }  // namespace pathlab::test

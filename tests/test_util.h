@@ -74,6 +74,15 @@ ChiSquareResult chi_square(const std::vector<double>& observed, const std::vecto
 std::size_t expect_corpus_rejected(const std::string& dir, const std::string& expected_file,
                                    const std::function<void(const std::string&)>& load);
 
+// Per-pixel z-test of a film against a reference (the method of Mitsuba's render regression tests): a
+// pixel fails when any channel's two-sided p-value is below alpha; where both variances are 0 (a directly
+// seen light) the means must agree to 1e-6. Returns the failing pixels and a line for each.
+struct PixelZTest {
+  int failed = 0;
+  std::string report;
+};
+PixelZTest pixel_z_test(const Film& film, const Film& reference, double alpha);
+
 // Sidak-corrected per-test significance for `tests` tests at family level alpha.
 double sidak(double alpha, double tests);
 // Upper tail probability of the chi-square distribution with k degrees of freedom.

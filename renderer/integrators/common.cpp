@@ -99,7 +99,7 @@ LightSampling read_light_sampling(JsonReader& r) {
 
 const char* to_string(LightSampling s) { return s == LightSampling::SolidAngle ? "solid_angle" : "area"; }
 
-Roulette Roulette::read(JsonReader& r) {
+Roulette Roulette::read(JsonReader& r, int default_max_depth, int largest_max_depth) {
   Roulette rr;
   const std::string mode = r.choice("rr", "throughput", {"constant", "throughput", "albedo"});
   rr.mode = mode == "constant" ? Mode::Constant : mode == "albedo" ? Mode::Albedo : Mode::Throughput;
@@ -110,7 +110,7 @@ Roulette Roulette::read(JsonReader& r) {
   } else if (r.has("q")) {
     r.fail("q", "expected no \"q\" unless \"rr\" is \"constant\"");
   }
-  rr.max_depth = static_cast<int>(r.integer("max_depth", rr.max_depth, 1, 100000));
+  rr.max_depth = static_cast<int>(r.integer("max_depth", default_max_depth, 1, largest_max_depth));
   return rr;
 }
 

@@ -110,7 +110,8 @@ struct Roulette {
   double q = 0.8, q_min = 0.05, q_max = 0.95;
   int max_depth = 10000;
 
-  static Roulette read(JsonReader& r);
+  // max_depth defaults to and is bounded by the given values (bdpt keeps its subpaths in fixed arrays).
+  static Roulette read(JsonReader& r, int default_max_depth = 10000, int largest_max_depth = 100000);
   json describe() const;
   // Returns q when the vertex at `depth` (0 = camera hit) is to be shaded, nullopt when the path ends.
   std::optional<float> survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const;

@@ -19,8 +19,7 @@ class V075Brdf final : public Integrator {
 
   // L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
   // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_brdf.
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
-                 PathCounters& counters,
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
     PathContext ctx{scene, sampler, counters};
     return roulette_ray_radiance_est(ctx, m_p.rr, sample_brdf, camera_hit(ctx, camera), camera.ray.d, 0, Color::Ones());

@@ -24,8 +24,7 @@ class V0Brute final : public Integrator {
 
   json describe() const override { return {{"max_depth", m_p.max_depth}}; }
 
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
-                 PathCounters& counters,
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
     PathContext ctx{scene, sampler, counters};
     return ray_radiance_est(ctx, camera_hit(ctx, camera), camera.ray.d, 0);

@@ -18,8 +18,7 @@ class V10mMis final : public Integrator {
   json describe() const override { return m_p.describe(); }
 
   // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler,
-                 PathCounters& counters,
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {

@@ -3,8 +3,6 @@
 // pixels and channels; at least 99% of pixels must pass.
 #include <gtest/gtest.h>
 
-#include <sstream>
-
 #include "scene_loader.h"
 #include "test_util.h"
 
@@ -40,30 +38,9 @@ TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   // not normal. Versions that do not sample lights get 8 times the samples.
   const bool nee = Registry::info(name).traits.samples_lights;
   const auto r = test::render_scene(cornell(), name, params, nee ? 2048 : 16384, 7);
-  const Film& ref = reference().film;
-  const double alpha = test::sidak(0.01, 3.0 * kRes * kRes);
-  int failed = 0;
-  std::string report;
-  for (std::size_t p = 0; p < r.film.pixel_count(); ++p) {
-    bool ok = true;
-    for (int c = 0; c < 3; ++c) {
-      const double a = r.film.mean(p)[c], b = ref.mean(p)[c];
-      const double var = r.film.variance_of_mean(p)[c] + ref.variance_of_mean(p)[c];
-      if (var == 0.0) {
-        ok = ok && std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));  // directly seen light: exact
-        continue;
-      }
-      ok = ok && test::normal_two_sided((a - b) / std::sqrt(var)) > alpha;
-    }
-    if (!ok) {
-      ++failed;
-      std::ostringstream os;
-      os << "\n  pixel " << p << ": " << r.film.mean(p).transpose() << " vs reference " << ref.mean(p).transpose();
-      report += os.str();
-    }
-  }
+  const auto z = test::pixel_z_test(r.film, reference().film, test::sidak(0.01, 3.0 * kRes * kRes));
   EXPECT_EQ(r.stats.invalid_samples(), 0u);
-  EXPECT_LE(failed, static_cast<int>(0.01 * kRes * kRes)) << name << ": " << failed << " pixels failed" << report;
+  EXPECT_LE(z.failed, static_cast<int>(0.01 * kRes * kRes)) << name << ": " << z.failed << " pixels failed" << z.report;
 }
 
 INSTANTIATE_TEST_SUITE_P(Versions, AgreementTest, ::testing::ValuesIn(test::versions()),

@@ -159,6 +159,9 @@ json default_params(const std::string& name) {
 std::vector<std::pair<std::string, json>> configurations() {
   std::vector<std::pair<std::string, json>> out;
   for (const std::string& name : Registry::names()) {
+    // One radiance() call per ray is the whole estimate only for versions without light tracing (whose
+    // splats need the render loop's film; bdpt is tested in bdpt_test.cpp).
+    if (Registry::info(name).traits.light_tracing) continue;
     out.push_back({name, default_params(name)});
     json solid = default_params(name);
     solid["light_sampling"] = "solid_angle";

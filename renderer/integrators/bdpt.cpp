@@ -1,0 +1,340 @@
+// # bdpt: bidirectional path tracing with multiple importance sampling (Veach 1997, ch. 10)
+//
+// Per camera sample, one camera subpath and one light subpath (a point and a direction drawn from the
+// emitters in proportion to power: triangles and spheres uniform in area with cosine-distributed
+// directions, the background uniform in direction from a disk of the scene's radius). Every connection
+// strategy (s, t) is evaluated: s = 0 (the camera subpath hits an emitter), s = 1 (a luminaire sample from
+// a camera vertex, as the ladder's L ray), t = 1 (light tracing: a light vertex joined to the pinhole and
+// splatted to the pixel it projects to) and the inner connections, each weighted by the balance or power
+// heuristic over all strategies that could have made the same path (bdpt.h). Delta vertices (mirrors)
+// are never connected, which is what lets s >= 2 and light tracing reach the caustics a mirror throws.
+//
+// | key             | type                    | default | meaning                                                |
+// |-----------------|-------------------------|---------|--------------------------------------------------------|
+// | rr, q, q_min, q_max | as the ladder (integrators/common.h) | | Russian roulette of each subpath; the throughput mode sees the throughput relative to the subpath's first vertex |
+// | max_depth       | integer in [1, 10000]   | 10000   | safety cap of each subpath's bounces; each hit is counted (it is bias) |
+// | heuristic       | "balance" or "power"    | balance | MIS weighting of the strategies                        |
+// | light_sampling  | "area" or "solid_angle" | area    | how the s = 1 strategy samples triangle lights         |
+// | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
+//
+// Splats: t = 1 contributions go to the render loop's sink (sample_sink.h), divided like every splat by
+// the samples per pixel. Under the point pixel filter the camera ray is a delta in direction, light
+// tracing cannot reach it, and the t = 1 strategies are left out (the others' weights still sum to 1).
+#include <array>
+#include <string>
+
+#include "../sampling.h"
+#include "bdpt.h"
+
+namespace pathlab::integrators {
+
+using bdpt::CameraModel;
+using bdpt::Vertex;
+
+namespace {
+
+using bdpt::kMaxDepth;
+using bdpt::kMaxVertices;
+constexpr int kStrategyEdges = 4;            // strategy images: paths of 1 to 4 edges
+
+// The strategy-image layers: for paths of k = 1..kStrategyEdges edges, s = 0..k (t = k + 1 - s), without
+// (1, 1); each weighted, then unweighted. -1: no layer.
+int strategy_layer(int s, int t) {
+  const int k = s + t - 1;
+  if (k < 1 || k > kStrategyEdges || (s == 1 && t == 1)) return -1;
+  int index = 0;
+  for (int kk = 1; kk < k; ++kk) index += kk == 1 ? 1 : kk + 1;
+  index += k == 1 ? 0 : s;
+  return 1 + 2 * index;
+}
+
+// The hit record of a vertex on no surface (the pinhole, the background, a sampled light point).
+SurfaceHit no_hit() { return SurfaceHit{Vec3::Zero(), Vec3::Zero(), 0.0f, 0, 0}; }
+
+Vertex surface_vertex(const Scene& scene, const SurfaceHit& hit, const Vec3& wo, const Color& beta, float pdf_fwd) {
+  const Material& m = scene.material(hit);
+  return Vertex{Vertex::Kind::Surface, m.is_delta(), hit.p, hit.ng, wo, hit, beta, pdf_fwd, 0.0f, &m, 0};
+}
+
+// f(wo, wi) |cos wi| at a surface vertex (two-sided: the frame faces wo; zero when wi is on the other side).
+Color scatter(const Vertex& v, const Vec3& wi) {
+  const Frame frame(v.n.dot(v.wo) >= 0.0f ? v.n : Vec3(-v.n));
+  const Vec3 wi_local = frame.to_local(wi);
+  if (wi_local.z() <= 0.0f) return Color::Zero();
+  return bsdf_eval(*v.material, frame.to_local(v.wo), wi_local) * wi_local.z();
+}
+
+}  // namespace
+
+namespace bdpt {
+
+int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light);
+
+// The camera subpath: the pinhole, the camera ray's hit (or the background it escapes to), then a
+// random walk. Returns the vertex count.
+int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera,
+                 Vertex* z) {
+  const Scene& scene = ctx.scene;
+  z[0] = Vertex{Vertex::Kind::Camera, cam.delta, camera.ray.o, Vec3::Zero(), Vec3::Zero(), no_hit(),
+                Color::Ones(), 1.0f, 0.0f, nullptr, 0};
+  const float pdf_dir = cam.pdf(camera.ray.d);
+  const auto& hit = camera_hit(ctx, camera);
+  if (!hit) {
+    if (!scene.background_light()) return 1;
+    z[1] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -camera.ray.d, Vec3::Zero(), no_hit(),
+                  Color::Ones(), pdf_dir, 0.0f, nullptr, *scene.background_light()};
+    return 2;
+  }
+  z[1] = surface_vertex(scene, *hit, -camera.ray.d, Color::Ones(), 0.0f);
+  z[1].pdf_fwd = to_area(pdf_dir, z[0], z[1]);
+  return random_walk(ctx, rr, z, 2, /*light=*/false);
+}
+
+// The light subpath: a point and direction from the emitters, then a random walk. Returns the count.
+int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y) {
+  const Scene& scene = ctx.scene;
+  if (!scene.has_lights()) return 0;
+  const float u_select = ctx.sampler.next_1d();
+  const Vec2 u_pos = ctx.sampler.next_2d(), u_dir = ctx.sampler.next_2d();
+  const std::uint32_t li = static_cast<std::uint32_t>(scene.light_selection().sample_index(u_select));
+  const float pmf = scene.light_selection().pmf(li);
+  const Light& light = scene.lights()[li];
+  ++ctx.counters.light_vertices;
+  Ray ray;
+  Color beta1;
+  if (light.kind == Light::Kind::Background) {
+    // Direction w toward the sky uniform on the sphere; the ray starts on the disk of radius R facing it.
+    const Vec3 w = sample_uniform_sphere(u_dir);
+    const float R = scene.radius(), pdf_dir = pmf * kUniformSpherePdf;
+    const Frame f(w);
+    const float r = R * std::sqrt(u_pos.x()), phi = 2.0f * kPi * u_pos.y();
+    ray = Ray{scene.center() + R * w + r * std::cos(phi) * f.s + r * std::sin(phi) * f.t, -w, kInf};
+    y[0] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -w, Vec3::Zero(), no_hit(),
+                  scene.background() / pdf_dir, pdf_dir, 0.0f, nullptr, li};
+    beta1 = scene.background() * (kPi * R * R / pdf_dir);
+  } else {
+    Vec3 p, n;
+    if (light.kind == Light::Kind::Triangle) {
+      const Vec2 b = sample_uniform_triangle(u_pos);
+      p = light.a + b.x() * light.e1 + b.y() * light.e2;
+      n = light.n;
+    } else {
+      const ShapeDesc& sphere = scene.desc().shapes[light.shape];
+      n = sample_uniform_sphere(u_pos);
+      p = sphere.center + sphere.radius * n;
+    }
+    const float pdf_pos = light.area > 0.0f ? pmf / light.area : 0.0f;
+    const Vec3 w_local = sample_cosine_hemisphere(u_dir);
+    if (!(pdf_pos > 0.0f) || w_local.z() <= 0.0f) return 0;
+    const SurfaceHit at{p, n, 0.0f, light.shape, light.prim};
+    y[0] = Vertex{Vertex::Kind::Light, false, p, n, Vec3::Zero(), at, light.Le / pdf_pos, pdf_pos, 0.0f, nullptr, li};
+    ray = scene.spawn_ray(at, Frame(n).to_world(w_local));
+    beta1 = light.Le * (kPi / pdf_pos);  // Le cos / (p_pos cos / pi)
+  }
+  ++ctx.counters.light_rays;
+  const auto hit = scene.intersect(ray);
+  if (!hit) return 1;
+  y[1] = surface_vertex(scene, *hit, -ray.d, beta1, 0.0f);
+  y[1].pdf_fwd = emission_density(scene, y[0], y[1]);
+  ++ctx.counters.light_vertices;
+  return random_walk(ctx, rr, y, 2, /*light=*/true);
+}
+
+// Extends a subpath whose last of n vertices is a surface hit, by BRDF sampling, each vertex after the
+// first passing the roulette; sets each new vertex's pdf_fwd and its predecessor's pdf_rev.
+int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light) {
+  const Scene& scene = ctx.scene;
+  const float scale = 1.0f / std::max(v[n - 1].beta.maxCoeff(), 1e-30f);  // the roulette's relative throughput
+  for (int depth = 0; n < kMaxVertices; ++depth) {
+    Vertex& cur = v[n - 1];
+    Color beta = cur.beta;
+    if (depth > 0) {
+      const auto q = rr.survive(ctx, depth, beta * scale, *cur.material);
+      if (!q) break;
+      beta /= *q;
+    }
+    if (!light) ++ctx.counters.bounces;
+    const Frame frame(cur.n.dot(cur.wo) >= 0.0f ? cur.n : Vec3(-cur.n));
+    const Vec3 wo_local = frame.to_local(cur.wo);
+    const Vec2 u = ctx.sampler.next_2d();
+    const float u_lobe = ctx.sampler.next_1d();
+    const auto bs = bsdf_sample(*cur.material, wo_local, u, u_lobe);
+    if (!bs) break;
+    const Vec3 wi = bs->delta ? unit(frame.to_world(bs->wi)) : frame.to_world(bs->wi);
+    const float pdf_fwd = bs->delta ? 1.0f : bs->pdf;
+    const float pdf_rev = bs->delta ? 1.0f : bsdf_pdf(*cur.material, bs->wi, wo_local);
+    beta = beta * bs->weight;
+    const Ray ray = scene.spawn_ray(cur.hit, wi);
+    std::optional<SurfaceHit> hit;
+    if (light) {
+      ++ctx.counters.light_rays;
+      hit = scene.intersect(ray);
+      if (hit) ++ctx.counters.light_vertices;
+    } else {
+      hit = trace_indirect(ctx, ray);
+    }
+    if (!hit) {
+      if (light || !scene.background_light()) break;
+      v[n] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -wi, Vec3::Zero(), no_hit(), beta, pdf_fwd,
+                    0.0f, nullptr, *scene.background_light()};
+      if (n >= 2) v[n - 2].pdf_rev = to_area(pdf_rev, cur, v[n - 2]);
+      ++n;
+      break;
+    }
+    v[n] = surface_vertex(scene, *hit, -wi, beta, 0.0f);
+    v[n].pdf_fwd = to_area(pdf_fwd, cur, v[n]);
+    if (n >= 2) v[n - 2].pdf_rev = to_area(pdf_rev, cur, v[n - 2]);
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace bdpt
+
+class Bdpt final : public Integrator {
+ public:
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true, .light_tracing = true};
+  struct Params {
+    Roulette rr;
+    Heuristic heuristic = Heuristic::Balance;
+    LightSampling light_sampling = LightSampling::Area;
+    bool strategy_images = false;
+    static Params read(JsonReader& r) {
+      Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_sampling(r)};
+      p.strategy_images = r.boolean("strategy_images", false);
+      return p;
+    }
+    json describe() const {
+      json j = rr.describe();
+      j["heuristic"] = to_string(heuristic);
+      j["light_sampling"] = to_string(light_sampling);
+      j["strategy_images"] = strategy_images;
+      return j;
+    }
+  };
+  explicit Bdpt(Params p) : m_p(p) {}
+
+  json describe() const override { return m_p.describe(); }
+
+  std::vector<std::string> layers() const override {
+    std::vector<std::string> names;
+    if (!m_p.strategy_images) return names;
+    for (int k = 1; k <= kStrategyEdges; ++k)
+      for (int s = 0; s <= k; ++s) {
+        const int t = k + 1 - s;
+        if (s == 1 && t == 1) continue;
+        const std::string base = "k" + std::to_string(k) + "-s" + std::to_string(s) + "-t" + std::to_string(t);
+        names.push_back(base);
+        names.push_back(base + "-unweighted");
+      }
+    return names;
+  }
+
+  // L = sum over strategies (s, t) of w_{s,t} C_{s,t}: C the strategy's contribution (its path's f / p_{s,t}),
+  // w the MIS weight; t = 1 terms are splatted to their pixels. Unbiased up to the counted cap hits.
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
+                 SampleSink& sink) const override {
+    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
+    const CameraModel cam(scene, camera.pixel_centre);
+    std::array<Vertex, kMaxVertices> z, y;
+    const int nz = bdpt::camera_subpath(ctx, m_p.rr, cam, camera, z.data());
+    const int ny = bdpt::light_subpath(ctx, m_p.rr, y.data());
+    Color L = Color::Zero();
+    for (int t = 1; t <= nz; ++t)
+      for (int s = 0; s <= ny; ++s) {
+        if (s + t < 2 || (s == 1 && t == 1) || (t == 1 && cam.delta)) continue;
+        std::array<int, 2> pixel{};
+        float weight = 0.0f;
+        const Color c = connect(ctx, cam, y.data(), s, z.data(), t, pixel, weight);
+        if (is_black(c)) continue;
+        const Color wc = c * weight;
+        if (t == 1)
+          sink.add(0, pixel[0], pixel[1], wc);
+        else
+          L += wc;
+        if (const int layer = m_p.strategy_images ? strategy_layer(s, t) : -1; layer > 0) {
+          const auto at = t == 1 ? pixel : own_pixel(cam, camera);
+          sink.add(static_cast<std::uint32_t>(layer), at[0], at[1], wc);
+          sink.add(static_cast<std::uint32_t>(layer + 1), at[0], at[1], c);
+        }
+      }
+    return L;
+  }
+
+ private:
+  static std::array<int, 2> own_pixel(const CameraModel& cam, const CameraSample& camera) {
+    const auto r = cam.raster.project(camera.ray.o + camera.ray.d);
+    return {static_cast<int>(std::floor(r->x())), static_cast<int>(std::floor(r->y()))};
+  }
+
+  // The unweighted contribution C_{s,t} of one strategy (zero when it cannot contribute or is occluded),
+  // with its MIS weight; for t = 1 also the pixel it lands in.
+  Color connect(PathContext& ctx, const CameraModel& cam, Vertex* y, int s, Vertex* z, int t,
+                std::array<int, 2>& pixel, float& weight) const {
+    const Scene& scene = ctx.scene;
+    Vertex& pt = z[t - 1];
+    Color c = Color::Zero();
+    Vertex sampled;  // s = 1: the light point drawn from pt
+    Vertex* light = y;
+    if (s == 0) {
+      if (pt.kind == Vertex::Kind::Background)
+        c = pt.beta * scene.background();
+      else if (pt.kind == Vertex::Kind::Surface)
+        c = pt.beta * scene.emitted(pt.hit, pt.wo);
+      if (is_black(c)) return c;
+    } else if (t == 1) {
+      Vertex& qs = y[s - 1];
+      if (qs.kind == Vertex::Kind::Background || qs.delta) return c;
+      const auto px = cam.pixel_of(qs.p);
+      if (!px) return c;
+      pixel = *px;
+      const Vec3 to_cam = bdpt::direction(qs, pt);
+      const float d2 = (pt.p - qs.p).squaredNorm();
+      const float cos_q = qs.n.dot(to_cam);
+      const Color f = qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f))
+                                                     : scatter(qs, to_cam);
+      c = qs.beta * f * (cam.pdf(-to_cam) / d2);
+      if (is_black(c) || !visible(ctx, qs.p, qs.n, pt.p, pt.n)) return Color::Zero();
+    } else if (s == 1) {
+      if (pt.kind != Vertex::Kind::Surface || pt.delta) return c;
+      const float u_select = ctx.sampler.next_1d();
+      const Vec2 u = ctx.sampler.next_2d();
+      ++ctx.counters.light_samples;
+      const auto ls = scene.sample_light(pt.p, u_select, u, m_p.light_sampling);
+      if (!ls) return c;
+      const bool sky = std::isinf(ls->dist);
+      sampled = Vertex{sky ? Vertex::Kind::Background : Vertex::Kind::Light, false, ls->p, sky ? Vec3(-ls->wi) : ls->n,
+                       Vec3::Zero(), no_hit(), ls->Le / ls->pdf, 0.0f, 0.0f, nullptr, ls->light};
+      sampled.pdf_fwd = bdpt::light_origin_density(scene, sampled);
+      light = &sampled;
+      c = pt.beta * scatter(pt, ls->wi) * ls->Le / ls->pdf;
+      if (is_black(c)) return c;
+      ++ctx.counters.shadow_rays;
+      if (scene.occluded(scene.shadow_ray(pt.hit, *ls))) return Color::Zero();
+    } else {
+      Vertex& qs = y[s - 1];
+      if (pt.kind != Vertex::Kind::Surface || pt.delta || qs.delta) return c;
+      const Vec3 d = pt.p - qs.p;
+      const float d2 = d.squaredNorm();
+      if (!(d2 > 0.0f)) return c;
+      const Vec3 w = d / std::sqrt(d2);  // from qs toward pt
+      c = qs.beta * scatter(qs, w) * scatter(pt, -w) * pt.beta / d2;
+      if (is_black(c) || !visible(ctx, qs.p, qs.n, pt.p, pt.n)) return Color::Zero();
+    }
+    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic);
+    return c;
+  }
+
+  static bool visible(PathContext& ctx, const Vec3& a, const Vec3& na, const Vec3& b, const Vec3& nb) {
+    ++ctx.counters.shadow_rays;
+    return !ctx.scene.occluded(ctx.scene.spawn_ray_to(a, na, b, nb));
+  }
+
+  Params m_p;
+};
+
+PATHLAB_REGISTER_ALGORITHM(Bdpt, "bdpt",
+                           "bidirectional path tracing: camera and light subpaths, every connection strategy "
+                           "(s, t) combined by MIS, light tracing splatted");
+
+}  // namespace pathlab::integrators

@@ -1,0 +1,98 @@
+// The pieces of bidirectional path tracing (bdpt.cpp) that tests check on their own: the subpath vertex,
+// the densities of sampling one vertex from its neighbour (forward and reverse, in area measure), and
+// the MIS weight of one connection strategy (Veach 1997, ch. 10.2).
+//
+// A path x_0 .. x_k runs from the light (x_0) to the camera (x_k). Strategy (s, t), s + t = k + 1, builds
+// it from s light-subpath vertices y_0..y_{s-1} = x_0..x_{s-1} and t camera-subpath vertices
+// z_0..z_{t-1} = x_k..x_s, joined by one connection (s = 0: the camera subpath ends on an emitter; t = 1:
+// the light vertex is joined to the pinhole and splatted to the pixel it projects to). Its density is
+//   p_s(x) = prod_{i<s} p_L(x_i) prod_{i>=s} p_E(x_i),
+// p_L the density of x_i sampled from the light side given x_{i-1}, x_{i-2}, p_E from the camera side. Each
+// vertex stores the density it was sampled with (pdf_fwd) and the one the other side would have (pdf_rev),
+// so p_{s+1} / p_s = p_L(x_s) / p_E(x_s) is a ratio of two stored numbers.
+//
+// Measures: area at surface points; solid angle for the background at infinity (its "position" is a
+// direction), whose neighbour's light-side density is the disk density of the emitted ray times |cos|.
+// Delta vertices (mirrors): a mirror's sampled direction is given density 1 in solid angle, converted to
+// area like any other. Every strategy that does not connect at a mirror carries exactly one delta factor
+// per mirror, once on either side of it, so the factors cancel in every ratio and what remains (the
+// Jacobians of the two sides) is the true ratio. Strategies that connect at a mirror have density 0 and
+// weight 0.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+#include "common.h"
+
+namespace pathlab::integrators::bdpt {
+
+// Trivially constructible: the subpath arrays live on the stack uninitialised, and each vertex is
+// written whole when it is made.
+struct Vertex {
+  enum class Kind : std::uint8_t { Camera, Light, Background, Surface };
+  Kind kind;
+  bool delta;          // a mirror vertex (or the camera under the point filter): never connected
+  Vec3 p;              // position (the background: unused)
+  Vec3 n;              // unit geometric normal as modelled; zero at the pinhole; the background: the
+                       // direction its light travels
+  Vec3 wo;             // Surface: unit direction toward the previous vertex of its subpath
+  SurfaceHit hit;      // Surface and surface lights: where rays leave from
+  Color beta;          // the subpath's throughput up to and including this vertex
+  float pdf_fwd;       // density with which this vertex was sampled from its subpath's side
+  float pdf_rev;       // density the other side would have for it
+  const Material* material;  // Surface
+  std::uint32_t light;       // Light, Background: the light entry
+};
+
+// The pinhole as a sensor of the rendered (cropped) film: a camera ray's direction has density
+// 1 / (A cos^3 theta) over the film (A: its area on the plane at distance 1, theta: the angle to the
+// axis), and the importance is the same function, so that a splat divided by the samples per pixel is
+// the light-tracing estimate of the pixel (sample_sink.h).
+struct CameraModel {
+  Camera::Raster raster;
+  PixelBounds bounds;
+  float inv_film_area;
+  bool delta;  // the point filter
+  CameraModel(const Scene& scene, bool pixel_centre);
+  // The image pixel that the direction from the pinhole toward p falls into, if it is rendered.
+  std::optional<std::array<int, 2>> pixel_of(const Vec3& p) const;
+  // Density (and importance) of direction d (unit) from the pinhole; 0 outside the rendered film.
+  float pdf(const Vec3& d) const;
+};
+
+// Unit direction from vertex a toward vertex b (toward the sky for a background vertex).
+inline Vec3 direction(const Vertex& a, const Vertex& b) {
+  return b.kind == Vertex::Kind::Background ? Vec3(-b.n) : unit(b.p - a.p);
+}
+
+// A solid-angle density at `from` toward `to`, as a density at `to`: times |cos| / d^2 on a surface, 1 / d^2
+// at the pinhole, unchanged for the background.
+float to_area(float pdf_solid_angle, const Vertex& from, const Vertex& to);
+
+// The density with which vertex `cur` (reached from `prev`, null at a subpath's first vertex) samples
+// `next`, in next's measure: the camera's direction density, a light's emission, or the BRDF's.
+float density(const Scene& scene, const CameraModel& cam, const Vertex* prev, const Vertex& cur, const Vertex& next);
+// The light-side density of an emitter vertex as a subpath's origin (light choice x uniform position;
+// the background: light choice x uniform direction), and of `next` sampled from it by its emission.
+float light_origin_density(const Scene& scene, const Vertex& emitter);
+float emission_density(const Scene& scene, const Vertex& emitter, const Vertex& next);
+
+// The subpaths: the pinhole, the camera ray's hit (or the background it escapes to), then a random walk;
+// a point and direction from the emitters, then a random walk. Each walk samples the BRDF, lets every
+// vertex after the first pass the roulette (its throughput mode sees the throughput relative to the first
+// vertex), and sets each new vertex's pdf_fwd and its predecessor's pdf_rev. They return the vertex count
+// (arrays of kMaxVertices).
+inline constexpr int kMaxDepth = 10000;  // as the ladder's default cap
+inline constexpr int kMaxVertices = kMaxDepth + 3;  // the endpoint, max_depth + 1 surface hits, the background
+int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera, Vertex* z);
+int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y);
+
+// The MIS weight of strategy (s, t) for the path formed by light[0..s-1] and camera[0..t-1] (light[0]
+// replaced by the sampled light point when s = 1), given that the strategy itself is valid. The
+// endpoints' reverse densities are set for this strategy and restored before returning.
+// Strategy (1, 1) is not used (the camera ray that hits the light, (0, 2), has weight 1).
+float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h);
+
+}  // namespace pathlab::integrators::bdpt

@@ -1,0 +1,344 @@
+// bdpt's pieces on their own (renderer/integrators/bdpt.h): the densities its walks store are those of
+// their neighbours, every density integrates to 1 over a closed scene, and the MIS weights of all
+// strategies that can make one path sum to 1; then whole renders: the furnace and per-pixel agreement
+// with v1.1 on the scenes the issue names.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "integrators/bdpt.h"
+#include "scene_loader.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+using integrators::PathContext;
+using integrators::Heuristic;
+using integrators::Roulette;
+using namespace integrators::bdpt;
+
+namespace {
+
+Scene load(const std::string& name, int resolution) {
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + name + ".json");
+  d.height = std::max(1, resolution * d.height / d.width);
+  d.width = resolution;
+  return Scene(std::move(d));
+}
+
+Roulette long_walks() {
+  Roulette rr;
+  rr.mode = Roulette::Mode::Constant;
+  rr.q = 0.9;
+  rr.max_depth = 50;
+  return rr;
+}
+
+bool close(float a, float b, float rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
+
+// Both subpaths of many camera samples, through the integrator's own walks.
+template <typename Visit>
+void for_each_subpath(const Scene& scene, int samples, Visit visit) {
+  const auto sampler = SamplerRegistry::create({"independent", json::object()}, {11, 0, 1});
+  const CameraModel cam(scene, false);
+  const Camera::Raster& raster = cam.raster;
+  PathCounters counters;
+  PathContext ctx{scene, *sampler, counters};
+  std::vector<Vertex> z(kMaxVertices), y(kMaxVertices);
+  for (int i = 0; i < samples; ++i) {
+    sampler->start_pixel_sample(static_cast<std::uint64_t>(i), 0);
+    const Vec2 u = sampler->next_2d();
+    const Ray ray = raster.ray(u.x() * static_cast<float>(scene.desc().width),
+                               u.y() * static_cast<float>(scene.desc().height));
+    const CameraSample cs{ray, scene.intersect(ray, true), false};
+    const int nz = camera_subpath(ctx, long_walks(), cam, cs, z.data());
+    const int ny = light_subpath(ctx, long_walks(), y.data());
+    visit(cam, z.data(), nz, y.data(), ny);
+  }
+}
+
+}  // namespace
+
+// pdf_fwd of vertex i is the density with which vertex i-1 (reached from i-2) samples it; pdf_rev of
+// vertex i the density with which i+1 (reached from i+2) samples it: what mis_weight relies on.
+TEST(Bdpt, WalksStoreTheDensitiesOfTheirNeighbours) {
+  for (const char* name : {"cornell-glossy", "cornell-mirror", "cornell-sky", "veach-mis"}) {
+    const Scene scene = load(name, 32);
+    int checked = 0, mismatched = 0;
+    std::ostringstream first;
+    // Densities recomputed from positions differ from the sampled ones by rounding: a ray leaves from
+    // an origin offset by offset_scale along the normal, so the direction between the two points differs
+    // from the sampled one by ~offset / d, which changes a cosine at either end by that over the cosine;
+    // and a glossy lobe's cos^n by n times the cosine's error: ~1e-7 of float rounding plus that of the
+    // direction (offset / d, times tan alpha <= 1 in the lobe's core).
+    auto check = [&](float stored, float expected, const char* what, int i, const Vertex& cur, const Vertex& other,
+                     const Vertex* prev) {
+      ++checked;
+      float geometric = 0.0f, e = 0.0f;
+      if (other.kind != Vertex::Kind::Background && &other != &cur) {
+        const Vec3 d = other.p - cur.p;
+        const float len = d.norm();
+        const float c0 = std::abs(cur.n.dot(d)) / len, c1 = std::abs(other.n.dot(d)) / len;
+        e = 8.0f * scene.offset_scale(cur.p) / len;
+        geometric = (c0 > 0.0f ? e / c0 : 0.0f) + (c1 > 0.0f ? e / c1 : 0.0f);
+      }
+      const double n = cur.material && cur.material->kind == MaterialKind::Glossy ? cur.material->exponent : 0.0;
+      // wo comes from the previous vertex: its direction's error moves the lobe too.
+      const float e_prev = prev && prev->kind != Vertex::Kind::Background
+                               ? 8.0f * scene.offset_scale(cur.p) / (prev->p - cur.p).norm()
+                               : 0.0f;
+      const float tol = 1e-3f + static_cast<float>(n * (1e-6 + e + e_prev)) + geometric;
+      if (!close(stored, expected, tol) && mismatched++ < 8)
+        first << "\n" << what << " of vertex " << i << ": " << stored << " vs " << expected;
+    };
+    for_each_subpath(scene, 3000, [&](const CameraModel& cam, Vertex* z, int nz, Vertex* y, int ny) {
+      for (Vertex* v : {z, y}) {
+        const int n = v == z ? nz : ny;
+        if (v == y && n > 0)
+          check(v[0].pdf_fwd, light_origin_density(scene, v[0]), "light origin", 0, v[0], v[0], nullptr);
+        for (int i = 1; i < n; ++i)
+          check(v[i].pdf_fwd, density(scene, cam, i >= 2 ? &v[i - 2] : nullptr, v[i - 1], v[i]), "pdf_fwd", i,
+                v[i - 1], v[i], i >= 2 ? &v[i - 2] : nullptr);
+        for (int i = 0; i + 2 < n; ++i) {
+          if (v == z && i == 0) continue;  // the pinhole is never sampled from the light side
+          check(v[i].pdf_rev, density(scene, cam, &v[i + 2], v[i + 1], v[i]), "pdf_rev", i, v[i + 1], v[i],
+                &v[i + 2]);
+        }
+      }
+    });
+    EXPECT_GT(checked, 10000) << name;
+    EXPECT_EQ(mismatched, 0) << name << " (of " << checked << "): " << first.str();
+  }
+}
+
+// Each density integrates to 1 over the surfaces of a closed scene (the furnace cube, all of whose faces
+// emit): Monte Carlo over the faces, uniform in area, 4 standard errors. A glossy BRDF's integrates to the
+// probability that its sampling routine returns a direction (its lobe loses what falls below the
+// surface), estimated by drawing from it.
+TEST(Bdpt, DensitiesIntegrateToOneOverAClosedScene) {
+  for (const bool glossy : {false, true}) {
+    SceneDesc d = test::furnace_desc(0.8f, 1.0f, 8);
+    if (glossy) d.materials[0] = Material::glossy(Color::Constant(0.2f), Color::Constant(0.6f), 30.0);
+    const Scene scene(std::move(d));
+    const CameraModel cam(scene, false);
+    auto surface_at = [&](const Vec3& p) {  // the cube's point seen from its centre toward p
+      const SurfaceHit h = *scene.intersect(Ray{Vec3(0, 0, 0), unit(p), kInf});
+      return Vertex{Vertex::Kind::Surface, false, h.p, h.ng, unit(Vec3(0, 0, 0) - h.p), h, Color::Ones(), 1.0f, 1.0f,
+                    &scene.material(h), 0};
+    };
+    const Vertex cur = surface_at(Vec3(0.3f, -1.0f, 0.2f));
+    const Vertex prev = surface_at(Vec3(-0.5f, 1.0f, 0.4f)), other = surface_at(Vec3(1.0f, 0.1f, -0.7f));
+    Vertex light = cur;
+    light.kind = Vertex::Kind::Light;
+    light.light = *scene.light_index(cur.hit);
+    const Vertex camera{Vertex::Kind::Camera, false, scene.camera().position(), Vec3::Zero(), Vec3::Zero(),
+                        cur.hit, Color::Ones(), 1.0f, 1.0f, nullptr, 0};
+    const auto sampler = SamplerRegistry::create({"independent", json::object()}, {5, 0, 1});
+    // The probability that the BRDF at cur, reached from `from`, returns a direction.
+    auto acceptance = [&](const Vertex& from) {
+      const Frame f(cur.n.dot(direction(cur, from)) >= 0.0f ? cur.n : Vec3(-cur.n));
+      constexpr int kDraws = 400000;
+      int accepted = 0;
+      for (int i = 0; i < kDraws; ++i) {
+        sampler->start_pixel_sample(99, static_cast<std::uint32_t>(i));
+        const Vec2 u = sampler->next_2d();
+        accepted += bsdf_sample(*cur.material, f.to_local(direction(cur, from)), u, sampler->next_1d()).has_value();
+      }
+      const double p = static_cast<double>(accepted) / kDraws;
+      return std::pair{p, std::sqrt(p * (1.0 - p) / kDraws)};
+    };
+    auto integrate = [&](const std::function<double(const Vertex&)>& f) {
+      constexpr int kPerFace = 200000;
+      double sum = 0.0, sum2 = 0.0;
+      int n = 0;
+      for (int face = 0; face < 6; ++face)
+        for (int i = 0; i < kPerFace; ++i, ++n) {
+          sampler->start_pixel_sample(static_cast<std::uint64_t>(face), static_cast<std::uint32_t>(i));
+          const Vec2 u = sampler->next_2d();
+          Vec3 p(2.0f * u.x() - 1.0f, 2.0f * u.y() - 1.0f, face % 2 ? 1.0f : -1.0f);
+          if (face / 2 == 1) p = Vec3(p.z(), p.x(), p.y());
+          if (face / 2 == 2) p = Vec3(p.y(), p.z(), p.x());
+          const double v = f(surface_at(p)) * 24.0;  // uniform in the cube's area of 24
+          sum += v;
+          sum2 += v * v;
+        }
+      const double m = sum / n;
+      return std::pair{m, std::sqrt(std::max(0.0, sum2 / n - m * m) / n)};
+    };
+    struct Case {
+      const char* what;
+      std::function<double(const Vertex&)> f;
+      std::pair<double, double> expected;
+    };
+    const Case cases[] = {
+        {"BRDF reached from one point", [&](const Vertex& x) { return density(scene, cam, &prev, cur, x); },
+         acceptance(prev)},
+        {"BRDF reached from another", [&](const Vertex& x) { return density(scene, cam, &other, cur, x); },
+         acceptance(other)},
+        {"emission", [&](const Vertex& x) { return emission_density(scene, light, x); }, {1.0, 0.0}},
+        {"camera", [&](const Vertex& x) { return density(scene, cam, nullptr, camera, x); }, {1.0, 0.0}},
+        {"light origin", [&](const Vertex& x) { return light_origin_density(scene, x); }, {1.0, 0.0}},
+    };
+    for (const Case& c : cases) {
+      const auto [m, se] = integrate(c.f);
+      const double tol = 4.0 * std::hypot(se, c.expected.second) + 1e-4;
+      EXPECT_NEAR(m, c.expected.first, tol) << (glossy ? "glossy " : "diffuse ") << c.what;
+    }
+  }
+}
+
+namespace {
+
+// A path x_0 (on a light) .. x_k (the pinhole), from a camera subpath x_k .. x_1 (BRDF-sampled, so mirror
+// vertices reflect exactly) and a light point x_0 (a point of a random emitter, or a background direction).
+struct Path {
+  std::vector<Vertex> x;  // x[0] light end, x[k] camera
+};
+
+Vertex as_light_end(const Scene& scene, const Vertex& x0, bool light_side) {
+  Vertex v = x0;
+  if (x0.kind == Vertex::Kind::Background) return v;
+  if (light_side) {
+    v.kind = Vertex::Kind::Light;
+    v.light = *scene.light_index(x0.hit);
+  }
+  return v;
+}
+
+// Strategy (s, t) of path x: its subpath arrays with the densities the walks would have stored (the last
+// two vertices of each side left as NaN: mis_weight must set them), then its weight.
+float strategy_weight(const Scene& scene, const CameraModel& cam, const Path& path, int s, int t, Heuristic h) {
+  const int k = static_cast<int>(path.x.size()) - 1;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<Vertex> y(static_cast<std::size_t>(std::max(s, 1))), z(static_cast<std::size_t>(t));
+  for (int i = 0; i < s; ++i) y[i] = i == 0 ? as_light_end(scene, path.x[0], true) : path.x[i];
+  for (int j = 0; j < t; ++j) z[j] = j == t - 1 && s == 0 ? as_light_end(scene, path.x[0], false) : path.x[k - j];
+  for (int i = 0; i < s; ++i) {
+    y[i].pdf_fwd = i == 0   ? light_origin_density(scene, y[0])
+                   : i == 1 ? emission_density(scene, y[0], y[1])
+                            : density(scene, cam, &y[i - 2], y[i - 1], y[i]);
+    y[i].pdf_rev = i + 3 <= s ? density(scene, cam, &y[i + 2], y[i + 1], y[i]) : nan;
+  }
+  for (int j = 1; j < t; ++j) {
+    z[j].pdf_fwd = density(scene, cam, j >= 2 ? &z[j - 2] : nullptr, z[j - 1], z[j]);
+    z[j].pdf_rev = j + 3 <= t ? density(scene, cam, &z[j + 2], z[j + 1], z[j]) : nan;
+  }
+  return mis_weight(scene, cam, y.data(), s, z.data(), t, h);
+}
+
+// The rules, stated here independently of mis_weight: a strategy is usable unless its connection
+// touches a delta vertex, joins the pinhole to the background, or is (1, 1).
+bool usable(const Path& path, int s, int t) {
+  if (s == 0) return true;
+  if (s == 1 && t == 1) return false;
+  const Vertex& a = path.x[s - 1];
+  const Vertex& b = path.x[s];
+  if (a.delta || b.delta) return false;
+  return !(t == 1 && a.kind == Vertex::Kind::Background);
+}
+
+}  // namespace
+
+// For paths of 2 to 6 edges, with and without mirror vertices, ending on area lights and on the
+// background: sum over usable strategies of w_{s,t} = 1, for both heuristics.
+TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
+  int with_delta = 0, total = 0;
+  for (const char* name : {"cornell-glossy", "cornell-mirror", "cornell-sky", "veach-mis"}) {
+    const Scene scene = load(name, 32);
+    const auto sampler = SamplerRegistry::create({"independent", json::object()}, {3, 0, 1});
+    for_each_subpath(scene, 1500, [&](const CameraModel& cam, Vertex* z, int nz, Vertex*, int) {
+      for (int k = 2; k <= 6; ++k) {
+        // x_k .. x_1 from the camera subpath; x_1 must be a non-delta surface to take a light point x_0.
+        if (nz < k + 1 || z[k - 1].kind != Vertex::Kind::Surface || z[k - 1].delta) continue;
+        bool surfaces = true;
+        for (int j = 1; j < k; ++j) surfaces = surfaces && z[j].kind == Vertex::Kind::Surface;
+        if (!surfaces) continue;
+        Path path;
+        path.x.resize(static_cast<std::size_t>(k) + 1);
+        for (int j = 0; j < k; ++j) path.x[k - j] = z[j];
+        // x_0: the emitter point z[k] if the walk went on to one, else a point of a random light.
+        sampler->start_pixel_sample(static_cast<std::uint64_t>(total), 0);
+        const Vec2 u = sampler->next_2d();
+        const float u_select = sampler->next_1d();
+        const auto ls = scene.sample_light(z[k - 1].p, u_select, u);
+        if (!ls) continue;
+        if (std::isinf(ls->dist)) {
+          path.x[0] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -ls->wi, Vec3::Zero(), z[k - 1].hit,
+                             Color::Ones(), 0.0f, 0.0f, nullptr, ls->light};
+        } else {
+          const Light& l = scene.lights()[ls->light];
+          const SurfaceHit h{ls->p, ls->n, 0.0f, l.shape, l.prim};
+          path.x[0] = Vertex{Vertex::Kind::Surface, false, ls->p, ls->n, ls->wi, h, Color::Ones(), 0.0f, 0.0f,
+                             &scene.material(h), ls->light};
+        }
+        // Only paths that carry light have to be weighted consistently: x_0 emits toward x_1, and x_1
+        // reflects from x_0 toward x_2 (the camera walk made the rest).
+        const Vertex& x1 = path.x[1];
+        const Vec3 to_x0 = direction(x1, path.x[0]), to_x2 = unit(path.x[2].p - x1.p);
+        if (path.x[0].kind != Vertex::Kind::Background && path.x[0].n.dot(-to_x0) <= 0.0f) continue;
+        if (x1.n.dot(to_x0) * x1.n.dot(to_x2) <= 0.0f) continue;
+        const Frame f1(x1.n.dot(to_x2) >= 0.0f ? x1.n : Vec3(-x1.n));
+        if (is_black(bsdf_eval(*x1.material, f1.to_local(to_x2), f1.to_local(to_x0)))) continue;
+        bool delta = false;
+        for (const Vertex& v : path.x) delta = delta || v.delta;
+        for (Heuristic h : {Heuristic::Balance, Heuristic::Power}) {
+          double sum = 0.0;
+          for (int s = 0; s <= k; ++s)
+            if (usable(path, s, k + 1 - s)) sum += strategy_weight(scene, cam, path, s, k + 1 - s, h);
+          std::ostringstream ws;
+          for (int s = 0; s <= k; ++s)
+            ws << " (" << s << "," << k + 1 - s << ")"
+               << (usable(path, s, k + 1 - s) ? strategy_weight(scene, cam, path, s, k + 1 - s, h) : -1.0f);
+          EXPECT_NEAR(sum, 1.0, 1e-4) << name << " k " << k << (delta ? " with a mirror" : "") << ws.str();
+        }
+        ++total;
+        with_delta += delta;
+      }
+    });
+  }
+  EXPECT_GT(total, 2000);
+  EXPECT_GT(with_delta, 100);
+}
+
+// The white furnace: Le / (1 - a) within 3 standard errors, for both heuristics and both pixel filters
+// (the point filter leaves out light tracing).
+TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
+  const Scene scene(test::furnace_desc(0.7f, 0.5f, 8));
+  for (const char* heuristic : {"balance", "power"}) {
+    const auto r = test::render_scene(scene, "bdpt", {{"heuristic", heuristic}}, 2048, 4);
+    const auto m = test::image_mean(r.film);
+    EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << heuristic;
+    EXPECT_EQ(r.stats.invalid_samples() + r.stats.invalid_splats, 0u);
+  }
+}
+
+}  // namespace pathlab
+
+namespace pathlab {
+
+// Per-pixel agreement with v1.1 (test::pixel_z_test, Sidak-corrected alpha = 0.01 over pixels and
+// channels, at most 1% of pixels failing), box filter, on the scenes with glossy lobes, sphere lights and
+// the background; cornell-box is in agreement_test.cpp with every version. v1.1's glossy caustics are
+// heavy-tailed (its 1024-spp images sit below its 16384-spp ones there), so its reference has 16 times
+// bdpt's samples.
+class BdptAgreementTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BdptAgreementTest, PerPixelZTestAgainstV11) {
+  constexpr int kRes = 16;
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + GetParam() + ".json");
+  d.height = std::max(1, kRes * d.height / d.width);
+  d.width = kRes;
+  const Scene scene(std::move(d));
+  const auto ref = test::render_scene(scene, "v1.1", json::object(), 32768, 1000);
+  const auto r = test::render_scene(scene, "bdpt", json::object(), 2048, 7);
+  const int pixels = static_cast<int>(r.film.pixel_count());
+  const auto z = test::pixel_z_test(r.film, ref.film, test::sidak(0.01, 3.0 * pixels));
+  EXPECT_EQ(r.stats.invalid_samples() + r.stats.invalid_splats, 0u);
+  EXPECT_LE(z.failed, pixels / 100) << GetParam() << ": " << z.failed << " pixels failed" << z.report;
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, BdptAgreementTest,
+                         ::testing::Values("cornell-glossy", "veach-mis", "cornell-sky", "cornell-small-light"),
+                         [](const auto& info) { return test::gtest_name(info.param); });
+
+}  // namespace pathlab
