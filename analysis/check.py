@@ -6,7 +6,9 @@ The unit of pairing. Trials share their seeds across versions (common random num
   d = log MSE_A - log MSE_B   over every (spp >= min_spp, trial)
 are independent of each other (they assume nothing of the samples within a pixel: each run's MSE is one
 number). Pooling spp multiplies the pairs: the demo's 3 trials x 7 spp give 21 pairs, so an exact test can
-reach p = 2^-21 where 3 trials alone stop at 1/8.
+reach p = 2^-21 where 3 trials alone stop at 1/8. In an equal-time experiment the pairs are over every
+(time budget, trial): equal time is what such a comparison is for, so "A beats B" there is an efficiency
+claim (the spp each run reached differs, and the drift diagnostics are left out).
 
 Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults below):
   beats      A beats B: one-sided exact Wilcoxon signed-rank test of H0 "median d >= 0" (metric "mse", or
@@ -179,10 +181,13 @@ class Runs:
     where no label is named so, the label that runs that algorithm."""
 
     def __init__(self, res, min_spp):
-        self.res, self.min_spp = res, min_spp
+        # In equal-time mode runs pair at equal time budget (each trial's spp reached differs) and every
+        # budget counts; `spp` in the keys below is then the budget.
+        self.res, self.min_spp = res, (0 if res.equal_time else min_spp)
         self.rows = {}
         for r in res.runs:
-            self.rows[(r["scene"], r["label"], int(r["spp"]), int(r["trial"]))] = r
+            point = float(r["budget_s"]) if res.equal_time else int(r["spp"])
+            self.rows[(r["scene"], r["label"], point, int(r["trial"]))] = r
 
     def label(self, scene, name):
         labels = self.res.labels(scene)
@@ -304,8 +309,6 @@ def drift_diagnostics(res, runs, scenes):
 
 def main(argv):
     res = results_from_argv(argv, "check")
-    if res.equal_time:
-        fail(f"{argv[1]}: expected an equal-spp experiment (the check pairs runs at equal spp)")
     config = res.manifest.get("config", {}).get("check", {})
     alpha = float(config.get("alpha", 0.01))
     margin = float(config.get("margin", 0.10))
@@ -313,8 +316,9 @@ def main(argv):
     expectations = config.get("expectations", DEFAULT_EXPECTATIONS)
     scenes = res.scenes()
     print(f"pathlab check: experiment {res.name}, revision {res.revision}")
+    unit = "(time budget, trial)" if res.equal_time else f"(spp >= {runs.min_spp}, trial)"
     print(f"  expectations {'of the experiment file' if 'expectations' in config else '(defaults)'}; paired exact"
-          f" Wilcoxon signed-rank and TOST slope tests over (spp >= {runs.min_spp}, trial) pairs, Holm-corrected at"
+          f" Wilcoxon signed-rank and TOST slope tests over {unit} pairs, Holm-corrected at"
           f" family-wise alpha = {alpha}")
 
     tests = expectation_tests(runs, expectations, scenes, margin)
@@ -333,9 +337,10 @@ def main(argv):
     if lines:
         print("\nfindings (not expectations; reported, not judged):")
         print("\n".join(lines))
-    print("\nN x MSE against spp (an unbiased version with independent samples is flat; drift = slope of log(N MSE)"
-          " on log N with its 95% interval):")
-    print("\n".join(drift_diagnostics(res, runs, scenes)))
+    if not res.equal_time:
+        print("\nN x MSE against spp (an unbiased version with independent samples is flat; drift = slope of log(N MSE)"
+              " on log N with its 95% interval):")
+        print("\n".join(drift_diagnostics(res, runs, scenes)))
     print()
     failed = [t[0] for t, ok in zip(tests, rejected) if not ok]
     if not tests:

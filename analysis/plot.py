@@ -108,6 +108,12 @@ def cost_tables(res, out, baseline="v0.75"):
             "msamples_per_s"]
     heads = ["scene", "version", "camera", "shadow", "indirect", "rays / sample", "samples / bounce",
              "shadow rays / bounce", "path length", "Mrays/s", "Msamples/s"]
+    if any(r.get("light_rays_per_sample", 0) > 0 for r in res.costs):
+        # bdpt: its light subpaths' rays (part of rays / sample; its connections are the shadow column)
+        cols[5:5] = ["light_rays_per_sample"]
+        heads[5:5] = ["light"]
+        cols[-2:-2] = ["light_path_length"]
+        heads[-2:-2] = ["light path length"]
     md = [f"Rays per sample (= per pixel per spp) by kind, experiment `{res.name}`, revision `{res.revision}`."
           " Samples per bounce count luminaire samples and BRDF rays (the design figure: 2 for v1.1, 3 for v1.0m);"
           " shadow rays per bounce count the shadow rays actually traced (a light sample that cannot contribute"

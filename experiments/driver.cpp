@@ -95,6 +95,8 @@ const std::vector<Column>& run_columns() {
        [](R r) { return fmt(static_cast<double>(r.stats.rays.shadow_rays) / r.pixels()); }},
       {"indirect_rays_pp", "indirect (BRDF-sampled) rays per pixel", Column::Kind::Number,
        [](R r) { return fmt(static_cast<double>(r.stats.rays.indirect_rays) / r.pixels()); }},
+      {"light_rays_pp", "light-subpath rays per pixel (bdpt; its connections count as shadow rays)",
+       Column::Kind::Number, [](R r) { return fmt(static_cast<double>(r.stats.rays.light_rays) / r.pixels()); }},
       {"rays_pp", "all rays per pixel", Column::Kind::Number, [](R r) { return fmt(r.rays_pp()); }},
       {"rays_per_bounce", "(luminaire samples + indirect rays) per bounce: the design figure (2 for v1.1, 3 for v1.0m)",
        Column::Kind::Number,
@@ -104,6 +106,10 @@ const std::vector<Column>& run_columns() {
        Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.rays.shadow_rays)); }},
       {"mean_path_length", "surface hits per camera sample", Column::Kind::Number,
        [](R r) { return fmt(r.stats.mean_path_length()); }},
+      {"light_path_length", "light-subpath vertices per camera sample, the light point included (bdpt)",
+       Column::Kind::Number, [](R r) {
+         return fmt(r.stats.samples ? static_cast<double>(r.stats.rays.light_vertices) / r.stats.samples : 0.0);
+       }},
       {"mrays_per_s", "million rays per wall-clock second", Column::Kind::Number,
        [](R r) {
          const RenderStats& s = r.stats;

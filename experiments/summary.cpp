@@ -85,26 +85,31 @@ Table cost_table(const Table& runs) {
                "camera_rays_per_sample",
                "shadow_rays_per_sample",
                "indirect_rays_per_sample",
+               "light_rays_per_sample",
                "rays_per_sample",
                "rays_per_bounce",
                "shadow_rays_per_bounce",
                "mean_path_length",
+               "light_path_length",
                "mrays_per_s",
                "msamples_per_s"};
   for (const auto& g : group_rows(runs, {"scene", "label"})) {
-    double samples = 0, camera = 0, shadow = 0, indirect = 0, wall = 0, rpb = 0, len = 0, srpb = 0;
+    double samples = 0, camera = 0, shadow = 0, indirect = 0, light = 0, wall = 0, rpb = 0, len = 0, srpb = 0,
+           light_len = 0;
     for (auto r : g) {
       const double px = num(runs, r, "width") * num(runs, r, "height");
       samples += num(runs, r, "samples");
       camera += num(runs, r, "camera_rays_pp") * px;
       shadow += num(runs, r, "shadow_rays_pp") * px;
       indirect += num(runs, r, "indirect_rays_pp") * px;
+      light += num(runs, r, "light_rays_pp") * px;
       wall += num(runs, r, "wall_s");
       rpb += num(runs, r, "rays_per_bounce") * num(runs, r, "samples");
       srpb += num(runs, r, "shadow_rays_per_bounce") * num(runs, r, "samples");
       len += num(runs, r, "mean_path_length") * num(runs, r, "samples");
+      light_len += num(runs, r, "light_path_length") * num(runs, r, "samples");
     }
-    const double total = camera + shadow + indirect;
+    const double total = camera + shadow + indirect + light;
     c.add({{"scene", runs.rows[g[0]][runs.column("scene")]},
            {"algorithm", runs.rows[g[0]][runs.column("algorithm")]},
            {"label", runs.rows[g[0]][runs.column("label")]},
@@ -114,10 +119,12 @@ Table cost_table(const Table& runs) {
            {"camera_rays_per_sample", fmt(camera / samples)},
            {"shadow_rays_per_sample", fmt(shadow / samples)},
            {"indirect_rays_per_sample", fmt(indirect / samples)},
+           {"light_rays_per_sample", fmt(light / samples)},
            {"rays_per_sample", fmt(total / samples)},
            {"rays_per_bounce", fmt(rpb / samples)},
            {"shadow_rays_per_bounce", fmt(srpb / samples)},
            {"mean_path_length", fmt(len / samples)},
+           {"light_path_length", fmt(light_len / samples)},
            {"mrays_per_s", fmt(wall > 0 ? total / wall * 1e-6 : 0.0)},
            {"msamples_per_s", fmt(wall > 0 ? samples / wall * 1e-6 : 0.0)}});
   }

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "math.h"
@@ -39,7 +40,29 @@ class SampleSink {
   std::vector<Entry>& entries() { return m_entries; }
   std::uint64_t dropped() const { return m_dropped; }
 
+  // Memory a version keeps across the samples of one worker (bdpt's subpath arrays), made on first use, so
+  // the sample loop allocates nothing: n values of T, their contents left from the previous sample.
+  template <typename T>
+  T* workspace(std::size_t n) {
+    auto* w = dynamic_cast<Typed<T>*>(m_workspace.get());
+    if (!w || w->data.size() < n) {
+      auto fresh = std::make_unique<Typed<T>>();
+      fresh->data.resize(n);
+      w = fresh.get();
+      m_workspace = std::move(fresh);
+    }
+    return w->data.data();
+  }
+
  private:
+  struct Workspace {
+    virtual ~Workspace() = default;
+  };
+  template <typename T>
+  struct Typed final : Workspace {
+    std::vector<T> data;
+  };
+  std::unique_ptr<Workspace> m_workspace;
   std::size_t m_capacity;
   std::vector<Entry> m_entries;
   std::uint64_t m_dropped = 0;

@@ -236,16 +236,18 @@ class Bdpt final : public Integrator {
                  SampleSink& sink) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
     const CameraModel cam(scene, camera.pixel_centre);
-    std::array<Vertex, kMaxVertices> z, y;
-    const int nz = bdpt::camera_subpath(ctx, m_p.rr, cam, camera, z.data());
-    const int ny = bdpt::light_subpath(ctx, m_p.rr, y.data());
+    // The subpath arrays: the worker's, kept across its samples.
+    Vertex* const z = sink.workspace<Vertex>(2 * kMaxVertices);
+    Vertex* const y = z + kMaxVertices;
+    const int nz = bdpt::camera_subpath(ctx, m_p.rr, cam, camera, z);
+    const int ny = bdpt::light_subpath(ctx, m_p.rr, y);
     Color L = Color::Zero();
     for (int t = 1; t <= nz; ++t)
       for (int s = 0; s <= ny; ++s) {
         if (s + t < 2 || (s == 1 && t == 1) || (t == 1 && cam.delta)) continue;
         std::array<int, 2> pixel{};
         float weight = 0.0f;
-        const Color c = connect(ctx, cam, y.data(), s, z.data(), t, pixel, weight);
+        const Color c = connect(ctx, cam, y, s, z, t, pixel, weight);
         if (is_black(c)) continue;
         const Color wc = c * weight;
         if (t == 1)
@@ -276,6 +278,7 @@ class Bdpt final : public Integrator {
     Color c = Color::Zero();
     Vertex sampled;  // s = 1: the light point drawn from pt
     Vertex* light = y;
+    std::optional<Ray> shadow;  // the connection's visibility ray (none for s = 0)
     if (s == 0) {
       if (pt.kind == Vertex::Kind::Background)
         c = pt.beta * scene.background();
@@ -294,7 +297,7 @@ class Bdpt final : public Integrator {
       const Color f = qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f))
                                                      : scatter(qs, to_cam);
       c = qs.beta * f * (cam.pdf(-to_cam) / d2);
-      if (is_black(c) || !visible(ctx, qs.p, qs.n, pt.p, pt.n)) return Color::Zero();
+      shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     } else if (s == 1) {
       if (pt.kind != Vertex::Kind::Surface || pt.delta) return c;
       const float u_select = ctx.sampler.next_1d();
@@ -308,9 +311,7 @@ class Bdpt final : public Integrator {
       sampled.pdf_fwd = bdpt::light_origin_density(scene, sampled);
       light = &sampled;
       c = pt.beta * scatter(pt, ls->wi) * ls->Le / ls->pdf;
-      if (is_black(c)) return c;
-      ++ctx.counters.shadow_rays;
-      if (scene.occluded(scene.shadow_ray(pt.hit, *ls))) return Color::Zero();
+      shadow = scene.shadow_ray(pt.hit, *ls);
     } else {
       Vertex& qs = y[s - 1];
       if (pt.kind != Vertex::Kind::Surface || pt.delta || qs.delta) return c;
@@ -319,15 +320,13 @@ class Bdpt final : public Integrator {
       if (!(d2 > 0.0f)) return c;
       const Vec3 w = d / std::sqrt(d2);  // from qs toward pt
       c = qs.beta * scatter(qs, w) * scatter(pt, -w) * pt.beta / d2;
-      if (is_black(c) || !visible(ctx, qs.p, qs.n, pt.p, pt.n)) return Color::Zero();
+      shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     }
+    if (is_black(c)) return c;
     weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic);
-    return c;
-  }
-
-  static bool visible(PathContext& ctx, const Vec3& a, const Vec3& na, const Vec3& b, const Vec3& nb) {
+    if (!shadow) return c;
     ++ctx.counters.shadow_rays;
-    return !ctx.scene.occluded(ctx.scene.spawn_ray_to(a, na, b, nb));
+    return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
   }
 
   Params m_p;

@@ -28,8 +28,8 @@
 
 namespace pathlab::integrators::bdpt {
 
-// Trivially constructible: the subpath arrays live on the stack uninitialised, and each vertex is
-// written whole when it is made.
+// Each vertex is written whole when it is made (the subpath arrays are the worker's, reused across
+// samples: SampleSink::workspace).
 struct Vertex {
   enum class Kind : std::uint8_t { Camera, Light, Background, Surface };
   Kind kind;
