@@ -12,7 +12,8 @@ claim (the spp each run reached differs, and the drift diagnostics are left out)
 
 Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults below):
   beats      A beats B: one-sided exact Wilcoxon signed-rank test of H0 "median d >= 0" (metric "mse", or
-             "mse_x_rays" for ray efficiency 1 / (MSE x rays per pixel));
+             "mse_x_rays" for ray efficiency 1 / (MSE x rays per pixel), or "region_mse" for the MSE of the
+             scene's region, the window the experiment's "regions" names);
   not_worse  A is not worse than each of `than` by more than `margin` in MSE: the same test on
              d - log(1 + margin), H0 "median >= 0" (a non-inferiority test);
   slope      each algorithm's RMSE slope against spp lies in `band`: two one-sided t-tests (TOST) on the
@@ -209,6 +210,10 @@ class Runs:
             va, vb = ra["mse"], rb["mse"]
             if metric == "mse_x_rays":
                 va, vb = va * ra["rays_pp"], vb * rb["rays_pp"]
+            elif metric == "region_mse":
+                va, vb = ra["region_mse"], rb["region_mse"]
+                if va <= 0 or vb <= 0:
+                    continue
             d.append(math.log(va) - math.log(vb))
         return d
 
@@ -231,7 +236,7 @@ def expectation_tests(runs, expectations, scenes, margin_default):
             if kind == "beats":
                 metric = e.get("metric", "mse")
                 d = runs.pairs(scene, e["a"], e["b"], metric)
-                what = "ray efficiency" if metric == "mse_x_rays" else "MSE"
+                what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE"}.get(metric, "MSE")
                 if d:
                     ratio = bootstrap_ratio(d)
                     tests.append((f"{scene}: {e['a']} beats {e['b']} in {what}", wilcoxon_less(d),

@@ -173,23 +173,30 @@ def image_grid(res, scene, out):
 
     ref = load(ref_file)
     labels = res.labels(scene)
-    spps = sorted({int(r["point_spp"]) for r in res.summary if r["scene"] == scene})
-    low, high = spps[0], spps[-1]
+    # The sweep's smallest and largest point: spp, or in equal-time mode the time budget (MSE falls as 1/point
+    # either way); the driver names images "-spp<N>" or "-t<seconds>s".
+    if res.equal_time:
+        points = sorted({float(r["budget_s"]) for r in res.summary if r["scene"] == scene})
+        name, unit = (lambda b: f"t{b:g}s"), (lambda b: f"{b:g} s")
+    else:
+        points = sorted({int(r["point_spp"]) for r in res.summary if r["scene"] == scene})
+        name, unit = (lambda n: f"spp{n}"), (lambda n: f"{n} spp")
+    low, high = points[0], points[-1]
     fig, axes = plt.subplots(len(labels), 5, figsize=(12, 2.3 * len(labels) + 0.4), squeeze=False)
     rows = []
     for label in labels:
         imgs = []
-        for spp in (low, high):
-            f = os.path.join(folder, f"{label}-spp{spp}-trial0.exr")
+        for point in (low, high):
+            f = os.path.join(folder, f"{label}-{name(point)}-trial0.exr")
             imgs.append(load(f) if os.path.isfile(f) else np.zeros_like(ref))
         rows.append((label, imgs, [np.mean((im - ref) ** 2, axis=2) for im in imgs]))
     # One colour scale per column, so rows compare: the median over versions of the 99th percentile of the
     # low-spp squared error (the high-spp column is scaled down by high/low, the rate at which MSE falls).
     vmax = max(float(np.median([np.percentile(r[2][0], 99) for r in rows])), 1e-12)
     for i, (label, imgs, errs) in enumerate(rows):
-        panels = [(tonemap(ref), "reference"), (tonemap(imgs[0]), f"{label}, {low} spp"),
-                  (errs[0], f"squared error, {low} spp"), (tonemap(imgs[1]), f"{label}, {high} spp"),
-                  (errs[1], f"squared error, {high} spp")]
+        panels = [(tonemap(ref), "reference"), (tonemap(imgs[0]), f"{label}, {unit(low)}"),
+                  (errs[0], f"squared error, {unit(low)}"), (tonemap(imgs[1]), f"{label}, {unit(high)}"),
+                  (errs[1], f"squared error, {unit(high)}")]
         for j, (p, title) in enumerate(panels):
             ax = axes[i][j]
             if p.ndim == 2:
@@ -198,7 +205,7 @@ def image_grid(res, scene, out):
                 ax.imshow(p)
             ax.set_title(title, fontsize=8)
             ax.axis("off")
-    caption(fig, res, f"{scene}: trial 0; heat maps share a scale per column (the high-spp one {high // low}x finer)")
+    caption(fig, res, f"{scene}: trial 0; heat maps share a scale per column (the last one {high / low:g}x finer)")
     fig.tight_layout(rect=(0, 0.02, 1, 1))
     save(fig, out, f"{scene}-images")
     return True

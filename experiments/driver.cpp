@@ -39,6 +39,8 @@ struct RunContext {
   const RenderStats& stats;
   std::uint32_t spp;
   const ErrorMetrics& metrics;
+  const std::string& region;           // the scene's region name ("" without one)
+  const ErrorMetrics& region_metrics;  // over the region's window (zero without one)
   const Reference& reference;
   const std::string& fingerprint;
 
@@ -82,6 +84,12 @@ const std::vector<Column>& run_columns() {
        [](R r) { return fmt(r.metrics.bias); }},
       {"mse_corrected", "mse minus the reference's mean per-pixel variance of its mean", Column::Kind::Number,
        [](R r) { return fmt(r.metrics.mse_corrected); }},
+      {"region", "the scene's measured region (the experiment's regions), empty without one", Column::Kind::Text,
+       [](R r) { return r.region; }},
+      {"region_mse", "mse over the region's pixels (0 without one)", Column::Kind::Number,
+       [](R r) { return fmt(r.region_metrics.mse); }},
+      {"region_mse_corrected", "region_mse minus the reference's mean variance there", Column::Kind::Number,
+       [](R r) { return fmt(r.region_metrics.mse_corrected); }},
       {"reference_noise", "the reference's mean per-pixel variance of its mean (0 when analytic)", Column::Kind::Number,
        [](R r) { return fmt(r.reference.mean_variance); }},
       {"wall_s", "wall-clock seconds of the render", Column::Kind::Number,
@@ -107,7 +115,8 @@ const std::vector<Column>& run_columns() {
       {"mean_path_length", "surface hits per camera sample", Column::Kind::Number,
        [](R r) { return fmt(r.stats.mean_path_length()); }},
       {"light_path_length", "light-subpath vertices per camera sample, the light point included (bdpt)",
-       Column::Kind::Number, [](R r) {
+       Column::Kind::Number,
+       [](R r) {
          return fmt(r.stats.samples ? static_cast<double>(r.stats.rays.light_vertices) / r.stats.samples : 0.0);
        }},
       {"mrays_per_s", "million rays per wall-clock second", Column::Kind::Number,
@@ -181,6 +190,23 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Sa
   return out;
 }
 
+// The metrics over a window of the film (fractions, as a crop: [x0, x1) x [y0, y1) rounded to pixels).
+ErrorMetrics window_metrics(const std::vector<float>& image, const Reference& ref, int w, int h,
+                            const std::array<float, 4>& window) {
+  const int x0 = static_cast<int>(std::lround(window[0] * w)), x1 = static_cast<int>(std::lround(window[1] * w));
+  const int y0 = static_cast<int>(std::lround(window[2] * h)), y1 = static_cast<int>(std::lround(window[3] * h));
+  std::vector<float> a, r, v;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t i = 3 * (static_cast<std::size_t>(y) * w + x) + c;
+        a.push_back(image[i]);
+        r.push_back(ref.mean[i]);
+        if (!ref.variance.empty()) v.push_back(ref.variance[i]);
+      }
+  return a.empty() ? ErrorMetrics{} : compute_metrics(a, r, v);
+}
+
 void write_images(const fs::path& out, const std::string& scene, const std::string& label, const SweepPoint& pt,
                   int trial, const Film& film, const Reference& ref) {
   const fs::path dir = out / "images" / scene;
@@ -251,8 +277,15 @@ class JobExecutor {
     const auto integ =
         Registry::create(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
     const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed);
-    const ErrorMetrics m = compute_metrics(o.film.mean_image(), ref.mean, ref.variance);
-    const RunContext ctx{m_c, scene_name, a, pt, j.trial, j.seed, o.film, o.stats, o.spp, m, ref, j.fingerprint};
+    const std::vector<float> image = o.film.mean_image();
+    const ErrorMetrics m = compute_metrics(image, ref.mean, ref.variance);
+    const auto region = m_c.regions.find(scene_name);
+    const std::string region_name = region == m_c.regions.end() ? "" : region->second.name;
+    const ErrorMetrics rm = region == m_c.regions.end()
+                                ? ErrorMetrics{}
+                                : window_metrics(image, ref, o.film.width(), o.film.height(), region->second.window);
+    const RunContext ctx{m_c,     scene_name, a, pt,          j.trial, j.seed, o.film,
+                         o.stats, o.spp,      m, region_name, rm,      ref,    j.fingerprint};
     json row = json::object();
     for (const auto& col : run_columns()) row[col.name] = col.value(ctx);
     shard["row"] = row;

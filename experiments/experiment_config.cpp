@@ -175,6 +175,27 @@ void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>
   }
 }
 
+void read_regions(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
+  if (!r.has("regions")) return;
+  JsonReader regions = r.object("regions");
+  const json& m = r.raw("regions");
+  for (auto it = m.begin(); it != m.end(); ++it) {
+    if (it.key() == "comment") continue;
+    const std::string where = "/regions/" + it.key();
+    if (!scene_names.count(it.key()))
+      throw ConfigError(f + ": " + where + ": expected the file stem of one of the experiment's scenes");
+    JsonReader one = regions.object(it.key());
+    Region region;
+    region.name = one.string("name");
+    if (region.name.empty() || region.name.size() > 64)
+      throw ConfigError(f + ": " + where + "/name: expected 1 to 64 characters");
+    region.window = read_crop(one.raw("window"), f, where + "/window");
+    one.string("comment", "");
+    one.finish();
+    c.regions[it.key()] = region;
+  }
+}
+
 void read_reference(JsonReader& r, ExperimentConfig& c) {
   if (r.has("reference")) {
     JsonReader ref = r.object("reference");
@@ -233,7 +254,7 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         if (test == "beats") {
           read_version_name(e, "a", c);
           read_version_name(e, "b", c);
-          e.choice("metric", "mse", {"mse", "mse_x_rays"});
+          e.choice("metric", "mse", {"mse", "mse_x_rays", "region_mse"});
         } else if (test == "not_worse") {
           read_version_name(e, "a", c);
           read_version_list(e, "than", c);
@@ -269,6 +290,7 @@ ExperimentConfig load_experiment(const fs::path& file) {
   c.trials = static_cast<int>(r.integer("trials", 3, 1, 1000));
   read_resolution(r, c);
   read_crops(r, f, scene_names, c);
+  read_regions(r, f, scene_names, c);
   read_reference(r, c);
   c.reference.effective = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference")->describe();
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);

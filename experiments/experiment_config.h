@@ -13,6 +13,8 @@
 //   allow_noisy_reference  accept a reference below 16 x the largest swept spp (default false)
 //   mode          "equal-spp" (default) | "equal-time" with time_budgets [seconds, ...]
 //   crop          {scene stem: [x0, x1, y0, y1]}: measure (and render) only that window of the scene
+//   regions       {scene stem: {name, window: [x0, x1, y0, y1]}}: also measure that window of the rendered film
+//                 (the region_* columns), the whole film still rendered and measured
 //   pixel_filter  "box" (default: jittered over the pixel) | "point" (pixel centres: no pixel-coverage noise)
 //   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
 //   check         {alpha, min_spp, margin, expectations}: what `pathlab check` tests (analysis/check.py)
@@ -48,6 +50,12 @@ struct ReferenceSpec {
   bool use_analytic = true;        // use a scene's own analytic_radiance where it has one
 };
 
+// A named window of a scene's rendered film, measured on its own (fractions of the film, as a crop).
+struct Region {
+  std::string name;
+  std::array<float, 4> window;
+};
+
 struct ExperimentConfig {
   std::filesystem::path file;
   json source;  // the file's JSON, copied into the manifest
@@ -58,6 +66,7 @@ struct ExperimentConfig {
   int trials = 3;
   int width = 0, height = 0;                         // 0: the scene's own; height only: keep each scene's aspect ratio
   std::map<std::string, std::array<float, 4>> crop;  // by scene stem
+  std::map<std::string, Region> regions;             // by scene stem
   bool point_filter = false;
   ReferenceSpec reference;
   bool allow_noisy_reference = false;

@@ -7,17 +7,9 @@
 namespace pathlab::experiments {
 
 namespace {
-const std::vector<std::string> kSummarised = {"mse",
-                                              "rmse",
-                                              "relmse",
-                                              "mae",
-                                              "bias",
-                                              "mse_corrected",
-                                              "spp",
-                                              "wall_s",
-                                              "rays_pp",
-                                              "efficiency_time",
-                                              "efficiency_rays"};
+const std::vector<std::string> kSummarised = {"mse",    "rmse",          "relmse",          "mae",
+                                              "bias",   "mse_corrected", "region_mse",      "spp",
+                                              "wall_s", "rays_pp",       "efficiency_time", "efficiency_rays"};
 
 // Groups row indices by the values of `keys`, in order of first appearance.
 std::vector<std::vector<std::size_t>> group_rows(const Table& t, const std::vector<std::string>& keys) {

@@ -259,9 +259,11 @@ double student_two_sided(double t, double dof) {
   return std::max(0.0, 1.0 - 2.0 * sum * h / 3.0);
 }
 
-PixelZTest pixel_z_test(const Film& film, const Film& reference, double alpha) {
+PixelZTest pixel_z_test(const Film& film, const Film& reference, double alpha,
+                        const std::function<bool(std::size_t)>& include) {
   PixelZTest out;
   for (std::size_t p = 0; p < film.pixel_count(); ++p) {
+    if (include && !include(p)) continue;
     bool ok = true;
     for (int c = 0; c < 3; ++c) {
       const double a = film.mean(p)[c], b = reference.mean(p)[c];

@@ -81,7 +81,9 @@ struct PixelZTest {
   int failed = 0;
   std::string report;
 };
-PixelZTest pixel_z_test(const Film& film, const Film& reference, double alpha);
+// `include`, when given, picks the pixels tested.
+PixelZTest pixel_z_test(const Film& film, const Film& reference, double alpha,
+                        const std::function<bool(std::size_t)>& include = {});
 
 // Sidak-corrected per-test significance for `tests` tests at family level alpha.
 double sidak(double alpha, double tests);

@@ -20,11 +20,12 @@
 // Splats: t = 1 contributions go to the render loop's sink (sample_sink.h), divided like every splat by
 // the samples per pixel. Under the point pixel filter the camera ray is a delta in direction, light
 // tracing cannot reach it, and the t = 1 strategies are left out (the others' weights still sum to 1).
+#include "bdpt.h"
+
 #include <array>
 #include <string>
 
 #include "../sampling.h"
-#include "bdpt.h"
 
 namespace pathlab::integrators {
 
@@ -35,7 +36,7 @@ namespace {
 
 using bdpt::kMaxDepth;
 using bdpt::kMaxVertices;
-constexpr int kStrategyEdges = 4;            // strategy images: paths of 1 to 4 edges
+constexpr int kStrategyEdges = 4;  // strategy images: paths of 1 to 4 edges
 
 // The strategy-image layers: for paths of k = 1..kStrategyEdges edges, s = 0..k (t = k + 1 - s), without
 // (1, 1); each weighted, then unweighted. -1: no layer.
@@ -73,16 +74,34 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
 // The camera subpath: the pinhole, the camera ray's hit (or the background it escapes to), then a
 // random walk. Returns the vertex count.
 int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera,
-                 Vertex* z) {
+                   Vertex* z) {
   const Scene& scene = ctx.scene;
-  z[0] = Vertex{Vertex::Kind::Camera, cam.delta, camera.ray.o, Vec3::Zero(), Vec3::Zero(), no_hit(),
-                Color::Ones(), 1.0f, 0.0f, nullptr, 0};
+  z[0] = Vertex{Vertex::Kind::Camera,
+                cam.delta,
+                camera.ray.o,
+                Vec3::Zero(),
+                Vec3::Zero(),
+                no_hit(),
+                Color::Ones(),
+                1.0f,
+                0.0f,
+                nullptr,
+                0};
   const float pdf_dir = cam.pdf(camera.ray.d);
   const auto& hit = camera_hit(ctx, camera);
   if (!hit) {
     if (!scene.background_light()) return 1;
-    z[1] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -camera.ray.d, Vec3::Zero(), no_hit(),
-                  Color::Ones(), pdf_dir, 0.0f, nullptr, *scene.background_light()};
+    z[1] = Vertex{Vertex::Kind::Background,
+                  false,
+                  Vec3::Zero(),
+                  -camera.ray.d,
+                  Vec3::Zero(),
+                  no_hit(),
+                  Color::Ones(),
+                  pdf_dir,
+                  0.0f,
+                  nullptr,
+                  *scene.background_light()};
     return 2;
   }
   z[1] = surface_vertex(scene, *hit, -camera.ray.d, Color::Ones(), 0.0f);
@@ -109,8 +128,17 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y) {
     const Frame f(w);
     const float r = R * std::sqrt(u_pos.x()), phi = 2.0f * kPi * u_pos.y();
     ray = Ray{scene.center() + R * w + r * std::cos(phi) * f.s + r * std::sin(phi) * f.t, -w, kInf};
-    y[0] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -w, Vec3::Zero(), no_hit(),
-                  scene.background() / pdf_dir, pdf_dir, 0.0f, nullptr, li};
+    y[0] = Vertex{Vertex::Kind::Background,
+                  false,
+                  Vec3::Zero(),
+                  -w,
+                  Vec3::Zero(),
+                  no_hit(),
+                  scene.background() / pdf_dir,
+                  pdf_dir,
+                  0.0f,
+                  nullptr,
+                  li};
     beta1 = scene.background() * (kPi * R * R / pdf_dir);
   } else {
     Vec3 p, n;
@@ -175,8 +203,9 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
     }
     if (!hit) {
       if (light || !scene.background_light()) break;
-      v[n] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -wi, Vec3::Zero(), no_hit(), beta, pdf_fwd,
-                    0.0f, nullptr, *scene.background_light()};
+      v[n] = Vertex{
+          Vertex::Kind::Background, false, Vec3::Zero(), -wi, Vec3::Zero(), no_hit(), beta, pdf_fwd, 0.0f, nullptr,
+          *scene.background_light()};
       if (n >= 2) v[n - 2].pdf_rev = to_area(pdf_rev, cur, v[n - 2]);
       ++n;
       break;
@@ -271,8 +300,8 @@ class Bdpt final : public Integrator {
 
   // The unweighted contribution C_{s,t} of one strategy (zero when it cannot contribute or is occluded),
   // with its MIS weight; for t = 1 also the pixel it lands in.
-  Color connect(PathContext& ctx, const CameraModel& cam, Vertex* y, int s, Vertex* z, int t,
-                std::array<int, 2>& pixel, float& weight) const {
+  Color connect(PathContext& ctx, const CameraModel& cam, Vertex* y, int s, Vertex* z, int t, std::array<int, 2>& pixel,
+                float& weight) const {
     const Scene& scene = ctx.scene;
     Vertex& pt = z[t - 1];
     Color c = Color::Zero();
@@ -294,8 +323,8 @@ class Bdpt final : public Integrator {
       const Vec3 to_cam = bdpt::direction(qs, pt);
       const float d2 = (pt.p - qs.p).squaredNorm();
       const float cos_q = qs.n.dot(to_cam);
-      const Color f = qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f))
-                                                     : scatter(qs, to_cam);
+      const Color f =
+          qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f)) : scatter(qs, to_cam);
       c = qs.beta * f * (cam.pdf(-to_cam) / d2);
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     } else if (s == 1) {
@@ -306,8 +335,17 @@ class Bdpt final : public Integrator {
       const auto ls = scene.sample_light(pt.p, u_select, u, m_p.light_sampling);
       if (!ls) return c;
       const bool sky = std::isinf(ls->dist);
-      sampled = Vertex{sky ? Vertex::Kind::Background : Vertex::Kind::Light, false, ls->p, sky ? Vec3(-ls->wi) : ls->n,
-                       Vec3::Zero(), no_hit(), ls->Le / ls->pdf, 0.0f, 0.0f, nullptr, ls->light};
+      sampled = Vertex{sky ? Vertex::Kind::Background : Vertex::Kind::Light,
+                       false,
+                       ls->p,
+                       sky ? Vec3(-ls->wi) : ls->n,
+                       Vec3::Zero(),
+                       no_hit(),
+                       ls->Le / ls->pdf,
+                       0.0f,
+                       0.0f,
+                       nullptr,
+                       ls->light};
       sampled.pdf_fwd = bdpt::light_origin_density(scene, sampled);
       light = &sampled;
       c = pt.beta * scatter(pt, ls->wi) * ls->Le / ls->pdf;

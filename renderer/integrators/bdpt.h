@@ -33,15 +33,15 @@ namespace pathlab::integrators::bdpt {
 struct Vertex {
   enum class Kind : std::uint8_t { Camera, Light, Background, Surface };
   Kind kind;
-  bool delta;          // a mirror vertex (or the camera under the point filter): never connected
-  Vec3 p;              // position (the background: unused)
-  Vec3 n;              // unit geometric normal as modelled; zero at the pinhole; the background: the
-                       // direction its light travels
-  Vec3 wo;             // Surface: unit direction toward the previous vertex of its subpath
-  SurfaceHit hit;      // Surface and surface lights: where rays leave from
-  Color beta;          // the subpath's throughput up to and including this vertex
-  float pdf_fwd;       // density with which this vertex was sampled from its subpath's side
-  float pdf_rev;       // density the other side would have for it
+  bool delta;                // a mirror vertex (or the camera under the point filter): never connected
+  Vec3 p;                    // position (the background: unused)
+  Vec3 n;                    // unit geometric normal as modelled; zero at the pinhole; the background: the
+                             // direction its light travels
+  Vec3 wo;                   // Surface: unit direction toward the previous vertex of its subpath
+  SurfaceHit hit;            // Surface and surface lights: where rays leave from
+  Color beta;                // the subpath's throughput up to and including this vertex
+  float pdf_fwd;             // density with which this vertex was sampled from its subpath's side
+  float pdf_rev;             // density the other side would have for it
   const Material* material;  // Surface
   std::uint32_t light;       // Light, Background: the light entry
 };
@@ -84,7 +84,7 @@ float emission_density(const Scene& scene, const Vertex& emitter, const Vertex& 
 // vertex after the first pass the roulette (its throughput mode sees the throughput relative to the first
 // vertex), and sets each new vertex's pdf_fwd and its predecessor's pdf_rev. They return the vertex count
 // (arrays of kMaxVertices).
-inline constexpr int kMaxDepth = 10000;  // as the ladder's default cap
+inline constexpr int kMaxDepth = 10000;             // as the ladder's default cap
 inline constexpr int kMaxVertices = kMaxDepth + 3;  // the endpoint, max_depth + 1 surface hits, the background
 int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera, Vertex* z);
 int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y);

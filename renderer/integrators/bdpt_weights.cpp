@@ -1,14 +1,13 @@
-#include "bdpt.h"
-
 #include "../sampling.h"
+#include "bdpt.h"
 
 namespace pathlab::integrators::bdpt {
 
 CameraModel::CameraModel(const Scene& scene, bool pixel_centre)
     : raster(scene.camera().raster(scene.desc().width, scene.desc().height)),
       bounds(scene.pixel_bounds()),
-      inv_film_area(1.0f / (static_cast<float>(bounds.width()) * static_cast<float>(bounds.height()) *
-                            raster.pixel_area())),
+      inv_film_area(1.0f /
+                    (static_cast<float>(bounds.width()) * static_cast<float>(bounds.height()) * raster.pixel_area())),
       delta(pixel_centre) {}
 
 std::optional<std::array<int, 2>> CameraModel::pixel_of(const Vec3& p) const {

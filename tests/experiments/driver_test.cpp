@@ -185,6 +185,39 @@ TEST(Driver, EqualTimeModeReportsTheSppReached) {
   EXPECT_GT(std::stoi(runs.rows[1][runs.column("spp")]), std::stoi(runs.rows[0][runs.column("spp")]));
 }
 
+// A region's metrics are those of its window: over the whole film they equal the image's; over the left
+// half they are the mean of the left pixels' errors, so the left and right halves' region MSEs average to
+// the image's (equal pixel counts).
+TEST(Driver, RegionMetricsAreThoseOfTheirWindow) {
+  const fs::path dir = scratch("regions");
+  auto region_mse = [&](const std::array<float, 4>& window, const std::string& name) {
+    const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},
+                      {"algorithms", {"v1.1"}},
+                      {"spp", {4}},
+                      {"trials", 2},
+                      {"resolution", 16},
+                      {"regions", {{"furnace", {{"name", name}, {"window", window}}}}}};
+    const fs::path out = dir / name;
+    run(write_config(dir, cfg), out, dir / "cache");
+    const Table runs = read_csv(out / "runs.csv");
+    std::vector<std::pair<double, double>> v;
+    for (const auto& r : runs.rows) {
+      EXPECT_EQ(r[runs.column("region")], name);
+      v.push_back({std::stod(r[runs.column("region_mse")]), std::stod(r[runs.column("mse")])});
+    }
+    return v;
+  };
+  const auto whole = region_mse({0.0f, 1.0f, 0.0f, 1.0f}, "whole");
+  const auto left = region_mse({0.0f, 0.5f, 0.0f, 1.0f}, "left");
+  const auto right = region_mse({0.5f, 1.0f, 0.0f, 1.0f}, "right");
+  ASSERT_EQ(whole.size(), 2u);
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    EXPECT_NEAR(whole[i].first, whole[i].second, 1e-6 * whole[i].second);
+    EXPECT_NEAR(0.5 * (left[i].first + right[i].first), whole[i].second, 1e-5 * whole[i].second);
+    EXPECT_GT(left[i].first, 0.0);
+  }
+}
+
 TEST(ExperimentConfig, RejectsEveryFileOfTheMalformedCorpus) {
   const std::string dir = test::kSourceDir + "/tests/data/bad";
   const auto n = test::expect_corpus_rejected(dir + "/experiments", dir + "/expected-experiments.json",

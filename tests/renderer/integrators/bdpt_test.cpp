@@ -2,18 +2,20 @@
 // their neighbours, every density integrates to 1 over a closed scene, and the MIS weights of all
 // strategies that can make one path sum to 1; then whole renders: the furnace and per-pixel agreement
 // with v1.1 on the scenes the issue names.
+#include "integrators/bdpt.h"
+
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <sstream>
 
-#include "integrators/bdpt.h"
 #include "scene_loader.h"
 #include "test_util.h"
 
 namespace pathlab {
 
-using integrators::PathContext;
 using integrators::Heuristic;
+using integrators::PathContext;
 using integrators::Roulette;
 using namespace integrators::bdpt;
 
@@ -48,8 +50,8 @@ void for_each_subpath(const Scene& scene, int samples, Visit visit) {
   for (int i = 0; i < samples; ++i) {
     sampler->start_pixel_sample(static_cast<std::uint64_t>(i), 0);
     const Vec2 u = sampler->next_2d();
-    const Ray ray = raster.ray(u.x() * static_cast<float>(scene.desc().width),
-                               u.y() * static_cast<float>(scene.desc().height));
+    const Ray ray =
+        raster.ray(u.x() * static_cast<float>(scene.desc().width), u.y() * static_cast<float>(scene.desc().height));
     const CameraSample cs{ray, scene.intersect(ray, true), false};
     const int nz = camera_subpath(ctx, long_walks(), cam, cs, z.data());
     const int ny = light_subpath(ctx, long_walks(), y.data());
@@ -97,12 +99,11 @@ TEST(Bdpt, WalksStoreTheDensitiesOfTheirNeighbours) {
         if (v == y && n > 0)
           check(v[0].pdf_fwd, light_origin_density(scene, v[0]), "light origin", 0, v[0], v[0], nullptr);
         for (int i = 1; i < n; ++i)
-          check(v[i].pdf_fwd, density(scene, cam, i >= 2 ? &v[i - 2] : nullptr, v[i - 1], v[i]), "pdf_fwd", i,
-                v[i - 1], v[i], i >= 2 ? &v[i - 2] : nullptr);
+          check(v[i].pdf_fwd, density(scene, cam, i >= 2 ? &v[i - 2] : nullptr, v[i - 1], v[i]), "pdf_fwd", i, v[i - 1],
+                v[i], i >= 2 ? &v[i - 2] : nullptr);
         for (int i = 0; i + 2 < n; ++i) {
           if (v == z && i == 0) continue;  // the pinhole is never sampled from the light side
-          check(v[i].pdf_rev, density(scene, cam, &v[i + 2], v[i + 1], v[i]), "pdf_rev", i, v[i + 1], v[i],
-                &v[i + 2]);
+          check(v[i].pdf_rev, density(scene, cam, &v[i + 2], v[i + 1], v[i]), "pdf_rev", i, v[i + 1], v[i], &v[i + 2]);
         }
       }
     });
@@ -124,15 +125,24 @@ TEST(Bdpt, DensitiesIntegrateToOneOverAClosedScene) {
     auto surface_at = [&](const Vec3& p) {  // the cube's point seen from its centre toward p
       const SurfaceHit h = *scene.intersect(Ray{Vec3(0, 0, 0), unit(p), kInf});
       return Vertex{Vertex::Kind::Surface, false, h.p, h.ng, unit(Vec3(0, 0, 0) - h.p), h, Color::Ones(), 1.0f, 1.0f,
-                    &scene.material(h), 0};
+                    &scene.material(h),    0};
     };
     const Vertex cur = surface_at(Vec3(0.3f, -1.0f, 0.2f));
     const Vertex prev = surface_at(Vec3(-0.5f, 1.0f, 0.4f)), other = surface_at(Vec3(1.0f, 0.1f, -0.7f));
     Vertex light = cur;
     light.kind = Vertex::Kind::Light;
     light.light = *scene.light_index(cur.hit);
-    const Vertex camera{Vertex::Kind::Camera, false, scene.camera().position(), Vec3::Zero(), Vec3::Zero(),
-                        cur.hit, Color::Ones(), 1.0f, 1.0f, nullptr, 0};
+    const Vertex camera{Vertex::Kind::Camera,
+                        false,
+                        scene.camera().position(),
+                        Vec3::Zero(),
+                        Vec3::Zero(),
+                        cur.hit,
+                        Color::Ones(),
+                        1.0f,
+                        1.0f,
+                        nullptr,
+                        0};
     const auto sampler = SamplerRegistry::create({"independent", json::object()}, {5, 0, 1});
     // The probability that the BRDF at cur, reached from `from`, returns a direction.
     auto acceptance = [&](const Vertex& from) {
@@ -263,13 +273,22 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
         const auto ls = scene.sample_light(z[k - 1].p, u_select, u);
         if (!ls) continue;
         if (std::isinf(ls->dist)) {
-          path.x[0] = Vertex{Vertex::Kind::Background, false, Vec3::Zero(), -ls->wi, Vec3::Zero(), z[k - 1].hit,
-                             Color::Ones(), 0.0f, 0.0f, nullptr, ls->light};
+          path.x[0] = Vertex{Vertex::Kind::Background,
+                             false,
+                             Vec3::Zero(),
+                             -ls->wi,
+                             Vec3::Zero(),
+                             z[k - 1].hit,
+                             Color::Ones(),
+                             0.0f,
+                             0.0f,
+                             nullptr,
+                             ls->light};
         } else {
           const Light& l = scene.lights()[ls->light];
           const SurfaceHit h{ls->p, ls->n, 0.0f, l.shape, l.prim};
-          path.x[0] = Vertex{Vertex::Kind::Surface, false, ls->p, ls->n, ls->wi, h, Color::Ones(), 0.0f, 0.0f,
-                             &scene.material(h), ls->light};
+          path.x[0] = Vertex{Vertex::Kind::Surface, false,    ls->p, ls->n, ls->wi, h, Color::Ones(), 0.0f, 0.0f,
+                             &scene.material(h),    ls->light};
         }
         // Only paths that carry light have to be weighted consistently: x_0 emits toward x_1, and x_1
         // reflects from x_0 toward x_2 (the camera walk made the rest).
@@ -340,5 +359,48 @@ TEST_P(BdptAgreementTest, PerPixelZTestAgainstV11) {
 INSTANTIATE_TEST_SUITE_P(Scenes, BdptAgreementTest,
                          ::testing::Values("cornell-glossy", "veach-mis", "cornell-sky", "cornell-small-light"),
                          [](const auto& info) { return test::gtest_name(info.param); });
+
+}  // namespace pathlab
+
+namespace pathlab {
+
+// cornell-mirror, where v1.1 cannot be the reference (its caustics are fireflies): bdpt against a bdpt
+// reference of 8 times its samples (seeds apart), per pixel as above. Then v1.1 against the same reference
+// outside its firefly-dominated pixels: those that receive more than 10% of their light through a mirror
+// (the reference minus a bdpt render with the mirrors made black), where v1.1's samples rarely find the
+// light and its variance estimate misses the tail that carries the mean (at 8192 spp its images there sit
+// 8-10% low, with relative standard errors below 5%), and those with a relative standard error above 5%.
+// Most of the scene is lit through its mirrors, so few pixels remain; they must all agree.
+TEST(BdptMirror, AgreesWithItselfAndWithV11OutsideItsFireflies) {
+  constexpr int kRes = 16;
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-mirror.json");
+  d.width = d.height = kRes;
+  const Scene scene(std::move(d));
+  const auto ref = test::render_scene(scene, "bdpt", json::object(), 8192, 1000);
+  const auto r = test::render_scene(scene, "bdpt", json::object(), 1024, 7);
+  const double alpha = test::sidak(0.01, 3.0 * kRes * kRes);
+  const auto z = test::pixel_z_test(r.film, ref.film, alpha);
+  EXPECT_LE(z.failed, kRes * kRes / 100) << z.failed << " pixels failed" << z.report;
+
+  SceneDesc black = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-mirror.json");
+  black.width = black.height = kRes;
+  for (auto& m : black.materials)
+    if (m.is_delta()) m = Material::diffuse(Color::Zero());
+  const auto no_mirror = test::render_scene(Scene(std::move(black)), "bdpt", json::object(), 1024, 11);
+  const auto v11 = test::render_scene(scene, "v1.1", json::object(), 8192, 9);
+  auto calm = [&](std::size_t p) {
+    const double m = v11.film.mean(p).mean(), se = std::sqrt(v11.film.variance_of_mean(p).mean());
+    const double through_mirrors = ref.film.mean(p).mean() - no_mirror.film.mean(p).mean();
+    return !(m > 0.0 && se / m > 0.05) && through_mirrors <= 0.1 * ref.film.mean(p).mean();
+  };
+  int kept = 0;
+  for (std::size_t p = 0; p < v11.film.pixel_count(); ++p) kept += calm(p);
+  // Most of this scene is lit through its mirrors: 18 of the 256 pixels are not.
+  EXPECT_GE(kept, 16) << "too few pixels outside v1.1's fireflies to compare";
+  const auto zv = test::pixel_z_test(v11.film, ref.film, alpha, calm);
+  EXPECT_EQ(zv.failed, 0) << zv.failed << " of " << kept << " pixels failed" << zv.report;
+  std::cout << "v1.1 against the bdpt reference: " << zv.failed << " of " << kept
+            << " pixels outside its fireflies failed\n";
+}
 
 }  // namespace pathlab
