@@ -134,7 +134,8 @@ def cost_tables(res, out, baseline="v0.75"):
 def efficiency_table(res, baseline):
     """Per scene, at its largest spp: efficiency 1 / (mean MSE x mean cost) per version, normalised to the
     baseline version (= 1), with the delta-method 95% interval of summary.csv (over independent trials)."""
-    md = ["", f"Efficiency at each scene's largest spp, normalised to {baseline} = 1 (1 / (mean MSE x mean time) and"
+    md = ["", f"Efficiency at each scene's largest spp (or time budget), normalised to {baseline} = 1 (the scene's"
+              " first version where it is not run; 1 / (mean MSE x mean time) and"
               " 1 / (mean MSE x mean rays per pixel); the interval is the version's own 95% delta-method interval,"
               " scaled the same way):", "",
           "| scene | version | per time | per ray |", "|---|---|---|---|"]
@@ -145,6 +146,8 @@ def efficiency_table(res, baseline):
             if series:
                 rows[label] = series[-1]
         base_label = res.label_for(scene, baseline) if baseline not in rows else baseline
+        if base_label not in rows and rows:
+            base_label = next(iter(rows))
         base = rows.get(base_label)
         if base is None or base["efficiency_time_mean"] <= 0 or base["efficiency_rays_mean"] <= 0:
             continue

@@ -56,7 +56,7 @@ def main(argv):
     fig.suptitle("bdpt strategy images: weighted (left) and unweighted (right); row k = path edges, column s = "
                  "light vertices", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    fig.savefig(out, dpi=110)
+    fig.savefig(out, dpi=80)
     print(f"wrote {out}")
 
 

@@ -84,12 +84,16 @@ TEST_P(SamplerRenderTest, CornellBoxImageMeanAgreesWithV11ForEveryVersion) {
 
 TEST_P(SamplerRenderTest, ThreadCountDoesNotChangeTheImage) {
   const std::string& sampler = GetParam();
+  // 20 x 20 pixels are four tiles, so bdpt's splats cross tiles and are merged in tile order.
   const Scene scene(test::furnace_desc(0.5f, 1.0f, 20));
-  for (const char* v : {"v0.75", "v1.1"}) {
-    const auto a = test::render_scene(scene, v, json::object(), 12, 3, 1, sampler);
-    const auto b = test::render_scene(scene, v, json::object(), 12, 3, 2, sampler);
-    for (std::size_t p = 0; p < a.film.pixel_count(); ++p)
+  for (const auto& v : test::versions()) {
+    const json params = test::test_params(v, 5);
+    const auto a = test::render_scene(scene, v, params, 12, 3, 1, sampler);
+    const auto b = test::render_scene(scene, v, params, 12, 3, 2, sampler);
+    for (std::size_t p = 0; p < a.film.pixel_count(); ++p) {
       ASSERT_TRUE((a.film.mean(p) == b.film.mean(p)).all()) << v << " " << sampler;
+      ASSERT_TRUE((a.film.variance_of_mean(p) == b.film.variance_of_mean(p)).all()) << v << " " << sampler;
+    }
   }
 }
 
