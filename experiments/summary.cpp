@@ -27,7 +27,16 @@ std::vector<std::vector<std::size_t>> group_rows(const Table& t, const std::vect
   return groups;
 }
 
+bool has(const Table& t, const std::string& col) {
+  for (const auto& c : t.columns)
+    if (c == col) return true;
+  return false;
+}
 double num(const Table& t, std::size_t row, const std::string& col) { return std::stod(t.rows[row][t.column(col)]); }
+// Columns added after a runs.csv was written (region_mse, the light columns) read as 0 there.
+double num_or_zero(const Table& t, std::size_t row, const std::string& col) {
+  return has(t, col) ? num(t, row, col) : 0.0;
+}
 }  // namespace
 
 Table summarise_runs(const Table& runs) {
@@ -50,7 +59,7 @@ Table summarise_runs(const Table& runs) {
     row["trials"] = std::to_string(g.size());
     auto column = [&](const std::string& m) {
       std::vector<double> v;
-      for (auto r : g) v.push_back(num(runs, r, m));
+      for (auto r : g) v.push_back(num_or_zero(runs, r, m));
       return v;
     };
     for (const auto& m : kSummarised) {
@@ -94,12 +103,12 @@ Table cost_table(const Table& runs) {
       camera += num(runs, r, "camera_rays_pp") * px;
       shadow += num(runs, r, "shadow_rays_pp") * px;
       indirect += num(runs, r, "indirect_rays_pp") * px;
-      light += num(runs, r, "light_rays_pp") * px;
+      light += num_or_zero(runs, r, "light_rays_pp") * px;
       wall += num(runs, r, "wall_s");
       rpb += num(runs, r, "rays_per_bounce") * num(runs, r, "samples");
       srpb += num(runs, r, "shadow_rays_per_bounce") * num(runs, r, "samples");
       len += num(runs, r, "mean_path_length") * num(runs, r, "samples");
-      light_len += num(runs, r, "light_path_length") * num(runs, r, "samples");
+      light_len += num_or_zero(runs, r, "light_path_length") * num(runs, r, "samples");
     }
     const double total = camera + shadow + indirect + light;
     c.add({{"scene", runs.rows[g[0]][runs.column("scene")]},

@@ -320,15 +320,24 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
 }
 
 // The white furnace: Le / (1 - a) within 3 standard errors, for both heuristics and both pixel filters
-// (the point filter leaves out light tracing).
+// (the point filter leaves out light tracing, and the other strategies' weights must still sum to 1).
 TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
   const Scene scene(test::furnace_desc(0.7f, 0.5f, 8));
-  for (const char* heuristic : {"balance", "power"}) {
-    const auto r = test::render_scene(scene, "bdpt", {{"heuristic", heuristic}}, 2048, 4);
-    const auto m = test::image_mean(r.film);
-    EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << heuristic;
-    EXPECT_EQ(r.stats.invalid_samples() + r.stats.invalid_splats, 0u);
-  }
+  for (const char* heuristic : {"balance", "power"})
+    for (const auto filter : {RenderSettings::PixelFilter::Box, RenderSettings::PixelFilter::Point}) {
+      const auto integrator = Registry::create("bdpt", {{"heuristic", heuristic}}, "test");
+      Film film = make_film(scene);
+      RenderSettings st;
+      st.spp = 2048;
+      st.seed = 4;
+      st.filter = filter;
+      const RenderStats stats = render(scene, *integrator, st, film);
+      const auto m = test::image_mean(film);
+      const bool box = filter == RenderSettings::PixelFilter::Box;
+      EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << heuristic << (box ? " box" : " point");
+      EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
+      EXPECT_EQ(film.has_splats(), box);  // no light tracing under the point filter
+    }
 }
 
 }  // namespace pathlab
