@@ -8,6 +8,7 @@ and its squared-error heat map.
 """
 import math
 import os
+import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -19,8 +20,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-# The version sets the colour: its place in the registry (the manifest's list of registered versions, in
-# name order, so the ladder's), on one fixed palette, so a version keeps its colour across experiments.
+# The version sets the colour: its place in the registry (the manifest's list of registered versions), the
+# ladder's versions (v0 ... v1.1, in name order) first and the others after them, on one fixed palette, so a
+# version keeps its colour across experiments and a new version does not shift the ladder's.
 PALETTE = ["#7f7f7f", "#bcbd22", "#2ca02c", "#1f77b4", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#ff7f0e"]
 
 
@@ -29,7 +31,7 @@ LINESTYLES = {"independent": "-", "stratified": "--", "sobol": ":"}
 
 
 def colour(res, scene, label, i):
-    versions = res.registered_versions()
+    versions = sorted(res.registered_versions(), key=lambda v: (not re.match(r"v\d", v), v))
     a = res.algorithm_of(scene, label)
     return PALETTE[versions.index(a) % len(PALETTE)] if a in versions else plt.cm.tab10(i % 10)
 
