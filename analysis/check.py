@@ -269,17 +269,31 @@ def finding_pairs(versions):
 
 
 def findings(runs, scenes, covered, versions):
+    """Every pair of versions (finding_pairs), compared label against label within each sampler the
+    experiment ran (v1.1+sobol against bdpt+sobol, not against bdpt+independent)."""
+    res = runs.res
     lines = []
     for scene in scenes:
+        by_key = {}  # (algorithm, sampler) -> the label named like the algorithm, else the first
+        for label in res.labels(scene):
+            key = (res.algorithm_of(scene, label), res.sampler_of(scene, label))
+            if key not in by_key or label == key[0]:
+                by_key[key] = label
+        samplers = sorted({k[1] for k in by_key}, key=str)
         for a, b in finding_pairs(versions):
-            if (scene, a, b) in covered:
+            if (scene, a, b) in covered or (scene, b, a) in covered:
                 continue
-            d = runs.pairs(scene, a, b)
-            if not d:
-                continue
-            ratio = bootstrap_ratio(d)
-            lines.append(f"  {scene}: {a} / {b} MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], "
-                         f"two-sided Wilcoxon p = {wilcoxon_two_sided(d):.2g} ({len(d)} pairs)")
+            for sampler in samplers:
+                la, lb = by_key.get((a, sampler)), by_key.get((b, sampler))
+                if la is None or lb is None or (scene, la, lb) in covered or (scene, lb, la) in covered:
+                    continue
+                d = runs.pairs(scene, la, lb)
+                if not d:
+                    continue
+                ratio = bootstrap_ratio(d)
+                names = f"{a} / {b}" if len(samplers) == 1 else f"{la} / {lb}"
+                lines.append(f"  {scene}: {names} MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], "
+                             f"two-sided Wilcoxon p = {wilcoxon_two_sided(d):.2g} ({len(d)} pairs)")
     return lines
 
 
