@@ -1,6 +1,7 @@
 #include "accel.h"
 
 #include <embree3/rtcore.h>
+#include <oneapi/tbb/global_control.h>
 
 #include <stdexcept>
 
@@ -23,6 +24,10 @@ struct Accel::Impl {
 };
 
 Accel::Accel() : m_impl(std::make_unique<Impl>()) {
+  // oneTBB gives a worker thread the stack size in force when the thread starts, and the first BVH build
+  // starts the workers, before any render: the render loop's recursive estimators (as deep as Russian
+  // roulette lets them) need their 64 MiB set here, for the whole process.
+  static const tbb::global_control worker_stacks(tbb::global_control::thread_stack_size, 64u << 20);
   // No "threads=N" here: Embree's TBB build turns it into a process-wide tbb::global_control that would
   // also cap the render loop's parallelism.
   m_impl->device = rtcNewDevice("set_affinity=0");

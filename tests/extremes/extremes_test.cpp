@@ -142,7 +142,10 @@ TEST(Extremes, RouletteQOf0_05And0_99) {
   for (const auto& [q, a] : {std::pair{0.05, 0.1f}, std::pair{0.99, 0.5f}}) {
     const Scene scene(test::furnace_desc(a, 1.0f, 8));
     for (const auto& v : test::unbiased_versions()) {
-      const auto r = test::render_scene(scene, v, json{{"rr", "constant"}, {"q", q}}, 256);
+      // bdpt connects every pair of its subpaths' vertices, about 100 x 100 per sample at q = 0.99: it gets
+      // an eighth of the samples.
+      const std::uint32_t spp = Registry::info(v).traits.light_tracing ? 32 : 256;
+      const auto r = test::render_scene(scene, v, json{{"rr", "constant"}, {"q", q}}, spp);
       expect_clean(r, v);
       const auto m = test::image_mean(r.film);
       // v1.0's area-sampled light weight 1/d^2 has infinite variance in the furnace (shading points near an

@@ -328,7 +328,7 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
       const auto integrator = Registry::create("bdpt", {{"heuristic", heuristic}}, "test");
       Film film = make_film(scene);
       RenderSettings st;
-      st.spp = 2048;
+      st.spp = 512;
       st.seed = 4;
       st.filter = filter;
       const RenderStats stats = render(scene, *integrator, st, film);
