@@ -40,6 +40,9 @@ inline void sincos_quarter_pi(float t, float& s, float& c) {
 
 inline Vec3 reflect(const Vec3& w, const Vec3& n) { return 2.0f * w.dot(n) * n - w; }
 
+// The normal n turned to the side of w: the shading normal of a two-sided surface seen from w.
+inline Vec3 face_toward(const Vec3& n, const Vec3& w) { return n.dot(w) >= 0.0f ? n : Vec3(-n); }
+
 // An orthonormal basis around a unit normal (Duff et al. 2017, "Building an orthonormal basis, revisited").
 struct Frame {
   Vec3 s, t, n;

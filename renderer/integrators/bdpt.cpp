@@ -59,7 +59,7 @@ Vertex surface_vertex(const Scene& scene, const SurfaceHit& hit, const Vec3& wo,
 
 // f(wo, wi) |cos wi| at a surface vertex (two-sided: the frame faces wo; zero when wi is on the other side).
 Color scatter(const Vertex& v, const Vec3& wi) {
-  const Frame frame(v.n.dot(v.wo) >= 0.0f ? v.n : Vec3(-v.n));
+  const Frame frame(face_toward(v.n, v.wo));
   const Vec3 wi_local = frame.to_local(wi);
   if (wi_local.z() <= 0.0f) return Color::Zero();
   return bsdf_eval(*v.material, frame.to_local(v.wo), wi_local) * wi_local.z();
@@ -182,7 +182,7 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
       beta /= *q;
     }
     if (!light) ++ctx.counters.bounces;
-    const Frame frame(cur.n.dot(cur.wo) >= 0.0f ? cur.n : Vec3(-cur.n));
+    const Frame frame(face_toward(cur.n, cur.wo));
     const Vec3 wo_local = frame.to_local(cur.wo);
     const Vec2 u = ctx.sampler.next_2d();
     const float u_lobe = ctx.sampler.next_1d();
@@ -325,7 +325,7 @@ class Bdpt final : public Integrator {
       const float cos_q = qs.n.dot(to_cam);
       const Color f =
           qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f)) : scatter(qs, to_cam);
-      c = qs.beta * f * (cam.pdf(-to_cam) / d2);
+      c = qs.beta * f * (cam.pdf_inside(-to_cam) / d2);
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     } else if (s == 1) {
       if (pt.kind != Vertex::Kind::Surface || pt.delta) return c;

@@ -60,6 +60,8 @@ struct CameraModel {
   std::optional<std::array<int, 2>> pixel_of(const Vec3& p) const;
   // Density (and importance) of direction d (unit) from the pinhole; 0 outside the rendered film.
   float pdf(const Vec3& d) const;
+  // The same for a direction already known to fall inside the rendered film (pixel_of found its pixel).
+  float pdf_inside(const Vec3& d) const;
 };
 
 // Unit direction from vertex a toward vertex b (toward the sky for a background vertex).

@@ -20,10 +20,11 @@ std::optional<std::array<int, 2>> CameraModel::pixel_of(const Vec3& p) const {
   return std::array<int, 2>{static_cast<int>(fx), static_cast<int>(fy)};
 }
 
-float CameraModel::pdf(const Vec3& d) const {
+float CameraModel::pdf(const Vec3& d) const { return pixel_of(raster.o + d) ? pdf_inside(d) : 0.0f; }
+
+float CameraModel::pdf_inside(const Vec3& d) const {
   const float c = d.dot(raster.f);
-  if (!(c > 0.0f) || !pixel_of(raster.o + d)) return 0.0f;
-  return inv_film_area / (c * c * c);
+  return c > 0.0f ? inv_film_area / (c * c * c) : 0.0f;
 }
 
 float to_area(float pdf_solid_angle, const Vertex& from, const Vertex& to) {
@@ -72,7 +73,7 @@ float density(const Scene& scene, const CameraModel& cam, const Vertex* prev, co
   const Vec3 wo = prev ? direction(cur, *prev) : cur.wo;
   const Vec3 wi = direction(cur, next);
   if (cur.delta) return to_area(1.0f, cur, next);  // see bdpt.h: delta factors cancel
-  const Frame frame(cur.n.dot(wo) >= 0.0f ? cur.n : Vec3(-cur.n));
+  const Frame frame(face_toward(cur.n, wo));
   return to_area(bsdf_pdf(*cur.material, frame.to_local(wo), frame.to_local(wi)), cur, next);
 }
 

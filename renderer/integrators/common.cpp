@@ -5,7 +5,7 @@
 namespace pathlab::integrators {
 
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& wo) {
-  const Vec3 n = hit.ng.dot(wo) >= 0.0f ? hit.ng : Vec3(-hit.ng);
+  const Vec3 n = face_toward(hit.ng, wo);
   ShadingPoint x{hit, Frame(n), Vec3::Zero(), &scene.material(hit)};
   x.wo_local = x.frame.to_local(wo);
   return x;

@@ -146,7 +146,7 @@ TEST(Bdpt, DensitiesIntegrateToOneOverAClosedScene) {
     const auto sampler = SamplerRegistry::create({"independent", json::object()}, {5, 0, 1});
     // The probability that the BRDF at cur, reached from `from`, returns a direction.
     auto acceptance = [&](const Vertex& from) {
-      const Frame f(cur.n.dot(direction(cur, from)) >= 0.0f ? cur.n : Vec3(-cur.n));
+      const Frame f(face_toward(cur.n, direction(cur, from)));
       constexpr int kDraws = 400000;
       int accepted = 0;
       for (int i = 0; i < kDraws; ++i) {
@@ -296,7 +296,7 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
         const Vec3 to_x0 = direction(x1, path.x[0]), to_x2 = unit(path.x[2].p - x1.p);
         if (path.x[0].kind != Vertex::Kind::Background && path.x[0].n.dot(-to_x0) <= 0.0f) continue;
         if (x1.n.dot(to_x0) * x1.n.dot(to_x2) <= 0.0f) continue;
-        const Frame f1(x1.n.dot(to_x2) >= 0.0f ? x1.n : Vec3(-x1.n));
+        const Frame f1(face_toward(x1.n, to_x2));
         if (is_black(bsdf_eval(*x1.material, f1.to_local(to_x2), f1.to_local(to_x0)))) continue;
         bool delta = false;
         for (const Vertex& v : path.x) delta = delta || v.delta;
