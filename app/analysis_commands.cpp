@@ -1,4 +1,4 @@
-// `pathlab plot` and `pathlab check`: the analysis scripts under analysis/, given an experiment's output
+// `pathlab plot`, `check`, `agreement` and `report`: the analysis scripts under analysis/, given an experiment's output
 // folder; they read only its result files.
 #include <sys/wait.h>
 #include <unistd.h>
@@ -58,6 +58,18 @@ void add_analysis_commands(CLI::App& app) {
       "check", "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); exit 0 when all hold");
   check->add_option("dir", *dir, "Experiment output folder")->required();
   check->callback([dir] { exec_analysis("check.py", {*dir}); });
+  auto pair = std::make_shared<std::string>();
+  auto* agreement = app.add_subcommand(
+      "agreement",
+      "Agreement test: every pair of labels on the image mean and each region's (paired t, Sidak); exit 0 when all "
+      "agree");
+  agreement->add_option("dir", *dir, "Output folder of an experiment with an \"agreement\" key")->required();
+  agreement->add_option("--pair", *pair, "Also print this pair's every region, as A,B (labels)");
+  agreement->callback([dir, pair] {
+    std::vector<std::string> args{*dir};
+    if (!pair->empty()) args.insert(args.end(), {"--pair", *pair});
+    exec_analysis("agreement.py", args);
+  });
   auto spp = std::make_shared<int>(16);
   auto* report = app.add_subcommand(
       "report", "Write DIR/report.html: plots, tables, the check and an image comparison, opened from the file system");

@@ -6,6 +6,7 @@ add_library(pathlab_experiments STATIC
   metrics.cpp
   plan.cpp
   reference.cpp
+  region_means.cpp
   slurm.cpp
   summary.cpp)
 target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)

@@ -18,6 +18,7 @@
 #include "metrics.h"
 #include "progress.h"
 #include "reference.h"
+#include "region_means.h"
 #include "render.h"
 #include "rng.h"
 #include "scene_loader.h"
@@ -190,14 +191,13 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Sa
   return out;
 }
 
-// The metrics over a window of the film (fractions, as a crop: [x0, x1) x [y0, y1) rounded to pixels).
+// The metrics over a window of the film (fractions, as a crop, rounded to pixels by window_pixels).
 ErrorMetrics window_metrics(const std::vector<float>& image, const Reference& ref, int w, int h,
                             const std::array<float, 4>& window) {
-  const int x0 = static_cast<int>(std::lround(window[0] * w)), x1 = static_cast<int>(std::lround(window[1] * w));
-  const int y0 = static_cast<int>(std::lround(window[2] * h)), y1 = static_cast<int>(std::lround(window[3] * h));
+  const PixelBounds b = window_pixels(window, w, h);
   std::vector<float> a, r, v;
-  for (int y = y0; y < y1; ++y)
-    for (int x = x0; x < x1; ++x)
+  for (int y = b.y0; y < b.y1; ++y)
+    for (int x = b.x0; x < b.x1; ++x)
       for (int c = 0; c < 3; ++c) {
         const std::size_t i = 3 * (static_cast<std::size_t>(y) * w + x) + c;
         a.push_back(image[i]);
@@ -247,7 +247,13 @@ void write_reference_image(const ExperimentConfig& c, const fs::path& out, const
 class JobExecutor {
  public:
   JobExecutor(const ExperimentConfig& c, const ExperimentPlan& p, const DriverOptions& opt)
-      : m_c(c), m_p(p), m_opt(opt), m_out(output_dir(c, opt)), m_scenes(p.scenes.size()), m_refs(p.scenes.size()) {}
+      : m_c(c),
+        m_p(p),
+        m_opt(opt),
+        m_out(output_dir(c, opt)),
+        m_scenes(p.scenes.size()),
+        m_refs(p.scenes.size()),
+        m_shape_regions(p.scenes.size()) {}
 
   const fs::path& out_dir() const { return m_out; }
 
@@ -289,6 +295,19 @@ class JobExecutor {
     json row = json::object();
     for (const auto& col : run_columns()) row[col.name] = col.value(ctx);
     shard["row"] = row;
+    if (m_c.region_means) {
+      json means = json::array();
+      const auto window = region == m_c.regions.end() ? std::nullopt : std::optional(region->second.window);
+      for (const RegionMean& r : region_means(image, ref.mean, shape_regions_of(j.scene), region_name, window)) {
+        json m = {{"region", r.region},
+                  {"pixels", fmt(static_cast<std::uint64_t>(r.pixels))},
+                  {"mean", fmt(r.mean)},
+                  {"reference_mean", fmt(r.reference_mean)}};
+        for (std::size_t g = 0; g < kRegionGroups; ++g) m["group" + std::to_string(g)] = fmt(r.groups[g]);
+        means.push_back(m);
+      }
+      shard["region_means"] = means;
+    }
     if (m_c.write_images) write_images(m_out, scene_name, a.label, pt, j.trial, o.film, ref);
     if (line)
       *line = scene_name + " " + a.label + (m_c.equal_time ? " budget=" + fmt(pt.budget) + "s" : "") +
@@ -301,6 +320,10 @@ class JobExecutor {
   const Scene& scene(std::size_t si) {
     if (!m_scenes[si]) m_scenes[si].emplace(SceneDesc(m_p.scenes[si]));
     return *m_scenes[si];
+  }
+  const ShapeRegions& shape_regions_of(std::size_t si) {
+    if (!m_shape_regions[si]) m_shape_regions[si] = shape_regions(scene(si));
+    return *m_shape_regions[si];
   }
   const Reference& reference(std::size_t si, bool may_render) {
     if (m_refs[si] && !m_refs[si]->mean.empty()) return *m_refs[si];
@@ -323,6 +346,7 @@ class JobExecutor {
   fs::path m_out;
   std::vector<std::optional<Scene>> m_scenes;
   std::vector<std::optional<Reference>> m_refs;
+  std::vector<std::optional<ShapeRegions>> m_shape_regions;
 };
 
 // The outputs of an experiment assembled from its plan (plan.json's form) and the shards present: rows
@@ -330,15 +354,36 @@ class JobExecutor {
 // merge.
 struct Assembly {
   Table runs;
+  Table region_means;  // with the experiment's "agreement" only
   json references = json::object();
   std::vector<std::size_t> missing_runs, missing_references;
   std::size_t runs_total = 0;
   bool complete() const { return missing_runs.empty(); }
 };
 
+// The columns of region_means.csv: a run's identity (from its row), one region's means (the shard's
+// part: region, pixels, mean, reference_mean, group0 ...), and the run's fingerprint last.
+const std::vector<std::string>& region_mean_columns() {
+  static const std::vector<std::string> cols = [] {
+    std::vector<std::string> c = {"scene", "algorithm", "label",  "sampler", "spp",           "trial",
+                                  "seed",  "region",    "pixels", "mean",    "reference_mean"};
+    for (std::size_t g = 0; g < kRegionGroups; ++g) c.push_back("group" + std::to_string(g));
+    c.push_back("fingerprint");
+    return c;
+  }();
+  return cols;
+}
+constexpr std::size_t kRegionMeanFirstField = 7;  // "region": where the shard's part begins
+
+bool records_region_means(const json& plan) {
+  return plan.contains("config") && plan["config"].is_object() && plan["config"].contains("agreement");
+}
+
 Assembly assemble(const json& plan, const std::function<const json*(std::size_t)>& shard_of) {
   Assembly out;
   for (const auto& c : run_columns()) out.runs.columns.push_back(c.name);
+  out.region_means.columns = region_mean_columns();
+  const bool with_means = records_region_means(plan);
   for (const json& job : plan["jobs"]) {
     const bool is_run = job.value("kind", "") == "run";
     const std::size_t n = job.value("job", std::size_t{0});
@@ -356,8 +401,19 @@ Assembly assemble(const json& plan, const std::function<const json*(std::size_t)
         std::map<std::string, std::string> row;
         for (const auto& c : run_columns())
           if (r.contains(c.name) && r[c.name].is_string()) row[c.name] = r[c.name];
-        if (row.size() == run_columns().size()) {
+        const json* means = shard->contains("region_means") ? &(*shard)["region_means"] : nullptr;
+        const bool means_ok = !with_means || (means && means->is_array() && !means->empty());
+        if (row.size() == run_columns().size() && means_ok) {
           out.runs.add(row);
+          if (with_means)
+            for (const json& m : *means) {
+              std::map<std::string, std::string> mrow;
+              for (const auto& name : region_mean_columns())
+                if (const json* src = m.contains(name) ? &m[name] : (r.contains(name) ? &r[name] : nullptr);
+                    src && src->is_string())
+                  mrow[name] = *src;
+              if (mrow.size() == region_mean_columns().size()) out.region_means.add(mrow);
+            }
           ok = true;
         }
       }
@@ -372,6 +428,7 @@ Assembly assemble(const json& plan, const std::function<const json*(std::size_t)
 void write_outputs(const fs::path& out, const json& plan, const Assembly& a, const json& counts, double wall_seconds) {
   write_csv(out / "runs.csv", a.runs);
   write_text_atomically(out / "columns.json", columns_json().dump(1) + "\n");
+  if (records_region_means(plan)) write_csv(out / "region_means.csv", a.region_means);
   if (a.complete()) {
     write_csv(out / "summary.csv", summarise_runs(a.runs));
     write_csv(out / "costs.csv", cost_table(a.runs));
@@ -409,14 +466,29 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
     const Table old = read_csv(result.out_dir / "runs.csv");
     std::vector<std::string> names;
     for (const auto& col : run_columns()) names.push_back(col.name);
+    // A run of an agreement experiment is reused only with its region means (region_means.csv).
+    const bool with_means = records_region_means(plan_json);
+    std::map<std::string, json> means_of;
+    if (with_means) {
+      const Table old_means = read_csv(result.out_dir / "region_means.csv");
+      if (old_means.columns == region_mean_columns()) {
+        for (const auto& r : old_means.rows) {
+          json m = json::object();
+          for (std::size_t k = kRegionMeanFirstField; k + 1 < r.size(); ++k) m[old_means.columns[k]] = r[k];
+          means_of[r.back()].push_back(m);
+        }
+      }
+    }
     if (old.columns == names) {
       std::map<std::string, const std::vector<std::string>*> by_fingerprint;
       for (const auto& r : old.rows) by_fingerprint[r.back()] = &r;
       for (std::size_t i = plan.reference_jobs; i < plan.jobs.size(); ++i)
         if (const auto it = by_fingerprint.find(plan.jobs[i].fingerprint); it != by_fingerprint.end()) {
+          if (with_means && !means_of.count(it->first)) continue;
           json row = json::object();
           for (std::size_t k = 0; k < names.size(); ++k) row[names[k]] = (*it->second)[k];
           shards[i] = {{"fingerprint", plan.jobs[i].fingerprint}, {"row", row}};
+          if (with_means) shards[i]["region_means"] = means_of[it->first];
         }
     }
   }
@@ -430,6 +502,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
 
   ProgressBar bar("experiment " + c.name, ProgressBar::stderr_is_terminal());
   const bool log = opt.log && !bar.enabled();
+  auto last_write = std::chrono::steady_clock::time_point{};
   // References first, for the scenes that still have runs to do; then the runs, in plan order.
   for (std::size_t n = 0; n < plan.jobs.size(); ++n) {
     const Job& j = plan.jobs[n];
@@ -446,7 +519,14 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
     shards[n] = exec.execute(n, /*may_render_reference=*/true, &line);
     if (j.kind == Job::Kind::Run) {
       ++result.runs_done_now;
-      write_csv(result.out_dir / "runs.csv", assemble(plan_json, shard_of).runs);
+      // Rewritten at most once a second: assembling and writing are linear in the runs, so after every
+      // run they would be quadratic in a sweep of thousands of short runs.
+      if (seconds_since(last_write) >= 1.0) {
+        const Assembly so_far = assemble(plan_json, shard_of);
+        write_csv(result.out_dir / "runs.csv", so_far.runs);
+        if (records_region_means(plan_json)) write_csv(result.out_dir / "region_means.csv", so_far.region_means);
+        last_write = std::chrono::steady_clock::now();
+      }
       const std::size_t finished = result.runs_reused + result.runs_done_now;
       bar.update(static_cast<double>(finished) / static_cast<double>(result.runs_total));
       if (log) *opt.log << "[" << finished << "/" << result.runs_total << "] " << line << std::endl;

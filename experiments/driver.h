@@ -3,8 +3,9 @@
 // folder. There is one way to run a job and one way to assemble the outputs: a local run executes the
 // plan's jobs in this process and assembles their results as they come, a sharded run executes one job
 // per process into a shard file, and `merge` assembles the shards; both go through the same code.
-// Every write is atomic and runs.csv is rewritten after each run, so a killed experiment loses at most
-// the run in flight; rerunning the config skips the finished runs.
+// Every write is atomic and runs.csv is rewritten after a run when a second has passed since it was last
+// written, so a killed experiment loses at most the runs of its last second; rerunning the config skips
+// the finished runs.
 #pragma once
 
 #include <filesystem>

@@ -304,6 +304,12 @@ ExperimentConfig load_experiment(const fs::path& file) {
   c.threads = static_cast<int>(r.integer("threads", 0, 0, 1024));
   c.write_images = r.boolean("write_images", false);
   read_check(r, scene_names, c);
+  if (r.has("agreement")) {
+    JsonReader agreement = r.object("agreement");
+    agreement.in_range("alpha", 0.01, 1e-6, 0.5);
+    agreement.finish();
+    c.region_means = true;
+  }
   r.finish();
   return c;
 }

@@ -18,6 +18,8 @@
 //   pixel_filter  "box" (default: jittered over the pixel) | "point" (pixel centres: no pixel-coverage noise)
 //   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
 //   check         {alpha, min_spp, margin, expectations}: what `pathlab check` tests (analysis/check.py)
+//   agreement     {alpha}: record each run's region means (region_means.h) in region_means.csv, which
+//                 `pathlab agreement` tests (analysis/agreement.py)
 #pragma once
 
 #include <array>
@@ -75,6 +77,7 @@ struct ExperimentConfig {
   std::uint64_t seed = 0;
   int threads = 0;
   bool write_images = false;
+  bool region_means = false;  // the experiment has an "agreement" key
 };
 
 // Parses and validates; every problem raises ConfigError naming the file and key.

@@ -1,0 +1,225 @@
+#!/usr/bin/python3
+"""pathlab agreement DIR [--pair A,B]: does every version agree with every other, region by region?
+
+Every unbiased version, with every sampler, has the same expected value for each pixel, so for each region
+of a scene (the whole image, the pixels whose primary ray through the pixel centre hits one shape, the
+experiment's named window; experiments/region_means.h) the region means must agree. An experiment with an
+"agreement" key records them in region_means.csv: per run and region, the mean and the means of 16 groups
+of the region's pixels (pixel k of the region, in raster order, in group k mod 16).
+
+The unit of pairing. For labels A and B of one scene and a region, the pairs are the (trial, group):
+  d = mean_A(trial, group) - mean_B(trial, group),
+with expectation 0 for every pair when A and B agree. The pairs are independent of each other:
+  - trials have distinct seeds (they share seeds across labels, which pairing uses and does not assume
+    away: A and B may be correlated within a pair);
+  - the groups of one run are disjoint sets of pixels, and the samplers allowed here (independent,
+    stratified, sobol) draw each pixel's values from a hash of (seed, pixel), independently of every other
+    pixel; with the point pixel filter no sample adds to another pixel's value (bdpt's light tracing,
+    which splats into other pixels, is off under it).
+So the mean of the d has its variance estimated by s^2 / n (n = trials x 16 pairs, whatever the spread of
+the samples within a pixel), and the test is a two-sided paired t-test with n - 1 degrees of freedom.
+The script refuses (exit 2) an experiment whose samplers or pixel filter break that independence.
+
+Every (scene, region, pair of labels) is one test; the family is every test of the run, at family-wise
+level alpha ("agreement": {"alpha"}, default 0.01) by Sidak's correction: a test fails when its p-value is
+below 1 - (1 - alpha)^(1/m). Exit status 0 when every test passes, 1 when some pair disagrees.
+Output: the summary on stdout, every test in DIR/agreement.csv.
+"""
+import csv
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results import fail  # noqa: E402
+
+PIXEL_INDEPENDENT_SAMPLERS = {"independent", "stratified", "sobol"}
+GROUPS = 16
+
+
+# --- Student's t distribution ----------------------------------------------------------------------------
+
+def _betacf(a, b, x):
+    """Continued fraction of the regularised incomplete beta function (modified Lentz)."""
+    tiny = 1e-300
+    c, d = 1.0, 1.0 - (a + b) * x / (a + 1.0)
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    h = d
+    for m in range(1, 400):
+        m2 = 2 * m
+        for num in (m * (b - m) * x / ((a + m2 - 1.0) * (a + m2)),
+                    -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1.0))):
+            d = 1.0 + num * d
+            d = 1.0 / (d if abs(d) > tiny else tiny)
+            c = 1.0 + num / c
+            c = c if abs(c) > tiny else tiny
+            h *= d * c
+        if abs(d * c - 1.0) < 1e-15:
+            break
+    return h
+
+
+def betainc(a, b, x):
+    """I_x(a, b), the regularised incomplete beta function."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    lbeta = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b)
+    front = math.exp(lbeta + a * math.log(x) + b * math.log1p(-x))
+    if x < (a + 1.0) / (a + b + 2.0):
+        return front * _betacf(a, b, x) / a
+    return 1.0 - front * _betacf(b, a, 1.0 - x) / b
+
+
+def t_two_sided_p(t, dof):
+    """P(|T| >= |t|) for Student's t with dof degrees of freedom."""
+    if math.isinf(t):
+        return 0.0
+    return betainc(0.5 * dof, 0.5, dof / (dof + t * t))
+
+
+# --- the tests -------------------------------------------------------------------------------------------
+
+def paired_t(d):
+    """(mean, standard error, t, p) of the paired differences d; t = 0 and p = 1 when every d is 0."""
+    n = len(d)
+    mean = sum(d) / n
+    var = sum((x - mean) ** 2 for x in d) / (n - 1)
+    se = math.sqrt(var / n)
+    if se == 0.0:
+        return mean, 0.0, (0.0 if mean == 0.0 else math.copysign(math.inf, mean)), (1.0 if mean == 0.0 else 0.0)
+    t = mean / se
+    return mean, se, t, t_two_sided_p(t, n - 1)
+
+
+def load(folder):
+    path = os.path.join(folder, "region_means.csv")
+    manifest_path = os.path.join(folder, "manifest.json")
+    if not os.path.isfile(path) or not os.path.isfile(manifest_path):
+        fail(f"pathlab agreement: {folder}: expected region_means.csv and manifest.json "
+             "(the output of an experiment with an \"agreement\" key)")
+    import json
+    manifest = json.load(open(manifest_path))
+    config = manifest.get("config", {})
+    if not manifest.get("complete", False):
+        fail(f"pathlab agreement: {manifest_path}: /complete: expected a finished experiment "
+             f"({len(manifest.get('missing_jobs', []))} runs missing)")
+    alpha = config.get("agreement", {}).get("alpha", 0.01)
+    rows = list(csv.DictReader(open(path, newline="")))
+    for r in rows:
+        if r["sampler"] not in PIXEL_INDEPENDENT_SAMPLERS:
+            fail(f"pathlab agreement: {path}: sampler {r['sampler']}: expected one whose pixels are independent "
+                 f"({', '.join(sorted(PIXEL_INDEPENDENT_SAMPLERS))}); groups of its pixels are not independent")
+    if config.get("pixel_filter", "box") != "point" and any(r["algorithm"] == "bdpt" for r in rows):
+        fail(f"pathlab agreement: {manifest_path}: /config/pixel_filter: expected \"point\" with bdpt "
+             "(its light tracing splats into other pixels, so pixel groups would not be independent)")
+    return manifest, config, alpha, rows
+
+
+def collect(rows):
+    """{scene: {region: {label: {(trial, group): mean}}}}, the labels' algorithms, and the region means."""
+    data, algorithm, means = {}, {}, {}
+    for r in rows:
+        per = data.setdefault(r["scene"], {}).setdefault(r["region"], {}).setdefault(r["label"], {})
+        for g in range(GROUPS):
+            per[(r["spp"], r["trial"], g)] = float(r[f"group{g}"])
+        algorithm[r["label"]] = r["algorithm"]
+        means.setdefault((r["scene"], r["region"], r["label"]), []).append(float(r["mean"]))
+    return data, algorithm, means
+
+
+def run_tests(data, means):
+    tests = []
+    for scene, regions in data.items():
+        for region, labels in regions.items():
+            names = sorted(labels)
+            for i, a in enumerate(names):
+                for b in names[i + 1:]:
+                    keys = sorted(set(labels[a]) & set(labels[b]))
+                    if len(keys) < 2:
+                        continue
+                    d = [labels[a][k] - labels[b][k] for k in keys]
+                    if not any(d):
+                        continue  # identical (a black region): nothing to test
+                    mean, se, t, p = paired_t(d)
+                    ma = sum(means[(scene, region, a)]) / len(means[(scene, region, a)])
+                    mb = sum(means[(scene, region, b)]) / len(means[(scene, region, b)])
+                    tests.append({"scene": scene, "region": region, "a": a, "b": b, "pairs": len(keys),
+                                  "mean_a": ma, "mean_b": mb, "diff": mean, "se": se, "t": t, "p": p})
+    return tests
+
+
+def rel(x, scale):
+    return x / scale if scale > 0 else float("nan")
+
+
+def main(argv):
+    pair = None
+    args = [a for a in argv[1:]]
+    if "--pair" in args:
+        i = args.index("--pair")
+        if i + 1 >= len(args) or args[i + 1].count(",") != 1:
+            fail("pathlab agreement: --pair: expected two labels, A,B")
+        pair = tuple(args[i + 1].split(","))
+        del args[i:i + 2]
+    if len(args) != 1:
+        fail("usage: pathlab agreement DIR [--pair A,B] (the output folder of an experiment with \"agreement\")")
+    folder = args[0]
+    manifest, config, alpha, rows = load(folder)
+    data, algorithm, means = collect(rows)
+    tests = run_tests(data, means)
+    m = len(tests)
+    if m == 0:
+        fail(f"pathlab agreement: {folder}/region_means.csv: expected at least two labels per scene")
+    level = -math.expm1(math.log1p(-alpha) / m)  # Sidak: 1 - (1 - alpha)^(1/m)
+    for t in tests:
+        t["fails"] = t["p"] < level
+
+    trials = sorted({r["trial"] for r in rows})
+    spp = sorted({int(float(r["spp"])) for r in rows})
+    print(f"agreement of {folder}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
+          f"{GROUPS} pixel groups per test")
+    print(f"test: two-sided paired t over (trial, pixel group) pairs; Sidak over {m} tests at family-wise "
+          f"alpha = {alpha} (per-test level {level:.3g})")
+    for scene in data:
+        st = [t for t in tests if t["scene"] == scene]
+        image = [t for t in st if t["region"] == "image"]
+        ref = image[0]["mean_a"] if image else 0.0
+        ses = sorted(rel(t["se"], ref) for t in image)
+        worst = max(st, key=lambda t: abs(t["t"]))
+        failed = [t for t in st if t["fails"]]
+        print(f"  {scene}: {len(data[scene])} regions, {len(st)} tests, {len(failed)} disagree; image-mean "
+              f"difference standard error {100 * ses[len(ses) // 2]:.3g}% of the mean (median over pairs; "
+              f"{100 * ses[0]:.3g}%-{100 * ses[-1]:.3g}%); largest |t| {abs(worst['t']):.2f} "
+              f"({worst['a']} - {worst['b']}, {worst['region']}, p = {worst['p']:.2g})")
+    failed = [t for t in tests if t["fails"]]
+    if failed:
+        print(f"DISAGREE ({len(failed)} tests; relative difference = (A - B) / B):")
+        for t in sorted(failed, key=lambda t: -abs(t["t"])):
+            print(f"  {t['scene']} {t['region']}: {t['a']} - {t['b']} = {100 * rel(t['diff'], t['mean_b']):+.3g}% "
+                  f"(t = {t['t']:.2f}, p = {t['p']:.2g})")
+    if pair:
+        a, b = pair
+        print(f"{a} against {b}, every region (relative difference (A - B) / B, its standard error, t):")
+        for t in tests:
+            if {t["a"], t["b"]} == {a, b}:
+                sign = 1 if t["a"] == a else -1
+                print(f"  {t['scene']} {t['region']}: {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% "
+                      f"+- {100 * rel(t['se'], t['mean_b']):.4f}%, t = {sign * t['t']:+.2f}"
+                      + ("  DISAGREE" if t["fails"] else ""))
+    with open(os.path.join(folder, "agreement.csv"), "w", newline="") as f:
+        cols = ["scene", "region", "a", "b", "pairs", "mean_a", "mean_b", "diff", "se", "t", "p", "fails"]
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        for t in tests:
+            w.writerow({k: (f"{t[k]:.10g}" if isinstance(t[k], float) else t[k]) for k in cols})
+    if failed:
+        print(f"FAILED: {len(failed)} of {m} tests disagree at family-wise alpha = {alpha}")
+        return 1
+    print(f"PASSED: every pair of labels agrees in every region at family-wise alpha = {alpha}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
