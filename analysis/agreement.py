@@ -26,57 +26,22 @@ below 1 - (1 - alpha)^(1/m). Exit status 0 when every test passes, 1 when some p
 Output: the summary on stdout, every test in DIR/agreement.csv.
 """
 import csv
+import json
 import math
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check import t_sf  # noqa: E402
 from results import fail  # noqa: E402
 
 PIXEL_INDEPENDENT_SAMPLERS = {"independent", "stratified", "sobol"}
 GROUPS = 16
 
 
-# --- Student's t distribution ----------------------------------------------------------------------------
-
-def _betacf(a, b, x):
-    """Continued fraction of the regularised incomplete beta function (modified Lentz)."""
-    tiny = 1e-300
-    c, d = 1.0, 1.0 - (a + b) * x / (a + 1.0)
-    d = 1.0 / (d if abs(d) > tiny else tiny)
-    h = d
-    for m in range(1, 400):
-        m2 = 2 * m
-        for num in (m * (b - m) * x / ((a + m2 - 1.0) * (a + m2)),
-                    -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1.0))):
-            d = 1.0 + num * d
-            d = 1.0 / (d if abs(d) > tiny else tiny)
-            c = 1.0 + num / c
-            c = c if abs(c) > tiny else tiny
-            h *= d * c
-        if abs(d * c - 1.0) < 1e-15:
-            break
-    return h
-
-
-def betainc(a, b, x):
-    """I_x(a, b), the regularised incomplete beta function."""
-    if x <= 0.0:
-        return 0.0
-    if x >= 1.0:
-        return 1.0
-    lbeta = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b)
-    front = math.exp(lbeta + a * math.log(x) + b * math.log1p(-x))
-    if x < (a + 1.0) / (a + b + 2.0):
-        return front * _betacf(a, b, x) / a
-    return 1.0 - front * _betacf(b, a, 1.0 - x) / b
-
-
 def t_two_sided_p(t, dof):
     """P(|T| >= |t|) for Student's t with dof degrees of freedom."""
-    if math.isinf(t):
-        return 0.0
-    return betainc(0.5 * dof, 0.5, dof / (dof + t * t))
+    return 0.0 if math.isinf(t) else 2.0 * t_sf(abs(t), dof)
 
 
 # --- the tests -------------------------------------------------------------------------------------------
@@ -99,14 +64,15 @@ def load(folder):
     if not os.path.isfile(path) or not os.path.isfile(manifest_path):
         fail(f"pathlab agreement: {folder}: expected region_means.csv and manifest.json "
              "(the output of an experiment with an \"agreement\" key)")
-    import json
-    manifest = json.load(open(manifest_path))
+    with open(manifest_path) as f:
+        manifest = json.load(f)
     config = manifest.get("config", {})
     if not manifest.get("complete", False):
         fail(f"pathlab agreement: {manifest_path}: /complete: expected a finished experiment "
              f"({len(manifest.get('missing_jobs', []))} runs missing)")
     alpha = config.get("agreement", {}).get("alpha", 0.01)
-    rows = list(csv.DictReader(open(path, newline="")))
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
     for r in rows:
         if r["sampler"] not in PIXEL_INDEPENDENT_SAMPLERS:
             fail(f"pathlab agreement: {path}: sampler {r['sampler']}: expected one whose pixels are independent "

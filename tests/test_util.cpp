@@ -54,7 +54,7 @@ SceneDesc furnace_desc(float albedo, float Le, int resolution) {
 }
 
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
-                          std::uint64_t seed, int threads, const std::string& sampler) {
+                          std::uint64_t seed, int threads, const std::string& sampler, bool point_filter) {
   auto integrator = Registry::create(algorithm, params, "test");
   RenderResult r{make_film(scene), RenderStats()};
   RenderSettings st;
@@ -62,6 +62,7 @@ RenderResult render_scene(const Scene& scene, const std::string& algorithm, cons
   st.seed = seed;
   st.threads = threads;
   st.sampler = SamplerSpec{sampler, json::object()};
+  if (point_filter) st.filter = RenderSettings::PixelFilter::Point;
   r.stats = render(scene, *integrator, st, r.film);
   return r;
 }

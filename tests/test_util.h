@@ -36,7 +36,8 @@ struct RenderResult {
   RenderStats stats;
 };
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
-                          std::uint64_t seed = 1, int threads = 0, const std::string& sampler = "independent");
+                          std::uint64_t seed = 1, int threads = 0, const std::string& sampler = "independent",
+                          bool point_filter = false);
 
 // Mean over pixels and channels of the film, and its standard error from the per-pixel variances.
 struct MeanEstimate {

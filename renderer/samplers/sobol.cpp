@@ -29,6 +29,10 @@ class SobolSampler final : public Sampler {
 
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t index) override {
     m_pixel_hash(pixel);
+    if (pixel != m_keys_pixel) {
+      m_keys_pixel = pixel;
+      m_keys_known = 0;
+    }
     m_index = index;
     m_reversed_index = sobol::reverse_bits(index);
     m_dim = 0;
@@ -61,7 +65,7 @@ class SobolSampler final : public Sampler {
       return;
     }
     for (std::uint32_t k = 0; k < kBatch; ++k) {
-      const std::uint64_t h = m_pixel_hash.dimension(first + k);
+      const std::uint64_t h = key(first + k);
       const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
       const std::uint32_t seed_y = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
       m_batch[k] = Vec2(to_unit_float(sobol::reverse_bits(
@@ -70,8 +74,25 @@ class SobolSampler final : public Sampler {
     }
   }
 
+  // Dimension d's key depends on the pixel and d only, so the keys of a pixel's first kKeys dimensions
+  // are kept across its samples (the render loop gives one sampler the samples of one pixel in turn);
+  // dimensions are drawn in order, so the known ones are always 1 ... m_keys_known.
+  static constexpr std::uint32_t kKeys = 64;
+  std::uint64_t key(std::uint32_t d) {
+    if (d <= m_keys_known) return m_keys[d - 1];
+    const std::uint64_t h = m_pixel_hash.dimension(d);
+    if (d == m_keys_known + 1 && d <= kKeys) {
+      m_keys[d - 1] = h;
+      m_keys_known = d;
+    }
+    return h;
+  }
+
   Params m_p;
   PixelHash m_pixel_hash;
+  std::uint64_t m_keys_pixel = ~0ull;
+  std::uint32_t m_keys_known = 0;
+  std::uint64_t m_keys[kKeys] = {};
   std::uint32_t m_index = 0, m_reversed_index = 0, m_dim = 0, m_batch_first = 0;
   Vec2 m_batch[kBatch];
 };

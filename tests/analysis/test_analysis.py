@@ -153,6 +153,81 @@ class StatisticsTest(unittest.TestCase):
         self.assertEqual(check.holm([0.001, 0.02, 0.03], 0.05)[0], [True, True, True])
 
 
+REGION_COLS = ["scene", "algorithm", "label", "sampler", "spp", "trial", "seed", "region", "pixels", "mean",
+               "reference_mean"] + [f"group{g}" for g in range(16)] + ["fingerprint"]
+
+
+def write_region_means(folder, shift=None, sampler="independent", pixel_filter="point", labels=None, seed=0):
+    """A synthetic agreement experiment: 4 trials, two regions, group means of each (trial, group) drawn
+    as base + N(0, 0.01) independently per label, plus shift[(label, region)] where given."""
+    import json
+    import random
+    rng = random.Random(seed)
+    labels = labels or {"v0.75": "v0.75", "v1.1": "v1.1", "bdpt": "bdpt"}
+    shift = shift or {}
+    with open(os.path.join(folder, "region_means.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, REGION_COLS)
+        w.writeheader()
+        for label, alg in labels.items():
+            for trial in range(4):
+                for region, base in (("image", 0.5), ("light", 11.0)):
+                    groups = [base * (1 + 0.01 * g) + rng.gauss(0.0, 0.01) + shift.get((label, region), 0.0)
+                              for g in range(16)]
+                    row = dict(scene="cornell-box", algorithm=alg, label=label, sampler=sampler, spp=64, trial=trial,
+                               seed=trial, region=region, pixels=160, mean=sum(groups) / 16, reference_mean=base,
+                               fingerprint=f"{label}-{trial}")
+                    row.update({f"group{g}": v for g, v in enumerate(groups)})
+                    w.writerow(row)
+    with open(os.path.join(folder, "manifest.json"), "w") as f:
+        json.dump({"complete": True, "config": {"pixel_filter": pixel_filter, "agreement": {"alpha": 0.01}}}, f)
+
+
+class AgreementTest(unittest.TestCase):
+    """pathlab agreement: passes when every label has the same expectation, flags one that does not."""
+
+    def test_passes_when_every_label_agrees(self):
+        for seed in range(5):
+            with tempfile.TemporaryDirectory() as d:
+                write_region_means(d, seed=seed)
+                r = run("agreement.py", d)
+                self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+                self.assertIn("PASSED: every pair of labels agrees in every region at family-wise alpha = 0.01",
+                              r.stdout)
+                self.assertIn("Sidak over 6 tests", r.stdout)
+
+    def test_flags_a_label_off_by_a_few_standard_errors(self):
+        # Paired differences have sd 0.01 * sqrt(2) over 64 pairs: standard error 0.00177. A shift of
+        # 0.015 is t = 8.5, far past the Sidak level's t of about 3.4 for 6 tests.
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, shift={("v1.1", "light"): 0.015})
+            r = run("agreement.py", d)
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertIn("cornell-box light: v0.75 - v1.1", r.stdout)
+            self.assertIn("cornell-box light: bdpt - v1.1", r.stdout)
+            self.assertNotIn("cornell-box image:", r.stdout.split("DISAGREE")[1])
+            self.assertTrue(os.path.isfile(os.path.join(d, "agreement.csv")))
+
+    def test_refuses_samples_it_cannot_pair_independently(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, sampler="zsobol")
+            r = run("agreement.py", d)
+            self.assertEqual(r.returncode, 2)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1)
+            self.assertIn("zsobol", r.stderr)
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, pixel_filter="box")
+            r = run("agreement.py", d)
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("/config/pixel_filter", r.stderr)
+
+    def test_student_t_two_sided(self):
+        sys.path.insert(0, ANALYSIS)
+        import agreement
+        self.assertAlmostEqual(agreement.t_two_sided_p(2.228139, 10), 0.05, places=5)
+        self.assertAlmostEqual(agreement.paired_t([1.0, 1.0, 1.0])[3], 0.0)
+        self.assertEqual(agreement.paired_t([1.0, -1.0, 1.0, -1.0])[2], 0.0)
+
+
 class PlotTest(unittest.TestCase):
     def test_regenerates_plots_and_cost_tables_from_csv(self):
         with tempfile.TemporaryDirectory() as d:

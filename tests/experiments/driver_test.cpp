@@ -5,9 +5,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "config.h"
 #include "csv.h"
+#include "region_means.h"
 #include "test_util.h"
 
 namespace pathlab::experiments {
@@ -138,7 +140,7 @@ TEST(Driver, InterruptedAndResumedEqualsUninterrupted) {
     EXPECT_EQ(a.rows[i][a.column("mse_mean")], b.rows[i][b.column("mse_mean")]);
 }
 
-TEST(Driver, KilledProcessLosesAtMostTheRunInFlight) {
+TEST(Driver, KilledProcessLosesOnlyItsLastRuns) {
   // A real SIGKILL at an arbitrary moment, then a rerun: the CSV is never truncated and the result
   // equals an uninterrupted run's (timings aside).
   const fs::path dir = scratch("kill");
@@ -216,6 +218,56 @@ TEST(Driver, RegionMetricsAreThoseOfTheirWindow) {
     EXPECT_NEAR(0.5 * (left[i].first + right[i].first), whole[i].second, 1e-5 * whole[i].second);
     EXPECT_GT(left[i].first, 0.0);
   }
+}
+
+// The region means of an agreement experiment: the image's mean less the reference's is the run's bias;
+// the group means, weighted by their pixels, average to the region's mean; the pixels whose primary
+// ray hits the light hold its emission; the named window is measured; a rerun reuses every row.
+TEST(Driver, RegionMeansAreThoseOfTheirPixels) {
+  const fs::path dir = scratch("region_means");
+  const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+                    {"algorithms", {"v1.1", "v0.75"}},
+                    {"spp", {4}},
+                    {"trials", 2},
+                    {"resolution", 64},
+                    {"pixel_filter", "point"},
+                    {"reference", {{"spp", 64}}},
+                    {"regions", {{"cornell-box", {{"name", "top"}, {"window", {0.0, 1.0, 0.0, 0.5}}}}}},
+                    {"agreement", {{"alpha", 0.01}}}};
+  const fs::path config = write_config(dir, cfg);
+  run(config, dir / "out", dir / "cache");
+  const Table runs = read_csv(dir / "out/runs.csv");
+  const Table means = read_csv(dir / "out/region_means.csv");
+  ASSERT_EQ(runs.rows.size(), 4u);
+  std::map<std::string, std::map<std::string, std::vector<std::string>>> by_run;  // fingerprint -> region -> row
+  for (const auto& r : means.rows) by_run[r[means.column("fingerprint")]][r[means.column("region")]] = r;
+  ASSERT_EQ(by_run.size(), 4u);
+  auto num = [&](const std::vector<std::string>& r, const std::string& c) { return std::stod(r[means.column(c)]); };
+  for (const auto& run_row : runs.rows) {
+    const auto& regions = by_run[run_row[runs.column("fingerprint")]];
+    for (const char* name : {"image", "light", "floor", "back-wall", "left-wall", "top"})
+      ASSERT_TRUE(regions.count(name)) << name;
+    const auto& image = regions.at("image");
+    EXPECT_EQ(num(image, "pixels"), 4096.0);
+    EXPECT_NEAR(num(image, "mean") - num(image, "reference_mean"), std::stod(run_row[runs.column("bias")]), 1e-7);
+    EXPECT_EQ(num(regions.at("top"), "pixels"), 2048.0);
+    for (const auto& [name, r] : regions) {
+      // Group g holds the region's pixels k = g, g + 16, ...: ceil((n - g) / 16) of them.
+      const auto n = static_cast<std::size_t>(num(r, "pixels"));
+      double sum = 0;
+      for (std::size_t g = 0; g < kRegionGroups; ++g)
+        sum += static_cast<double>((n + kRegionGroups - 1 - g) / kRegionGroups) * num(r, "group" + std::to_string(g));
+      EXPECT_NEAR(sum / static_cast<double>(n), num(r, "mean"), 1e-6 * num(r, "mean") + 1e-9) << name;
+    }
+    // The light's pixels see its emission (17, 12, 4), 11 over channels, plus the little it reflects
+    // (albedo 0.78) of the box below it.
+    EXPECT_GT(num(regions.at("light"), "reference_mean"), 11.0);
+    EXPECT_LT(num(regions.at("light"), "reference_mean"), 11.3);
+  }
+  const std::string before = test::read_file_bytes((dir / "out/region_means.csv").string());
+  const DriverResult again = run(config, dir / "out", dir / "cache");
+  EXPECT_EQ(again.runs_reused, 4u);
+  EXPECT_EQ(test::read_file_bytes((dir / "out/region_means.csv").string()), before);
 }
 
 TEST(ExperimentConfig, RejectsEveryFileOfTheMalformedCorpus) {

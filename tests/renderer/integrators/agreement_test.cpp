@@ -46,4 +46,38 @@ TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
 INSTANTIATE_TEST_SUITE_P(Versions, AgreementTest, ::testing::ValuesIn(test::versions()),
                          [](const auto& info) { return test::gtest_name(info.param); });
 
+// The pair that exposed the shadow-ray bug of renderer 0.5.0 (results/agreement-large-light): under
+// cornell-large-light's light the back wall sees the light at grazing angles, where next-event estimation
+// lost light. Only that patch of the 64 x 64 image is rendered (a crop, 23 x 14 pixels), by BRDF sampling
+// (v0.75) and by MIS (v1.1), and their patch means must agree in a two-sided z-test at alpha = 0.001.
+// The independent sampler's per-pixel variances give each channel's variance of the mean; the channels
+// are correlated, so the standard error of their average is bounded by the average of theirs. On the old
+// shadow rays this test measured v0.75 - v1.1 = +0.200% +- 0.042% of the mean (z = 4.7, failing), on
+// the fixed ones -0.018% (z = -0.43). The standard error must stay below 0.05% of the mean, so that a
+// loss of 0.2% stays 4 standard errors away.
+TEST(ShadowRayAgreement, BrdfSamplingAndMisAgreeUnderTheLargeLight) {
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-large-light.json");
+  d.width = d.height = 64;
+  d.crop = {0.14f, 0.5f, 0.2f, 0.42f};
+  const Scene scene(std::move(d));
+  auto patch_mean = [&](const std::string& version) {
+    const auto r = test::render_scene(scene, version, json::object(), 65536, 5, 0, "independent", true);
+    Eigen::Array3d sum = Eigen::Array3d::Zero(), var = Eigen::Array3d::Zero();
+    for (std::size_t p = 0; p < r.film.pixel_count(); ++p) {
+      sum += r.film.mean(p).cast<double>();
+      var += r.film.variance_of_mean(p).cast<double>();
+    }
+    const double n = static_cast<double>(r.film.pixel_count());
+    return std::pair{sum.sum() / (3 * n), var};
+  };
+  const auto [a, var_a] = patch_mean("v0.75");
+  const auto [b, var_b] = patch_mean("v1.1");
+  const double n = static_cast<double>(scene.pixel_bounds().width() * scene.pixel_bounds().height());
+  double se = 0;
+  for (int c = 0; c < 3; ++c) se += std::sqrt(var_a[c] + var_b[c]) / n / 3;
+  EXPECT_LT(se, 5e-4 * b);
+  EXPECT_LT(std::abs(a - b), 3.29 * se) << "v0.75 " << a << ", v1.1 " << b << ": " << 100 * (a - b) / b << "% +- "
+                                        << 100 * se / b << "%";
+}
+
 }  // namespace pathlab
