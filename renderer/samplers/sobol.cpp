@@ -14,10 +14,72 @@
 // | scramble | "owen" or "none" | owen    | none: the raw points, the same in every pixel (biased; tests) |
 #include "sobol.h"
 
+// The vector helpers are inlined into owen_pairs, so the ABI of passing 32-byte vectors, which GCC warns
+// differs with and without AVX, never applies (for the whole file: GCC reports it at the end).
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+#include <algorithm>
+#include <cstring>
+
 #include "../rng.h"
 #include "../sampler.h"
 
 namespace pathlab {
+
+namespace {
+
+// Eight 32-bit lanes (GCC's vector extensions): the kBatch dimensions of one fill side by side,
+// through the same steps as the scalar functions of sobol.h, so every lane's value equals theirs.
+using U32x8 = std::uint32_t __attribute__((vector_size(32)));
+using I32x8 = std::int32_t __attribute__((vector_size(32)));
+using F32x8 = float __attribute__((vector_size(32)));
+
+U32x8 reverse_bits(U32x8 v) {
+  v = (v >> 16) | (v << 16);
+  v = ((v >> 8) & 0x00ff00ffu) | ((v & 0x00ff00ffu) << 8);
+  v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
+  v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
+  return ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+}
+
+U32x8 laine_karras(U32x8 v, U32x8 seed) {
+  v ^= v * 0x3d20adeau;
+  v += seed;
+  v *= (seed >> 16) | 1u;
+  v ^= v * 0x05526c56u;
+  v ^= v * 0x53a22864u;
+  return v;
+}
+
+U32x8 superset_transform(U32x8 z) {
+  z ^= (z >> 1) & 0x55555555u;
+  z ^= (z >> 2) & 0x33333333u;
+  z ^= (z >> 4) & 0x0f0f0f0fu;
+  z ^= (z >> 8) & 0x00ff00ffu;
+  return z ^ (z >> 16);
+}
+
+// to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
+F32x8 to_unit_float(U32x8 v) { return __builtin_convertvector((I32x8)(v >> 8), F32x8) * 0x1p-24f; }
+
+// The x and y of eight dimensions (their seeds in three rows `row` apart) at the sample whose bit-reversed
+// index is `reversed_index`. Compiled twice, for the x86-64 baseline and for AVX2 (whose eight-lane 32-bit
+// multiply the baseline lacks: it takes four 64-bit multiplies and shuffles per four lanes), and chosen
+// once at load time; both give the same values (Samplers.SobolEqualsItsScalarDefinition).
+[[gnu::target_clones("avx2", "default")]] void owen_pairs(std::uint32_t reversed_index, const std::uint32_t* seeds,
+                                                          std::size_t row, float* x, float* y) {
+  U32x8 shuffle, seed_x, seed_y;
+  std::memcpy(&shuffle, seeds, sizeof shuffle);
+  std::memcpy(&seed_x, seeds + row, sizeof seed_x);
+  std::memcpy(&seed_y, seeds + 2 * row, sizeof seed_y);
+  const U32x8 rw = reverse_bits(laine_karras(U32x8{} + reversed_index, shuffle));
+  const F32x8 fx = to_unit_float(reverse_bits(laine_karras(rw, seed_x)));
+  const F32x8 fy = to_unit_float(reverse_bits(laine_karras(superset_transform(rw), seed_y)));
+  std::memcpy(x, &fx, sizeof fx);
+  std::memcpy(y, &fy, sizeof fy);
+}
+
+}  // namespace
 
 class SobolSampler final : public Sampler {
  public:
@@ -38,25 +100,25 @@ class SobolSampler final : public Sampler {
     m_dim = 0;
     m_batch_first = ~0u - kBatch;  // no dimension is in the batch
   }
-  // With w = LK(reverse(i)) the shuffled index i' = Owen(i) = reverse(w) in bit-reversed form:
+  // Dimension d's key h (the pixel's hash mixed with d) gives three seeds: its low half the index
+  // shuffle's, its high half the first value's, the high half of a multiple the second's. With
+  // w = LK(reverse(i), shuffle seed) the shuffled index is i' = Owen(i) = reverse(w), and
   //   x = Owen(dimension0(i')) = reverse(LK(reverse(dimension0(i')))) = reverse(LK(reverse(w)))
-  //   y = Owen(dimension1(i')) = reverse(LK(reverse(dimension1(reverse(w))))) = reverse(LK(dimension1_reversed(w)))
-  // reverse(i) is kept per sample. A 1D value is the x of its dimension's pair.
+  //   y = Owen(dimension1(i')) = reverse(LK(reverse(dimension1(reverse(w))))) = reverse(LK(zeta(reverse(w))))
+  // (reverse(dimension1(v)) = zeta(v), the superset transform of sobol.h). reverse(i) is kept per sample.
+  // A 1D value is the x of its dimension's pair.
   float next_1d() override { return slot(++m_dim).x(); }
   Vec2 next_2d() override { return slot(++m_dim); }
   std::unique_ptr<Sampler> clone() const override { return std::make_unique<SobolSampler>(*this); }
 
  private:
-  // The pairs are computed kBatch dimensions at a time: their hash chains are independent of each other,
-  // so the processor overlaps them instead of waiting on one chain of multiplies per call. The values do
-  // not depend on the batching.
-  static constexpr std::uint32_t kBatch = 4;
+  // The pairs are computed kBatch dimensions at a time, one per lane: the values do not depend on the
+  // batching.
+  static constexpr std::uint32_t kBatch = 8;
   Vec2 slot(std::uint32_t d) {
     if (d - m_batch_first >= kBatch) fill(d);
     return m_batch[d - m_batch_first];
   }
-  // Per dimension d: the pixel's hash (kept across its samples) mixed with d. The low half seeds the
-  // index shuffle, the high half the first value's scramble, a multiple of it the second's.
   void fill(std::uint32_t first) {
     m_batch_first = first;
     if (!m_p.scramble) {
@@ -64,37 +126,40 @@ class SobolSampler final : public Sampler {
       for (auto& v : m_batch) v = raw;
       return;
     }
-    for (std::uint32_t k = 0; k < kBatch; ++k) {
-      const std::uint64_t h = key(first + k);
-      const std::uint32_t w = sobol::laine_karras(m_reversed_index, static_cast<std::uint32_t>(h));
-      const std::uint32_t seed_y = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
-      m_batch[k] = Vec2(to_unit_float(sobol::reverse_bits(
-                            sobol::laine_karras(sobol::reverse_bits(w), static_cast<std::uint32_t>(h >> 32)))),
-                        to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::dimension1_reversed(w), seed_y))));
-    }
+    float x[kBatch], y[kBatch];
+    owen_pairs(m_reversed_index, seeds(first), kSeedRow, x, y);
+    for (std::uint32_t k = 0; k < kBatch; ++k) m_batch[k] = Vec2(x[k], y[k]);
   }
 
-  // Dimension d's key depends on the pixel and d only, so the keys of a pixel's first kKeys dimensions
+  // The seeds of dimension d depend on the pixel and d only, so those of a pixel's first kKeys dimensions
   // are kept across its samples (the render loop gives one sampler the samples of one pixel in turn);
-  // dimensions are drawn in order, so the known ones are always 1 ... m_keys_known.
-  static constexpr std::uint32_t kKeys = 64;
-  std::uint64_t key(std::uint32_t d) {
-    if (d <= m_keys_known) return m_keys[d - 1];
-    const std::uint64_t h = m_pixel_hash.dimension(d);
-    if (d == m_keys_known + 1 && d <= kKeys) {
-      m_keys[d - 1] = h;
-      m_keys_known = d;
+  // dimensions are drawn in order, so the known ones are always 1 ... m_keys_known. They are stored as
+  // three rows (shuffle, x, y seeds) of consecutive dimensions, so a batch loads each row's lanes at once.
+  static constexpr std::uint32_t kKeys = 64, kSeedRow = kKeys + kBatch;
+  // The seeds of dimensions first ... first + kBatch - 1: rows of kSeedRow apart.
+  const std::uint32_t* seeds(std::uint32_t first) {
+    std::uint32_t* out = first + kBatch - 1 <= kKeys ? m_seeds + (first - 1) : m_spill;
+    const std::uint32_t known = out == m_spill ? 0 : m_keys_known;
+    for (std::uint32_t k = 0; k < kBatch; ++k) {
+      const std::uint32_t d = first + k;
+      if (d <= known) continue;
+      const std::uint64_t h = m_pixel_hash.dimension(d);
+      out[k] = static_cast<std::uint32_t>(h);
+      out[k + kSeedRow] = static_cast<std::uint32_t>(h >> 32);
+      out[k + 2 * kSeedRow] = static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32);
     }
-    return h;
+    if (out != m_spill) m_keys_known = std::max(m_keys_known, first + kBatch - 1);
+    return out;
   }
 
   Params m_p;
   PixelHash m_pixel_hash;
-  std::uint64_t m_keys_pixel = ~0ull;
-  std::uint32_t m_keys_known = 0;
-  std::uint64_t m_keys[kKeys] = {};
   std::uint32_t m_index = 0, m_reversed_index = 0, m_dim = 0, m_batch_first = 0;
   Vec2 m_batch[kBatch];
+  std::uint64_t m_keys_pixel = ~0ull;
+  std::uint32_t m_keys_known = 0;
+  std::uint32_t m_seeds[3 * kSeedRow] = {};
+  std::uint32_t m_spill[3 * kSeedRow] = {};  // a batch beyond the kept dimensions
 };
 
 PATHLAB_REGISTER_SAMPLER(

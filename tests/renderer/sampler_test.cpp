@@ -197,6 +197,39 @@ TEST(SobolSampler, EveryPairIsANetBeforeAndAfterScrambling) {
   EXPECT_TRUE(is_net(raw, 16));
 }
 
+// The sobol sampler computes its values eight dimensions at a time in vector lanes, with its seeds kept
+// per pixel; each value must equal Burley's definition in sobol.h's scalar functions: for dimension d with
+// key h, the shuffled index i' = Owen(i, low half of h), x = Owen(dimension0(i'), high half of h),
+// y = Owen(dimension1(i'), high half of h x 0xd1342543de82ef95). Pixels change between samples and
+// come back (the kept seeds), samples run past the kept 64 dimensions, 1D and 2D draws interleave.
+TEST(Samplers, SobolEqualsItsScalarDefinition) {
+  auto s = make("sobol", 64, 17);
+  PixelHash keys(17);
+  int checked = 0;
+  for (std::uint32_t i : {0u, 1u, 2u, 7u, 64u, 65u, 1000u, 123456u})
+    for (std::uint64_t pixel : {5ull, 99ull, 5ull}) {
+      s->start_pixel_sample(pixel, i);
+      keys(pixel);
+      for (std::uint32_t d = 1; d <= 100; ++d) {
+        const std::uint64_t h = keys.dimension(d);
+        const std::uint32_t shuffled = sobol::owen_scramble(i, static_cast<std::uint32_t>(h));
+        const float x =
+            to_unit_float(sobol::owen_scramble(sobol::dimension0(shuffled), static_cast<std::uint32_t>(h >> 32)));
+        const float y = to_unit_float(sobol::owen_scramble(
+            sobol::dimension1(shuffled), static_cast<std::uint32_t>((h * 0xd1342543de82ef95ULL) >> 32)));
+        if ((d + i) % 3 == 0) {
+          ASSERT_EQ(s->next_1d(), x) << "pixel " << pixel << ", sample " << i << ", dimension " << d;
+        } else {
+          const Vec2 v = s->next_2d();
+          ASSERT_EQ(v.x(), x) << "pixel " << pixel << ", sample " << i << ", dimension " << d;
+          ASSERT_EQ(v.y(), y) << "pixel " << pixel << ", sample " << i << ", dimension " << d;
+        }
+        ++checked;
+      }
+    }
+  EXPECT_EQ(checked, 2400);
+}
+
 TEST(Samplers, EveryValueIsUniformAcrossPixelsAndSamples) {
   // 64 bins per dimension over 4000 pixels x 16 samples for dimensions 0..5 of each sampler; Sidak over
   // samplers x dimensions.
