@@ -134,6 +134,11 @@ def main(argv):
     folder = args[0]
     manifest, config, alpha, rows = load(folder)
     data, algorithm, means = collect(rows)
+    if pair:
+        for label in pair:
+            if label not in algorithm:
+                fail(f"pathlab agreement: --pair: label {label} is not in {folder}/region_means.csv "
+                     f"(expected one of {', '.join(sorted(algorithm))})")
     tests = run_tests(data, means)
     m = len(tests)
     if m == 0:

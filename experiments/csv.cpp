@@ -16,6 +16,12 @@ std::size_t Table::column(const std::string& name) const {
   throw std::out_of_range("csv: no column " + name);
 }
 
+bool Table::has(const std::string& name) const {
+  for (const auto& c : columns)
+    if (c == name) return true;
+  return false;
+}
+
 void Table::add(std::map<std::string, std::string> row) {
   std::vector<std::string> r;
   r.reserve(columns.size());

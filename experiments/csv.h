@@ -14,7 +14,8 @@ struct Table {
   std::vector<std::vector<std::string>> rows;
 
   std::size_t column(const std::string& name) const;  // throws std::out_of_range when absent
-  void add(std::map<std::string, std::string> row);   // every column must be present
+  bool has(const std::string& name) const;
+  void add(std::map<std::string, std::string> row);  // every column must be present
 };
 
 std::string fmt(double v);

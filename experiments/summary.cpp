@@ -27,15 +27,10 @@ std::vector<std::vector<std::size_t>> group_rows(const Table& t, const std::vect
   return groups;
 }
 
-bool has(const Table& t, const std::string& col) {
-  for (const auto& c : t.columns)
-    if (c == col) return true;
-  return false;
-}
 double num(const Table& t, std::size_t row, const std::string& col) { return std::stod(t.rows[row][t.column(col)]); }
 // Columns added after a runs.csv was written (region_mse, the light columns) read as 0 there.
 double num_or_zero(const Table& t, std::size_t row, const std::string& col) {
-  return has(t, col) ? num(t, row, col) : 0.0;
+  return t.has(col) ? num(t, row, col) : 0.0;
 }
 }  // namespace
 

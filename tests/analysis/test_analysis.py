@@ -220,6 +220,15 @@ class AgreementTest(unittest.TestCase):
             self.assertEqual(r.returncode, 2)
             self.assertIn("/config/pixel_filter", r.stderr)
 
+    def test_unknown_pair_label_is_one_line(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d)
+            r = subprocess.run([PY, os.path.join(ANALYSIS, "agreement.py"), d, "--pair", "v1.1,v9"],
+                               capture_output=True, text=True)
+            self.assertEqual(r.returncode, 2)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1)
+            self.assertIn("label v9", r.stderr)
+
     def test_student_t_two_sided(self):
         sys.path.insert(0, ANALYSIS)
         import agreement
