@@ -12,11 +12,11 @@
 // | key      | type             | default | meaning                                                     |
 // |----------|------------------|---------|-------------------------------------------------------------|
 // | scramble | "owen" or "none" | owen    | none: the raw points, the same in every pixel (biased; tests) |
-#include "sobol.h"
-
-// The vector helpers are inlined into owen_pairs, so the ABI of passing 32-byte vectors, which GCC warns
-// differs with and without AVX, never applies (for the whole file: GCC reports it at the end).
+// sobol.h's functions are always inlined into owen_pairs, so the ABI of passing 32-byte vectors (which
+// GCC warns differs with and without AVX) never applies. GCC reports it at the template's definition and
+// at the end of the file, so the warning is off for the whole file, from before the include.
 #pragma GCC diagnostic ignored "-Wpsabi"
+#include "sobol.h"
 
 #include <algorithm>
 #include <cstring>
@@ -28,36 +28,11 @@ namespace pathlab {
 
 namespace {
 
-// Eight 32-bit lanes (GCC's vector extensions): the kBatch dimensions of one fill side by side,
-// through the same steps as the scalar functions of sobol.h, so every lane's value equals theirs.
+// Eight 32-bit lanes (GCC's vector extensions): the kBatch dimensions of one fill side by side, through
+// sobol.h's functions, so every lane's value equals theirs.
 using U32x8 = std::uint32_t __attribute__((vector_size(32)));
 using I32x8 = std::int32_t __attribute__((vector_size(32)));
 using F32x8 = float __attribute__((vector_size(32)));
-
-U32x8 reverse_bits(U32x8 v) {
-  v = (v >> 16) | (v << 16);
-  v = ((v >> 8) & 0x00ff00ffu) | ((v & 0x00ff00ffu) << 8);
-  v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
-  v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
-  return ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
-}
-
-U32x8 laine_karras(U32x8 v, U32x8 seed) {
-  v ^= v * 0x3d20adeau;
-  v += seed;
-  v *= (seed >> 16) | 1u;
-  v ^= v * 0x05526c56u;
-  v ^= v * 0x53a22864u;
-  return v;
-}
-
-U32x8 superset_transform(U32x8 z) {
-  z ^= (z >> 1) & 0x55555555u;
-  z ^= (z >> 2) & 0x33333333u;
-  z ^= (z >> 4) & 0x0f0f0f0fu;
-  z ^= (z >> 8) & 0x00ff00ffu;
-  return z ^ (z >> 16);
-}
 
 // to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
 F32x8 to_unit_float(U32x8 v) { return __builtin_convertvector((I32x8)(v >> 8), F32x8) * 0x1p-24f; }
@@ -72,9 +47,9 @@ F32x8 to_unit_float(U32x8 v) { return __builtin_convertvector((I32x8)(v >> 8), F
   std::memcpy(&shuffle, seeds, sizeof shuffle);
   std::memcpy(&seed_x, seeds + row, sizeof seed_x);
   std::memcpy(&seed_y, seeds + 2 * row, sizeof seed_y);
-  const U32x8 rw = reverse_bits(laine_karras(U32x8{} + reversed_index, shuffle));
-  const F32x8 fx = to_unit_float(reverse_bits(laine_karras(rw, seed_x)));
-  const F32x8 fy = to_unit_float(reverse_bits(laine_karras(superset_transform(rw), seed_y)));
+  const U32x8 rw = sobol::reverse_bits(sobol::laine_karras(U32x8{} + reversed_index, shuffle));
+  const F32x8 fx = to_unit_float(sobol::reverse_bits(sobol::laine_karras(rw, seed_x)));
+  const F32x8 fy = to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::superset_transform(rw), seed_y)));
   std::memcpy(x, &fx, sizeof fx);
   std::memcpy(y, &fy, sizeof fy);
 }

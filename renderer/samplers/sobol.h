@@ -3,12 +3,21 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 namespace pathlab::sobol {
 
-// The byte order reversed by bswap, then the bits within each byte.
-inline std::uint32_t reverse_bits(std::uint32_t v) {
-  v = __builtin_bswap32(v);
+// The bits of a 32-bit word reversed: the halves, the bytes, then the bits within each byte swapped (bswap
+// for a scalar). Written for U = std::uint32_t and for GCC vectors of it (the sobol sampler's lanes), as
+// are laine_karras and superset_transform.
+template <class U>
+[[gnu::always_inline]] inline U reverse_bits(U v) {
+  if constexpr (std::is_same_v<U, std::uint32_t>) {
+    v = __builtin_bswap32(v);
+  } else {
+    v = (v >> 16) | (v << 16);
+    v = ((v >> 8) & 0x00ff00ffu) | ((v & 0x00ff00ffu) << 8);
+  }
   v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
   v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
   return ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
@@ -23,7 +32,8 @@ inline std::uint32_t dimension0(std::uint32_t i) { return reverse_bits(i); }
 // of those of k. So bit 31 - j of dimension1(i) is the xor of the bits k of i over the supersets k of j:
 // the value reversed is the superset (zeta) transform of i over the 5-bit positions, one xor-shift per
 // position bit.
-inline std::uint32_t superset_transform(std::uint32_t z) {
+template <class U>
+[[gnu::always_inline]] inline U superset_transform(U z) {
   z ^= (z >> 1) & 0x55555555u;
   z ^= (z >> 2) & 0x33333333u;
   z ^= (z >> 4) & 0x0f0f0f0fu;
@@ -35,7 +45,8 @@ inline std::uint32_t dimension1(std::uint32_t i) { return reverse_bits(superset_
 // The Laine-Karras-style hash of Owen scrambling, on bit-reversed values: every step lets a bit depend
 // only on the bits below it. The steps and constants are Vegdahl's ("Building a Better LK Hash", 2021),
 // as pbrt-v4 uses.
-inline std::uint32_t laine_karras(std::uint32_t v, std::uint32_t seed) {
+template <class U>
+[[gnu::always_inline]] inline U laine_karras(U v, U seed) {
   v ^= v * 0x3d20adeau;
   v += seed;
   v *= (seed >> 16) | 1u;
