@@ -12,10 +12,6 @@
 // | key      | type             | default | meaning                                                     |
 // |----------|------------------|---------|-------------------------------------------------------------|
 // | scramble | "owen" or "none" | owen    | none: the raw points, the same in every pixel (biased; tests) |
-// sobol.h's functions are always inlined into owen_pairs, so the ABI of passing 32-byte vectors (which
-// GCC warns differs with and without AVX) never applies. GCC reports it at the template's definition and
-// at the end of the file, so the warning is off for the whole file, from before the include.
-#pragma GCC diagnostic ignored "-Wpsabi"
 #include "sobol.h"
 
 #include <algorithm>
@@ -34,22 +30,29 @@ using U32x8 = std::uint32_t __attribute__((vector_size(32)));
 using I32x8 = std::int32_t __attribute__((vector_size(32)));
 using F32x8 = float __attribute__((vector_size(32)));
 
-// to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
-F32x8 to_unit_float(U32x8 v) { return __builtin_convertvector((I32x8)(v >> 8), F32x8) * 0x1p-24f; }
-
 // The x and y of eight dimensions (their seeds in three rows `row` apart) at the sample whose bit-reversed
-// index is `reversed_index`. Compiled twice, for the x86-64 baseline and for AVX2 (whose eight-lane 32-bit
-// multiply the baseline lacks: it takes four 64-bit multiplies and shuffles per four lanes), and chosen
-// once at load time; both give the same values (Samplers.SobolEqualsItsScalarDefinition).
+// index is `reversed_index`, as in next_2d's comment. Compiled twice, for the x86-64 baseline and for AVX2
+// (whose eight-lane 32-bit multiply the baseline lacks: it takes four 64-bit multiplies and shuffles per
+// four lanes), and chosen once at load time; both give the same values
+// (Samplers.SobolEqualsItsScalarDefinition).
 [[gnu::target_clones("avx2", "default")]] void owen_pairs(std::uint32_t reversed_index, const std::uint32_t* seeds,
                                                           std::size_t row, float* x, float* y) {
   U32x8 shuffle, seed_x, seed_y;
   std::memcpy(&shuffle, seeds, sizeof shuffle);
   std::memcpy(&seed_x, seeds + row, sizeof seed_x);
   std::memcpy(&seed_y, seeds + 2 * row, sizeof seed_y);
-  const U32x8 rw = sobol::reverse_bits(sobol::laine_karras(U32x8{} + reversed_index, shuffle));
-  const F32x8 fx = to_unit_float(sobol::reverse_bits(sobol::laine_karras(rw, seed_x)));
-  const F32x8 fy = to_unit_float(sobol::reverse_bits(sobol::laine_karras(sobol::superset_transform(rw), seed_y)));
+  U32x8 rw = U32x8{} + reversed_index;  // then reverse(w), w = LK(reverse(i))
+  sobol::laine_karras_in_place(rw, shuffle);
+  sobol::reverse_bits_in_place(rw);
+  U32x8 vx = rw, vy = rw;
+  sobol::laine_karras_in_place(vx, seed_x);
+  sobol::reverse_bits_in_place(vx);
+  sobol::superset_transform_in_place(vy);
+  sobol::laine_karras_in_place(vy, seed_y);
+  sobol::reverse_bits_in_place(vy);
+  // to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
+  const F32x8 fx = __builtin_convertvector((I32x8)(vx >> 8), F32x8) * 0x1p-24f;
+  const F32x8 fy = __builtin_convertvector((I32x8)(vy >> 8), F32x8) * 0x1p-24f;
   std::memcpy(x, &fx, sizeof fx);
   std::memcpy(y, &fy, sizeof fy);
 }

@@ -7,11 +7,14 @@
 
 namespace pathlab::sobol {
 
+// Each function below is written once, in place on a 32-bit word or on a GCC vector of them (the sobol
+// sampler's lanes; in place because a 32-byte vector passed by value has a different ABI with and without
+// AVX), with a by-value form for a word.
+
 // The bits of a 32-bit word reversed: the halves, the bytes, then the bits within each byte swapped (bswap
-// for a scalar). Written for U = std::uint32_t and for GCC vectors of it (the sobol sampler's lanes), as
-// are laine_karras and superset_transform.
+// for a word).
 template <class U>
-[[gnu::always_inline]] inline U reverse_bits(U v) {
+[[gnu::always_inline]] inline void reverse_bits_in_place(U& v) {
   if constexpr (std::is_same_v<U, std::uint32_t>) {
     v = __builtin_bswap32(v);
   } else {
@@ -20,7 +23,11 @@ template <class U>
   }
   v = ((v >> 4) & 0x0f0f0f0fu) | ((v & 0x0f0f0f0fu) << 4);
   v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
-  return ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+  v = ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+}
+inline std::uint32_t reverse_bits(std::uint32_t v) {
+  reverse_bits_in_place(v);
+  return v;
 }
 
 // Dimension 0 is the van der Corput sequence (the identity generator matrix, bit-reversed).
@@ -33,12 +40,16 @@ inline std::uint32_t dimension0(std::uint32_t i) { return reverse_bits(i); }
 // the value reversed is the superset (zeta) transform of i over the 5-bit positions, one xor-shift per
 // position bit.
 template <class U>
-[[gnu::always_inline]] inline U superset_transform(U z) {
+[[gnu::always_inline]] inline void superset_transform_in_place(U& z) {
   z ^= (z >> 1) & 0x55555555u;
   z ^= (z >> 2) & 0x33333333u;
   z ^= (z >> 4) & 0x0f0f0f0fu;
   z ^= (z >> 8) & 0x00ff00ffu;
-  return z ^ (z >> 16);
+  z ^= z >> 16;
+}
+inline std::uint32_t superset_transform(std::uint32_t z) {
+  superset_transform_in_place(z);
+  return z;
 }
 inline std::uint32_t dimension1(std::uint32_t i) { return reverse_bits(superset_transform(i)); }
 
@@ -46,12 +57,15 @@ inline std::uint32_t dimension1(std::uint32_t i) { return reverse_bits(superset_
 // only on the bits below it. The steps and constants are Vegdahl's ("Building a Better LK Hash", 2021),
 // as pbrt-v4 uses.
 template <class U>
-[[gnu::always_inline]] inline U laine_karras(U v, U seed) {
+[[gnu::always_inline]] inline void laine_karras_in_place(U& v, const U& seed) {
   v ^= v * 0x3d20adeau;
   v += seed;
   v *= (seed >> 16) | 1u;
   v ^= v * 0x05526c56u;
   v ^= v * 0x53a22864u;
+}
+inline std::uint32_t laine_karras(std::uint32_t v, std::uint32_t seed) {
+  laine_karras_in_place(v, seed);
   return v;
 }
 
