@@ -22,8 +22,16 @@ The script refuses (exit 2) an experiment whose samplers or pixel filter break t
 
 Every (scene, region, pair of labels) is one test; the family is every test of the run, at family-wise
 level alpha ("agreement": {"alpha"}, default 0.01) by Sidak's correction: a test fails when its p-value is
-below 1 - (1 - alpha)^(1/m). Exit status 0 when every test passes, 1 when some pair disagrees.
-Output: the summary on stdout, every test in DIR/agreement.csv.
+below 1 - (1 - alpha)^(1/m).
+
+Some tests cannot hold, and the experiment says which and why ("agreement": {"exclude": [{scene,
+algorithms, regions, reason}]}): a version that cannot sample a delta lobe (v0.5 renders mirrors black),
+or an estimator so heavy-tailed at the experiment's sample count that its trial means are skewed and its
+variance estimate misses the tail (the t-test's normal approximation does not hold). A test is excluded
+when its scene matches, one of its two labels runs one of the algorithms, and its region is one of
+`regions` (every region without them). Excluded tests are printed with their figures under their reason
+and left out of the family. Exit status 0 when every other test passes, 1 when some pair disagrees.
+Output: the summary on stdout, every test in DIR/agreement.csv (with its exclusion, if any).
 """
 import csv
 import json
@@ -116,7 +124,9 @@ def run_tests(data, means):
     return tests
 
 
-def rel(x, scale):
+def rel(x, scale, other=0.0):
+    """x relative to scale (to `other` where scale is 0: a region one label renders black)."""
+    scale = scale if scale > 0 else other
     return x / scale if scale > 0 else float("nan")
 
 
@@ -140,9 +150,20 @@ def main(argv):
                 fail(f"pathlab agreement: --pair: label {label} is not in {folder}/region_means.csv "
                      f"(expected one of {', '.join(sorted(algorithm))})")
     tests = run_tests(data, means)
-    m = len(tests)
-    if m == 0:
+    if not tests:
         fail(f"pathlab agreement: {folder}/region_means.csv: expected at least two labels per scene")
+    exclusions = config.get("agreement", {}).get("exclude", [])
+    for t in tests:
+        t["excluded"] = ""
+        for i, e in enumerate(exclusions):
+            if (t["scene"] == e["scene"] and (algorithm[t["a"]] in e["algorithms"] or algorithm[t["b"]] in e["algorithms"])
+                    and ("regions" not in e or t["region"] in e["regions"])):
+                t["excluded"] = str(i)
+                break
+    family = [t for t in tests if not t["excluded"]]
+    m = len(family)
+    if m == 0:
+        fail(f"pathlab agreement: {folder}/manifest.json: /config/agreement/exclude: leaves no test")
     level = -math.expm1(math.log1p(-alpha) / m)  # Sidak: 1 - (1 - alpha)^(1/m)
     for t in tests:
         t["fails"] = t["p"] < level
@@ -152,23 +173,36 @@ def main(argv):
     print(f"agreement of {folder}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
           f"{GROUPS} pixel groups per test")
     print(f"test: two-sided paired t over (trial, pixel group) pairs; Sidak over {m} tests at family-wise "
-          f"alpha = {alpha} (per-test level {level:.3g})")
+          f"alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests excluded by the experiment")
     for scene in data:
-        st = [t for t in tests if t["scene"] == scene]
+        st = [t for t in family if t["scene"] == scene]
+        if not st:
+            print(f"  {scene}: every test excluded")
+            continue
         image = [t for t in st if t["region"] == "image"]
         ref = image[0]["mean_a"] if image else 0.0
-        ses = sorted(rel(t["se"], ref) for t in image)
+        ses = sorted(rel(t["se"], ref) for t in image) or [float("nan")]
         worst = max(st, key=lambda t: abs(t["t"]))
         failed = [t for t in st if t["fails"]]
         print(f"  {scene}: {len(data[scene])} regions, {len(st)} tests, {len(failed)} disagree; image-mean "
               f"difference standard error {100 * ses[len(ses) // 2]:.3g}% of the mean (median over pairs; "
               f"{100 * ses[0]:.3g}%-{100 * ses[-1]:.3g}%); largest |t| {abs(worst['t']):.2f} "
               f"({worst['a']} - {worst['b']}, {worst['region']}, p = {worst['p']:.2g})")
-    failed = [t for t in tests if t["fails"]]
+    for i, e in enumerate(exclusions):
+        ex = [t for t in tests if t["excluded"] == str(i)]
+        regions = ", ".join(e["regions"]) if "regions" in e else "every region"
+        print(f"EXCLUDED: {e['scene']}, {' and '.join(e['algorithms'])} against every label, {regions}: "
+              f"{e['reason']}")
+        if ex:
+            worst = max(ex, key=lambda t: abs(t["t"]))
+            print(f"  {len(ex)} tests, {sum(t['fails'] for t in ex)} beyond the family's level; largest |t| "
+                  f"{abs(worst['t']):.2f} ({worst['a']} - {worst['b']}, {worst['region']}: "
+                  f"{100 * rel(worst['diff'], worst['mean_b'], worst['mean_a']):+.3g}%)")
+    failed = [t for t in family if t["fails"]]
     if failed:
         print(f"DISAGREE ({len(failed)} tests; relative difference = (A - B) / B):")
         for t in sorted(failed, key=lambda t: -abs(t["t"])):
-            print(f"  {t['scene']} {t['region']}: {t['a']} - {t['b']} = {100 * rel(t['diff'], t['mean_b']):+.3g}% "
+            print(f"  {t['scene']} {t['region']}: {t['a']} - {t['b']} = {100 * rel(t['diff'], t['mean_b'], t['mean_a']):+.3g}% "
                   f"(t = {t['t']:.2f}, p = {t['p']:.2g})")
     if pair:
         a, b = pair
@@ -178,9 +212,9 @@ def main(argv):
                 sign = 1 if t["a"] == a else -1
                 print(f"  {t['scene']} {t['region']}: {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% "
                       f"+- {100 * rel(t['se'], t['mean_b']):.4f}%, t = {sign * t['t']:+.2f}"
-                      + ("  DISAGREE" if t["fails"] else ""))
+                      + ("  excluded" if t["excluded"] else "  DISAGREE" if t["fails"] else ""))
     with open(os.path.join(folder, "agreement.csv"), "w", newline="") as f:
-        cols = ["scene", "region", "a", "b", "pairs", "mean_a", "mean_b", "diff", "se", "t", "p", "fails"]
+        cols = ["scene", "region", "a", "b", "pairs", "mean_a", "mean_b", "diff", "se", "t", "p", "fails", "excluded"]
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         for t in tests:
@@ -188,7 +222,8 @@ def main(argv):
     if failed:
         print(f"FAILED: {len(failed)} of {m} tests disagree at family-wise alpha = {alpha}")
         return 1
-    print(f"PASSED: every pair of labels agrees in every region at family-wise alpha = {alpha}")
+    print(f"PASSED: every pair of labels agrees in every region at family-wise alpha = {alpha}"
+          + (f" (the {len(tests) - m} excluded tests aside)" if len(tests) > m else ""))
     return 0
 
 

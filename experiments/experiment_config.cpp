@@ -274,6 +274,30 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
   check.finish();
 }
 
+// "agreement": {alpha, exclude: [{scene, algorithms, regions, reason}, ...]}, read by `pathlab agreement`
+// (analysis/agreement.py documents the test). Its presence makes the driver record region means.
+void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, ExperimentConfig& c) {
+  if (!r.has("agreement")) return;
+  JsonReader agreement = r.object("agreement");
+  agreement.in_range("alpha", 0.01, 1e-6, 0.5);
+  if (agreement.has("exclude"))
+    for (JsonReader& e : agreement.object_array("exclude")) {
+      if (!scene_names.count(e.string("scene")))
+        e.fail_value("scene", "the file stem of one of the experiment's scenes");
+      read_version_list(e, "algorithms", c);
+      if (e.has("regions")) {
+        const json& regions = e.array("regions");
+        for (const json& name : regions)
+          if (!name.is_string() || name.get<std::string>().empty())
+            e.fail_value("regions", "an array of region names (shape names, \"image\", \"background\")");
+      }
+      if (e.string("reason").empty()) e.fail_value("reason", "why these tests cannot hold (one sentence)");
+      e.finish();
+    }
+  agreement.finish();
+  c.region_means = true;
+}
+
 }  // namespace
 
 ExperimentConfig load_experiment(const fs::path& file) {
@@ -304,12 +328,7 @@ ExperimentConfig load_experiment(const fs::path& file) {
   c.threads = static_cast<int>(r.integer("threads", 0, 0, 1024));
   c.write_images = r.boolean("write_images", false);
   read_check(r, scene_names, c);
-  if (r.has("agreement")) {
-    JsonReader agreement = r.object("agreement");
-    agreement.in_range("alpha", 0.01, 1e-6, 0.5);
-    agreement.finish();
-    c.region_means = true;
-  }
+  read_agreement(r, scene_names, c);
   r.finish();
   return c;
 }

@@ -18,8 +18,9 @@
 //   pixel_filter  "box" (default: jittered over the pixel) | "point" (pixel centres: no pixel-coverage noise)
 //   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
 //   check         {alpha, min_spp, margin, expectations}: what `pathlab check` tests (analysis/check.py)
-//   agreement     {alpha}: record each run's region means (region_means.h) in region_means.csv, which
-//                 `pathlab agreement` tests (analysis/agreement.py)
+//   agreement     {alpha, exclude}: record each run's region means (region_means.h) in region_means.csv,
+//                 which `pathlab agreement` tests (analysis/agreement.py); exclude: [{scene, algorithms,
+//                 regions, reason}] names the tests that cannot hold and why
 #pragma once
 
 #include <array>

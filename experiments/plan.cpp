@@ -77,26 +77,29 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
           j.trial = t;
           j.seed = trial_seed(c, pi, t);
           j.needs = reference_job[si];
-          const json fp = {
-              {"scene", p.scene_hashes[si]},
-              {"algorithm", a.algorithm},
-              {"params", a.effective},
-              {"w", c.width},
-              {"h", c.height},
-              {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
-              {"spp", p.points[pi].spp},
-              {"budget", p.points[pi].budget},
-              {"seed", j.seed},
-              {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
-              {"ref_spp", c.reference.spp},
-              {"point_filter", c.point_filter},
-              {"ref_seed", c.reference.seed},
-              {"use_analytic", c.reference.use_analytic},
-              {"label", a.label},
-              {"experiment", c.name},
-              {"sampler", a.sampler.describe()},
-              {"trial", t},
-              {"images", c.write_images}};
+          json fp = {{"scene", p.scene_hashes[si]},
+                     {"algorithm", a.algorithm},
+                     {"params", a.effective},
+                     {"w", c.width},
+                     {"h", c.height},
+                     {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
+                     {"spp", p.points[pi].spp},
+                     {"budget", p.points[pi].budget},
+                     {"seed", j.seed},
+                     {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
+                     {"ref_spp", c.reference.spp},
+                     {"point_filter", c.point_filter},
+                     {"ref_seed", c.reference.seed},
+                     {"use_analytic", c.reference.use_analytic},
+                     {"label", a.label},
+                     {"experiment", c.name},
+                     {"sampler", a.sampler.describe()},
+                     {"trial", t},
+                     {"images", c.write_images}};
+          // A named window (regions) determines the region_* columns; it is hashed only where a scene has
+          // one, so other runs keep the fingerprints they had before it existed.
+          if (const auto r = c.regions.find(name); r != c.regions.end())
+            fp["region"] = {{"name", r->second.name}, {"window", r->second.window}};
           j.fingerprint = hash_text(fp.dump());
           p.jobs.push_back(j);
         }

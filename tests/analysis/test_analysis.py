@@ -157,7 +157,8 @@ REGION_COLS = ["scene", "algorithm", "label", "sampler", "spp", "trial", "seed",
                "reference_mean"] + [f"group{g}" for g in range(16)] + ["fingerprint"]
 
 
-def write_region_means(folder, shift=None, sampler="independent", pixel_filter="point", labels=None, seed=0):
+def write_region_means(folder, shift=None, sampler="independent", pixel_filter="point", labels=None, seed=0,
+                       exclude=None):
     """A synthetic agreement experiment: 4 trials, two regions, group means of each (trial, group) drawn
     as base + N(0, 0.01) independently per label, plus shift[(label, region)] where given."""
     import json
@@ -179,7 +180,8 @@ def write_region_means(folder, shift=None, sampler="independent", pixel_filter="
                     row.update({f"group{g}": v for g, v in enumerate(groups)})
                     w.writerow(row)
     with open(os.path.join(folder, "manifest.json"), "w") as f:
-        json.dump({"complete": True, "config": {"pixel_filter": pixel_filter, "agreement": {"alpha": 0.01}}}, f)
+        agreement = {"alpha": 0.01, **({"exclude": exclude} if exclude else {})}
+        json.dump({"complete": True, "config": {"pixel_filter": pixel_filter, "agreement": agreement}}, f)
 
 
 class AgreementTest(unittest.TestCase):
@@ -206,6 +208,20 @@ class AgreementTest(unittest.TestCase):
             self.assertIn("cornell-box light: bdpt - v1.1", r.stdout)
             self.assertNotIn("cornell-box image:", r.stdout.split("DISAGREE")[1])
             self.assertTrue(os.path.isfile(os.path.join(d, "agreement.csv")))
+
+    def test_excluded_tests_are_reported_and_left_out_of_the_family(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, shift={("v1.1", "light"): 0.015},
+                               exclude=[{"scene": "cornell-box", "algorithms": ["v1.1"], "regions": ["light"],
+                                         "reason": "a synthetic shift"}])
+            r = run("agreement.py", d)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("Sidak over 4 tests", r.stdout)
+            self.assertIn("EXCLUDED: cornell-box, v1.1 against every label, light: a synthetic shift", r.stdout)
+            self.assertIn("2 tests, 2 beyond the family's level", r.stdout)
+            with open(os.path.join(d, "agreement.csv")) as f:
+                excluded = [row for row in csv.DictReader(f) if row["excluded"]]
+            self.assertEqual(len(excluded), 2)
 
     def test_refuses_samples_it_cannot_pair_independently(self):
         with tempfile.TemporaryDirectory() as d:

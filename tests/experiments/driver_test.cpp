@@ -220,6 +220,26 @@ TEST(Driver, RegionMetricsAreThoseOfTheirWindow) {
   }
 }
 
+// A region's window is part of its runs' fingerprints: changing it renders them again (their region_*
+// columns would be stale otherwise); an unchanged rerun reuses every run.
+TEST(Driver, ChangingARegionRendersItsRunsAgain) {
+  const fs::path dir = scratch("region_change");
+  json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},
+              {"algorithms", {"v1.1"}},
+              {"spp", {4}},
+              {"trials", 2},
+              {"resolution", 16},
+              {"regions", {{"furnace", {{"name", "left"}, {"window", {0.0, 0.5, 0.0, 1.0}}}}}}};
+  const fs::path config = write_config(dir, cfg);
+  run(config, dir / "out", dir / "cache");
+  EXPECT_EQ(run(config, dir / "out", dir / "cache").runs_reused, 2u);
+  cfg["regions"]["furnace"]["window"] = {0.0, 0.25, 0.0, 1.0};
+  write_config(dir, cfg);
+  const DriverResult changed = run(config, dir / "out", dir / "cache");
+  EXPECT_EQ(changed.runs_reused, 0u);
+  EXPECT_EQ(changed.runs_done_now, 2u);
+}
+
 // The region means of an agreement experiment: the image's mean less the reference's is the run's bias;
 // the group means, weighted by their pixels, average to the region's mean; the pixels whose primary
 // ray hits the light hold its emission; the named window is measured; a rerun reuses every row.
