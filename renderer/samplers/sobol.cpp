@@ -24,37 +24,42 @@ namespace pathlab {
 
 namespace {
 
-// Eight 32-bit lanes (GCC's vector extensions): the kBatch dimensions of one fill side by side, through
-// sobol.h's functions, so every lane's value equals theirs.
-using U32x8 = std::uint32_t __attribute__((vector_size(32)));
-using I32x8 = std::int32_t __attribute__((vector_size(32)));
-using F32x8 = float __attribute__((vector_size(32)));
+// Four 32-bit lanes (GCC's vector extensions), two groups of them per fill of kBatch = 8 dimensions, through
+// sobol.h's functions, so every lane's value equals theirs. Measured with `pathlab bench` (v1.1, 2 threads,
+// samples/s over independent's, 9 repetitions): 0.885 thus, 0.843 with one group of four per fill, 0.837
+// with four groups, 0.85-0.87 with one group of eight 256-bit lanes (whose integer multiply moves many
+// Xeons to a lower clock for the whole core).
+using U32x4 = std::uint32_t __attribute__((vector_size(16)));
+using I32x4 = std::int32_t __attribute__((vector_size(16)));
+using F32x4 = float __attribute__((vector_size(16)));
 
 // The x and y of eight dimensions (their seeds in three rows `row` apart) at the sample whose bit-reversed
-// index is `reversed_index`, as in next_2d's comment. Compiled twice, for the x86-64 baseline and for AVX2
-// (whose eight-lane 32-bit multiply the baseline lacks: it takes four 64-bit multiplies and shuffles per
-// four lanes), and chosen once at load time; both give the same values
+// index is `reversed_index`, as in next_2d's comment. Compiled twice, for the x86-64 baseline and for
+// SSE4.2 (whose four-lane 32-bit multiply pmulld the baseline lacks: it takes two 64-bit multiplies and
+// shuffles per four lanes), and chosen once at load time; both give the same values
 // (Samplers.SobolEqualsItsScalarDefinition).
-[[gnu::target_clones("avx2", "default")]] void owen_pairs(std::uint32_t reversed_index, const std::uint32_t* seeds,
-                                                          std::size_t row, float* x, float* y) {
-  U32x8 shuffle, seed_x, seed_y;
-  std::memcpy(&shuffle, seeds, sizeof shuffle);
-  std::memcpy(&seed_x, seeds + row, sizeof seed_x);
-  std::memcpy(&seed_y, seeds + 2 * row, sizeof seed_y);
-  U32x8 rw = U32x8{} + reversed_index;  // then reverse(w), w = LK(reverse(i))
-  sobol::laine_karras_in_place(rw, shuffle);
-  sobol::reverse_bits_in_place(rw);
-  U32x8 vx = rw, vy = rw;
-  sobol::laine_karras_in_place(vx, seed_x);
-  sobol::reverse_bits_in_place(vx);
-  sobol::superset_transform_in_place(vy);
-  sobol::laine_karras_in_place(vy, seed_y);
-  sobol::reverse_bits_in_place(vy);
-  // to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
-  const F32x8 fx = __builtin_convertvector((I32x8)(vx >> 8), F32x8) * 0x1p-24f;
-  const F32x8 fy = __builtin_convertvector((I32x8)(vy >> 8), F32x8) * 0x1p-24f;
-  std::memcpy(x, &fx, sizeof fx);
-  std::memcpy(y, &fy, sizeof fy);
+[[gnu::target_clones("sse4.2", "default")]] void owen_pairs(std::uint32_t reversed_index, const std::uint32_t* seeds,
+                                                            std::size_t row, float* x, float* y) {
+  for (std::size_t half = 0; half < 8; half += 4) {
+    U32x4 shuffle, seed_x, seed_y;
+    std::memcpy(&shuffle, seeds + half, sizeof shuffle);
+    std::memcpy(&seed_x, seeds + row + half, sizeof seed_x);
+    std::memcpy(&seed_y, seeds + 2 * row + half, sizeof seed_y);
+    U32x4 rw = U32x4{} + reversed_index;  // then reverse(w), w = LK(reverse(i))
+    sobol::laine_karras_in_place(rw, shuffle);
+    sobol::reverse_bits_in_place(rw);
+    U32x4 vx = rw, vy = rw;
+    sobol::laine_karras_in_place(vx, seed_x);
+    sobol::reverse_bits_in_place(vx);
+    sobol::superset_transform_in_place(vy);
+    sobol::laine_karras_in_place(vy, seed_y);
+    sobol::reverse_bits_in_place(vy);
+    // to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
+    const F32x4 fx = __builtin_convertvector((I32x4)(vx >> 8), F32x4) * 0x1p-24f;
+    const F32x4 fy = __builtin_convertvector((I32x4)(vy >> 8), F32x4) * 0x1p-24f;
+    std::memcpy(x + half, &fx, sizeof fx);
+    std::memcpy(y + half, &fy, sizeof fy);
+  }
 }
 
 }  // namespace
