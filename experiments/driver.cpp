@@ -1,5 +1,6 @@
 #include "driver.h"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <functional>
@@ -373,7 +374,11 @@ const std::vector<std::string>& region_mean_columns() {
   }();
   return cols;
 }
-constexpr std::size_t kRegionMeanFirstField = 7;  // "region": where the shard's part begins
+// Where the shard's part of a row begins: its "region" column.
+std::size_t region_mean_first_field() {
+  const auto& cols = region_mean_columns();
+  return static_cast<std::size_t>(std::find(cols.begin(), cols.end(), "region") - cols.begin());
+}
 
 bool records_region_means(const json& plan) {
   return plan.contains("config") && plan["config"].is_object() && plan["config"].contains("agreement");
@@ -474,7 +479,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
       if (old_means.columns == region_mean_columns()) {
         for (const auto& r : old_means.rows) {
           json m = json::object();
-          for (std::size_t k = kRegionMeanFirstField; k + 1 < r.size(); ++k) m[old_means.columns[k]] = r[k];
+          for (std::size_t k = region_mean_first_field(); k + 1 < r.size(); ++k) m[old_means.columns[k]] = r[k];
           means_of[r.back()].push_back(m);
         }
       }

@@ -142,6 +142,30 @@ TEST(Sharding, JobsThenMergeEqualALocalRunOnEveryMetricColumn) {
   EXPECT_TRUE(run_job(c, o, 3).reused);
 }
 
+// An agreement experiment's region means (region_means.csv) come out of jobs and a merge exactly as out of
+// a local run.
+TEST(Sharding, JobsThenMergeEqualALocalRunOnTheRegionMeans) {
+  const fs::path dir = scratch("region_means");
+  const json cfg = {{"name", "agree"},
+                    {"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+                    {"algorithms", {"v1.1", "v0.75"}},
+                    {"spp", {4}},
+                    {"trials", 2},
+                    {"resolution", 32},
+                    {"pixel_filter", "point"},
+                    {"reference", {{"spp", 64}}},
+                    {"agreement", {{"alpha", 0.01}}}};
+  std::ofstream(dir / "exp.json") << cfg.dump(2);
+  const ExperimentConfig c = load_experiment(dir / "exp.json");
+  run_experiment(c, options(dir / "local", dir / "cache"));
+  const DriverOptions o = options(dir / "sharded", dir / "cache");
+  for (std::int64_t n = 4; n >= 0; --n) run_job(c, o, n);
+  EXPECT_TRUE(merge_shards(dir / "sharded").complete);
+  const std::string local = slurp(dir / "local/region_means.csv");
+  EXPECT_GT(std::count(local.begin(), local.end(), '\n'), 8);
+  EXPECT_EQ(slurp(dir / "sharded/region_means.csv"), local);
+}
+
 TEST(Sharding, ARunJobWaitsForItsReferenceAndMergeNamesTheMissingJobs) {
   const fs::path dir = scratch("missing");
   const ExperimentConfig c = tiny_config(dir);
