@@ -280,7 +280,7 @@ class JobExecutor {
       return shard;
     }
     const AlgorithmSpec& a = m_c.algorithms[j.algorithm];
-    const SweepPoint& pt = m_p.points[j.point];
+    const SweepPoint pt = m_p.point_of(j);
     const auto integ =
         Registry::create(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
     const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed);

@@ -175,6 +175,24 @@ void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>
   }
 }
 
+void read_spp_scale(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names,
+                    ExperimentConfig& c) {
+  if (!r.has("spp_scale")) return;
+  if (c.equal_time) r.fail("spp_scale", "expected no \"spp_scale\" in equal-time mode");
+  JsonReader scale = r.object("spp_scale");
+  const json& m = r.raw("spp_scale");
+  for (auto it = m.begin(); it != m.end(); ++it) {
+    if (it.key() == "comment") continue;
+    if (!scene_names.count(it.key()))
+      throw ConfigError(f + ": /spp_scale/" + it.key() + ": expected the file stem of one of the experiment's scenes");
+    const auto k = static_cast<std::uint32_t>(scale.integer(it.key(), 1, 1, 1024));
+    if (static_cast<std::uint64_t>(k) * c.spp.back() > (1u << 24))
+      throw ConfigError(f + ": /spp_scale/" + it.key() + ": expected a factor that keeps every spp at most 16777216, got " +
+                        std::to_string(k) + " x " + std::to_string(c.spp.back()));
+    c.spp_scale[it.key()] = k;
+  }
+}
+
 void read_regions(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
   if (!r.has("regions")) return;
   JsonReader regions = r.object("regions");
@@ -314,15 +332,19 @@ ExperimentConfig load_experiment(const fs::path& file) {
   c.trials = static_cast<int>(r.integer("trials", 3, 1, 1000));
   read_resolution(r, c);
   read_crops(r, f, scene_names, c);
+  read_spp_scale(r, f, scene_names, c);
   read_regions(r, f, scene_names, c);
   read_reference(r, c);
   c.reference.effective = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference")->describe();
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
-  if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference &&
-      static_cast<std::uint64_t>(c.reference.spp) < 16ull * c.spp.back())
-    throw ConfigError(f + ": /reference/spp: expected at least 16 x the largest swept spp (" +
-                      std::to_string(16ull * c.spp.back()) + "), got " + std::to_string(c.reference.spp) +
-                      " (set \"allow_noisy_reference\": true to accept it)");
+  if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference) {
+    std::uint64_t largest = c.spp.back();
+    for (const auto& [scene, k] : c.spp_scale) largest = std::max<std::uint64_t>(largest, std::uint64_t{k} * c.spp.back());
+    if (static_cast<std::uint64_t>(c.reference.spp) < 16 * largest)
+      throw ConfigError(f + ": /reference/spp: expected at least 16 x the largest swept spp (" +
+                        std::to_string(16 * largest) + "), got " + std::to_string(c.reference.spp) +
+                        " (set \"allow_noisy_reference\": true to accept it)");
+  }
   c.point_filter = r.choice("pixel_filter", "box", {"box", "point"}) == "point";
   c.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 0, (1ll << 62)));
   c.threads = static_cast<int>(r.integer("threads", 0, 0, 1024));

@@ -5,6 +5,8 @@
 //   samplers      [name | {sampler, params}, ...] (default ["independent"]): every algorithm runs with each;
 //                 unless the list is the default, labels become "<label>+<sampler>"
 //   spp           [n, ...] increasing (equal-spp mode)
+//   spp_scale     {scene stem: k}: that scene renders k x every swept spp (equal-spp mode; k integer in
+//                 [1, 1024]), for a scene that needs more samples to reach the experiment's resolution
 //   trials        independent seeds per point (default 3)
 //   resolution    [width, height], or a height (each scene keeps its aspect ratio); default the scene's
 //   reference     {algorithm, params, spp, seed} | {analytic: value}, always with the independent sampler
@@ -66,6 +68,7 @@ struct ExperimentConfig {
   std::vector<std::filesystem::path> scenes;
   std::vector<AlgorithmSpec> algorithms;
   std::vector<std::uint32_t> spp;
+  std::map<std::string, std::uint32_t> spp_scale;    // by scene stem; absent: 1
   int trials = 3;
   int width = 0, height = 0;                         // 0: the scene's own; height only: keep each scene's aspect ratio
   std::map<std::string, std::array<float, 4>> crop;  // by scene stem

@@ -49,6 +49,8 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
     const SceneDesc& d = p.scenes.back();
     p.scene_hashes.push_back(scene_content_hash(c.scenes[si]));
     p.scene_names.push_back(c.scenes[si].stem().string());
+    const auto scale = c.spp_scale.find(p.scene_names.back());
+    p.spp_scale.push_back(scale == c.spp_scale.end() ? 1 : scale->second);
     if (analytic_reference_value(c, d)) {
       p.reference_keys.push_back("analytic");
       continue;
@@ -83,7 +85,7 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
                      {"w", c.width},
                      {"h", c.height},
                      {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
-                     {"spp", p.points[pi].spp},
+                     {"spp", p.point_of(j).spp},
                      {"budget", p.points[pi].budget},
                      {"seed", j.seed},
                      {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
@@ -118,7 +120,7 @@ json plan_to_json(const ExperimentConfig& c, const ExperimentPlan& p) {
                     {"algorithm", ref ? c.reference.algorithm : c.algorithms[j.algorithm].algorithm},
                     {"label", ref ? "reference" : c.algorithms[j.algorithm].label},
                     {"sampler", ref ? "independent" : c.algorithms[j.algorithm].sampler.name},
-                    {"spp", ref ? c.reference.spp : p.points[j.point].spp},
+                    {"spp", ref ? c.reference.spp : p.point_of(j).spp},
                     {"budget_s", ref ? 0.0 : p.points[j.point].budget},
                     {"trial", ref ? json() : json(j.trial)},
                     {"seed", j.seed},

@@ -39,10 +39,17 @@ struct ExperimentPlan {
   std::vector<SceneDesc> scenes;            // parsed once, at the experiment's resolution and crop
   std::vector<std::string> scene_hashes;    // of the scene file and the files it includes
   std::vector<std::string> reference_keys;  // per scene: cache key, or "analytic"
+  std::vector<std::uint32_t> spp_scale;     // per scene: its factor on every swept spp (spp_scale), 1 if none
   std::vector<Job> jobs;
   std::size_t reference_jobs = 0;  // jobs [0, reference_jobs) are references
 
   std::size_t run_jobs() const { return jobs.size() - reference_jobs; }
+  // The sweep point a run job renders: its point, with the spp scaled for its scene.
+  SweepPoint point_of(const Job& j) const {
+    SweepPoint pt = points[j.point];
+    pt.spp *= spp_scale[j.scene];
+    return pt;
+  }
 };
 
 ExperimentPlan plan_experiment(const ExperimentConfig& config);

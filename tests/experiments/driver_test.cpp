@@ -240,6 +240,39 @@ TEST(Driver, ChangingARegionRendersItsRunsAgain) {
   EXPECT_EQ(changed.runs_done_now, 2u);
 }
 
+// spp_scale multiplies one scene's sweep: its runs render k x each point's spp with the seeds they had,
+// and the other scenes' runs keep their fingerprints, so adding it reuses them.
+TEST(Driver, SppScaleRendersOneSceneAtMoreSamples) {
+  const fs::path dir = scratch("spp_scale");
+  json cfg = {{"scenes",
+               {test::kSourceDir + "/configs/scenes/furnace.json", test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+              {"algorithms", {"v1.1"}},
+              {"spp", {2, 4}},
+              {"trials", 2},
+              {"resolution", 8},
+              {"reference", {{"spp", 256}}}};
+  const fs::path config = write_config(dir, cfg);
+  run(config, dir / "out", dir / "cache");
+  const Table before = read_csv(dir / "out" / "runs.csv");
+  cfg["spp_scale"] = {{"furnace", 3}};
+  write_config(dir, cfg);
+  const DriverResult scaled = run(config, dir / "out", dir / "cache");
+  EXPECT_EQ(scaled.runs_reused, 4u);  // cornell-box's
+  EXPECT_EQ(scaled.runs_done_now, 4u);
+  const Table after = read_csv(dir / "out" / "runs.csv");
+  ASSERT_EQ(after.rows.size(), before.rows.size());
+  const std::size_t pixels = 8 * 8;
+  for (std::size_t i = 0; i < after.rows.size(); ++i) {
+    const auto& a = after.rows[i];
+    const auto& b = before.rows[i];
+    EXPECT_EQ(a[after.column("seed")], b[before.column("seed")]);
+    const int k = a[after.column("scene")] == "furnace" ? 3 : 1;
+    EXPECT_EQ(std::stoi(a[after.column("spp")]), k * std::stoi(b[before.column("spp")]));
+    EXPECT_EQ(std::stoull(a[after.column("samples")]), k * pixels * std::stoull(b[before.column("spp")]));
+    EXPECT_EQ(a[after.column("fingerprint")] == b[before.column("fingerprint")], k == 1);
+  }
+}
+
 // The region means of an agreement experiment: the image's mean less the reference's is the run's bias;
 // the group means, weighted by their pixels, average to the region's mean; the pixels whose primary
 // ray hits the light hold its emission; the named window is measured; a rerun reuses every row.
