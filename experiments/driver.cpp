@@ -1,6 +1,7 @@
 #include "driver.h"
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <fstream>
 #include <functional>
@@ -154,6 +155,16 @@ json columns_json() {
   return out;
 }
 
+std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget) {
+  constexpr std::uint32_t kMaxSpp = 1u << 24;
+  if (done == 0) return 1;
+  if (done >= kMaxSpp || !(seconds < budget)) return 0;
+  const double fit = std::floor((budget - seconds) / (seconds / done));
+  const std::uint32_t next = std::min(done, kMaxSpp - done);
+  if (fit >= next) return next;
+  return fit >= std::max(1.0, done / 16.0) ? static_cast<std::uint32_t>(fit) : 0;
+}
+
 namespace {
 
 struct RenderOutcome {
@@ -162,8 +173,7 @@ struct RenderOutcome {
   std::uint32_t spp;
 };
 
-// Equal spp: one render. Equal time: passes of 1, 1, 2, 4, ... spp until the budget is spent (the next
-// pass is skipped when its predicted time would overrun the budget).
+// Equal spp: one render. Equal time: passes scheduled by next_equal_time_pass.
 RenderOutcome render_point(const Scene& scene, const Integrator& integ, const SamplerSpec& sampler,
                            const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
@@ -178,16 +188,11 @@ RenderOutcome render_point(const Scene& scene, const Integrator& integ, const Sa
     out.spp = pt.spp;
     return out;
   }
-  std::uint32_t pass = 1;
-  while (true) {
+  for (std::uint32_t pass = 1; pass > 0; pass = next_equal_time_pass(out.spp, out.stats.wall_seconds, pt.budget)) {
     st.first_sample = out.spp;
     st.spp = pass;
     out.stats.merge(render(scene, integ, st, out.film));
     out.spp += pass;
-    const double per_spp = out.stats.wall_seconds / out.spp;
-    const std::uint32_t next = out.spp;  // doubling
-    if (out.stats.wall_seconds + per_spp * next > pt.budget || out.spp >= (1u << 24)) break;
-    pass = next;
   }
   return out;
 }

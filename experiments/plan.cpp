@@ -100,6 +100,8 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
                      {"images", c.write_images}};
           // A named window (regions) determines the region_* columns; it is hashed only where a scene has
           // one, so other runs keep the fingerprints they had before it existed.
+          // The equal-time pass schedule determines the spp reached (next_equal_time_pass).
+          if (c.equal_time) fp["schedule"] = "double-then-fill";
           if (const auto r = c.regions.find(name); r != c.regions.end())
             fp["region"] = {{"name", r->second.name}, {"window", r->second.window}};
           j.fingerprint = hash_text(fp.dump());

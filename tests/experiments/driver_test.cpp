@@ -167,6 +167,32 @@ TEST(Driver, KilledProcessLosesOnlyItsLastRuns) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
+// The equal-time schedule at a steady rate r seconds per spp, with a fixed cost per pass: it never plans
+// past the budget, ends within 1/16 of it plus one pass's cost, and takes at most log2(spp) + 3 passes.
+TEST(Driver, EqualTimeScheduleFillsItsBudget) {
+  for (double rate : {1e-5, 3.7e-4, 0.01, 0.09})
+    for (double budget : {0.05, 0.5, 1.0, 2.0, 7.3})
+      for (double per_pass : {0.0, 0.002}) {
+        std::uint32_t done = 0;
+        double seconds = 0.0;
+        int passes = 0;
+        for (std::uint32_t pass = 1; pass > 0; pass = next_equal_time_pass(done, seconds, budget)) {
+          done += pass;
+          seconds += pass * rate + per_pass;
+          ++passes;
+        }
+        SCOPED_TRACE(testing::Message() << "rate " << rate << " budget " << budget << " per pass " << per_pass);
+        if (rate + per_pass > budget) {  // the first pass alone overruns
+          EXPECT_EQ(done, 1u);
+          continue;
+        }
+        EXPECT_LE(seconds, budget + passes * per_pass);
+        EXPECT_GE(seconds, budget * (1.0 - 1.0 / 16.0) - rate - per_pass);
+        EXPECT_LE(passes, std::log2(done) + 3);
+      }
+  EXPECT_EQ(next_equal_time_pass(1u << 24, 0.1, 100.0), 0u);  // the spp cap
+}
+
 TEST(Driver, EqualTimeModeReportsTheSppReached) {
   const fs::path dir = scratch("equal_time");
   const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},
