@@ -32,6 +32,25 @@ namespace {
 using U32x4 = std::uint32_t __attribute__((vector_size(16)));
 using I32x4 = std::int32_t __attribute__((vector_size(16)));
 using F32x4 = float __attribute__((vector_size(16)));
+using U8x16 = std::uint8_t __attribute__((vector_size(16)));
+
+// The bits of each lane reversed, as sobol::reverse_bits: the bytes of each lane reversed by one byte
+// shuffle, then each byte's two nibbles reversed through 16-entry tables and swapped. In the SSE4.2 clone
+// each table lookup is one pshufb, about half the instructions of the five shift-and-mask steps; the
+// baseline clone (SSE2 has no byte shuffle by a variable) does the lookups one byte at a time. Clang
+// (the fuzz build) has no variable __builtin_shuffle and takes sobol.h's steps.
+[[gnu::always_inline]] inline void reverse_lanes_in_place(U32x4& v) {
+#if defined(__clang__)
+  sobol::reverse_bits_in_place(v);
+#else
+  constexpr U8x16 kBytesReversed = {3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12};
+  constexpr U8x16 kNibbleReversed = {0x0, 0x8, 0x4, 0xc, 0x2, 0xa, 0x6, 0xe, 0x1, 0x9, 0x5, 0xd, 0x3, 0xb, 0x7, 0xf};
+  constexpr U8x16 kNibbleReversedHigh = kNibbleReversed << 4;
+  const U8x16 b = __builtin_shuffle(reinterpret_cast<const U8x16&>(v), kBytesReversed);
+  const U8x16 r = __builtin_shuffle(kNibbleReversedHigh, b & 0x0f) | __builtin_shuffle(kNibbleReversed, b >> 4);
+  v = reinterpret_cast<const U32x4&>(r);
+#endif
+}
 
 // The x and y of eight dimensions (their seeds in three rows `row` apart) at the sample whose bit-reversed
 // index is `reversed_index`, as in next_2d's comment. Compiled twice, for the x86-64 baseline and for
@@ -47,13 +66,13 @@ using F32x4 = float __attribute__((vector_size(16)));
     std::memcpy(&seed_y, seeds + 2 * row + half, sizeof seed_y);
     U32x4 rw = U32x4{} + reversed_index;  // then reverse(w), w = LK(reverse(i))
     sobol::laine_karras_in_place(rw, shuffle);
-    sobol::reverse_bits_in_place(rw);
+    reverse_lanes_in_place(rw);
     U32x4 vx = rw, vy = rw;
     sobol::laine_karras_in_place(vx, seed_x);
-    sobol::reverse_bits_in_place(vx);
+    reverse_lanes_in_place(vx);
     sobol::superset_transform_in_place(vy);
     sobol::laine_karras_in_place(vy, seed_y);
-    sobol::reverse_bits_in_place(vy);
+    reverse_lanes_in_place(vy);
     // to_unit_float per lane: the top 24 bits, exactly representable, times 2^-24.
     const F32x4 fx = __builtin_convertvector((I32x4)(vx >> 8), F32x4) * 0x1p-24f;
     const F32x4 fy = __builtin_convertvector((I32x4)(vy >> 8), F32x4) * 0x1p-24f;
