@@ -361,10 +361,12 @@ class Bdpt final : public Integrator {
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     }
     if (is_black(c)) return c;
+    if (shadow) {  // the weight only for a connection that is not occluded
+      ++ctx.counters.shadow_rays;
+      if (ctx.scene.occluded(*shadow)) return Color::Zero();
+    }
     weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic);
-    if (!shadow) return c;
-    ++ctx.counters.shadow_rays;
-    return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
+    return c;
   }
 
   Params m_p;
