@@ -187,8 +187,9 @@ void read_spp_scale(JsonReader& r, const std::string& f, const std::set<std::str
       throw ConfigError(f + ": /spp_scale/" + it.key() + ": expected the file stem of one of the experiment's scenes");
     const auto k = static_cast<std::uint32_t>(scale.integer(it.key(), 1, 1, 1024));
     if (static_cast<std::uint64_t>(k) * c.spp.back() > (1u << 24))
-      throw ConfigError(f + ": /spp_scale/" + it.key() + ": expected a factor that keeps every spp at most 16777216, got " +
-                        std::to_string(k) + " x " + std::to_string(c.spp.back()));
+      throw ConfigError(f + ": /spp_scale/" + it.key() +
+                        ": expected a factor that keeps every spp at most 16777216, got " + std::to_string(k) + " x " +
+                        std::to_string(c.spp.back()));
     c.spp_scale[it.key()] = k;
   }
 }
@@ -339,7 +340,8 @@ ExperimentConfig load_experiment(const fs::path& file) {
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
   if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference) {
     std::uint64_t largest = c.spp.back();
-    for (const auto& [scene, k] : c.spp_scale) largest = std::max<std::uint64_t>(largest, std::uint64_t{k} * c.spp.back());
+    for (const auto& [scene, k] : c.spp_scale)
+      largest = std::max<std::uint64_t>(largest, std::uint64_t{k} * c.spp.back());
     if (static_cast<std::uint64_t>(c.reference.spp) < 16 * largest)
       throw ConfigError(f + ": /reference/spp: expected at least 16 x the largest swept spp (" +
                         std::to_string(16 * largest) + "), got " + std::to_string(c.reference.spp) +

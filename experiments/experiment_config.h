@@ -68,7 +68,7 @@ struct ExperimentConfig {
   std::vector<std::filesystem::path> scenes;
   std::vector<AlgorithmSpec> algorithms;
   std::vector<std::uint32_t> spp;
-  std::map<std::string, std::uint32_t> spp_scale;    // by scene stem; absent: 1
+  std::map<std::string, std::uint32_t> spp_scale;  // by scene stem; absent: 1
   int trials = 3;
   int width = 0, height = 0;                         // 0: the scene's own; height only: keep each scene's aspect ratio
   std::map<std::string, std::array<float, 4>> crop;  // by scene stem

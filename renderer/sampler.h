@@ -8,8 +8,9 @@
 //      light selection (1D) and light position (2D) when the version samples luminaires (none at a
 //      delta vertex); the BRDF direction (2D) and lobe (1D), or the projected-solid-angle direction (2D);
 //      the roulette (1D) at the next vertex; v1.0m draws its second BRDF sample after the first.
-//      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D + lobe 1D), then its
-//      light subpath (light choice 1D, position 2D, direction 2D, then per vertex as the camera's), then one
+//      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D + lobe 1D), then
+//      (light_paths < 1 only) whether to trace a light subpath (1D), then its light subpath (light choice
+//      1D, position 2D, direction 2D, then per vertex as the camera's), then one
 //      luminaire sample (1D + 2D) per camera vertex for its s = 1 strategy.
 // Because a path's length and branches depend on earlier values, the same dimension can serve different
 // purposes in different samples; every sampler here pads (its dimensions are independent of each other

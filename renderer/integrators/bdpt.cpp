@@ -1,6 +1,6 @@
 // # bdpt: bidirectional path tracing with multiple importance sampling (Veach 1997, ch. 10)
 //
-// Per camera sample, one camera subpath and one light subpath (a point and a direction drawn from the
+// Per camera sample, one camera subpath and (with probability light_paths) one light subpath (a point and a direction drawn from the
 // emitters in proportion to power: triangles and spheres uniform in area with cosine-distributed
 // directions, the background uniform in direction from a disk of the scene's radius). Every connection
 // strategy (s, t) is evaluated: s = 0 (the camera subpath hits an emitter), s = 1 (a luminaire sample from
@@ -15,6 +15,7 @@
 // | max_depth       | integer in [1, 10000]   | 10000   | safety cap of each subpath's bounces; each hit is counted (it is bias) |
 // | heuristic       | "balance" or "power"    | balance | MIS weighting of the strategies                        |
 // | light_sampling  | "area" or "solid_angle" | area    | how the s = 1 strategy samples triangle lights         |
+// | light_paths     | number in [0.001, 1]    | 1       | the probability that a camera sample also traces a light subpath; the strategies with s >= 2 are then weighted by their sample count (bdpt_weights.cpp) and divided by it |
 // | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
 //
 // Splats: t = 1 contributions go to the render loop's sink (sample_sink.h), divided like every splat by
@@ -227,9 +228,11 @@ class Bdpt final : public Integrator {
     Roulette rr;
     Heuristic heuristic = Heuristic::Balance;
     LightSampling light_sampling = LightSampling::Area;
+    float light_paths = 1.0f;
     bool strategy_images = false;
     static Params read(JsonReader& r) {
       Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_sampling(r)};
+      p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
       p.strategy_images = r.boolean("strategy_images", false);
       return p;
     }
@@ -237,6 +240,7 @@ class Bdpt final : public Integrator {
       json j = rr.describe();
       j["heuristic"] = to_string(heuristic);
       j["light_sampling"] = to_string(light_sampling);
+      if (light_paths < 1.0f) j["light_paths"] = light_paths;  // absent at 1: earlier runs keep their fingerprints
       j["strategy_images"] = strategy_images;
       return j;
     }
@@ -260,7 +264,10 @@ class Bdpt final : public Integrator {
   }
 
   // L = sum over strategies (s, t) of w_{s,t} C_{s,t}: C the strategy's contribution (its path's f / p_{s,t}),
-  // w the MIS weight; t = 1 terms are splatted to their pixels. Unbiased up to the counted cap hits.
+  // w the MIS weight; t = 1 terms are splatted to their pixels. With light_paths = r < 1 the light subpath
+  // is traced with probability r, and its strategies (s >= 2) count B / r times (B = 1 if it was traced):
+  // E[B / r] = 1, and the weights with sample counts still sum to 1 over each path's strategies. Unbiased
+  // up to the counted cap hits.
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink& sink) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
@@ -269,15 +276,19 @@ class Bdpt final : public Integrator {
     Vertex* const z = sink.workspace<Vertex>(2 * kMaxVertices);
     Vertex* const y = z + kMaxVertices;
     const int nz = bdpt::camera_subpath(ctx, m_p.rr, cam, camera, z);
-    const int ny = bdpt::light_subpath(ctx, m_p.rr, y);
+    const bool traced = m_p.light_paths >= 1.0f || sampler.next_1d() < m_p.light_paths;
+    // The strategies run to s = ny light vertices; without a light subpath s = 0 and s = 1 remain (s = 1
+    // draws its own light point).
+    const int ny = traced ? bdpt::light_subpath(ctx, m_p.rr, y) : (scene.has_lights() ? 1 : 0);
     Color L = Color::Zero();
     for (int t = 1; t <= nz; ++t)
       for (int s = 0; s <= ny; ++s) {
         if (s + t < 2 || (s == 1 && t == 1) || (t == 1 && cam.delta)) continue;
         std::array<int, 2> pixel{};
         float weight = 0.0f;
-        const Color c = connect(ctx, cam, y, s, z, t, pixel, weight);
+        Color c = connect(ctx, cam, y, s, z, t, pixel, weight);
         if (is_black(c)) continue;
+        if (s >= 2) c /= m_p.light_paths;
         const Color wc = c * weight;
         if (t == 1)
           sink.add(0, pixel[0], pixel[1], wc);
@@ -365,7 +376,7 @@ class Bdpt final : public Integrator {
       ++ctx.counters.shadow_rays;
       if (ctx.scene.occluded(*shadow)) return Color::Zero();
     }
-    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic);
+    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths);
     return c;
   }
 

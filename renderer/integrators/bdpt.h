@@ -93,8 +93,11 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y);
 
 // The MIS weight of strategy (s, t) for the path formed by light[0..s-1] and camera[0..t-1] (light[0]
 // replaced by the sampled light point when s = 1), given that the strategy itself is valid. The
-// endpoints' reverse densities are set for this strategy and restored before returning.
+// endpoints' reverse densities are set for this strategy and restored before returning. light_rate, in
+// (0, 1], is the expected number of light subpaths per camera sample: the sample count of the strategies
+// with s >= 2 (those with s = 0 and s = 1 have one per camera sample).
 // Strategy (1, 1) is not used (the camera ray that hits the light, (0, 2), has weight 1).
-float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h);
+float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h,
+                 float light_rate);
 
 }  // namespace pathlab::integrators::bdpt

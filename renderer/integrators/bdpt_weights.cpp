@@ -102,12 +102,15 @@ double heuristic(double r, Heuristic h) { return h == Heuristic::Power ? r * r :
 double ratio(const Vertex& v) { return v.pdf_fwd > 0.0f ? static_cast<double>(v.pdf_rev) / v.pdf_fwd : 0.0; }
 }  // namespace
 
-// w_s = h(p_s) / sum_i h(p_i) = 1 / (1 + sum_{i != s} h(p_i / p_s)), the ratios walked outward from the
-// connection: toward the camera each step moves one camera vertex to the light side (times
-// p_L(z_i) / p_E(z_i)), toward the light one light vertex to the camera side (times p_E(y_i) / p_L(y_i)).
-// A strategy whose connection touches a delta vertex (or joins the pinhole to the background) is not
-// counted; the walk still passes through it. (1, 1) never arises here: s + t = 2 returns first.
-float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h) {
+// w_s = h(n_s p_s) / sum_i h(n_i p_i) = 1 / (1 + sum_{i != s} h(n_i p_i / (n_s p_s))), the balance or power
+// heuristic with sample counts (Veach 1997, ch. 9.2): n_i = light_rate for the strategies that use the light
+// subpath (i >= 2), 1 for the others. The density ratios are walked outward from the connection: toward the
+// camera each step moves one camera vertex to the light side (times p_L(z_i) / p_E(z_i)), toward the light
+// one light vertex to the camera side (times p_E(y_i) / p_L(y_i)). A strategy whose connection touches a
+// delta vertex (or joins the pinhole to the background) is not counted; the walk still passes through it.
+// (1, 1) never arises here: s + t = 2 returns first.
+float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h,
+                 float light_rate) {
   if (s + t == 2) return 1.0f;
   Vertex* qs = s > 0 ? &light[s - 1] : nullptr;
   Vertex* pt = &camera[t - 1];
@@ -120,17 +123,20 @@ float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int 
   if (qs) c.set(qs->pdf_rev, density(scene, cam, pt_prev, *pt, *qs));
   if (qs_prev) d.set(qs_prev->pdf_rev, density(scene, cam, pt, *qs, *qs_prev));
 
+  // count(i) / count(s) for strategy (i, s + t - i)
+  const double rate = light_rate;
+  auto relative_count = [&](int i) { return (i >= 2 ? rate : 1.0) / (s >= 2 ? rate : 1.0); };
   double sum = 0.0, r = 1.0;
   for (int i = t - 1; i > 0; --i) {  // strategy (s + t - i, i)
     r *= ratio(camera[i]);
     const bool to_sky = i == 1 && camera[1].kind == Vertex::Kind::Background;
-    if (!camera[i].delta && !camera[i - 1].delta && !to_sky) sum += heuristic(r, h);
+    if (!camera[i].delta && !camera[i - 1].delta && !to_sky) sum += heuristic(r * relative_count(s + t - i), h);
   }
   r = 1.0;
   for (int i = s - 1; i >= 0; --i) {  // strategy (i, s + t - i)
     r *= ratio(light[i]);
     const bool delta_before = i > 0 && light[i - 1].delta;
-    if (!light[i].delta && !delta_before) sum += heuristic(r, h);
+    if (!light[i].delta && !delta_before) sum += heuristic(r * relative_count(i), h);
   }
   return static_cast<float>(1.0 / (1.0 + sum));
 }

@@ -270,13 +270,14 @@ TEST(Driver, ChangingARegionRendersItsRunsAgain) {
 // and the other scenes' runs keep their fingerprints, so adding it reuses them.
 TEST(Driver, SppScaleRendersOneSceneAtMoreSamples) {
   const fs::path dir = scratch("spp_scale");
-  json cfg = {{"scenes",
-               {test::kSourceDir + "/configs/scenes/furnace.json", test::kSourceDir + "/configs/scenes/cornell-box.json"}},
-              {"algorithms", {"v1.1"}},
-              {"spp", {2, 4}},
-              {"trials", 2},
-              {"resolution", 8},
-              {"reference", {{"spp", 256}}}};
+  json cfg = {
+      {"scenes",
+       {test::kSourceDir + "/configs/scenes/furnace.json", test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+      {"algorithms", {"v1.1"}},
+      {"spp", {2, 4}},
+      {"trials", 2},
+      {"resolution", 8},
+      {"reference", {{"spp", 256}}}};
   const fs::path config = write_config(dir, cfg);
   run(config, dir / "out", dir / "cache");
   const Table before = read_csv(dir / "out" / "runs.csv");

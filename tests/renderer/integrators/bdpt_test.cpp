@@ -217,7 +217,8 @@ Vertex as_light_end(const Scene& scene, const Vertex& x0, bool light_side) {
 
 // Strategy (s, t) of path x: its subpath arrays with the densities the walks would have stored (the last
 // two vertices of each side left as NaN: mis_weight must set them), then its weight.
-float strategy_weight(const Scene& scene, const CameraModel& cam, const Path& path, int s, int t, Heuristic h) {
+float strategy_weight(const Scene& scene, const CameraModel& cam, const Path& path, int s, int t, Heuristic h,
+                      float light_rate) {
   const int k = static_cast<int>(path.x.size()) - 1;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   std::vector<Vertex> y(static_cast<std::size_t>(std::max(s, 1))), z(static_cast<std::size_t>(t));
@@ -233,7 +234,7 @@ float strategy_weight(const Scene& scene, const CameraModel& cam, const Path& pa
     z[j].pdf_fwd = density(scene, cam, j >= 2 ? &z[j - 2] : nullptr, z[j - 1], z[j]);
     z[j].pdf_rev = j + 3 <= t ? density(scene, cam, &z[j + 2], z[j + 1], z[j]) : nan;
   }
-  return mis_weight(scene, cam, y.data(), s, z.data(), t, h);
+  return mis_weight(scene, cam, y.data(), s, z.data(), t, h, light_rate);
 }
 
 // The rules, stated here independently of mis_weight: a strategy is usable unless its connection
@@ -300,16 +301,18 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
         if (is_black(bsdf_eval(*x1.material, f1.to_local(to_x2), f1.to_local(to_x0)))) continue;
         bool delta = false;
         for (const Vertex& v : path.x) delta = delta || v.delta;
-        for (Heuristic h : {Heuristic::Balance, Heuristic::Power}) {
-          double sum = 0.0;
-          for (int s = 0; s <= k; ++s)
-            if (usable(path, s, k + 1 - s)) sum += strategy_weight(scene, cam, path, s, k + 1 - s, h);
-          std::ostringstream ws;
-          for (int s = 0; s <= k; ++s)
-            ws << " (" << s << "," << k + 1 - s << ")"
-               << (usable(path, s, k + 1 - s) ? strategy_weight(scene, cam, path, s, k + 1 - s, h) : -1.0f);
-          EXPECT_NEAR(sum, 1.0, 1e-4) << name << " k " << k << (delta ? " with a mirror" : "") << ws.str();
-        }
+        for (Heuristic h : {Heuristic::Balance, Heuristic::Power})
+          for (float rate : {1.0f, 0.25f}) {
+            double sum = 0.0;
+            for (int s = 0; s <= k; ++s)
+              if (usable(path, s, k + 1 - s)) sum += strategy_weight(scene, cam, path, s, k + 1 - s, h, rate);
+            std::ostringstream ws;
+            for (int s = 0; s <= k; ++s)
+              ws << " (" << s << "," << k + 1 - s << ")"
+                 << (usable(path, s, k + 1 - s) ? strategy_weight(scene, cam, path, s, k + 1 - s, h, rate) : -1.0f);
+            EXPECT_NEAR(sum, 1.0, 1e-4) << name << " k " << k << " light rate " << rate
+                                        << (delta ? " with a mirror" : "") << ws.str();
+          }
         ++total;
         with_delta += delta;
       }
@@ -320,24 +323,29 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
 }
 
 // The white furnace: Le / (1 - a) within 3 standard errors, for both heuristics and both pixel filters
-// (the point filter leaves out light tracing, and the other strategies' weights must still sum to 1).
+// (the point filter leaves out light tracing, and the other strategies' weights must still sum to 1), with
+// a light subpath per camera sample and with one per four on average (light_paths: weights with sample
+// counts, the light strategies divided by their rate).
 TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
   const Scene scene(test::furnace_desc(0.7f, 0.5f, 8));
   for (const char* heuristic : {"balance", "power"})
-    for (const auto filter : {RenderSettings::PixelFilter::Box, RenderSettings::PixelFilter::Point}) {
-      const auto integrator = Registry::create("bdpt", {{"heuristic", heuristic}}, "test");
-      Film film = make_film(scene);
-      RenderSettings st;
-      st.spp = 512;
-      st.seed = 4;
-      st.filter = filter;
-      const RenderStats stats = render(scene, *integrator, st, film);
-      const auto m = test::image_mean(film);
-      const bool box = filter == RenderSettings::PixelFilter::Box;
-      EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << heuristic << (box ? " box" : " point");
-      EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
-      EXPECT_EQ(film.has_splats(), box);  // no light tracing under the point filter
-    }
+    for (const double light_paths : {1.0, 0.25})
+      for (const auto filter : {RenderSettings::PixelFilter::Box, RenderSettings::PixelFilter::Point}) {
+        const auto integrator =
+            Registry::create("bdpt", {{"heuristic", heuristic}, {"light_paths", light_paths}}, "test");
+        Film film = make_film(scene);
+        RenderSettings st;
+        st.spp = 512;
+        st.seed = 4;
+        st.filter = filter;
+        const RenderStats stats = render(scene, *integrator, st, film);
+        const auto m = test::image_mean(film);
+        const bool box = filter == RenderSettings::PixelFilter::Box;
+        EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error)
+            << heuristic << (box ? " box" : " point") << " light_paths " << light_paths;
+        EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
+        EXPECT_EQ(film.has_splats(), box);  // no light tracing under the point filter
+      }
 }
 
 }  // namespace pathlab
@@ -390,6 +398,10 @@ TEST(BdptMirror, AgreesWithItselfAndWithV11OutsideItsFireflies) {
   const double alpha = test::sidak(0.01, 3.0 * kRes * kRes);
   const auto z = test::pixel_z_test(r.film, ref.film, alpha);
   EXPECT_LE(z.failed, kRes * kRes / 100) << z.failed << " pixels failed" << z.report;
+  // A light subpath for one camera sample in three: the caustics come from the rarer light subpaths.
+  const auto thinned = test::render_scene(scene, "bdpt", {{"light_paths", 0.3}}, 2048, 13);
+  const auto zt = test::pixel_z_test(thinned.film, ref.film, alpha);
+  EXPECT_LE(zt.failed, kRes * kRes / 100) << "light_paths 0.3: " << zt.failed << " pixels failed" << zt.report;
 
   SceneDesc black = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-mirror.json");
   black.width = black.height = kRes;
