@@ -40,7 +40,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check import t_sf  # noqa: E402
+from stats import t_sf  # noqa: E402
 from results import fail  # noqa: E402
 
 PIXEL_INDEPENDENT_SAMPLERS = {"independent", "stratified", "sobol"}
