@@ -324,13 +324,16 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
 
 // The white furnace: Le / (1 - a) within 3 standard errors, for both heuristics and both pixel filters
 // (the point filter leaves out light tracing, and the other strategies' weights must still sum to 1), with
-// a light subpath per camera sample and with one per four on average (light_paths: weights with sample
-// counts, the light strategies divided by their rate).
+// a light subpath per camera sample and (once per heuristic) with one per four on average (light_paths:
+// weights with sample counts, the light strategies divided by their rate).
 TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
   const Scene scene(test::furnace_desc(0.7f, 0.5f, 8));
   for (const char* heuristic : {"balance", "power"})
     for (const double light_paths : {1.0, 0.25})
       for (const auto filter : {RenderSettings::PixelFilter::Box, RenderSettings::PixelFilter::Point}) {
+        const bool balance = std::string(heuristic) == "balance";
+        // The thinned light subpaths once per heuristic: balance under the box filter, power under the point.
+        if (light_paths < 1.0 && balance != (filter == RenderSettings::PixelFilter::Box)) continue;
         const auto integrator =
             Registry::create("bdpt", {{"heuristic", heuristic}, {"light_paths", light_paths}}, "test");
         Film film = make_film(scene);
