@@ -25,10 +25,11 @@ namespace pathlab {
 namespace {
 
 // Four 32-bit lanes (GCC's vector extensions), two groups of them per fill of kBatch = 8 dimensions, through
-// sobol.h's functions, so every lane's value equals theirs. Measured with `pathlab bench` (v1.1, 2 threads,
-// samples/s over independent's, 9 repetitions): 0.885 thus, 0.843 with one group of four per fill, 0.837
-// with four groups, 0.85-0.87 with one group of eight 256-bit lanes (whose integer multiply moves many
-// Xeons to a lower clock for the whole core).
+// sobol.h's functions (the bit reversal by byte shuffles, below), so every lane's value equals theirs.
+// Measured with `pathlab bench` (v1.1, 2 threads, samples/s over independent's, 9 repetitions): 0.90-0.92
+// thus; with shift-and-mask reversals 0.885 thus, 0.843 with one group of four per fill, 0.837 with four
+// groups, 0.85-0.87 with one group of eight 256-bit lanes (whose integer multiply moves many Xeons to a lower
+// clock for the whole core).
 using U32x4 = std::uint32_t __attribute__((vector_size(16)));
 using I32x4 = std::int32_t __attribute__((vector_size(16)));
 using F32x4 = float __attribute__((vector_size(16)));
