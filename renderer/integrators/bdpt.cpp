@@ -1,8 +1,8 @@
 // # bdpt: bidirectional path tracing with multiple importance sampling (Veach 1997, ch. 10)
 //
-// Per camera sample, one camera subpath and (with probability light_paths) one light subpath (a point and a direction drawn from the
-// emitters in proportion to power: triangles and spheres uniform in area with cosine-distributed
-// directions, the background uniform in direction from a disk of the scene's radius). Every connection
+// Per camera sample, one camera subpath and (with probability light_paths) one light subpath (a point and
+// a direction drawn from the emitters in proportion to power: triangles and spheres uniform in area with
+// cosine-distributed directions, the background uniform in direction from a disk of the scene's radius). Every connection
 // strategy (s, t) is evaluated: s = 0 (the camera subpath hits an emitter), s = 1 (a luminaire sample from
 // a camera vertex, as the ladder's L ray), t = 1 (light tracing: a light vertex joined to the pinhole and
 // splatted to the pixel it projects to) and the inner connections, each weighted by the balance or power
