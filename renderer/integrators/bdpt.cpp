@@ -16,6 +16,7 @@
 // | heuristic       | "balance" or "power"    | balance | MIS weighting of the strategies                        |
 // | light_sampling  | "area" or "solid_angle" | area    | how the s = 1 strategy samples triangle lights         |
 // | light_paths     | number in [0.001, 1]    | 1       | the probability that a camera sample also traces a light subpath; the strategies with s >= 2 are then weighted by their sample count (bdpt_weights.cpp) and divided by it |
+// | connection_rr   | number in [0, 1e6]      | 0       | roulette of connections whose weighted contribution is small: below this value (channel mean, in radiance) a shadow ray is traced with probability contribution / value and its contribution divided by it; 0 traces every one |
 // | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
 //
 // Splats: t = 1 contributions go to the render loop's sink (sample_sink.h), divided like every splat by
@@ -229,10 +230,12 @@ class Bdpt final : public Integrator {
     Heuristic heuristic = Heuristic::Balance;
     LightSampling light_sampling = LightSampling::Area;
     float light_paths = 1.0f;
+    float connection_rr = 0.0f;
     bool strategy_images = false;
     static Params read(JsonReader& r) {
       Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_sampling(r)};
       p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
+      p.connection_rr = static_cast<float>(r.in_range("connection_rr", 0.0, 0.0, 1e6));
       p.strategy_images = r.boolean("strategy_images", false);
       return p;
     }
@@ -240,7 +243,9 @@ class Bdpt final : public Integrator {
       json j = rr.describe();
       j["heuristic"] = to_string(heuristic);
       j["light_sampling"] = to_string(light_sampling);
-      if (light_paths < 1.0f) j["light_paths"] = light_paths;  // absent at 1: earlier runs keep their fingerprints
+      // Absent at their defaults, so that earlier runs keep their fingerprints.
+      if (light_paths < 1.0f) j["light_paths"] = light_paths;
+      if (connection_rr > 0.0f) j["connection_rr"] = connection_rr;
       j["strategy_images"] = strategy_images;
       return j;
     }
@@ -288,7 +293,6 @@ class Bdpt final : public Integrator {
         float weight = 0.0f;
         Color c = connect(ctx, cam, y, s, z, t, pixel, weight);
         if (is_black(c)) continue;
-        if (s >= 2) c /= m_p.light_paths;
         const Color wc = c * weight;
         if (t == 1)
           sink.add(0, pixel[0], pixel[1], wc);
@@ -309,8 +313,14 @@ class Bdpt final : public Integrator {
     return {static_cast<int>(std::floor(r->x())), static_cast<int>(std::floor(r->y()))};
   }
 
-  // The unweighted contribution C_{s,t} of one strategy (zero when it cannot contribute or is occluded),
-  // with its MIS weight; for t = 1 also the pixel it lands in.
+  // The unweighted contribution C_{s,t} of one strategy (zero when it cannot contribute or is occluded; for
+  // s >= 2 divided by light_paths), with its MIS weight; for t = 1 also the pixel it lands in.
+  //
+  // Connection roulette (connection_rr = tau > 0): a connection whose unoccluded weighted contribution
+  // has channel mean m < tau traces its shadow ray only with probability q = m / tau, and is divided by q
+  // when it does, so E[B V w C / q] = V w C (B the roulette's outcome, V the visibility). It adds the
+  // variance V (w C)^2 (1 / q - 1), m (tau - m) in the channel mean, and saves the shadow rays of the
+  // smallest terms (Arvo and Kirk 1990's roulette, applied to visibility tests).
   Color connect(PathContext& ctx, const CameraModel& cam, Vertex* y, int s, Vertex* z, int t, std::array<int, 2>& pixel,
                 float& weight) const {
     const Scene& scene = ctx.scene;
@@ -372,7 +382,19 @@ class Bdpt final : public Integrator {
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     }
     if (is_black(c)) return c;
-    if (shadow) {  // the weight only for a connection that is not occluded
+    if (s >= 2) c /= m_p.light_paths;
+    if (shadow && m_p.connection_rr > 0.0f) {
+      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths);
+      const float m = (c * weight).mean();
+      if (m < m_p.connection_rr) {
+        const float q = m / m_p.connection_rr;
+        if (!(ctx.sampler.next_1d() < q)) return Color::Zero();
+        c /= q;
+      }
+      ++ctx.counters.shadow_rays;
+      return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
+    }
+    if (shadow) {  // otherwise the weight only for a connection that is not occluded
       ++ctx.counters.shadow_rays;
       if (ctx.scene.occluded(*shadow)) return Color::Zero();
     }

@@ -325,7 +325,8 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
 // The white furnace: Le / (1 - a) within 3 standard errors, for both heuristics and both pixel filters
 // (the point filter leaves out light tracing, and the other strategies' weights must still sum to 1), with
 // a light subpath per camera sample and (once per heuristic) with one per four on average (light_paths:
-// weights with sample counts, the light strategies divided by their rate).
+// weights with sample counts, the light strategies divided by their rate). Then with the connection
+// roulette at a threshold above most connections' contributions, so that most shadow rays are skipped.
 TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
   const Scene scene(test::furnace_desc(0.7f, 0.5f, 8));
   for (const char* heuristic : {"balance", "power"})
@@ -349,6 +350,22 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
         EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
         EXPECT_EQ(film.has_splats(), box);  // no light tracing under the point filter
       }
+  for (const double light_paths : {1.0, 0.25}) {
+    const auto integrator = Registry::create("bdpt", {{"connection_rr", 0.5}, {"light_paths", light_paths}}, "test");
+    const auto plain = Registry::create("bdpt", {{"light_paths", light_paths}}, "test");
+    Film film = make_film(scene), plain_film = make_film(scene);
+    RenderSettings st;
+    st.spp = 512;
+    st.seed = 5;
+    const RenderStats stats = render(scene, *integrator, st, film);
+    const RenderStats plain_stats = render(scene, *plain, st, plain_film);
+    const auto m = test::image_mean(film);
+    EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << "connection_rr 0.5, light_paths " << light_paths;
+    EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
+    // The roulette skips shadow rays: fewer than 60% of those of the same render without it.
+    EXPECT_LT(static_cast<double>(stats.rays.shadow_rays), 0.6 * static_cast<double>(plain_stats.rays.shadow_rays))
+        << "light_paths " << light_paths;
+  }
 }
 
 }  // namespace pathlab
@@ -405,6 +422,10 @@ TEST(BdptMirror, AgreesWithItselfAndWithV11OutsideItsFireflies) {
   const auto thinned = test::render_scene(scene, "bdpt", {{"light_paths", 0.3}}, 2048, 13);
   const auto zt = test::pixel_z_test(thinned.film, ref.film, alpha);
   EXPECT_LE(zt.failed, kRes * kRes / 100) << "light_paths 0.3: " << zt.failed << " pixels failed" << zt.report;
+  // The connection roulette, at a threshold near this scene's median pixel value (0.05).
+  const auto rouletted = test::render_scene(scene, "bdpt", {{"light_paths", 0.5}, {"connection_rr", 0.05}}, 2048, 17);
+  const auto zr = test::pixel_z_test(rouletted.film, ref.film, alpha);
+  EXPECT_LE(zr.failed, kRes * kRes / 100) << "connection_rr 0.05: " << zr.failed << " pixels failed" << zr.report;
 
   SceneDesc black = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-mirror.json");
   black.width = black.height = kRes;
