@@ -162,57 +162,58 @@ void read_resolution(JsonReader& r, ExperimentConfig& c) {
   }
 }
 
-void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
-  if (r.has("crop")) {
-    JsonReader crop = r.object("crop");
-    const json& m = r.raw("crop");
-    for (auto it = m.begin(); it != m.end(); ++it) {
-      if (it.key() == "comment") continue;
-      if (!scene_names.count(it.key()))
-        throw ConfigError(f + ": /crop/" + it.key() + ": expected the file stem of one of the experiment's scenes");
-      c.crop[it.key()] = read_crop(crop.raw(it.key()), f, "/crop/" + it.key());
-    }
+// Calls read(map, stem, where) for each entry of the per-scene object `key` (map its reader, stem one of the
+// experiment's scene file stems, where its JSON pointer); a "comment" entry is skipped.
+template <class Read>
+void for_each_scene_entry(JsonReader& r, const std::string& key, const std::string& f,
+                          const std::set<std::string>& scene_names, Read&& read) {
+  JsonReader map = r.object(key);
+  const json& m = r.raw(key);
+  for (auto it = m.begin(); it != m.end(); ++it) {
+    if (it.key() == "comment") continue;
+    const std::string where = "/" + key + "/" + it.key();
+    if (!scene_names.count(it.key()))
+      throw ConfigError(f + ": " + where + ": expected the file stem of one of the experiment's scenes");
+    read(map, it.key(), where);
   }
+}
+
+void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
+  if (!r.has("crop")) return;
+  for_each_scene_entry(r, "crop", f, scene_names,
+                       [&](JsonReader& map, const std::string& stem, const std::string& where) {
+                         c.crop[stem] = read_crop(map.raw(stem), f, where);
+                       });
 }
 
 void read_spp_scale(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names,
                     ExperimentConfig& c) {
   if (!r.has("spp_scale")) return;
   if (c.equal_time) r.fail("spp_scale", "expected no \"spp_scale\" in equal-time mode");
-  JsonReader scale = r.object("spp_scale");
-  const json& m = r.raw("spp_scale");
-  for (auto it = m.begin(); it != m.end(); ++it) {
-    if (it.key() == "comment") continue;
-    if (!scene_names.count(it.key()))
-      throw ConfigError(f + ": /spp_scale/" + it.key() + ": expected the file stem of one of the experiment's scenes");
-    const auto k = static_cast<std::uint32_t>(scale.integer(it.key(), 1, 1, 1024));
-    if (static_cast<std::uint64_t>(k) * c.spp.back() > (1u << 24))
-      throw ConfigError(f + ": /spp_scale/" + it.key() +
-                        ": expected a factor that keeps every spp at most 16777216, got " + std::to_string(k) + " x " +
-                        std::to_string(c.spp.back()));
-    c.spp_scale[it.key()] = k;
-  }
+  for_each_scene_entry(
+      r, "spp_scale", f, scene_names, [&](JsonReader& map, const std::string& stem, const std::string& where) {
+        const auto k = static_cast<std::uint32_t>(map.integer(stem, 1, 1, 1024));
+        if (static_cast<std::uint64_t>(k) * c.spp.back() > (1u << 24))
+          throw ConfigError(f + ": " + where + ": expected a factor that keeps every spp at most 16777216, got " +
+                            std::to_string(k) + " x " + std::to_string(c.spp.back()));
+        c.spp_scale[stem] = k;
+      });
 }
 
 void read_regions(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names, ExperimentConfig& c) {
   if (!r.has("regions")) return;
-  JsonReader regions = r.object("regions");
-  const json& m = r.raw("regions");
-  for (auto it = m.begin(); it != m.end(); ++it) {
-    if (it.key() == "comment") continue;
-    const std::string where = "/regions/" + it.key();
-    if (!scene_names.count(it.key()))
-      throw ConfigError(f + ": " + where + ": expected the file stem of one of the experiment's scenes");
-    JsonReader one = regions.object(it.key());
-    Region region;
-    region.name = one.string("name");
-    if (region.name.empty() || region.name.size() > 64)
-      throw ConfigError(f + ": " + where + "/name: expected 1 to 64 characters");
-    region.window = read_crop(one.raw("window"), f, where + "/window");
-    one.string("comment", "");
-    one.finish();
-    c.regions[it.key()] = region;
-  }
+  for_each_scene_entry(r, "regions", f, scene_names,
+                       [&](JsonReader& map, const std::string& stem, const std::string& where) {
+                         JsonReader one = map.object(stem);
+                         Region region;
+                         region.name = one.string("name");
+                         if (region.name.empty() || region.name.size() > 64)
+                           throw ConfigError(f + ": " + where + "/name: expected 1 to 64 characters");
+                         region.window = read_crop(one.raw("window"), f, where + "/window");
+                         one.string("comment", "");
+                         one.finish();
+                         c.regions[stem] = region;
+                       });
 }
 
 void read_reference(JsonReader& r, ExperimentConfig& c) {
