@@ -320,7 +320,10 @@ class Bdpt final : public Integrator {
   // has channel mean m < tau traces its shadow ray only with probability q = m / tau, and is divided by q
   // when it does, so E[B V w C / q] = V w C (B the roulette's outcome, V the visibility). It adds the
   // variance V (w C)^2 (1 / q - 1), m (tau - m) in the channel mean, and saves the shadow rays of the
-  // smallest terms (Arvo and Kirk 1990's roulette, applied to visibility tests).
+  // smallest terms (Arvo and Kirk 1990's roulette, applied to visibility tests). It is drawn in two
+  // stages, first on the unweighted mean M (q1 = min(1, M / tau)), then on the weighted mean of what
+  // survived (w M / q1, q2 = min(1, w M / (q1 tau))): q1 q2 = min(1, m / tau) as above, and the MIS
+  // weight is computed only for the connections that pass the first.
   Color connect(PathContext& ctx, const CameraModel& cam, Vertex* y, int s, Vertex* z, int t, std::array<int, 2>& pixel,
                 float& weight) const {
     const Scene& scene = ctx.scene;
@@ -384,13 +387,17 @@ class Bdpt final : public Integrator {
     if (is_black(c)) return c;
     if (s >= 2) c /= m_p.light_paths;
     if (shadow && m_p.connection_rr > 0.0f) {
-      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths);
-      const float m = (c * weight).mean();
-      if (m < m_p.connection_rr) {
-        const float q = m / m_p.connection_rr;
-        if (!(ctx.sampler.next_1d() < q)) return Color::Zero();
+      // Two stages, so that the weight is computed only for connections that pass the first.
+      auto roulette = [&](float mean) {
+        if (mean >= m_p.connection_rr) return true;
+        const float q = mean / m_p.connection_rr;
+        if (!(ctx.sampler.next_1d() < q)) return false;
         c /= q;
-      }
+        return true;
+      };
+      if (!roulette(c.mean())) return Color::Zero();
+      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths);
+      if (!roulette((c * weight).mean())) return Color::Zero();
       ++ctx.counters.shadow_rays;
       return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
     }
