@@ -1,0 +1,140 @@
+#!/usr/bin/env python3
+"""Where an equal-time experiment's squared error sits, by pixel class, and what that bounds.
+
+For one scene of an experiment written with `write_images`, splits each label's trial-mean squared error per
+pixel (the reference's own variance per pixel removed, as mse_corrected does) into three classes:
+  - mirror: pixels whose centre's camera ray first hits a mirror: the zero pixels of MASK (a render of the scene
+    with its mirrors made black, through the pixel centres) that are not zero in the reference;
+  - light: pixels whose reference radiance exceeds --light (the light and its mirror images);
+  - rest: all other pixels.
+A path seen through a mirror that reaches the light through another mirror is sampled only by the strategy
+that follows the camera subpath to the emitter (s = 0), the one v1.1 also has; so in those pixels no
+bidirectional strategy reduces the error per sample, and per unit time a version that costs more per sample
+does worse. The bound: if a version had v1.1's error per unit time in the mirror and light pixels and no error
+anywhere else, its whole-image RMSE ratio against v1.1 would be 1 / sqrt(v1.1's share of its error there).
+
+The trials are independent (each has its own seed); the 95% intervals are bootstraps over them (2000 resamples,
+fixed seed). No per-pixel variance of a correlated sampler enters: the reference is rendered with the
+independent sampler, and its variance image is that of a mean of independent samples.
+
+Usage: error_share.py EXPERIMENT_DIR [--scene S] [--mask EXR] [--baseline LABEL] [--light L]
+The mask of results/caustics (default EXPERIMENT_DIR/mirrors-black.exr) is made by
+  pathlab render --scene results/caustics/mirrors-black.json --algorithm v1.1 --spp 64 --pixel-filter point \
+    --width 64 --height 64 --seed 1 --out results/caustics/mirrors-black.exr
+Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-openimageio).
+"""
+import argparse
+import glob
+import json
+import os
+import re
+
+import numpy as np
+import OpenImageIO as oiio
+
+from results import fail
+
+
+def read(path):
+    img = oiio.ImageInput.open(path)
+    if img is None:
+        fail(f"{path}: cannot read ({oiio.geterror()})")
+    px = img.read_image(format="float")
+    img.close()
+    return np.asarray(px, dtype=np.float64)[..., :3].mean(axis=2)
+
+
+def bootstrap_interval(values, stat, rounds=2000, seed=1):
+    rng = np.random.default_rng(seed)
+    n = len(values)
+    draws = [stat([values[i] for i in rng.integers(0, n, n)]) for _ in range(rounds)]
+    return np.percentile(draws, [2.5, 97.5])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("experiment")
+    ap.add_argument("--scene", default="cornell-mirror")
+    ap.add_argument("--mask", default=None, help="default: EXPERIMENT/mirrors-black.exr")
+    ap.add_argument("--baseline", default="v1.1")
+    ap.add_argument("--light", type=float, default=1.0)
+    a = ap.parse_args()
+    images = os.path.join(a.experiment, "images", a.scene)
+    manifest_path = os.path.join(a.experiment, "manifest.json")
+    if not os.path.isdir(images) or not os.path.isfile(manifest_path):
+        fail(f"{a.experiment}: expected an experiment folder with manifest.json and images/{a.scene}/")
+    manifest = json.load(open(manifest_path))
+    ref_entry = manifest.get("references", {}).get(a.scene)
+    if ref_entry is None:
+        fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")
+    cache = os.path.join(os.path.dirname(os.path.abspath(a.experiment)), "cache")
+    ref = read(os.path.join(images, "reference.exr"))
+    var_path = os.path.join(cache, ref_entry["key"] + ".variance.exr")
+    ref_var = read(var_path) if os.path.isfile(var_path) else np.zeros_like(ref)
+    mask_path = a.mask or os.path.join(a.experiment, "mirrors-black.exr")
+    if not os.path.isfile(mask_path):
+        fail(f"{mask_path}: expected the mask render (see this script's usage)")
+    mask = read(mask_path)
+    if mask.shape != ref.shape:
+        fail(f"{mask_path}: expected {ref.shape[1]} x {ref.shape[0]} pixels like the reference, got "
+             f"{mask.shape[1]} x {mask.shape[0]}")
+    mirror = (mask <= 0.0) & (ref > 0.0)
+    light = (ref > a.light) & ~mirror
+    rest = ~mirror & ~light
+    classes = {"mirror": mirror, "light": light, "rest": rest}
+
+    # label+sampler -> budget -> [per-trial squared-error images]
+    runs = {}
+    pattern = re.compile(r"^(?P<label>.+)-t(?P<budget>[0-9.]+)s-trial(?P<trial>[0-9]+)-sqerr\.exr$")
+    for path in sorted(glob.glob(os.path.join(images, "*-sqerr.exr"))):
+        m = pattern.match(os.path.basename(path))
+        if m:
+            runs.setdefault(m["label"], {}).setdefault(m["budget"], []).append(read(path) - ref_var)
+    if not runs:
+        fail(f"{images}: expected equal-time squared-error images (LABEL-tBs-trialK-sqerr.exr)")
+
+    print(f"# {a.scene}: squared error by pixel class (reference variance removed)")
+    print(f"pixels: mirror {int(mirror.sum())}, light {int(light.sum())} (reference > {a.light}), "
+          f"rest {int(rest.sum())}; 95% intervals: bootstrap over trials\n")
+    print("| label | budget | share: mirror | light | rest | RMSE ratio " + a.baseline +
+          " / label: whole | mirror + light | rest |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label in sorted(runs):
+        sampler = label.split("+")[-1]
+        base = runs.get(f"{a.baseline}+{sampler}")
+        for budget in sorted(runs[label], key=float):
+            trials = runs[label][budget]
+            shares = [float(np.sum(np.mean(trials, axis=0)[c]) / np.sum(np.mean(trials, axis=0)))
+                      for c in classes.values()]
+            row = f"| {label} | {budget} s | " + " | ".join(f"{s:.2f}" for s in shares)
+            if base and budget in base and label != f"{a.baseline}+{sampler}":
+                pairs = list(zip(base[budget], trials))
+
+                def ratio(sel, ps):
+                    return float(np.sqrt(np.sum(np.mean([p[0] for p in ps], axis=0)[sel]) /
+                                         np.sum(np.mean([p[1] for p in ps], axis=0)[sel])))
+                cells = []
+                for sel in (np.ones_like(rest), mirror | light, rest):
+                    lo, hi = bootstrap_interval(pairs, lambda ps, sel=sel: ratio(sel, ps))
+                    cells.append(f"{ratio(sel, pairs):.2f} [{lo:.2f}, {hi:.2f}]")
+                row += " | " + " | ".join(cells) + " |"
+            else:
+                row += " | | | |"
+            print(row)
+    print(f"\nBound: a version with {a.baseline}'s error per unit time in the mirror and light pixels and none "
+          "elsewhere has a whole-image RMSE ratio of 1 / sqrt(" + a.baseline + "'s share there):")
+    for label in sorted(runs):
+        if not label.startswith(a.baseline + "+"):
+            continue
+        for budget in sorted(runs[label], key=float):
+            trials = runs[label][budget]
+
+            def bound(ts):
+                e = np.mean(ts, axis=0)
+                return float(1.0 / np.sqrt(np.sum(e[mirror | light]) / np.sum(e)))
+            lo, hi = bootstrap_interval(trials, bound)
+            print(f"- {label}, {budget} s: {bound(trials):.2f} [{lo:.2f}, {hi:.2f}]")
+
+
+if __name__ == "__main__":
+    main()
