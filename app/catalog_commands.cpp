@@ -33,8 +33,8 @@ void run_scenes(const std::string& dir) {
 // A version's effective parameters with every default filled in; a biased version's required max_depth
 // (AlgorithmTraits::unbiased) has no default and is shown as "required".
 json default_params(const AlgorithmInfo& info) {
-  if (info.traits.unbiased) return Registry::create(info.name, json::object(), "defaults")->describe();
-  json p = Registry::create(info.name, json{{"max_depth", 0}}, "defaults")->describe();
+  if (info.traits.unbiased) return Registry::create(info.name, json::object(), "defaults")->parameters();
+  json p = Registry::create(info.name, json{{"max_depth", 0}}, "defaults")->parameters();
   p["max_depth"] = "required";
   return p;
 }

@@ -44,8 +44,11 @@ class Integrator {
   }
   // Names of the auxiliary layers the version writes into the sink (layer i + 1 is names[i]).
   virtual std::vector<std::string> layers() const { return {}; }
-  // The effective parameters, echoed into every result's metadata.
+  // The effective parameters, echoed into every result's metadata and hashed into experiment fingerprints.
   virtual json describe() const = 0;
+  // Every parameter with its value, for `pathlab algorithms --params`: describe() plus the keys it leaves out
+  // at their defaults (so that adding a key keeps earlier runs' fingerprints).
+  virtual json parameters() const { return describe(); }
 };
 
 // What the version-generic code (tests, the bench, the analysis) needs to know about a version; each

@@ -253,6 +253,12 @@ class Bdpt final : public Integrator {
   explicit Bdpt(Params p) : m_p(p) {}
 
   json describe() const override { return m_p.describe(); }
+  json parameters() const override {
+    json j = m_p.describe();
+    j["light_paths"] = m_p.light_paths;
+    j["connection_rr"] = m_p.connection_rr;
+    return j;
+  }
 
   std::vector<std::string> layers() const override {
     std::vector<std::string> names;

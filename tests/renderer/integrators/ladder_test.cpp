@@ -19,18 +19,26 @@ TEST(Registry, AlgorithmsListsEveryVersion) {
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), static_cast<long>(names.size()));
   for (const auto& [name, info] : Registry::entries())
     EXPECT_NE(out.find(name + "  " + info.description + "\n"), std::string::npos) << out;
-  // --json carries each version's traits and effective defaults.
+  // --json carries each version's traits and effective defaults: every parameter, including those that
+  // describe() leaves out at their defaults, and each of them is accepted back with the same meaning.
   ASSERT_EQ(test::run_command(test::kBinary + " algorithms --json 2>/dev/null", &out), 0);
   const json j = json::parse(out);
   ASSERT_EQ(j.size(), names.size());
   for (const json& v : j) {
     const auto& info = Registry::info(v["name"].get<std::string>());
     EXPECT_EQ(v["unbiased"].get<bool>(), info.traits.unbiased);
-    if (info.traits.unbiased)
-      EXPECT_EQ(v["params"], Registry::create(info.name, json::object(), "x")->describe());
-    else
+    if (info.traits.unbiased) {
+      const auto defaults = Registry::create(info.name, json::object(), "x");
+      EXPECT_EQ(v["params"], defaults->parameters());
+      EXPECT_EQ(Registry::create(info.name, v["params"], "x")->describe(), defaults->describe()) << info.name;
+    } else {
       EXPECT_EQ(v["params"]["max_depth"], "required");
+    }
   }
+  const json bdpt = Registry::create("bdpt", json::object(), "x")->parameters();
+  EXPECT_EQ(bdpt["light_paths"], 1.0);
+  EXPECT_EQ(bdpt["connection_rr"], 0.0);
+  EXPECT_FALSE(Registry::create("bdpt", json::object(), "x")->describe().contains("light_paths"));
 }
 
 TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
