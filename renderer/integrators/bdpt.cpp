@@ -239,13 +239,14 @@ class Bdpt final : public Integrator {
       p.strategy_images = r.boolean("strategy_images", false);
       return p;
     }
-    json describe() const {
+    // every_key: also the keys that are left out at their defaults, so that earlier runs keep their
+    // fingerprints (Integrator::parameters).
+    json describe(bool every_key = false) const {
       json j = rr.describe();
       j["heuristic"] = to_string(heuristic);
       j["light_sampling"] = to_string(light_sampling);
-      // Absent at their defaults, so that earlier runs keep their fingerprints.
-      if (light_paths < 1.0f) j["light_paths"] = light_paths;
-      if (connection_rr > 0.0f) j["connection_rr"] = connection_rr;
+      if (every_key || light_paths < 1.0f) j["light_paths"] = light_paths;
+      if (every_key || connection_rr > 0.0f) j["connection_rr"] = connection_rr;
       j["strategy_images"] = strategy_images;
       return j;
     }
@@ -253,12 +254,7 @@ class Bdpt final : public Integrator {
   explicit Bdpt(Params p) : m_p(p) {}
 
   json describe() const override { return m_p.describe(); }
-  json parameters() const override {
-    json j = m_p.describe();
-    j["light_paths"] = m_p.light_paths;
-    j["connection_rr"] = m_p.connection_rr;
-    return j;
-  }
+  json parameters() const override { return m_p.describe(/*every_key=*/true); }
 
   std::vector<std::string> layers() const override {
     std::vector<std::string> names;
