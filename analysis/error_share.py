@@ -33,6 +33,7 @@ import numpy as np
 import OpenImageIO as oiio
 
 from results import fail
+from stats import bootstrap_interval
 
 
 def read(path):
@@ -42,13 +43,6 @@ def read(path):
     px = img.read_image(format="float")
     img.close()
     return np.asarray(px, dtype=np.float64)[..., :3].mean(axis=2)
-
-
-def bootstrap_interval(values, stat, rounds=2000, seed=1):
-    rng = np.random.default_rng(seed)
-    n = len(values)
-    draws = [stat([values[i] for i in rng.integers(0, n, n)]) for _ in range(rounds)]
-    return np.percentile(draws, [2.5, 97.5])
 
 
 def main():

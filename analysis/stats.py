@@ -114,6 +114,14 @@ def bootstrap_ratio(d, seed=1, rounds=4000):
     return math.exp(sum(d) / n), math.exp(means[int(0.025 * rounds)]), math.exp(means[int(0.975 * rounds) - 1])
 
 
+def bootstrap_interval(values, stat, seed=1, rounds=2000):
+    """The 95% percentile bootstrap interval of stat(values), over resamples of the values (independent units)."""
+    rng = random.Random(seed)
+    n = len(values)
+    draws = sorted(stat([values[rng.randrange(n)] for _ in range(n)]) for _ in range(rounds))
+    return draws[int(0.025 * rounds)], draws[int(0.975 * rounds) - 1]
+
+
 def holm(pvalues, alpha):
     """Which hypotheses Holm's step-down procedure rejects at family-wise level alpha, and the adjusted p."""
     m = len(pvalues)
