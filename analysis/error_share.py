@@ -98,8 +98,8 @@ def main():
         base = runs.get(f"{a.baseline}+{sampler}")
         for budget in sorted(runs[label], key=float):
             trials = runs[label][budget]
-            shares = [float(np.sum(np.mean(trials, axis=0)[c]) / np.sum(np.mean(trials, axis=0)))
-                      for c in classes.values()]
+            mean = np.mean(trials, axis=0)
+            shares = [float(np.sum(mean[c]) / np.sum(mean)) for c in classes.values()]
             row = f"| {label} | {budget} s | " + " | ".join(f"{s:.2f}" for s in shares)
             if base and budget in base and label != f"{a.baseline}+{sampler}":
                 pairs = list(zip(base[budget], trials))
