@@ -44,6 +44,9 @@ void run_render(const RenderOptions& o) {
   const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set)};
   SamplerRegistry::validate(sampler, "--sampler");
   // The per-pixel sample variance / N is the variance of the mean only for independent samples.
+  if (o.variance && !integrator->independent_samples())
+    throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; these parameters of " +
+                      o.algorithm + " share per-render state between samples (render several --seed values instead)");
   if (o.variance && !SamplerRegistry::info(o.sampler).independent)
     throw ConfigError(
         "--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +

@@ -35,7 +35,9 @@ AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::
     throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " +
                       describe_value(v));
   }
-  a.effective = Registry::create(a.algorithm, a.params, file, where)->describe();
+  const auto integrator = Registry::create(a.algorithm, a.params, file, where);
+  a.effective = integrator->describe();
+  a.independent_samples = integrator->independent_samples();
   if (a.label.empty()) a.label = a.algorithm;
   if (!valid_label(a.label))
     throw ConfigError(file + ": " + where + "/label: expected 1 to 64 letters, digits or . - _ +, got \"" + a.label +
@@ -315,6 +317,12 @@ void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, Exp
       e.finish();
     }
   agreement.finish();
+  for (const AlgorithmSpec& a : c.algorithms)
+    if (!a.independent_samples)
+      throw ConfigError(c.file.string() +
+                        ": /algorithms: expected versions whose pixels are independent (agreement pairs groups of "
+                        "pixels), got " +
+                        a.label + ", whose samples share per-render state (bdpt's sds_photons)");
   c.region_means = true;
 }
 
@@ -337,7 +345,11 @@ ExperimentConfig load_experiment(const fs::path& file) {
   read_spp_scale(r, f, scene_names, c);
   read_regions(r, f, scene_names, c);
   read_reference(r, c);
-  c.reference.effective = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference")->describe();
+  const auto reference = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference");
+  c.reference.effective = reference->describe();
+  if (!c.reference.analytic && !reference->independent_samples())
+    throw ConfigError(f + ": /reference/params: expected a version whose samples are independent (a reference's " +
+                      "per-pixel variance is its noise), got one that shares per-render state (bdpt's sds_photons)");
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
   if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference) {
     std::uint64_t largest = c.spp.back();

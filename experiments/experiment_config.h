@@ -43,6 +43,7 @@ struct AlgorithmSpec {
   json effective;                // describe() of the constructed integrator: defaults filled in
   std::string label;             // unique; "<label>+<sampler>" when the experiment names more than the default sampler
   SamplerSpec sampler;
+  bool independent_samples = true;  // Integrator::independent_samples()
 };
 
 struct ReferenceSpec {

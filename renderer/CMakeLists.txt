@@ -35,6 +35,7 @@ add_library(pathlab_renderer OBJECT
   samplers/stratified.cpp
   integrators/bdpt.cpp
   integrators/bdpt_weights.cpp
+  integrators/bdpt_photons.cpp
   integrators/common.cpp
   integrators/v0_brute.cpp
   integrators/v0_5_roulette.cpp

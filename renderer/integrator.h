@@ -17,6 +17,20 @@
 
 namespace pathlab {
 
+// What a version builds once per render call, before the pixel loop, for every sample of that call to
+// read (bdpt's photon map of the paths that no connection samples). Null for the versions that need none.
+class RenderPass {
+ public:
+  virtual ~RenderPass() = default;
+};
+
+// The render call a RenderPass is built for.
+struct PassSetup {
+  std::uint64_t seed = 0;
+  std::uint32_t first_sample = 0, spp = 1;  // the call's sample indices [first_sample, first_sample + spp)
+  std::size_t film_pixels = 0;              // pixels of the rendered (cropped) film
+};
+
 // A camera ray with its first hit: the render loop traces the camera rays of a pixel together, in one
 // Embree packet, and hands each sample its own.
 struct CameraSample {
@@ -25,6 +39,7 @@ struct CameraSample {
   // The point pixel filter: the ray goes through the pixel centre, a delta in direction that light
   // tracing cannot hit (bdpt then leaves out its t = 1 strategies).
   bool pixel_centre = false;
+  const RenderPass* pass = nullptr;  // the render call's prepare(); null when a sample is traced alone
 };
 
 class Integrator {
@@ -42,6 +57,13 @@ class Integrator {
     return radiance(CameraSample{camera_ray, scene.intersect(camera_ray, /*coherent=*/true)}, scene, sampler, counters,
                     discarded);
   }
+  // The state every sample of one render call shares (null: none). render() calls it before the pixel
+  // loop, inside its task arena (it may run parallel loops, deterministic for any thread count), and
+  // counts its rays, which `counters` receives, with the samples'.
+  virtual std::unique_ptr<RenderPass> prepare(const Scene&, const PassSetup&, PathCounters&) const { return nullptr; }
+  // False when samples share the prepared state, so that neither a pixel's samples nor different pixels
+  // are independent: no per-pixel variance of the mean, no comparison that pairs pixels, no reference.
+  virtual bool independent_samples() const { return true; }
   // Names of the auxiliary layers the version writes into the sink (layer i + 1 is names[i]).
   virtual std::vector<std::string> layers() const { return {}; }
   // The effective parameters, echoed into every result's metadata and hashed into experiment fingerprints.

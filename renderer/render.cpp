@@ -141,8 +141,9 @@ void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int fi
 // in packets of Accel::kPacketSize (coherent: they share the origin and nearly the direction); each
 // sample then continues on its own from its hit.
 TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st,
-                        const Sampler& prototype, const PixelBounds& b, int x0, int y0, int x1, int y1, Film& film,
-                        RenderStats& stats, std::vector<RecordedRay>* rays, SampleSink& sink, SplatMerger& merger) {
+                        const Sampler& prototype, const RenderPass* pass, const PixelBounds& b, int x0, int y0, int x1,
+                        int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays, SampleSink& sink,
+                        SplatMerger& merger) {
   constexpr int kPacket = Accel::kPacketSize;
   const int w = scene.desc().width, h = scene.desc().height;
   const Camera::Raster raster = scene.camera().raster(w, h);
@@ -170,7 +171,7 @@ TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const 
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i], point_filter}, scene, *samplers[i],
+          Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass}, scene, *samplers[i],
                                         counters, sink);
           deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
           stats.rays.add(counters);
@@ -223,6 +224,12 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   if (st.layers) st.layers->assign(n_layers - 1, Film(w, h));
   SplatMerger merger(film, st.layers, n_layers);
   std::atomic<int> next_tile{0};
+  std::unique_ptr<RenderPass> pass;
+  PathCounters pass_counters;
+  arena.execute([&] {
+    enable_flush_to_zero();
+    pass = integrator.prepare(scene, PassSetup{st.seed, st.first_sample, st.spp, film.pixel_count()}, pass_counters);
+  });
   arena.execute([&] {
     tbb::parallel_for(0, threads, 1, [&](int) {
       enable_flush_to_zero();
@@ -230,9 +237,9 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
       for (int t = next_tile++; t < tiles; t = next_tile++) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
         RenderStats& stats = tile_stats[static_cast<std::size_t>(t)];
-        TileSplats* splats =
-            render_tile(scene, integrator, st, *prototype, bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h),
-                        film, stats, st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink, merger);
+        TileSplats* splats = render_tile(
+            scene, integrator, st, *prototype, pass.get(), bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h),
+            film, stats, st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink, merger);
         merger.finish(t, splats);
         const int finished = ++done;
         if (st.progress) {
@@ -253,6 +260,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
 
   RenderStats total;
   for (const auto& s : tile_stats) total.merge(s);
+  total.rays.add(pass_counters);
   for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
   total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   total.cpu_seconds = process_cpu_seconds() - cpu0;

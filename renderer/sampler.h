@@ -9,10 +9,12 @@
 //      delta vertex); the BRDF direction (2D) and lobe (1D), or the projected-solid-angle direction (2D);
 //      the roulette (1D) at the next vertex; v1.0m draws its second BRDF sample after the first.
 //      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D + lobe 1D), then
-//      (light_paths < 1 only) whether to trace a light subpath (1D), then its light subpath (light choice
+//      (light_paths < 1 only) whether to trace a light subpath (1D), (inner_connections < 1 only, when
+//      one is traced) whether to evaluate its inner connections (1D), then its light subpath (light choice
 //      1D, position 2D, direction 2D, then per vertex as the camera's), then its connections (camera
 //      vertex outer, light vertex inner): one luminaire sample (1D + 2D) per camera vertex for its s = 1
 //      strategy and, with connection_rr, one roulette value (1D) per stage a connection is rouletted in.
+// bdpt's photon paths (sds_photons) draw from independent streams of their own, keyed by the path's index.
 // Because a path's length and branches depend on earlier values, the same dimension can serve different
 // purposes in different samples; every sampler here pads (its dimensions are independent of each other
 // within a sample), so each sample is still a uniform point of [0,1)^n and every estimator stays unbiased.

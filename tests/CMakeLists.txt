@@ -17,6 +17,7 @@ add_executable(pathlab_tests
   renderer/scenes_test.cpp
   renderer/integrators/agreement_test.cpp
   renderer/integrators/bdpt_test.cpp
+  renderer/integrators/bdpt_photons_test.cpp
   renderer/integrators/furnace_test.cpp
   renderer/integrators/ladder_test.cpp
   renderer/integrators/luminaire_test.cpp

@@ -16,8 +16,13 @@
 // | heuristic       | "balance" or "power"    | balance | MIS weighting of the strategies                        |
 // | light_sampling  | "area" or "solid_angle" | area    | how the s = 1 strategy samples triangle lights         |
 // | light_paths     | number in [0.001, 1]    | 1       | the probability that a camera sample also traces a light subpath; the strategies with s >= 2 are then weighted by their sample count (bdpt_weights.cpp) and divided by it |
+// | inner_connections | number in [0.001, 1]  | 1       | the probability that a camera sample with a light subpath also evaluates its inner connections (s >= 2, t >= 2); they are then weighted by their sample count light_paths x inner_connections and divided by it. Light tracing (t = 1) keeps its rate light_paths |
 // | connection_rr   | number in [0, 1e6]      | 0       | roulette of connections whose weighted contribution is small: below this value (channel mean, in radiance) a shadow ray is traced with probability contribution / value and its contribution divided by it; 0 traces every one |
+// | sds_photons     | number in [0, 64]       | 0       | light subpaths per camera sample for the photon map of the paths no connection samples (bdpt_photons.h); 0: none, and the estimator is unbiased. Otherwise it is consistent, not unbiased, and the samples of a render call share the map (Integrator::independent_samples) |
+// | sds_radius      | number in [1e-6, 1]     | 0.01    | the photon map's radius r_0 as a fraction of the scene's bounding radius, shrunk as n^(-1/6) with the render call's last sample index n |
 // | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
+//
+// The photon map's estimates are not in the strategy images (nor the s = 0 terms it replaces).
 //
 // Splats: t = 1 contributions go to the render loop's sink (sample_sink.h), divided like every splat by
 // the samples per pixel. Under the point pixel filter the camera ray is a delta in direction, light
@@ -28,6 +33,7 @@
 #include <string>
 
 #include "../sampling.h"
+#include "bdpt_photons.h"
 
 namespace pathlab::integrators {
 
@@ -71,7 +77,7 @@ Color scatter(const Vertex& v, const Vec3& wi) {
 
 namespace bdpt {
 
-int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light);
+int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light, bool delta_edges_only = false);
 
 // The camera subpath: the pinhole, the camera ray's hit (or the background it escapes to), then a
 // random walk. Returns the vertex count.
@@ -112,7 +118,7 @@ int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam,
 }
 
 // The light subpath: a point and direction from the emitters, then a random walk. Returns the count.
-int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y) {
+int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_edges_only) {
   const Scene& scene = ctx.scene;
   if (!scene.has_lights()) return 0;
   const float u_select = ctx.sampler.next_1d();
@@ -167,16 +173,18 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y) {
   y[1] = surface_vertex(scene, *hit, -ray.d, beta1, 0.0f);
   y[1].pdf_fwd = emission_density(scene, y[0], y[1]);
   ++ctx.counters.light_vertices;
-  return random_walk(ctx, rr, y, 2, /*light=*/true);
+  return random_walk(ctx, rr, y, 2, /*light=*/true, delta_edges_only);
 }
 
 // Extends a subpath whose last of n vertices is a surface hit, by BRDF sampling, each vertex after the
 // first passing the roulette; sets each new vertex's pdf_fwd and its predecessor's pdf_rev.
-int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light) {
+// delta_edges_only: it ends at a vertex that is, like its predecessor, not delta.
+int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light, bool delta_edges_only) {
   const Scene& scene = ctx.scene;
   const float scale = 1.0f / std::max(v[n - 1].beta.maxCoeff(), 1e-30f);  // the roulette's relative throughput
   for (int depth = 0; n < kMaxVertices; ++depth) {
     Vertex& cur = v[n - 1];
+    if (delta_edges_only && !cur.delta && !v[n - 2].delta) break;
     Color beta = cur.beta;
     if (depth > 0) {
       const auto q = rr.survive(ctx, depth, beta * scale, *cur.material);
@@ -230,12 +238,18 @@ class Bdpt final : public Integrator {
     Heuristic heuristic = Heuristic::Balance;
     LightSampling light_sampling = LightSampling::Area;
     float light_paths = 1.0f;
+    float inner_connections = 1.0f;
     float connection_rr = 0.0f;
+    float sds_photons = 0.0f;  // 0: no photon map
+    float sds_radius = 0.01f;
     bool strategy_images = false;
     static Params read(JsonReader& r) {
       Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_sampling(r)};
       p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
+      p.inner_connections = static_cast<float>(r.in_range("inner_connections", 1.0, 0.001, 1.0));
       p.connection_rr = static_cast<float>(r.in_range("connection_rr", 0.0, 0.0, 1e6));
+      p.sds_photons = static_cast<float>(r.in_range("sds_photons", 0.0, 0.0, 64.0));
+      p.sds_radius = static_cast<float>(r.in_range("sds_radius", 0.01, 1e-6, 1.0));
       p.strategy_images = r.boolean("strategy_images", false);
       return p;
     }
@@ -246,7 +260,12 @@ class Bdpt final : public Integrator {
       j["heuristic"] = to_string(heuristic);
       j["light_sampling"] = to_string(light_sampling);
       if (every_key || light_paths < 1.0f) j["light_paths"] = light_paths;
+      if (every_key || inner_connections < 1.0f) j["inner_connections"] = inner_connections;
       if (every_key || connection_rr > 0.0f) j["connection_rr"] = connection_rr;
+      if (every_key || sds_photons > 0.0f) {
+        j["sds_photons"] = sds_photons;
+        j["sds_radius"] = sds_radius;
+      }
       j["strategy_images"] = strategy_images;
       return j;
     }
@@ -255,6 +274,13 @@ class Bdpt final : public Integrator {
 
   json describe() const override { return m_p.describe(); }
   json parameters() const override { return m_p.describe(/*every_key=*/true); }
+
+  std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup,
+                                      PathCounters& counters) const override {
+    if (!(m_p.sds_photons > 0.0f)) return nullptr;
+    return bdpt::trace_photons(scene, m_p.rr, setup, m_p.sds_photons, m_p.sds_radius, counters);
+  }
+  bool independent_samples() const override { return !(m_p.sds_photons > 0.0f); }
 
   std::vector<std::string> layers() const override {
     std::vector<std::string> names;
@@ -273,8 +299,11 @@ class Bdpt final : public Integrator {
   // L = sum over strategies (s, t) of w_{s,t} C_{s,t}: C the strategy's contribution (its path's f / p_{s,t}),
   // w the MIS weight; t = 1 terms are splatted to their pixels. With light_paths = r < 1 the light subpath
   // is traced with probability r, and its strategies (s >= 2) count B / r times (B = 1 if it was traced):
-  // E[B / r] = 1, and the weights with sample counts still sum to 1 over each path's strategies. Unbiased
-  // up to the counted cap hits.
+  // E[B / r] = 1, and the weights with sample counts still sum to 1 over each path's strategies. The inner
+  // connections (s >= 2, t >= 2) are evaluated with a further probability c (inner_connections), so they
+  // count B B' / (r c) times, and their sample count in the weights is r c. Unbiased up to the counted cap
+  // hits, without the photon map; with it, the paths of the map (bdpt_photons.h) are its estimate instead
+  // of s = 0's.
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink& sink) const override {
     PathContext ctx{scene, sampler, counters, m_p.light_sampling};
@@ -284,13 +313,25 @@ class Bdpt final : public Integrator {
     Vertex* const y = z + kMaxVertices;
     const int nz = bdpt::camera_subpath(ctx, m_p.rr, cam, camera, z);
     const bool traced = m_p.light_paths >= 1.0f || sampler.next_1d() < m_p.light_paths;
+    const bool inner = traced && (m_p.inner_connections >= 1.0f || sampler.next_1d() < m_p.inner_connections);
     // The strategies run to s = ny light vertices; without a light subpath s = 0 and s = 1 remain (s = 1
     // draws its own light point).
     const int ny = traced ? bdpt::light_subpath(ctx, m_p.rr, y) : (scene.has_lights() ? 1 : 0);
     Color L = Color::Zero();
-    for (int t = 1; t <= nz; ++t)
+    // With the photon map (bdpt_photons.h): the camera prefix z_0..z_{t-1} has a delta end on every edge,
+    // and a non-delta vertex among z_1..z_{t-2}; such paths ending on an emitter are the map's.
+    const auto* photons = dynamic_cast<const bdpt::PhotonMap*>(camera.pass);
+    bool delta_edges = true, inner_non_delta = false;
+    for (int t = 1; t <= nz; ++t) {
+      if (t >= 2) {
+        delta_edges = delta_edges && (z[t - 2].delta || z[t - 1].delta);
+        if (t >= 3) inner_non_delta = inner_non_delta || !z[t - 2].delta;
+        if (photons && delta_edges && !inner_non_delta && !z[t - 1].delta && z[t - 1].kind == Vertex::Kind::Surface)
+          L += merge(*photons, z[t - 1]);
+      }
       for (int s = 0; s <= ny; ++s) {
-        if (s + t < 2 || (s == 1 && t == 1) || (t == 1 && cam.delta)) continue;
+        if (s + t < 2 || (s == 1 && t == 1) || (t == 1 && cam.delta) || (s >= 2 && t >= 2 && !inner)) continue;
+        if (s == 0 && photons && delta_edges && inner_non_delta) continue;
         std::array<int, 2> pixel{};
         float weight = 0.0f;
         Color c = connect(ctx, cam, y, s, z, t, pixel, weight);
@@ -306,6 +347,7 @@ class Bdpt final : public Integrator {
           sink.add(static_cast<std::uint32_t>(layer + 1), at[0], at[1], c);
         }
       }
+    }
     return L;
   }
 
@@ -315,8 +357,18 @@ class Bdpt final : public Integrator {
     return {static_cast<int>(std::floor(r->x())), static_cast<int>(std::floor(r->y()))};
   }
 
+  // The photon map's estimate at camera vertex v (bdpt_photons.h).
+  static Color merge(const bdpt::PhotonMap& photons, const Vertex& v) {
+    const Frame frame(face_toward(v.n, v.wo));
+    const Vec3 wo_local = frame.to_local(v.wo);
+    return v.beta * photons.estimate(v.p, v.n, [&](const Vec3& wi) {
+      const Vec3 wi_local = frame.to_local(wi);
+      return wi_local.z() > 0.0f ? bsdf_eval(*v.material, wo_local, wi_local) : Color(Color::Zero());
+    });
+  }
+
   // The unweighted contribution C_{s,t} of one strategy (zero when it cannot contribute or is occluded; for
-  // s >= 2 divided by light_paths), with its MIS weight; for t = 1 also the pixel it lands in.
+  // s >= 2 divided by its rate), with its MIS weight; for t = 1 also the pixel it lands in.
   //
   // Connection roulette (connection_rr = tau > 0): a connection whose unoccluded weighted contribution
   // has channel mean m < tau traces its shadow ray only with probability q = m / tau, and is divided by q
@@ -387,7 +439,7 @@ class Bdpt final : public Integrator {
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     }
     if (is_black(c)) return c;
-    if (s >= 2) c /= m_p.light_paths;
+    if (s >= 2) c /= t == 1 ? m_p.light_paths : m_p.light_paths * m_p.inner_connections;
     if (shadow && m_p.connection_rr > 0.0f) {
       // Two stages, so that the weight is computed only for connections that pass the first.
       auto roulette = [&](float mean) {
@@ -398,7 +450,8 @@ class Bdpt final : public Integrator {
         return true;
       };
       if (!roulette(c.mean())) return Color::Zero();
-      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths);
+      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths,
+                                m_p.light_paths * m_p.inner_connections);
       if (!roulette((c * weight).mean())) return Color::Zero();
       ++ctx.counters.shadow_rays;
       return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
@@ -407,7 +460,8 @@ class Bdpt final : public Integrator {
       ++ctx.counters.shadow_rays;
       if (ctx.scene.occluded(*shadow)) return Color::Zero();
     }
-    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths);
+    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths,
+                              m_p.light_paths * m_p.inner_connections);
     return c;
   }
 

@@ -89,15 +89,17 @@ float emission_density(const Scene& scene, const Vertex& emitter, const Vertex& 
 inline constexpr int kMaxDepth = 10000;             // as the ladder's default cap
 inline constexpr int kMaxVertices = kMaxDepth + 3;  // the endpoint, max_depth + 1 surface hits, the background
 int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera, Vertex* z);
-int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y);
+// delta_edges_only: the walk ends before an edge with no delta end (bdpt_photons.h).
+int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_edges_only = false);
 
 // The MIS weight of strategy (s, t) for the path formed by light[0..s-1] and camera[0..t-1] (light[0]
 // replaced by the sampled light point when s = 1), given that the strategy itself is valid. The
 // endpoints' reverse densities are set for this strategy and restored before returning. light_rate, in
-// (0, 1], is the expected number of light subpaths per camera sample: the sample count of the strategies
-// with s >= 2 (those with s = 0 and s = 1 have one per camera sample).
+// (0, 1], is the expected number of light subpaths per camera sample: the sample count of the light-tracing
+// strategies (t = 1); inner_rate <= light_rate that of the inner connections (s >= 2, t >= 2); those with
+// s = 0 and s = 1 have one per camera sample.
 // Strategy (1, 1) is not used (the camera ray that hits the light, (0, 2), has weight 1).
 float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h,
-                 float light_rate);
+                 float light_rate, float inner_rate);
 
 }  // namespace pathlab::integrators::bdpt

@@ -103,14 +103,14 @@ double ratio(const Vertex& v) { return v.pdf_fwd > 0.0f ? static_cast<double>(v.
 }  // namespace
 
 // w_s = h(n_s p_s) / sum_i h(n_i p_i) = 1 / (1 + sum_{i != s} h(n_i p_i / (n_s p_s))), the balance or power
-// heuristic with sample counts (Veach 1997, ch. 9.2): n_i = light_rate for the strategies that use the light
-// subpath (i >= 2), 1 for the others. The density ratios are walked outward from the connection: toward the
+// heuristic with sample counts (Veach 1997, ch. 9.2): n_i = 1 for the strategies that do not use the light
+// subpath (i <= 1), light_rate for light tracing (t = 1), inner_rate for the inner connections. The density ratios are walked outward from the connection: toward the
 // camera each step moves one camera vertex to the light side (times p_L(z_i) / p_E(z_i)), toward the light
 // one light vertex to the camera side (times p_E(y_i) / p_L(y_i)). A strategy whose connection touches a
 // delta vertex (or joins the pinhole to the background) is not counted; the walk still passes through it.
 // (1, 1) never arises here: s + t = 2 returns first.
 float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h,
-                 float light_rate) {
+                 float light_rate, float inner_rate) {
   if (s + t == 2) return 1.0f;
   Vertex* qs = s > 0 ? &light[s - 1] : nullptr;
   Vertex* pt = &camera[t - 1];
@@ -124,8 +124,9 @@ float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int 
   if (qs_prev) d.set(qs_prev->pdf_rev, density(scene, cam, pt, *qs, *qs_prev));
 
   // count(i) / count(s) for strategy (i, s + t - i)
-  const double rate = light_rate;
-  auto relative_count = [&](int i) { return (i >= 2 ? rate : 1.0) / (s >= 2 ? rate : 1.0); };
+  auto count = [&](int i, int j) -> double { return i <= 1 ? 1.0 : j == 1 ? light_rate : inner_rate; };
+  const double own = count(s, t);
+  auto relative_count = [&](int i) { return count(i, s + t - i) / own; };
   double sum = 0.0, r = 1.0;
   for (int i = t - 1; i > 0; --i) {  // strategy (s + t - i, i)
     r *= ratio(camera[i]);

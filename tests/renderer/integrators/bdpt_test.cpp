@@ -218,7 +218,7 @@ Vertex as_light_end(const Scene& scene, const Vertex& x0, bool light_side) {
 // Strategy (s, t) of path x: its subpath arrays with the densities the walks would have stored (the last
 // two vertices of each side left as NaN: mis_weight must set them), then its weight.
 float strategy_weight(const Scene& scene, const CameraModel& cam, const Path& path, int s, int t, Heuristic h,
-                      float light_rate) {
+                      float light_rate, float inner_rate) {
   const int k = static_cast<int>(path.x.size()) - 1;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   std::vector<Vertex> y(static_cast<std::size_t>(std::max(s, 1))), z(static_cast<std::size_t>(t));
@@ -234,7 +234,7 @@ float strategy_weight(const Scene& scene, const CameraModel& cam, const Path& pa
     z[j].pdf_fwd = density(scene, cam, j >= 2 ? &z[j - 2] : nullptr, z[j - 1], z[j]);
     z[j].pdf_rev = j + 3 <= t ? density(scene, cam, &z[j + 2], z[j + 1], z[j]) : nan;
   }
-  return mis_weight(scene, cam, y.data(), s, z.data(), t, h, light_rate);
+  return mis_weight(scene, cam, y.data(), s, z.data(), t, h, light_rate, inner_rate);
 }
 
 // The rules, stated here independently of mis_weight: a strategy is usable unless its connection
@@ -302,15 +302,16 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
         bool delta = false;
         for (const Vertex& v : path.x) delta = delta || v.delta;
         for (Heuristic h : {Heuristic::Balance, Heuristic::Power})
-          for (float rate : {1.0f, 0.25f}) {
+          for (const auto& [rate, inner] : {std::pair{1.0f, 1.0f}, {0.25f, 0.25f}, {1.0f, 0.2f}, {0.5f, 0.05f}}) {
             double sum = 0.0;
             for (int s = 0; s <= k; ++s)
-              if (usable(path, s, k + 1 - s)) sum += strategy_weight(scene, cam, path, s, k + 1 - s, h, rate);
+              if (usable(path, s, k + 1 - s)) sum += strategy_weight(scene, cam, path, s, k + 1 - s, h, rate, inner);
             std::ostringstream ws;
             for (int s = 0; s <= k; ++s)
               ws << " (" << s << "," << k + 1 - s << ")"
-                 << (usable(path, s, k + 1 - s) ? strategy_weight(scene, cam, path, s, k + 1 - s, h, rate) : -1.0f);
-            EXPECT_NEAR(sum, 1.0, 1e-4) << name << " k " << k << " light rate " << rate
+                 << (usable(path, s, k + 1 - s) ? strategy_weight(scene, cam, path, s, k + 1 - s, h, rate, inner)
+                                                : -1.0f);
+            EXPECT_NEAR(sum, 1.0, 1e-4) << name << " k " << k << " light rate " << rate << " inner rate " << inner
                                         << (delta ? " with a mirror" : "") << ws.str();
           }
         ++total;
@@ -350,6 +351,20 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
         EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
         EXPECT_EQ(film.has_splats(), box);  // no light tracing under the point filter
       }
+  // The inner connections thinned on their own (their weights with sample counts light_paths x
+  // inner_connections): with every light subpath, and with one per two.
+  for (const double light_paths : {1.0, 0.5}) {
+    const auto integrator =
+        Registry::create("bdpt", {{"inner_connections", 0.2}, {"light_paths", light_paths}}, "test");
+    Film film = make_film(scene);
+    RenderSettings st;
+    st.spp = 512;
+    st.seed = 6;
+    const RenderStats stats = render(scene, *integrator, st, film);
+    const auto m = test::image_mean(film);
+    EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << "inner_connections 0.2, light_paths " << light_paths;
+    EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
+  }
   for (const double light_paths : {1.0, 0.25}) {
     const auto integrator = Registry::create("bdpt", {{"connection_rr", 0.5}, {"light_paths", light_paths}}, "test");
     const auto plain = Registry::create("bdpt", {{"light_paths", light_paths}}, "test");
@@ -422,6 +437,10 @@ TEST(BdptMirror, AgreesWithItselfAndWithV11OutsideItsFireflies) {
   const auto thinned = test::render_scene(scene, "bdpt", {{"light_paths", 0.3}}, 2048, 13);
   const auto zt = test::pixel_z_test(thinned.film, ref.film, alpha);
   EXPECT_LE(zt.failed, kRes * kRes / 100) << "light_paths 0.3: " << zt.failed << " pixels failed" << zt.report;
+  // The inner connections for one camera sample in ten, light tracing for three in four.
+  const auto inner = test::render_scene(scene, "bdpt", {{"light_paths", 0.75}, {"inner_connections", 0.1}}, 2048, 19);
+  const auto zi = test::pixel_z_test(inner.film, ref.film, alpha);
+  EXPECT_LE(zi.failed, kRes * kRes / 100) << "inner_connections 0.1: " << zi.failed << " pixels failed" << zi.report;
   // The connection roulette, at a threshold near this scene's median pixel value (0.05).
   const auto rouletted = test::render_scene(scene, "bdpt", {{"light_paths", 0.5}, {"connection_rr", 0.05}}, 2048, 17);
   const auto zr = test::pixel_z_test(rouletted.film, ref.film, alpha);
