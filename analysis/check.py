@@ -13,7 +13,8 @@ claim (the spp each run reached differs, and the drift diagnostics are left out)
 Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults below):
   beats      A beats B: one-sided exact Wilcoxon signed-rank test of H0 "median d >= 0" (metric "mse", or
              "mse_x_rays" for ray efficiency 1 / (MSE x rays per pixel), or "region_mse" for the MSE of the
-             scene's region, the window the experiment's "regions" names);
+             scene's region, the window the experiment's "regions" names); with "factor" F > 1, A's RMSE
+             is lower than B's by at least F: the same test on d + 2 log F (MSE ratio below 1 / F^2);
   not_worse  A is not worse than each of `than` by more than `margin` in MSE: the same test on
              d - log(1 + margin), H0 "median >= 0" (a non-inferiority test);
   slope      each algorithm's RMSE slope against spp lies in `band`: two one-sided t-tests (TOST) on the
@@ -110,12 +111,17 @@ def expectation_tests(runs, expectations, scenes, margin_default):
             kind = e["test"]
             if kind == "beats":
                 metric = e.get("metric", "mse")
+                factor = float(e.get("factor", 1.0))
                 d = runs.pairs(scene, e["a"], e["b"], metric)
                 what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE"}.get(metric, "MSE")
                 if d:
                     ratio = bootstrap_ratio(d)
-                    tests.append((f"{scene}: {e['a']} beats {e['b']} in {what}", wilcoxon_less(d),
-                                  f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"))
+                    by = f" by {factor:g}x in RMSE (ratio below {1 / factor ** 2:.3g})" if factor > 1.0 else ""
+                    p = wilcoxon_less([x + 2.0 * math.log(factor) for x in d])
+                    tests.append((f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
+                                  f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
+                                  f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
+                                  f"{len(d)} pairs"))
             elif kind == "not_worse":
                 margin = e.get("margin", margin_default)
                 for b in e["than"]:

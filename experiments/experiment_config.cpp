@@ -277,6 +277,7 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
           read_version_name(e, "a", c);
           read_version_name(e, "b", c);
           e.choice("metric", "mse", {"mse", "mse_x_rays", "region_mse"});
+          e.in_range("factor", 1.0, 1.0, 1e6);
         } else if (test == "not_worse") {
           read_version_name(e, "a", c);
           read_version_list(e, "than", c);

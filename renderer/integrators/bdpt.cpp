@@ -318,8 +318,10 @@ class Bdpt final : public Integrator {
     // draws its own light point).
     const int ny = traced ? bdpt::light_subpath(ctx, m_p.rr, y) : (scene.has_lights() ? 1 : 0);
     Color L = Color::Zero();
-    // With the photon map (bdpt_photons.h): the camera prefix z_0..z_{t-1} has a delta end on every edge,
-    // and a non-delta vertex among z_1..z_{t-2}; such paths ending on an emitter are the map's.
+    // With the photon map (bdpt_photons.h), over the camera prefix z_0..z_{t-1}: delta_edges, every edge
+    // has a delta end; inner_non_delta, one of z_1..z_{t-2} is not delta. A prefix with both that ends on
+    // an emitter is one of the map's paths (its s = 0 term is left out); the map's estimate is added at the
+    // first non-delta vertex of a prefix with delta_edges, the one nearest the camera.
     const auto* photons = dynamic_cast<const bdpt::PhotonMap*>(camera.pass);
     bool delta_edges = true, inner_non_delta = false;
     for (int t = 1; t <= nz; ++t) {

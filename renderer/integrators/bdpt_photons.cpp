@@ -33,8 +33,7 @@ PhotonMap::PhotonMap(std::vector<Photon> photons, double paths, float radius)
 
 std::uint32_t PhotonMap::cell_of(const Vec3& p) const {
   const Vec3 g = (p - m_origin) * m_inv_cell;
-  return cell_of(static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y())),
-                 static_cast<int>(std::floor(g.z())));
+  return cell_of(grid_index(g.x()), grid_index(g.y()), grid_index(g.z()));
 }
 
 std::uint32_t PhotonMap::cell_of(int ix, int iy, int iz) const {

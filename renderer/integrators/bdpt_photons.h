@@ -16,6 +16,8 @@
 // Knaus and Zwicker 2011) while N grows as n, so bias and variance both vanish.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -48,6 +50,8 @@ class PhotonMap final : public RenderPass {
   Color estimate(const Vec3& x, const Vec3& n, F&& f) const;
 
  private:
+  // floor(g) as an int, clamped so that the conversion is defined for any query point.
+  static int grid_index(float g) { return static_cast<int>(std::clamp(std::floor(g), -1e9f, 1e9f)); }
   std::uint32_t cell_of(const Vec3& p) const;
   std::uint32_t cell_of(int ix, int iy, int iz) const;
   std::vector<Photon> m_photons;    // sorted by cell
@@ -70,8 +74,7 @@ Color PhotonMap::estimate(const Vec3& x, const Vec3& n, F&& f) const {
   if (m_photons.empty()) return sum;
   const float r2 = m_radius * m_radius;
   const Vec3 lo = (x - m_origin) * m_inv_cell - Vec3::Constant(0.5f);
-  const int x0 = static_cast<int>(std::floor(lo.x())), y0 = static_cast<int>(std::floor(lo.y())),
-            z0 = static_cast<int>(std::floor(lo.z()));
+  const int x0 = grid_index(lo.x()), y0 = grid_index(lo.y()), z0 = grid_index(lo.z());
   std::uint32_t seen[8];
   int n_seen = 0;
   for (int dz = 0; dz < 2; ++dz)

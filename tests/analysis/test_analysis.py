@@ -1,6 +1,7 @@
 """Tests of analysis/: the check fails where MIS is worse and passes where it is better (synthetic CSVs),
 and plot regenerates its files from the CSVs alone."""
 import csv
+import json
 import math
 import os
 import subprocess
@@ -126,6 +127,19 @@ class CheckTest(unittest.TestCase):
             self.assertEqual(r.returncode, 1, r.stdout)
             self.assertIn("FAILED: veach-mis: v1.0m beats v0.75 in MSE", r.stdout)
 
+    def test_factor_is_a_threshold_on_the_rmse_ratio(self):
+        # v1.0m's MSE is 5.5 / 40 of v0.75's on veach-mis: an RMSE factor of 2.7, so 2x holds and 3x does not.
+        for factor, rc in ((2.0, 0), (3.0, 1)):
+            with tempfile.TemporaryDirectory() as d:
+                write_runs(d)
+                with open(os.path.join(d, "manifest.json"), "w") as f:
+                    json.dump({"complete": True, "config": {"check": {"expectations": {"veach-mis": [
+                        {"test": "beats", "a": "v1.0m", "b": "v0.75", "factor": factor}]}}}}, f)
+                r = run("check.py", d)
+                self.assertEqual(r.returncode, rc, r.stdout + r.stderr)
+                self.assertIn(f"veach-mis: v1.0m beats v0.75 in MSE by {factor:g}x in RMSE", r.stdout)
+                self.assertIn("RMSE factor 2.7", r.stdout)
+
     def test_findings_are_reported_not_failed(self):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d)
@@ -161,7 +175,6 @@ def write_region_means(folder, shift=None, sampler="independent", pixel_filter="
                        exclude=None):
     """A synthetic agreement experiment: 4 trials, two regions, group means of each (trial, group) drawn
     as base + N(0, 0.01) independently per label, plus shift[(label, region)] where given."""
-    import json
     import random
     rng = random.Random(seed)
     labels = labels or {"v0.75": "v0.75", "v1.1": "v1.1", "bdpt": "bdpt"}

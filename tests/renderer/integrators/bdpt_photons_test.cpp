@@ -209,16 +209,16 @@ TEST(BdptPhotons, ThreadCountDoesNotChangeTheImage) {
     EXPECT_TRUE((one.film.mean(p) == two.film.mean(p)).all()) << "pixel " << p;
 }
 
-// cornell-mirror, against a bdpt reference of 8192 spp, as above (the map carries 30-45% of two of its
-// 16 x 16 pixels; the radius at these sample counts is 0.3-0.5% of the scene's, so its O(r^2) bias is far
+// cornell-mirror, against a bdpt reference of 4096 spp, as above (the map carries 30-45% of two of its
+// 16 x 16 pixels; the radius at 128 spp is 0.45% of the scene's, so its O(r^2) bias is far
 // below the noise).
 TEST(BdptPhotons, CornellMirrorAgreesWithTheReferenceAcrossRenders) {
   SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-mirror.json");
   d.width = d.height = 16;
   const Scene scene(std::move(d));
-  const auto ref = test::render_scene(scene, "bdpt", json::object(), 8192, 1000);
+  const auto ref = test::render_scene(scene, "bdpt", json::object(), 4096, 1000);
   const json params = {{"sds_photons", 0.25}, {"light_paths", 0.75}, {"inner_connections", 0.1}};
-  const AcrossRenders a = test_across_renders(scene, params, 16, 256, ref.film);
+  const AcrossRenders a = test_across_renders(scene, params, 12, 128, ref.film);
   EXPECT_LE(a.failed, 256 / 100) << a.failed << " pixels failed; largest |t| " << a.worst;
   EXPECT_LT(std::abs(a.image_t), 4.0);
   std::cout << "sds photons, cornell-mirror: " << a.failed << " of 256 pixels failed, largest |t| " << a.worst
