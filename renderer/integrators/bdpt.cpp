@@ -65,12 +65,29 @@ Vertex surface_vertex(const Scene& scene, const SurfaceHit& hit, const Vec3& wo,
   return Vertex{Vertex::Kind::Surface, m.is_delta(), hit.p, hit.ng, wo, hit, beta, pdf_fwd, 0.0f, &m, 0};
 }
 
-// f(wo, wi) |cos wi| at a surface vertex (two-sided: the frame faces wo; zero when wi is on the other side).
+// The BRDF of a surface vertex toward its wo, two-sided: the frame faces wo, and f is zero for wi on the
+// other side. Made once for the many directions of a photon-map query.
+class VertexBrdf {
+ public:
+  explicit VertexBrdf(const Vertex& v) : m_frame(face_toward(v.n, v.wo)), m_wo(m_frame.to_local(v.wo)), m_v(v) {}
+  // f(wo, wi), and cos wi in cos_wi.
+  Color f(const Vec3& wi, float& cos_wi) const {
+    const Vec3 wi_local = m_frame.to_local(wi);
+    cos_wi = wi_local.z();
+    return cos_wi > 0.0f ? bsdf_eval(*m_v.material, m_wo, wi_local) : Color(Color::Zero());
+  }
+
+ private:
+  Frame m_frame;
+  Vec3 m_wo;
+  const Vertex& m_v;
+};
+
+// f(wo, wi) |cos wi| at a surface vertex.
 Color scatter(const Vertex& v, const Vec3& wi) {
-  const Frame frame(face_toward(v.n, v.wo));
-  const Vec3 wi_local = frame.to_local(wi);
-  if (wi_local.z() <= 0.0f) return Color::Zero();
-  return bsdf_eval(*v.material, frame.to_local(v.wo), wi_local) * wi_local.z();
+  float cos_wi = 0.0f;
+  const Color f = VertexBrdf(v).f(wi, cos_wi);
+  return f * std::max(cos_wi, 0.0f);
 }
 
 }  // namespace
@@ -243,6 +260,8 @@ class Bdpt final : public Integrator {
     float sds_photons = 0.0f;  // 0: no photon map
     float sds_radius = 0.01f;
     bool strategy_images = false;
+    // The sample count of the inner connections (s >= 2, t >= 2) per camera sample.
+    float inner_rate() const { return light_paths * inner_connections; }
     static Params read(JsonReader& r) {
       Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_sampling(r)};
       p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
@@ -361,12 +380,9 @@ class Bdpt final : public Integrator {
 
   // The photon map's estimate at camera vertex v (bdpt_photons.h).
   static Color merge(const bdpt::PhotonMap& photons, const Vertex& v) {
-    const Frame frame(face_toward(v.n, v.wo));
-    const Vec3 wo_local = frame.to_local(v.wo);
-    return v.beta * photons.estimate(v.p, v.n, [&](const Vec3& wi) {
-      const Vec3 wi_local = frame.to_local(wi);
-      return wi_local.z() > 0.0f ? bsdf_eval(*v.material, wo_local, wi_local) : Color(Color::Zero());
-    });
+    const VertexBrdf brdf(v);
+    float cos_wi = 0.0f;
+    return v.beta * photons.estimate(v.p, v.n, [&](const Vec3& wi) { return brdf.f(wi, cos_wi); });
   }
 
   // The unweighted contribution C_{s,t} of one strategy (zero when it cannot contribute or is occluded; for
@@ -441,7 +457,7 @@ class Bdpt final : public Integrator {
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     }
     if (is_black(c)) return c;
-    if (s >= 2) c /= t == 1 ? m_p.light_paths : m_p.light_paths * m_p.inner_connections;
+    if (s >= 2) c /= t == 1 ? m_p.light_paths : m_p.inner_rate();
     if (shadow && m_p.connection_rr > 0.0f) {
       // Two stages, so that the weight is computed only for connections that pass the first.
       auto roulette = [&](float mean) {
@@ -452,8 +468,7 @@ class Bdpt final : public Integrator {
         return true;
       };
       if (!roulette(c.mean())) return Color::Zero();
-      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths,
-                                m_p.light_paths * m_p.inner_connections);
+      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths, m_p.inner_rate());
       if (!roulette((c * weight).mean())) return Color::Zero();
       ++ctx.counters.shadow_rays;
       return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
@@ -462,8 +477,7 @@ class Bdpt final : public Integrator {
       ++ctx.counters.shadow_rays;
       if (ctx.scene.occluded(*shadow)) return Color::Zero();
     }
-    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths,
-                              m_p.light_paths * m_p.inner_connections);
+    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths, m_p.inner_rate());
     return c;
   }
 
