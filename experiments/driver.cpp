@@ -10,6 +10,7 @@
 #include <optional>
 #include <ostream>
 #include <set>
+#include <tuple>
 
 #include "csv.h"
 #include "fileio.h"
@@ -513,8 +514,19 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   ProgressBar bar("experiment " + c.name, ProgressBar::stderr_is_terminal());
   const bool log = opt.log && !bar.enabled();
   auto last_write = std::chrono::steady_clock::time_point{};
-  // References first, for the scenes that still have runs to do; then the runs, in plan order.
-  for (std::size_t n = 0; n < plan.jobs.size(); ++n) {
+  // References first, for the scenes that still have runs to do; then the runs, in plan order, except that
+  // an equal-time experiment runs each (scene, budget, trial) of all its labels back to back: a run's
+  // samples depend on the machine's speed while it runs, and on a shared machine that drifts, so the runs
+  // a comparison pairs are rendered close together in time (the outputs are assembled in plan order).
+  std::vector<std::size_t> order(plan.jobs.size());
+  for (std::size_t n = 0; n < order.size(); ++n) order[n] = n;
+  if (c.equal_time)
+    std::stable_sort(order.begin() + static_cast<std::ptrdiff_t>(plan.reference_jobs), order.end(),
+                     [&](std::size_t a, std::size_t b) {
+                       const Job &x = plan.jobs[a], &y = plan.jobs[b];
+                       return std::tie(x.scene, x.point, x.trial) < std::tie(y.scene, y.point, y.trial);
+                     });
+  for (const std::size_t n : order) {
     const Job& j = plan.jobs[n];
     if (shards.count(n)) continue;
     if (j.kind == Job::Kind::Reference) {

@@ -201,6 +201,12 @@ TEST(Driver, EqualTimeModeReportsTheSppReached) {
                     {"time_budgets", {0.05, 0.2}},
                     {"trials", 1},
                     {"resolution", 16}};
+  // The labels of one (budget, trial) run back to back: the first two runs are both labels at 0.05 s.
+  run(write_config(dir, cfg), dir / "out", dir / "cache", false, 2);
+  const Table first = read_csv(dir / "out/runs.csv");
+  ASSERT_EQ(first.rows.size(), 2u);
+  for (const auto& r : first.rows) EXPECT_EQ(std::stod(r[first.column("budget_s")]), 0.05);
+  EXPECT_NE(first.rows[0][first.column("label")], first.rows[1][first.column("label")]);
   run(write_config(dir, cfg), dir / "out", dir / "cache");
   const Table runs = read_csv(dir / "out/runs.csv");
   ASSERT_EQ(runs.rows.size(), 4u);
