@@ -10,12 +10,6 @@
 
 namespace pathlab::integrators::bdpt {
 
-bool every_edge_has_delta_end(const Vertex* v, int n) {
-  for (int i = 1; i < n; ++i)
-    if (!v[i - 1].delta && !v[i].delta) return false;
-  return true;
-}
-
 PhotonMap::PhotonMap(std::vector<Photon> photons, double paths, float radius)
     : m_paths(std::max(paths, 1.0)), m_radius(radius), m_inv_cell(0.5f / radius), m_origin(Vec3::Zero()) {
   if (photons.empty()) return;

@@ -33,9 +33,6 @@ struct Photon {
   Color beta;  // the light subpath's throughput up to it (as Vertex::beta)
 };
 
-// True when every edge of vertices v[0..n-1] has a delta endpoint.
-bool every_edge_has_delta_end(const Vertex* v, int n);
-
 // The photons of one render call, in a hash grid of cell size 2r (a query reads at most 8 cells).
 class PhotonMap final : public RenderPass {
  public:
