@@ -19,6 +19,10 @@ Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}},
              d - log(1 + margin), H0 "median >= 0" (a non-inferiority test);
   slope      each algorithm's RMSE slope against spp lies in `band`: two one-sided t-tests (TOST) on the
              least-squares slope of 0.5 log MSE on log spp over every run, H0 "slope outside the band".
+Errors are reference-noise-corrected (error_values): a run's MSE against the reference less the reference's
+own mean variance of its mean, so that the reference's noise does not pull every ratio toward 1. Where a run's
+corrected error is not positive (the reference cannot resolve it), that comparison uses the raw errors of all
+its pairs and says so.
 An expectation holds when its H0 is rejected by Holm's step-down procedure over all the expectations of
 the run at family-wise level alpha ("check": {"alpha"}, default 0.01). The effect size is the geometric
 mean MSE ratio exp(mean d) with a 95% bootstrap interval over the pairs (fixed seed).
@@ -73,32 +77,61 @@ class Runs:
         return self.res.label_for(scene, name)
 
     def pairs(self, scene, a, b, metric="mse"):
+        """d = log E_A - log E_B over the pairs, E the run's error in `metric` less the reference's own noise
+        (error_values); None when a version is not in the scene. Returns (d, basis), basis "" when every
+        run's corrected error is positive, else a note that the comparison uses the raw errors."""
         la, lb = self.label(scene, a), self.label(scene, b)
         if la is None or lb is None:
-            return None
-        d = []
+            return None, ""
+        values = []
         for (s, label, spp, trial), ra in self.rows.items():
             if s != scene or label != la or spp < self.min_spp:
                 continue
             rb = self.rows.get((scene, lb, spp, trial))
-            if rb is None or ra["mse"] <= 0 or rb["mse"] <= 0:
-                continue
-            va, vb = ra["mse"], rb["mse"]
-            if metric == "mse_x_rays":
-                va, vb = va * ra["rays_pp"], vb * rb["rays_pp"]
-            elif metric == "region_mse":
-                va, vb = ra["region_mse"], rb["region_mse"]
-                if va <= 0 or vb <= 0:
-                    continue
-            d.append(math.log(va) - math.log(vb))
-        return d
+            if rb is not None:
+                values.append((error_values(ra, metric), error_values(rb, metric)))
+        return log_differences(values)
 
     def slope_points(self, scene, name):
         la = self.label(scene, name)
         if la is None:
-            return None
-        return [(math.log(spp), 0.5 * math.log(r["mse"])) for (s, label, spp, _), r in self.rows.items()
-                if s == scene and label == la and spp >= self.min_spp and r["mse"] > 0]
+            return None, ""
+        rows = [(spp, error_values(r, "mse")) for (s, label, spp, _), r in self.rows.items()
+                if s == scene and label == la and spp >= self.min_spp]
+        use_raw = any(corrected <= 0 for _, (_, corrected) in rows)
+        pts = [(math.log(spp), 0.5 * math.log(raw if use_raw else corrected)) for spp, (raw, corrected) in rows
+               if (raw if use_raw else corrected) > 0]
+        return pts, raw_note(sum(corrected <= 0 for _, (_, corrected) in rows)) if use_raw else ""
+
+
+def error_values(r, metric):
+    """(raw, corrected) error of run r in metric "mse", "mse_x_rays" (MSE x rays per pixel) or "region_mse".
+
+    The raw MSE against a reference R measures E|I - R|^2 = E|I - mu|^2 + E|R - mu|^2 (I and R independent
+    renders, mu the truth): the reference's own noise is added to every run alike and pulls every ratio of
+    two versions' MSE toward 1, against the better one in "beats" and for the worse one in "not_worse".
+    The corrected MSE subtracts the reference's mean per-pixel variance of its mean (mse_corrected), an
+    unbiased estimate of the run's own error since references use the independent sampler."""
+    if metric == "region_mse":
+        return r["region_mse"], r.get("region_mse_corrected", r["region_mse"])
+    raw, corrected = r["mse"], r.get("mse_corrected", r["mse"])
+    if metric == "mse_x_rays":
+        return raw * r["rays_pp"], corrected * r["rays_pp"]
+    return raw, corrected
+
+
+def raw_note(n):
+    return f"raw errors: the reference's noise exceeds {n} run{'s' if n != 1 else ''}' error estimate"
+
+
+def log_differences(values):
+    """d_i = log a_i - log b_i from ((raw a, corrected a), (raw b, corrected b)) pairs: the corrected errors
+    when all are positive, else (a run's error is below the reference's resolution) the raw ones for every
+    pair, so that no pair is dropped for being good; the note says which."""
+    bad = sum(1 for pair in values for _, corrected in pair if corrected <= 0)
+    k = 0 if bad else 1
+    d = [math.log(va[k]) - math.log(vb[k]) for va, vb in values if va[k] > 0 and vb[k] > 0]
+    return d, raw_note(bad) if bad else ""
 
 
 # --- the check ------------------------------------------------------------------------------------------
@@ -112,7 +145,7 @@ def expectation_tests(runs, expectations, scenes, margin_default):
             if kind == "beats":
                 metric = e.get("metric", "mse")
                 factor = float(e.get("factor", 1.0))
-                d = runs.pairs(scene, e["a"], e["b"], metric)
+                d, basis = runs.pairs(scene, e["a"], e["b"], metric)
                 what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE"}.get(metric, "MSE")
                 if d:
                     ratio = bootstrap_ratio(d)
@@ -121,26 +154,28 @@ def expectation_tests(runs, expectations, scenes, margin_default):
                     tests.append((f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
                                   f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
                                   f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
-                                  f"{len(d)} pairs"))
+                                  f"{len(d)} pairs" + (f"; {basis}" if basis else "")))
             elif kind == "not_worse":
                 margin = e.get("margin", margin_default)
                 for b in e["than"]:
-                    d = runs.pairs(scene, e["a"], b)
+                    d, basis = runs.pairs(scene, e["a"], b)
                     if d:
                         ratio = bootstrap_ratio(d)
                         p = wilcoxon_less([x - math.log(1.0 + margin) for x in d])
                         tests.append((f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
-                                      f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"))
+                                      f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
+                                      + (f"; {basis}" if basis else "")))
             elif kind == "slope":
                 lo, hi = e["band"]
                 for a in e["algorithms"]:
-                    pts = runs.slope_points(scene, a)
+                    pts, basis = runs.slope_points(scene, a)
                     if pts and len(pts) > 2:
                         b, se, dof = slope_fit(pts)
                         p = max(t_sf((b - lo) / se, dof), t_sf((hi - b) / se, dof))
                         half = t_quantile(0.025, dof) * se
                         tests.append((f"{scene}: {a} RMSE slope in [{lo}, {hi}]", p,
-                                      f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"))
+                                      f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
+                                      + (f"; {basis}" if basis else "")))
     return tests
 
 
@@ -168,13 +203,14 @@ def findings(runs, scenes, covered, versions):
                 la, lb = by_key.get((a, sampler)), by_key.get((b, sampler))
                 if la is None or lb is None or (scene, la, lb) in covered or (scene, lb, la) in covered:
                     continue
-                d = runs.pairs(scene, la, lb)
+                d, basis = runs.pairs(scene, la, lb)
                 if not d:
                     continue
                 ratio = bootstrap_ratio(d)
                 names = f"{a} / {b}" if len(samplers) == 1 else f"{la} / {lb}"
                 lines.append(f"  {scene}: {names} MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], "
-                             f"two-sided Wilcoxon p = {wilcoxon_two_sided(d):.2g} ({len(d)} pairs)")
+                             f"two-sided Wilcoxon p = {wilcoxon_two_sided(d):.2g} ({len(d)} pairs"
+                             + (f"; {basis})" if basis else ")"))
     return lines
 
 
@@ -220,6 +256,8 @@ def main(argv):
     print(f"  expectations {'of the experiment file' if 'expectations' in config else '(defaults)'}; paired exact"
           f" Wilcoxon signed-rank and TOST slope tests over {unit} pairs, Holm-corrected at"
           f" family-wise alpha = {alpha}")
+    print("  errors are each run's MSE less the reference's own noise (mse_corrected; references use the independent"
+          " sampler), raw where a comparison says so")
 
     tests = expectation_tests(runs, expectations, scenes, margin)
     rejected, adjusted = holm([t[1] for t in tests], alpha)

@@ -60,10 +60,12 @@ MSE_AT_1SPP = {"cornell-box": {"v0.5": 0.5, "v0.75": 0.5, "v1.0": 0.0075, "v1.0m
                "veach-mis": {"v0.5": 9e3, "v0.75": 40.0, "v1.0": 30.0, "v1.0m": 5.5, "v1.1": 5.5}}
 
 
-def write_runs(folder, trials=3, spps=(1, 2, 4, 8, 16, 32, 64, 128, 256), scale=None, slope=None, seed=7, sigma=0.02):
+def write_runs(folder, trials=3, spps=(1, 2, 4, 8, 16, 32, 64, 128, 256), scale=None, slope=None, seed=7, sigma=0.02,
+               reference_noise=None):
     """Synthetic runs at the demo's budget: MSE = c / spp with lognormal trial noise (sd `sigma` of log MSE,
     like paired runs under common random numbers); `scale` multiplies some versions' MSE, `slope` sets one
-    version's RMSE slope on the box ({version: slope})."""
+    version's RMSE slope on the box ({version: slope}); `reference_noise` ({scene: v}) adds a reference's
+    noise v to the raw MSE (mse_corrected stays the run's own error)."""
     import random
     rng = random.Random(seed)
     scale, slope = scale or {}, slope or {}
@@ -78,9 +80,10 @@ def write_runs(folder, trials=3, spps=(1, 2, 4, 8, 16, 32, 64, 128, 256), scale=
                     mse = c * scale.get(alg, 1.0) * (spp ** (2 * k) if k is not None else 1.0 / spp)
                     for t in range(trials):
                         m = mse * math.exp(rng.gauss(0.0, sigma))
+                        v = (reference_noise or {}).get(scene, 0.0)
                         w.writerow({"experiment": "synthetic", "scene": scene, "algorithm": alg, "label": alg,
-                                    "sampler": "independent", "mode": "equal-spp", "spp": spp, "trial": t, "mse": m,
-                                    "mse_corrected": m, "rays_pp": RAYS_PER_SAMPLE[alg] * spp})
+                                    "sampler": "independent", "mode": "equal-spp", "spp": spp, "trial": t,
+                                    "mse": m + v, "mse_corrected": m, "rays_pp": RAYS_PER_SAMPLE[alg] * spp})
                     summary.append((scene, alg, spp, mse))
     with open(os.path.join(folder, "summary.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, SUMMARY_COLS)
@@ -139,6 +142,38 @@ class CheckTest(unittest.TestCase):
                 self.assertEqual(r.returncode, rc, r.stdout + r.stderr)
                 self.assertIn(f"veach-mis: v1.0m beats v0.75 in MSE by {factor:g}x in RMSE", r.stdout)
                 self.assertIn("RMSE factor 2.7", r.stdout)
+
+    def test_errors_are_corrected_for_the_reference_noise(self):
+        # On veach-mis v1.0m's own MSE is 5.5 / 40 of v0.75's at every spp (RMSE factor 2.7). A reference
+        # whose noise equals v0.75's MSE at 16 spp pulls the raw MSE ratio to 0.57 at 16 spp and to 0.94 at
+        # 256 (so that raw errors would not show 2x); the corrected errors keep 2.7 at every spp, and 2x holds.
+        # With some corrected errors negative (below the reference's resolution) the check uses the raw
+        # errors of every pair and says so.
+        expectations = {"veach-mis": [{"test": "beats", "a": "v1.0m", "b": "v0.75", "factor": 2.0}]}
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d, reference_noise={"veach-mis": 40.0 / 16})
+            with open(os.path.join(d, "manifest.json"), "w") as f:
+                json.dump({"complete": True, "config": {"check": {"expectations": expectations}}}, f)
+            r = run("check.py", d)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("RMSE factor 2.7", r.stdout)
+            self.assertNotIn("raw errors", r.stdout)
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d)
+            with open(os.path.join(d, "runs.csv")) as f:
+                rows = list(csv.DictReader(f))
+            for row in rows:  # v1.0m's 256-spp runs below the reference's resolution
+                if row["scene"] == "veach-mis" and row["algorithm"] == "v1.0m" and row["spp"] == "256":
+                    row["mse_corrected"] = "-1e-6"
+            with open(os.path.join(d, "runs.csv"), "w", newline="") as f:
+                w = csv.DictWriter(f, RUN_COLS)
+                w.writeheader()
+                w.writerows(rows)
+            with open(os.path.join(d, "manifest.json"), "w") as f:
+                json.dump({"complete": True, "config": {"check": {"expectations": expectations}}}, f)
+            r = run("check.py", d)
+            self.assertIn("raw errors: the reference's noise exceeds 3 runs' error estimate", r.stdout)
+            self.assertIn("21 pairs", r.stdout)  # none dropped: 7 spp (4 to 256) x 3 trials
 
     def test_findings_are_reported_not_failed(self):
         with tempfile.TemporaryDirectory() as d:
