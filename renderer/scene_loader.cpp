@@ -101,6 +101,27 @@ void load_obj(JsonReader& r, const fs::path& base, ShapeDesc& s) {
   if (s.indices.empty()) r.fail_value("file", "an OBJ file with at least one face");
 }
 
+// Shape coordinates (and a sphere's radius) of at most this magnitude keep every float quantity the scene
+// derives from its geometry finite: a triangle's area is half the norm of an edge cross product, whose
+// squared norm, up to 3 (2 (2 x 1e9)^2)^2 = 1.9e38 here, overflows float past 3.4e38.
+constexpr float kMaxCoordinate = 1e9f;
+const char* const kCoordinateBound = "coordinates of magnitude at most 1e9";
+
+void check_extent(const JsonReader& r, const std::string& type, const ShapeDesc& s, const json* vertices) {
+  if (type == "sphere") {
+    if (!(s.center.cwiseAbs().maxCoeff() <= kMaxCoordinate)) r.fail_value("center", kCoordinateBound);
+    if (!(s.radius <= kMaxCoordinate)) r.fail_value("radius", "a radius of at most 1e9");
+    return;
+  }
+  for (std::size_t k = 0; k < s.positions.size(); ++k) {
+    if (s.positions[k].cwiseAbs().maxCoeff() <= kMaxCoordinate) continue;
+    if (!vertices)
+      r.fail_value("file", std::string("an OBJ file whose vertices, scaled and translated, have ") + kCoordinateBound);
+    throw ConfigError(r.file() + ": " + r.key_path("vertices") + "/" + std::to_string(k) + ": expected " +
+                      kCoordinateBound + ", got " + describe_value((*vertices)[k]));
+  }
+}
+
 ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& materials, const fs::path& base) {
   ShapeDesc s;
   const std::string type = r.choice("type", "", {"quad", "triangles", "obj", "sphere"});
@@ -141,6 +162,7 @@ ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& m
   } else {
     load_obj(r, base, s);
   }
+  check_extent(r, type, s, type == "quad" || type == "triangles" ? &r.array("vertices") : nullptr);
   r.finish();
   return s;
 }
