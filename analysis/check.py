@@ -98,10 +98,8 @@ class Runs:
             return None, ""
         rows = [(spp, error_values(r, "mse")) for (s, label, spp, _), r in self.rows.items()
                 if s == scene and label == la and spp >= self.min_spp]
-        use_raw = any(corrected <= 0 for _, (_, corrected) in rows)
-        pts = [(math.log(spp), 0.5 * math.log(raw if use_raw else corrected)) for spp, (raw, corrected) in rows
-               if (raw if use_raw else corrected) > 0]
-        return pts, raw_note(sum(corrected <= 0 for _, (_, corrected) in rows)) if use_raw else ""
+        k, basis = error_basis([e for _, e in rows])
+        return [(math.log(spp), 0.5 * math.log(e[k])) for spp, e in rows if e[k] > 0], basis
 
 
 def error_values(r, metric):
@@ -120,18 +118,20 @@ def error_values(r, metric):
     return raw, corrected
 
 
-def raw_note(n):
-    return f"raw errors: the reference's noise exceeds {n} run{'s' if n != 1 else ''}' error estimate"
+def error_basis(errors):
+    """Which of the (raw, corrected) errors of one comparison's runs to use: (1, "") when every corrected error
+    is positive, else (0, a note) -- a run's error below the reference's resolution makes the whole comparison
+    use raw errors, so that no run is dropped for being good."""
+    bad = sum(1 for _, corrected in errors if corrected <= 0)
+    if not bad:
+        return 1, ""
+    return 0, f"raw errors: the reference's noise exceeds {bad} run{'s' if bad != 1 else ''}' error estimate"
 
 
 def log_differences(values):
-    """d_i = log a_i - log b_i from ((raw a, corrected a), (raw b, corrected b)) pairs: the corrected errors
-    when all are positive, else (a run's error is below the reference's resolution) the raw ones for every
-    pair, so that no pair is dropped for being good; the note says which."""
-    bad = sum(1 for pair in values for _, corrected in pair if corrected <= 0)
-    k = 0 if bad else 1
-    d = [math.log(va[k]) - math.log(vb[k]) for va, vb in values if va[k] > 0 and vb[k] > 0]
-    return d, raw_note(bad) if bad else ""
+    """d_i = log a_i - log b_i from ((raw a, corrected a), (raw b, corrected b)) pairs, in error_basis's errors."""
+    k, basis = error_basis([e for pair in values for e in pair])
+    return [math.log(va[k]) - math.log(vb[k]) for va, vb in values if va[k] > 0 and vb[k] > 0], basis
 
 
 # --- the check ------------------------------------------------------------------------------------------
