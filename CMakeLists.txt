@@ -15,6 +15,7 @@ option(PATHLAB_NATIVE "Compile with -march=native (binaries are then not portabl
 option(PATHLAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PATHLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PATHLAB_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
+option(PATHLAB_BUILD_APP "Build the pathlab command (the tests run it)" ON)
 option(PATHLAB_FUZZ "Build the libFuzzer targets (clang; instruments everything for coverage)" OFF)
 
 add_compile_options(-Wall -Wextra -Werror)
@@ -58,7 +59,12 @@ find_path(PCG_INCLUDE_DIR pcg_random.hpp REQUIRED)
 add_subdirectory(renderer)
 add_subdirectory(experiments)
 
-add_subdirectory(app)
+if(PATHLAB_BUILD_TESTS AND NOT PATHLAB_BUILD_APP)
+  message(FATAL_ERROR "PATHLAB_BUILD_TESTS needs PATHLAB_BUILD_APP: the tests run the pathlab command")
+endif()
+if(PATHLAB_BUILD_APP)
+  add_subdirectory(app)
+endif()
 
 if(PATHLAB_BUILD_TESTS)
   enable_testing()
