@@ -118,6 +118,12 @@ def error_values(r, metric):
     return raw, corrected
 
 
+def unresolved_note(n):
+    """What a comparison or a drift line says of n runs whose corrected error is not positive."""
+    runs = "1 run's" if n == 1 else f"{n} runs'"
+    return f"the reference's noise exceeds {runs} error estimate"
+
+
 def error_basis(errors):
     """Which of the (raw, corrected) errors of one comparison's runs to use: (1, "") when every corrected error
     is positive, else (0, a note) -- a run's error below the reference's resolution makes the whole comparison
@@ -125,7 +131,7 @@ def error_basis(errors):
     bad = sum(1 for _, corrected in errors if corrected <= 0)
     if not bad:
         return 1, ""
-    return 0, f"raw errors: the reference's noise exceeds {bad} run{'s' if bad != 1 else ''}' error estimate"
+    return 0, "raw errors: " + unresolved_note(bad)
 
 
 def log_differences(values):
@@ -218,14 +224,29 @@ def drift_diagnostics(res, runs, scenes):
     """N x MSE per spp (trial mean, 95% t interval) and the slope of log(N MSE) on log N for each version.
 
     MSE here is mse_corrected: the reference's own noise (its per-pixel variance of the mean, valid since
-    references use the independent sampler) is subtracted, else it alone would make N MSE grow with N."""
+    references use the independent sampler) is subtracted, else it alone would make N MSE grow with N. Where
+    some run's corrected MSE is not positive (below the reference's resolution), the fit stops below the
+    lowest spp with such a run: dropping those runs alone would keep only the larger errors there, and raw
+    errors would grow with N by the reference's noise alone."""
     lines = []
     for scene in scenes:
         for label in res.labels(scene):
-            by_spp = {}
+            by_spp, unresolved = {}, {}
             for (s, l, spp, _), r in runs.rows.items():
-                if s == scene and l == label and spp >= runs.min_spp and r["mse_corrected"] > 0:
-                    by_spp.setdefault(spp, []).append(spp * r["mse_corrected"])
+                if s == scene and l == label and spp >= runs.min_spp:
+                    if r["mse_corrected"] > 0:
+                        by_spp.setdefault(spp, []).append(spp * r["mse_corrected"])
+                    else:
+                        unresolved[spp] = unresolved.get(spp, 0) + 1
+            note = ""
+            if unresolved:
+                stop = min(unresolved)
+                by_spp = {spp: v for spp, v in by_spp.items() if spp < stop}
+                note = f" (spp < {stop} only: at {stop} and more {unresolved_note(sum(unresolved.values()))})"
+                if len(by_spp) < 3:
+                    lines.append(f"  {scene} {label}: drift not estimated: {unresolved_note(sum(unresolved.values()))}"
+                                 f" from {stop} spp on")
+                    continue
             if len(by_spp) < 3:
                 continue
             pts = [(math.log(spp), math.log(v)) for spp, vs in by_spp.items() for v in vs]
@@ -239,7 +260,8 @@ def drift_diagnostics(res, runs, scenes):
                 m = sum(v) / len(v)
                 ci = t_quantile(0.025, len(v) - 1) * math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1) / len(v)) if len(v) > 1 else float("nan")
                 ends.append(f"{m:.3g} +/- {ci:.2g} at {spp}")
-            lines.append(f"  {scene} {label}: N MSE {ends[0]}, {ends[1]} spp; drift {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}] {verdict}")
+            lines.append(f"  {scene} {label}: N MSE {ends[0]}, {ends[1]} spp; drift {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}]"
+                         f" {verdict}{note}")
     return lines
 
 

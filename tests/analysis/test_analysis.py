@@ -175,6 +175,42 @@ class CheckTest(unittest.TestCase):
             self.assertIn("raw errors: the reference's noise exceeds 3 runs' error estimate", r.stdout)
             self.assertIn("21 pairs", r.stdout)  # none dropped: 7 spp (4 to 256) x 3 trials
 
+    def test_drift_is_flat_for_unbiased_runs_and_fitted_below_the_reference_resolution(self):
+        # MSE = c / N for every version: N x MSE is flat, within its interval. With one of v1.0m's corrected
+        # errors at 256 spp not positive, its fit stops at 128 spp (and says so); with one at 16 spp, only
+        # 4 and 8 spp would remain, and there is no estimate.
+        def with_unresolved(d, spp):
+            write_runs(d)
+            with open(os.path.join(d, "runs.csv")) as f:
+                rows = list(csv.DictReader(f))
+            rows[next(i for i, row in enumerate(rows) if row["scene"] == "cornell-box" and row["algorithm"] == "v1.0m"
+                      and row["spp"] == str(spp))]["mse_corrected"] = "0"
+            with open(os.path.join(d, "runs.csv"), "w", newline="") as f:
+                w = csv.DictWriter(f, RUN_COLS)
+                w.writeheader()
+                w.writerows(rows)
+            return run("check.py", d).stdout
+
+        def drift_lines(out):
+            return [line for line in out.splitlines() if ": N MSE " in line]
+
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d)
+            out = run("check.py", d).stdout
+            self.assertEqual(len(drift_lines(out)), 10, out)  # 2 scenes x 5 versions
+            self.assertTrue(all(line.endswith(" flat") for line in drift_lines(out)), out)
+        with tempfile.TemporaryDirectory() as d:
+            out = with_unresolved(d, 256)
+            line = next(line for line in drift_lines(out) if "cornell-box v1.0m:" in line)
+            self.assertIn("at 128 spp; drift", line)
+            self.assertTrue(line.endswith(" flat (spp < 256 only: at 256 and more the reference's noise exceeds 1 run's"
+                                          " error estimate)"), line)
+        with tempfile.TemporaryDirectory() as d:
+            out = with_unresolved(d, 16)
+            self.assertIn("cornell-box v1.0m: drift not estimated: the reference's noise exceeds 1 run's error estimate"
+                          " from 16 spp on", out)
+            self.assertEqual(len(drift_lines(out)), 9, out)
+
     def test_findings_are_reported_not_failed(self):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d)
