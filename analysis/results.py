@@ -49,7 +49,10 @@ class Results:
         self.summary = read_table(os.path.join(folder, "summary.csv"), text | FALLBACK_TEXT)
         self.costs = read_table(os.path.join(folder, "costs.csv"), text | FALLBACK_TEXT)
         manifest = os.path.join(folder, "manifest.json")
-        self.manifest = json.load(open(manifest)) if os.path.isfile(manifest) else {}
+        self.manifest = {}
+        if os.path.isfile(manifest):
+            with open(manifest) as f:
+                self.manifest = json.load(f)
         self.name = self.manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
         self.revision = self.manifest.get("provenance", {}).get("git_revision", "unknown")
         self.equal_time = bool(self.summary) and self.summary[0]["mode"] == "equal-time"

@@ -44,6 +44,9 @@ gtest_discover_tests(pathlab_alloc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} D
 # analysis/: the check against synthetic CSVs (it must fail where MIS is worse), and plot.
 add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_analysis.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# The committed results/ regenerate from their CSVs: check.txt and the cost tables, byte for byte.
+add_test(NAME analysis.committed_results COMMAND /usr/bin/python3 tests/analysis/committed_results_test.py
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 # The regression check CI runs: the small fixed-seed experiment, its plots and report (--report), and
 # `pathlab check`.
 add_test(NAME analysis.check_experiment
