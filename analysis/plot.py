@@ -2,7 +2,8 @@
 """pathlab plot DIR: regenerates every plot of an experiment from its CSV files alone, into DIR/plots/.
 
 Per scene: RMSE against spp (log-log, 95% confidence bands, fitted slope in the legend); RMSE against
-time and the efficiency 1 / (MSE t); the rays-per-pixel cost table (Markdown and CSV); and, where the
+time and the efficiency 1 / (MSE t); both RMSE plots draw the reference's own noise, the floor that raw RMSE
+reaches; the rays-per-pixel cost table (Markdown and CSV); and, where the
 experiment wrote images (write_images), a grid of the reference, each version at a low and a high spp,
 and its squared-error heat map.
 """
@@ -50,6 +51,17 @@ def save(fig, folder, stem):
     plt.close(fig)
 
 
+def reference_floor(res, scene, ax):
+    """The RMSE that a run without error of its own would show: the reference's own noise (runs.csv's
+    reference_noise, its mean per-pixel variance of the mean), which every raw RMSE includes. Curves that reach
+    it flatten there; the check and the results' tables compare errors with it removed (mse_corrected)."""
+    noise = [float(r["reference_noise"]) for r in res.runs if r.get("scene") == scene and r.get("reference_noise")]
+    if not noise or not max(noise) > 0:
+        return
+    ax.axhline(math.sqrt(sum(noise) / len(noise)), color="black", ls=(0, (1, 3)), lw=1.0,
+               label="reference's own noise (RMSE floor)")
+
+
 def plot_rmse_vs_spp(res, scene, out):
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for i, label in enumerate(res.labels(scene)):
@@ -62,6 +74,7 @@ def plot_rmse_vs_spp(res, scene, out):
         ax.plot(spp, rmse, marker="o", ls=linestyle(res, scene, label), color=c, ms=3, lw=1.4,
                 label=f"{label} (slope {slope:+.2f})")
         ax.fill_between(spp, np.maximum(rmse - ci, rmse * 1e-3), rmse + ci, color=c, alpha=0.15, lw=0)
+    reference_floor(res, scene, ax)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("samples per pixel")
@@ -88,6 +101,7 @@ def plot_time_views(res, scene, out):
         a.plot(t, rmse, marker="o", ls=ls, color=c, ms=3, lw=1.4, label=label)
         b.plot(x, eff, marker="o", ls=ls, color=c, ms=3, lw=1.4, label=label)
         b.fill_between(x, np.maximum(eff - eff_ci, eff * 1e-3), eff + eff_ci, color=c, alpha=0.15, lw=0)
+    reference_floor(res, scene, a)
     for ax in (a, b):
         ax.set_xscale("log")
         ax.set_yscale("log")
