@@ -20,9 +20,19 @@
 // | connection_rr   | number in [0, 1e6]      | 0       | roulette of connections whose weighted contribution is small: below this value (channel mean, in radiance) a shadow ray is traced with probability contribution / value and its contribution divided by it; 0 traces every one |
 // | sds_photons     | number in [0, 64]       | 0       | light subpaths per camera sample for the photon map of the paths no connection samples (bdpt_photons.h); 0: none, and the estimator is unbiased. Otherwise it is consistent, not unbiased, and the samples of a render call share the map (Integrator::independent_samples) |
 // | sds_radius      | number in [1e-6, 1]     | 0.01    | the photon map's radius r_0 as a fraction of the scene's bounding radius, shrunk as n^(-1/6) with the render call's last sample index n |
+// | light_edges     | boolean                 | false   | in the pixels that a directly seen emitter's outline crosses (bdpt.h, EdgePixels), its light comes from light tracing, (1, 1), instead of the camera ray, (0, 2) |
 // | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
 //
-// The photon map's estimates are not in the strategy images (nor the s = 0 terms it replaces).
+// The photon map's estimates are not in the strategy images (nor the s = 0 terms it replaces), nor are
+// light_edges' (1, 1) terms (nor the (0, 2) terms they replace).
+//
+// light_edges: for a path of one edge, pinhole to emitter, the camera ray (0, 2) has no variance where the
+// emitter covers the whole pixel, and only the pixel's coverage noise, Le^2 c (1 - c) per sample for a
+// pixel a fraction c covered, at its outline; light tracing (1, 1) lands about light_paths x (film pixels /
+// emitter pixels) points in such a pixel per sample of its own, each pixel's coverage exact in expectation.
+// The weights w(0,2) = 1 - e(pixel), w(1,1) = e(pixel), with e the fixed edge-pixel mask, sum to 1 for every
+// path, so the estimate stays unbiased; the balance heuristic would instead give (1, 1) nearly all of every
+// emitter pixel, the interior ones too, where (0, 2) is exact.
 //
 // Splats: t = 1 contributions go to the render loop's sink (sample_sink.h), divided like every splat by
 // the samples per pixel. Under the point pixel filter the camera ray is a delta in direction, light
@@ -93,6 +103,49 @@ Color scatter(const Vertex& v, const Vec3& wi) {
 }  // namespace
 
 namespace bdpt {
+
+EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, PathCounters& counters) {
+  EdgePixels e{cam.bounds, {}};
+  const int w = cam.bounds.width(), h = cam.bounds.height();
+  if (w <= 0 || h <= 0) return e;
+  // Whether each corner's ray first hits the front of an emitter.
+  std::vector<std::uint8_t> lit(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1));
+  for (int y = 0; y <= h; ++y)
+    for (int x = 0; x <= w; ++x) {
+      const Ray ray = cam.raster.ray(static_cast<float>(cam.bounds.x0 + x), static_cast<float>(cam.bounds.y0 + y));
+      ++counters.camera_rays;
+      const auto hit = scene.intersect(ray);
+      lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)] =
+          hit && !is_black(scene.emitted(*hit, -ray.d)) ? 1 : 0;
+    }
+  e.edge.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+  auto corner = [&](int x, int y) {
+    return lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)];
+  };
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int n = corner(x, y) + corner(x + 1, y) + corner(x, y + 1) + corner(x + 1, y + 1);
+      e.edge[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
+          n > 0 && n < 4 ? 1 : 0;
+    }
+  // An emitter smaller than a pixel can fall between the corners: the pixels that its vertices (a triangle's
+  // corners, a sphere's centre) project into are edge pixels too (occluded or not).
+  auto mark = [&](const Vec3& p) {
+    if (const auto px = cam.pixel_of(p))
+      e.edge[static_cast<std::size_t>((*px)[1] - cam.bounds.y0) * static_cast<std::size_t>(w) +
+             static_cast<std::size_t>((*px)[0] - cam.bounds.x0)] = 1;
+  };
+  for (const Light& light : scene.lights()) {
+    if (light.kind == Light::Kind::Triangle) {
+      mark(light.a);
+      mark(light.a + light.e1);
+      mark(light.a + light.e2);
+    } else if (light.kind == Light::Kind::Sphere) {
+      mark(scene.desc().shapes[light.shape].center);
+    }
+  }
+  return e;
+}
 
 int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light, bool delta_edges_only = false);
 
@@ -247,6 +300,14 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
 
 }  // namespace bdpt
 
+// What the samples of one render call share: the photon map (sds_photons) and the edge pixels
+// (light_edges).
+class BdptPass final : public RenderPass {
+ public:
+  std::unique_ptr<bdpt::PhotonMap> photons;
+  std::optional<bdpt::EdgePixels> edges;
+};
+
 class Bdpt final : public Integrator {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true, .light_tracing = true};
@@ -259,6 +320,7 @@ class Bdpt final : public Integrator {
     float connection_rr = 0.0f;
     float sds_photons = 0.0f;  // 0: no photon map
     float sds_radius = 0.01f;
+    bool light_edges = false;
     bool strategy_images = false;
     // The sample count of the inner connections (s >= 2, t >= 2) per camera sample.
     float inner_rate() const { return light_paths * inner_connections; }
@@ -269,6 +331,7 @@ class Bdpt final : public Integrator {
       p.connection_rr = static_cast<float>(r.in_range("connection_rr", 0.0, 0.0, 1e6));
       p.sds_photons = static_cast<float>(r.in_range("sds_photons", 0.0, 0.0, 64.0));
       p.sds_radius = static_cast<float>(r.in_range("sds_radius", 0.01, 1e-6, 1.0));
+      p.light_edges = r.boolean("light_edges", false);
       p.strategy_images = r.boolean("strategy_images", false);
       return p;
     }
@@ -285,6 +348,7 @@ class Bdpt final : public Integrator {
         j["sds_photons"] = sds_photons;
         j["sds_radius"] = sds_radius;
       }
+      if (every_key || light_edges) j["light_edges"] = light_edges;
       j["strategy_images"] = strategy_images;
       return j;
     }
@@ -296,8 +360,12 @@ class Bdpt final : public Integrator {
 
   std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup,
                                       PathCounters& counters) const override {
-    if (!(m_p.sds_photons > 0.0f)) return nullptr;
-    return bdpt::trace_photons(scene, m_p.rr, setup, m_p.sds_photons, m_p.sds_radius, counters);
+    if (!(m_p.sds_photons > 0.0f) && !m_p.light_edges) return nullptr;
+    auto pass = std::make_unique<BdptPass>();
+    if (m_p.sds_photons > 0.0f)
+      pass->photons = bdpt::trace_photons(scene, m_p.rr, setup, m_p.sds_photons, m_p.sds_radius, counters);
+    if (m_p.light_edges) pass->edges = bdpt::find_edge_pixels(scene, CameraModel(scene, false), counters);
+    return pass;
   }
   bool independent_samples() const override { return !(m_p.sds_photons > 0.0f); }
 
@@ -341,7 +409,15 @@ class Bdpt final : public Integrator {
     // has a delta end; inner_non_delta, one of z_1..z_{t-2} is not delta. A prefix with both that ends on
     // an emitter is one of the map's paths (its s = 0 term is left out); the map's estimate is added at the
     // first non-delta vertex of a prefix with delta_edges, the one nearest the camera.
-    const auto* photons = dynamic_cast<const bdpt::PhotonMap*>(camera.pass);
+    const auto* pass = dynamic_cast<const BdptPass*>(camera.pass);
+    const bdpt::PhotonMap* photons = pass ? pass->photons.get() : nullptr;
+    // light_edges: in an edge pixel, (1, 1) replaces (0, 2) (weights 1 and 0 for paths of one edge).
+    const bdpt::EdgePixels* edges = pass && pass->edges && !cam.delta ? &*pass->edges : nullptr;
+    const bool own_edge = edges && edges->contains(own_pixel(cam, camera));
+    const bool light_edge = edges && traced && ny > 0 && y[0].kind == Vertex::Kind::Light && [&] {
+      const auto px = cam.pixel_of(y[0].p);
+      return px && edges->contains(*px);
+    }();
     bool delta_edges = true, inner_non_delta = false;
     for (int t = 1; t <= nz; ++t) {
       if (t >= 2) {
@@ -351,7 +427,9 @@ class Bdpt final : public Integrator {
           L += merge(*photons, z[t - 1]);
       }
       for (int s = 0; s <= ny; ++s) {
-        if (s + t < 2 || (s == 1 && t == 1) || (t == 1 && cam.delta) || (s >= 2 && t >= 2 && !inner)) continue;
+        if (s + t < 2 || (s == 1 && t == 1 && !light_edge) || (t == 1 && cam.delta) || (s >= 2 && t >= 2 && !inner))
+          continue;
+        if (s == 0 && t == 2 && own_edge) continue;
         if (s == 0 && photons && delta_edges && inner_non_delta) continue;
         std::array<int, 2> pixel{};
         float weight = 0.0f;
@@ -457,7 +535,10 @@ class Bdpt final : public Integrator {
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     }
     if (is_black(c)) return c;
-    if (s >= 2) c /= t == 1 ? m_p.light_paths : m_p.inner_rate();
+    if (t == 1)  // light tracing, (1, 1) included: light_paths subpaths per camera sample
+      c /= m_p.light_paths;
+    else if (s >= 2)
+      c /= m_p.inner_rate();
     if (shadow && m_p.connection_rr > 0.0f) {
       // Two stages, so that the weight is computed only for connections that pass the first.
       auto roulette = [&](float mean) {

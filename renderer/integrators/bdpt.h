@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "common.h"
 
@@ -64,6 +65,25 @@ struct CameraModel {
   float pdf_inside(const Vec3& d) const;
 };
 
+// The pixels that the outline of a directly seen emitter crosses: those whose four corners' rays from the
+// pinhole do not all agree on whether they first hit the front of an emitter (the background aside). A
+// function of the scene and the film only (no random numbers), so that a MIS weight depending on it is a
+// fixed function of the path. The pixels that an emitter's vertices project into (a triangle's corners, a
+// sphere's centre) are added, for emitters smaller than a pixel. A sliver of emitter between two corners is
+// missed; such a pixel keeps the camera ray's strategy, so a miss costs variance, not bias.
+struct EdgePixels {
+  PixelBounds bounds;
+  std::vector<std::uint8_t> edge;  // row-major over bounds
+  bool contains(const std::array<int, 2>& px) const {
+    if (edge.empty() || px[0] < bounds.x0 || px[0] >= bounds.x1 || px[1] < bounds.y0 || px[1] >= bounds.y1)
+      return false;
+    return edge[static_cast<std::size_t>(px[1] - bounds.y0) * static_cast<std::size_t>(bounds.width()) +
+                static_cast<std::size_t>(px[0] - bounds.x0)] != 0;
+  }
+};
+// Traces the (width + 1) x (height + 1) corner rays of the rendered film, counted as camera rays.
+EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, PathCounters& counters);
+
 // Unit direction from vertex a toward vertex b (toward the sky for a background vertex).
 inline Vec3 direction(const Vertex& a, const Vertex& b) {
   return b.kind == Vertex::Kind::Background ? Vec3(-b.n) : unit(b.p - a.p);
@@ -98,7 +118,8 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
 // (0, 1], is the expected number of light subpaths per camera sample: the sample count of the light-tracing
 // strategies (t = 1); inner_rate <= light_rate that of the inner connections (s >= 2, t >= 2); those with
 // s = 0 and s = 1 have one per camera sample.
-// Strategy (1, 1) is not used (the camera ray that hits the light, (0, 2), has weight 1).
+// Paths of one edge (s + t = 2) get weight 1: the integrator uses either (0, 2), the camera ray that hits
+// the emitter, or (1, 1), light tracing of the emitter's point, never both for one path (light_edges).
 float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h,
                  float light_rate, float inner_rate);
 

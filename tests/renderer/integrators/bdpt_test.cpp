@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -465,6 +466,69 @@ TEST(BdptMirror, AgreesWithItselfAndWithV11OutsideItsFireflies) {
   EXPECT_EQ(zv.failed, 0) << zv.failed << " of " << kept << " pixels failed" << zv.report;
   std::cout << "v1.1 against the bdpt reference: " << zv.failed << " of " << kept
             << " pixels outside its fireflies failed\n";
+}
+
+}  // namespace pathlab
+
+namespace pathlab {
+
+// light_edges: in the pixels that a directly seen light's outline crosses, light tracing (1, 1) replaces the
+// camera ray (0, 2). The edge mask is the corner-ray test (one ray per film corner); the renders with it agree
+// with v1.1 per pixel (at most 1% failing over the image, none of the edge pixels at Sidak alpha = 0.01 over
+// them), and the edge pixels' summed variance of the mean (independent sampler, so that it is the variance of
+// the mean) falls to less than half of the same render's without it (measured: 0.011 on cornell-box, 6e-5 on
+// cornell-small-light, whose light lies inside 2 pixels).
+TEST(BdptLightEdgesAgreement, AgreeWithV11AndLowerTheEdgePixelsVariance) {
+  constexpr int kRes = 16;
+  for (const std::string name : {"cornell-box", "cornell-small-light"}) {
+    SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + name + ".json");
+    d.height = std::max(1, kRes * d.height / d.width);
+    d.width = kRes;
+    const Scene scene(std::move(d));
+    PathCounters counters;
+    const auto edges =
+        integrators::bdpt::find_edge_pixels(scene, integrators::bdpt::CameraModel(scene, false), counters);
+    EXPECT_EQ(counters.camera_rays, static_cast<std::uint64_t>((kRes + 1) * (scene.desc().height + 1))) << name;
+    std::vector<std::size_t> edge_pixels;
+    for (std::size_t p = 0; p < edges.edge.size(); ++p)
+      if (edges.edge[p]) edge_pixels.push_back(p);
+    ASSERT_GT(edge_pixels.size(), 0u) << name;
+
+    const json params = {{"light_edges", true}};
+    const auto ref = test::render_scene(scene, "v1.1", json::object(), 32768, 1000);
+    const auto on = test::render_scene(scene, "bdpt", params, 2048, 7);
+    const auto off = test::render_scene(scene, "bdpt", json::object(), 2048, 7);
+    const int pixels = static_cast<int>(on.film.pixel_count());
+    const auto z = test::pixel_z_test(on.film, ref.film, test::sidak(0.01, 3.0 * pixels));
+    EXPECT_LE(z.failed, pixels / 100) << name << ": " << z.failed << " pixels failed" << z.report;
+    const std::function<bool(std::size_t)> is_edge = [&](std::size_t p) { return edges.edge[p] != 0; };
+    const auto z_edges = test::pixel_z_test(on.film, ref.film,
+                                            test::sidak(0.01, 3.0 * static_cast<double>(edge_pixels.size())), is_edge);
+    EXPECT_EQ(z_edges.failed, 0) << name << z_edges.report;
+    EXPECT_EQ(on.stats.invalid_samples() + on.stats.invalid_splats, 0u);
+
+    double v_on = 0.0, v_off = 0.0;
+    for (const std::size_t p : edge_pixels) {
+      v_on += on.film.variance_of_mean(p).mean();
+      v_off += off.film.variance_of_mean(p).mean();
+    }
+    EXPECT_LT(v_on, 0.5 * v_off) << name;
+    std::cout << name << ": " << edge_pixels.size()
+              << " edge pixels; their variance with light_edges / without: " << v_on / v_off << "\n";
+  }
+}
+
+// The same renders at 64 spp are byte-identical for 1 and 2 threads (with the photon map too).
+TEST(BdptLightEdges, ThreadCountDoesNotChangeTheImage) {
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-mirror.json");
+  d.width = d.height = 16;
+  const Scene scene(std::move(d));
+  for (const json& params : {json{{"light_edges", true}}, json{{"light_edges", true}, {"sds_photons", 1.0}}}) {
+    const auto one = test::render_scene(scene, "bdpt", params, 64, 5, 1);
+    const auto two = test::render_scene(scene, "bdpt", params, 64, 5, 2);
+    for (std::size_t p = 0; p < one.film.pixel_count(); ++p)
+      ASSERT_TRUE((one.film.mean(p) == two.film.mean(p)).all()) << params.dump() << " pixel " << p;
+  }
 }
 
 }  // namespace pathlab
