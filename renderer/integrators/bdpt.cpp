@@ -20,7 +20,7 @@
 // | connection_rr   | number in [0, 1e6]      | 0       | roulette of connections whose weighted contribution is small: below this value (channel mean, in radiance) a shadow ray is traced with probability contribution / value and its contribution divided by it; 0 traces every one |
 // | sds_photons     | number in [0, 64]       | 0       | light subpaths per camera sample for the photon map of the paths no connection samples (bdpt_photons.h); 0: none, and the estimator is unbiased. Otherwise it is consistent, not unbiased, and the samples of a render call share the map (Integrator::independent_samples) |
 // | sds_radius      | number in [1e-6, 1]     | 0.01    | the photon map's radius r_0 as a fraction of the scene's bounding radius, shrunk as n^(-1/6) with the render call's last sample index n |
-// | light_edges     | boolean                 | false   | in the pixels that a directly seen emitter's outline crosses (bdpt.h, EdgePixels), its light comes from light tracing, (1, 1), instead of the camera ray, (0, 2) |
+// | light_edges     | boolean                 | false   | in the pixels that a directly seen emitter's outline crosses and where light tracing lands enough points (bdpt.h, EdgePixels), its light comes from light tracing, (1, 1), instead of the camera ray, (0, 2) |
 // | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
 //
 // The photon map's estimates are not in the strategy images (nor the s = 0 terms it replaces), nor are
@@ -104,19 +104,43 @@ Color scatter(const Vertex& v, const Vec3& wi) {
 
 namespace bdpt {
 
-EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, PathCounters& counters) {
+// The expected light-tracing points per camera sample in a pixel (light_rate x film pixels x the chance that
+// one light subpath starts in the pixel's footprint): lambda = r N pmf min(A_fp, A) / A, with the
+// footprint A_fp = (pixel solid angle) d^2 / |cos| = a cos_cam^3 d^2 / |cos_light| (a: the pixel's area on
+// the film plane at distance 1). A pixel a fraction c covered has variance Le^2 c (1 - c) per camera ray and
+// about Le^2 c / lambda from light tracing, so light tracing is better when lambda > 1 / (1 - c), taken at
+// c = 1/2: lambda > 2.
+EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float light_rate, PathCounters& counters) {
   EdgePixels e{cam.bounds, {}};
   const int w = cam.bounds.width(), h = cam.bounds.height();
-  if (w <= 0 || h <= 0) return e;
-  // Whether each corner's ray first hits the front of an emitter.
+  if (w <= 0 || h <= 0 || !scene.has_lights()) return e;
+  const float rate = light_rate * static_cast<float>(w) * static_cast<float>(h);
+  constexpr float kMinPoints = 2.0f;
+  auto points = [&](std::uint32_t li, float footprint) {
+    const Light& light = scene.lights()[li];
+    if (!(light.area > 0.0f)) return 0.0f;
+    return rate * scene.light_selection().pmf(li) * std::min(footprint, light.area) / light.area;
+  };
+  // Per corner: 0 when its ray does not first hit the front of an emitter, else 1 + (whether light tracing
+  // is better there, by the footprint of a pixel around the corner).
   std::vector<std::uint8_t> lit(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1));
   for (int y = 0; y <= h; ++y)
     for (int x = 0; x <= w; ++x) {
       const Ray ray = cam.raster.ray(static_cast<float>(cam.bounds.x0 + x), static_cast<float>(cam.bounds.y0 + y));
       ++counters.camera_rays;
       const auto hit = scene.intersect(ray);
-      lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)] =
-          hit && !is_black(scene.emitted(*hit, -ray.d)) ? 1 : 0;
+      std::uint8_t v = 0;
+      if (hit && !is_black(scene.emitted(*hit, -ray.d))) {
+        v = 1;
+        if (const auto li = scene.light_index(*hit)) {
+          const float d2 = (hit->p - ray.o).squaredNorm(), cos_cam = ray.d.dot(cam.raster.f);
+          const float cos_light = std::abs(hit->ng.dot(ray.d));
+          const float footprint =
+              cos_light > 0.0f ? cam.raster.pixel_area() * cos_cam * cos_cam * cos_cam * d2 / cos_light : kInf;
+          if (points(*li, footprint) > kMinPoints) v = 2;
+        }
+      }
+      lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)] = v;
     }
   e.edge.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
   auto corner = [&](int x, int y) {
@@ -124,23 +148,34 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, PathCoun
   };
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      const int n = corner(x, y) + corner(x + 1, y) + corner(x, y + 1) + corner(x + 1, y + 1);
+      const std::uint8_t c[4] = {corner(x, y), corner(x + 1, y), corner(x, y + 1), corner(x + 1, y + 1)};
+      int on = 0, better = 0;
+      for (const std::uint8_t v : c) {
+        on += v > 0;
+        better += v == 2;
+      }
+      // Mixed corners, and light tracing better at every lit one.
       e.edge[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
-          n > 0 && n < 4 ? 1 : 0;
+          on > 0 && on < 4 && better == on ? 1 : 0;
     }
-  // An emitter smaller than a pixel can fall between the corners: the pixels that its vertices (a triangle's
-  // corners, a sphere's centre) project into are edge pixels too (occluded or not).
+  // An emitter smaller than a pixel can fall between the corners: a pixel that none of its corners sees lit
+  // and that one of its vertices (a triangle's corners, a sphere's centre) projects into is an edge pixel too
+  // (occluded or not), the whole emitter in its footprint.
   auto mark = [&](const Vec3& p) {
-    if (const auto px = cam.pixel_of(p))
-      e.edge[static_cast<std::size_t>((*px)[1] - cam.bounds.y0) * static_cast<std::size_t>(w) +
-             static_cast<std::size_t>((*px)[0] - cam.bounds.x0)] = 1;
+    const auto px = cam.pixel_of(p);
+    if (!px) return;
+    const int x = (*px)[0] - cam.bounds.x0, y = (*px)[1] - cam.bounds.y0;
+    if (corner(x, y) || corner(x + 1, y) || corner(x, y + 1) || corner(x + 1, y + 1)) return;
+    e.edge[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] = 1;
   };
-  for (const Light& light : scene.lights()) {
+  for (std::uint32_t li = 0; li < scene.lights().size(); ++li) {
+    const Light& light = scene.lights()[li];
+    if (light.kind == Light::Kind::Background || !(points(li, kInf) > kMinPoints)) continue;
     if (light.kind == Light::Kind::Triangle) {
       mark(light.a);
       mark(light.a + light.e1);
       mark(light.a + light.e2);
-    } else if (light.kind == Light::Kind::Sphere) {
+    } else {
       mark(scene.desc().shapes[light.shape].center);
     }
   }
@@ -364,7 +399,8 @@ class Bdpt final : public Integrator {
     auto pass = std::make_unique<BdptPass>();
     if (m_p.sds_photons > 0.0f)
       pass->photons = bdpt::trace_photons(scene, m_p.rr, setup, m_p.sds_photons, m_p.sds_radius, counters);
-    if (m_p.light_edges) pass->edges = bdpt::find_edge_pixels(scene, CameraModel(scene, false), counters);
+    if (m_p.light_edges)
+      pass->edges = bdpt::find_edge_pixels(scene, CameraModel(scene, false), m_p.light_paths, counters);
     return pass;
   }
   bool independent_samples() const override { return !(m_p.sds_photons > 0.0f); }
@@ -429,7 +465,8 @@ class Bdpt final : public Integrator {
       for (int s = 0; s <= ny; ++s) {
         if (s + t < 2 || (s == 1 && t == 1 && !light_edge) || (t == 1 && cam.delta) || (s >= 2 && t >= 2 && !inner))
           continue;
-        if (s == 0 && t == 2 && own_edge) continue;
+        // (the background has no (1, 1): a camera ray that escapes keeps its weight 1)
+        if (s == 0 && t == 2 && own_edge && z[1].kind == Vertex::Kind::Surface) continue;
         if (s == 0 && photons && delta_edges && inner_non_delta) continue;
         std::array<int, 2> pixel{};
         float weight = 0.0f;

@@ -66,11 +66,13 @@ struct CameraModel {
 };
 
 // The pixels that the outline of a directly seen emitter crosses: those whose four corners' rays from the
-// pinhole do not all agree on whether they first hit the front of an emitter (the background aside). A
-// function of the scene and the film only (no random numbers), so that a MIS weight depending on it is a
-// fixed function of the path. The pixels that an emitter's vertices project into (a triangle's corners, a
-// sphere's centre) are added, for emitters smaller than a pixel. A sliver of emitter between two corners is
-// missed; such a pixel keeps the camera ray's strategy, so a miss costs variance, not bias.
+// pinhole do not all agree on whether they first hit the front of an emitter (the background aside), and
+// where light tracing is expected to land more than 2 points per camera sample (bdpt.cpp: then it has the
+// lower variance). A function of the scene, the film and light_paths only (no random numbers), so that a
+// MIS weight depending on it is a fixed function of the path. For emitters smaller than a pixel, a pixel with
+// no lit corner that an emitter's vertex projects into (a triangle's corners, a sphere's centre) is added. A sliver of
+// emitter between two corners is missed; such a pixel keeps the camera ray's strategy, so a miss costs
+// variance, not bias.
 struct EdgePixels {
   PixelBounds bounds;
   std::vector<std::uint8_t> edge;  // row-major over bounds
@@ -81,8 +83,9 @@ struct EdgePixels {
                 static_cast<std::size_t>(px[0] - bounds.x0)] != 0;
   }
 };
-// Traces the (width + 1) x (height + 1) corner rays of the rendered film, counted as camera rays.
-EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, PathCounters& counters);
+// Traces the (width + 1) x (height + 1) corner rays of the rendered film, counted as camera rays; light_rate
+// is light_paths, the light subpaths per camera sample.
+EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float light_rate, PathCounters& counters);
 
 // Unit direction from vertex a toward vertex b (toward the sky for a background vertex).
 inline Vec3 direction(const Vertex& a, const Vertex& b) {

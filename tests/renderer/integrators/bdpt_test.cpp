@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <sstream>
@@ -480,19 +481,41 @@ namespace pathlab {
 // cornell-small-light, whose light lies inside 2 pixels).
 TEST(BdptLightEdgesAgreement, AgreeWithV11AndLowerTheEdgePixelsVariance) {
   constexpr int kRes = 16;
-  for (const std::string name : {"cornell-box", "cornell-small-light"}) {
-    SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + name + ".json");
+  // Also a sphere light against the sky, whose outline pixels mix the two: the background, which has no
+  // (1, 1) strategy, keeps its camera ray there.
+  const json sky = {{"camera", {{"position", {0, 1, -4}}, {"look_at", {0, 1, 0}}, {"fov_y", 40}}},
+                    {"film", {{"width", 16}, {"height", 16}}},
+                    {"background", {0.5, 0.5, 0.5}},
+                    {"materials", {{"white", {{"type", "diffuse"}, {"albedo", {0.7, 0.7, 0.7}}}}}},
+                    {"shapes",
+                     {{{"type", "sphere"},
+                       {"name", "light"},
+                       {"material", "white"},
+                       {"emission", {8, 8, 8}},
+                       {"center", {0.3, 1.2, 0}},
+                       {"radius", 0.45}},
+                      {{"type", "quad"},
+                       {"name", "floor"},
+                       {"material", "white"},
+                       {"vertices", {{-3, 0, -3}, {-3, 0, 3}, {3, 0, 3}, {3, 0, -3}}}}}}};
+  const auto dir = test::scratch_dir("bdpt_light_edges");
+  std::ofstream(dir / "sphere-sky.json") << sky.dump();
+  for (const std::string name : {"cornell-box", "cornell-small-light", "sphere-sky"}) {
+    SceneDesc d = load_scene_desc(name == "sphere-sky" ? (dir / "sphere-sky.json").string()
+                                                       : test::kSourceDir + "/configs/scenes/" + name + ".json");
     d.height = std::max(1, kRes * d.height / d.width);
     d.width = kRes;
     const Scene scene(std::move(d));
     PathCounters counters;
     const auto edges =
-        integrators::bdpt::find_edge_pixels(scene, integrators::bdpt::CameraModel(scene, false), counters);
+        integrators::bdpt::find_edge_pixels(scene, integrators::bdpt::CameraModel(scene, false), 1.0f, counters);
     EXPECT_EQ(counters.camera_rays, static_cast<std::uint64_t>((kRes + 1) * (scene.desc().height + 1))) << name;
     std::vector<std::size_t> edge_pixels;
     for (std::size_t p = 0; p < edges.edge.size(); ++p)
       if (edges.edge[p]) edge_pixels.push_back(p);
-    ASSERT_GT(edge_pixels.size(), 0u) << name;
+    if (name != "sphere-sky") {
+      ASSERT_GT(edge_pixels.size(), 0u) << name;
+    }
 
     const json params = {{"light_edges", true}};
     const auto ref = test::render_scene(scene, "v1.1", json::object(), 32768, 1000);
@@ -507,14 +530,27 @@ TEST(BdptLightEdgesAgreement, AgreeWithV11AndLowerTheEdgePixelsVariance) {
     EXPECT_EQ(z_edges.failed, 0) << name << z_edges.report;
     EXPECT_EQ(on.stats.invalid_samples() + on.stats.invalid_splats, 0u);
 
-    double v_on = 0.0, v_off = 0.0;
-    for (const std::size_t p : edge_pixels) {
-      v_on += on.film.variance_of_mean(p).mean();
-      v_off += off.film.variance_of_mean(p).mean();
+    double v_on = 0.0, v_off = 0.0, image_on = 0.0, image_off = 0.0;
+    for (std::size_t p = 0; p < on.film.pixel_count(); ++p) {
+      image_on += on.film.variance_of_mean(p).mean();
+      image_off += off.film.variance_of_mean(p).mean();
+      if (edges.edge[p]) {
+        v_on += on.film.variance_of_mean(p).mean();
+        v_off += off.film.variance_of_mean(p).mean();
+      }
     }
-    EXPECT_LT(v_on, 0.5 * v_off) << name;
+    if (name == "sphere-sky") {
+      // The sky takes 85% of the light subpaths: light tracing lands fewer than 2 points per camera sample in
+      // the outline's pixels, which keep their camera rays (but for a sliver or two), and the image's variance
+      // does not grow.
+      EXPECT_LE(edge_pixels.size(), 2u) << name;
+      EXPECT_LT(image_on, 1.05 * image_off) << name;
+    } else {
+      EXPECT_LT(v_on, 0.5 * v_off) << name;
+    }
     std::cout << name << ": " << edge_pixels.size()
-              << " edge pixels; their variance with light_edges / without: " << v_on / v_off << "\n";
+              << " edge pixels; their variance with light_edges / without: " << v_on / v_off << ", the image's "
+              << image_on / image_off << "\n";
   }
 }
 
