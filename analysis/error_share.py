@@ -30,19 +30,14 @@ import os
 import re
 
 import numpy as np
-import OpenImageIO as oiio
 
-from results import fail
+from results import fail, read_exr
 from stats import bootstrap_interval
 
 
-def read(path):
-    img = oiio.ImageInput.open(path)
-    if img is None:
-        fail(f"{path}: cannot read ({oiio.geterror()})")
-    px = img.read_image(format="float")
-    img.close()
-    return np.asarray(px, dtype=np.float64)[..., :3].mean(axis=2)
+def read(path, what):
+    """The channel mean of an EXR."""
+    return read_exr(path, what).mean(axis=2)
 
 
 def main():
@@ -62,13 +57,13 @@ def main():
     if ref_entry is None:
         fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")
     cache = os.path.join(os.path.dirname(os.path.abspath(a.experiment)), "cache")
-    ref = read(os.path.join(images, "reference.exr"))
+    ref = read(os.path.join(images, "reference.exr"), "reference")
     var_path = os.path.join(cache, ref_entry["key"] + ".variance.exr")
-    ref_var = read(var_path) if os.path.isfile(var_path) else np.zeros_like(ref)
+    ref_var = read(var_path, "reference's variance") if os.path.isfile(var_path) else np.zeros_like(ref)
     mask_path = a.mask or os.path.join(a.experiment, "mirrors-black.exr")
     if not os.path.isfile(mask_path):
         fail(f"{mask_path}: expected the mask render (see this script's usage)")
-    mask = read(mask_path)
+    mask = read(mask_path, "mask")
     if mask.shape != ref.shape:
         fail(f"{mask_path}: expected {ref.shape[1]} x {ref.shape[0]} pixels like the reference, got "
              f"{mask.shape[1]} x {mask.shape[0]}")
@@ -83,7 +78,7 @@ def main():
     for path in sorted(glob.glob(os.path.join(images, "*-sqerr.exr"))):
         m = pattern.match(os.path.basename(path))
         if m:
-            runs.setdefault(m["label"], {}).setdefault(m["budget"], []).append(read(path) - ref_var)
+            runs.setdefault(m["label"], {}).setdefault(m["budget"], []).append(read(path, "squared-error image") - ref_var)
     if not runs:
         fail(f"{images}: expected equal-time squared-error images (LABEL-tBs-trialK-sqerr.exr)")
 

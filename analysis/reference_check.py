@@ -28,18 +28,8 @@ import os
 import re
 
 import numpy as np
-import OpenImageIO as oiio
 
-from results import fail
-
-
-def read(path, what):
-    img = oiio.ImageInput.open(path)
-    if img is None:
-        fail(f"{path}: cannot read the {what} ({oiio.geterror()})")
-    px = img.read_image(format="float")
-    img.close()
-    return np.asarray(px, dtype=np.float64)[..., :3]
+from results import fail, read_exr
 
 
 def factor(scores, label, baseline):
@@ -66,12 +56,12 @@ def main():
     if ref_entry is None:
         fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")
     cache = os.path.join(os.path.dirname(os.path.abspath(a.experiment)), "cache")
-    r1 = read(os.path.join(images, "reference.exr"), "reference")
-    v1 = read(os.path.join(cache, ref_entry["key"] + ".variance.exr"), "reference's variance (the cache's)")
+    r1 = read_exr(os.path.join(images, "reference.exr"), "reference")
+    v1 = read_exr(os.path.join(cache, ref_entry["key"] + ".variance.exr"), "reference's variance (the cache's)")
     if not a.second.endswith(".exr"):
         fail(f"{a.second}: --second: expected an EXR file")
-    r2 = read(a.second, "second reference")
-    v2 = read(a.second[:-4] + ".variance.exr", "second reference's variance (render it with --variance)")
+    r2 = read_exr(a.second, "second reference")
+    v2 = read_exr(a.second[:-4] + ".variance.exr", "second reference's variance (render it with --variance)")
     if r2.shape != r1.shape:
         fail(f"{a.second}: --second: expected {r1.shape[1]} x {r1.shape[0]} pixels like the reference, got "
              f"{r2.shape[1]} x {r2.shape[0]}")
@@ -86,7 +76,7 @@ def main():
     for path in sorted(glob.glob(os.path.join(images, "*-trial*.exr"))):
         m = pattern.match(os.path.basename(path))
         if m:
-            runs[(m["label"], m["point"], int(m["trial"]))] = read(path, "run image")
+            runs[(m["label"], m["point"], int(m["trial"]))] = read_exr(path, "run image")
     if not runs:
         fail(f"{images}: expected run images (LABEL-tBs-trialK.exr or LABEL-sppN-trialK.exr)")
     references = {"R1": (r1, v1), "R2": (r2, v2), "mean": (0.5 * (r1 + r2), 0.25 * (v1 + v2))}

@@ -125,6 +125,20 @@ def fail(message):
     sys.exit(2)
 
 
+def read_exr(path, what):
+    """An EXR's first three channels as float64, rows x columns x 3; one line naming the file and what it was
+    meant to be, and exit status 2, when it cannot be read. (OpenImageIO is imported here, so that the
+    scripts that read only CSV files do not need it.)"""
+    import numpy as np
+    import OpenImageIO as oiio
+    img = oiio.ImageInput.open(path)
+    if img is None:
+        fail(f"{path}: cannot read the {what} ({oiio.geterror()})")
+    px = img.read_image(format="float")
+    img.close()
+    return np.asarray(px, dtype=np.float64)[..., :3]
+
+
 def results_from_argv(argv, command):
     """The Results of `pathlab COMMAND DIR`; a usage error or an unreadable folder exits 2 with one line."""
     if len(argv) != 2:
