@@ -240,12 +240,11 @@ def drift_diagnostics(res, runs, scenes):
                         unresolved[spp] = unresolved.get(spp, 0) + 1
             note = ""
             if unresolved:
-                stop = min(unresolved)
+                stop, why = min(unresolved), unresolved_note(sum(unresolved.values()))
                 by_spp = {spp: v for spp, v in by_spp.items() if spp < stop}
-                note = f" (spp < {stop} only: at {stop} and more {unresolved_note(sum(unresolved.values()))})"
+                note = f" (spp < {stop} only: at {stop} and more {why})"
                 if len(by_spp) < 3:
-                    lines.append(f"  {scene} {label}: drift not estimated: {unresolved_note(sum(unresolved.values()))}"
-                                 f" from {stop} spp on")
+                    lines.append(f"  {scene} {label}: drift not estimated: {why} from {stop} spp on")
                     continue
             if len(by_spp) < 3:
                 continue

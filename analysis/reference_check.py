@@ -29,15 +29,18 @@ import re
 
 import numpy as np
 
+from check import log_differences
 from results import fail, read_exr
 
 
 def factor(scores, label, baseline):
-    """The RMSE factor baseline / label: exp of half the mean log MSE ratio over (budget or spp, trial) pairs
-    whose errors are both positive, and the pair count."""
-    logs = [math.log(scores[(baseline, point, t)] / e) for (l, point, t), e in scores.items()
-            if l == label and e > 0 and scores.get((baseline, point, t), 0) > 0]
-    return (math.exp(0.5 * sum(logs) / len(logs)), len(logs)) if logs else (float("nan"), 0)
+    """The RMSE factor baseline / label over the (budget or spp, trial) pairs, from (raw, corrected) MSEs: exp
+    of half the mean log MSE ratio, in the errors check.error_basis picks (raw for every pair when some
+    corrected one is not positive), and the pair count."""
+    pairs = [(scores[(baseline, point, t)], e) for (l, point, t), e in scores.items()
+             if l == label and (baseline, point, t) in scores]
+    d, _ = log_differences(pairs)
+    return (math.exp(0.5 * sum(d) / len(d)), len(d)) if d else (float("nan"), 0)
 
 
 def main():
@@ -80,8 +83,10 @@ def main():
     if not runs:
         fail(f"{images}: expected run images (LABEL-tBs-trialK.exr or LABEL-sppN-trialK.exr)")
     references = {"R1": (r1, v1), "R2": (r2, v2), "mean": (0.5 * (r1 + r2), 0.25 * (v1 + v2))}
-    scores = {name: {k: float(np.mean((img - ref) ** 2) - var.mean()) for k, img in runs.items()}
-              for name, (ref, var) in references.items()}
+    scores = {}  # reference -> run -> (raw MSE, MSE less the reference's noise)
+    for name, (ref, var) in references.items():
+        raw = {k: float(np.mean((img - ref) ** 2)) for k, img in runs.items()}
+        scores[name] = {k: (e, e - float(var.mean())) for k, e in raw.items()}
     labels = sorted({k[0] for k in runs})
     print(f"| label | RMSE factor {a.baseline} / label against R1 | against R2 | against the mean | pairs |")
     print("|---|---|---|---|---|")
