@@ -1,8 +1,12 @@
 // `pathlab algorithms`, `pathlab samplers`, `pathlab scenes` and `pathlab columns`: what the registries, the
 // scene folder and the experiment outputs' schema hold.
 #include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <string>
+#include <system_error>
 
 #include "commands.h"
 #include "driver.h"
@@ -51,6 +55,22 @@ json algorithms_json() {
   return out;
 }
 
+// A parameter's value as the listing prints it: a number stored from a float (every float key) in the float's
+// shortest form (0.01, not the double 0.009999999776482582); strings unquoted; the rest as JSON.
+std::string display(const json& value) {
+  if (value.is_string()) return value.get<std::string>();
+  if (value.is_number_float()) {
+    const double d = value.get<double>();
+    const float f = static_cast<float>(d);
+    if (std::isfinite(d) && static_cast<double>(f) == d) {
+      char buf[32];
+      const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, f);
+      if (ec == std::errc()) return std::string(buf, end);
+    }
+  }
+  return value.dump();
+}
+
 }  // namespace
 
 void add_catalog_commands(CLI::App& app) {
@@ -67,8 +87,7 @@ void add_catalog_commands(CLI::App& app) {
       std::cout << name << "  " << info.description << "\n";
       if (!*params) continue;
       const json defaults = default_params(info);
-      for (const auto& [key, value] : defaults.items())
-        std::cout << "    " << key << " = " << (value.is_string() ? value.get<std::string>() : value.dump()) << "\n";
+      for (const auto& [key, value] : defaults.items()) std::cout << "    " << key << " = " << display(value) << "\n";
     }
   });
 

@@ -76,6 +76,12 @@ set_tests_properties(slurm.cluster PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 # The layers: renderer/ includes nothing from experiments/ or app/, experiments/ nothing from app/.
 add_test(NAME layers.includes COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
 
+# `pathlab algorithms --params` prints a float key's default in the float's shortest form (the JSON holds it as
+# the nearest double, 0.009999999776482582 for 0.01).
+add_test(NAME cli.algorithms_params COMMAND $<TARGET_FILE:pathlab> algorithms --params)
+set_tests_properties(cli.algorithms_params PROPERTIES PASS_REGULAR_EXPRESSION "sds_radius = 0\\.01\n"
+                     FAIL_REGULAR_EXPRESSION "[0-9]\\.[0-9]*(99999|00000)[0-9]")
+
 # The format docs name every key the scene and experiment loaders read.
 add_test(NAME docs.formats COMMAND /usr/bin/python3 tests/docs/formats_test.py ${CMAKE_SOURCE_DIR}
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
