@@ -116,6 +116,13 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float li
   if (w <= 0 || h <= 0 || !scene.has_lights()) return e;
   const float rate = light_rate * static_cast<float>(w) * static_cast<float>(h);
   constexpr float kMinPoints = 2.0f;
+  // Row-major indices of the (w + 1) x (h + 1) film corners and of the w x h pixels.
+  auto corner_at = [w](int x, int y) {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x);
+  };
+  auto pixel_at = [w](int x, int y) {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+  };
   auto points = [&](std::uint32_t li, float footprint) {
     const Light& light = scene.lights()[li];
     if (!(light.area > 0.0f)) return 0.0f;
@@ -140,12 +147,10 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float li
           if (points(*li, footprint) > kMinPoints) v = 2;
         }
       }
-      lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)] = v;
+      lit[corner_at(x, y)] = v;
     }
   e.edge.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  auto corner = [&](int x, int y) {
-    return lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)];
-  };
+  auto corner = [&](int x, int y) { return lit[corner_at(x, y)]; };
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const std::uint8_t c[4] = {corner(x, y), corner(x + 1, y), corner(x, y + 1), corner(x + 1, y + 1)};
@@ -155,8 +160,7 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float li
         better += v == 2;
       }
       // Mixed corners, and light tracing better at every lit one.
-      e.edge[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
-          on > 0 && on < 4 && better == on ? 1 : 0;
+      e.edge[pixel_at(x, y)] = on > 0 && on < 4 && better == on ? 1 : 0;
     }
   // An emitter smaller than a pixel can fall between the corners: a pixel that none of its corners sees lit
   // and that one of its vertices (a triangle's corners, a sphere's centre) projects into is an edge pixel too
@@ -166,7 +170,7 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float li
     if (!px) return;
     const int x = (*px)[0] - cam.bounds.x0, y = (*px)[1] - cam.bounds.y0;
     if (corner(x, y) || corner(x + 1, y) || corner(x, y + 1) || corner(x + 1, y + 1)) return;
-    e.edge[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] = 1;
+    e.edge[pixel_at(x, y)] = 1;
   };
   for (std::uint32_t li = 0; li < scene.lights().size(); ++li) {
     const Light& light = scene.lights()[li];
