@@ -18,6 +18,9 @@ Usage: reference_check.py EXPERIMENT_DIR --second R2.exr [--scene S] [--baseline
 R2.exr needs R2.variance.exr beside it, e.g. for results/caustics:
   pathlab render --scene configs/scenes/cornell-mirror.json --algorithm bdpt --spp 32768 --width 64 --seed 2 \
     --variance --out /tmp/cornell-mirror-ref2.exr
+and for its veach-mis, at the experiment's resolution and crop (then --scene veach-mis):
+  pathlab render --scene configs/scenes/veach-mis.json --algorithm bdpt --spp 32768 --width 96 --height 64 \
+    --crop 0.2,0.8,0.44,0.8 --seed 2 --variance --out /tmp/veach-mis-ref2.exr
 Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-openimageio).
 """
 import argparse

@@ -18,6 +18,7 @@ namespace {
 struct RenderOptions {
   std::string scene, algorithm, out, sampler = "independent", pixel_filter = "box";
   std::vector<std::string> set, sampler_set;
+  std::vector<double> crop;  // empty: the scene's
   std::int64_t spp = 16, seed = 0, threads = 0, width = 0, height = 0;
   bool variance = false;
 };
@@ -39,6 +40,7 @@ void run_render(const RenderOptions& o) {
     desc.height = static_cast<int>(o.height);
   else if (o.width > 0)
     desc.height = static_cast<int>(o.width);
+  if (!o.crop.empty()) desc.crop = read_crop(json(o.crop), "pathlab render", "--crop");
   const json params = parse_overrides(o.set);
   auto integrator = Registry::create(o.algorithm, params, "--set", "");
   const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set)};
@@ -132,6 +134,11 @@ void add_render_command(CLI::App& app) {
                          "box (default: jittered over the pixel) or point (pixel centres)");
   render_cmd->add_option("--width", o->width, "Image width (default: the scene's)");
   render_cmd->add_option("--height", o->height, "Image height (default: the width, or the scene's)");
+  render_cmd
+      ->add_option("--crop", o->crop,
+                   "Render only this window: x0,x1,y0,y1 as fractions of the image (default: the scene's)")
+      ->expected(4)
+      ->delimiter(',');
   render_cmd->add_option("--out", o->out, "Output EXR file")->required();
   render_cmd->add_flag("--variance", o->variance, "Also write the per-pixel variance of the mean (FILE.variance.exr)");
   render_cmd->callback([o] { run_render(*o); });

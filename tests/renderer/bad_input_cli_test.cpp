@@ -71,6 +71,10 @@ TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
             " --algorithm v1.1 --sampler sobol --sampler-set scramble=xor --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene +
             " --algorithm v1.1 --sampler sobol --variance --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --crop 0.8,0.2,0,1 --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --crop 0,1.5,0,1 --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene + " --algorithm v1.1 --crop 0,1 --spp 1 --out /tmp/pathlab_x.exr",
         std::string("experiment /nonexistent.json"), std::string("frobnicate"),
         // bench: a bad scene is reported before the memory-measuring child renders it
         std::string("bench --scene /nonexistent.json --out /tmp/pathlab_bench_x"),

@@ -1,3 +1,5 @@
+#include "render.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -26,6 +28,28 @@ TEST(Render, OneAndTwoThreadsWriteByteIdenticalExrs) {
   EXPECT_EQ(meta["stats"]["samples"], 32 * 32 * 8);
   EXPECT_EQ(meta["stats"]["rays"]["camera"], 32 * 32 * 8);
   EXPECT_EQ(meta["params"]["heuristic"], "balance");
+  fs::remove_all(dir);
+}
+
+// --crop renders the window an experiment's crop does: the film of the scene with that crop, its pixels only.
+TEST(Render, CropRendersTheWindowOfTheScenesCrop) {
+  const fs::path dir = test::scratch_dir("render_crop");
+  fs::create_directories(dir);
+  const std::string scene_file = test::kSourceDir + "/configs/scenes/veach-mis.json";
+  ASSERT_EQ(test::run_command(test::kBinary + " render --scene " + scene_file +
+                              " --algorithm v1.1 --spp 2 --width 96 --height 64 --crop 0.2,0.8,0.44,0.8 --out " +
+                              (dir / "c.exr").string()),
+            0);
+  SceneDesc desc = load_scene_desc(scene_file);
+  desc.width = 96;
+  desc.height = 64;
+  desc.crop = {0.2f, 0.8f, 0.44f, 0.8f};
+  const Film film = make_film(Scene(std::move(desc)));
+  const json meta = load_json_file(dir / "c.json");
+  EXPECT_EQ(meta["width"], film.width());
+  EXPECT_EQ(meta["height"], film.height());
+  EXPECT_LT(film.width() * film.height(), 96 * 64 / 2);
+  EXPECT_EQ(meta["stats"]["samples"], film.width() * film.height() * 2);
   fs::remove_all(dir);
 }
 
