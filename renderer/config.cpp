@@ -50,10 +50,10 @@ void require_in_range(const std::string& option, std::int64_t value, std::int64_
 }
 
 std::string describe_value(const json& v) {
-  if (v.is_array()) return "an array of " + std::to_string(v.size());
   if (v.is_object()) return "an object";
   if (v.is_null()) return "null";
   std::string s = v.dump();
+  if (v.is_array()) return s.size() <= 40 ? s : "an array of " + std::to_string(v.size());
   if (s.size() > 40) s = s.substr(0, 37) + "...";
   return s;
 }

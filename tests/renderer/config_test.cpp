@@ -32,7 +32,16 @@ TEST(JsonReader, MessagesNameFilePathAndExpectation) {
         }
       },
       ConfigError);
-  EXPECT_THROW(r.vec3("v"), ConfigError);
+  try {
+    r.vec3("v");
+    FAIL();
+  } catch (const ConfigError& e) {
+    // A short array is shown as it is; a long one by its size.
+    EXPECT_NE(std::string(e.what()).find("g.json: /v: expected"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(", got [1,2]"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(describe_value(json::array({1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20})),
+            "an array of 20");
   EXPECT_THROW(r.string("s"), ConfigError);
   JsonReader o = r.object("o");
   try {
