@@ -34,14 +34,13 @@ and left out of the family. Exit status 0 when every other test passes, 1 when s
 Output: the summary on stdout, every test in DIR/agreement.csv (with its exclusion, if any).
 """
 import csv
-import json
 import math
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from stats import t_sf  # noqa: E402
-from results import fail  # noqa: E402
+from results import fail, load_json  # noqa: E402
 
 PIXEL_INDEPENDENT_SAMPLERS = {"independent", "stratified", "sobol"}
 GROUPS = 16
@@ -72,8 +71,12 @@ def load(folder):
     if not os.path.isfile(path) or not os.path.isfile(manifest_path):
         fail(f"pathlab agreement: {folder}: expected region_means.csv and manifest.json "
              "(the output of an experiment with an \"agreement\" key)")
-    with open(manifest_path) as f:
-        manifest = json.load(f)
+    try:
+        manifest = load_json(manifest_path)
+    except ValueError as e:
+        fail(f"pathlab agreement: {e}")
+    if not isinstance(manifest, dict):
+        fail(f"pathlab agreement: {manifest_path}: expected an object (an experiment's manifest)")
     config = manifest.get("config", {})
     if not manifest.get("complete", False):
         fail(f"pathlab agreement: {manifest_path}: /complete: expected a finished experiment "

@@ -25,13 +25,12 @@ Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-open
 """
 import argparse
 import glob
-import json
 import os
 import re
 
 import numpy as np
 
-from results import fail, read_exr
+from results import fail, load_json, read_exr
 from stats import bootstrap_interval
 
 
@@ -52,7 +51,10 @@ def main():
     manifest_path = os.path.join(a.experiment, "manifest.json")
     if not os.path.isdir(images) or not os.path.isfile(manifest_path):
         fail(f"{a.experiment}: expected an experiment folder with manifest.json and images/{a.scene}/")
-    manifest = json.load(open(manifest_path))
+    try:
+        manifest = load_json(manifest_path)
+    except ValueError as e:
+        fail(str(e))
     ref_entry = manifest.get("references", {}).get(a.scene)
     if ref_entry is None:
         fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")

@@ -25,7 +25,6 @@ Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-open
 """
 import argparse
 import glob
-import json
 import math
 import os
 import re
@@ -33,7 +32,7 @@ import re
 import numpy as np
 
 from check import log_differences
-from results import fail, read_exr
+from results import fail, load_json, read_exr
 
 
 def factor(scores, label, baseline):
@@ -57,8 +56,10 @@ def main():
     manifest_path = os.path.join(a.experiment, "manifest.json")
     if not os.path.isdir(images) or not os.path.isfile(manifest_path):
         fail(f"{a.experiment}: expected an experiment folder with manifest.json and images/{a.scene}/")
-    with open(manifest_path) as f:
-        ref_entry = json.load(f).get("references", {}).get(a.scene)
+    try:
+        ref_entry = load_json(manifest_path).get("references", {}).get(a.scene)
+    except (ValueError, AttributeError) as e:
+        fail(f"{manifest_path}: expected an experiment's manifest ({e})")
     if ref_entry is None:
         fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")
     cache = os.path.join(os.path.dirname(os.path.abspath(a.experiment)), "cache")

@@ -14,11 +14,71 @@ import sys
 FALLBACK_TEXT = {"scene", "algorithm", "label", "sampler", "mode", "experiment", "fingerprint", "seed"}
 
 
+# The deepest nesting a result file may have (the C++ side's kMaxJsonDepth): the document is level 1.
+MAX_JSON_DEPTH = 64
+
+
+def _too_deep(text):
+    """The JSON path of the first container nested deeper than MAX_JSON_DEPTH in `text`, else None.
+
+    One pass over the characters, never recursing: Python's own parser recurses, and a document nested
+    deeper than the interpreter's recursion limit would end in a traceback instead of one line."""
+    stack = []  # per open container: [is_object, key or index of the current child]
+    in_string = escaped = False
+    string_start = 0
+    expect_key = False
+    for i, ch in enumerate(text):
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+                if expect_key and stack and stack[-1][0]:
+                    stack[-1][1] = text[string_start + 1:i]
+                    expect_key = False
+        elif ch == '"':
+            in_string, string_start = True, i
+        elif ch in "[{":
+            if len(stack) >= MAX_JSON_DEPTH:
+                return "/" + "/".join(str(step) for _, step in stack)
+            stack.append([ch == "{", 0])
+            expect_key = ch == "{"
+        elif ch in "]}":
+            if stack:
+                stack.pop()
+            expect_key = False
+        elif ch == "," and stack:
+            if stack[-1][0]:
+                expect_key = True
+            else:
+                stack[-1][1] += 1
+    return None
+
+
+def load_json(path):
+    """A result file's JSON; malformed or too deeply nested, it raises ValueError naming the file."""
+    with open(path, encoding="utf-8", errors="replace") as f:
+        text = f.read()
+    where = _too_deep(text)
+    if where is not None:
+        raise ValueError(f"{path}: {where}: expected at most {MAX_JSON_DEPTH} levels of nesting, got more")
+    try:
+        return json.loads(text)
+    except ValueError as e:
+        raise ValueError(f"{path}: expected valid JSON, got {e}") from None
+
+
 def text_columns(folder):
     path = os.path.join(folder, "columns.json")
     if not os.path.isfile(path):
         return FALLBACK_TEXT
-    return {c["name"] for c in json.load(open(path)) if c["kind"] == "text"}
+    columns = load_json(path)
+    try:
+        return {c["name"] for c in columns if c["kind"] == "text"}
+    except (TypeError, KeyError):
+        raise ValueError(f"{path}: expected a list of {{name, meaning, kind}}") from None
 
 
 def _convert(row, text):
@@ -51,8 +111,9 @@ class Results:
         manifest = os.path.join(folder, "manifest.json")
         self.manifest = {}
         if os.path.isfile(manifest):
-            with open(manifest) as f:
-                self.manifest = json.load(f)
+            self.manifest = load_json(manifest)
+            if not isinstance(self.manifest, dict):
+                raise ValueError(f"{manifest}: expected an object (an experiment's manifest)")
         self.name = self.manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
         self.revision = self.manifest.get("provenance", {}).get("git_revision", "unknown")
         self.equal_time = bool(self.summary) and self.summary[0]["mode"] == "equal-time"

@@ -43,7 +43,7 @@ void run_render(const RenderOptions& o) {
   if (!o.crop.empty()) desc.crop = read_crop(json(o.crop), "pathlab render", "--crop");
   const json params = parse_overrides(o.set);
   auto integrator = Registry::create(o.algorithm, params, "--set", "");
-  const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set)};
+  const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set, "--sampler-set")};
   SamplerRegistry::validate(sampler, "--sampler");
   // The per-pixel sample variance / N is the variance of the mean only for independent samples.
   if (o.variance && !integrator->independent_samples())

@@ -1,5 +1,5 @@
 add_executable(pathlab_kernels kernels.cpp)
-target_link_libraries(pathlab_kernels PRIVATE pathlab_renderer benchmark::benchmark)
+target_link_libraries(pathlab_kernels PRIVATE pathlab_experiments pathlab_renderer benchmark::benchmark)
 target_compile_definitions(pathlab_kernels PRIVATE PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(PATHLAB_BUILD_TESTS)
   # A benchmark is not a test: CI only checks that the binary runs, very briefly.

@@ -1,12 +1,16 @@
 // Google Benchmark kernels: the random stream, each sampling routine, BRDF evaluation and sampling,
-// light sampling, Embree queries on the Cornell box, and one path sample per version.
+// light sampling, Embree queries on the Cornell box, one path sample per version, and the checksum that
+// verifies a cache entry.
 // Run: build/release/benchmarks/pathlab_kernels (CI only checks that it runs, with a tiny min time).
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <vector>
 
 #include "accel.h"
+#include "hash.h"
 #include "integrator.h"
 #include "material.h"
 #include "render.h"
@@ -31,6 +35,23 @@ void BM_Rng(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(s.next_1d());
 }
 BENCHMARK(BM_Rng);
+
+// The checksum of a file of Arg MiB (a 512 x 512 reference's raw copy is 6 MiB: 3 float32 channels of the
+// mean and of the variance); verifying a cache entry hashes its raw copy, both EXRs and its sidecar.
+void BM_FileChecksum(benchmark::State& state) {
+  const auto file = std::filesystem::temp_directory_path() / "pathlab_bm_checksum.bin";
+  const std::size_t bytes = static_cast<std::size_t>(state.range(0)) << 20;
+  {
+    std::ofstream out(file, std::ios::binary);
+    std::vector<char> block(bytes);
+    for (std::size_t i = 0; i < bytes; ++i) block[i] = static_cast<char>(i * 2654435761u >> 13);
+    out.write(block.data(), static_cast<std::streamsize>(bytes));
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(experiments::file_checksum(file));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * bytes));
+  std::filesystem::remove(file);
+}
+BENCHMARK(BM_FileChecksum)->Arg(6)->Unit(benchmark::kMillisecond);
 
 // Each registered sampler: starting a pixel sample and drawing the pixel 2D plus 12 more dimensions
 // (6 pairs and 6 single values, about a three-bounce path of v1.1).

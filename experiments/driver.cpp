@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <iostream>
 #include <iterator>
 #include <map>
 #include <optional>
@@ -236,6 +237,19 @@ fs::path output_dir(const ExperimentConfig& c, const DriverOptions& opt) {
   return opt.out_dir.empty() ? fs::path("results") / c.name : opt.out_dir;
 }
 
+// The output folder's lock: a local run holds it alone, the jobs of a sweep and merges share it. A second
+// process that would write the folder at the same time refuses at once rather than wait: two local runs
+// of one folder would render the same runs twice, or, from different configs, overwrite each other.
+FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
+  const fs::path file = out / ".pathlab.lock";
+  if (auto lock = FileLock::try_lock(file, mode)) return std::move(*lock);
+  const std::string holder = FileLock::holder(file);
+  throw ConfigError(out.string() + ": another pathlab process" + (holder.empty() ? "" : " (" + holder + ")") +
+                    (mode == FileLock::Mode::Exclusive ? " is writing this output folder"
+                                                       : " is running the whole experiment in this output folder") +
+                    "; wait for it to finish, or give another --out");
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -339,7 +353,11 @@ class JobExecutor {
     ProgressBar bar("reference " + name, show);
     if (m_opt.log && !show && may_render) *m_opt.log << "reference for " << name << " ..." << std::endl;
     m_refs[si] = obtain_reference(
-        m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); }, may_render);
+        m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); }, may_render,
+        [&](const std::string& line) {
+          bar.finish();
+          std::cerr << "pathlab: " << line << std::endl;
+        });
     bar.finish();
     // The reference image is written where the reference is made or first used by a local run, not by every
     // run job of a sweep.
@@ -469,6 +487,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   DriverResult result;
   result.out_dir = exec.out_dir();
   ensure_writable_directory(result.out_dir);
+  const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Exclusive);
 
   // The shards of this run, in memory: the finished rows of an earlier run (by fingerprint, from
   // runs.csv) and the jobs executed now.
@@ -574,6 +593,8 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
   JobResult result;
   result.out_dir = exec.out_dir();
   result.shard = shard_path(result.out_dir, n);
+  ensure_writable_directory(result.out_dir);
+  const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Shared);
   write_plan(c, plan, result.out_dir);
   ensure_writable_directory(result.shard.parent_path());
   if (!opt.fresh && fs::exists(result.shard)) {
@@ -601,6 +622,7 @@ MergeResult merge_shards(const fs::path& dir) {
     throw ConfigError(dir.string() +
                       ": expected the output folder of a sharded experiment, with a plan.json "
                       "(written by pathlab experiment CONFIG --job N and by pathlab slurm)");
+  const FileLock lock = lock_output_dir(dir, FileLock::Mode::Shared);
   const json plan = load_json_file(plan_file);
   if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())
     throw ConfigError(plan_file.string() + ": /jobs: expected the job list written by pathlab");

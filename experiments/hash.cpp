@@ -59,4 +59,16 @@ std::string hash_files(const std::vector<fs::path>& files) {
   return h.hex();
 }
 
+std::string file_checksum(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return "";
+  Fnv128 h;
+  std::vector<char> block(1 << 16);
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    h.update(block.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  return in.eof() ? h.hex() : "";
+}
+
 }  // namespace pathlab::experiments

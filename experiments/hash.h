@@ -10,6 +10,10 @@ namespace pathlab::experiments {
 std::string hash_text(const std::string& text);
 // Of the files' bytes, each prefixed by its length.
 std::string hash_files(const std::vector<std::filesystem::path>& files);
+// A file's content checksum: the hash of its bytes, read in blocks, or "" when it cannot be read. Each
+// FNV-1a step is a bijection of the state for a fixed byte and injective in the byte, so files that
+// differ in one byte always differ in checksum.
+std::string file_checksum(const std::filesystem::path& file);
 // What a scene renders from: its JSON with the "extends" chain resolved (so formatting and the split into
 // files do not matter) and the bytes of every OBJ it includes.
 std::string scene_content_hash(const std::filesystem::path& scene_file);

@@ -1,5 +1,7 @@
 #include "reference.h"
 
+#include <unistd.h>
+
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -42,7 +44,7 @@ void write_raw_reference(const fs::path& file, int w, int h, const std::vector<f
 }
 
 // True, with both images filled, when `file` is a complete raw reference of w x h pixels; anything else
-// (absent, truncated, another size or byte order) is false and leaves the EXRs to be read instead.
+// (absent, truncated, another size or byte order) is false.
 bool read_raw_reference(const fs::path& file, int w, int h, std::vector<float>& mean, std::vector<float>& var) {
   std::ifstream in(file, std::ios::binary);
   if (!in) return false;
@@ -86,8 +88,73 @@ std::optional<double> analytic_reference_value(const ExperimentConfig& config, c
   return std::nullopt;
 }
 
+namespace {
+// One cache entry: the sidecar KEY.json is written last and records what made the reference, the checksum
+// of each of the other files ("files": name -> file_checksum) and its own ("checksum": of its JSON without
+// that key, dumped compactly). Every checksum is verified whenever the entry is used. A damaged sidecar
+// or EXR makes the entry unusable; KEY.ref, the copy runs read, is made again from intact EXRs.
+struct CacheEntry {
+  fs::path exr, var, raw, meta, lock;
+  CacheEntry(const fs::path& dir, const std::string& key)
+      : exr(dir / (key + ".exr")),
+        var(dir / (key + ".variance.exr")),
+        raw(dir / (key + ".ref")),
+        meta(dir / (key + ".json")),
+        lock(dir / (key + ".lock")) {}
+};
+
+std::string sidecar_checksum(json meta) {
+  meta.erase("checksum");
+  return hash_text(meta.dump());
+}
+
+void write_sidecar(const CacheEntry& e, json meta) {
+  json files = json::object();
+  for (const fs::path* f : {&e.exr, &e.var, &e.raw})
+    if (std::error_code ec; fs::exists(*f, ec)) files[f->filename().string()] = file_checksum(*f);
+  meta["files"] = files;
+  meta["checksum"] = sidecar_checksum(meta);
+  write_text_atomically(e.meta, meta.dump(2) + "\n");
+}
+
+// "" when `file` exists and its checksum is the one the sidecar records, else what is wrong, naming it.
+std::string file_problem(const json& meta, const fs::path& file) {
+  const std::string name = file.filename().string();
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return file.string() + ": missing";
+  if (!meta["files"].contains(name)) return file.string() + ": not recorded in its sidecar";
+  if (meta["files"][name] != file_checksum(file))
+    return file.string() + ": checksum mismatch (the file changed after it was written)";
+  return "";
+}
+
+// The entry's sidecar when it and both EXRs are intact, else nullopt with `problem` set to one line naming
+// the damaged file.
+std::optional<json> verified_sidecar(const CacheEntry& e, std::string& problem) {
+  json meta;
+  try {
+    meta = load_json_file(e.meta);
+  } catch (const ConfigError& err) {
+    problem = err.what();
+    return std::nullopt;
+  }
+  if (!meta.is_object() || !meta.contains("checksum") || !meta.contains("files") || !meta["files"].is_object()) {
+    problem = e.meta.string() + ": expected a cache sidecar with checksums, got one without (an older pathlab's)";
+    return std::nullopt;
+  }
+  if (meta["checksum"] != sidecar_checksum(meta)) {
+    problem = e.meta.string() + ": checksum mismatch (the file changed after it was written)";
+    return std::nullopt;
+  }
+  for (const fs::path* f : {&e.exr, &e.var})
+    if (problem = file_problem(meta, *f); !problem.empty()) return std::nullopt;
+  return meta;
+}
+}  // namespace
+
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
-                           const fs::path& cache_dir, const std::function<void(double)>& progress, bool may_render) {
+                           const fs::path& cache_dir, const std::function<void(double)>& progress, bool may_render,
+                           const std::function<void(const std::string&)>& warn) {
   const PixelBounds b = scene.pixel_bounds();
   const int w = b.width(), h = b.height();
   const std::size_t n = 3ull * w * h;
@@ -100,27 +167,46 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
   }
   ref.key = reference_key(scene_hash, scene.desc().width, scene.desc().height, scene.desc().crop, config.point_filter,
                           config.reference);
-  const fs::path exr = cache_dir / (ref.key + ".exr"), var = cache_dir / (ref.key + ".variance.exr"),
-                 meta = cache_dir / (ref.key + ".json"), raw = cache_dir / (ref.key + ".ref");
+  const CacheEntry e(cache_dir, ref.key);
   std::error_code ec;
-  const bool have_meta = fs::exists(meta, ec);  // written last: without it the rest may be incomplete
-  if (have_meta && read_raw_reference(raw, w, h, ref.mean, ref.variance)) {
-    ref.from_cache = true;
-  } else if (have_meta && fs::exists(exr, ec) && fs::exists(var, ec)) {
-    // A cache from before the raw copies (or with a damaged one): the EXRs, then the raw copy for next time.
-    int rw = 0, rh = 0, vw = 0, vh = 0;
-    ref.mean = read_image(exr, rw, rh);
-    ref.variance = read_image(var, vw, vh);
-    if (rw == w && rh == h && vw == w && vh == h) {
-      ref.from_cache = true;
-      try {
-        write_raw_reference(raw, w, h, ref.mean, ref.variance);
-      } catch (const std::exception&) {
-        // a read-only cache: the EXRs serve
+  // Processes sharing the cache take turns on an entry: a second one waits while the first renders it,
+  // then finds it cached. A cache folder that cannot hold a lock file (read-only) is only read.
+  if (may_render && !fs::exists(cache_dir, ec)) ensure_writable_directory(cache_dir);
+  std::optional<FileLock> lock;
+  if (fs::is_directory(cache_dir, ec) && ::access(cache_dir.c_str(), W_OK) == 0)
+    lock.emplace(FileLock::wait_for(e.lock, FileLock::Mode::Exclusive, [&] {
+      warn(e.meta.string() + ": waiting for " + FileLock::holder(e.lock) + ", which is rendering this reference");
+    }));
+  if (fs::exists(e.meta, ec)) {  // the sidecar is written last: without it the rest may be incomplete
+    std::string problem;
+    if (const auto meta = verified_sidecar(e, problem)) {
+      const std::string raw_problem = file_problem(*meta, e.raw);
+      if (raw_problem.empty() && read_raw_reference(e.raw, w, h, ref.mean, ref.variance)) {
+        ref.from_cache = true;
+      } else {
+        // The raw copy is made again from the EXRs (which need the image module).
+        if (fs::exists(e.raw, ec))
+          warn((raw_problem.empty() ? e.raw.string() + ": expected a " + std::to_string(w) + " x " + std::to_string(h) +
+                                          " reference, got another"
+                                    : raw_problem) +
+               "; made again from the EXRs");
+        int rw = 0, rh = 0, vw = 0, vh = 0;
+        ref.mean = read_image(e.exr, rw, rh);
+        ref.variance = read_image(e.var, vw, vh);
+        ref.from_cache = rw == w && rh == h && vw == w && vh == h;
+        if (!ref.from_cache) {
+          problem = e.exr.string() + ": expected a " + std::to_string(w) + " x " + std::to_string(h) + " image, got " +
+                    std::to_string(rw) + " x " + std::to_string(rh);
+        } else if (lock) {
+          write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
+          write_sidecar(e, *meta);
+        }
       }
-    } else {
+    }
+    if (!ref.from_cache) {
       ref.mean.clear();
       ref.variance.clear();
+      warn(problem + (may_render ? "; the reference is rendered again" : ""));
     }
   }
   if (!ref.from_cache && !may_render) return ref;
@@ -138,19 +224,19 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     const RenderStats stats = render(scene, *integrator, st, film);
     ref.mean = film.mean_image();
     ref.variance = film.variance_image();
-    write_atomically(exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
-    write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
-    write_raw_reference(raw, w, h, ref.mean, ref.variance);
-    const json m = {{"scene_hash", scene_hash},
-                    {"width", w},
-                    {"height", h},
-                    {"algorithm", config.reference.algorithm},
-                    {"params", config.reference.effective},
-                    {"spp", config.reference.spp},
-                    {"seed", reference_seed(config.reference.seed)},
-                    {"stats", stats.to_json()},
-                    {"provenance", provenance()}};
-    write_text_atomically(meta, m.dump(2) + "\n");
+    fs::remove(e.meta, ec);  // the entry is incomplete until its sidecar is written again
+    write_atomically(e.exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
+    write_atomically(e.var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
+    write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
+    write_sidecar(e, {{"scene_hash", scene_hash},
+                      {"width", w},
+                      {"height", h},
+                      {"algorithm", config.reference.algorithm},
+                      {"params", config.reference.effective},
+                      {"spp", config.reference.spp},
+                      {"seed", reference_seed(config.reference.seed)},
+                      {"stats", stats.to_json()},
+                      {"provenance", provenance()}});
   }
   for (float v : ref.variance) ref.mean_variance += v;
   ref.mean_variance /= static_cast<double>(n);

@@ -38,8 +38,11 @@ std::optional<double> analytic_reference_value(const ExperimentConfig& config, c
 // scene says so, else loaded from `cache_dir` or rendered and stored there. With may_render false a
 // reference missing from the cache is returned with `mean` empty (a sweep's run job waits for its
 // reference job instead of rendering it again).
+// Every file of a cache entry carries a checksum, verified when the entry is used: a damaged entry is
+// reported through `warn` (one line naming the file) and rendered again. Processes sharing `cache_dir`
+// lock an entry while they read or render it, so a reference two of them need is rendered once.
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
                            const std::filesystem::path& cache_dir, const std::function<void(double)>& progress,
-                           bool may_render = true);
+                           bool may_render, const std::function<void(const std::string&)>& warn);
 
 }  // namespace pathlab::experiments

@@ -7,6 +7,41 @@ namespace pathlab {
 
 namespace fs = std::filesystem;
 
+void require_json_depth(const json& doc, const std::string& where, std::size_t max_depth) {
+  if (!doc.is_structured()) return;
+  // Depth-first over the containers, the stack holding the path: each frame is a container, how it is
+  // reached from its parent (a key or an index) and the next child to visit.
+  struct Frame {
+    const json* node;
+    json::const_iterator next;
+    const std::string* key;  // null: reached by `index` (an array element, or the root)
+    std::size_t index, next_index;
+  };
+  std::vector<Frame> stack;
+  stack.push_back({&doc, doc.cbegin(), nullptr, 0, 0});
+  while (!stack.empty()) {
+    Frame& f = stack.back();
+    if (f.next == f.node->cend()) {
+      stack.pop_back();
+      continue;
+    }
+    const json& child = *f.next;
+    const std::string* key = f.node->is_object() ? &f.next.key() : nullptr;
+    const std::size_t index = f.next_index++;
+    ++f.next;
+    if (!child.is_structured()) continue;
+    if (stack.size() >= max_depth) {
+      std::string path;
+      for (std::size_t i = 1; i < stack.size(); ++i)
+        path += "/" + (stack[i].key ? *stack[i].key : std::to_string(stack[i].index));
+      path += "/" + (key ? *key : std::to_string(index));
+      throw ConfigError(where + ": " + path + ": expected at most " + std::to_string(max_depth) +
+                        " levels of nesting, got more");
+    }
+    stack.push_back({&child, child.cbegin(), key, index, 0});
+  }
+}
+
 json load_json_file(const fs::path& file) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw ConfigError(file.string() + ": file not found");
@@ -16,8 +51,9 @@ json load_json_file(const fs::path& file) {
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
+  json doc;
   try {
-    return json::parse(text, nullptr, true, /*ignore_comments=*/false);
+    doc = json::parse(text, nullptr, true, /*ignore_comments=*/false);
   } catch (const json::parse_error& e) {
     // Turn the byte offset into line:column for the message.
     std::size_t line = 1, col = 1;
@@ -41,6 +77,8 @@ json load_json_file(const fs::path& file) {
     throw ConfigError(file.string() + ": expected valid JSON, got " +
                       (pos == std::string::npos ? what : what.substr(pos + 2)));
   }
+  require_json_depth(doc, file.string());
+  return doc;
 }
 
 void require_in_range(const std::string& option, std::int64_t value, std::int64_t lo, std::int64_t hi) {
@@ -227,13 +265,14 @@ void JsonReader::finish() const {
   }
 }
 
-json parse_overrides(const std::vector<std::string>& assignments) {
+json parse_overrides(const std::vector<std::string>& assignments, const std::string& option) {
   json out = json::object();
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
-    if (eq == std::string::npos || eq == 0) throw ConfigError("--set " + a + ": expected key=value");
+    if (eq == std::string::npos || eq == 0) throw ConfigError(option + " " + a + ": expected key=value");
     const std::string key = a.substr(0, eq), value = a.substr(eq + 1);
     json v = json::parse(value, nullptr, false);
+    if (!v.is_discarded()) require_json_depth(v, option + " " + key);
     out[key] = v.is_discarded() ? json(value) : v;
   }
   return out;

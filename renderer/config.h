@@ -24,7 +24,18 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Reads and parses a JSON file; a missing file, a directory or a syntax error raise ConfigError.
+// The deepest nesting a JSON document the program reads may have: the document is level 1, and each
+// object or array inside another adds one. Real files use fewer than 10 levels; the bound keeps every
+// later recursive walk of a document (copy, merge, dump, hash) far from the stack's limit.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+// Raises ConfigError "WHERE: /json/path: expected at most 64 levels of nesting, got more" naming the
+// first container nested deeper than max_depth. Iterative, so any document the parser returns can be
+// checked (nlohmann's parser, a SAX state machine, and its destructor are iterative too).
+void require_json_depth(const json& doc, const std::string& where, std::size_t max_depth = kMaxJsonDepth);
+
+// Reads and parses a JSON file; a missing file, a directory, a syntax error or nesting deeper than
+// kMaxJsonDepth raise ConfigError.
 json load_json_file(const std::filesystem::path& file);
 
 // A short rendering of a JSON value for error messages ("-1", "\"abc\"", "an array").
@@ -81,7 +92,8 @@ class JsonReader {
   mutable std::set<std::string> m_read, m_known;  // keys consumed; keys asked about
 };
 
-// Parses "key=value" overrides (value as JSON when it parses, else as a string) into an object.
-json parse_overrides(const std::vector<std::string>& assignments);
+// Parses "key=value" overrides (value as JSON when it parses, else as a string) into an object; `option`
+// names them in errors (a value nested deeper than kMaxJsonDepth).
+json parse_overrides(const std::vector<std::string>& assignments, const std::string& option = "--set");
 
 }  // namespace pathlab

@@ -272,6 +272,7 @@ std::vector<fs::path> extends_chain(const fs::path& file) {
 }  // namespace
 
 json resolve_scene_json(const json& root, const fs::path& file) {
+  require_json_depth(root, file.string());  // before the copies and merges of resolve()
   std::error_code ec;
   std::vector<fs::path> chain{fs::weakly_canonical(file, ec)};
   return resolve(root, file, chain);

@@ -23,6 +23,7 @@ add_executable(pathlab_tests
   renderer/integrators/luminaire_test.cpp
   renderer/integrators/sampler_render_test.cpp
   experiments/driver_test.cpp
+  experiments/hardening_test.cpp
   experiments/metrics_test.cpp
   experiments/sharding_test.cpp
   extremes/extremes_test.cpp
@@ -84,4 +85,9 @@ set_tests_properties(cli.algorithms_params PROPERTIES PASS_REGULAR_EXPRESSION "s
 
 # The format docs name every key the scene and experiment loaders read.
 add_test(NAME docs.formats COMMAND /usr/bin/python3 tests/docs/formats_test.py ${CMAKE_SOURCE_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+
+# The fuzzers' dictionary (made from the sources by tests/fuzz/dictionary.py) holds the keys the formats gained
+# after the fuzzers were written: extends, samplers, light_sampling, the bdpt keys, spp_scale, agreement, regions.
+add_test(NAME fuzz.dictionary COMMAND /usr/bin/python3 tests/fuzz/dictionary.py --check
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

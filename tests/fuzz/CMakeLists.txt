@@ -1,6 +1,6 @@
 # libFuzzer targets (clang only): configure with -DCMAKE_CXX_COMPILER=clang++ -DPATHLAB_FUZZ=ON
 # (the `fuzz` preset; `./pathlab fuzz SECONDS` builds and runs them over tests/fuzz/corpus/).
-foreach(target scene_fuzzer experiment_fuzzer)
+foreach(target scene_fuzzer experiment_fuzzer results_fuzzer)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE pathlab_experiments pathlab_renderer)
   target_compile_definitions(${target} PRIVATE PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
