@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -408,32 +409,80 @@ bool records_region_means(const json& plan) {
   return plan.contains("config") && plan["config"].is_object() && plan["config"].contains("agreement");
 }
 
+// A string member of a document read back from disk, or "" when `j` is no object or the member no string
+// (a hand-edited or damaged file is then a missing shard, never a type error).
+std::string string_member(const json& j, const char* key) {
+  if (!j.is_object()) return "";
+  const auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : "";
+}
+
+// Whether a number column's text is a number (a row of a damaged shard or runs.csv is then missing, and
+// rendered again, instead of failing the summary).
+bool is_number_text(const std::string& text) {
+  char* end = nullptr;
+  std::strtod(text.c_str(), &end);
+  return !text.empty() && end == text.c_str() + text.size();
+}
+
+// A run shard's row, every column present, as text, and a number where the schema says so; nullopt for
+// anything else.
+std::optional<std::map<std::string, std::string>> shard_row(const json& shard) {
+  if (!shard.is_object() || !shard.contains("row") || !shard["row"].is_object()) return std::nullopt;
+  const json& r = shard["row"];
+  std::map<std::string, std::string> row;
+  for (const auto& c : run_columns()) {
+    if (!r.contains(c.name) || !r[c.name].is_string()) return std::nullopt;
+    const std::string& v = r[c.name].get_ref<const std::string&>();
+    if (c.kind == Column::Kind::Number && !is_number_text(v)) return std::nullopt;
+    row[c.name] = v;
+  }
+  return row;
+}
+
+// Raises ConfigError naming the first entry of `plan`'s job list that pathlab did not write: the assembly
+// reads every entry as {job: index, kind, scene, fingerprint}.
+void require_job_list(const json& plan, const fs::path& file) {
+  if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())
+    throw ConfigError(file.string() + ": /jobs: expected the job list written by pathlab");
+  std::size_t i = 0;
+  for (const json& job : plan["jobs"]) {
+    const std::string kind = string_member(job, "kind");
+    if (!job.is_object() || !job.contains("job") || !job["job"].is_number_unsigned() ||
+        (kind != "run" && kind != "reference") || string_member(job, "fingerprint").empty())
+      throw ConfigError(file.string() + ": /jobs/" + std::to_string(i) +
+                        ": expected a job written by pathlab ({job, kind, scene, fingerprint}), got " +
+                        describe_value(job));
+    ++i;
+  }
+  for (const char* key : {"experiment", "config_file"})
+    if (plan.contains(key) && !plan[key].is_string())
+      throw ConfigError(file.string() + ": /" + key + ": expected a string, got " + describe_value(plan[key]));
+}
+
 Assembly assemble(const json& plan, const std::function<const json*(std::size_t)>& shard_of) {
   Assembly out;
   for (const auto& c : run_columns()) out.runs.columns.push_back(c.name);
   out.region_means.columns = region_mean_columns();
   const bool with_means = records_region_means(plan);
   for (const json& job : plan["jobs"]) {
-    const bool is_run = job.value("kind", "") == "run";
-    const std::size_t n = job.value("job", std::size_t{0});
+    const bool is_run = string_member(job, "kind") == "run";
+    const std::size_t n = job["job"].get<std::size_t>();
     out.runs_total += is_run ? 1 : 0;
     const json* shard = shard_of(n);
     bool ok = false;
-    if (shard && shard->is_object() && shard->value("fingerprint", "") == job.value("fingerprint", "-")) {
-      const std::string scene = job.value("scene", "");
+    if (shard && string_member(*shard, "fingerprint") == string_member(job, "fingerprint")) {
+      const std::string scene = string_member(job, "scene");
       if (shard->contains("reference") && (!out.references.contains(scene) || !is_run))
         out.references[scene] = (*shard)["reference"];
       if (!is_run) {
         ok = true;
-      } else if (shard->contains("row") && (*shard)["row"].is_object()) {
+      } else if (const auto row = shard_row(*shard)) {
         const json& r = (*shard)["row"];
-        std::map<std::string, std::string> row;
-        for (const auto& c : run_columns())
-          if (r.contains(c.name) && r[c.name].is_string()) row[c.name] = r[c.name];
         const json* means = shard->contains("region_means") ? &(*shard)["region_means"] : nullptr;
         const bool means_ok = !with_means || (means && means->is_array() && !means->empty());
-        if (row.size() == run_columns().size() && means_ok) {
-          out.runs.add(row);
+        if (means_ok) {
+          out.runs.add(*row);
           if (with_means)
             for (const json& m : *means) {
               std::map<std::string, std::string> mrow;
@@ -599,7 +648,9 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
   ensure_writable_directory(result.shard.parent_path());
   if (!opt.fresh && fs::exists(result.shard)) {
     try {
-      if (load_json_file(result.shard).value("fingerprint", "") == plan.jobs[n].fingerprint) {
+      const json shard = load_json_file(result.shard);
+      if (string_member(shard, "fingerprint") == plan.jobs[n].fingerprint &&
+          (plan.jobs[n].kind == Job::Kind::Reference || shard_row(shard))) {
         result.reused = true;
         return result;
       }
@@ -624,8 +675,7 @@ MergeResult merge_shards(const fs::path& dir) {
                       "(written by pathlab experiment CONFIG --job N and by pathlab slurm)");
   const FileLock lock = lock_output_dir(dir, FileLock::Mode::Shared);
   const json plan = load_json_file(plan_file);
-  if (!plan.is_object() || !plan.contains("jobs") || !plan["jobs"].is_array())
-    throw ConfigError(plan_file.string() + ": /jobs: expected the job list written by pathlab");
+  require_job_list(plan, plan_file);
   std::map<std::size_t, json> loaded;
   const Assembly a = assemble(plan, [&](std::size_t n) -> const json* {
     const fs::path file = shard_path(dir, n);

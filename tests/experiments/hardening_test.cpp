@@ -134,7 +134,17 @@ TEST(DeepNesting, ResultFilesAreRejectedInOneLine) {
   const std::string plan_bytes = test::read_file_bytes(plan.string());
   write(plan, doc);
   expect_one_line(test::kBinary + " merge " + (dir / "o").string(), plan.string() + ": " + path, "levels of nesting");
+  write(plan, "{\"jobs\": [1]}");  // valid JSON, not a plan
+  expect_one_line(test::kBinary + " merge " + (dir / "o").string(), plan.string() + ": /jobs/0", "expected a job");
   write(plan, plan_bytes);
+  // A shard whose number is not one: the run counts as missing (status 1), and its job renders it again.
+  std::string bad_number = shard_bytes;
+  bad_number.replace(bad_number.find("\"mse\": \"") + 8, 1, "x");
+  write(shard, bad_number);
+  std::string out;
+  EXPECT_EQ(test::run_command(test::kBinary + " merge " + (dir / "o").string(), &out), 1) << out;
+  EXPECT_NE(out.find("no current shard (jobs 1)"), std::string::npos) << out;
+  EXPECT_EQ(test::run_command(job + "1"), 0);
   ASSERT_EQ(test::run_command(test::kBinary + " merge " + (dir / "o").string()), 0);
   for (const char* name : {"manifest.json", "columns.json"}) {
     const fs::path f = dir / "o" / name;
@@ -151,7 +161,6 @@ TEST(DeepNesting, ResultFilesAreRejectedInOneLine) {
     if (e.path().extension() == ".json") sidecar = e.path();
   ASSERT_FALSE(sidecar.empty());
   write(sidecar, doc);
-  std::string out;
   EXPECT_EQ(test::run_command(experiment_cmd(exp, dir / "local", dir / "c"), &out), 0) << out;
   EXPECT_NE(out.find(sidecar.string() + ": " + path), std::string::npos) << out.substr(0, 400);
   EXPECT_EQ(metrics(dir / "local/runs.csv"), metrics(dir / "o/runs.csv"));
