@@ -10,7 +10,8 @@ reach p = 2^-21 where 3 trials alone stop at 1/8. In an equal-time experiment th
 (time budget, trial): equal time is what such a comparison is for, so "A beats B" there is an efficiency
 claim (the spp each run reached differs, and the drift diagnostics are left out).
 
-Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults below):
+Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults of
+experiments/experiment_config.cpp; the manifest records those in force):
   beats      A beats B: one-sided exact Wilcoxon signed-rank test of H0 "median d >= 0" (metric "mse", or
              "mse_x_rays" for ray efficiency 1 / (MSE x rays per pixel), or "region_mse" for the MSE of the
              scene's region, the window the experiment's "regions" names); with "factor" F > 1, A's RMSE
@@ -23,8 +24,16 @@ Errors are reference-noise-corrected (error_values): a run's MSE against the ref
 own mean variance of its mean, so that the reference's noise does not pull every ratio toward 1. Where a run's
 corrected error is not positive (the reference cannot resolve it), that comparison uses the raw errors of all
 its pairs and says so.
-An expectation holds when its H0 is rejected by Holm's step-down procedure over all the expectations of
-the run at family-wise level alpha ("check": {"alpha"}, default 0.01). The effect size is the geometric
+Confirmatory or post hoc. The driver writes OUT/preregistration.json once, before the folder's first run:
+the expectations then in force and the check's settings. An expectation found there, unchanged, is
+confirmatory; one added or changed since is post hoc (as is every one when alpha, margin or min_spp changed,
+or the folder predates pre-registration). Each family is Holm-corrected on its own, and only the
+confirmatory decide the exit status unless --include-post-hoc is given.
+An expectation holds when its H0 is rejected by Holm's step-down procedure over its family at family-wise
+level alpha ("check": {"alpha"}, default 0.01). It is uninformative, and does not hold, when its two arms'
+MSEs agree within 1% in every pair (the comparison could not have failed). Each paired test also prints the
+smallest shift of the mean log ratio it detects at alpha with power 0.8 (from the pairs' spread), and says
+when p sits at its exact floor 2^-n; each slope test prints the half-width its design resolves. The effect size is the geometric
 mean MSE ratio exp(mean d) with a 95% bootstrap interval over the pairs (fixed seed).
 
 Findings are printed, never failed on: the other MIS-against-plain comparisons (ratio, interval and a
@@ -40,6 +49,8 @@ from results import fail, results_from_argv  # noqa: E402
 from stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, wilcoxon_less,  # noqa: E402
                    wilcoxon_two_sided)
 
+# The defaults in force before manifests recorded the expectations (experiments/experiment_config.cpp owns
+# today's, and the manifest carries them): only for reading such a manifest.
 DEFAULT_EXPECTATIONS = {
     "*": [
         {"test": "not_worse", "a": "v1.1", "than": ["v1.0", "v0.75"], "margin": 0.10},
@@ -142,47 +153,116 @@ def log_differences(values):
 
 # --- the check ------------------------------------------------------------------------------------------
 
-def expectation_tests(runs, expectations, scenes, margin_default):
-    """One test per (scene, expectation, compared pair): (description, p, ratio interval or slope text)."""
+# Two arms whose MSEs agree within this factor in every pair give the same estimate: their comparison cannot
+# fail, whatever its metric (a ray-count ratio, a margin), and is reported as uninformative.
+SAME_ESTIMATE = 0.01
+POWER = 0.8
+
+
+class Test:
+    """One test of one expectation on one compared pair: what it claims, its p-value, its effect, its notes,
+    and whether it can inform (its arms differ somewhere)."""
+
+    def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False):
+        self.scene, self.key, self.expectation = scene, key, expectation
+        self.what, self.p, self.effect, self.notes, self.uninformative = what, p, effect, list(notes), uninformative
+        self.status = "post hoc"
+
+
+def detectable(d, alpha):
+    """The smallest shift of the mean log MSE ratio that a one-sided paired test at alpha detects with power 0.8,
+    from the spread of the pairs (a t approximation of the signed-rank test, whose efficiency is 0.955 of it)."""
+    n = len(d)
+    if n < 3:
+        return float("inf")
+    m = sum(d) / n
+    sd = math.sqrt(sum((x - m) ** 2 for x in d) / (n - 1))
+    return (t_quantile(alpha, n - 1) + t_quantile(1.0 - POWER, n - 1)) * sd / math.sqrt(n)
+
+
+def paired_notes(d, d_mse, p, alpha):
+    """The notes of a paired comparison: the effect it could detect, p at its exact floor, the same estimate."""
+    shift = 100.0 * (math.exp(detectable(d, alpha)) - 1.0)
+    notes = [f"detectable: a {shift:.3g}% shift of the ratio (alpha = {alpha:g} unadjusted, power {POWER:g},"
+             f" from the pairs' spread)"]
+    n = sum(1 for x in d if x != 0.0)
+    if n and p <= 2.0 ** -n * (1 + 1e-9):
+        notes.append(f"p at its floor 2^-{n}: every one of the {n} pairs favours the claim")
+    same = bool(d_mse) and max(abs(x) for x in d_mse) < math.log(1.0 + SAME_ESTIMATE)
+    if same:
+        notes.append(f"uninformative: the two arms' MSEs agree within {100 * SAME_ESTIMATE:g}% in every pair")
+    return notes, same
+
+
+def expectation_tests(runs, expectations, scenes, margin_default, alpha):
+    """The Tests of every (scene, expectation, compared pair)."""
     tests = []
     for scene in scenes:
-        for e in expectations.get("*", []) + expectations.get(scene, []):
-            kind = e["test"]
-            if kind == "beats":
-                metric = e.get("metric", "mse")
-                factor = float(e.get("factor", 1.0))
-                d, basis = runs.pairs(scene, e["a"], e["b"], metric)
-                what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE"}.get(metric, "MSE")
-                if d:
-                    ratio = bootstrap_ratio(d)
-                    by = f" by {factor:g}x in RMSE (ratio below {1 / factor ** 2:.3g})" if factor > 1.0 else ""
-                    p = wilcoxon_less([x + 2.0 * math.log(factor) for x in d])
-                    tests.append((f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
-                                  f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
-                                  f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
-                                  f"{len(d)} pairs" + (f"; {basis}" if basis else "")))
-            elif kind == "not_worse":
-                margin = e.get("margin", margin_default)
-                for b in e["than"]:
-                    d, basis = runs.pairs(scene, e["a"], b)
-                    if d:
-                        ratio = bootstrap_ratio(d)
-                        p = wilcoxon_less([x - math.log(1.0 + margin) for x in d])
-                        tests.append((f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
-                                      f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
-                                      + (f"; {basis}" if basis else "")))
-            elif kind == "slope":
-                lo, hi = e["band"]
-                for a in e["algorithms"]:
-                    pts, basis = runs.slope_points(scene, a)
-                    if pts and len(pts) > 2:
-                        b, se, dof = slope_fit(pts)
-                        p = max(t_sf((b - lo) / se, dof), t_sf((hi - b) / se, dof))
-                        half = t_quantile(0.025, dof) * se
-                        tests.append((f"{scene}: {a} RMSE slope in [{lo}, {hi}]", p,
-                                      f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
-                                      + (f"; {basis}" if basis else "")))
+        for key in ("*", scene):
+            for e in expectations.get(key, []):
+                tests.extend(tests_of(runs, scene, key, e, margin_default, alpha))
     return tests
+
+
+def tests_of(runs, scene, key, e, margin_default, alpha):
+    kind, out = e["test"], []
+    if kind == "beats":
+        metric = e.get("metric", "mse")
+        factor = float(e.get("factor", 1.0))
+        d, basis = runs.pairs(scene, e["a"], e["b"], metric)
+        d_mse = d if metric == "mse" else runs.pairs(scene, e["a"], e["b"], "mse")[0]
+        what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE"}.get(metric, "MSE")
+        if d:
+            ratio = bootstrap_ratio(d)
+            by = f" by {factor:g}x in RMSE (ratio below {1 / factor ** 2:.3g})" if factor > 1.0 else ""
+            shifted = [x + 2.0 * math.log(factor) for x in d]
+            p = wilcoxon_less(shifted)
+            notes, same = paired_notes(shifted, d_mse, p, alpha)
+            out.append(Test(scene, key, e, f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
+                            f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
+                            f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
+                            f"{len(d)} pairs" + (f"; {basis}" if basis else ""), notes, same))
+    elif kind == "not_worse":
+        margin = e.get("margin", margin_default)
+        for b in e["than"]:
+            d, basis = runs.pairs(scene, e["a"], b)
+            if d:
+                ratio = bootstrap_ratio(d)
+                shifted = [x - math.log(1.0 + margin) for x in d]
+                p = wilcoxon_less(shifted)
+                notes, same = paired_notes(shifted, d, p, alpha)
+                out.append(Test(scene, key, e,
+                                f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
+                                f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
+                                + (f"; {basis}" if basis else ""), notes, same))
+    elif kind == "slope":
+        lo, hi = e["band"]
+        for a in e["algorithms"]:
+            pts, basis = runs.slope_points(scene, a)
+            if pts and len(pts) > 2:
+                b, se, dof = slope_fit(pts)
+                p = max(t_sf((b - lo) / se, dof), t_sf((hi - b) / se, dof))
+                half = t_quantile(0.025, dof) * se
+                resolvable = (t_quantile(alpha, dof) + t_quantile(1.0 - POWER, dof)) * se
+                notes = [f"band half-width {(hi - lo) / 2:g}; the design resolves +/- {resolvable:.2g}"
+                         f" (alpha = {alpha:g}, power {POWER:g})"]
+                out.append(Test(scene, key, e, f"{scene}: {a} RMSE slope in [{lo}, {hi}]", p,
+                                f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
+                                + (f"; {basis}" if basis else ""), notes))
+    return out
+
+
+def registration(manifest):
+    """(settings, list of (scene key, expectation)) fixed before the runs, or (None, None) with the reason
+    there is none: the folder was rendered before pre-registration existed, or its runs came first."""
+    pre = manifest.get("preregistration")
+    if not isinstance(pre, dict) or "expectations" not in pre:
+        why = (pre or {}).get("damaged") if isinstance(pre, dict) else None
+        return None, why or "rendered before pre-registration existed"
+    if not pre.get("fixed_before_runs", False):
+        return None, "its runs existed before its expectations were registered"
+    return pre.get("settings", {}), [(x.get("scene"), x.get("expectation")) for x in pre["expectations"]
+                                     if isinstance(x, dict)]
 
 
 def finding_pairs(versions):
@@ -265,26 +345,53 @@ def drift_diagnostics(res, runs, scenes):
 
 
 def main(argv):
-    res = results_from_argv(argv, "check")
+    include_post_hoc = "--include-post-hoc" in argv
+    res = results_from_argv([x for x in argv if x != "--include-post-hoc"], "check")
     config = res.manifest.get("config", {}).get("check", {})
-    alpha = float(config.get("alpha", 0.01))
-    margin = float(config.get("margin", 0.10))
-    runs = Runs(res, int(config.get("min_spp", 4)))
-    expectations = config.get("expectations", DEFAULT_EXPECTATIONS)
+    settings = res.manifest.get("check_settings") or config
+    alpha = float(settings.get("alpha", 0.01))
+    margin = float(settings.get("margin", 0.10))
+    runs = Runs(res, int(settings.get("min_spp", 4)))
+    # The expectations in force: the manifest's (the C++ fills in the defaults); a manifest from before it
+    # recorded them, the config's, else the defaults that were in force then.
+    expectations = res.manifest.get("expectations") or config.get("expectations", DEFAULT_EXPECTATIONS)
+    registered_settings, registered = registration(res.manifest)
     scenes = res.scenes()
     print(f"pathlab check: experiment {res.name}, revision {res.revision}")
     unit = "(time budget, trial)" if res.equal_time else f"(spp >= {runs.min_spp}, trial)"
-    print(f"  expectations {'of the experiment file' if 'expectations' in config else '(defaults)'}; paired exact"
-          f" Wilcoxon signed-rank and TOST slope tests over {unit} pairs, Holm-corrected at"
-          f" family-wise alpha = {alpha}")
+    print(f"  paired exact Wilcoxon signed-rank and TOST slope tests over {unit} pairs, Holm-corrected at"
+          f" family-wise alpha = {alpha} within each family (confirmatory; post hoc)")
     print("  errors are each run's MSE less the reference's own noise (mse_corrected; references use the independent"
           " sampler), raw where a comparison says so")
+    if registered_settings is None:
+        print(f"  no pre-registration ({registered}): every expectation is post hoc")
+        registered = []
+    else:
+        changed = [k for k in ("alpha", "margin", "min_spp") if float(registered_settings.get(k, 0)) !=
+                   float(settings.get(k, 0))]
+        print("  confirmatory: the expectations registered before the runs (preregistration.json); post hoc: added"
+              " or changed after them" + (f"; the check's {', '.join(changed)} changed after the runs, so every"
+                                          " expectation is post hoc" if changed else ""))
+        if changed:
+            registered = []
 
-    tests = expectation_tests(runs, expectations, scenes, margin)
-    rejected, adjusted = holm([t[1] for t in tests], alpha)
+    tests = expectation_tests(runs, expectations, scenes, margin, alpha)
+    for t in tests:
+        if registered and (t.key, t.expectation) in registered:
+            t.status = "confirmatory"
+    families = {"confirmatory": [t for t in tests if t.status == "confirmatory"],
+                "post hoc": [t for t in tests if t.status == "post hoc"]}
+    verdicts = {}
+    for family in families.values():
+        rejected, adjusted = holm([t.p for t in family], alpha)
+        for t, ok, padj in zip(family, rejected, adjusted):
+            verdicts[id(t)] = ("uninformative" if t.uninformative else "holds" if ok else "FAILED", padj)
     print()
-    for (what, p, effect), ok, padj in zip(tests, rejected, adjusted):
-        print(f"  {'holds ' if ok else 'FAILED'} {what}: {effect}; p = {p:.2g}, Holm-adjusted {padj:.2g}")
+    for t in tests:
+        verdict, padj = verdicts[id(t)]
+        print(f"  {verdict:<13} [{t.status}] {t.what}: {t.effect}; p = {t.p:.2g}, Holm-adjusted {padj:.2g}")
+        for n in t.notes:
+            print(f"      {n}")
     covered = set()
     for scene in scenes:
         for e in expectations.get("*", []) + expectations.get(scene, []):
@@ -301,17 +408,32 @@ def main(argv):
               " on log N with its 95% interval):")
         print("\n".join(drift_diagnostics(res, runs, scenes)))
     print()
-    failed = [t[0] for t, ok in zip(tests, rejected) if not ok]
     if not tests:
         print("pathlab check: no expectation applies to this experiment's scenes and versions")
         return 1
-    if failed:
-        for f in failed:
-            print("FAILED: " + f)
-        print(f"pathlab check: {len(failed)} of {len(tests)} expectations not shown at family-wise alpha = {alpha}")
+    for t in tests:
+        if verdicts[id(t)][0] != "holds":
+            print(f"{'FAILED' if verdicts[id(t)][0] == 'FAILED' else 'UNINFORMATIVE'} [{t.status}]: {t.what}")
+
+    def count(family):
+        held = sum(1 for t in family if verdicts[id(t)][0] == "holds")
+        un = sum(1 for t in family if verdicts[id(t)][0] == "uninformative")
+        return held, un, len(family) - held - un
+
+    deciding = tests if include_post_hoc else families["confirmatory"]
+    parts = []
+    for name, family in families.items():
+        held, un, failed = count(family)
+        parts.append(f"{name}: {held} of {len(family)} hold" + (f", {un} uninformative" if un else "")
+                     + (f", {failed} not shown" if failed else ""))
+    print(f"pathlab check: {'; '.join(parts)} (Holm, family-wise alpha = {alpha}; "
+          + ("every expectation decides the exit status)" if include_post_hoc
+             else "the confirmatory decide the exit status; --include-post-hoc for all)"))
+    if not deciding:
+        print("pathlab check: no confirmatory expectation: nothing was fixed before these runs"
+              " (--include-post-hoc judges the post hoc ones)")
         return 1
-    print(f"pathlab check: all {len(tests)} expectations hold (Holm, family-wise alpha = {alpha})")
-    return 0
+    return 0 if all(verdicts[id(t)][0] == "holds" for t in deciding) else 1
 
 
 if __name__ == "__main__":

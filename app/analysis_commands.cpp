@@ -54,10 +54,18 @@ void add_analysis_commands(CLI::App& app) {
       app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
   plot->add_option("dir", *dir, "Experiment output folder")->required();
   plot->callback([dir] { exec_analysis("plot.py", {*dir}); });
-  auto* check = app.add_subcommand(
-      "check", "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); exit 0 when all hold");
+  auto* check = app.add_subcommand("check",
+                                   "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); "
+                                   "exit 0 when the confirmatory hold");
   check->add_option("dir", *dir, "Experiment output folder")->required();
-  check->callback([dir] { exec_analysis("check.py", {*dir}); });
+  auto post_hoc = std::make_shared<bool>(false);
+  check->add_flag("--include-post-hoc", *post_hoc,
+                  "Let the expectations added or changed after the runs decide the exit status too");
+  check->callback([dir, post_hoc] {
+    std::vector<std::string> args{*dir};
+    if (*post_hoc) args.push_back("--include-post-hoc");
+    exec_analysis("check.py", args);
+  });
   auto pair = std::make_shared<std::string>();
   auto* agreement = app.add_subcommand(
       "agreement",

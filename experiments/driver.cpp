@@ -1,5 +1,7 @@
 #include "driver.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,6 +19,7 @@
 #include "csv.h"
 #include "fileio.h"
 #include "film.h"
+#include "hash.h"
 #include "image_io/image_io.h"
 #include "integrator.h"
 #include "metadata.h"
@@ -249,6 +252,42 @@ FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
                     (mode == FileLock::Mode::Exclusive ? " is writing this output folder"
                                                        : " is running the whole experiment in this output folder") +
                     "; wait for it to finish, or give another --out");
+}
+
+// OUT/preregistration.json: the expectations in force when the folder's first run was about to render
+// (each as canonical JSON with its hash), the check's settings, the time and the revision. Written once,
+// before any run, and never rewritten, --fresh included: a fresh render of the same config reproduces the
+// same data, so it cannot make an expectation fixed after that data confirmatory (a new pre-registration
+// takes a new output folder, with its own seed). `runs_exist`: the folder already holds runs (made before
+// pre-registration), so none of its expectations was fixed before them.
+void preregister(const json& config_source, const fs::path& out, bool runs_exist) {
+  const fs::path file = out / "preregistration.json";
+  std::error_code ec;
+  if (fs::exists(file, ec)) return;
+  json list = json::array();
+  const json expectations = effective_expectations(config_source);
+  for (auto it = expectations.begin(); it != expectations.end(); ++it)
+    for (const json& e : it.value()) {
+      const std::string canonical = e.dump();
+      list.push_back(
+          {{"scene", it.key()}, {"expectation", e}, {"canonical", canonical}, {"hash", hash_text(canonical)}});
+    }
+  const json doc = {{"fixed_before_runs", !runs_exist},
+                    {"settings", check_settings(config_source)},
+                    {"expectations", list},
+                    {"provenance", provenance()}};
+  // Create-if-absent, atomically: a complete temporary file hard-linked to the name (link fails if a job
+  // of the same sweep got there first; its record stands).
+  const fs::path tmp = out / (".preregistration.tmp" + std::to_string(::getpid()));
+  write_text_atomically(tmp, doc.dump(2) + "\n");
+  fs::create_hard_link(tmp, file, ec);
+  fs::remove(tmp, ec);
+}
+
+bool holds_runs(const fs::path& out) {
+  std::error_code ec;
+  return !read_csv(out / "runs.csv").rows.empty() ||
+         (fs::is_directory(out / "shards", ec) && !fs::is_empty(out / "shards", ec));
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -521,7 +560,17 @@ void write_outputs(const fs::path& out, const json& plan, const Assembly& a, con
                    {"references", a.references},
                    {"wall_seconds", wall_seconds},
                    {"registered_versions", Registry::names()},
+                   {"expectations", effective_expectations(plan.value("config", json()))},
+                   {"check_settings", check_settings(plan.value("config", json()))},
+                   {"preregistration", json()},
                    {"provenance", provenance()}};
+  if (std::error_code ec; fs::exists(out / "preregistration.json", ec)) {
+    try {
+      manifest["preregistration"] = load_json_file(out / "preregistration.json");
+    } catch (const ConfigError& e) {
+      manifest["preregistration"] = {{"damaged", e.what()}};
+    }
+  }
   manifest.update(counts);
   write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
 }
@@ -537,6 +586,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   result.out_dir = exec.out_dir();
   ensure_writable_directory(result.out_dir);
   const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Exclusive);
+  preregister(c.source, result.out_dir, holds_runs(result.out_dir));
 
   // The shards of this run, in memory: the finished rows of an earlier run (by fingerprint, from
   // runs.csv) and the jobs executed now.
@@ -644,6 +694,7 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
   result.shard = shard_path(result.out_dir, n);
   ensure_writable_directory(result.out_dir);
   const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Shared);
+  preregister(c.source, result.out_dir, holds_runs(result.out_dir));
   write_plan(c, plan, result.out_dir);
   ensure_writable_directory(result.shard.parent_path());
   if (!opt.fresh && fs::exists(result.shard)) {

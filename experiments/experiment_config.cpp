@@ -258,12 +258,15 @@ std::vector<std::string> read_version_list(JsonReader& r, const std::string& key
 
 // "check": {alpha, min_spp, expectations: {scene stem or "*": [expectation, ...]}}, read by `pathlab check`
 // (analysis/check.py documents the tests). Validated here so that a typo fails when the experiment starts.
+constexpr double kCheckAlpha = 0.01, kCheckMargin = 0.10;
+constexpr int kCheckMinSpp = 4;
+
 void read_check(JsonReader& r, const std::set<std::string>& scene_names, const ExperimentConfig& c) {
   if (!r.has("check")) return;
   JsonReader check = r.object("check");
-  check.in_range("alpha", 0.01, 1e-6, 0.5);
-  check.integer("min_spp", 4, 1, 1 << 20);
-  check.in_range("margin", 0.10, 0.0, 10.0);
+  check.in_range("alpha", kCheckAlpha, 1e-6, 0.5);
+  check.integer("min_spp", kCheckMinSpp, 1, 1 << 20);
+  check.in_range("margin", kCheckMargin, 0.0, 10.0);
   if (check.has("expectations")) {
     JsonReader ex = check.object("expectations");
     const json& m = check.raw("expectations");
@@ -281,7 +284,7 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         } else if (test == "not_worse") {
           read_version_name(e, "a", c);
           read_version_list(e, "than", c);
-          e.in_range("margin", 0.10, 0.0, 10.0);
+          e.in_range("margin", kCheckMargin, 0.0, 10.0);
         } else {
           read_version_list(e, "algorithms", c);
           const json& band = e.array("band");
@@ -296,6 +299,47 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
   }
   check.finish();
 }
+
+}  // namespace
+
+// v1.1 against v1.0m in ray efficiency is a default of the Cornell box only: on Veach's plates, lit only
+// directly, their estimates are the same sample for sample, and the comparison would be the fixed ray ratio.
+const json& default_expectations() {
+  static const json defaults = json::parse(R"({
+    "*": [{"test": "not_worse", "a": "v1.1", "than": ["v1.0", "v0.75"], "margin": 0.10}],
+    "veach-mis": [
+      {"test": "beats", "a": "v1.1", "b": "v0.75"},
+      {"test": "beats", "a": "v1.1", "b": "v1.0"},
+      {"test": "beats", "a": "v1.0m", "b": "v0.75"},
+      {"test": "beats", "a": "v1.0m", "b": "v1.0"}
+    ],
+    "cornell-box": [
+      {"test": "beats", "a": "v1.1", "b": "v1.0m", "metric": "mse_x_rays"},
+      {"test": "slope", "algorithms": ["v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"], "band": [-0.6, -0.4]}
+    ]
+  })");
+  return defaults;
+}
+
+json effective_expectations(const json& source) {
+  if (source.is_object() && source.contains("check") && source["check"].is_object() &&
+      source["check"].contains("expectations")) {
+    json e = source["check"]["expectations"];
+    if (e.is_object()) e.erase("comment");
+    return e;
+  }
+  return default_expectations();
+}
+
+json check_settings(const json& source) {
+  json s = {{"alpha", kCheckAlpha}, {"margin", kCheckMargin}, {"min_spp", kCheckMinSpp}};
+  if (source.is_object() && source.contains("check") && source["check"].is_object())
+    for (const char* k : {"alpha", "margin", "min_spp"})
+      if (source["check"].contains(k)) s[k] = source["check"][k];
+  return s;
+}
+
+namespace {
 
 // "agreement": {alpha, exclude: [{scene, algorithms, regions, reason}, ...]}, read by `pathlab agreement`
 // (analysis/agreement.py documents the test). Its presence makes the driver record region means.

@@ -88,4 +88,12 @@ struct ExperimentConfig {
 // Parses and validates; every problem raises ConfigError naming the file and key.
 ExperimentConfig load_experiment(const std::filesystem::path& file);
 
+// The expectations `pathlab check` tests when an experiment's "check" names none ({scene stem or "*":
+// [expectation, ...]}; analysis/check.py documents the tests). Each applies where its versions ran.
+const json& default_expectations();
+// The expectations in force for a config's JSON (its "check"'s, else the defaults), and the settings of
+// their tests ({alpha, margin, min_spp}, defaults filled in).
+json effective_expectations(const json& config_source);
+json check_settings(const json& config_source);
+
 }  // namespace pathlab::experiments

@@ -24,6 +24,7 @@ add_executable(pathlab_tests
   renderer/integrators/sampler_render_test.cpp
   experiments/driver_test.cpp
   experiments/hardening_test.cpp
+  experiments/preregistration_test.cpp
   experiments/metrics_test.cpp
   experiments/sharding_test.cpp
   extremes/extremes_test.cpp

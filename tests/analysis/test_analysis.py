@@ -50,7 +50,10 @@ def write_experiment(folder, rmse_at_1spp):
 
 
 def run(script, folder):
-    return subprocess.run([PY, os.path.join(ANALYSIS, script), folder], capture_output=True, text=True)
+    # The synthetic folders have no pre-registration: every expectation is post hoc, and these tests judge
+    # the statistics, so the check is asked to let them decide.
+    extra = ["--include-post-hoc"] if script == "check.py" else []
+    return subprocess.run([PY, os.path.join(ANALYSIS, script), folder] + extra, capture_output=True, text=True)
 
 
 RUN_COLS = ["experiment", "scene", "algorithm", "label", "sampler", "mode", "spp", "trial", "mse", "mse_corrected", "rays_pp"]
@@ -106,14 +109,15 @@ class CheckTest(unittest.TestCase):
                 write_runs(d, seed=seed)
                 r = run("check.py", d)
                 self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-                self.assertIn("expectations hold (Holm, family-wise alpha = 0.01)", r.stdout)
+                self.assertIn("hold (Holm, family-wise alpha = 0.01; every expectation decides the exit status)", r.stdout)
+                self.assertNotIn("not shown", r.stdout)
 
     def test_rejects_mis_made_20_percent_worse(self):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d, scale={"v1.1": 1.2, "v1.0m": 1.2})
             r = run("check.py", d)
             self.assertEqual(r.returncode, 1, r.stdout)
-            self.assertIn("FAILED: cornell-box: v1.1 is not worse than v1.0 by more than 10% in MSE", r.stdout)
+            self.assertIn("FAILED [post hoc]: cornell-box: v1.1 is not worse than v1.0 by more than 10% in MSE", r.stdout)
 
     def test_rejects_slopes_off_by_0_15(self):
         for wrong in (-0.35, -0.65):
@@ -121,14 +125,14 @@ class CheckTest(unittest.TestCase):
                 write_runs(d, slope={"v1.0": wrong})
                 r = run("check.py", d)
                 self.assertEqual(r.returncode, 1, r.stdout)
-                self.assertIn("FAILED: cornell-box: v1.0 RMSE slope in [-0.6, -0.4]", r.stdout)
+                self.assertIn("FAILED [post hoc]: cornell-box: v1.0 RMSE slope in [-0.6, -0.4]", r.stdout)
 
     def test_rejects_mis_that_does_not_beat_plain_on_veach(self):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d, scale={"v1.0m": 40.0 / 5.5})  # v1.0m as good as BRDF sampling, not better
             r = run("check.py", d)
             self.assertEqual(r.returncode, 1, r.stdout)
-            self.assertIn("FAILED: veach-mis: v1.0m beats v0.75 in MSE", r.stdout)
+            self.assertIn("FAILED [post hoc]: veach-mis: v1.0m beats v0.75 in MSE", r.stdout)
 
     def test_factor_is_a_threshold_on_the_rmse_ratio(self):
         # v1.0m's MSE is 5.5 / 40 of v0.75's on veach-mis: an RMSE factor of 2.7, so 2x holds and 3x does not.

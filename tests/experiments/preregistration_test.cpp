@@ -1,0 +1,84 @@
+// Pre-registration: the expectations in force before a folder's first run are recorded once; `pathlab
+// check` calls them confirmatory, and an expectation added or edited after the runs post hoc, which does
+// not decide the exit status unless --include-post-hoc is given.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config.h"
+#include "test_util.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+// v1.1 against v0.75 on a small Cornell box: v1.1 beats it by far (MSE ratio about 0.02), v0.75 never
+// beats v1.1.
+json config(const json& expectations) {
+  return {{"name", "prereg"},
+          {"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+          {"algorithms", {"v1.1", "v0.75"}},
+          {"spp", {4, 8, 16}},
+          {"trials", 4},
+          {"resolution", 16},
+          {"reference", {{"spp", 256}}},
+          {"check", {{"expectations", {{"cornell-box", expectations}}}}}};
+}
+
+const json kHolds = {{"test", "beats"}, {"a", "v1.1"}, {"b", "v0.75"}};
+const json kFails = {{"test", "beats"}, {"a", "v0.75"}, {"b", "v1.1"}};
+
+int check(const fs::path& out, std::string* log, const std::string& flags = "") {
+  return test::run_command(test::kBinary + " check " + out.string() + flags, log);
+}
+}  // namespace
+
+TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
+  const fs::path dir = test::scratch_dir("prereg");
+  const fs::path exp = dir / "exp.json", out = dir / "out";
+  const std::string run =
+      test::kBinary + " experiment " + exp.string() + " --out " + out.string() + " --cache " + (dir / "c").string();
+  std::ofstream(exp) << config(json::array({kHolds})).dump(2);
+  ASSERT_EQ(test::run_command(run), 0);
+  const std::string registered = test::read_file_bytes((out / "preregistration.json").string());
+  const json pre = json::parse(registered);
+  EXPECT_TRUE(pre["fixed_before_runs"].get<bool>());
+  ASSERT_EQ(pre["expectations"].size(), 1u);
+  EXPECT_EQ(pre["expectations"][0]["expectation"], kHolds);
+  std::string log;
+  EXPECT_EQ(check(out, &log), 0) << log;
+  EXPECT_NE(log.find("holds         [confirmatory] cornell-box: v1.1 beats v0.75"), std::string::npos) << log;
+
+  // Added after the runs: a failing expectation is post hoc and does not decide, unless asked to.
+  std::ofstream(exp) << config(json::array({kHolds, kFails})).dump(2);
+  ASSERT_EQ(test::run_command(run), 0);  // every run reused
+  EXPECT_EQ(test::read_file_bytes((out / "preregistration.json").string()), registered);
+  EXPECT_EQ(check(out, &log), 0) << log;
+  EXPECT_NE(log.find("FAILED        [post hoc] cornell-box: v0.75 beats v1.1"), std::string::npos) << log;
+  EXPECT_NE(log.find("confirmatory: 1 of 1 hold; post hoc: 0 of 1 hold, 1 not shown"), std::string::npos) << log;
+  EXPECT_EQ(check(out, &log, " --include-post-hoc"), 1) << log;
+
+  // Edited after the runs (a factor of 1.2 added), the registered expectation is post hoc too; with no
+  // confirmatory one left the check does not pass. --fresh renders again and keeps the registration.
+  json edited = kHolds;
+  edited["factor"] = 1.2;
+  std::ofstream(exp) << config(json::array({edited})).dump(2);
+  ASSERT_EQ(test::run_command(run + " --fresh"), 0);
+  EXPECT_EQ(test::read_file_bytes((out / "preregistration.json").string()), registered);
+  EXPECT_EQ(check(out, &log), 1) << log;
+  EXPECT_NE(log.find("[post hoc] cornell-box: v1.1 beats v0.75 in MSE by 1.2x"), std::string::npos) << log;
+  EXPECT_NE(log.find("no confirmatory expectation"), std::string::npos) << log;
+  EXPECT_EQ(check(out, &log, " --include-post-hoc"), 0) << log;
+
+  // A folder whose runs came before any registration: nothing in it is confirmatory.
+  fs::remove(out / "preregistration.json");
+  std::ofstream(exp) << config(json::array({kHolds})).dump(2);
+  ASSERT_EQ(test::run_command(run), 0);
+  EXPECT_FALSE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
+  EXPECT_EQ(check(out, &log), 1) << log;
+  EXPECT_NE(log.find("its runs existed before its expectations were registered"), std::string::npos) << log;
+}
+
+}  // namespace pathlab::experiments
