@@ -138,11 +138,15 @@ def unresolved_note(n):
 def error_basis(errors):
     """Which of the (raw, corrected) errors of one comparison's runs to use: (1, "") when every corrected error
     is positive, else (0, a note) -- a run's error below the reference's resolution makes the whole comparison
-    use raw errors, so that no run is dropped for being good."""
-    bad = sum(1 for _, corrected in errors if corrected <= 0)
+    use raw errors, so that no run is dropped for being good. The note says how far the reference falls short:
+    its noise (raw - corrected) as a multiple of the smallest raw error among those runs."""
+    bad = [(raw, raw - corrected) for raw, corrected in errors if corrected <= 0]
     if not bad:
         return 1, ""
-    return 0, "raw errors: " + unresolved_note(bad)
+    worst = max(noise / raw for raw, noise in bad if raw > 0) if any(raw > 0 for raw, _ in bad) else float("inf")
+    return 0, (f"the reference is too noisy for this comparison: its noise is up to {worst:.3g}x the raw MSE of"
+               f" {len(bad)} run{'s' if len(bad) != 1 else ''}, so raw errors are compared (pulled toward a ratio"
+               " of 1)")
 
 
 def log_differences(values):
@@ -250,6 +254,21 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                                 f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
                                 + (f"; {basis}" if basis else ""), notes))
     return out
+
+
+def reference_lines(references, scenes):
+    """One line per scene whose reference has a second (the experiment's reference.second_seed)."""
+    lines = []
+    for scene in scenes:
+        second = (references.get(scene) or {}).get("second") if isinstance(references, dict) else None
+        if not isinstance(second, dict) or "z" not in second:
+            continue
+        verdict = "agree" if second.get("agree") else "DISAGREE"
+        mism = second.get("zero_variance_mismatches", 0)
+        lines.append(f"  {scene}: seed {second.get('seed')}: z = {second['z']:.3g} +/- {second.get('z_se', 0):.2g}"
+                     f" over {second.get('terms', 0)} values: {verdict}"
+                     + (f"; {mism} zero-variance values differ" if mism else ""))
+    return lines
 
 
 def registration(manifest):
@@ -392,6 +411,11 @@ def main(argv):
         print(f"  {verdict:<13} [{t.status}] {t.what}: {t.effect}; p = {t.p:.2g}, Holm-adjusted {padj:.2g}")
         for n in t.notes:
             print(f"      {n}")
+    lines = reference_lines(res.manifest.get("references", {}), scenes)
+    if lines:
+        print("\nreferences against a second of another seed (z = sum (R1 - R2)^2 / sum (V1 + V2), 1 when each"
+              " variance image is right; they agree when |z - 1| <= 3 standard errors):")
+        print("\n".join(lines))
     covered = set()
     for scene in scenes:
         for e in expectations.get("*", []) + expectations.get(scene, []):

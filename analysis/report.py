@@ -197,6 +197,9 @@ def main(argv):
 
     config = json.dumps(man.get("config", {}), indent=1)
     verdict = "passed" if status == 0 else "failed"
+    # The check's summary line: how many confirmatory and post hoc expectations hold.
+    m = re.search(r"^pathlab check: (confirmatory: [^(]*)", check_text, re.M)
+    split = m.group(1).strip() if m else "no confirmatory expectation"
     m = re.search(r"family-wise alpha = ([0-9.eE-]+)", check_text)
     alpha = m.group(1) if m else "?"
     page = f'''<!DOCTYPE html>
@@ -206,10 +209,11 @@ def main(argv):
 <style>{open(os.path.join(HERE, "report.css")).read()}</style>
 </head><body>
 <header><h1>pathlab report: {html.escape(res.name)}</h1>
-<p>revision <code>{html.escape(str(prov.get("git_revision", "unknown")))}</code>,
+<p>revision <code>{html.escape(res.revision)}</code>,
 machine {html.escape(machine_line(prov))}, {html.escape(str(prov.get("time_utc", "")))},
 renderer {html.escape(str(prov.get("renderer_version", "")))};
-regression check <b class="verdict {verdict}">{verdict}</b> (paired exact tests, Holm, family-wise alpha = {alpha}).</p>
+regression check <b class="verdict {verdict}">{verdict}</b> (paired exact tests, Holm, family-wise alpha = {alpha};
+{html.escape(split)}).</p>
 <nav>{" ".join(nav)}</nav></header>
 <details><summary>Experiment config</summary><pre>{html.escape(config)}</pre></details>
 <details><summary>Check output</summary><pre>{html.escape(check_text)}</pre></details>

@@ -115,7 +115,13 @@ class Results:
             if not isinstance(self.manifest, dict):
                 raise ValueError(f"{manifest}: expected an object (an experiment's manifest)")
         self.name = self.manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
-        self.revision = self.manifest.get("provenance", {}).get("git_revision", "unknown")
+        provenance = self.manifest.get("provenance", {})
+        self.revision = provenance.get("git_revision", "unknown")
+        if provenance.get("git_diff"):
+            # a tree with uncommitted changes: the git hash of its `git diff HEAD`
+            self.revision += f" (uncommitted diff {provenance['git_diff']})"
+        elif self.revision.endswith("-dirty"):
+            self.revision += " (uncommitted changes, not recorded)"
         self.equal_time = bool(self.summary) and self.summary[0]["mode"] == "equal-time"
 
     def scenes(self):

@@ -258,8 +258,9 @@ FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
 // (each as canonical JSON with its hash), the check's settings, the time and the revision. Written once,
 // before any run, and never rewritten, --fresh included: a fresh render of the same config reproduces the
 // same data, so it cannot make an expectation fixed after that data confirmatory (a new pre-registration
-// takes a new output folder, with its own seed). `runs_exist`: the folder already holds runs (made before
-// pre-registration), so none of its expectations was fixed before them.
+// takes a new output folder, with its own seed). `runs_exist`: the folder holds runs that this run keeps
+// (made before pre-registration existed), so none of its expectations was fixed before them; a --fresh
+// run of such a folder discards them and registers.
 void preregister(const json& config_source, const fs::path& out, bool runs_exist) {
   const fs::path file = out / "preregistration.json";
   std::error_code ec;
@@ -335,6 +336,7 @@ class JobExecutor {
                   {"scene", scene_name},
                   {"fingerprint", j.fingerprint},
                   {"reference", reference_record(ref)}};
+    if (const auto it = m_second.find(j.scene); it != m_second.end()) shard["reference"]["second"] = it->second;
     if (is_reference) {
       if (line) *line = "reference for " + scene_name + ": " + ref.key + (ref.from_cache ? " (cached)" : "");
       return shard;
@@ -402,6 +404,26 @@ class JobExecutor {
     // The reference image is written where the reference is made or first used by a local run, not by every
     // run job of a sweep.
     if (may_render && !m_refs[si]->mean.empty()) write_reference_image(m_c, m_out, name, scene(si), *m_refs[si]);
+    // The second reference, where the experiment asks for one, is made and compared with the first where the
+    // first may be rendered (the reference job, a local run).
+    if (may_render && m_c.reference.second_seed && !m_refs[si]->analytic && !m_refs[si]->mean.empty()) {
+      ExperimentConfig second = m_c;
+      second.reference = second_reference_spec(m_c.reference);
+      ProgressBar bar2("second reference " + name, show);
+      const Reference r2 = obtain_reference(
+          second, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar2.update(f); }, true,
+          [&](const std::string& line) {
+            bar2.finish();
+            std::cerr << "pathlab: " << line << std::endl;
+          });
+      bar2.finish();
+      json record = reference_agreement(*m_refs[si], r2);
+      record["key"] = r2.key;
+      record["seed"] = *m_c.reference.second_seed;
+      record["from_cache"] = r2.from_cache;
+      record["noise"] = r2.mean_variance;
+      m_second[si] = record;
+    }
     return *m_refs[si];
   }
 
@@ -411,6 +433,7 @@ class JobExecutor {
   fs::path m_out;
   std::vector<std::optional<Scene>> m_scenes;
   std::vector<std::optional<Reference>> m_refs;
+  std::map<std::size_t, json> m_second;  // by scene: the second reference's record
   std::vector<std::optional<ShapeRegions>> m_shape_regions;
 };
 
@@ -586,7 +609,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   result.out_dir = exec.out_dir();
   ensure_writable_directory(result.out_dir);
   const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Exclusive);
-  preregister(c.source, result.out_dir, holds_runs(result.out_dir));
+  preregister(c.source, result.out_dir, !opt.fresh && holds_runs(result.out_dir));
 
   // The shards of this run, in memory: the finished rows of an earlier run (by fingerprint, from
   // runs.csv) and the jobs executed now.
@@ -694,7 +717,7 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
   result.shard = shard_path(result.out_dir, n);
   ensure_writable_directory(result.out_dir);
   const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Shared);
-  preregister(c.source, result.out_dir, holds_runs(result.out_dir));
+  preregister(c.source, result.out_dir, !opt.fresh && holds_runs(result.out_dir));
   write_plan(c, plan, result.out_dir);
   ensure_writable_directory(result.shard.parent_path());
   if (!opt.fresh && fs::exists(result.shard)) {

@@ -231,6 +231,10 @@ void read_reference(JsonReader& r, ExperimentConfig& c) {
     }
     rs.spp = static_cast<std::uint32_t>(ref.integer("spp", rs.spp, 1, 1 << 24));
     rs.seed = static_cast<std::uint64_t>(ref.integer("seed", static_cast<std::int64_t>(rs.seed), 0, (1ll << 62)));
+    if (ref.has("second_seed")) {
+      rs.second_seed = static_cast<std::uint64_t>(ref.integer("second_seed", 0, (1ll << 62)));
+      if (*rs.second_seed == rs.seed) ref.fail_value("second_seed", "a seed other than /reference/seed");
+    }
     ref.finish();
   }
 }

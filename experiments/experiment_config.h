@@ -52,6 +52,9 @@ struct ReferenceSpec {
   json effective;
   std::uint32_t spp = 4096;
   std::uint64_t seed = 1;
+  // A second reference of another seed, rendered with the first: the two are compared (their difference
+  // against their variance images) and the manifest records the result.
+  std::optional<std::uint64_t> second_seed;
   std::optional<double> analytic;  // one grey value for every scene
   bool use_analytic = true;        // use a scene's own analytic_radiance where it has one
 };

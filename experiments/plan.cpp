@@ -62,6 +62,10 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
     j.scene = si;
     j.seed = reference_seed(c.reference.seed);
     j.fingerprint = p.reference_keys[si];
+    if (c.reference.second_seed)  // the job renders both references
+      j.fingerprint = hash_text(j.fingerprint + " " +
+                                reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter,
+                                              second_reference_spec(c.reference)));
     reference_job[si] = p.jobs.size();
     p.jobs.push_back(j);
   }

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -80,6 +81,36 @@ std::string reference_key(const std::string& scene_hash, int width, int height, 
                     {"sampler", "independent"},
                     {"renderer_version", kRendererVersion}};
   return hash_text(key.dump());
+}
+
+ReferenceSpec second_reference_spec(const ReferenceSpec& spec) {
+  ReferenceSpec s = spec;
+  s.seed = spec.second_seed.value_or(spec.seed);
+  s.second_seed.reset();
+  return s;
+}
+
+json reference_agreement(const Reference& a, const Reference& b) {
+  double sum_d2 = 0.0, sum_v = 0.0, sum_v2 = 0.0;
+  std::size_t terms = 0, mismatches = 0;
+  for (std::size_t i = 0; i < a.mean.size() && i < b.mean.size(); ++i) {
+    const double d = static_cast<double>(a.mean[i]) - b.mean[i];
+    const double v = static_cast<double>(a.variance[i]) + b.variance[i];
+    if (v > 0.0) {
+      sum_d2 += d * d;
+      sum_v += v;
+      sum_v2 += v * v;
+      ++terms;
+    } else if (std::abs(d) > 1e-6 * std::max(1.0, std::abs(static_cast<double>(a.mean[i])))) {
+      ++mismatches;
+    }
+  }
+  const double z = sum_v > 0.0 ? sum_d2 / sum_v : 0.0, se = sum_v > 0.0 ? std::sqrt(2.0 * sum_v2) / sum_v : 0.0;
+  return {{"z", z},
+          {"z_se", se},
+          {"agree", mismatches == 0 && std::abs(z - 1.0) <= 3.0 * se},
+          {"terms", terms},
+          {"zero_variance_mismatches", mismatches}};
 }
 
 std::optional<double> analytic_reference_value(const ExperimentConfig& config, const SceneDesc& scene) {

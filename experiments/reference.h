@@ -30,6 +30,17 @@ inline std::uint64_t reference_seed(std::uint64_t seed) { return seed | (1ull <<
 std::string reference_key(const std::string& scene_hash, int width, int height, const std::array<float, 4>& crop,
                           bool point_filter, const ReferenceSpec& spec);
 
+// The spec of the second reference (the first's with /reference/second_seed); only with a second_seed.
+ReferenceSpec second_reference_spec(const ReferenceSpec& spec);
+
+// Two independent references of one scene against their variance images: z = sum (R1 - R2)^2 / sum (V1 + V2)
+// over the pixels and channels, 1 in expectation when each variance image describes its reference's error.
+// Its standard error, sqrt(2 sum (V1 + V2)^2) / sum (V1 + V2), holds for Gaussian errors (heavy tails make it
+// too small, so a heavy-tailed reference is flagged more, not less). They agree when |z - 1| <= 3 standard
+// errors. Pixels where both variances are 0 (a directly seen light) must be equal to 1e-6 relative.
+// Returns {z, z_se, agree, terms, zero_variance_mismatches}.
+json reference_agreement(const Reference& a, const Reference& b);
+
 // The grey value of an analytic reference: the config's, else the scene's own analytic_radiance unless
 // the config says "use_analytic": false; nullopt when the reference must be rendered.
 std::optional<double> analytic_reference_value(const ExperimentConfig& config, const SceneDesc& scene);

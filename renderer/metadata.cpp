@@ -30,10 +30,12 @@ nlohmann::json provenance() {
   const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   char buf[32];
   std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return {{"git_revision", git_revision()},
-          {"renderer_version", kRendererVersion},
-          {"machine", machine_description()},
-          {"time_utc", buf}};
+  nlohmann::json p = {{"git_revision", git_revision()},
+                      {"renderer_version", kRendererVersion},
+                      {"machine", machine_description()},
+                      {"time_utc", buf}};
+  if (*git_diff_hash()) p["git_diff"] = git_diff_hash();
+  return p;
 }
 
 double peak_resident_mib() {

@@ -161,7 +161,7 @@ class CheckTest(unittest.TestCase):
             r = run("check.py", d)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             self.assertIn("RMSE factor 2.7", r.stdout)
-            self.assertNotIn("raw errors", r.stdout)
+            self.assertNotIn("too noisy", r.stdout)
         with tempfile.TemporaryDirectory() as d:
             write_runs(d)
             with open(os.path.join(d, "runs.csv")) as f:
@@ -176,7 +176,8 @@ class CheckTest(unittest.TestCase):
             with open(os.path.join(d, "manifest.json"), "w") as f:
                 json.dump({"complete": True, "config": {"check": {"expectations": expectations}}}, f)
             r = run("check.py", d)
-            self.assertIn("raw errors: the reference's noise exceeds 3 runs' error estimate", r.stdout)
+            self.assertIn("the reference is too noisy for this comparison: its noise is up to 1x the raw MSE of 3 runs,"
+                          " so raw errors are compared", r.stdout)
             self.assertIn("21 pairs", r.stdout)  # none dropped: 7 spp (4 to 256) x 3 trials
 
     def test_drift_is_flat_for_unbiased_runs_and_fitted_below_the_reference_resolution(self):

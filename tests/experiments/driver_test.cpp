@@ -107,6 +107,39 @@ TEST(Driver, ReferenceIsCachedAndInvalidatedWhenTheSceneChanges) {
   EXPECT_EQ(r4.runs_done_now, 2u);
 }
 
+// "reference": {"second_seed"}: a second reference of another seed is rendered with the first and compared
+// with it (z of their difference against their variance images, 1 in expectation); the manifest and the
+// check report it. The runs, scored against the first, keep their fingerprints.
+TEST(Driver, ASecondReferenceIsRenderedAndComparedWithTheFirst) {
+  const fs::path dir = scratch("second_reference");
+  json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+              {"algorithms", {"v1.1"}},
+              {"spp", {1, 4}},
+              {"trials", 2},
+              {"resolution", 16},
+              {"reference", {{"spp", 256}}}};
+  run(write_config(dir, cfg), dir / "one", dir / "cache");
+  cfg["reference"]["second_seed"] = 2;
+  run(write_config(dir, cfg), dir / "two", dir / "cache");
+  const json one = load_json_file(dir / "one/manifest.json")["references"]["cornell-box"];
+  const json two = load_json_file(dir / "two/manifest.json")["references"]["cornell-box"];
+  EXPECT_EQ(one["key"], two["key"]);
+  EXPECT_FALSE(one.contains("second"));
+  ASSERT_TRUE(two.contains("second")) << two.dump();
+  const json& s = two["second"];
+  EXPECT_NE(s["key"], two["key"]);
+  EXPECT_EQ(s["seed"].get<int>(), 2);
+  // Two independent 256-spp references of 16 x 16 pixels: z is 1 within 3 of its standard errors.
+  EXPECT_TRUE(s["agree"].get<bool>()) << s.dump();
+  EXPECT_NEAR(s["z"].get<double>(), 1.0, 3.0 * s["z_se"].get<double>());
+  EXPECT_GT(s["terms"].get<int>(), 600);  // of 768: the light's directly seen pixels have no variance
+  EXPECT_EQ(s["zero_variance_mismatches"].get<int>(), 0);
+  EXPECT_EQ(metric_columns(read_csv(dir / "one/runs.csv")), metric_columns(read_csv(dir / "two/runs.csv")));
+  std::string log;
+  test::run_command(test::kBinary + " check " + (dir / "two").string(), &log);
+  EXPECT_NE(log.find("cornell-box: seed 2: z = "), std::string::npos) << log;
+}
+
 TEST(Driver, InterruptedAndResumedEqualsUninterrupted) {
   const fs::path dir = scratch("resume");
   const json cfg = {

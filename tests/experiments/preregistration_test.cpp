@@ -72,13 +72,18 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   EXPECT_NE(log.find("no confirmatory expectation"), std::string::npos) << log;
   EXPECT_EQ(check(out, &log, " --include-post-hoc"), 0) << log;
 
-  // A folder whose runs came before any registration: nothing in it is confirmatory.
+  // A folder whose runs came before any registration (from an older pathlab): nothing in it is confirmatory.
   fs::remove(out / "preregistration.json");
   std::ofstream(exp) << config(json::array({kHolds})).dump(2);
   ASSERT_EQ(test::run_command(run), 0);
   EXPECT_FALSE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
   EXPECT_EQ(check(out, &log), 1) << log;
   EXPECT_NE(log.find("its runs existed before its expectations were registered"), std::string::npos) << log;
+  // Rendered afresh, such a folder's old runs are discarded, and its expectations registered before the new.
+  fs::remove(out / "preregistration.json");
+  ASSERT_EQ(test::run_command(run + " --fresh"), 0);
+  EXPECT_TRUE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
+  EXPECT_EQ(check(out, &log), 0) << log;
 }
 
 }  // namespace pathlab::experiments
