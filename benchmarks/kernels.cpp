@@ -110,7 +110,7 @@ const Vec3 kBenchWo = Vec3(0.3f, 0.1f, 0.9f).normalized();
 void BM_BrdfSample(benchmark::State& state) {
   const Material m = bench_material(state.range(0));
   Rng s(1, 2, 3);
-  for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, kBenchWo, s.next_2d(), s.next_1d()));
+  for (auto _ : state) benchmark::DoNotOptimize(bsdf_sample(m, kBenchWo, s.next_2d()));
 }
 BENCHMARK(BM_BrdfSample)->ArgName("glossy")->Arg(0)->Arg(1);
 
@@ -128,7 +128,7 @@ void BM_LightSample(benchmark::State& state) {
   const Scene& scene = cornell();
   Rng s(1, 2, 3);
   const Vec3 p(278, 0.01f, 279);
-  for (auto _ : state) benchmark::DoNotOptimize(scene.sample_light(p, s.next_1d(), s.next_2d()));
+  for (auto _ : state) benchmark::DoNotOptimize(scene.sample_light(p, s.next_2d()));
 }
 BENCHMARK(BM_LightSample);
 

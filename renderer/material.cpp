@@ -76,7 +76,7 @@ float bsdf_pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
   return 0.0f;
 }
 
-std::optional<BsdfSample> bsdf_sample(const Material& m, const Vec3& wo, const Vec2& u, float u_lobe) {
+std::optional<BsdfSample> bsdf_sample(const Material& m, const Vec3& wo, const Vec2& u) {
   if (wo.z() <= 0.0f) return std::nullopt;
   switch (m.kind) {
     case MaterialKind::Diffuse: {
@@ -86,11 +86,13 @@ std::optional<BsdfSample> bsdf_sample(const Material& m, const Vec3& wo, const V
     }
     case MaterialKind::Glossy: {
       Vec3 wi;
-      if (u_lobe < m.p_lobe) {
+      constexpr float kBelowOne = 0.99999994f;
+      if (u.x() < m.p_lobe) {
         const Vec3 r(-wo.x(), -wo.y(), wo.z());
-        wi = Frame(r).to_world(sample_power_cosine(u, m.exponent));
+        wi = Frame(r).to_world(sample_power_cosine(Vec2(std::min(u.x() / m.p_lobe, kBelowOne), u.y()), m.exponent));
       } else {
-        wi = sample_cosine_hemisphere(u);
+        const float ur = std::min((u.x() - m.p_lobe) / (1.0f - m.p_lobe), kBelowOne);
+        wi = sample_cosine_hemisphere(Vec2(ur, u.y()));
       }
       if (wi.z() <= 0.0f) return std::nullopt;  // the lobe leaks below the surface near grazing
       wi.normalize();

@@ -42,7 +42,9 @@ struct BsdfSample {
 Color bsdf_eval(const Material& m, const Vec3& wo, const Vec3& wi);
 // The solid-angle density with which bsdf_sample draws wi; zero for the delta lobe.
 float bsdf_pdf(const Material& m, const Vec3& wo, const Vec3& wi);
-// Draws wi from the BRDF's own distribution; nullopt when the sampled direction is below the surface.
-std::optional<BsdfSample> bsdf_sample(const Material& m, const Vec3& wo, const Vec2& u, float u_lobe);
+// Draws wi from the BRDF's own distribution; nullopt when the sampled direction is below the surface. A
+// glossy BRDF's lobe is chosen with u.x (specular below p_lobe), which, rescaled to the chosen lobe's
+// interval, is then the first value of that lobe's direction sample: the choice takes no dimension.
+std::optional<BsdfSample> bsdf_sample(const Material& m, const Vec3& wo, const Vec2& u);
 
 }  // namespace pathlab

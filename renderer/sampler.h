@@ -5,15 +5,20 @@
 // stratify the two values of a pair jointly). The order is fixed and documented once, here:
 //   1. the pixel position (2D), drawn by the render loop for every filter, so the streams stay aligned;
 //   2. then per shaded vertex, in the order the version's code draws them (integrators/common.h):
-//      light selection (1D) and light position (2D) when the version samples luminaires (none at a
-//      delta vertex); the BRDF direction (2D) and lobe (1D), or the projected-solid-angle direction (2D);
-//      the roulette (1D) at the next vertex; v1.0m draws its second BRDF sample after the first.
-//      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D + lobe 1D), then
+//      the luminaire sample (2D) when the version samples luminaires (none at a delta vertex); the BRDF
+//      direction (2D), or the projected-solid-angle direction (2D); the roulette (1D) at the next vertex;
+//      v1.0m draws its second BRDF sample after the first.
+//      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D), then
 //      (light_paths < 1 only) whether to trace a light subpath (1D), (inner_connections < 1 only, when
-//      one is traced) whether to evaluate its inner connections (1D), then its light subpath (light choice
-//      1D, position 2D, direction 2D, then per vertex as the camera's), then its connections (camera
-//      vertex outer, light vertex inner): one luminaire sample (1D + 2D) per camera vertex for its s = 1
-//      strategy and, with connection_rr, one roulette value (1D) per stage a connection is rouletted in.
+//      one is traced) whether to evaluate its inner connections (1D), then its light subpath (position
+//      2D, direction 2D, then per vertex as the camera's), then its connections (camera vertex outer,
+//      light vertex inner): one luminaire sample (2D) per camera vertex for its s = 1 strategy and, with
+//      connection_rr, one roulette value (1D) per stage a connection is rouletted in.
+//   A discrete choice takes no dimension of its own: it reuses the first value of the pair that follows
+//   it (pbrt-v3's SampleDiscrete). The light is chosen with the luminaire (or light-position) pair's
+//   first value, a glossy BRDF's lobe with its direction pair's, a parallelogram light's spherical
+//   triangle with its pair's; each value, rescaled to the chosen entry's interval of the CDF, goes on as
+//   that entry's own sample, so a stratified or low-discrepancy pair stays so within every choice.
 // bdpt's photon paths (sds_photons) draw from independent streams of their own, keyed by the path's index.
 // Because a path's length and branches depend on earlier values, the same dimension can serve different
 // purposes in different samples; every sampler here pads (its dimensions are independent of each other

@@ -53,6 +53,53 @@ Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, 
   return (z * b + std::sqrt(std::max(0.0, 1.0 - z * z)) * (h_perp / h_perp_len)).normalized();
 }
 
+SphericalRectangle spherical_rectangle(const Vec3d& o, const Vec3d& s, const Vec3d& ex, const Vec3d& ey) {
+  SphericalRectangle r;
+  r.o = o;
+  const double exl = ex.norm(), eyl = ey.norm();
+  r.x = ex / exl;
+  r.y = ey / eyl;
+  r.z = r.x.cross(r.y);
+  const Vec3d d = s - o;
+  r.z0 = d.dot(r.z);
+  if (r.z0 > 0.0) {  // z points away from the rectangle's plane
+    r.z = -r.z;
+    r.z0 = -r.z0;
+  }
+  if (!(r.z0 < 0.0)) return r;
+  r.x0 = d.dot(r.x);
+  r.y0 = d.dot(r.y);
+  r.x1 = r.x0 + exl;
+  r.y1 = r.y0 + eyl;
+  // The normals of the planes through o and each edge, and the interior angles between them.
+  const Vec3d v00(r.x0, r.y0, r.z0), v01(r.x0, r.y1, r.z0), v10(r.x1, r.y0, r.z0), v11(r.x1, r.y1, r.z0);
+  const Vec3d n0 = v00.cross(v10).normalized(), n1 = v10.cross(v11).normalized();
+  const Vec3d n2 = v11.cross(v01).normalized(), n3 = v01.cross(v00).normalized();
+  const double g0 = std::acos(std::clamp(-n0.dot(n1), -1.0, 1.0)), g1 = std::acos(std::clamp(-n1.dot(n2), -1.0, 1.0));
+  const double g2 = std::acos(std::clamp(-n2.dot(n3), -1.0, 1.0)), g3 = std::acos(std::clamp(-n3.dot(n0), -1.0, 1.0));
+  r.b0 = n0.z();
+  r.b1 = n2.z();
+  r.k = 2.0 * M_PI - g2 - g3;
+  r.area = std::max(0.0, g0 + g1 - r.k);
+  return r;
+}
+
+Vec3d sample_spherical_rectangle(const SphericalRectangle& r, const Vec2& u) {
+  // The sub-rectangle [x0, xu] of solid angle u.x Omega (the paper's au, fu, cu, xu).
+  const double au = static_cast<double>(u.x()) * r.area + r.k;
+  const double fu = (std::cos(au) * r.b0 - r.b1) / std::sin(au);
+  double cu = 1.0 / std::sqrt(fu * fu + r.b0 * r.b0) * (fu > 0.0 ? 1.0 : -1.0);
+  cu = std::clamp(cu, -1.0, 1.0);
+  double xu = -(cu * r.z0) / std::sqrt(std::max(1e-300, 1.0 - cu * cu));
+  xu = std::clamp(xu, r.x0, r.x1);
+  // Along y at xu: the cosine-like height h uniform between its ends.
+  const double dd = std::sqrt(xu * xu + r.z0 * r.z0);
+  const double h0 = r.y0 / std::sqrt(dd * dd + r.y0 * r.y0), h1 = r.y1 / std::sqrt(dd * dd + r.y1 * r.y1);
+  const double hv = h0 + static_cast<double>(u.y()) * (h1 - h0), hv2 = hv * hv;
+  const double yv = hv2 < 1.0 - 1e-12 ? (hv * dd) / std::sqrt(1.0 - hv2) : r.y1;
+  return r.o + xu * r.x + std::clamp(yv, r.y0, r.y1) * r.y + r.z0 * r.z;
+}
+
 Vec3 sample_power_cosine(const Vec2& u, double exponent) {
   // Inversion of the CDF of cos^n: cos(alpha) = xi^(1/(n+1)); 1 - cos via expm1 keeps sharp lobes exact.
   const double xi = std::max(static_cast<double>(u.x()), 1e-300);

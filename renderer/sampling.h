@@ -58,6 +58,21 @@ double spherical_triangle_area(const Vec3d& a, const Vec3d& b, const Vec3d& c);
 // pdf = 1 / Omega. Computed in double; precise for Omega above about 1e-4 sr (callers fall back below).
 Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec2& u);
 
+// The rectangle with corner s and orthogonal edges ex, ey as seen from o, for sampling it uniformly in solid
+// angle (Urena, Fajardo and King 2013, "An Area-Preserving Parametrization for Spherical Rectangles"): a
+// local frame at o with x, y along the edges and z toward the rectangle's plane, the rectangle spanning
+// [x0, x1] x [y0, y1] at depth z0 < 0, and the terms of the inversion. `area` is the solid angle Omega
+// (0 when o lies in the plane). Computed in double.
+struct SphericalRectangle {
+  Vec3d o, x, y, z;
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0, z0 = 0;
+  double b0 = 0, b1 = 0, k = 0, area = 0;
+};
+SphericalRectangle spherical_rectangle(const Vec3d& o, const Vec3d& s, const Vec3d& ex, const Vec3d& ey);
+// The point of the rectangle whose direction from o is uniform in solid angle (pdf = 1 / Omega): u.x picks
+// the sub-rectangle [x0, x_u] of solid angle u.x Omega, u.y the height whose projection is uniform there.
+Vec3d sample_spherical_rectangle(const SphericalRectangle& r, const Vec2& u);
+
 // A discrete distribution over weights, sampled by inversion of its CDF.
 class DiscreteDistribution {
  public:

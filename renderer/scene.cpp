@@ -12,6 +12,14 @@ float triangle_area(const ShapeDesc& s, std::uint32_t prim) {
   const Vec3 a = triangle_vertex(s, prim, 0), b = triangle_vertex(s, prim, 1), c = triangle_vertex(s, prim, 2);
   return 0.5f * (b - a).cross(c - a).norm();
 }
+// Whether a quad's corners p0 p1 p2 p3 form a parallelogram (p0 + p2 = p1 + p3) with non-zero area, to a
+// relative 1e-5 of its edges (float coordinates of a measured scene are exact to about 1e-7).
+bool is_parallelogram(const ShapeDesc& s) {
+  if (!s.quad || s.positions.size() != 4) return false;
+  const Vec3 &p0 = s.positions[0], &p1 = s.positions[1], &p2 = s.positions[2], &p3 = s.positions[3];
+  const float scale = std::max((p1 - p0).norm(), (p3 - p0).norm());
+  return scale > 0.0f && ((p0 + p2) - (p1 + p3)).norm() <= 1e-5f * scale && (p1 - p0).cross(p3 - p0).norm() > 0.0f;
+}
 }  // namespace
 
 Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
@@ -33,6 +41,7 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
 
   std::vector<double> power;
   m_first_light.assign(m_desc.shapes.size(), kNoLight);
+  m_light_per_prim.assign(m_desc.shapes.size(), 1);
   for (std::uint32_t si = 0; si < m_desc.shapes.size(); ++si) {
     const ShapeDesc& s = m_desc.shapes[si];
     m_triangle_base.push_back(static_cast<std::uint32_t>(m_triangles.size()));
@@ -63,6 +72,21 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
       l.Le = s.emission;
       m_lights.push_back(l);
       power.push_back(le * area * M_PI);
+      m_light_per_prim[si] = 0;
+    } else if (is_parallelogram(s)) {
+      Light l{Light::Kind::Quad, si, 0};
+      l.a = s.positions[0];
+      l.e1 = s.positions[1] - l.a;
+      l.e2 = s.positions[3] - l.a;
+      const Vec3 c = l.e1.cross(l.e2);
+      l.area = c.norm();
+      l.n = c / l.area;
+      l.inv_area = 1.0f / l.area;
+      l.Le = s.emission;
+      l.rectangle = std::abs(l.e1.dot(l.e2)) <= 1e-6f * l.e1.norm() * l.e2.norm();
+      m_lights.push_back(l);
+      power.push_back(le * l.area * M_PI);
+      m_light_per_prim[si] = 0;
     } else {
       for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
         const float area = triangle_area(s, prim);
@@ -183,43 +207,84 @@ Scene::SphericalTriangle Scene::spherical_triangle(const Light& light, const Vec
   return st;
 }
 
+Scene::SphericalQuad Scene::spherical_quad(const Light& light, const Vec3& ref) {
+  SphericalQuad q;
+  const Vec3d r = ref.cast<double>(), a = light.a.cast<double>(), e1 = light.e1.cast<double>(),
+              e2 = light.e2.cast<double>();
+  q.front = light.n.cast<double>().dot(r - a) > 0.0;
+  if (light.rectangle) {
+    q.rect = spherical_rectangle(r, a, e1, e2);
+    q.area = q.rect.area;
+  } else {
+    const Vec3d va = (a - r).normalized(), vb = (a + e1 - r).normalized(), vc = (a + e1 + e2 - r).normalized(),
+                vd = (a + e2 - r).normalized();
+    q.t0 = {va, vb, vc, spherical_triangle_area(va, vb, vc)};
+    q.t1 = {va, vc, vd, spherical_triangle_area(va, vc, vd)};
+    q.area = q.t0.area + q.t1.area;
+    q.first_share = q.area > 0.0 ? q.t0.area / q.area : 0.0;
+  }
+  q.usable = q.front && q.area >= kMinSphericalArea && q.area <= kMaxSphericalArea && std::isfinite(q.area);
+  return q;
+}
+
 float Scene::SphereCone::pdf(float pmf) const { return static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max)); }
 
-std::optional<LightSample> Scene::sample_light(const Vec3& ref, float u_select, const Vec2& u,
-                                               LightSampling strategy) const {
+std::optional<LightSample> Scene::sample_light(const Vec3& ref, const Vec2& u_light, LightSampling strategy) const {
   if (m_lights.empty()) return std::nullopt;
-  const std::size_t li = m_light_selection.sample_index(u_select);
+  float ux = u_light.x();
+  const std::size_t li = m_light_selection.sample(ux);  // ux rescaled to the chosen light's interval
+  const Vec2 u(ux, u_light.y());
   const float pmf = m_light_selection.pmf(li);
   const Light& light = m_lights[li];
+  const auto id = static_cast<std::uint32_t>(li);
   if (light.kind == Light::Kind::Background) {
     const Vec3 wi = sample_uniform_sphere(u);
-    return LightSample{
-        wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi, static_cast<std::uint32_t>(li)};
+    return LightSample{wi, kInf, m_desc.background, pmf * kUniformSpherePdf, Vec3::Zero(), -wi, id};
   }
-  if (light.kind == Light::Kind::Triangle && strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
-    // Uniform in the subtended solid angle: pdf = pmf / Omega; the point is where the direction meets the
-    // triangle's plane.
+  // A direction uniform in a solid angle (pdf = pmf / Omega), and the point where it meets the light's plane.
+  auto from_direction = [&](const Vec3d& w, double omega) -> std::optional<LightSample> {
+    const Vec3d n = light.n.cast<double>();
+    const double t = n.dot(light.a.cast<double>() - ref.cast<double>()) / n.dot(w);
+    const float pdf = static_cast<float>(pmf / omega);
+    if (!(t > 0.0) || !std::isfinite(t) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+    const Vec3 wf = w.cast<float>();
+    return LightSample{wf, static_cast<float>(t), light.Le, pdf, ref + static_cast<float>(t) * wf, light.n, id};
+  };
+  const bool solid_angle = strategy == LightSampling::SolidAngle && light.inv_area > 0.0f;
+  if (light.kind == Light::Kind::Triangle && solid_angle) {
     const SphericalTriangle st = spherical_triangle(light, ref);
     if (!st.front) return std::nullopt;
-    if (st.usable) {
-      const Vec3d w = sample_spherical_triangle(st.a, st.b, st.c, u);
-      const Vec3d n = light.n.cast<double>();
-      const double t = n.dot(light.a.cast<double>() - ref.cast<double>()) / n.dot(w);
-      const float pdf = static_cast<float>(pmf / st.area);
-      if (!(t > 0.0) || !std::isfinite(t) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
-      const Vec3 wf = w.cast<float>();
-      return LightSample{wf,      static_cast<float>(t),         light.Le, pdf, ref + static_cast<float>(t) * wf,
-                         light.n, static_cast<std::uint32_t>(li)};
+    if (st.usable) return from_direction(sample_spherical_triangle(st.a, st.b, st.c, u), st.area);
+  }
+  if (light.kind == Light::Kind::Quad && solid_angle) {
+    const SphericalQuad q = spherical_quad(light, ref);
+    if (!q.front) return std::nullopt;
+    if (q.usable && light.rectangle) {
+      const Vec3d p = sample_spherical_rectangle(q.rect, u);
+      const Vec3d d = p - ref.cast<double>();
+      const double dist = d.norm();
+      const float pdf = static_cast<float>(pmf / q.area);
+      if (!(dist > 0.0) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+      const Vec3 wf = (d / dist).cast<float>();
+      return LightSample{wf, static_cast<float>(dist), light.Le, pdf, p.cast<float>(), light.n, id};
+    }
+    if (q.usable) {
+      // One of the two spherical triangles, in proportion to its solid angle: the choice reuses u.x.
+      const bool first = u.x() < q.first_share;
+      const double share = first ? q.first_share : 1.0 - q.first_share;
+      const float ur = static_cast<float>(
+          std::min((first ? u.x() : u.x() - q.first_share) / share, static_cast<double>(0.99999994f)));
+      const SphericalTriangle& t = first ? q.t0 : q.t1;
+      return from_direction(sample_spherical_triangle(t.a, t.b, t.c, Vec2(ur, u.y())), q.area);
     }
   }
-  if (light.kind == Light::Kind::Triangle) {
-    const Vec2 b = sample_uniform_triangle(u);
+  if (light.kind == Light::Kind::Triangle || light.kind == Light::Kind::Quad) {
+    const Vec2 b = light.kind == Light::Kind::Triangle ? sample_uniform_triangle(u) : u;
     const Vec3 y = light.a + b.x() * light.e1 + b.y() * light.e2;
     const Vec3 d = y - ref;
     const TriangleDensity td = triangle_density(light, pmf, d);
     if (!(td.pdf > 0.0f)) return std::nullopt;
-    return LightSample{
-        d * (td.nd * td.m), td.dist, light.Le, td.pdf, y, light.n, static_cast<std::uint32_t>(li)};  // 1/dist = nd m
+    return LightSample{d * (td.nd * td.m), td.dist, light.Le, td.pdf, y, light.n, id};  // 1/dist = nd m
   }
   const ShapeDesc& s = m_desc.shapes[light.shape];
   // Sphere: uniform in the cone of directions it subtends (pbrt-v4, Sphere::Sample with a reference point).
@@ -247,12 +312,18 @@ float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strat
     const SphereCone cone = sphere_cone(s, (s.center - ref).cast<double>());
     return cone.one_minus_cos_max > 0.0 ? cone.pdf(m_light_selection.pmf(first)) : 0.0f;
   }
-  const std::uint32_t li = first + h.prim;
+  const std::uint32_t li = m_light_per_prim[h.shape] ? first + h.prim : first;
   const Light& light = m_lights[li];
   if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
-    const SphericalTriangle st = spherical_triangle(light, ref);
-    if (!st.front) return 0.0f;
-    if (st.usable) return static_cast<float>(m_light_selection.pmf(li) / st.area);
+    if (light.kind == Light::Kind::Quad) {
+      const SphericalQuad q = spherical_quad(light, ref);
+      if (!q.front) return 0.0f;
+      if (q.usable) return static_cast<float>(m_light_selection.pmf(li) / q.area);
+    } else {
+      const SphericalTriangle st = spherical_triangle(light, ref);
+      if (!st.front) return 0.0f;
+      if (st.usable) return static_cast<float>(m_light_selection.pmf(li) / st.area);
+    }
   }
   return triangle_density(light, m_light_selection.pmf(li), h.p - ref).pdf;
 }

@@ -24,6 +24,9 @@ struct ShapeDesc {
   Color emission = Color::Zero();  // uniform, one-sided (the side the geometric normal points to)
   std::vector<Vec3> positions;     // triangles: counter-clockwise seen from the front
   std::vector<std::uint32_t> indices;
+  // A "quad": positions p0 p1 p2 p3 in order, as the triangles p0 p1 p2 and p0 p2 p3. An emitting quad that
+  // is a parallelogram is one luminaire, sampled as one shape.
+  bool quad = false;
   Vec3 center = Vec3::Zero();  // sphere; its normal points outwards
   float radius = 0.0f;
 };
@@ -65,20 +68,24 @@ struct LightSample {
   std::uint32_t light = 0;  // the light entry sampled
 };
 
-// How a triangle light is sampled from a reference point: uniformly in its area (the density converted to
-// solid angle by dist^2 / cos, unbounded near the light), or uniformly in the solid angle it subtends
-// (Arvo 1995; bounded). Spheres always sample their cone, the background its sphere of directions.
+// How a triangle or quad light is sampled from a reference point: uniformly in its area (the density
+// converted to solid angle by dist^2 / cos, unbounded near the light), or uniformly in the solid angle it
+// subtends (bounded): a triangle by Arvo's construction (1995), a rectangle by Urena, Fajardo and King's
+// (2013), any other parallelogram as its two spherical triangles, one chosen in proportion to its solid
+// angle. Spheres always sample their cone, the background its sphere of directions.
 enum class LightSampling { Area, SolidAngle };
 
 // A light source: one emitting triangle (its vertex a, edges e1, e2 and unit normal copied here, so a
-// sample touches one record), one emitting sphere, or the background.
+// sample touches one record), one emitting parallelogram (corner a, edges e1 to its second corner and e2
+// to its fourth; `rectangle` when they are orthogonal), one emitting sphere, or the background.
 struct Light {
-  enum class Kind { Triangle, Sphere, Background };
+  enum class Kind { Triangle, Quad, Sphere, Background };
   Kind kind;
   std::uint32_t shape = 0, prim = 0;
-  float area = 0.0f, inv_area = 0.0f;  // inv_area: triangles only (0 for a zero-area one, never chosen)
+  float area = 0.0f, inv_area = 0.0f;  // inv_area: triangles and quads (0 for a zero-area one, never chosen)
   Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
   Color Le = Color::Zero();
+  bool rectangle = false;
 };
 
 // What shading a triangle hit needs, gathered in one record: the vertices (for the barycentric hit
@@ -106,7 +113,7 @@ class Scene {
   std::optional<std::uint32_t> light_index(const SurfaceHit& h) const {
     const std::uint32_t first = m_first_light[h.shape];
     if (first == kNoLight) return std::nullopt;
-    return m_desc.shapes[h.shape].kind == ShapeDesc::Kind::Sphere ? first : first + h.prim;
+    return m_light_per_prim[h.shape] ? first + h.prim : first;
   }
   std::optional<std::uint32_t> background_light() const {
     return m_background_light == kNoLight ? std::nullopt : std::optional<std::uint32_t>(m_background_light);
@@ -153,8 +160,10 @@ class Scene {
   bool is_emitter(const SurfaceHit& h) const { return m_first_light[h.shape] != kNoLight; }
 
   // Luminaire sampling from a reference point, light chosen in proportion to power; nullopt when the
-  // sampled point cannot emit toward ref (its back side, or ref inside a sphere light).
-  std::optional<LightSample> sample_light(const Vec3& ref, float u_select, const Vec2& u,
+  // sampled point cannot emit toward ref (its back side, or ref inside a sphere light). The choice reuses
+  // its sample: u.x picks the light from the power CDF and, rescaled to its interval, is the first value
+  // of the light's own 2D sample, so a stratified u stays stratified within each light.
+  std::optional<LightSample> sample_light(const Vec3& ref, const Vec2& u,
                                           LightSampling strategy = LightSampling::Area) const;
   // The density sample_light has, with the same strategy, for the direction from ref to the emitter point
   // at `h`.
@@ -200,12 +209,22 @@ class Scene {
     bool front = false, usable = false;
   };
   static SphericalTriangle spherical_triangle(const Light& light, const Vec3& ref);
+  // The same for a parallelogram light: its solid angle as a spherical rectangle (a rectangle) or as the
+  // two spherical triangles a, a+e1, a+e1+e2 and a, a+e1+e2, a+e2 (first_share: the first's part).
+  struct SphericalQuad {
+    SphericalRectangle rect;
+    SphericalTriangle t0, t1;
+    double area = 0.0, first_share = 0.0;
+    bool front = false, usable = false;
+  };
+  static SphericalQuad spherical_quad(const Light& light, const Vec3& ref);
   SceneDesc m_desc;
   Accel m_accel;
   std::vector<std::uint32_t> m_geom_to_shape;
   std::vector<TriangleRecord> m_triangles;     // every shape's triangles, back to back
   std::vector<std::uint32_t> m_triangle_base;  // per shape: the index of its first triangle record
   std::vector<std::uint32_t> m_first_light;    // per shape: its first light entry, or kNoLight
+  std::vector<std::uint8_t> m_light_per_prim;  // per shape: one light per triangle (else one for the shape)
   std::vector<Light> m_lights;
   DiscreteDistribution m_light_selection;
   std::uint32_t m_background_light = kNoLight;

@@ -2,6 +2,7 @@
 
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <map>
 
 #include "config.h"
@@ -141,6 +142,7 @@ ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& m
     for (std::size_t k = 0; k < 4; ++k)
       s.positions.push_back(r.vec3_value(v[k], r.key_path("vertices") + "/" + std::to_string(k)));
     s.indices = {0, 1, 2, 0, 2, 3};
+    s.quad = true;
   } else if (type == "triangles") {
     const json& v = r.array("vertices");
     const json& idx = r.array("indices");
@@ -163,6 +165,16 @@ ShapeDesc read_shape(JsonReader r, const std::map<std::string, std::uint32_t>& m
     load_obj(r, base, s);
   }
   check_extent(r, type, s, type == "quad" || type == "triangles" ? &r.array("vertices") : nullptr);
+  // An emitter is sampled by its area or its solid angle: both triangles must span one. (A quad that
+  // only reflects may be degenerate: Embree skips its empty triangles.)
+  if (type == "quad" && s.emission.maxCoeff() > 0.0f) {
+    const Vec3 &p0 = s.positions[0], &p1 = s.positions[1], &p2 = s.positions[2], &p3 = s.positions[3];
+    const float scale = std::max({(p1 - p0).norm(), (p2 - p0).norm(), (p3 - p0).norm()});
+    const float eps = 1e-6f * scale * scale;
+    if (!((p1 - p0).cross(p2 - p0).norm() > eps) || !((p2 - p0).cross(p3 - p0).norm() > eps))
+      r.fail_value("vertices",
+                   "the 4 corners of an emitting quad (\"" + s.name + "\") with non-zero area and no three collinear");
+  }
   r.finish();
   return s;
 }

@@ -13,6 +13,7 @@ add_executable(pathlab_tests
   renderer/sampler_test.cpp
   renderer/sampling_test.cpp
   renderer/spherical_triangle_test.cpp
+  renderer/quad_light_test.cpp
   renderer/scene_loader_test.cpp
   renderer/scenes_test.cpp
   renderer/integrators/agreement_test.cpp

@@ -175,10 +175,11 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float li
   for (std::uint32_t li = 0; li < scene.lights().size(); ++li) {
     const Light& light = scene.lights()[li];
     if (light.kind == Light::Kind::Background || !(points(li, kInf) > kMinPoints)) continue;
-    if (light.kind == Light::Kind::Triangle) {
+    if (light.kind == Light::Kind::Triangle || light.kind == Light::Kind::Quad) {
       mark(light.a);
       mark(light.a + light.e1);
       mark(light.a + light.e2);
+      if (light.kind == Light::Kind::Quad) mark(light.a + light.e1 + light.e2);
     } else {
       mark(scene.desc().shapes[light.shape].center);
     }
@@ -230,9 +231,10 @@ int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam,
 int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_edges_only) {
   const Scene& scene = ctx.scene;
   if (!scene.has_lights()) return 0;
-  const float u_select = ctx.sampler.next_1d();
-  const Vec2 u_pos = ctx.sampler.next_2d(), u_dir = ctx.sampler.next_2d();
-  const std::uint32_t li = static_cast<std::uint32_t>(scene.light_selection().sample_index(u_select));
+  // The light is chosen with the position sample's first value, which is then rescaled for the position.
+  Vec2 u_pos = ctx.sampler.next_2d();
+  const Vec2 u_dir = ctx.sampler.next_2d();
+  const std::uint32_t li = static_cast<std::uint32_t>(scene.light_selection().sample(u_pos.x()));
   const float pmf = scene.light_selection().pmf(li);
   const Light& light = scene.lights()[li];
   ++ctx.counters.light_vertices;
@@ -259,10 +261,12 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
     beta1 = scene.background() * (kPi * R * R / pdf_dir);
   } else {
     Vec3 p, n;
-    if (light.kind == Light::Kind::Triangle) {
-      const Vec2 b = sample_uniform_triangle(u_pos);
+    std::uint32_t prim = light.prim;
+    if (light.kind == Light::Kind::Triangle || light.kind == Light::Kind::Quad) {
+      const Vec2 b = light.kind == Light::Kind::Triangle ? sample_uniform_triangle(u_pos) : u_pos;
       p = light.a + b.x() * light.e1 + b.y() * light.e2;
       n = light.n;
+      if (light.kind == Light::Kind::Quad) prim = b.y() > b.x() ? 1 : 0;  // triangles p0 p1 p2, p0 p2 p3
     } else {
       const ShapeDesc& sphere = scene.desc().shapes[light.shape];
       n = sample_uniform_sphere(u_pos);
@@ -271,7 +275,7 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
     const float pdf_pos = light.area > 0.0f ? pmf / light.area : 0.0f;
     const Vec3 w_local = sample_cosine_hemisphere(u_dir);
     if (!(pdf_pos > 0.0f) || w_local.z() <= 0.0f) return 0;
-    const SurfaceHit at{p, n, 0.0f, light.shape, light.prim};
+    const SurfaceHit at{p, n, 0.0f, light.shape, prim};
     y[0] = Vertex{Vertex::Kind::Light, false, p, n, Vec3::Zero(), at, light.Le / pdf_pos, pdf_pos, 0.0f, nullptr, li};
     ray = scene.spawn_ray(at, Frame(n).to_world(w_local));
     beta1 = light.Le * (kPi / pdf_pos);  // Le cos / (p_pos cos / pi)
@@ -303,9 +307,7 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
     if (!light) ++ctx.counters.bounces;
     const Frame frame(face_toward(cur.n, cur.wo));
     const Vec3 wo_local = frame.to_local(cur.wo);
-    const Vec2 u = ctx.sampler.next_2d();
-    const float u_lobe = ctx.sampler.next_1d();
-    const auto bs = bsdf_sample(*cur.material, wo_local, u, u_lobe);
+    const auto bs = bsdf_sample(*cur.material, wo_local, ctx.sampler.next_2d());
     if (!bs) break;
     const Vec3 wi = bs->delta ? unit(frame.to_world(bs->wi)) : frame.to_world(bs->wi);
     const float pdf_fwd = bs->delta ? 1.0f : bs->pdf;
@@ -544,10 +546,8 @@ class Bdpt final : public Integrator {
       shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     } else if (s == 1) {
       if (pt.kind != Vertex::Kind::Surface || pt.delta) return c;
-      const float u_select = ctx.sampler.next_1d();
-      const Vec2 u = ctx.sampler.next_2d();
       ++ctx.counters.light_samples;
-      const auto ls = scene.sample_light(pt.p, u_select, u, m_p.light_sampling);
+      const auto ls = scene.sample_light(pt.p, ctx.sampler.next_2d(), m_p.light_sampling);
       if (!ls) return c;
       const bool sky = std::isinf(ls->dist);
       sampled = Vertex{sky ? Vertex::Kind::Background : Vertex::Kind::Light,

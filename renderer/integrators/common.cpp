@@ -38,9 +38,7 @@ Color emitted_toward(const Scene& scene, const std::optional<SurfaceHit>& hit, c
 }
 
 std::optional<DirectionSample> sample_brdf(PathContext& ctx, const ShadingPoint& x) {
-  const Vec2 u = ctx.sampler.next_2d();
-  const float u_lobe = ctx.sampler.next_1d();
-  const auto bs = bsdf_sample(*x.material, x.wo_local, u, u_lobe);
+  const auto bs = bsdf_sample(*x.material, x.wo_local, ctx.sampler.next_2d());
   if (!bs) return std::nullopt;
   // A unit vector in an orthonormal frame stays unit to a few ulps, and each bounce samples afresh, so
   // nothing accumulates; only a delta lobe's direction derives from the previous one (a chain of
@@ -60,10 +58,8 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
 std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const ShadingPoint& x) {
   if (x.material->is_delta()) return std::nullopt;
   const Scene& scene = ctx.scene;
-  const float u_select = ctx.sampler.next_1d();
-  const Vec2 u = ctx.sampler.next_2d();
   ++ctx.counters.light_samples;
-  const auto ls = scene.sample_light(x.hit.p, u_select, u, ctx.light_sampling);
+  const auto ls = scene.sample_light(x.hit.p, ctx.sampler.next_2d(), ctx.light_sampling);
   if (!ls) return std::nullopt;
   const Vec3 wi = x.frame.to_local(ls->wi);
   const Color f = bsdf_eval(*x.material, x.wo_local, wi);

@@ -29,8 +29,7 @@ double direction_pdf(const Scene& scene, const Vec3& ref, const Vec3& w) {
 void chi_square_light(const Scene& scene, const Vec3& ref, const Vec3& axis, double theta_max, std::uint64_t seed) {
   Rng rng(seed, 0, 0);
   auto sample = [&]() -> std::optional<Vec3> {
-    const float u = rng.next_1d();
-    const auto ls = scene.sample_light(ref, u, rng.next_2d());
+    const auto ls = scene.sample_light(ref, rng.next_2d());
     if (!ls) return std::nullopt;
     return ls->wi;
   };

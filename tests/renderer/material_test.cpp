@@ -36,7 +36,7 @@ TEST_P(GlossyLobeTest, SampleMatchesPdf) {
   Rng rng(11, static_cast<std::uint64_t>(c.exponent), static_cast<std::uint64_t>(c.theta_o * 1000));
   auto sample = [&]() -> std::optional<Vec3> {
     const Vec2 u = rng.next_2d();
-    const auto s = bsdf_sample(m, wo, u, rng.next_1d());
+    const auto s = bsdf_sample(m, wo, u);
     if (!s) return std::nullopt;
     return s->wi;
   };
@@ -58,7 +58,7 @@ TEST_P(GlossyLobeTest, EnergyConservationAndWeights) {
   double sum = 0.0, sum_sq = 0.0;
   for (int i = 0; i < n; ++i) {
     const Vec2 u = rng.next_2d();
-    const auto s = bsdf_sample(m, wo, u, rng.next_1d());
+    const auto s = bsdf_sample(m, wo, u);
     if (!s) continue;
     const double w = s->weight[0];
     const double expect = bsdf_eval(m, wo, s->wi)[0] * s->wi.z() / bsdf_pdf(m, wo, s->wi);
@@ -89,7 +89,7 @@ TEST(Glossy, WhiteFurnaceAtNormalIncidence) {
     double sum = 0.0, sum_sq = 0.0;
     for (int i = 0; i < samples; ++i) {
       const Vec2 u = rng.next_2d();
-      const auto s = bsdf_sample(m, Vec3::UnitZ(), u, rng.next_1d());
+      const auto s = bsdf_sample(m, Vec3::UnitZ(), u);
       const double w = s ? s->weight[0] : 0.0;
       sum += w;
       sum_sq += w * w;
@@ -115,7 +115,7 @@ TEST(Brdf, Reciprocity) {
 TEST(Brdf, DiffuseAlbedoIsExact) {
   const Material m = Material::diffuse(Color(0.725f, 0.71f, 0.68f));
   Rng rng(15, 0, 0);
-  const auto s = bsdf_sample(m, incident(0.5), rng.next_2d(), rng.next_1d());
+  const auto s = bsdf_sample(m, incident(0.5), rng.next_2d());
   ASSERT_TRUE(s);
   EXPECT_FLOAT_EQ(s->weight[0], 0.725f);  // f cos / pdf = albedo exactly
 }
@@ -123,7 +123,7 @@ TEST(Brdf, DiffuseAlbedoIsExact) {
 TEST(Brdf, MirrorIsADelta) {
   const Material m = Material::mirror(Color::Constant(0.9f));
   const Vec3 wo = incident(0.6);
-  const auto s = bsdf_sample(m, wo, Vec2(0.3f, 0.3f), 0.5f);
+  const auto s = bsdf_sample(m, wo, Vec2(0.3f, 0.3f));
   ASSERT_TRUE(s);
   EXPECT_TRUE(s->delta);
   EXPECT_NEAR(s->wi.x(), -wo.x(), 1e-7f);

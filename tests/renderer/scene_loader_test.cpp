@@ -17,9 +17,11 @@ TEST(SceneLoader, CornellBoxLoadsAsMeasured) {
   EXPECT_EQ(d.shapes.size(), 16u);  // light, 5 walls, 2 blocks of 5 quads
   EXPECT_NEAR(d.camera.fov_y_degrees(), 39.3077f, 1e-3f);
   const Scene scene(d);
-  // The light (130 x 105 mm, two triangles) is the only emitter.
-  ASSERT_EQ(scene.lights().size(), 2u);
-  EXPECT_NEAR(scene.lights()[0].area + scene.lights()[1].area, 130.0f * 105.0f, 1e-2f);
+  // The light, a 130 x 105 mm rectangle, is the only emitter: one quad luminaire.
+  ASSERT_EQ(scene.lights().size(), 1u);
+  EXPECT_EQ(scene.lights()[0].kind, Light::Kind::Quad);
+  EXPECT_TRUE(scene.lights()[0].rectangle);
+  EXPECT_NEAR(scene.lights()[0].area, 130.0f * 105.0f, 1e-2f);
 }
 
 // Every file of the malformed corpus is rejected with one line naming the file, the JSON path and

@@ -141,8 +141,7 @@ TEST_P(SolidAngleLightTest, SampledDirectionsFollowLightPdf) {
     theta_max = std::max(theta_max, static_cast<double>(std::acos(std::min(1.0f, axis.dot((v - ref).normalized())))));
   const auto r = test::chi_square_directions(
       [&]() -> std::optional<Vec3> {
-        const float u = rng.next_1d();
-        const auto ls = scene.sample_light(ref, u, rng.next_2d(), LightSampling::SolidAngle);
+        const auto ls = scene.sample_light(ref, rng.next_2d(), LightSampling::SolidAngle);
         if (!ls) return std::nullopt;
         return ls->wi;
       },
@@ -156,8 +155,7 @@ TEST_P(SolidAngleLightTest, SampledAndHitDensitiesAgreeAndMisWeightsSumToOne) {
   const Vec3 ref(0.3f, -0.2f, 0.0f);
   Rng rng(64, 0, 0);
   for (int i = 0; i < 20000; ++i) {
-    const float u = rng.next_1d();
-    const auto ls = scene.sample_light(ref, u, rng.next_2d(), LightSampling::SolidAngle);
+    const auto ls = scene.sample_light(ref, rng.next_2d(), LightSampling::SolidAngle);
     ASSERT_TRUE(ls);
     const auto h = scene.intersect(Ray{ref, ls->wi, kInf});
     ASSERT_TRUE(h);
@@ -178,8 +176,7 @@ TEST(SolidAngleLight, ExtremesStayFinite) {
   Rng rng(65, 0, 0);
   for (const Vec3& ref : {Vec3(3, 0, 1), Vec3(0.2f, 0.1f, 1), Vec3(0, 0, 2)}) {
     for (int i = 0; i < 1000; ++i) {
-      const float u = rng.next_1d();
-      EXPECT_FALSE(scene.sample_light(ref, u, rng.next_2d(), LightSampling::SolidAngle)) << ref.transpose();
+      EXPECT_FALSE(scene.sample_light(ref, rng.next_2d(), LightSampling::SolidAngle)) << ref.transpose();
     }
   }
   SceneDesc d;
@@ -191,8 +188,7 @@ TEST(SolidAngleLight, ExtremesStayFinite) {
   d.shapes = {s};
   const Scene degenerate(d);
   for (int i = 0; i < 1000; ++i) {
-    const float u = rng.next_1d();
-    const auto ls = degenerate.sample_light(Vec3(0.2f, 0.2f, 3), u, rng.next_2d(), LightSampling::SolidAngle);
+    const auto ls = degenerate.sample_light(Vec3(0.2f, 0.2f, 3), rng.next_2d(), LightSampling::SolidAngle);
     if (ls) {
       EXPECT_TRUE(std::isfinite(ls->pdf) && ls->pdf > 0.0f);
     }

@@ -153,8 +153,7 @@ TEST(Bdpt, DensitiesIntegrateToOneOverAClosedScene) {
       int accepted = 0;
       for (int i = 0; i < kDraws; ++i) {
         sampler->start_pixel_sample(99, static_cast<std::uint32_t>(i));
-        const Vec2 u = sampler->next_2d();
-        accepted += bsdf_sample(*cur.material, f.to_local(direction(cur, from)), u, sampler->next_1d()).has_value();
+        accepted += bsdf_sample(*cur.material, f.to_local(direction(cur, from)), sampler->next_2d()).has_value();
       }
       const double p = static_cast<double>(accepted) / kDraws;
       return std::pair{p, std::sqrt(p * (1.0 - p) / kDraws)};
@@ -271,9 +270,7 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
         for (int j = 0; j < k; ++j) path.x[k - j] = z[j];
         // x_0: the emitter point z[k] if the walk went on to one, else a point of a random light.
         sampler->start_pixel_sample(static_cast<std::uint64_t>(total), 0);
-        const Vec2 u = sampler->next_2d();
-        const float u_select = sampler->next_1d();
-        const auto ls = scene.sample_light(z[k - 1].p, u_select, u);
+        const auto ls = scene.sample_light(z[k - 1].p, sampler->next_2d());
         if (!ls) continue;
         if (std::isinf(ls->dist)) {
           path.x[0] = Vertex{Vertex::Kind::Background,

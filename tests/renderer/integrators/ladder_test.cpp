@@ -75,7 +75,7 @@ TEST(Mis, WeightsOfBothStrategiesSumToOne) {
       const Material m = Material::glossy(Color::Constant(0.1f), Color::Constant(0.9f), n);
       for (int i = 0; i < 200; ++i) {
         const Vec3 ref(rng.next_1d() * 10.0f, rng.next_1d() * 10.0f, 0.0f);
-        const auto ls = scene.sample_light(ref, rng.next_1d(), rng.next_2d());
+        const auto ls = scene.sample_light(ref, rng.next_2d());
         if (!ls) continue;
         const Vec3 wo = sample_cosine_hemisphere(rng.next_2d());
         pairs.push_back({ls->pdf, bsdf_pdf(m, wo, ls->wi.z() > 0 ? ls->wi : Vec3(-ls->wi))});

@@ -7,7 +7,7 @@
 //   sphere of radius r whose centre is at distance d and angle theta from the normal, wholly above the
 //     horizon: E = pi L (r / d)^2 cos theta.
 // Each estimate passes a two-sided z-test against the exact value (independent samples of the
-// `independent` sampler), Sidak-corrected alpha = 0.01 over every (case, configuration) pair: 13 cases x
+// `independent` sampler), Sidak-corrected alpha = 0.01 over every (case, configuration) pair: 21 cases x
 // (6 versions + the 3 that sample luminaires again with solid-angle sampling), |z| < 3.9, where a bound
 // of 3 standard errors would flag a correct pair in about every fourth run of this suite.
 // The versions that sample luminaires also resolve 0.1% (3 standard errors <= 0.1% of the value), which is
@@ -33,6 +33,7 @@ struct LuminaireCase {
   std::vector<Vec3> polygon;  // counter-clockwise seen from the lit side; empty for a sphere
   Vec3 center = Vec3::Zero();
   float radius = 0.0f;
+  bool quad = false;  // the polygon as a "quad" shape: one luminaire (a parallelogram), else its triangles
 };
 
 void PrintTo(const LuminaireCase& c, std::ostream* os) { *os << c.name; }
@@ -41,8 +42,9 @@ std::vector<Vec3> square(const Vec3& c, const Vec3& du, const Vec3& dv) {
   return {c - du - dv, c + du - dv, c + du + dv, c - du + dv};
 }
 
-// A face-down unit square at height 1 (the case), tilted lights, triangles, slivers and lights
-// far to the side (down to 10 degrees of elevation), and sphere lights seen from the side.
+// A face-down unit square at height 1, tilted lights, triangles, slivers and lights far to the side (down
+// to 10 degrees of elevation), as triangles and as one quad luminaire (rectangles and parallelograms), and
+// sphere lights seen from the side.
 std::vector<LuminaireCase> cases() {
   const Vec3 x(0.5f, 0, 0), z(0, 0, 0.5f);
   std::vector<LuminaireCase> c;
@@ -71,6 +73,17 @@ std::vector<LuminaireCase> cases() {
   c.push_back({"SliverAlong",
                Vec3(2.5f, 0, 0),
                {Vec3(-1, 1, -0.025f), Vec3(1, 1, -0.025f), Vec3(1, 1, 0.025f), Vec3(-1, 1, 0.025f)}});
+  // The same as quads, each one luminaire: rectangles (spherical-rectangle sampling) and parallelograms
+  // (two spherical triangles, one chosen by its solid angle).
+  for (LuminaireCase q : {c[0], c[2], c[4], c[5], c[10]}) {
+    q.name = "Rectangle" + q.name;
+    q.quad = true;
+    c.push_back(q);
+  }
+  const Vec3 shear = z + 0.6f * x;  // a parallelogram with edges at 50 degrees
+  c.push_back({"ParallelogramOverhead", Vec3(0.1f, 0, 0), square(Vec3(0, 1, 0), x, shear), Vec3::Zero(), 0.0f, true});
+  c.push_back({"ParallelogramAt1_5", Vec3(1.5f, 0, 0.4f), square(Vec3(0, 1, 0), x, shear), Vec3::Zero(), 0.0f, true});
+  c.push_back({"ParallelogramSteep80", Vec3(3, 0, 0), square(Vec3(0, 1, 0), steep, shear), Vec3::Zero(), 0.0f, true});
   // Spheres: distance 3 at 70 and 80 degrees from the normal (elevations 20 and 10 degrees).
   for (const float deg : {70.0f, 80.0f}) {
     const float th = deg * kPi / 180.0f;
@@ -117,6 +130,7 @@ Scene make_scene(const LuminaireCase& c) {
   } else {
     light.positions = c.polygon;
     for (std::uint32_t i = 1; i + 1 < c.polygon.size(); ++i) light.indices.insert(light.indices.end(), {0, i, i + 1});
+    light.quad = c.quad;
   }
   d.shapes = {floor, light};
   return Scene(std::move(d));
@@ -206,8 +220,7 @@ TEST_P(LuminaireTest, NoClearLightSampleIsOccluded) {
   Rng rng(7, 0, 0);
   int samples = 0, occluded = 0;
   for (int i = 0; i < 100000; ++i) {
-    const float u = rng.next_1d();
-    const auto ls = scene.sample_light(hit->p, u, rng.next_2d());
+    const auto ls = scene.sample_light(hit->p, rng.next_2d());
     if (!ls) continue;
     ++samples;
     if (scene.occluded(scene.shadow_ray(*hit, *ls))) ++occluded;
