@@ -19,7 +19,11 @@ experiments/experiment_config.cpp; the manifest records those in force):
   not_worse  A is not worse than each of `than` by more than `margin` in MSE: the same test on
              d - log(1 + margin), H0 "median >= 0" (a non-inferiority test);
   slope      each algorithm's RMSE slope against spp lies in `band`: two one-sided t-tests (TOST) on the
-             least-squares slope of 0.5 log MSE on log spp over every run, H0 "slope outside the band".
+             least-squares slope of 0.5 log MSE on log spp over every run, H0 "slope outside the band";
+  unbiased   each algorithm's mean signed error (bias column) is 0 at every spp: the trials' t statistic at
+             each spp, mapped to a normal quantile, squared and summed, is chi-square under H0 (the trials are
+             independent renders, whatever the sampler does within one); it holds unless that H0 is
+             rejected, at alpha / m over the family's m such tests.
 Errors are reference-noise-corrected (error_values): a run's MSE against the reference less the reference's
 own mean variance of its mean, so that the reference's noise does not pull every ratio toward 1. Where a run's
 corrected error is not positive (the reference cannot resolve it), that comparison uses the raw errors of all
@@ -46,8 +50,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from results import fail, results_from_argv  # noqa: E402
-from stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, wilcoxon_less,  # noqa: E402
-                   wilcoxon_two_sided)
+from stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedness,  # noqa: E402
+                   wilcoxon_less, wilcoxon_two_sided)
 
 # The defaults in force before manifests recorded the expectations (experiments/experiment_config.cpp owns
 # today's, and the manifest carries them): only for reading such a manifest.
@@ -102,6 +106,17 @@ class Runs:
             if rb is not None:
                 values.append((error_values(ra, metric), error_values(rb, metric)))
         return log_differences(values)
+
+    def bias_groups(self, scene, name):
+        """The signed mean errors (bias column) of every trial, grouped by spp."""
+        la = self.label(scene, name)
+        if la is None:
+            return []
+        by_spp = {}
+        for (s, label, spp, _), r in self.rows.items():
+            if s == scene and label == la and spp >= self.min_spp:
+                by_spp.setdefault(spp, []).append(float(r.get("bias", 0.0)))
+        return [by_spp[k] for k in sorted(by_spp)]
 
     def slope_points(self, scene, name):
         la = self.label(scene, name)
@@ -239,6 +254,23 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                                 f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
                                 f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
                                 + (f"; {basis}" if basis else ""), notes, same))
+    elif kind == "unbiased":
+        for a in e["algorithms"]:
+            groups = runs.bias_groups(scene, a)
+            r = unbiasedness(groups)
+            if r:
+                stat, k, p = r
+                # What these trials resolve: 3 standard errors of a spp point's mean error, at the noisiest
+                # spp and at the least noisy.
+                ses = [math.sqrt(sum((v - sum(g) / len(g)) ** 2 for v in g) / (len(g) - 1) / len(g))
+                       for g in groups if len(g) > 1]
+                notes = [f"resolves a bias of 3 standard errors of a point's mean error: {3 * max(ses):.2g} at the"
+                         f" noisiest spp, {3 * min(ses):.2g} at the least noisy"]
+                t = Test(scene, key, e, f"{scene}: {a} is unbiased", p,
+                         f"chi-square {stat:.3g} on {k} spp points (the trials' mean error at each, standardized)",
+                         notes)
+                t.kind = "unbiased"
+                out.append(t)
     elif kind == "slope":
         lo, hi = e["band"]
         for a in e["algorithms"]:
@@ -402,13 +434,22 @@ def main(argv):
                 "post hoc": [t for t in tests if t.status == "post hoc"]}
     verdicts = {}
     for family in families.values():
-        rejected, adjusted = holm([t.p for t in family], alpha)
-        for t, ok, padj in zip(family, rejected, adjusted):
+        # Claims hold when Holm rejects their H0; an "unbiased" expectation is a null hypothesis itself and holds
+        # unless rejected, at alpha / m over the family's m such tests (Bonferroni: the family's chance of
+        # failing a true one stays below alpha).
+        claims = [t for t in family if getattr(t, "kind", "") != "unbiased"]
+        nulls = [t for t in family if getattr(t, "kind", "") == "unbiased"]
+        rejected, adjusted = holm([t.p for t in claims], alpha)
+        for t, ok, padj in zip(claims, rejected, adjusted):
             verdicts[id(t)] = ("uninformative" if t.uninformative else "holds" if ok else "FAILED", padj)
+        for t in nulls:
+            padj = min(1.0, t.p * len(nulls))
+            verdicts[id(t)] = ("holds" if padj >= alpha else "FAILED", padj)
     print()
     for t in tests:
         verdict, padj = verdicts[id(t)]
-        print(f"  {verdict:<13} [{t.status}] {t.what}: {t.effect}; p = {t.p:.2g}, Holm-adjusted {padj:.2g}")
+        adjusted_by = "Bonferroni-adjusted" if getattr(t, "kind", "") == "unbiased" else "Holm-adjusted"
+        print(f"  {verdict:<13} [{t.status}] {t.what}: {t.effect}; p = {t.p:.2g}, {adjusted_by} {padj:.2g}")
         for n in t.notes:
             print(f"      {n}")
     lines = reference_lines(res.manifest.get("references", {}), scenes)

@@ -81,6 +81,62 @@ def t_sf(t, dof):
     return tail if t > 0 else 1.0 - tail
 
 
+def chi2_sf(x, k):
+    """P(X > x) for chi-square with k degrees of freedom: the regularized upper incomplete gamma Q(k/2, x/2),
+    by its series below s + 1 and its continued fraction above (Numerical Recipes 6.2)."""
+    if x <= 0.0:
+        return 1.0
+    s, y = 0.5 * k, 0.5 * x
+    log_front = -y + s * math.log(y) - math.lgamma(s)
+    if y < s + 1.0:
+        term = total = 1.0 / s
+        a = s
+        for _ in range(100000):
+            a += 1.0
+            term *= y / a
+            total += term
+            if abs(term) < abs(total) * 1e-15:
+                break
+        return max(0.0, 1.0 - total * math.exp(log_front))
+    b, c, d = y + 1.0 - s, 1.0 / 1e-300, 1.0 / (y + 1.0 - s)
+    h = d
+    for i in range(1, 100000):
+        an = -i * (i - s)
+        b += 2.0
+        d = an * d + b
+        d = 1e-300 if abs(d) < 1e-300 else d
+        c = b + an / c
+        c = 1e-300 if abs(c) < 1e-300 else c
+        d = 1.0 / d
+        h *= d * c
+        if abs(d * c - 1.0) < 1e-15:
+            break
+    return h * math.exp(log_front)
+
+
+def unbiasedness(groups):
+    """A test of 'every group's mean is 0' from independent trials: each group's t statistic (mean over its
+    standard error, n - 1 degrees of freedom) is mapped to the normal quantile of the same tail, and the sum
+    of their squares is chi-square with one degree of freedom per group under H0. Returns (statistic, dof, p),
+    or None when no group has 2 trials with spread."""
+    from statistics import NormalDist
+    z2, k = 0.0, 0
+    for values in groups:
+        n = len(values)
+        if n < 2:
+            continue
+        m = sum(values) / n
+        sd = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+        if not sd > 0.0:
+            continue
+        t = m / (sd / math.sqrt(n))
+        upper = min(max(t_sf(abs(t), n - 1), 1e-300), 0.5)
+        z = NormalDist().inv_cdf(1.0 - upper)
+        z2 += z * z
+        k += 1
+    return (z2, k, chi2_sf(z2, k)) if k else None
+
+
 def slope_fit(points):
     """Least-squares slope of y on x with its standard error and degrees of freedom."""
     n = len(points)

@@ -279,7 +279,7 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
       if (it.key() != "*" && !scene_names.count(it.key()))
         ex.fail(it.key(), "expected \"*\" or the file stem of one of the experiment's scenes");
       for (JsonReader& e : ex.object_array(it.key())) {
-        const std::string test = e.choice("test", "", {"beats", "not_worse", "slope"});
+        const std::string test = e.choice("test", "", {"beats", "not_worse", "slope", "unbiased"});
         if (test == "beats") {
           read_version_name(e, "a", c);
           read_version_name(e, "b", c);
@@ -289,6 +289,8 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
           read_version_name(e, "a", c);
           read_version_list(e, "than", c);
           e.in_range("margin", kCheckMargin, 0.0, 10.0);
+        } else if (test == "unbiased") {
+          read_version_list(e, "algorithms", c);
         } else {
           read_version_list(e, "algorithms", c);
           const json& band = e.array("band");
