@@ -4,13 +4,15 @@ execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${SRC}
 if(NOT rc EQUAL 0 OR NOT rev)
   set(rev "unknown")
 else()
-  execute_process(COMMAND git status --porcelain --untracked-files=no WORKING_DIRECTORY ${SRC}
+  # The code's state: results/ holds outputs, which a build does not read (an experiment being rendered
+  # into it must not make its own binary's revision dirty).
+  execute_process(COMMAND git status --porcelain --untracked-files=no -- . ":(exclude)results" WORKING_DIRECTORY ${SRC}
                   OUTPUT_VARIABLE dirty OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
   if(dirty)
     set(rev "${rev}-dirty")
     # What the tracked files differ by: the git blob hash of `git diff HEAD` (its first 12 digits), so that
     # a result from a dirty tree names the uncommitted change it was built with.
-    execute_process(COMMAND git diff HEAD --no-color --no-ext-diff COMMAND git hash-object --stdin
+    execute_process(COMMAND git diff HEAD --no-color --no-ext-diff -- . ":(exclude)results" COMMAND git hash-object --stdin
                     WORKING_DIRECTORY ${SRC} OUTPUT_VARIABLE diff OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
     string(SUBSTRING "${diff}" 0 12 diff)
   endif()
