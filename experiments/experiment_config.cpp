@@ -402,7 +402,11 @@ ExperimentConfig load_experiment(const fs::path& file) {
     throw ConfigError(f + ": /reference/params: expected a version whose samples are independent (a reference's " +
                       "per-pixel variance is its noise), got one that shares per-render state (bdpt's sds_photons)");
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
-  if (!c.equal_time && !c.reference.analytic && !c.allow_noisy_reference) {
+  // Scenes whose own analytic value serves as their reference need no rendered one.
+  bool every_scene_analytic = c.reference.use_analytic;
+  for (const auto& scene : c.scenes)
+    every_scene_analytic = every_scene_analytic && load_scene_json(scene).contains("analytic_radiance");
+  if (!c.equal_time && !c.reference.analytic && !every_scene_analytic && !c.allow_noisy_reference) {
     std::uint64_t largest = c.spp.back();
     for (const auto& [scene, k] : c.spp_scale)
       largest = std::max<std::uint64_t>(largest, std::uint64_t{k} * c.spp.back());
