@@ -155,9 +155,12 @@ def error_basis(errors):
     is positive, else (0, a note) -- a run's error below the reference's resolution makes the whole comparison
     use raw errors, so that no run is dropped for being good. The note says how far the reference falls short:
     its noise (raw - corrected) as a multiple of the smallest raw error among those runs."""
-    bad = [(raw, raw - corrected) for raw, corrected in errors if corrected <= 0]
+    # A run of MSE exactly 0 against an analytic reference is exact to float precision: it has no logarithm and
+    # is left out, and said so; it says nothing of the reference.
+    exact = sum(1 for raw, corrected in errors if raw == 0.0 and corrected == 0.0)
+    bad = [(raw, raw - corrected) for raw, corrected in errors if corrected <= 0 and not (raw == 0.0 == corrected)]
     if not bad:
-        return 1, ""
+        return 1, (f"{exact} run{'s' if exact != 1 else ''} exact in float (MSE 0) left out" if exact else "")
     worst = max(noise / raw for raw, noise in bad if raw > 0) if any(raw > 0 for raw, _ in bad) else float("inf")
     return 0, (f"the reference is too noisy for this comparison: its noise is up to {worst:.3g}x the raw MSE of"
                f" {len(bad)} run{'s' if len(bad) != 1 else ''}, so raw errors are compared (pulled toward a ratio"
