@@ -211,7 +211,8 @@ struct BenchResults {
   // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to
   // back), sorted.
   std::map<std::string, std::vector<double>> sampler_ratios;
-  VersionRun area, solid_angle;  // the headline version with each light sampling strategy, the best of each
+  VersionRun area, solid_angle;            // the headline version with each light sampling strategy, the best of each
+  std::vector<double> solid_angle_ratios;  // per repetition, solid angle's samples/s over area's just before, sorted
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
@@ -296,7 +297,9 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
         time_version(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
     if (a.seconds < res.area.seconds) res.area = a;
     if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
+    if (a.samples_per_s > 0.0) res.solid_angle_ratios.push_back(s.samples_per_s / a.samples_per_s);
   }
+  std::sort(res.solid_angle_ratios.begin(), res.solid_angle_ratios.end());
   // Thread scaling, interleaved the same way.
   res.one = res.two = none;
   for (int r = 0; r < o.repeats; ++r) {
@@ -340,6 +343,8 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
         << res.solid_angle.samples_per_s * 1e-6 << "\n";
     csv << "solid_angle_over_area_samples_per_s," << o.algorithm << "," << o.threads << ","
         << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
+    csv << "solid_angle_over_area_samples_per_s_median," << o.algorithm << "," << o.threads << ","
+        << median_of_sorted(res.solid_angle_ratios) << "\n";
   }
   csv << "renderer_over_raw_embree," << o.algorithm << "," << o.threads << ","
       << res.headline(o.algorithm).rays_per_s / res.raw << "\n";
@@ -392,7 +397,9 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
        << o.algorithm << " with each light sampling strategy (best of " << o.repeats
        << " interleaved repetitions): area " << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle "
        << res.solid_angle.samples_per_s * 1e-6 << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s
-       << " of area's).\n";
+       << " of area's; per repetition, solid angle over the area run just before it: median "
+       << median_of_sorted(res.solid_angle_ratios) << " [" << res.solid_angle_ratios.front() << ", "
+       << res.solid_angle_ratios.back() << "]).\n";
   md << "\n| measure | value |\n|---|---|\n"
      << "| raw Embree, " << o.algorithm << "'s recorded ray mix (" << res.recorded_rays << " rays at "
      << res.recorded_spp << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp
