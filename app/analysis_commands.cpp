@@ -54,6 +54,12 @@ void add_analysis_commands(CLI::App& app) {
       app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
   plot->add_option("dir", *dir, "Experiment output folder")->required();
   plot->callback([dir] { exec_analysis("plot.py", {*dir}); });
+  auto* summarize = app.add_subcommand(
+      "summarize",
+      "An experiment's summary as Markdown tables, each column headed by its statistic (results READMEs quote them)");
+  // DIR --markdown [--spp N] [--scene S], handed over as given (the script parses and checks them).
+  summarize->prefix_command();
+  summarize->callback([summarize] { exec_analysis("summarize.py", summarize->remaining()); });
   auto* check = app.add_subcommand("check",
                                    "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); "
                                    "exit 0 when the confirmatory hold");

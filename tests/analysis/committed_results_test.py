@@ -1,6 +1,7 @@
 """The committed results regenerate from their CSV files: for every experiment folder under results/, the
 check's verdicts (check.txt) and the cost tables (plots/costs.md, plots/costs.csv) that analysis/ writes today
-are the committed ones, byte for byte. A change to check.py or plot.py that changes what they print is then
+are the committed ones, byte for byte, and so is every table a results README quotes between
+`<!-- pathlab summarize ARGS -->` and `<!-- end of pathlab summarize -->` (what `pathlab summarize ARGS` prints). A change to check.py or plot.py that changes what they print is then
 committed together with the regenerated files."""
 import os
 import subprocess
@@ -42,6 +43,24 @@ class CommittedResultsTest(unittest.TestCase):
                 self.assertEqual(r.stdout, read(committed), f"results/{name}/check.txt: regenerate it with "
                                  f"`pathlab check results/{name} > results/{name}/check.txt`")
                 checked += 1
+        self.assertGreater(checked, 0)
+
+    def test_readme_tables_are_what_summarize_prints(self):
+        import re
+        import glob
+        block = re.compile(r"<!-- pathlab summarize (.*?) -->\n(.*?)<!-- end of pathlab summarize -->", re.S)
+        checked = 0
+        for readme in sorted(glob.glob(os.path.join(ROOT, "results", "**", "README.md"), recursive=True)):
+            for args, text in block.findall(read(readme)):
+                with self.subTest(readme=os.path.relpath(readme, ROOT), args=args):
+                    argv = args.split()
+                    argv[0] = os.path.join(ROOT, argv[0])
+                    r = subprocess.run([sys.executable, os.path.join(ANALYSIS, "summarize.py")] + argv,
+                                       capture_output=True, text=True)
+                    self.assertEqual(r.returncode, 0, r.stderr)
+                    self.assertEqual(r.stdout, text, f"{os.path.relpath(readme, ROOT)}: regenerate the block with"
+                                     f" `pathlab summarize {args}`")
+                    checked += 1
         self.assertGreater(checked, 0)
 
     def test_cost_tables_are_what_plot_writes(self):

@@ -1,0 +1,70 @@
+#!/usr/bin/python3
+"""pathlab summarize DIR --markdown [--spp N] [--scene S]: an experiment's summary as Markdown tables, one per
+scene, from summary.csv alone, every column headed by its statistic, so that a results README can quote a table
+that this command prints again (the committed-results test regenerates every such block and compares it).
+
+Per label at the chosen spp (default: each scene's largest): the trials, the mean over trials of the raw MSE and
+of the reference-noise-corrected MSE (a mean of per-trial MSEs, so a ratio of two rows is a ratio of means, not
+the check's geometric mean of pair ratios), the mean over trials of the per-trial RMSE, with each mean's 95%
+t interval half-width, and the ratio of the corrected MSE means to the first label's.
+
+In a README, a block between
+  <!-- pathlab summarize ARGS -->
+  <!-- end of pathlab summarize -->
+is what `pathlab summarize ARGS` prints (ARGS: the folder, relative to the repository, then the options).
+"""
+import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results import fail, Results  # noqa: E402
+
+
+def fmt(v):
+    return f"{v:.3g}"
+
+
+def tables(res, spp=None, scene=None):
+    out = []
+    for s in res.scenes():
+        if scene and s != scene:
+            continue
+        rows = [r for r in res.summary if r["scene"] == s]
+        point = spp if spp is not None else max(int(r["point_spp"]) for r in rows)
+        rows = [r for r in rows if int(r["point_spp"]) == point]
+        if not rows:
+            continue
+        base = rows[0]["mse_corrected_mean"]
+        out += [f"{s}, {point} spp:", "",
+                "| label | trials | raw MSE: mean over trials | corrected MSE: mean over trials |"
+                " RMSE: mean over trials | corrected MSE mean over the first row's |",
+                "|---|---|---|---|---|---|"]
+        for r in rows:
+            ratio = r["mse_corrected_mean"] / base if base > 0 else float("nan")
+            out.append(f"| {r['label']} | {int(r['trials'])} | {fmt(r['mse_mean'])} +/- {fmt(r['mse_ci95'])} |"
+                       f" {fmt(r['mse_corrected_mean'])} +/- {fmt(r['mse_corrected_ci95'])} |"
+                       f" {fmt(r['rmse_mean'])} +/- {fmt(r['rmse_ci95'])} | {fmt(ratio)} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="pathlab summarize")
+    ap.add_argument("dir")
+    ap.add_argument("--markdown", action="store_true", required=True, help="Markdown tables (the one format)")
+    ap.add_argument("--spp", type=int, help="The spp of the tables (default: each scene's largest)")
+    ap.add_argument("--scene", help="Only this scene")
+    a = ap.parse_args(argv[1:])
+    try:
+        res = Results(a.dir)
+    except (FileNotFoundError, KeyError, ValueError) as e:
+        fail(f"pathlab summarize: {e}")
+    if a.spp is not None and not any(int(r["point_spp"]) == a.spp for r in res.summary):
+        fail(f"pathlab summarize: {a.dir}: --spp {a.spp}: expected one of the experiment's spp")
+    print(tables(res, a.spp, a.scene), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
