@@ -23,8 +23,8 @@ inline const std::filesystem::path& scratch() {
     // and a plain "NAME.json" both reach the copies.
     const fs::path d = fs::temp_directory_path() / ("pathlab_fuzz_" + std::to_string(::getpid())) / "scenes";
     fs::create_directories(d);
-    for (const auto& e : fs::directory_iterator(PATHLAB_SOURCE_DIR "/configs/scenes"))
-      fs::copy_file(e.path(), d / e.path().filename(), fs::copy_options::overwrite_existing);
+    fs::copy(PATHLAB_SOURCE_DIR "/configs/scenes", d,
+             fs::copy_options::recursive | fs::copy_options::overwrite_existing);  // subfolders too (qmc/)
     std::ofstream(d / "cycle-a.json") << R"({"extends": "cycle-b.json"})";
     std::ofstream(d / "cycle-b.json") << R"({"extends": "cycle-a.json", "film": {"width": 4}})";
     return d;
