@@ -1,12 +1,13 @@
 #!/usr/bin/python3
-"""pathlab summarize DIR --markdown [--spp N] [--scene S]: an experiment's summary as Markdown tables, one per
+"""pathlab summarize DIR --markdown [--spp N] [--scene S] [--pivot COLUMN]: an experiment's summary as Markdown tables, one per
 scene, from summary.csv alone, every column headed by its statistic, so that a results README can quote a table
 that this command prints again (the committed-results test regenerates every such block and compares it).
 
 Per label at the chosen spp (default: each scene's largest): the trials, the mean over trials of the raw MSE and
 of the reference-noise-corrected MSE (a mean of per-trial MSEs, so a ratio of two rows is a ratio of means, not
 the check's geometric mean of pair ratios), the mean over trials of the per-trial RMSE, with each mean's 95%
-t interval half-width, and the ratio of the corrected MSE means to the first label's.
+t interval half-width, and the ratio of the corrected MSE means to the first label's. With --pivot COLUMN
+(rmse_mean, mse_mean or mse_corrected_mean) and --spp N: one table of that mean, scenes by labels.
 
 In a README, a block between
   <!-- pathlab summarize ARGS -->
@@ -49,12 +50,29 @@ def tables(res, spp=None, scene=None):
     return "\n".join(out)
 
 
+def pivot(res, spp, column):
+    """One table: a row per scene, a column per label, each cell the mean over trials of `column` at `spp`."""
+    labels = []
+    for r in res.summary:
+        if r["label"] not in labels:
+            labels.append(r["label"])
+    name = column.replace("_mean", "")
+    out = [f"{name}: mean over trials at {spp} spp", "", "| scene | " + " | ".join(labels) + " |",
+           "|---|" + "---|" * len(labels)]
+    for s in res.scenes():
+        cells = {r["label"]: r[column] for r in res.summary if r["scene"] == s and int(r["point_spp"]) == spp}
+        out.append(f"| {s} | " + " | ".join(fmt(cells[l]) if l in cells else "-" for l in labels) + " |")
+    return "\n".join(out) + "\n"
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="pathlab summarize")
     ap.add_argument("dir")
     ap.add_argument("--markdown", action="store_true", required=True, help="Markdown tables (the one format)")
     ap.add_argument("--spp", type=int, help="The spp of the tables (default: each scene's largest)")
     ap.add_argument("--scene", help="Only this scene")
+    ap.add_argument("--pivot", choices=["rmse_mean", "mse_mean", "mse_corrected_mean"],
+                    help="One table of this column, scenes by labels, at --spp (required with it)")
     a = ap.parse_args(argv[1:])
     try:
         res = Results(a.dir)
@@ -62,7 +80,12 @@ def main(argv):
         fail(f"pathlab summarize: {e}")
     if a.spp is not None and not any(int(r["point_spp"]) == a.spp for r in res.summary):
         fail(f"pathlab summarize: {a.dir}: --spp {a.spp}: expected one of the experiment's spp")
-    print(tables(res, a.spp, a.scene), end="")
+    if a.pivot:
+        if a.spp is None:
+            fail(f"pathlab summarize: {a.dir}: --pivot: expected --spp too")
+        print(pivot(res, a.spp, a.pivot), end="")
+    else:
+        print(tables(res, a.spp, a.scene), end="")
     return 0
 
 
