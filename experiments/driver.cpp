@@ -264,7 +264,19 @@ FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
 void preregister(const json& config_source, const fs::path& out, bool runs_exist) {
   const fs::path file = out / "preregistration.json";
   std::error_code ec;
-  if (fs::exists(file, ec)) return;
+  if (fs::exists(file, ec)) {
+    // A registration made before the runs stands. One that says the runs came first protects nothing: when
+    // those runs are gone (a --fresh run discards them), the expectations are registered anew.
+    bool stands = true;
+    try {
+      const json old = load_json_file(file);
+      stands = !old.is_object() || old.value("fixed_before_runs", true) || runs_exist;
+    } catch (const ConfigError&) {
+      stands = runs_exist;  // a damaged record: made again before fresh runs
+    }
+    if (stands) return;
+    fs::remove(file, ec);
+  }
   json list = json::array();
   const json expectations = effective_expectations(config_source);
   for (auto it = expectations.begin(); it != expectations.end(); ++it)

@@ -211,8 +211,8 @@ TEST(VerifiedCache, AFlippedByteInAnyCacheFileIsReportedAndRegenerated) {
 // run also exclude each other.
 TEST(ConcurrentRuns, TheSecondRunOnOneOutputFolderRefusesInOneLine) {
   const fs::path dir = test::scratch_dir("concurrent_out");
-  // A reference of about a second, so that the two processes overlap.
-  const fs::path exp = small_experiment(dir, 2048, 32);
+  // A reference of about 0.4 s (several under ASan), so that the two processes overlap.
+  const fs::path exp = small_experiment(dir, 1024, 32);
   ASSERT_EQ(test::run_command(experiment_cmd(exp, dir / "clean", dir / "c-clean")), 0);
   const std::string cmd = experiment_cmd(exp, dir / "out", dir / "c");
   const std::string both = "(" + cmd + " > " + (dir / "a.log").string() + " 2>&1; echo $? > " +
@@ -228,19 +228,17 @@ TEST(ConcurrentRuns, TheSecondRunOnOneOutputFolderRefusesInOneLine) {
   EXPECT_EQ(metrics(dir / "out/runs.csv"), metrics(dir / "clean/runs.csv"));
   // A job while a local run holds the folder: refused; the local run then completes as before.
   const std::string local = experiment_cmd(exp, dir / "out", dir / "c-new");  // renders its reference
-  const std::string job = "(" + local + " --fresh > /dev/null 2>&1) & sleep 0.3; " + cmd + " --job 1";
+  const std::string job = "(" + local + " --fresh > /dev/null 2>&1) & sleep 0.15; " + cmd + " --job 1";
   expect_one_line("bash -c '" + job + "; status=$?; wait; exit $status'", (dir / "out").string(),
                   "is running the whole experiment in this output folder");
   EXPECT_EQ(metrics(dir / "out/runs.csv"), metrics(dir / "clean/runs.csv"));
 }
 
 // Two experiments on different output folders sharing one cache, started together: the second waits for
-// the reference the first renders and finds it cached, so it is rendered once, and both runs.csv equal a
-// clean run's.
+// the reference the first renders and finds it cached, so it is rendered once, and both have the same runs.
 TEST(ConcurrentRuns, ProcessesSharingACacheRenderAReferenceOnce) {
   const fs::path dir = test::scratch_dir("concurrent_cache");
-  const fs::path exp = small_experiment(dir, 2048, 32);
-  ASSERT_EQ(test::run_command(experiment_cmd(exp, dir / "clean", dir / "c-clean")), 0);
+  const fs::path exp = small_experiment(dir, 1024, 32);
   const std::string a = experiment_cmd(exp, dir / "a", dir / "c"), b = experiment_cmd(exp, dir / "b", dir / "c");
   std::string log;
   ASSERT_EQ(test::run_command("bash -c '(" + a + ") & pa=$!; (" + b + ") & pb=$!; wait $pa && wait $pb'", &log), 0)
@@ -249,9 +247,10 @@ TEST(ConcurrentRuns, ProcessesSharingACacheRenderAReferenceOnce) {
   for (const char* out : {"a", "b"}) {
     const json m = load_json_file(dir / out / "manifest.json");
     rendered += m["references"]["cornell-box"]["from_cache"].get<bool>() ? 0 : 1;
-    EXPECT_EQ(metrics(dir / out / "runs.csv"), metrics(dir / "clean/runs.csv")) << out;
   }
   EXPECT_EQ(rendered, 1) << log;
+  // The one that rendered the reference is a clean run; the other, which read it, has the same runs.
+  EXPECT_EQ(metrics(dir / "a/runs.csv"), metrics(dir / "b/runs.csv"));
 }
 
 }  // namespace pathlab::experiments

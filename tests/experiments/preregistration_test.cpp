@@ -79,8 +79,8 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   EXPECT_FALSE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
   EXPECT_EQ(check(out, &log), 1) << log;
   EXPECT_NE(log.find("its runs existed before its expectations were registered"), std::string::npos) << log;
-  // Rendered afresh, such a folder's old runs are discarded, and its expectations registered before the new.
-  fs::remove(out / "preregistration.json");
+  // Rendered afresh, such a folder's old runs are discarded, and its expectations registered before the new
+  // (the record that said the runs came first is replaced).
   ASSERT_EQ(test::run_command(run + " --fresh"), 0);
   EXPECT_TRUE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
   EXPECT_EQ(check(out, &log), 0) << log;
