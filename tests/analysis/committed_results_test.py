@@ -18,11 +18,13 @@ from results import Results  # noqa: E402
 
 
 def experiment_folders():
+    """Every experiment folder under results/, nested ones (results/samplers/box256) included; the reference
+    cache is not one."""
     base = os.path.join(ROOT, "results")
-    for name in sorted(os.listdir(base)):
-        folder = os.path.join(base, name)
-        if os.path.isfile(os.path.join(folder, "manifest.json")) and os.path.isfile(os.path.join(folder, "summary.csv")):
-            yield name, folder
+    for folder, dirs, files in os.walk(base):
+        dirs[:] = sorted(d for d in dirs if d != "cache")
+        if "manifest.json" in files and "summary.csv" in files:
+            yield os.path.relpath(folder, base), folder
 
 
 def read(path):
