@@ -124,13 +124,25 @@ void BM_BrdfEval(benchmark::State& state) {
 }
 BENCHMARK(BM_BrdfEval)->ArgName("glossy")->Arg(0)->Arg(1);
 
+// The Cornell box's light (one rectangle) from a floor point, by area (0) and by solid angle (1: spherical-
+// rectangle sampling); the MIS density of a hit on it is BM_LightPdf.
 void BM_LightSample(benchmark::State& state) {
   const Scene& scene = cornell();
+  const auto strategy = state.range(0) ? LightSampling::SolidAngle : LightSampling::Area;
   Rng s(1, 2, 3);
   const Vec3 p(278, 0.01f, 279);
-  for (auto _ : state) benchmark::DoNotOptimize(scene.sample_light(p, s.next_2d()));
+  for (auto _ : state) benchmark::DoNotOptimize(scene.sample_light(p, s.next_2d(), strategy));
 }
-BENCHMARK(BM_LightSample);
+BENCHMARK(BM_LightSample)->ArgName("solid_angle")->Arg(0)->Arg(1);
+
+void BM_LightPdf(benchmark::State& state) {
+  const Scene& scene = cornell();
+  const auto strategy = state.range(0) ? LightSampling::SolidAngle : LightSampling::Area;
+  const Vec3 p(278, 0.01f, 279);
+  const auto hit = scene.intersect(Ray{p, Vec3(0, 1, 0), kInf});
+  for (auto _ : state) benchmark::DoNotOptimize(scene.light_pdf(p, *hit, strategy));
+}
+BENCHMARK(BM_LightPdf)->ArgName("solid_angle")->Arg(0)->Arg(1);
 
 void BM_EmbreeIntersect(benchmark::State& state) {
   const Scene& scene = cornell();
