@@ -275,7 +275,9 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                 t.kind = "unbiased"
                 out.append(t)
     elif kind == "slope":
-        lo, hi = e["band"]
+        # The band as given, or as the expected slope +/- a margin.
+        lo, hi = e["band"] if "band" in e else (e["expected"] - e.get("margin", 0.05), e["expected"] + e.get("margin", 0.05))
+        band_text = (f"[{lo}, {hi}]" if "band" in e else f"{e['expected']:g} +/- {e.get('margin', 0.05):g}")
         for a in e["algorithms"]:
             pts, basis = runs.slope_points(scene, a)
             if pts and len(pts) > 2:
@@ -285,7 +287,9 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                 resolvable = (t_quantile(alpha, dof) + t_quantile(1.0 - POWER, dof)) * se
                 notes = [f"band half-width {(hi - lo) / 2:g}; the design resolves +/- {resolvable:.2g}"
                          f" (alpha = {alpha:g}, power {POWER:g})"]
-                out.append(Test(scene, key, e, f"{scene}: {a} RMSE slope in [{lo}, {hi}]", p,
+                if resolvable > (hi - lo) / 2:
+                    notes.append("the design cannot resolve this band: more runs, or a wider margin")
+                out.append(Test(scene, key, e, f"{scene}: {a} RMSE slope in {band_text}", p,
                                 f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
                                 + (f"; {basis}" if basis else ""), notes))
     return out

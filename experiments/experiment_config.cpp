@@ -292,11 +292,19 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         } else if (test == "unbiased") {
           read_version_list(e, "algorithms", c);
         } else {
+          // The band as [lo, hi], or as the expected slope and a margin either side.
           read_version_list(e, "algorithms", c);
-          const json& band = e.array("band");
-          if (band.size() != 2 || !band[0].is_number() || !band[1].is_number() ||
-              !(band[0].get<double>() < band[1].get<double>()))
-            e.fail_value("band", "[lo, hi] with lo < hi");
+          if (e.has("band") == (e.has("expected") || e.has("margin")))
+            e.fail_value("band", "either \"band\": [lo, hi] or \"expected\" with \"margin\"");
+          if (e.has("band")) {
+            const json& band = e.array("band");
+            if (band.size() != 2 || !band[0].is_number() || !band[1].is_number() ||
+                !(band[0].get<double>() < band[1].get<double>()))
+              e.fail_value("band", "[lo, hi] with lo < hi");
+          } else {
+            e.number("expected");
+            e.in_range("margin", 0.05, 1e-6, 10.0);
+          }
         }
         e.finish();
       }

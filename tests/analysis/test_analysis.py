@@ -127,6 +127,20 @@ class CheckTest(unittest.TestCase):
                 self.assertEqual(r.returncode, 1, r.stdout)
                 self.assertIn("FAILED [post hoc]: cornell-box: v1.0 RMSE slope in [-0.6, -0.4]", r.stdout)
 
+    def test_slope_as_expected_and_margin_and_a_band_the_design_cannot_resolve(self):
+        # "expected" -0.5 with "margin" 0.1 is the band [-0.6, -0.4]; a margin of 0.001 is narrower than what
+        # 27 runs resolve, and the check says so (and the test is not shown).
+        for margin, rc, said in ((0.1, 0, False), (0.001, 1, True)):
+            with tempfile.TemporaryDirectory() as d:
+                write_runs(d)
+                with open(os.path.join(d, "manifest.json"), "w") as f:
+                    json.dump({"complete": True, "config": {"check": {"expectations": {"cornell-box": [
+                        {"test": "slope", "algorithms": ["v1.1"], "expected": -0.5, "margin": margin}]}}}}, f)
+                r = run("check.py", d)
+                self.assertEqual(r.returncode, rc, r.stdout + r.stderr)
+                self.assertIn(f"cornell-box: v1.1 RMSE slope in -0.5 +/- {margin:g}", r.stdout)
+                self.assertEqual("the design cannot resolve this band" in r.stdout, said, r.stdout)
+
     def test_rejects_mis_that_does_not_beat_plain_on_veach(self):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d, scale={"v1.0m": 40.0 / 5.5})  # v1.0m as good as BRDF sampling, not better
