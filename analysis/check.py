@@ -188,6 +188,7 @@ class Test:
     def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False):
         self.scene, self.key, self.expectation = scene, key, expectation
         self.what, self.p, self.effect, self.notes, self.uninformative = what, p, effect, list(notes), uninformative
+        self.kind = expectation["test"]
         self.status = "post hoc"
 
 
@@ -269,11 +270,9 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                        for g in groups if len(g) > 1]
                 notes = [f"resolves a bias of 3 standard errors of a point's mean error: {3 * max(ses):.2g} at the"
                          f" noisiest spp, {3 * min(ses):.2g} at the least noisy"]
-                t = Test(scene, key, e, f"{scene}: {a} is unbiased", p,
-                         f"chi-square {stat:.3g} on {k} spp points (the trials' mean error at each, standardized)",
-                         notes)
-                t.kind = "unbiased"
-                out.append(t)
+                out.append(Test(scene, key, e, f"{scene}: {a} is unbiased", p,
+                                f"chi-square {stat:.3g} on {k} spp points (the trials' mean error at each,"
+                                " standardized)", notes))
     elif kind == "slope":
         # The band as given, or as the expected slope +/- a margin.
         lo, hi = e["band"] if "band" in e else (e["expected"] - e.get("margin", 0.05), e["expected"] + e.get("margin", 0.05))
@@ -444,8 +443,8 @@ def main(argv):
         # Claims hold when Holm rejects their H0; an "unbiased" expectation is a null hypothesis itself and holds
         # unless rejected, at alpha / m over the family's m such tests (Bonferroni: the family's chance of
         # failing a true one stays below alpha).
-        claims = [t for t in family if getattr(t, "kind", "") != "unbiased"]
-        nulls = [t for t in family if getattr(t, "kind", "") == "unbiased"]
+        claims = [t for t in family if t.kind != "unbiased"]
+        nulls = [t for t in family if t.kind == "unbiased"]
         rejected, adjusted = holm([t.p for t in claims], alpha)
         for t, ok, padj in zip(claims, rejected, adjusted):
             verdicts[id(t)] = ("uninformative" if t.uninformative else "holds" if ok else "FAILED", padj)
@@ -455,7 +454,7 @@ def main(argv):
     print()
     for t in tests:
         verdict, padj = verdicts[id(t)]
-        adjusted_by = "Bonferroni-adjusted" if getattr(t, "kind", "") == "unbiased" else "Holm-adjusted"
+        adjusted_by = "Bonferroni-adjusted" if t.kind == "unbiased" else "Holm-adjusted"
         print(f"  {verdict:<13} [{t.status}] {t.what}: {t.effect}; p = {t.p:.2g}, {adjusted_by} {padj:.2g}")
         for n in t.notes:
             print(f"      {n}")

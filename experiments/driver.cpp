@@ -406,12 +406,16 @@ class JobExecutor {
     const bool show = may_render && ProgressBar::stderr_is_terminal();
     ProgressBar bar("reference " + name, show);
     if (m_opt.log && !show && may_render) *m_opt.log << "reference for " << name << " ..." << std::endl;
+    // A cache problem or a wait is one line of its own, below the progress bar.
+    auto warn_below = [](ProgressBar& b) {
+      return [&b](const std::string& line) {
+        b.finish();
+        std::cerr << "pathlab: " << line << std::endl;
+      };
+    };
     m_refs[si] = obtain_reference(
         m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); }, may_render,
-        [&](const std::string& line) {
-          bar.finish();
-          std::cerr << "pathlab: " << line << std::endl;
-        });
+        warn_below(bar));
     bar.finish();
     // The reference image is written where the reference is made or first used by a local run, not by every
     // run job of a sweep.
@@ -424,10 +428,7 @@ class JobExecutor {
       ProgressBar bar2("second reference " + name, show);
       const Reference r2 = obtain_reference(
           second, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar2.update(f); }, true,
-          [&](const std::string& line) {
-            bar2.finish();
-            std::cerr << "pathlab: " << line << std::endl;
-          });
+          warn_below(bar2));
       bar2.finish();
       json record = reference_agreement(*m_refs[si], r2);
       record["key"] = r2.key;

@@ -25,10 +25,6 @@ def sub(a, b):
     return tuple(x - y for x, y in zip(a, b))
 
 
-def add(a, b):
-    return tuple(x + y for x, y in zip(a, b))
-
-
 def dot(a, b):
     return sum(x * y for x, y in zip(a, b))
 

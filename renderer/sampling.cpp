@@ -154,10 +154,8 @@ std::size_t DiscreteDistribution::sample_index(float u) const {
 
 std::size_t DiscreteDistribution::sample(float& u) const {
   const std::size_t i = sample_index(u);
-  const double uu = u;
   const double lo = i == 0 ? 0.0 : m_cdf[i - 1];
-  const double width = m_cdf[i] - lo;
-  u = width > 0.0 ? static_cast<float>(std::min((uu - lo) / width, 0.99999994)) : 0.0f;
+  u = rescale_choice_sample(u, lo, m_cdf[i] - lo);
   return i;
 }
 

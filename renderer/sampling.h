@@ -2,6 +2,7 @@
 // Every routine here has a chi-square and a normalisation test in tests/renderer/sampling_test.cpp.
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -72,6 +73,12 @@ SphericalRectangle spherical_rectangle(const Vec3d& o, const Vec3d& s, const Vec
 // The point of the rectangle whose direction from o is uniform in solid angle (pdf = 1 / Omega): u.x picks
 // the sub-rectangle [x0, x_u] of solid angle u.x Omega, u.y the height whose projection is uniform there.
 Vec3d sample_spherical_rectangle(const SphericalRectangle& r, const Vec2& u);
+
+// A discrete choice's sample u rescaled to the chosen entry's interval [lo, lo + width) of [0, 1): uniform in
+// [0, 1) again, so that it serves as the first value of the chosen entry's own sample (0 for an empty one).
+inline float rescale_choice_sample(double u, double lo, double width) {
+  return width > 0.0 ? static_cast<float>(std::min((u - lo) / width, 0.99999994)) : 0.0f;
+}
 
 // A discrete distribution over weights, sampled by inversion of its CDF.
 class DiscreteDistribution {

@@ -271,9 +271,8 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, const Vec2& u_li
     if (q.usable) {
       // One of the two spherical triangles, in proportion to its solid angle: the choice reuses u.x.
       const bool first = u.x() < q.first_share;
-      const double share = first ? q.first_share : 1.0 - q.first_share;
-      const float ur = static_cast<float>(
-          std::min((first ? u.x() : u.x() - q.first_share) / share, static_cast<double>(0.99999994f)));
+      const float ur = first ? rescale_choice_sample(u.x(), 0.0, q.first_share)
+                             : rescale_choice_sample(u.x(), q.first_share, 1.0 - q.first_share);
       const SphericalTriangle& t = first ? q.t0 : q.t1;
       return from_direction(sample_spherical_triangle(t.a, t.b, t.c, Vec2(ur, u.y())), q.area);
     }
@@ -312,7 +311,7 @@ float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strat
     const SphereCone cone = sphere_cone(s, (s.center - ref).cast<double>());
     return cone.one_minus_cos_max > 0.0 ? cone.pdf(m_light_selection.pmf(first)) : 0.0f;
   }
-  const std::uint32_t li = m_light_per_prim[h.shape] ? first + h.prim : first;
+  const std::uint32_t li = *light_index(h);
   const Light& light = m_lights[li];
   if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
     if (light.kind == Light::Kind::Quad) {
