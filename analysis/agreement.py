@@ -133,9 +133,67 @@ def rel(x, scale, other=0.0):
     return x / scale if scale > 0 else float("nan")
 
 
+def pair_tests(tests, pair):
+    return [t for t in tests if {t["a"], t["b"]} == set(pair)]
+
+
+def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, summary):
+    """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown`); the same
+    figures as the text output, and agreement.csv is left as it is."""
+    print(f"Experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
+          f"{GROUPS} pixel groups per test. Test: two-sided paired t over the (trial, pixel group) pairs, Sidak "
+          f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests "
+          f"excluded by the experiment. **{'FAILED' if failed else 'PASSED'}: {summary}.**")
+    print()
+    print("| scene | regions | tests | disagree | image-mean difference, standard error: median over pairs "
+          "(range), % of the mean | largest \\|t\\| (pair, region) |")
+    print("|---|---|---|---|---|---|")
+    for scene, sc in per_scene:
+        if sc is None:
+            print(f"| {scene} | | every test excluded | | | |")
+            continue
+        ses, w = sc["ses"], sc["worst"]
+        print(f"| {scene} | {sc['regions']} | {sc['tests']} | {sc['failed']} | {100 * ses[len(ses) // 2]:.3g} "
+              f"({100 * ses[0]:.3g}-{100 * ses[-1]:.3g}) | {abs(w['t']):.2f} ({w['a']} - {w['b']}, {w['region']}) |")
+    if exclusions:
+        print()
+        print("| excluded (scene, algorithms, regions) | tests | beyond the family's level | largest \\|t\\| "
+              "(pair, region: (A - B) / B) |")
+        print("|---|---|---|---|")
+        for i, e in enumerate(exclusions):
+            ex = [t for t in tests if t["excluded"] == str(i)]
+            regions = ", ".join(e["regions"]) if "regions" in e else "every region"
+            if not ex:
+                print(f"| {e['scene']}, {' and '.join(e['algorithms'])}, {regions} | 0 | | |")
+                continue
+            w = max(ex, key=lambda t: abs(t["t"]))
+            print(f"| {e['scene']}, {' and '.join(e['algorithms'])}, {regions} | {len(ex)} | "
+                  f"{sum(t['fails'] for t in ex)} | {abs(w['t']):.2f} ({w['a']} - {w['b']}, {w['region']}: "
+                  f"{100 * rel(w['diff'], w['mean_b'], w['mean_a']):+.3g}%) |")
+    if failed:
+        print()
+        print("| disagrees: scene, region | pair | (A - B) / B | t | p |")
+        print("|---|---|---|---|---|")
+        for t in sorted(failed, key=lambda t: -abs(t["t"])):
+            print(f"| {t['scene']} {t['region']} | {t['a']} - {t['b']} | "
+                  f"{100 * rel(t['diff'], t['mean_b'], t['mean_a']):+.3g}% | {t['t']:.2f} | {t['p']:.2g} |")
+    if pair:
+        a, b = pair
+        print()
+        print(f"| {a} against {b}: scene, region | (A - B) / B | standard error | t | |")
+        print("|---|---|---|---|---|")
+        for t in pair_tests(tests, pair):
+            sign = 1 if t["a"] == a else -1
+            print(f"| {t['scene']} {t['region']} | {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% | "
+                  f"{100 * rel(t['se'], t['mean_b']):.4f}% | {sign * t['t']:+.2f} | "
+                  + ("excluded" if t["excluded"] else "DISAGREE" if t["fails"] else "") + " |")
+
+
 def main(argv):
     pair = None
     args = [a for a in argv[1:]]
+    markdown = "--markdown" in args
+    args = [a for a in args if a != "--markdown"]
     if "--pair" in args:
         i = args.index("--pair")
         if i + 1 >= len(args) or args[i + 1].count(",") != 1:
@@ -143,7 +201,7 @@ def main(argv):
         pair = tuple(args[i + 1].split(","))
         del args[i:i + 2]
     if len(args) != 1:
-        fail("usage: pathlab agreement DIR [--pair A,B] (the output folder of an experiment with \"agreement\")")
+        fail("usage: pathlab agreement DIR [--pair A,B] [--markdown] (the output folder of an experiment with \"agreement\")")
     folder = args[0]
     manifest, config, alpha, rows = load(folder)
     data, algorithm, means = collect(rows)
@@ -173,21 +231,36 @@ def main(argv):
 
     trials = sorted({r["trial"] for r in rows})
     spp = sorted({int(float(r["spp"])) for r in rows})
-    print(f"agreement of {folder}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
-          f"{GROUPS} pixel groups per test")
-    print(f"test: two-sided paired t over (trial, pixel group) pairs; Sidak over {m} tests at family-wise "
-          f"alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests excluded by the experiment")
+    failed = [t for t in family if t["fails"]]
+    name = manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
+    summary = (f"{len(failed)} of {m} tests disagree" if failed else
+               "every pair of labels agrees in every region"
+               + (f" (the {len(tests) - m} excluded tests aside)" if len(tests) > m else ""))
+    per_scene = []
     for scene in data:
         st = [t for t in family if t["scene"] == scene]
         if not st:
-            print(f"  {scene}: every test excluded")
+            per_scene.append((scene, None))
             continue
         image = [t for t in st if t["region"] == "image"]
         ref = image[0]["mean_a"] if image else 0.0
         ses = sorted(rel(t["se"], ref) for t in image) or [float("nan")]
         worst = max(st, key=lambda t: abs(t["t"]))
-        failed = [t for t in st if t["fails"]]
-        print(f"  {scene}: {len(data[scene])} regions, {len(st)} tests, {len(failed)} disagree; image-mean "
+        per_scene.append((scene, {"regions": len(data[scene]), "tests": len(st),
+                                  "failed": sum(t["fails"] for t in st), "ses": ses, "worst": worst}))
+    if markdown:
+        print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, summary)
+        return 1 if failed else 0
+    print(f"agreement of experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} "
+          f"trials x {GROUPS} pixel groups per test")
+    print(f"test: two-sided paired t over (trial, pixel group) pairs; Sidak over {m} tests at family-wise "
+          f"alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests excluded by the experiment")
+    for scene, sc in per_scene:
+        if sc is None:
+            print(f"  {scene}: every test excluded")
+            continue
+        ses, worst = sc["ses"], sc["worst"]
+        print(f"  {scene}: {sc['regions']} regions, {sc['tests']} tests, {sc['failed']} disagree; image-mean "
               f"difference standard error {100 * ses[len(ses) // 2]:.3g}% of the mean (median over pairs; "
               f"{100 * ses[0]:.3g}%-{100 * ses[-1]:.3g}%); largest |t| {abs(worst['t']):.2f} "
               f"({worst['a']} - {worst['b']}, {worst['region']}, p = {worst['p']:.2g})")
@@ -201,7 +274,6 @@ def main(argv):
             print(f"  {len(ex)} tests, {sum(t['fails'] for t in ex)} beyond the family's level; largest |t| "
                   f"{abs(worst['t']):.2f} ({worst['a']} - {worst['b']}, {worst['region']}: "
                   f"{100 * rel(worst['diff'], worst['mean_b'], worst['mean_a']):+.3g}%)")
-    failed = [t for t in family if t["fails"]]
     if failed:
         print(f"DISAGREE ({len(failed)} tests; relative difference = (A - B) / B):")
         for t in sorted(failed, key=lambda t: -abs(t["t"])):
@@ -210,24 +282,19 @@ def main(argv):
     if pair:
         a, b = pair
         print(f"{a} against {b}, every region (relative difference (A - B) / B, its standard error, t):")
-        for t in tests:
-            if {t["a"], t["b"]} == {a, b}:
-                sign = 1 if t["a"] == a else -1
-                print(f"  {t['scene']} {t['region']}: {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% "
-                      f"+- {100 * rel(t['se'], t['mean_b']):.4f}%, t = {sign * t['t']:+.2f}"
-                      + ("  excluded" if t["excluded"] else "  DISAGREE" if t["fails"] else ""))
+        for t in pair_tests(tests, pair):
+            sign = 1 if t["a"] == a else -1
+            print(f"  {t['scene']} {t['region']}: {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% "
+                  f"+- {100 * rel(t['se'], t['mean_b']):.4f}%, t = {sign * t['t']:+.2f}"
+                  + ("  excluded" if t["excluded"] else "  DISAGREE" if t["fails"] else ""))
     with open(os.path.join(folder, "agreement.csv"), "w", newline="") as f:
         cols = ["scene", "region", "a", "b", "pairs", "mean_a", "mean_b", "diff", "se", "t", "p", "fails", "excluded"]
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         for t in tests:
             w.writerow({k: (f"{t[k]:.10g}" if isinstance(t[k], float) else t[k]) for k in cols})
-    if failed:
-        print(f"FAILED: {len(failed)} of {m} tests disagree at family-wise alpha = {alpha}")
-        return 1
-    print(f"PASSED: every pair of labels agrees in every region at family-wise alpha = {alpha}"
-          + (f" (the {len(tests) - m} excluded tests aside)" if len(tests) > m else ""))
-    return 0
+    print(f"{'FAILED' if failed else 'PASSED'}: {summary} at family-wise alpha = {alpha}")
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

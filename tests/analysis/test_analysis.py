@@ -49,11 +49,12 @@ def write_experiment(folder, rmse_at_1spp):
         f.write("experiment\n")
 
 
-def run(script, folder):
+def run(script, folder, *args):
     # The synthetic folders have no pre-registration: every expectation is post hoc, and these tests judge
     # the statistics, so the check is asked to let them decide.
     extra = ["--include-post-hoc"] if script == "check.py" else []
-    return subprocess.run([PY, os.path.join(ANALYSIS, script), folder] + extra, capture_output=True, text=True)
+    return subprocess.run([PY, os.path.join(ANALYSIS, script), folder, *args] + extra, capture_output=True,
+                          text=True)
 
 
 RUN_COLS = ["experiment", "scene", "algorithm", "label", "sampler", "mode", "spp", "trial", "mse", "mse_corrected", "rays_pp"]
@@ -299,6 +300,16 @@ class AgreementTest(unittest.TestCase):
                 self.assertIn("PASSED: every pair of labels agrees in every region at family-wise alpha = 0.01",
                               r.stdout)
                 self.assertIn("Sidak over 6 tests", r.stdout)
+
+    def test_markdown_prints_the_same_verdict_as_tables_and_writes_nothing(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, shift={("v1.1", "light"): 0.015})
+            r = run("agreement.py", d, "--markdown", "--pair", "v0.75,v1.1")
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertIn("**FAILED: 2 of 6 tests disagree.**", r.stdout)
+            self.assertIn("| cornell-box light | v0.75 - v1.1 |", r.stdout)
+            self.assertIn("| v0.75 against v1.1: scene, region |", r.stdout)
+            self.assertFalse(os.path.exists(os.path.join(d, "agreement.csv")))
 
     def test_flags_a_label_off_by_a_few_standard_errors(self):
         # Paired differences have sd 0.01 * sqrt(2) over 64 pairs: standard error 0.00177. A shift of
