@@ -1,7 +1,9 @@
 """The committed results regenerate from their CSV files: for every experiment folder under results/, the
 check's verdicts (check.txt) and the cost tables (plots/costs.md, plots/costs.csv) that analysis/ writes today
-are the committed ones, byte for byte, and so is every table a results README quotes between
-`<!-- pathlab summarize ARGS -->` and `<!-- end of pathlab summarize -->` (what `pathlab summarize ARGS` prints). A change to check.py or plot.py that changes what they print is then
+are the committed ones, byte for byte, and so are agreement.txt and agreement.csv, and every table a results
+README quotes between `<!-- pathlab summarize ARGS -->` and `<!-- end of pathlab summarize -->` (what `pathlab
+summarize ARGS` prints; likewise `pathlab agreement ARGS --markdown`). Every committed result comes from a
+clean revision. A change to check.py or plot.py that changes what they print is then
 committed together with the regenerated files."""
 import os
 import subprocess
@@ -47,22 +49,88 @@ class CommittedResultsTest(unittest.TestCase):
                 checked += 1
         self.assertGreater(checked, 0)
 
-    def test_readme_tables_are_what_summarize_prints(self):
+    def test_readme_tables_are_what_the_commands_print(self):
         import re
         import glob
-        block = re.compile(r"<!-- pathlab summarize (.*?) -->\n(.*?)<!-- end of pathlab summarize -->", re.S)
+        block = re.compile(r"<!-- pathlab (summarize|agreement) (.*?) -->\n(.*?)<!-- end of pathlab \1 -->", re.S)
         checked = 0
         for readme in sorted(glob.glob(os.path.join(ROOT, "results", "**", "README.md"), recursive=True)):
-            for args, text in block.findall(read(readme)):
-                with self.subTest(readme=os.path.relpath(readme, ROOT), args=args):
+            for command, args, text in block.findall(read(readme)):
+                with self.subTest(readme=os.path.relpath(readme, ROOT), command=command, args=args):
                     argv = args.split()
                     argv[0] = os.path.join(ROOT, argv[0])
-                    r = subprocess.run([sys.executable, os.path.join(ANALYSIS, "summarize.py")] + argv,
+                    if command == "agreement":
+                        self.assertIn("--markdown", argv, "an agreement block is its --markdown output")
+                    r = subprocess.run([sys.executable, os.path.join(ANALYSIS, command + ".py")] + argv,
                                        capture_output=True, text=True)
-                    self.assertEqual(r.returncode, 0, r.stderr)
+                    self.assertIn(r.returncode, (0, 1) if command == "agreement" else (0,), r.stderr)
                     self.assertEqual(r.stdout, text, f"{os.path.relpath(readme, ROOT)}: regenerate the block with"
-                                     f" `pathlab summarize {args}`")
+                                     f" `pathlab {command} {args}`")
                     checked += 1
+        self.assertGreater(checked, 0)
+
+    def test_agreement_txt_is_what_agreement_prints(self):
+        """agreement.txt and agreement.csv are what `pathlab agreement DIR [--pair A,B]` writes today (the pair
+        read from the committed text), run on a copy of the folder's inputs."""
+        import re
+        import shutil
+        checked = 0
+        for name, folder in experiment_folders():
+            committed = os.path.join(folder, "agreement.txt")
+            if not os.path.isfile(committed):
+                continue
+            with self.subTest(experiment=name), tempfile.TemporaryDirectory() as copy:
+                for f in ("region_means.csv", "manifest.json"):
+                    shutil.copy(os.path.join(folder, f), copy)
+                text = read(committed)
+                pair = re.search(r"^(\S+) against (\S+), every region", text, re.M)
+                argv = ["--pair", f"{pair.group(1)},{pair.group(2)}"] if pair else []
+                r = subprocess.run([sys.executable, os.path.join(ANALYSIS, "agreement.py"), copy] + argv,
+                                   capture_output=True, text=True)
+                hint = f"regenerate with `pathlab agreement results/{name} {' '.join(argv)} > results/{name}/agreement.txt`"
+                self.assertEqual(r.stdout, text, f"results/{name}/agreement.txt: {hint}")
+                self.assertEqual(read(os.path.join(copy, "agreement.csv")), read(os.path.join(folder, "agreement.csv")),
+                                 f"results/{name}/agreement.csv: {hint}")
+                checked += 1
+        self.assertGreater(checked, 0)
+
+    def test_committed_results_come_from_committed_code(self):
+        """Every run and reference of a committed experiment, and the committed bench, was rendered from a clean
+        revision. A folder that demonstrates a deliberate change (results/agreement/before-fix) is exempt when
+        its change is committed beside it as FOLDER.patch: its dirty revision is that patch by design. The
+        pre-registration's own revision is not checked (it dates the expectations, not the data)."""
+        import glob
+        import json
+
+        def revisions(node, path=""):
+            if isinstance(node, dict):
+                for k, v in node.items():
+                    if k == "preregistration":
+                        continue
+                    if k == "git_revision" and isinstance(v, str):
+                        yield path, v
+                    else:
+                        yield from revisions(v, f"{path}/{k}")
+            elif isinstance(node, list):
+                for i, v in enumerate(node):
+                    yield from revisions(v, f"{path}[{i}]")
+
+        checked = 0
+        for name, folder in experiment_folders():
+            if os.path.isfile(folder + ".patch"):
+                continue
+            with self.subTest(experiment=name):
+                found = list(revisions(json.loads(read(os.path.join(folder, "manifest.json")))))
+                self.assertTrue(found, f"results/{name}/manifest.json records no revision")
+                dirty = [f"{p}: {v}" for p, v in found if v.endswith("-dirty") or v == "unknown"]
+                self.assertEqual(dirty, [], f"results/{name} was rendered from a tree with uncommitted changes:"
+                                 " render it again from a clean revision")
+                checked += 1
+        for bench in glob.glob(os.path.join(ROOT, "results", "**", "bench.md"), recursive=True):
+            with self.subTest(bench=os.path.relpath(bench, ROOT)):
+                text = read(bench)
+                self.assertIn("revision ", text)
+                self.assertNotIn("-dirty", text, f"{os.path.relpath(bench, ROOT)}: bench from a dirty tree")
         self.assertGreater(checked, 0)
 
     def test_cost_tables_are_what_plot_writes(self):
