@@ -3,7 +3,8 @@
 scene, from summary.csv alone, every column headed by its statistic, so that a results README can quote a table
 that this command prints again (the committed-results test regenerates every such block and compares it).
 
-Per label at the chosen spp (default: each scene's largest): the trials, the mean over trials of the raw MSE and
+Per label at the chosen spp (default: each scene's largest; an equal-time experiment: per time budget, with the
+spp reached and the ratio of means to the first label's at that budget): the trials, the mean over trials of the raw MSE and
 of the reference-noise-corrected MSE (a mean of per-trial MSEs, so a ratio of two rows is a ratio of means, not
 the check's geometric mean of pair ratios), the mean over trials of the per-trial RMSE, with each mean's 95%
 t interval half-width, and the ratio of the corrected MSE means to the first label's. With --pivot COLUMN
@@ -26,12 +27,40 @@ def fmt(v):
     return f"{v:.3g}"
 
 
+def equal_time_table(s, rows):
+    """An equal-time scene: per time budget and label, the spp reached and the means over trials of the raw
+    and corrected MSE (and of the named region's raw MSE), with the ratio of the corrected MSE means to the
+    first label's at the same budget (a ratio of means; the check's factors are geometric means of pair
+    ratios)."""
+    region = any(r.get("region_mse_mean", 0) > 0 for r in rows)
+    out = [f"{s}, equal time:", "",
+           "| budget (s) | label | trials | spp: mean over trials | raw MSE: mean over trials |"
+           " corrected MSE: mean over trials |" + (" region raw MSE: mean over trials |" if region else "")
+           + " corrected MSE mean over the first label's (ratio of means) |",
+           "|---|---|---|---|---|---|" + ("---|" if region else "") + "---|"]
+    for budget in sorted({r["budget_s"] for r in rows}):
+        at = [r for r in rows if r["budget_s"] == budget]
+        base = at[0]["mse_corrected_mean"]
+        for r in at:
+            ratio = r["mse_corrected_mean"] / base if base > 0 else float("nan")
+            out.append(f"| {fmt(budget)} | {r['label']} | {int(r['trials'])} | {fmt(r['spp_mean'])} |"
+                       f" {fmt(r['mse_mean'])} +/- {fmt(r['mse_ci95'])} |"
+                       f" {fmt(r['mse_corrected_mean'])} +/- {fmt(r['mse_corrected_ci95'])} |"
+                       + (f" {fmt(r['region_mse_mean'])} +/- {fmt(r['region_mse_ci95'])} |" if region else "")
+                       + f" {fmt(ratio)} |")
+    out.append("")
+    return out
+
+
 def tables(res, spp=None, scene=None):
     out = []
     for s in res.scenes():
         if scene and s != scene:
             continue
         rows = [r for r in res.summary if r["scene"] == s]
+        if rows and rows[0].get("mode") == "equal-time":
+            out += equal_time_table(s, rows)
+            continue
         point = spp if spp is not None else max(int(r["point_spp"]) for r in rows)
         rows = [r for r in rows if int(r["point_spp"]) == point]
         if not rows:
