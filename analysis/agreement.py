@@ -137,12 +137,17 @@ def pair_tests(tests, pair):
     return [t for t in tests if {t["a"], t["b"]} == set(pair)]
 
 
-def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, summary):
-    """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown`); the same
-    figures as the text output, and agreement.csv is left as it is."""
+LISTED = 10  # disagreements listed in a Markdown summary, the largest |t| first
+
+
+def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, summary,
+                   excluded_count):
+    """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown [--scene S]`);
+    the same figures as the text output (with --scene, that scene's rows only; the header's family is still
+    the whole run's), and agreement.csv is left as it is."""
     print(f"Experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
           f"{GROUPS} pixel groups per test. Test: two-sided paired t over the (trial, pixel group) pairs, Sidak "
-          f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests "
+          f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {excluded_count} tests "
           f"excluded by the experiment. **{'FAILED' if failed else 'PASSED'}: {summary}.**")
     print()
     print("| scene | regions | tests | disagree | image-mean difference, standard error: median over pairs "
@@ -174,9 +179,12 @@ def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, e
         print()
         print("| disagrees: scene, region | pair | (A - B) / B | t | p |")
         print("|---|---|---|---|---|")
-        for t in sorted(failed, key=lambda t: -abs(t["t"])):
+        worst = sorted(failed, key=lambda t: -abs(t["t"]))
+        for t in worst[:LISTED]:
             print(f"| {t['scene']} {t['region']} | {t['a']} - {t['b']} | "
                   f"{100 * rel(t['diff'], t['mean_b'], t['mean_a']):+.3g}% | {t['t']:.2f} | {t['p']:.2g} |")
+        if len(worst) > LISTED:
+            print(f"| and {len(worst) - LISTED} more (every test is in agreement.csv) | | | | |")
     if pair:
         a, b = pair
         print()
@@ -194,6 +202,13 @@ def main(argv):
     args = [a for a in argv[1:]]
     markdown = "--markdown" in args
     args = [a for a in args if a != "--markdown"]
+    only_scene = None
+    if "--scene" in args:
+        i = args.index("--scene")
+        if i + 1 >= len(args) or not markdown:
+            fail("pathlab agreement: --scene: expected a scene name, with --markdown")
+        only_scene = args[i + 1]
+        del args[i:i + 2]
     if "--pair" in args:
         i = args.index("--pair")
         if i + 1 >= len(args) or args[i + 1].count(",") != 1:
@@ -201,7 +216,7 @@ def main(argv):
         pair = tuple(args[i + 1].split(","))
         del args[i:i + 2]
     if len(args) != 1:
-        fail("usage: pathlab agreement DIR [--pair A,B] [--markdown] (the output folder of an experiment with \"agreement\")")
+        fail("usage: pathlab agreement DIR [--pair A,B] [--markdown [--scene S]] (the output folder of an experiment with \"agreement\")")
     folder = args[0]
     manifest, config, alpha, rows = load(folder)
     data, algorithm, means = collect(rows)
@@ -249,7 +264,17 @@ def main(argv):
         per_scene.append((scene, {"regions": len(data[scene]), "tests": len(st),
                                   "failed": sum(t["fails"] for t in st), "ses": ses, "worst": worst}))
     if markdown:
-        print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, summary)
+        excluded_count = len(tests) - m
+        if only_scene is not None:
+            if only_scene not in data:
+                fail(f"pathlab agreement: --scene: {only_scene} is not in {folder}/region_means.csv "
+                     f"(expected one of {', '.join(data)})")
+            per_scene = [(sc, v) for sc, v in per_scene if sc == only_scene]
+            tests = [t for t in tests if t["scene"] == only_scene]
+            exclusions = [e for e in exclusions if e["scene"] == only_scene]
+        print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions,
+                       [t for t in failed if only_scene is None or t["scene"] == only_scene], pair, summary,
+                       excluded_count)
         return 1 if failed else 0
     print(f"agreement of experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} "
           f"trials x {GROUPS} pixel groups per test")
