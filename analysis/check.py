@@ -44,6 +44,8 @@ Findings are printed, never failed on: the other MIS-against-plain comparisons (
 two-sided p), and N x MSE against spp for each version with its drift (slope of log(N MSE) on log N, 95%
 interval, from the reference-noise-corrected MSE; an unbiased version with independent samples is flat).
 """
+import contextlib
+import io
 import math
 import os
 import sys
@@ -402,6 +404,24 @@ def drift_diagnostics(res, runs, scenes):
 
 
 def main(argv):
+    """pathlab check DIR [--include-post-hoc] [--markdown]: --markdown prints only the verdicts, as one table
+    (for a results README; check.txt keeps the whole report)."""
+    if "--markdown" not in argv:
+        return report(argv)[0]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status, rows, summary = report([x for x in argv if x != "--markdown"])
+    print("| verdict | family | expectation | effect | p | adjusted p |")
+    print("|---|---|---|---|---|---|")
+    for verdict, status_, what, effect, p, padj in rows:
+        print(f"| {verdict} | {status_} | {what} | {effect} | {p:.2g} | {padj:.2g} |")
+    print()
+    print(summary)
+    return status
+
+
+def report(argv):
+    """The check's whole report on stdout; returns (exit status, the verdict rows, the summary line)."""
     include_post_hoc = "--include-post-hoc" in argv
     res = results_from_argv([x for x in argv if x != "--include-post-hoc"], "check")
     config = res.manifest.get("config", {}).get("check", {})
@@ -481,7 +501,8 @@ def main(argv):
     print()
     if not tests:
         print("pathlab check: no expectation applies to this experiment's scenes and versions")
-        return 1
+        return 1, [], "pathlab check: no expectation applies"
+    rows = [(verdicts[id(t)][0], t.status, t.what, t.effect, t.p, verdicts[id(t)][1]) for t in tests]
     for t in tests:
         if verdicts[id(t)][0] != "holds":
             print(f"{'FAILED' if verdicts[id(t)][0] == 'FAILED' else 'UNINFORMATIVE'} [{t.status}]: {t.what}")
@@ -497,14 +518,15 @@ def main(argv):
         held, un, failed = count(family)
         parts.append(f"{name}: {held} of {len(family)} hold" + (f", {un} uninformative" if un else "")
                      + (f", {failed} not shown" if failed else ""))
-    print(f"pathlab check: {'; '.join(parts)} (Holm, family-wise alpha = {alpha}; "
-          + ("every expectation decides the exit status)" if include_post_hoc
-             else "the confirmatory decide the exit status; --include-post-hoc for all)"))
+    summary = (f"pathlab check: {'; '.join(parts)} (Holm, family-wise alpha = {alpha}; "
+               + ("every expectation decides the exit status)" if include_post_hoc
+                  else "the confirmatory decide the exit status; --include-post-hoc for all)"))
+    print(summary)
     if not deciding:
         print("pathlab check: no confirmatory expectation: nothing was fixed before these runs"
               " (--include-post-hoc judges the post hoc ones)")
-        return 1
-    return 0 if all(verdicts[id(t)][0] == "holds" for t in deciding) else 1
+        return 1, rows, summary
+    return (0 if all(verdicts[id(t)][0] == "holds" for t in deciding) else 1), rows, summary
 
 
 if __name__ == "__main__":

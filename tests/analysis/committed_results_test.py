@@ -58,18 +58,18 @@ class CommittedResultsTest(unittest.TestCase):
     def test_readme_tables_are_what_the_commands_print(self):
         import re
         import glob
-        block = re.compile(r"<!-- pathlab (summarize|agreement) (.*?) -->\n(.*?)<!-- end of pathlab \1 -->", re.S)
+        block = re.compile(r"<!-- pathlab (summarize|agreement|check) (.*?) -->\n(.*?)<!-- end of pathlab \1 -->", re.S)
         checked = 0
         for readme in sorted(glob.glob(os.path.join(ROOT, "results", "**", "README.md"), recursive=True)):
             for command, args, text in block.findall(read(readme)):
                 with self.subTest(readme=os.path.relpath(readme, ROOT), command=command, args=args):
                     argv = args.split()
                     argv[0] = os.path.join(ROOT, argv[0])
-                    if command == "agreement":
-                        self.assertIn("--markdown", argv, "an agreement block is its --markdown output")
+                    if command in ("agreement", "check"):
+                        self.assertIn("--markdown", argv, "an agreement or check block is its --markdown output")
                     r = subprocess.run([sys.executable, os.path.join(ANALYSIS, command + ".py")] + argv,
                                        capture_output=True, text=True)
-                    self.assertIn(r.returncode, (0, 1) if command == "agreement" else (0,), r.stderr)
+                    self.assertIn(r.returncode, (0, 1) if command in ("agreement", "check") else (0,), r.stderr)
                     self.assertEqual(r.stdout, text, f"{os.path.relpath(readme, ROOT)}: regenerate the block with"
                                      f" `pathlab {command} {args}`")
                     checked += 1
