@@ -120,6 +120,18 @@ class CheckTest(unittest.TestCase):
             self.assertEqual(r.returncode, 1, r.stdout)
             self.assertIn("FAILED [post hoc]: cornell-box: v1.1 is not worse than v1.0 by more than 10% in MSE", r.stdout)
 
+    def test_markdown_is_the_verdicts_as_one_table_with_the_same_exit_status(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d, scale={"v1.1": 1.2, "v1.0m": 1.2})
+            text = run("check.py", d)
+            r = run("check.py", d, "--markdown")
+            self.assertEqual(r.returncode, text.returncode)
+            lines = r.stdout.splitlines()
+            self.assertEqual(lines[0], "| verdict | family | expectation | effect | p | adjusted p |")
+            self.assertIn("| FAILED | post hoc | cornell-box: v1.1 is not worse than v1.0 by more than 10% in MSE |",
+                          r.stdout)
+            self.assertEqual(lines[-1], [x for x in text.stdout.splitlines() if x.startswith("pathlab check: ")][-1])
+
     def test_rejects_slopes_off_by_0_15(self):
         for wrong in (-0.35, -0.65):
             with tempfile.TemporaryDirectory() as d:
