@@ -140,15 +140,15 @@ def pair_tests(tests, pair):
 LISTED = 10  # disagreements listed in a Markdown summary, the largest |t| first
 
 
-def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, summary,
+def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, verdict,
                    excluded_count):
     """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown [--scene S]`);
-    the same figures as the text output (with --scene, that scene's rows only; the header's family is still
-    the whole run's), and agreement.csv is left as it is."""
+    the same figures as the text output (with --scene, that scene's rows and disagreements only; the header's
+    family and verdict are still the whole run's), and agreement.csv is left as it is."""
     print(f"Experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
           f"{GROUPS} pixel groups per test. Test: two-sided paired t over the (trial, pixel group) pairs, Sidak "
           f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {excluded_count} tests "
-          f"excluded by the experiment. **{'FAILED' if failed else 'PASSED'}: {summary}.**")
+          f"excluded by the experiment. **{verdict}.**")
     print()
     print("| scene | regions | tests | disagree | image-mean difference, standard error: median over pairs "
           "(range), % of the mean | largest \\|t\\| (pair, region) |")
@@ -216,7 +216,8 @@ def main(argv):
         pair = tuple(args[i + 1].split(","))
         del args[i:i + 2]
     if len(args) != 1:
-        fail("usage: pathlab agreement DIR [--pair A,B] [--markdown [--scene S]] (the output folder of an experiment with \"agreement\")")
+        fail("usage: pathlab agreement DIR [--pair A,B] [--markdown [--scene S]] (the output folder of an experiment "
+             "with \"agreement\")")
     folder = args[0]
     manifest, config, alpha, rows = load(folder)
     data, algorithm, means = collect(rows)
@@ -272,9 +273,9 @@ def main(argv):
             per_scene = [(sc, v) for sc, v in per_scene if sc == only_scene]
             tests = [t for t in tests if t["scene"] == only_scene]
             exclusions = [e for e in exclusions if e["scene"] == only_scene]
-        print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions,
-                       [t for t in failed if only_scene is None or t["scene"] == only_scene], pair, summary,
-                       excluded_count)
+        listed = [t for t in failed if only_scene is None or t["scene"] == only_scene]
+        print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, listed, pair,
+                       ("FAILED: " if failed else "PASSED: ") + summary, excluded_count)
         return 1 if failed else 0
     print(f"agreement of experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} "
           f"trials x {GROUPS} pixel groups per test")

@@ -2,10 +2,14 @@
 check's verdicts (check.txt) and the cost tables (plots/costs.md, plots/costs.csv) that analysis/ writes today
 are the committed ones, byte for byte, and so are agreement.txt and agreement.csv, and every table a results
 README quotes between `<!-- pathlab summarize ARGS -->` and `<!-- end of pathlab summarize -->` (what `pathlab
-summarize ARGS` prints; likewise `pathlab agreement ARGS --markdown`). Every committed result comes from a
+summarize ARGS` prints; likewise `pathlab agreement ARGS --markdown` and `pathlab check ARGS --markdown`). Every committed result comes from a
 clean revision. A change to check.py or plot.py that changes what they print is then
 committed together with the regenerated files."""
+import glob
+import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -56,8 +60,6 @@ class CommittedResultsTest(unittest.TestCase):
         self.assertGreater(checked, 0)
 
     def test_readme_tables_are_what_the_commands_print(self):
-        import re
-        import glob
         block = re.compile(r"<!-- pathlab (summarize|agreement|check) (.*?) -->\n(.*?)<!-- end of pathlab \1 -->", re.S)
         checked = 0
         for readme in sorted(glob.glob(os.path.join(ROOT, "results", "**", "README.md"), recursive=True)):
@@ -78,8 +80,6 @@ class CommittedResultsTest(unittest.TestCase):
     def test_agreement_txt_is_what_agreement_prints(self):
         """agreement.txt and agreement.csv are what `pathlab agreement DIR [--pair A,B]` writes today (the pair
         read from the committed text), run on a copy of the folder's inputs."""
-        import re
-        import shutil
         checked = 0
         for name, folder in experiment_folders():
             committed = os.path.join(folder, "agreement.txt")
@@ -105,8 +105,6 @@ class CommittedResultsTest(unittest.TestCase):
         revision. A folder that demonstrates a deliberate change (results/agreement/before-fix) is exempt when
         its change is committed beside it as FOLDER.patch: its dirty revision is that patch by design. The
         pre-registration's own revision is not checked (it dates the expectations, not the data)."""
-        import glob
-        import json
 
         def revisions(node, path=""):
             if isinstance(node, dict):
