@@ -53,51 +53,82 @@ Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, 
   return (z * b + std::sqrt(std::max(0.0, 1.0 - z * z)) * (h_perp / h_perp_len)).normalized();
 }
 
-SphericalRectangle spherical_rectangle(const Vec3d& o, const Vec3d& s, const Vec3d& ex, const Vec3d& ey) {
+RectangleFrame rectangle_frame(const Vec3d& s, const Vec3d& ex, const Vec3d& ey) {
+  RectangleFrame f;
+  f.s = s;
+  f.len_x = ex.norm();
+  f.len_y = ey.norm();
+  f.x = ex / f.len_x;
+  f.y = ey / f.len_y;
+  f.z = f.x.cross(f.y);
+  return f;
+}
+
+SphericalRectangle spherical_rectangle(const Vec3d& o, const RectangleFrame& f) {
   SphericalRectangle r;
-  r.o = o;
-  const double exl = ex.norm(), eyl = ey.norm();
-  r.x = ex / exl;
-  r.y = ey / eyl;
-  r.z = r.x.cross(r.y);
-  const Vec3d d = s - o;
-  r.z0 = d.dot(r.z);
-  if (r.z0 > 0.0) {  // z points away from the rectangle's plane
-    r.z = -r.z;
-    r.z0 = -r.z0;
+  const Vec3d d = f.s - o;
+  double z0 = d.dot(f.z);
+  if (z0 > 0.0) {  // z points away from the rectangle's plane
+    r.z_sign = -1.0;
+    z0 = -z0;
   }
-  if (!(r.z0 < 0.0)) return r;
-  r.x0 = d.dot(r.x);
-  r.y0 = d.dot(r.y);
-  r.x1 = r.x0 + exl;
-  r.y1 = r.y0 + eyl;
-  // The normals of the planes through o and each edge, and the interior angles between them.
-  const Vec3d v00(r.x0, r.y0, r.z0), v01(r.x0, r.y1, r.z0), v10(r.x1, r.y0, r.z0), v11(r.x1, r.y1, r.z0);
-  const Vec3d n0 = v00.cross(v10).normalized(), n1 = v10.cross(v11).normalized();
-  const Vec3d n2 = v11.cross(v01).normalized(), n3 = v01.cross(v00).normalized();
-  const double g0 = std::acos(std::clamp(-n0.dot(n1), -1.0, 1.0)), g1 = std::acos(std::clamp(-n1.dot(n2), -1.0, 1.0));
-  const double g2 = std::acos(std::clamp(-n2.dot(n3), -1.0, 1.0)), g3 = std::acos(std::clamp(-n3.dot(n0), -1.0, 1.0));
-  r.b0 = n0.z();
-  r.b1 = n2.z();
-  r.k = 2.0 * M_PI - g2 - g3;
-  r.area = std::max(0.0, g0 + g1 - r.k);
+  if (!(z0 < 0.0)) return r;
+  // In units of the largest extent, so that the products below neither overflow nor underflow.
+  const double x0 = d.dot(f.x), y0 = d.dot(f.y), x1 = x0 + f.len_x, y1 = y0 + f.len_y;
+  r.scale = std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1), -z0});
+  const double inv = 1.0 / r.scale;
+  r.x0 = x0 * inv;
+  r.x1 = x1 * inv;
+  r.y0 = y0 * inv;
+  r.y1 = y1 * inv;
+  r.h = -z0 * inv;
+  const double h = r.h, h2 = h * h;
+  auto rho = [&](double x, double y) { return std::sqrt(x * x + y * y + h2); };
+  // (c + i h rho) of each corner; g0 + g1 and g2 + g3 as the arguments of the products ab and cd.
+  const double a_re = r.x1 * r.y0, a_im = h * rho(r.x1, r.y0), b_re = -r.x1 * r.y1, b_im = h * rho(r.x1, r.y1);
+  const double c_re = r.x0 * r.y1, c_im = h * rho(r.x0, r.y1), e_re = -r.x0 * r.y0, e_im = h * rho(r.x0, r.y0);
+  const double ab_re = a_re * b_re - a_im * b_im, ab_im = a_re * b_im + a_im * b_re;
+  r.cd_re = c_re * e_re - c_im * e_im;
+  r.cd_im = c_re * e_im + c_im * e_re;
+  // Omega = g0 + g1 + g2 + g3 - 2 pi in (0, 2 pi), the argument of ab cd taken in [0, 2 pi).
+  double omega = fast_atan2(ab_re * r.cd_im + ab_im * r.cd_re, ab_re * r.cd_re - ab_im * r.cd_im);
+  if (omega < 0.0) omega += 2.0 * M_PI;
+  r.area = omega;
   return r;
 }
 
-Vec3d sample_spherical_rectangle(const SphericalRectangle& r, const Vec2& u) {
-  // The sub-rectangle [x0, xu] of solid angle u.x Omega (the paper's au, fu, cu, xu).
-  const double au = static_cast<double>(u.x()) * r.area + r.k;
-  const double fu = (std::cos(au) * r.b0 - r.b1) / std::sin(au);
-  double cu = 1.0 / std::sqrt(fu * fu + r.b0 * r.b0) * (fu > 0.0 ? 1.0 : -1.0);
-  cu = std::clamp(cu, -1.0, 1.0);
-  double xu = -(cu * r.z0) / std::sqrt(std::max(1e-300, 1.0 - cu * cu));
-  xu = std::clamp(xu, r.x0, r.x1);
-  // Along y at xu: the cosine-like height h uniform between its ends.
-  const double dd = std::sqrt(xu * xu + r.z0 * r.z0);
-  const double h0 = r.y0 / std::sqrt(dd * dd + r.y0 * r.y0), h1 = r.y1 / std::sqrt(dd * dd + r.y1 * r.y1);
-  const double hv = h0 + static_cast<double>(u.y()) * (h1 - h0), hv2 = hv * hv;
-  const double yv = hv2 < 1.0 - 1e-12 ? (hv * dd) / std::sqrt(1.0 - hv2) : r.y1;
-  return r.o + xu * r.x + std::clamp(yv, r.y0, r.y1) * r.y + r.z0 * r.z;
+RectangleDirection sample_spherical_rectangle(const SphericalRectangle& r, const RectangleFrame& f, const Vec2& u) {
+  // Written for the latency of its square roots and divisions: those that do not depend on u (the edge
+  // terms r0, r1, b0, b1 and |cd|) overlap the angle's sincos, and the direction is formed without
+  // normalising the point.
+  const double h = r.h, h2 = h * h;
+  const double q0 = h2 + r.y0 * r.y0, q1 = h2 + r.y1 * r.y1, r0 = std::sqrt(q0), r1 = std::sqrt(q1);
+  // The paper's b0 = n0.z, b1 = n2.z (the normals of the planes through o and the edges y = y0, y = y1).
+  const double b0 = -r.y0 / r0, b1 = r.y1 / r1, h2_q0 = h2 / q0;
+  // a_u = u.x Omega + k with k = 2 pi - (g2 + g3): e^(i k) is the conjugate of cd over its modulus
+  // |cd| = (x0^2 + h^2) r0 r1.
+  const double cd_inv = 1.0 / ((r.x0 * r.x0 + h2) * (r0 * r1));
+  const double cos_k = r.cd_re * cd_inv, sin_k = -r.cd_im * cd_inv;
+  double s_phi, c_phi;
+  fast_sincos(static_cast<double>(u.x()) * r.area, s_phi, c_phi);
+  const double cos_au = c_phi * cos_k - s_phi * sin_k, sin_au = s_phi * cos_k + c_phi * sin_k;
+  // fu and xu = cu h / sqrt(1 - cu^2) with cu = sign(fu) / sqrt(fu^2 + b0^2), i.e. sign(fu) h /
+  // sqrt(fu^2 + b0^2 - 1), where b0^2 - 1 = -h^2 / q0.
+  const double fu = (cos_au * b0 - b1) / sin_au;
+  const double den2 = fu * fu - h2_q0;
+  double xu = den2 > 0.0 ? std::copysign(h / std::sqrt(den2), fu) : std::copysign(HUGE_VAL, fu);
+  xu = xu == xu ? std::clamp(xu, r.x0, r.x1) : r.x0;
+  // Along y at xu: the cosine-like height hv = y / |p| uniform between its ends h0, h1. With d = |(xu, -h)|,
+  // |p| = d / sqrt(1 - hv^2), so the unit direction is (xu / |p|, hv, -h / |p|).
+  const double dd2 = xu * xu + h2;
+  const double d = std::sqrt(dd2), a0 = std::sqrt(dd2 + r.y0 * r.y0), a1 = std::sqrt(dd2 + r.y1 * r.y1);
+  const double h0 = r.y0 / a0, h1 = r.y1 / a1, inv_d = 1.0 / d;
+  const double hv = h0 + static_cast<double>(u.y()) * (h1 - h0);
+  const double c = std::sqrt(std::max(0.0, 1.0 - hv * hv)), m = c * inv_d;
+  RectangleDirection out;
+  out.w = (xu * m) * f.x + hv * f.y - (r.z_sign * h * m) * f.z;
+  out.dist = c > 0.0 ? r.scale * d / c : HUGE_VAL;
+  return out;
 }
 
 Vec3 sample_power_cosine(const Vec2& u, double exponent) {

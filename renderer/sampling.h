@@ -59,20 +59,35 @@ double spherical_triangle_area(const Vec3d& a, const Vec3d& b, const Vec3d& c);
 // pdf = 1 / Omega. Computed in double; precise for Omega above about 1e-4 sr (callers fall back below).
 Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec2& u);
 
-// The rectangle with corner s and orthogonal edges ex, ey as seen from o, for sampling it uniformly in solid
-// angle (Urena, Fajardo and King 2013, "An Area-Preserving Parametrization for Spherical Rectangles"): a
-// local frame at o with x, y along the edges and z toward the rectangle's plane, the rectangle spanning
-// [x0, x1] x [y0, y1] at depth z0 < 0, and the terms of the inversion. `area` is the solid angle Omega
-// (0 when o lies in the plane). Computed in double.
-struct SphericalRectangle {
-  Vec3d o, x, y, z;
-  double x0 = 0, x1 = 0, y0 = 0, y1 = 0, z0 = 0;
-  double b0 = 0, b1 = 0, k = 0, area = 0;
+// A rectangle's own frame, computed once (per light): its corner s, unit edge directions x and y, their
+// lengths, and z = x cross y.
+struct RectangleFrame {
+  Vec3d s = Vec3d::Zero(), x = Vec3d::UnitX(), y = Vec3d::UnitY(), z = Vec3d::UnitZ();
+  double len_x = 0.0, len_y = 0.0;
 };
-SphericalRectangle spherical_rectangle(const Vec3d& o, const Vec3d& s, const Vec3d& ex, const Vec3d& ey);
-// The point of the rectangle whose direction from o is uniform in solid angle (pdf = 1 / Omega): u.x picks
-// the sub-rectangle [x0, x_u] of solid angle u.x Omega, u.y the height whose projection is uniform there.
-Vec3d sample_spherical_rectangle(const SphericalRectangle& r, const Vec2& u);
+RectangleFrame rectangle_frame(const Vec3d& s, const Vec3d& ex, const Vec3d& ey);
+
+// The rectangle as seen from o, for sampling it uniformly in solid angle (Urena, Fajardo and King 2013, "An
+// Area-Preserving Parametrization for Spherical Rectangles"): in the rectangle's frame, with z turned away
+// from o and lengths divided by `scale`, it spans [x0, x1] x [y0, y1] at depth -h (h > 0). Its interior
+// angles g0..g3 (at the corners (x1, y0), (x1, y1), (x0, y1), (x0, y0)) are each atan2(h rho, c), rho the
+// distance to the corner and c = x1 y0, -x1 y1, x0 y1, -x0 y0; the solid angle Omega = sum g - 2 pi is the
+// argument of the product of the four (c + i h rho), and e^(-i (g2 + g3)) that of the last two (`cd`).
+// `area` is Omega (0 when o lies in the plane or behind a degenerate one). Computed in double.
+// `z_sign` is +1 when the frame's z already points away from o, -1 when it is turned.
+struct SphericalRectangle {
+  double scale = 1.0, x0 = 0, x1 = 0, y0 = 0, y1 = 0, h = 0, z_sign = 1.0;
+  double cd_re = 1.0, cd_im = 0.0, area = 0.0;
+};
+SphericalRectangle spherical_rectangle(const Vec3d& o, const RectangleFrame& f);
+// The direction from o, uniform in solid angle over the rectangle (pdf = 1 / Omega), and the distance to
+// the rectangle along it: u.x picks the sub-rectangle [x0, x_u] of solid angle u.x Omega (its two angles at
+// x_u sum to a_u = u.x Omega + 2 pi - g2 - g3), u.y the height whose projection is uniform there.
+struct RectangleDirection {
+  Vec3d w = Vec3d::UnitZ();
+  double dist = 0.0;
+};
+RectangleDirection sample_spherical_rectangle(const SphericalRectangle& r, const RectangleFrame& f, const Vec2& u);
 
 // A discrete choice's sample u rescaled to the chosen entry's interval [lo, lo + width) of [0, 1): uniform in
 // [0, 1) again, so that it serves as the first value of the chosen entry's own sample (0 for an empty one).

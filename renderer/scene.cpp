@@ -84,6 +84,7 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
       l.inv_area = 1.0f / l.area;
       l.Le = s.emission;
       l.rectangle = std::abs(l.e1.dot(l.e2)) <= 1e-6f * l.e1.norm() * l.e2.norm();
+      if (l.rectangle) l.frame = rectangle_frame(l.a.cast<double>(), l.e1.cast<double>(), l.e2.cast<double>());
       m_lights.push_back(l);
       power.push_back(le * l.area * M_PI);
       m_light_per_prim[si] = 0;
@@ -203,7 +204,7 @@ Scene::SphericalTriangle Scene::spherical_triangle(const Light& light, const Vec
   st.b = (a + light.e1.cast<double>() - r).normalized();
   st.c = (a + light.e2.cast<double>() - r).normalized();
   st.area = spherical_triangle_area(st.a, st.b, st.c);
-  st.usable = st.front && st.area >= kMinSphericalArea && st.area <= kMaxSphericalArea && std::isfinite(st.area);
+  st.usable = st.front && solid_angle_usable(st.area);
   return st;
 }
 
@@ -212,18 +213,13 @@ Scene::SphericalQuad Scene::spherical_quad(const Light& light, const Vec3& ref) 
   const Vec3d r = ref.cast<double>(), a = light.a.cast<double>(), e1 = light.e1.cast<double>(),
               e2 = light.e2.cast<double>();
   q.front = light.n.cast<double>().dot(r - a) > 0.0;
-  if (light.rectangle) {
-    q.rect = spherical_rectangle(r, a, e1, e2);
-    q.area = q.rect.area;
-  } else {
-    const Vec3d va = (a - r).normalized(), vb = (a + e1 - r).normalized(), vc = (a + e1 + e2 - r).normalized(),
-                vd = (a + e2 - r).normalized();
-    q.t0 = {va, vb, vc, spherical_triangle_area(va, vb, vc)};
-    q.t1 = {va, vc, vd, spherical_triangle_area(va, vc, vd)};
-    q.area = q.t0.area + q.t1.area;
-    q.first_share = q.area > 0.0 ? q.t0.area / q.area : 0.0;
-  }
-  q.usable = q.front && q.area >= kMinSphericalArea && q.area <= kMaxSphericalArea && std::isfinite(q.area);
+  const Vec3d va = (a - r).normalized(), vb = (a + e1 - r).normalized(), vc = (a + e1 + e2 - r).normalized(),
+              vd = (a + e2 - r).normalized();
+  q.t0 = {va, vb, vc, spherical_triangle_area(va, vb, vc)};
+  q.t1 = {va, vc, vd, spherical_triangle_area(va, vc, vd)};
+  q.area = q.t0.area + q.t1.area;
+  q.first_share = q.area > 0.0 ? q.t0.area / q.area : 0.0;
+  q.usable = q.front && solid_angle_usable(q.area);
   return q;
 }
 
@@ -257,18 +253,23 @@ std::optional<LightSample> Scene::sample_light(const Vec3& ref, const Vec2& u_li
     if (st.usable) return from_direction(sample_spherical_triangle(st.a, st.b, st.c, u), st.area);
   }
   if (light.kind == Light::Kind::Quad && solid_angle) {
-    const SphericalQuad q = spherical_quad(light, ref);
-    if (!q.front) return std::nullopt;
-    if (q.usable && light.rectangle) {
-      const Vec3d p = sample_spherical_rectangle(q.rect, u);
-      const Vec3d d = p - ref.cast<double>();
-      const double dist = d.norm();
-      const float pdf = static_cast<float>(pmf / q.area);
-      if (!(dist > 0.0) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
-      const Vec3 wf = (d / dist).cast<float>();
-      return LightSample{wf, static_cast<float>(dist), light.Le, pdf, p.cast<float>(), light.n, id};
-    }
-    if (q.usable) {
+    const Vec3d r = ref.cast<double>();
+    if (!(light.n.cast<double>().dot(r - light.a.cast<double>()) > 0.0)) return std::nullopt;  // behind it
+    if (light.rectangle) {
+      const SphericalRectangle sr = spherical_rectangle(r, light.frame);
+      if (solid_angle_usable(sr.area)) {
+        const RectangleDirection d = sample_spherical_rectangle(sr, light.frame, u);
+        const float pdf = static_cast<float>(pmf / sr.area);
+        if (!(d.dist > 0.0) || !std::isfinite(d.dist) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+        return LightSample{d.w.cast<float>(),
+                           static_cast<float>(d.dist),
+                           light.Le,
+                           pdf,
+                           (r + d.dist * d.w).cast<float>(),
+                           light.n,
+                           id};
+      }
+    } else if (const SphericalQuad q = spherical_quad(light, ref); q.usable) {
       // One of the two spherical triangles, in proportion to its solid angle: the choice reuses u.x.
       const bool first = u.x() < q.first_share;
       const float ur = first ? rescale_choice_sample(u.x(), 0.0, q.first_share)
@@ -315,9 +316,10 @@ float Scene::light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strat
   const Light& light = m_lights[li];
   if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
     if (light.kind == Light::Kind::Quad) {
-      const SphericalQuad q = spherical_quad(light, ref);
-      if (!q.front) return 0.0f;
-      if (q.usable) return static_cast<float>(m_light_selection.pmf(li) / q.area);
+      const Vec3d r = ref.cast<double>();
+      if (!(light.n.cast<double>().dot(r - light.a.cast<double>()) > 0.0)) return 0.0f;
+      const double area = light.rectangle ? spherical_rectangle(r, light.frame).area : spherical_quad(light, ref).area;
+      if (solid_angle_usable(area)) return static_cast<float>(m_light_selection.pmf(li) / area);
     } else {
       const SphericalTriangle st = spherical_triangle(light, ref);
       if (!st.front) return 0.0f;

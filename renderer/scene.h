@@ -86,6 +86,7 @@ struct Light {
   Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
   Color Le = Color::Zero();
   bool rectangle = false;
+  RectangleFrame frame = {};  // a rectangle's frame, for sampling it in solid angle
 };
 
 // What shading a triangle hit needs, gathered in one record: the vertices (for the barycentric hit
@@ -172,6 +173,9 @@ class Scene {
   // Arvo's construction loses precision) or more (nearly a hemisphere), as pbrt-v4 does with the same
   // bounds; the density is then exactly the area strategy's, for sampled and hit directions alike.
   static constexpr double kMinSphericalArea = 3e-4, kMaxSphericalArea = 6.22;
+  static bool solid_angle_usable(double omega) {
+    return omega >= kMinSphericalArea && omega <= kMaxSphericalArea && std::isfinite(omega);
+  }
   // The density sample_light has for a background direction (0 without a background light).
   float background_pdf() const;
 
@@ -209,10 +213,9 @@ class Scene {
     bool front = false, usable = false;
   };
   static SphericalTriangle spherical_triangle(const Light& light, const Vec3& ref);
-  // The same for a parallelogram light: its solid angle as a spherical rectangle (a rectangle) or as the
-  // two spherical triangles a, a+e1, a+e1+e2 and a, a+e1+e2, a+e2 (first_share: the first's part).
+  // The same for a parallelogram light that is not a rectangle (a rectangle is a SphericalRectangle of its
+  // frame): the two spherical triangles a, a+e1, a+e1+e2 and a, a+e1+e2, a+e2 (first_share: the first's part).
   struct SphericalQuad {
-    SphericalRectangle rect;
     SphericalTriangle t0, t1;
     double area = 0.0, first_share = 0.0;
     bool front = false, usable = false;

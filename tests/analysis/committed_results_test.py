@@ -43,6 +43,31 @@ def read(path):
 # outlive its reason): results/agreement, 576 runs, about two hours on a 2-core machine.
 PENDING_RERENDER = {"agreement"}
 
+# Committed results whose values the current renderer no longer reproduces (by rounding): each rendered with
+# light_sampling solid_angle by the renderer named, before the next one changed how a rectangle is sampled in
+# solid angle. Each is a known, named exception listed in CHANGELOG.md, to be rendered again; the test fails
+# once one of them records another version, so the list cannot outlive its reason.
+PENDING_NEW_RENDERER = {
+    "lights": "0.8.0",
+    "qmc": "0.8.0",
+    "qmc/power": "0.8.0",
+    "samplers/box256": "0.8.0",
+    "samplers/box256-direct": "0.8.0",
+}
+
+
+def renderer_versions(node):
+    """Every renderer_version a manifest records (its runs' and its references')."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            if k == "renderer_version" and isinstance(v, str):
+                yield v
+            else:
+                yield from renderer_versions(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from renderer_versions(v)
+
 
 class CommittedResultsTest(unittest.TestCase):
     def test_check_txt_is_what_the_check_prints(self):
@@ -139,6 +164,15 @@ class CommittedResultsTest(unittest.TestCase):
                 self.assertIn("revision ", text)
                 self.assertNotIn("-dirty", text, f"{os.path.relpath(bench, ROOT)}: bench from a dirty tree")
         self.assertGreater(checked, 0)
+
+    def test_pending_renders_are_still_of_their_renderer(self):
+        """The results the current renderer changed (PENDING_NEW_RENDERER) still record the renderer they were
+        rendered by, and only it."""
+        for name, version in PENDING_NEW_RENDERER.items():
+            with self.subTest(experiment=name):
+                manifest = json.loads(read(os.path.join(ROOT, "results", name, "manifest.json")))
+                self.assertEqual(set(renderer_versions(manifest)), {version},
+                                 f"results/{name} was rendered again: remove it from PENDING_NEW_RENDERER")
 
     def test_cost_tables_are_what_plot_writes(self):
         checked = 0

@@ -51,14 +51,17 @@ double theta_max_of(const ShapeDesc& s, const Vec3& ref, const Vec3& axis) {
 
 TEST(SphericalRectangle, SolidAngleAndPointsAndUniformDirections) {
   const Vec3d o(0.3, -0.2, 0.0), s(-1, -1, 0.7), ex(2, 0, 0), ey(0, 2, 0);
-  const SphericalRectangle r = spherical_rectangle(o, s, ex, ey);
+  const RectangleFrame f = rectangle_frame(s, ex, ey);
+  const SphericalRectangle r = spherical_rectangle(o, f);
   auto dir = [&](const Vec3d& p) { return (p - o).normalized(); };
   const double two_triangles = spherical_triangle_area(dir(s), dir(s + ex), dir(s + ex + ey)) +
                                spherical_triangle_area(dir(s), dir(s + ex + ey), dir(s + ey));
   EXPECT_NEAR(r.area, two_triangles, 1e-9 * two_triangles);
   Rng rng(71, 0, 0);
   for (int i = 0; i < 10000; ++i) {
-    const Vec3d p = sample_spherical_rectangle(r, rng.next_2d()) - s;
+    const RectangleDirection d = sample_spherical_rectangle(r, f, rng.next_2d());
+    ASSERT_NEAR(d.w.norm(), 1.0, 1e-12);
+    const Vec3d p = o + d.dist * d.w - s;
     ASSERT_NEAR(p.z(), 0.0, 1e-9);
     ASSERT_GE(p.x(), -1e-9);
     ASSERT_LE(p.x(), 2.0 + 1e-9);
@@ -76,9 +79,32 @@ TEST(SphericalRectangle, SolidAngleAndPointsAndUniformDirections) {
   ShapeDesc corners;
   corners.positions = {s.cast<float>(), (s + ex).cast<float>(), (s + ex + ey).cast<float>(), (s + ey).cast<float>()};
   const auto chi = test::chi_square_directions(
-      [&]() -> std::optional<Vec3> { return dir(sample_spherical_rectangle(r, rng.next_2d())).cast<float>(); }, pdf,
+      [&]() -> std::optional<Vec3> { return sample_spherical_rectangle(r, f, rng.next_2d()).w.cast<float>(); }, pdf,
       axis, theta_max_of(corners, o.cast<float>(), axis), 200000, 16, 24);
   EXPECT_GT(chi.p_value, kAlpha) << "chi2 " << chi.chi2 << " dof " << chi.dof;
+}
+
+// The solid angle where it is hardest: seen from far away (1e-6 sr, below the samplers' 3e-4 sr fallback),
+// from just above the plane inside the rectangle's outline (near 2 pi) and outside it (near 0), and at the
+// scale of millimetres and of kilometres. Against the two spherical triangles' atan2 formula, relative 1e-9.
+TEST(SphericalRectangle, SolidAngleAtTheExtremes) {
+  struct Case {
+    Vec3d o, s, ex, ey;
+  };
+  const Case cases[] = {
+      {{0.3, -0.2, 0.0}, {-1, -1, 2000.0}, {2, 0, 0}, {0, 2, 0}},
+      {{0.3, -0.2, 0.0}, {-1, -1, 1e-4}, {2, 0, 0}, {0, 2, 0}},
+      {{5.0, 7.0, 0.0}, {-1, -1, 1e-3}, {2, 0, 0}, {0, 2, 0}},
+      {{278, 0.01, 279}, {213, 548.8, 227}, {130, 0, 0}, {0, 0, 105}},
+      {{1e3, 2e3, -5e3}, {-1e5, -1e5, 3e4}, {3e5, 0, 0}, {0, 2e5, 0}},
+  };
+  for (const Case& c : cases) {
+    const SphericalRectangle r = spherical_rectangle(c.o, rectangle_frame(c.s, c.ex, c.ey));
+    auto dir = [&](const Vec3d& p) { return (p - c.o).normalized(); };
+    const double two_triangles = spherical_triangle_area(dir(c.s), dir(c.s + c.ex), dir(c.s + c.ex + c.ey)) +
+                                 spherical_triangle_area(dir(c.s), dir(c.s + c.ex + c.ey), dir(c.s + c.ey));
+    EXPECT_NEAR(r.area, two_triangles, 1e-9 * two_triangles) << c.s.transpose();
+  }
 }
 
 struct QuadCase {

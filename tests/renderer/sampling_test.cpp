@@ -46,6 +46,33 @@ TEST(Sampling, SinCosQuarterPiMatchesLibm) {
   EXPECT_LT(worst_c, 1.2e-7);
 }
 
+// The double-precision atan2 and sincos of the spherical-rectangle sampler against libm: atan2 on 10^6
+// random pairs over twelve decades and every quadrant, within 4 ulp relative (measured: 2.4e-16); sincos
+// on [-4 pi, 4 pi] (a_u lies in (0, 4 pi)), within 4e-16 absolute (measured: 2.2e-16).
+TEST(Sampling, FastAtan2AndSinCosMatchLibm) {
+  Rng rng(17, 0, 0);
+  double worst_atan = 0.0, worst_s = 0.0, worst_c = 0.0;
+  for (int i = 0; i < 1000000; ++i) {
+    const Vec2 u = rng.next_2d(), v = rng.next_2d();
+    const double y = (2.0 * u.x() - 1.0) * std::pow(10.0, 12.0 * v.x() - 6.0);
+    const double x = (2.0 * u.y() - 1.0) * std::pow(10.0, 12.0 * v.y() - 6.0);
+    const double ref = std::atan2(y, x);
+    worst_atan = std::max(worst_atan, std::abs(fast_atan2(y, x) - ref) / std::abs(ref));
+    const double t = (2.0 * u.x() - 1.0) * 4.0 * M_PI + 1e-9 * v.x();
+    double s, c;
+    fast_sincos(t, s, c);
+    worst_s = std::max(worst_s, std::abs(s - std::sin(t)));
+    worst_c = std::max(worst_c, std::abs(c - std::cos(t)));
+  }
+  EXPECT_LT(worst_atan, 9e-16);
+  EXPECT_LT(worst_s, 4e-16);
+  EXPECT_LT(worst_c, 4e-16);
+  EXPECT_EQ(fast_atan2(0.0, 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(fast_atan2(1.0, 0.0), M_PI / 2);
+  EXPECT_DOUBLE_EQ(fast_atan2(0.0, -1.0), M_PI);
+  EXPECT_DOUBLE_EQ(fast_atan2(-1.0, -1e300), -M_PI);
+}
+
 // The concentric map written with selects and the polynomial against its textbook form (Shirley and
 // Chiu 1997: the wedge by branches, the angle through double-precision libm), point by point.
 TEST(Sampling, CosineHemisphereMatchesTheConcentricMap) {
