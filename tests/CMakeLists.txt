@@ -36,7 +36,18 @@ target_compile_definitions(pathlab_tests PRIVATE
   PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PATHLAB_BINARY="$<TARGET_FILE:pathlab>")
 add_dependencies(pathlab_tests pathlab)
-gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+# Labels: `long` marks the large statistical renders (minutes each under the sanitizers, with no code that
+# the faster tests of the same routines leave unexercised), `python` the tests whose code is Python. .ci/run
+# leaves both out of the sanitizer run.
+set(long_gtests
+  *CornellBoxImageMeanAgrees* *EveryVersionMatchesTheExactIrradiance* *BdptAgreementTest* *BdptLightEdgesAgreement*
+  *BdptMirror* *ShadowRayAgreement* *RouletteQOf0_05And0_99* IndependentSamplerRender.VarianceAcrossSeeds*
+  BdptPhotons.CornellMirror*)
+list(JOIN long_gtests ":" long_filter)
+gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     TEST_FILTER "-${long_filter}")
+gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     TEST_FILTER "${long_filter}" PROPERTIES LABELS long)
 
 # "No allocation in the sample loop": its own binary, whose counting operator new serves only it.
 add_executable(pathlab_alloc_tests allocations/sample_loop_test.cpp)
@@ -50,18 +61,19 @@ add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analys
 # The committed results/ regenerate from their CSVs: check.txt and the cost tables, byte for byte.
 add_test(NAME analysis.committed_results COMMAND /usr/bin/python3 tests/analysis/committed_results_test.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(analysis.unit analysis.committed_results PROPERTIES LABELS python)
 # The regression check CI runs: the small fixed-seed experiment, its plots and report (--report), and
 # `pathlab check`.
 add_test(NAME analysis.check_experiment
          COMMAND bash -c "set -e; '$<TARGET_FILE:pathlab>' experiment configs/experiments/check.json --fresh --out '${CMAKE_BINARY_DIR}/check' --cache '${CMAKE_BINARY_DIR}/cache' --report; test -s '${CMAKE_BINARY_DIR}/check/report.html'; '$<TARGET_FILE:pathlab>' check '${CMAKE_BINARY_DIR}/check'"
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(analysis.check_experiment PROPERTIES TIMEOUT 600)
+set_tests_properties(analysis.check_experiment PROPERTIES TIMEOUT 600 LABELS long)
 
 # The check's size: the demo's experiment with 5 experiment seeds passes the check every time.
 add_test(NAME analysis.demo_seeds
          COMMAND bash tests/analysis/demo_seeds.sh $<TARGET_FILE:pathlab> ${CMAKE_BINARY_DIR}/demo-seeds
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(analysis.demo_seeds PROPERTIES TIMEOUT 900 FIXTURES_SETUP demo_outputs)
+set_tests_properties(analysis.demo_seeds PROPERTIES TIMEOUT 900 FIXTURES_SETUP demo_outputs LABELS long)
 
 # The report of the demo (seed 1's outputs) in a real headless Chromium over the DevTools protocol;
 # screenshots go to report-screenshots/.
@@ -69,7 +81,7 @@ add_test(NAME report.browser
          COMMAND /usr/bin/python3 tests/report/report_test.py $<TARGET_FILE:pathlab> ${CMAKE_BINARY_DIR}/demo-seeds/demo-seed-1
                  ${CMAKE_BINARY_DIR}/report-screenshots
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(report.browser PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED demo_outputs)
+set_tests_properties(report.browser PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED demo_outputs LABELS python)
 
 # The Slurm scale-out on a real single-node cluster started by the script (needs root; exit 77 skips).
 add_test(NAME slurm.cluster COMMAND bash tests/slurm/cluster_test.sh $<TARGET_FILE:pathlab>
