@@ -49,8 +49,6 @@ PENDING_RERENDER = {"agreement"}
 # once one of them records another version, so the list cannot outlive its reason.
 PENDING_NEW_RENDERER = {
     "lights": "0.8.0",
-    "samplers/box256": "0.8.0",
-    "samplers/box256-direct": "0.8.0",
 }
 
 
