@@ -47,9 +47,7 @@ PENDING_RERENDER = {"agreement"}
 # light_sampling solid_angle by the renderer named, before the next one changed how a rectangle is sampled in
 # solid angle. Each is a known, named exception listed in CHANGELOG.md, to be rendered again; the test fails
 # once one of them records another version, so the list cannot outlive its reason.
-PENDING_NEW_RENDERER = {
-    "lights": "0.8.0",
-}
+PENDING_NEW_RENDERER = {}
 
 
 def renderer_versions(node):
