@@ -50,17 +50,20 @@ PENDING_RERENDER = {"agreement"}
 PENDING_NEW_RENDERER = {}
 
 
-def renderer_versions(node):
-    """Every renderer_version a manifest records (its runs' and its references')."""
+def values_of(node, key, skip=(), path=""):
+    """(path, value) of every string under `key` in a manifest's nested records, the subtrees under `skip`
+    left out."""
     if isinstance(node, dict):
         for k, v in node.items():
-            if k == "renderer_version" and isinstance(v, str):
-                yield v
+            if k in skip:
+                continue
+            if k == key and isinstance(v, str):
+                yield path, v
             else:
-                yield from renderer_versions(v)
+                yield from values_of(v, key, skip, f"{path}/{k}")
     elif isinstance(node, list):
-        for v in node:
-            yield from renderer_versions(v)
+        for i, v in enumerate(node):
+            yield from values_of(v, key, skip, f"{path}[{i}]")
 
 
 class CommittedResultsTest(unittest.TestCase):
@@ -125,25 +128,13 @@ class CommittedResultsTest(unittest.TestCase):
         its change is committed beside it as FOLDER.patch: its dirty revision is that patch by design. The
         pre-registration's own revision is not checked (it dates the expectations, not the data)."""
 
-        def revisions(node, path=""):
-            if isinstance(node, dict):
-                for k, v in node.items():
-                    if k == "preregistration":
-                        continue
-                    if k == "git_revision" and isinstance(v, str):
-                        yield path, v
-                    else:
-                        yield from revisions(v, f"{path}/{k}")
-            elif isinstance(node, list):
-                for i, v in enumerate(node):
-                    yield from revisions(v, f"{path}[{i}]")
-
         checked = 0
         for name, folder in experiment_folders():
             if os.path.isfile(folder + ".patch"):
                 continue
             with self.subTest(experiment=name):
-                found = list(revisions(json.loads(read(os.path.join(folder, "manifest.json")))))
+                manifest = json.loads(read(os.path.join(folder, "manifest.json")))
+                found = list(values_of(manifest, "git_revision", skip=("preregistration",)))
                 self.assertTrue(found, f"results/{name}/manifest.json records no revision")
                 dirty = [f"{p}: {v}" for p, v in found if v.endswith("-dirty") or v == "unknown"]
                 if name in PENDING_RERENDER:
@@ -165,7 +156,7 @@ class CommittedResultsTest(unittest.TestCase):
         for name, version in PENDING_NEW_RENDERER.items():
             with self.subTest(experiment=name):
                 manifest = json.loads(read(os.path.join(ROOT, "results", name, "manifest.json")))
-                self.assertEqual(set(renderer_versions(manifest)), {version},
+                self.assertEqual({v for _, v in values_of(manifest, "renderer_version")}, {version},
                                  f"results/{name} was rendered again: remove it from PENDING_NEW_RENDERER")
 
     def test_cost_tables_are_what_plot_writes(self):
