@@ -20,8 +20,10 @@ option(PATHLAB_FUZZ "Build the libFuzzer targets (clang; instruments everything 
 
 add_compile_options(-Wall -Wextra -Werror)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  # GCC 12 reports false -Wrestrict positives inside libstdc++'s string concatenation at -O3 (GCC bug 105329).
-  add_compile_options(-Wno-restrict)
+  # GCC 12 reports false -Wrestrict, -Wstringop-overflow and -Warray-bounds positives inside libstdc++'s
+  # string concatenation at -O3 (GCC bugs 105329 and 105651), the last two once the standard headers are
+  # precompiled. The sanitizer builds (clang) keep all three.
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow -Wno-array-bounds)
 endif()
 if(PATHLAB_NATIVE)
   add_compile_options(-march=native)
@@ -55,6 +57,7 @@ find_package(CLI11 REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
 find_path(PCG_INCLUDE_DIR pcg_random.hpp REQUIRED)
+include(cmake/precompiled_headers.cmake)
 
 add_subdirectory(renderer)
 add_subdirectory(experiments)

@@ -11,6 +11,7 @@ add_executable(pathlab
   render_command.cpp
   slurm_command.cpp)
 target_link_libraries(pathlab PRIVATE pathlab_experiments pathlab_renderer CLI11::CLI11)
+pathlab_precompile_headers(pathlab <CLI/CLI.hpp>)
 target_compile_definitions(pathlab PRIVATE
   PATHLAB_ANALYSIS_DIR="${CMAKE_SOURCE_DIR}/analysis")
 set_target_properties(pathlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

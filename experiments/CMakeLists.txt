@@ -11,3 +11,4 @@ add_library(pathlab_experiments STATIC
   summary.cpp)
 target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)
+pathlab_precompile_headers(pathlab_experiments)

@@ -45,6 +45,7 @@ add_library(pathlab_renderer OBJECT
   integrators/v1_1_shared.cpp
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
 add_dependencies(pathlab_renderer pathlab_version pathlab_imageio)
+pathlab_precompile_headers(pathlab_renderer)
 target_compile_definitions(pathlab_renderer PRIVATE PATHLAB_IMAGE_MODULE="$<TARGET_FILE:pathlab_imageio>")
 target_include_directories(pathlab_renderer PUBLIC ${CMAKE_SOURCE_DIR}/renderer ${PCG_INCLUDE_DIR})
 target_link_libraries(pathlab_renderer PUBLIC

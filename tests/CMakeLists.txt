@@ -36,6 +36,7 @@ target_compile_definitions(pathlab_tests PRIVATE
   PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PATHLAB_BINARY="$<TARGET_FILE:pathlab>")
 add_dependencies(pathlab_tests pathlab)
+pathlab_precompile_headers(pathlab_tests <gtest/gtest.h>)
 # Labels: `long` marks the large statistical renders (minutes each under the sanitizers, with no code that
 # the faster tests of the same routines leave unexercised), `python` the tests whose code is Python. .ci/run
 # leaves both out of the sanitizer run.
