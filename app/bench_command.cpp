@@ -176,8 +176,8 @@ struct VersionRun {
 
 VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
                         const std::string& sampler = "independent", json params = json::object()) {
-  if (name == "v0") params["max_depth"] = 5;
-  const auto integ = Registry::create(name, params, "bench");
+  params.update(probe_params(Algorithms::info(name).traits));
+  const auto integ = Algorithms::make(name, params, "bench");
   Film film = make_film(scene);
   RenderSettings st;
   st.spp = static_cast<std::uint32_t>(o.spp);
@@ -243,7 +243,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   // 0.1 s replay against a 1.3 s render would let the best short window stand for raw Embree).
   res.passes = std::max(1, (o.spp + res.recorded_spp / 2) / res.recorded_spp);
   {
-    const auto integ = Registry::create(o.algorithm, json::object(), "bench");
+    const auto integ = Algorithms::make(o.algorithm, json::object(), "bench");
     Film film = make_film(scene);
     RenderSettings st;
     st.spp = static_cast<std::uint32_t>(res.recorded_spp);
@@ -272,10 +272,10 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
     if (!subset.empty()) res.raw_by_kind[k] = replay(scene, subset, o.threads, res.passes);
   }
   // (b) each version at the full settings.
-  for (const auto& [name, info] : Registry::entries())
+  for (const auto& [name, info] : Algorithms::entries())
     res.runs.push_back(name == o.algorithm ? headline_best : time_version(scene, name, o, o.threads));
   // The headline version with each sampler, interleaved the same way, so their ratios come from one stretch of time.
-  for (const auto& sampler : SamplerRegistry::names()) res.samplers.push_back({sampler, none});
+  for (const auto& sampler : Samplers::names()) res.samplers.push_back({sampler, none});
   for (int r = 0; r < o.repeats; ++r) {
     double independent = 0.0;
     for (auto& [sampler, best] : res.samplers) {
@@ -291,7 +291,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   // The headline version with area and with solid-angle light sampling (when it samples lights),
   // interleaved the same way.
   res.area = res.solid_angle = none;
-  for (int r = 0; r < o.repeats && Registry::info(o.algorithm).traits.samples_lights; ++r) {
+  for (int r = 0; r < o.repeats && Algorithms::info(o.algorithm).traits.samples_lights; ++r) {
     const VersionRun a = time_version(scene, o.algorithm, o, o.threads);
     const VersionRun s =
         time_version(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
@@ -336,7 +336,7 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
     csv << "samples_per_s_over_independent_" << sampler << "," << o.algorithm << "," << o.threads << ","
         << r.samples_per_s / independent << "\n";
   }
-  if (Registry::info(o.algorithm).traits.samples_lights) {
+  if (Algorithms::info(o.algorithm).traits.samples_lights) {
     csv << "msamples_per_s_light_sampling_area," << o.algorithm << "," << o.threads << ","
         << res.area.samples_per_s * 1e-6 << "\n";
     csv << "msamples_per_s_light_sampling_solid_angle," << o.algorithm << "," << o.threads << ","
@@ -392,7 +392,7 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
     const std::vector<double>& q = res.sampler_ratios.at(sampler);
     md << median_of_sorted(q) << " [" << q.front() << ", " << q.back() << "] |\n";
   }
-  if (Registry::info(o.algorithm).traits.samples_lights)
+  if (Algorithms::info(o.algorithm).traits.samples_lights)
     md << "\n"
        << o.algorithm << " with each light sampling strategy (best of " << o.repeats
        << " interleaved repetitions): area " << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle "
@@ -441,7 +441,7 @@ void run_bench(const BenchOptions& o) {
   require_in_range("--spp", o.spp, 1, 1 << 24);
   require_in_range("--threads", o.threads, 1, 1024);
   require_in_range("--repeats", o.repeats, 1, 100);
-  Registry::create(o.algorithm, json::object(), "--algorithm");  // an unknown name: one line, exit 2
+  Algorithms::make(o.algorithm, json::object(), "--algorithm");  // an unknown name: one line, exit 2
   // The scene is read (and a bad one reported in one line) before the memory-measuring child renders it.
   SceneDesc d = load_scene_desc(o.scene);
   ensure_writable_directory(o.out);

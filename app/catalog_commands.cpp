@@ -34,23 +34,24 @@ void run_scenes(const std::string& dir) {
   }
 }
 
-// A version's effective parameters with every default filled in; a biased version's required max_depth
-// (AlgorithmTraits::unbiased) has no default and is shown as "required".
+// A version's effective parameters with every default filled in; a required parameter
+// (AlgorithmTraits::required) has no default and is shown as "required".
 json default_params(const AlgorithmInfo& info) {
-  if (info.traits.unbiased) return Registry::create(info.name, json::object(), "defaults")->parameters();
-  json p = Registry::create(info.name, json{{"max_depth", 0}}, "defaults")->parameters();
-  p["max_depth"] = "required";
+  json p = Algorithms::make(info.name, probe_params(info.traits), "defaults")->parameters();
+  for (const RequiredParam& r : info.traits.required) p[r.key] = "required";
   return p;
 }
 
 // Every version with its description, traits and effective defaults, for scripts (analysis/, the previews).
 json algorithms_json() {
   json out = json::array();
-  for (const auto& [name, info] : Registry::entries())
+  for (const auto& [name, info] : Algorithms::entries())
     out.push_back({{"name", name},
                    {"description", info.description},
                    {"unbiased", info.traits.unbiased},
                    {"samples_lights", info.traits.samples_lights},
+                   {"light_tracing", info.traits.light_tracing},
+                   {"required", probe_params(info.traits)},
                    {"params", default_params(info)}});
   return out;
 }
@@ -83,7 +84,7 @@ void add_catalog_commands(CLI::App& app) {
       std::cout << algorithms_json().dump(2) << "\n";
       return;
     }
-    for (const auto& [name, info] : Registry::entries()) {
+    for (const auto& [name, info] : Algorithms::entries()) {
       std::cout << name << "  " << info.description << "\n";
       if (!*params) continue;
       const json defaults = default_params(info);
@@ -93,7 +94,7 @@ void add_catalog_commands(CLI::App& app) {
 
   auto* samplers = app.add_subcommand("samplers", "List the registered samplers");
   samplers->callback([] {
-    for (const auto& [name, info] : SamplerRegistry::entries())
+    for (const auto& [name, info] : Samplers::entries())
       std::cout << name << "  " << (info.independent ? "[independent samples]  " : "[correlated within a pixel]  ")
                 << info.description << "\n";
   });

@@ -42,14 +42,14 @@ void run_render(const RenderOptions& o) {
     desc.height = static_cast<int>(o.width);
   if (!o.crop.empty()) desc.crop = read_crop(json(o.crop), "pathlab render", "--crop");
   const json params = parse_overrides(o.set);
-  auto integrator = Registry::create(o.algorithm, params, "--set", "");
+  auto integrator = Algorithms::make(o.algorithm, params, "--set", "");
   const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set, "--sampler-set")};
-  SamplerRegistry::validate(sampler, "--sampler");
+  validate_sampler(sampler, "--sampler");
   // The per-pixel sample variance / N is the variance of the mean only for independent samples.
   if (o.variance && !integrator->independent_samples())
     throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; these parameters of " +
                       o.algorithm + " share per-render state between samples (render several --seed values instead)");
-  if (o.variance && !SamplerRegistry::info(o.sampler).independent)
+  if (o.variance && !Samplers::info(o.sampler).independent)
     throw ConfigError(
         "--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +
         "\" correlates a pixel's samples (render several --seed values and take the variance across them)");

@@ -56,7 +56,7 @@ BENCHMARK(BM_FileChecksum)->Arg(6)->Unit(benchmark::kMillisecond);
 // Each registered sampler: starting a pixel sample and drawing the pixel 2D plus 12 more dimensions
 // (6 pairs and 6 single values, about a three-bounce path of v1.1).
 void BM_SamplerSample(benchmark::State& state, const std::string& name) {
-  const auto s = SamplerRegistry::create({name, json::object()}, {1, 0, 64});
+  const auto s = create_sampler({name, json::object()}, {1, 0, 64});
   std::uint32_t i = 0;
   for (auto _ : state) {
     s->start_pixel_sample(i / 64, i % 64);
@@ -204,12 +204,11 @@ void BM_EmbreeOccluded(benchmark::State& state) {
 }
 BENCHMARK(BM_EmbreeOccluded);
 
-// One path sample of a version (a biased version capped at 5 bounces).
+// One path sample of a version (required parameters at their probe values: v0 capped at 5 bounces).
 void BM_PathSample(benchmark::State& state, const std::string& version) {
   const Scene& scene = cornell();
-  const bool unbiased = Registry::info(version).traits.unbiased;
-  const auto integ = Registry::create(version, unbiased ? json::object() : json{{"max_depth", 5}}, "bench");
-  const auto s = SamplerRegistry::create({"independent", json::object()}, {1, 0, 1u << 20});
+  const auto integ = Algorithms::make(version, probe_params(Algorithms::info(version).traits), "bench");
+  const auto s = create_sampler({"independent", json::object()}, {1, 0, 1u << 20});
   std::uint32_t i = 0;
   for (auto _ : state) {
     s->start_pixel_sample(i % 4096, i / 4096);
@@ -225,10 +224,10 @@ void BM_PathSample(benchmark::State& state, const std::string& version) {
 
 // The per-version and per-sampler kernels come from the registries.
 int main(int argc, char** argv) {
-  for (const auto& s : pathlab::SamplerRegistry::names())
+  for (const auto& s : pathlab::Samplers::names())
     benchmark::RegisterBenchmark(("BM_SamplerSample/" + s).c_str(),
                                  [s](benchmark::State& st) { pathlab::BM_SamplerSample(st, s); });
-  for (const auto& v : pathlab::Registry::names())
+  for (const auto& v : pathlab::Algorithms::names())
     benchmark::RegisterBenchmark(("BM_PathSample/" + v).c_str(),
                                  [v](benchmark::State& st) { pathlab::BM_PathSample(st, v); });
   benchmark::Initialize(&argc, argv);

@@ -356,7 +356,7 @@ class JobExecutor {
     const AlgorithmSpec& a = m_c.algorithms[j.algorithm];
     const SweepPoint pt = m_p.point_of(j);
     const auto integ =
-        Registry::create(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
+        Algorithms::make(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
     const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed);
     const std::vector<float> image = o.film.mean_image();
     const ErrorMetrics m = compute_metrics(image, ref.mean, ref.variance);
@@ -595,7 +595,7 @@ void write_outputs(const fs::path& out, const json& plan, const Assembly& a, con
                    {"missing_jobs", a.missing_runs},
                    {"references", a.references},
                    {"wall_seconds", wall_seconds},
-                   {"registered_versions", Registry::names()},
+                   {"registered_versions", Algorithms::names()},
                    {"expectations", effective_expectations(plan.value("config", json()))},
                    {"check_settings", check_settings(plan.value("config", json()))},
                    {"preregistration", json()},

@@ -35,7 +35,7 @@ AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::
     throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " +
                       describe_value(v));
   }
-  const auto integrator = Registry::create(a.algorithm, a.params, file, where);
+  const auto integrator = Algorithms::make(a.algorithm, a.params, file, where);
   a.effective = integrator->describe();
   a.independent_samples = integrator->independent_samples();
   if (a.label.empty()) a.label = a.algorithm;
@@ -84,7 +84,7 @@ SamplerSpec read_sampler(const json& v, const std::string& file, const std::stri
   } else {
     throw ConfigError(file + ": " + where + ": expected a sampler name or {sampler, params}, got " + describe_value(v));
   }
-  SamplerRegistry::validate(s, file, where);
+  validate_sampler(s, file, where);
   return s;
 }
 
@@ -404,7 +404,7 @@ ExperimentConfig load_experiment(const fs::path& file) {
   read_spp_scale(r, f, scene_names, c);
   read_regions(r, f, scene_names, c);
   read_reference(r, c);
-  const auto reference = Registry::create(c.reference.algorithm, c.reference.params, f, "/reference");
+  const auto reference = Algorithms::make(c.reference.algorithm, c.reference.params, f, "/reference");
   c.reference.effective = reference->describe();
   if (!c.reference.analytic && !reference->independent_samples())
     throw ConfigError(f + ": /reference/params: expected a version whose samples are independent (a reference's " +

@@ -244,7 +244,7 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
   if (!ref.from_cache) {
     ensure_writable_directory(cache_dir);
     const auto integrator =
-        Registry::create(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
+        Algorithms::make(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
     Film film = make_film(scene);
     RenderSettings st;
     st.spp = config.reference.spp;

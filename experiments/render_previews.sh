@@ -19,10 +19,10 @@ done
 "$bin" render --scene configs/scenes/cornell-mirror.json --algorithm v1.1 --spp 8192 --seed 2 --width 256 \
   --out "$tmp/mirror-ref.exr"
 cp "$tmp/mirror-ref.png" "$out/cornell-mirror-reference-8192spp.png"
-# Every registered version; a biased one (its max_depth required) is capped at 20 bounces.
+# Every registered version; its required parameters (v0's max_depth, the only one) set to 20.
 "$bin" algorithms --json | /usr/bin/python3 -c '
 import json, sys
-for v in json.load(sys.stdin): print(v["name"], "" if v["unbiased"] else "--set max_depth=20")' >"$tmp/versions"
+for v in json.load(sys.stdin): print(v["name"], " ".join(f"--set {k}=20" for k in v["required"]))' >"$tmp/versions"
 while read -r v extra_args; do
   read -ra extra <<<"$extra_args"
   "$bin" render --scene configs/scenes/cornell-mirror.json --algorithm "$v" "${extra[@]}" --spp 16 --seed 3 \

@@ -19,11 +19,11 @@ add_library(pathlab_renderer OBJECT
   config.cpp
   fileio.cpp
   film.cpp
+  lights.cpp
   image_io/image_io.cpp
   material.cpp
   metadata.cpp
   progress.cpp
-  registry.cpp
   render.cpp
   sampling.cpp
   scene.cpp

@@ -6,10 +6,12 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "config.h"
+#include "registry.h"
 #include "sample_sink.h"
 #include "sampler.h"
 #include "scene.h"
@@ -73,32 +75,40 @@ class Integrator {
   virtual json parameters() const { return describe(); }
 };
 
+// A parameter a version cannot default (v0's max_depth), with the value that version-generic tools (the
+// bench, the kernels, the catalog's listing) build the version with when no configuration gives one.
+struct RequiredParam {
+  const char* key;
+  int probe;
+};
+
 // What the version-generic code (tests, the bench, the analysis) needs to know about a version; each
 // integrator class declares `static constexpr AlgorithmTraits kTraits`.
 struct AlgorithmTraits {
-  bool unbiased = true;         // false: only the required max_depth stops it, and the truncation is its bias
+  bool unbiased = true;         // false: only a required parameter (max_depth) stops it, and the truncation is its bias
   bool samples_lights = false;  // next-event estimation: a luminaire sample at every non-delta vertex
   bool light_tracing = false;   // splats into other pixels: only the render loop gives its estimate
+  std::span<const RequiredParam> required{};  // parameters without a default
 };
 
+// {key: probe} for every required parameter of a version (an empty object for most).
+inline json probe_params(const AlgorithmTraits& traits) {
+  json p = json::object();
+  for (const RequiredParam& r : traits.required) p[r.key] = r.probe;
+  return p;
+}
+
 struct AlgorithmInfo {
+  static constexpr const char* kKind = "algorithm";  // registry.h: error messages and JSON paths
   std::string name;
   std::string description;  // one line
   AlgorithmTraits traits;
   std::function<std::unique_ptr<Integrator>(JsonReader&)> make;  // reads the Params; the caller calls finish()
 };
 
-class Registry {
- public:
-  static bool add(AlgorithmInfo info);
-  static const std::map<std::string, AlgorithmInfo>& entries();
-  static std::vector<std::string> names();
-  static const AlgorithmInfo& info(const std::string& name);  // the name must be registered
-  // Builds a version from its parameters; unknown names and parameters raise ConfigError naming `source`
-  // and the JSON path `where` (e.g. "/algorithms/2").
-  static std::unique_ptr<Integrator> create(const std::string& name, const json& params, const std::string& source,
-                                            const std::string& where = "");
-};
+// The registered versions. Algorithms::make(name, params, source, where) builds one; unknown names and
+// parameters raise ConfigError naming `source` and the JSON path `where` (e.g. "/algorithms/2").
+using Algorithms = Registry<AlgorithmInfo>;
 
 // Self-registration, one line at the end of an integrator file (the traits come from Type::kTraits):
 //   PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "one-line description");
@@ -108,6 +118,6 @@ std::unique_ptr<Integrator> make_integrator(JsonReader& r) {
 }
 #define PATHLAB_REGISTER_ALGORITHM(Type, name, description) \
   static const bool registered_##Type =                     \
-      ::pathlab::Registry::add({name, description, Type::kTraits, &::pathlab::make_integrator<Type>})
+      ::pathlab::Algorithms::add({name, description, Type::kTraits, &::pathlab::make_integrator<Type>})
 
 }  // namespace pathlab

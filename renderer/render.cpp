@@ -209,7 +209,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
   std::vector<RenderStats> tile_stats(static_cast<std::size_t>(tiles));
   std::vector<std::vector<RecordedRay>> tile_rays(st.record_rays ? static_cast<std::size_t>(tiles) : 0);
-  const auto prototype = SamplerRegistry::create(st.sampler, {st.seed, st.first_sample, st.spp});
+  const auto prototype = create_sampler(st.sampler, {st.seed, st.first_sample, st.spp});
   std::atomic<int> done{0};
   std::mutex progress_mutex;
   std::uint64_t dropped = 0;

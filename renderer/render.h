@@ -16,7 +16,7 @@ struct RenderSettings {
   std::uint32_t first_sample = 0;  // sample indices [first_sample, first_sample + spp): progressive rendering
   std::uint32_t spp = 16;
   std::uint64_t seed = 0;
-  SamplerSpec sampler;  // validated by whoever read it (SamplerRegistry::validate)
+  SamplerSpec sampler;  // validated by whoever read it (Samplers::validate)
   int threads = 0;      // 0: all hardware threads
   int tile_size = 16;
   // Box: camera rays jittered uniformly over the pixel (the pixel-area integral, antialiased). Point: every

@@ -39,6 +39,7 @@
 
 #include "config.h"
 #include "math.h"
+#include "registry.h"
 
 namespace pathlab {
 
@@ -61,12 +62,16 @@ class Sampler {
 };
 
 struct SamplerInfo {
+  static constexpr const char* kKind = "sampler";  // registry.h: error messages and JSON paths
   std::string name;
   std::string description;  // one line
   bool independent;         // samples of one pixel are independent (per-pixel variance is that of the mean)
   // Reads the parameters (the caller calls finish()) and returns what constructs the sampler per render.
   std::function<std::function<std::unique_ptr<Sampler>(const SamplerSetup&)>(JsonReader&)> make;
 };
+
+// The registered samplers (registry.h).
+using Samplers = Registry<SamplerInfo>;
 
 // A sampler chosen by name with its parameters, validated when it is read.
 struct SamplerSpec {
@@ -75,27 +80,21 @@ struct SamplerSpec {
   json describe() const;  // {"sampler": name, "params": {...}}
 };
 
-class SamplerRegistry {
- public:
-  static bool add(SamplerInfo info);
-  static const std::map<std::string, SamplerInfo>& entries();
-  static std::vector<std::string> names();
-  static const SamplerInfo& info(const std::string& name);  // the name must be registered
-  // Checks the name and parameters; errors raise ConfigError naming `source` and the JSON path `where`
-  // ("FILE: /samplers/1/sampler: unknown sampler ...").
-  static void validate(const SamplerSpec& spec, const std::string& source, const std::string& where = "");
-  static std::unique_ptr<Sampler> create(const SamplerSpec& spec, const SamplerSetup& setup);
-};
+// Checks the name and parameters; errors raise ConfigError naming `source` and the JSON path `where`
+// ("FILE: /samplers/1/sampler: unknown sampler ...").
+void validate_sampler(const SamplerSpec& spec, const std::string& source, const std::string& where = "");
+// The sampler of one render call (the spec is valid: validate_sampler() has accepted it).
+std::unique_ptr<Sampler> create_sampler(const SamplerSpec& spec, const SamplerSetup& setup);
 
 // Self-registration, one line at the end of a sampler file:
 //   PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", independent, "one-line description");
 template <typename T>
-std::function<std::unique_ptr<Sampler>(const SamplerSetup&)> make_sampler(JsonReader& r) {
+std::function<std::unique_ptr<Sampler>(const SamplerSetup&)> sampler_factory(JsonReader& r) {
   const typename T::Params p = T::Params::read(r);
   return [p](const SamplerSetup& s) -> std::unique_ptr<Sampler> { return std::make_unique<T>(p, s); };
 }
 #define PATHLAB_REGISTER_SAMPLER(Type, name, independent, description) \
   static const bool registered_##Type =                                \
-      ::pathlab::SamplerRegistry::add({name, description, independent, &::pathlab::make_sampler<Type>})
+      ::pathlab::Samplers::add({name, description, independent, &::pathlab::sampler_factory<Type>})
 
 }  // namespace pathlab

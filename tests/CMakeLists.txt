@@ -8,6 +8,7 @@ add_executable(pathlab_tests
   renderer/film_test.cpp
   renderer/light_sampling_test.cpp
   renderer/material_test.cpp
+  renderer/registry_test.cpp
   renderer/render_test.cpp
   renderer/rng_test.cpp
   renderer/sampler_test.cpp

@@ -13,17 +13,17 @@
 
 namespace pathlab::test {
 
-std::vector<std::string> versions() { return Registry::names(); }
+std::vector<std::string> versions() { return Algorithms::names(); }
 
 std::vector<std::string> unbiased_versions() {
   std::vector<std::string> out;
-  for (const auto& [name, info] : Registry::entries())
+  for (const auto& [name, info] : Algorithms::entries())
     if (info.traits.unbiased) out.push_back(name);
   return out;
 }
 
 json test_params(const std::string& version, int max_depth) {
-  return Registry::info(version).traits.unbiased ? json::object() : json{{"max_depth", max_depth}};
+  return Algorithms::info(version).traits.unbiased ? json::object() : json{{"max_depth", max_depth}};
 }
 
 std::string gtest_name(std::string name) {
@@ -55,7 +55,7 @@ SceneDesc furnace_desc(float albedo, float Le, int resolution) {
 
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
                           std::uint64_t seed, int threads, const std::string& sampler, bool point_filter) {
-  auto integrator = Registry::create(algorithm, params, "test");
+  auto integrator = Algorithms::make(algorithm, params, "test");
   RenderResult r{make_film(scene), RenderStats()};
   RenderSettings st;
   st.spp = spp;

@@ -15,7 +15,8 @@ namespace pathlab::integrators {
 
 class V0Brute final : public Integrator {
  public:
-  static constexpr AlgorithmTraits kTraits{.unbiased = false};
+  static constexpr RequiredParam kRequired[] = {{"max_depth", 5}};
+  static constexpr AlgorithmTraits kTraits{.unbiased = false, .required = kRequired};
   struct Params {
     int max_depth = 0;
     static Params read(JsonReader& r) { return {static_cast<int>(r.integer("max_depth", 0, 100000))}; }

@@ -56,9 +56,9 @@ TEST(Allocations, NoneInTheSampleLoop) {
     d.width = d.height = 16;
     d.crop = {0.0f, 1.0f, 0.0f, 1.0f};
     const Scene scene(std::move(d));
-    for (const auto& [name, info] : Registry::entries()) {
-      const auto integ = Registry::create(name, name == "v0" ? json{{"max_depth", 5}} : json::object(), "test");
-      for (const auto& sampler : SamplerRegistry::names())
+    for (const auto& [name, info] : Algorithms::entries()) {
+      const auto integ = Algorithms::make(name, probe_params(info.traits), "test");
+      for (const auto& sampler : Samplers::names())
         for (int threads : {1, 2}) {
           allocations_of_render(scene, *integ, sampler, 1, threads);  // warm-up: first-use allocations of the pool
           const std::uint64_t few = allocations_of_render(scene, *integ, sampler, 4, threads);

@@ -51,7 +51,7 @@ SceneDesc floor_scene(float albedo) {
 
 test::RenderResult render_centre(const Scene& scene, const std::string& v, std::uint32_t spp,
                                  const json& extra = json::object()) {
-  auto integ = Registry::create(
+  auto integ = Algorithms::make(
       v,
       [&] {
         json p = params_for(v);
@@ -144,7 +144,7 @@ TEST(Extremes, RouletteQOf0_05And0_99) {
     for (const auto& v : test::unbiased_versions()) {
       // bdpt connects every pair of its subpaths' vertices, about 100 x 100 per sample at q = 0.99: it gets
       // an eighth of the samples.
-      const std::uint32_t spp = Registry::info(v).traits.light_tracing ? 32 : 256;
+      const std::uint32_t spp = Algorithms::info(v).traits.light_tracing ? 32 : 256;
       const auto r = test::render_scene(scene, v, json{{"rr", "constant"}, {"q", q}}, spp);
       expect_clean(r, v);
       const auto m = test::image_mean(r.film);

@@ -55,7 +55,7 @@ TEST(Render, CropRendersTheWindowOfTheScenesCrop) {
 
 TEST(Render, SeedsChangeTheImageAndProgressiveRenderingMatchesOneShot) {
   const Scene scene(test::furnace_desc(0.5f, 1.0f, 8));
-  auto integ = Registry::create("v1.1", json::object(), "test");
+  auto integ = Algorithms::make("v1.1", json::object(), "test");
   Film one(8, 8), parts(8, 8);
   RenderSettings st;
   st.spp = 16;

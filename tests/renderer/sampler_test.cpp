@@ -20,7 +20,7 @@ namespace pathlab {
 namespace {
 std::unique_ptr<Sampler> make(const std::string& name, std::uint32_t spp, std::uint64_t seed = 3,
                               const json& params = json::object()) {
-  return SamplerRegistry::create({name, params}, {seed, 0, spp});
+  return create_sampler({name, params}, {seed, 0, spp});
 }
 
 // The construction the independent sampler replaced: one pcg32 stream per pixel whose state is keyed by
@@ -233,7 +233,7 @@ TEST(Samplers, SobolEqualsItsScalarDefinition) {
 TEST(Samplers, EveryValueIsUniformAcrossPixelsAndSamples) {
   // 64 bins per dimension over 4000 pixels x 16 samples for dimensions 0..5 of each sampler; Sidak over
   // samplers x dimensions.
-  const auto names = SamplerRegistry::names();
+  const auto names = Samplers::names();
   const double alpha = test::sidak(0.01, 6.0 * static_cast<double>(names.size()));
   for (const auto& name : names) {
     auto s = make(name, 16, 21);
@@ -251,7 +251,7 @@ TEST(Samplers, EveryValueIsUniformAcrossPixelsAndSamples) {
 }
 
 TEST(Samplers, SameKeySameValues) {
-  for (const auto& name : SamplerRegistry::names()) {
+  for (const auto& name : Samplers::names()) {
     auto a = make(name, 8, 4), b = make(name, 8, 4);
     auto c = a->clone();
     for (std::uint32_t i = 0; i < 8; ++i) {
@@ -268,21 +268,21 @@ TEST(Samplers, SameKeySameValues) {
 }
 
 TEST(Samplers, RegistryListsEverySamplerAndRejectsBadInput) {
-  EXPECT_EQ(SamplerRegistry::names(), (std::vector<std::string>{"independent", "sobol", "stratified"}));
-  EXPECT_TRUE(SamplerRegistry::info("independent").independent);
-  EXPECT_FALSE(SamplerRegistry::info("sobol").independent);
-  EXPECT_FALSE(SamplerRegistry::info("stratified").independent);
+  EXPECT_EQ(Samplers::names(), (std::vector<std::string>{"independent", "sobol", "stratified"}));
+  EXPECT_TRUE(Samplers::info("independent").independent);
+  EXPECT_FALSE(Samplers::info("sobol").independent);
+  EXPECT_FALSE(Samplers::info("stratified").independent);
   try {
-    SamplerRegistry::validate({"halton", json::object()}, "exp.json", "/samplers/1");
+    validate_sampler({"halton", json::object()}, "exp.json", "/samplers/1");
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_STREQ(
         e.what(),
         "exp.json: /samplers/1/sampler: unknown sampler \"halton\" (registered: independent, sobol, stratified)");
   }
-  EXPECT_THROW(SamplerRegistry::validate({"sobol", json{{"scramble", "xor"}}}, "x"), ConfigError);
-  EXPECT_THROW(SamplerRegistry::validate({"stratified", json{{"jitter", 2}}}, "x"), ConfigError);
-  EXPECT_THROW(SamplerRegistry::validate({"independent", json{{"seed", 2}}}, "x"), ConfigError);
+  EXPECT_THROW(validate_sampler({"sobol", json{{"scramble", "xor"}}}, "x"), ConfigError);
+  EXPECT_THROW(validate_sampler({"stratified", json{{"jitter", 2}}}, "x"), ConfigError);
+  EXPECT_THROW(validate_sampler({"independent", json{{"seed", 2}}}, "x"), ConfigError);
 }
 
 }  // namespace pathlab

@@ -37,7 +37,7 @@ TEST_P(SceneVersionTest, RendersWithoutInvalidSamples) {
   EXPECT_EQ(r.stats.negative_samples, 0u);
   EXPECT_EQ(r.stats.samples, static_cast<std::uint64_t>(scene.desc().width) * scene.desc().height * 16);
   // Light-sampling versions see every scene's light at once; BRDF sampling may miss the small light at 16 spp.
-  if (Registry::info(version).traits.samples_lights) {
+  if (Algorithms::info(version).traits.samples_lights) {
     EXPECT_GT(r.film.mean_luminance(), 0.0);
   }
   for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_TRUE(r.film.mean(p).allFinite());

@@ -36,7 +36,7 @@ TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   // Without light sampling, pixels lit only indirectly (the blocks' front faces) are heavy-tailed: at
   // 2048 spp v0.5 finds the light in 1 sample of 2048 there, and a z-test on so few non-zero samples is
   // not normal. Versions that do not sample lights get 8 times the samples.
-  const bool nee = Registry::info(name).traits.samples_lights;
+  const bool nee = Algorithms::info(name).traits.samples_lights;
   const auto r = test::render_scene(cornell(), name, params, nee ? 2048 : 16384, 7);
   const auto z = test::pixel_z_test(r.film, reference().film, test::sidak(0.01, 3.0 * kRes * kRes));
   EXPECT_EQ(r.stats.invalid_samples(), 0u);

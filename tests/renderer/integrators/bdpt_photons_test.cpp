@@ -90,8 +90,8 @@ TEST(BdptPhotons, NoMirrorNoPhotonsAndTheSameImage) {
   const auto map = trace_photons(scene, integrators::Roulette(), PassSetup{3, 0, 16, 64}, 1.0f, 0.01f, counters);
   EXPECT_EQ(map->size(), 0u);
   EXPECT_EQ(map->paths(), 64.0 * 16.0);
-  EXPECT_FALSE(Registry::create("bdpt", {{"sds_photons", 1.0}}, "test")->independent_samples());
-  EXPECT_TRUE(Registry::create("bdpt", json::object(), "test")->independent_samples());
+  EXPECT_FALSE(Algorithms::make("bdpt", {{"sds_photons", 1.0}}, "test")->independent_samples());
+  EXPECT_TRUE(Algorithms::make("bdpt", json::object(), "test")->independent_samples());
 }
 
 namespace {

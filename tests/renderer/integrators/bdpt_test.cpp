@@ -43,7 +43,7 @@ bool close(float a, float b, float rel) { return std::abs(a - b) <= rel * std::m
 // Both subpaths of many camera samples, through the integrator's own walks.
 template <typename Visit>
 void for_each_subpath(const Scene& scene, int samples, Visit visit) {
-  const auto sampler = SamplerRegistry::create({"independent", json::object()}, {11, 0, 1});
+  const auto sampler = create_sampler({"independent", json::object()}, {11, 0, 1});
   const CameraModel cam(scene, false);
   const Camera::Raster& raster = cam.raster;
   PathCounters counters;
@@ -145,7 +145,7 @@ TEST(Bdpt, DensitiesIntegrateToOneOverAClosedScene) {
                         1.0f,
                         nullptr,
                         0};
-    const auto sampler = SamplerRegistry::create({"independent", json::object()}, {5, 0, 1});
+    const auto sampler = create_sampler({"independent", json::object()}, {5, 0, 1});
     // The probability that the BRDF at cur, reached from `from`, returns a direction.
     auto acceptance = [&](const Vertex& from) {
       const Frame f(face_toward(cur.n, direction(cur, from)));
@@ -257,7 +257,7 @@ TEST(Bdpt, MisWeightsOfAllStrategiesOfAPathSumToOne) {
   int with_delta = 0, total = 0;
   for (const char* name : {"cornell-glossy", "cornell-mirror", "cornell-sky", "veach-mis"}) {
     const Scene scene = load(name, 32);
-    const auto sampler = SamplerRegistry::create({"independent", json::object()}, {3, 0, 1});
+    const auto sampler = create_sampler({"independent", json::object()}, {3, 0, 1});
     for_each_subpath(scene, 1500, [&](const CameraModel& cam, Vertex* z, int nz, Vertex*, int) {
       for (int k = 2; k <= 6; ++k) {
         // x_k .. x_1 from the camera subpath; x_1 must be a non-delta surface to take a light point x_0.
@@ -336,7 +336,7 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
         // The thinned light subpaths once per heuristic: balance under the box filter, power under the point.
         if (light_paths < 1.0 && balance != (filter == RenderSettings::PixelFilter::Box)) continue;
         const auto integrator =
-            Registry::create("bdpt", {{"heuristic", heuristic}, {"light_paths", light_paths}}, "test");
+            Algorithms::make("bdpt", {{"heuristic", heuristic}, {"light_paths", light_paths}}, "test");
         Film film = make_film(scene);
         RenderSettings st;
         st.spp = 512;
@@ -354,7 +354,7 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
   // inner_connections): with every light subpath, and with one per two.
   for (const double light_paths : {1.0, 0.5}) {
     const auto integrator =
-        Registry::create("bdpt", {{"inner_connections", 0.2}, {"light_paths", light_paths}}, "test");
+        Algorithms::make("bdpt", {{"inner_connections", 0.2}, {"light_paths", light_paths}}, "test");
     Film film = make_film(scene);
     RenderSettings st;
     st.spp = 512;
@@ -365,8 +365,8 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
     EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
   }
   for (const double light_paths : {1.0, 0.25}) {
-    const auto integrator = Registry::create("bdpt", {{"connection_rr", 0.5}, {"light_paths", light_paths}}, "test");
-    const auto plain = Registry::create("bdpt", {{"light_paths", light_paths}}, "test");
+    const auto integrator = Algorithms::make("bdpt", {{"connection_rr", 0.5}, {"light_paths", light_paths}}, "test");
+    const auto plain = Algorithms::make("bdpt", {{"light_paths", light_paths}}, "test");
     Film film = make_film(scene), plain_film = make_film(scene);
     RenderSettings st;
     st.spp = 512;

@@ -54,6 +54,6 @@ TEST(FurnaceV0, BiasIsExactlyTheMissingTail) {
     }
 }
 
-TEST(FurnaceV0, RequiresMaxDepth) { EXPECT_THROW(Registry::create("v0", json::object(), "test"), ConfigError); }
+TEST(FurnaceV0, RequiresMaxDepth) { EXPECT_THROW(Algorithms::make("v0", json::object(), "test"), ConfigError); }
 
 }  // namespace pathlab

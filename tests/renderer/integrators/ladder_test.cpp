@@ -13,11 +13,11 @@ using integrators::Heuristic;
 using integrators::mis_weight;
 
 TEST(Registry, AlgorithmsListsEveryVersion) {
-  const auto names = Registry::names();
+  const auto names = Algorithms::names();
   std::string out;
   ASSERT_EQ(test::run_command(test::kBinary + " algorithms", &out), 0);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), static_cast<long>(names.size()));
-  for (const auto& [name, info] : Registry::entries())
+  for (const auto& [name, info] : Algorithms::entries())
     EXPECT_NE(out.find(name + "  " + info.description + "\n"), std::string::npos) << out;
   // --json carries each version's traits and effective defaults: every parameter, including those that
   // describe() leaves out at their defaults, and each of them is accepted back with the same meaning.
@@ -25,35 +25,61 @@ TEST(Registry, AlgorithmsListsEveryVersion) {
   const json j = json::parse(out);
   ASSERT_EQ(j.size(), names.size());
   for (const json& v : j) {
-    const auto& info = Registry::info(v["name"].get<std::string>());
+    const auto& info = Algorithms::info(v["name"].get<std::string>());
     EXPECT_EQ(v["unbiased"].get<bool>(), info.traits.unbiased);
-    if (info.traits.unbiased) {
-      const auto defaults = Registry::create(info.name, json::object(), "x");
-      EXPECT_EQ(v["params"], defaults->parameters());
-      EXPECT_EQ(Registry::create(info.name, v["params"], "x")->describe(), defaults->describe()) << info.name;
-    } else {
-      EXPECT_EQ(v["params"]["max_depth"], "required");
-    }
+    EXPECT_EQ(v["samples_lights"].get<bool>(), info.traits.samples_lights);
+    EXPECT_EQ(v["light_tracing"].get<bool>(), info.traits.light_tracing);
+    const json probe = probe_params(info.traits);
+    EXPECT_EQ(v["required"], probe) << info.name;
+    const auto defaults = Algorithms::make(info.name, probe, "x");
+    json expected = defaults->parameters();
+    for (const RequiredParam& r : info.traits.required) expected[r.key] = "required";
+    EXPECT_EQ(v["params"], expected) << info.name;
+    json back = v["params"];
+    back.update(probe);
+    EXPECT_EQ(Algorithms::make(info.name, back, "x")->describe(), defaults->describe()) << info.name;
   }
-  const json bdpt = Registry::create("bdpt", json::object(), "x")->parameters();
+  const json bdpt = Algorithms::make("bdpt", json::object(), "x")->parameters();
   EXPECT_EQ(bdpt["light_paths"], 1.0);
   EXPECT_EQ(bdpt["connection_rr"], 0.0);
-  EXPECT_FALSE(Registry::create("bdpt", json::object(), "x")->describe().contains("light_paths"));
+  EXPECT_FALSE(Algorithms::make("bdpt", json::object(), "x")->describe().contains("light_paths"));
 }
 
 TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
   try {
-    Registry::create("v2", json::object(), "exp.json", "/algorithms/0");
+    Algorithms::make("v2", json::object(), "exp.json", "/algorithms/0");
     FAIL();
   } catch (const ConfigError& e) {
     std::string list;
-    for (const auto& n : Registry::names()) list += (list.empty() ? "" : ", ") + n;
+    for (const auto& n : Algorithms::names()) list += (list.empty() ? "" : ", ") + n;
     EXPECT_EQ(std::string(e.what()),
               "exp.json: /algorithms/0/algorithm: unknown algorithm \"v2\" (registered: " + list + ")");
   }
-  EXPECT_THROW(Registry::create("v1.1", json{{"heuristik", "power"}}, "x"), ConfigError);
-  EXPECT_THROW(Registry::create("v1.1", json{{"q_max", 1.0}}, "x"), ConfigError);  // q bounded away from 1
-  EXPECT_THROW(Registry::create("v0.5", json{{"rr", "constant"}, {"q", 1.0}}, "x"), ConfigError);
+  EXPECT_THROW(Algorithms::make("v1.1", json{{"heuristik", "power"}}, "x"), ConfigError);
+  EXPECT_THROW(Algorithms::make("v1.1", json{{"q_max", 1.0}}, "x"), ConfigError);  // q bounded away from 1
+  EXPECT_THROW(Algorithms::make("v0.5", json{{"rr", "constant"}, {"q", 1.0}}, "x"), ConfigError);
+}
+
+// A required parameter has no default: leaving any one of them out is a ConfigError naming its key. Only
+// biased versions need one (what stops v0 is its bias).
+TEST(Registry, RequiredParametersHaveNoDefault) {
+  int required = 0;
+  for (const auto& [name, info] : Algorithms::entries()) {
+    EXPECT_EQ(info.traits.required.empty(), info.traits.unbiased) << name;
+    for (const RequiredParam& r : info.traits.required) {
+      ++required;
+      json params = probe_params(info.traits);
+      params.erase(r.key);
+      try {
+        Algorithms::make(name, params, "exp.json", "/algorithms/0");
+        ADD_FAILURE() << name << " accepted a missing " << r.key;
+      } catch (const ConfigError& e) {
+        EXPECT_NE(std::string(e.what()).find("exp.json: /algorithms/0/params/" + std::string(r.key)), std::string::npos)
+            << e.what();
+      }
+    }
+  }
+  EXPECT_GE(required, 1);  // v0's max_depth
 }
 
 TEST(Mis, WeightsOfBothStrategiesSumToOne) {

@@ -143,7 +143,7 @@ struct Estimate {
 };
 Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& receiver, std::uint64_t seed) {
   const Ray camera{receiver + Vec3(0, 1e-2f, 0), Vec3(0, -1, 0), kInf};
-  const auto sampler = SamplerRegistry::create({"independent", json::object()}, {seed, 0, 1});
+  const auto sampler = create_sampler({"independent", json::object()}, {seed, 0, 1});
   PathCounters counters;
   double sum = 0.0, sum2 = 0.0;
   std::uint64_t n = 0;
@@ -172,15 +172,15 @@ json default_params(const std::string& name) {
 // the key. A function, not a constant: the registry fills during static initialisation of another library.
 std::vector<std::pair<std::string, json>> configurations() {
   std::vector<std::pair<std::string, json>> out;
-  for (const std::string& name : Registry::names()) {
+  for (const std::string& name : Algorithms::names()) {
     // One radiance() call per ray is the whole estimate only for versions without light tracing (whose
     // splats need the render loop's film; bdpt is tested in bdpt_test.cpp).
-    if (Registry::info(name).traits.light_tracing) continue;
+    if (Algorithms::info(name).traits.light_tracing) continue;
     out.push_back({name, default_params(name)});
     json solid = default_params(name);
     solid["light_sampling"] = "solid_angle";
     try {
-      Registry::create(name, solid, "luminaire_test");
+      Algorithms::make(name, solid, "luminaire_test");
       out.push_back({name, solid});
     } catch (const ConfigError&) {
     }
@@ -199,7 +199,7 @@ TEST_P(LuminaireTest, EveryVersionMatchesTheExactIrradiance) {
   ASSERT_GT(exact, 0.0);
   std::uint64_t seed = 100;
   for (const auto& [version, params] : configurations()) {
-    const auto integrator = Registry::create(version, params, "luminaire_test");
+    const auto integrator = Algorithms::make(version, params, "luminaire_test");
     const std::string name = version + (params.contains("light_sampling") ? " (solid angle)" : "");
     const Estimate e = estimate(scene, *integrator, c.receiver, ++seed);
     const double z = (e.mean - exact) / e.standard_error;

@@ -21,7 +21,7 @@ namespace {
 json params_for(const std::string& version) { return test::test_params(version, 20); }
 // Albedo 0.5, Le 1: 2, or truncated after the 20 bounces of a biased version's cap, 2 (1 - 0.5^21).
 double furnace_exact(const std::string& version) {
-  return Registry::info(version).traits.unbiased ? 2.0 : 2.0 * (1.0 - std::pow(0.5, 21));
+  return Algorithms::info(version).traits.unbiased ? 2.0 : 2.0 * (1.0 - std::pow(0.5, 21));
 }
 
 // The mean over 8 seeds of the image mean, with its standard error across the seeds.
@@ -53,8 +53,8 @@ class SamplerRenderTest : public ::testing::TestWithParam<std::string> {};
 TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryVersion) {
   const std::string& sampler = GetParam();
   const Scene scene(test::furnace_desc(0.5f, 1.0f, 8));
-  const auto versions = Registry::names();
-  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
+  const auto versions = Algorithms::names();
+  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * Samplers::names().size()));
   for (const auto& v : versions) {
     const auto [mean, se] = mean_over_seeds(scene, v, params_for(v), 64, sampler);
     if (!(se > 0.0)) {  // a depth-capped version in the furnace: every path returns the same truncated sum
@@ -70,11 +70,11 @@ TEST_P(SamplerRenderTest, CornellBoxImageMeanAgreesWithV11ForEveryVersion) {
   const std::string& sampler = GetParam();
   static const test::MeanEstimate reference =
       test::image_mean(test::render_scene(cornell16(), "v1.1", json::object(), 16384, 1000).film);
-  const auto versions = Registry::names();
-  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * SamplerRegistry::names().size()));
+  const auto versions = Algorithms::names();
+  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * Samplers::names().size()));
   for (const auto& v : versions) {
     // Without light sampling a pixel finds the small light rarely: 4 times the samples.
-    const std::uint32_t spp = Registry::info(v).traits.samples_lights ? 256 : 1024;
+    const std::uint32_t spp = Algorithms::info(v).traits.samples_lights ? 256 : 1024;
     const auto m = mean_over_seeds(cornell16(), v, test::test_params(v, 40), spp, sampler);
     const double t = (m.mean - reference.mean) / std::hypot(m.standard_error, reference.standard_error);
     EXPECT_GT(test::student_two_sided(t, 7), alpha)
@@ -97,7 +97,7 @@ TEST_P(SamplerRenderTest, ThreadCountDoesNotChangeTheImage) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(EverySampler, SamplerRenderTest, ::testing::ValuesIn(SamplerRegistry::names()),
+INSTANTIATE_TEST_SUITE_P(EverySampler, SamplerRenderTest, ::testing::ValuesIn(Samplers::names()),
                          [](const auto& info) { return info.param; });
 
 TEST(IndependentSamplerRender, VarianceAcrossSeedsMatchesTheRendersOwnVariance) {

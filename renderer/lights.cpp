@@ -1,0 +1,265 @@
+#include "lights.h"
+
+#include "scene.h"
+
+namespace pathlab {
+
+namespace {
+inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) {
+  return s.positions[s.indices[3 * prim + k]];
+}
+float triangle_area(const ShapeDesc& s, std::uint32_t prim) {
+  const Vec3 a = triangle_vertex(s, prim, 0), b = triangle_vertex(s, prim, 1), c = triangle_vertex(s, prim, 2);
+  return 0.5f * (b - a).cross(c - a).norm();
+}
+// Whether a quad's corners p0 p1 p2 p3 form a parallelogram (p0 + p2 = p1 + p3) with non-zero area, to a
+// relative 1e-5 of its edges (float coordinates of a measured scene are exact to about 1e-7).
+bool is_parallelogram(const ShapeDesc& s) {
+  if (!s.quad || s.positions.size() != 4) return false;
+  const Vec3 &p0 = s.positions[0], &p1 = s.positions[1], &p2 = s.positions[2], &p3 = s.positions[3];
+  const float scale = std::max((p1 - p0).norm(), (p3 - p0).norm());
+  return scale > 0.0f && ((p0 + p2) - (p1 + p3)).norm() <= 1e-5f * scale && (p1 - p0).cross(p3 - p0).norm() > 0.0f;
+}
+}  // namespace
+
+// Power of a uniform one-sided emitter: Le * area * pi; of a uniform environment seen by a scene of
+// radius R: Le * pi * 4 pi R^2 (as in pbrt-v4).
+LightSet::LightSet(const std::vector<ShapeDesc>& shapes, const Color& background, float scene_radius)
+    : m_background_Le(background) {
+  std::vector<double> power;
+  m_first_light.assign(shapes.size(), kNoLight);
+  m_light_per_prim.assign(shapes.size(), 1);
+  for (std::uint32_t si = 0; si < shapes.size(); ++si) {
+    const ShapeDesc& s = shapes[si];
+    const double le = s.emission.mean();
+    if (!(le > 0.0)) continue;
+    m_first_light[si] = static_cast<std::uint32_t>(m_lights.size());
+    if (s.kind == ShapeDesc::Kind::Sphere) {
+      const float area = 4.0f * kPi * s.radius * s.radius;
+      Light l{Light::Kind::Sphere, si, 0, area};
+      l.a = s.center;
+      l.radius = s.radius;
+      l.Le = s.emission;
+      m_lights.push_back(l);
+      power.push_back(le * area * M_PI);
+      m_light_per_prim[si] = 0;
+    } else if (is_parallelogram(s)) {
+      Light l{Light::Kind::Quad, si, 0};
+      l.a = s.positions[0];
+      l.e1 = s.positions[1] - l.a;
+      l.e2 = s.positions[3] - l.a;
+      const Vec3 c = l.e1.cross(l.e2);
+      l.area = c.norm();
+      l.n = c / l.area;
+      l.inv_area = 1.0f / l.area;
+      l.Le = s.emission;
+      l.rectangle = std::abs(l.e1.dot(l.e2)) <= 1e-6f * l.e1.norm() * l.e2.norm();
+      if (l.rectangle) l.frame = rectangle_frame(l.a.cast<double>(), l.e1.cast<double>(), l.e2.cast<double>());
+      m_lights.push_back(l);
+      power.push_back(le * l.area * M_PI);
+      m_light_per_prim[si] = 0;
+    } else {
+      for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
+        const float area = triangle_area(s, prim);
+        Light l{Light::Kind::Triangle, si, prim, area};
+        l.a = triangle_vertex(s, prim, 0);
+        l.e1 = triangle_vertex(s, prim, 1) - l.a;
+        l.e2 = triangle_vertex(s, prim, 2) - l.a;
+        l.n = l.e1.cross(l.e2).normalized();
+        l.inv_area = area > 0.0f ? 1.0f / area : 0.0f;
+        l.Le = s.emission;
+        m_lights.push_back(l);
+        power.push_back(le * area * M_PI);  // zero-area triangles get weight 0 and are never chosen
+      }
+    }
+  }
+  if (background.mean() > 0.0f) {
+    m_background = static_cast<std::uint32_t>(m_lights.size());
+    m_lights.push_back({Light::Kind::Background, 0, 0, 0.0f});
+    power.push_back(background.mean() * 4.0 * M_PI * M_PI * scene_radius * scene_radius);
+  }
+  double total = 0.0;
+  for (double w : power) total += w;
+  if (total > 0.0)
+    m_selection = DiscreteDistribution(power);
+  else
+    m_lights.clear();
+}
+
+// Uniform in area, converted to solid angle: pdf_w = pmf / area * dist^2 / cos_theta_light, for the point
+// at offset d from the reference point. nd = -n.d = dist cos_theta_light sits beside the square root, and
+// one division serves both: m = 1 / (dist nd), so 1/dist = nd m and dist / nd = dist^2 m, hence
+// dist^2 / cos_theta_light = dist^2 (dist^2 m). dist nd overflows only where dist^2 itself would. The back
+// side does not emit; a zero-area triangle (inv_area = 0) is never chosen. The one formula for both the
+// sampled direction (sample) and a direction that hit the light (pdf).
+inline LightSet::TriangleDensity LightSet::triangle_density(const Light& light, float pmf, const Vec3& d) {
+  const float dist2 = d.squaredNorm();
+  const float nd = -light.n.dot(d);
+  if (!(dist2 > 0.0f) || !(nd > 0.0f)) return {};
+  TriangleDensity td;
+  td.dist = std::sqrt(dist2);
+  td.nd = nd;
+  td.m = 1.0f / (td.dist * nd);
+  const float pdf = pmf * light.inv_area * dist2 * (dist2 * td.m);
+  td.pdf = pdf > 0.0f && std::isfinite(pdf) ? pdf : 0.0f;
+  return td;
+}
+
+// The cone of directions that a sphere subtends from the point at offset -dc (dc = centre - ref):
+// 1 - cos theta_max = sin^2 / (1 + cos), without cancellation for a distant sphere; 0 from inside. The one
+// formula for both the sampled direction (sample) and a direction that hit the sphere (pdf).
+inline LightSet::SphereCone LightSet::sphere_cone(const Light& sphere, const Vec3d& dc) {
+  SphereCone c;
+  c.d2 = dc.squaredNorm();
+  c.r2 = static_cast<double>(sphere.radius) * sphere.radius;
+  if (c.d2 <= c.r2) return c;
+  const double sin2_max = c.r2 / c.d2;
+  c.one_minus_cos_max = sin2_max / (1.0 + std::sqrt(1.0 - sin2_max));
+  return c;
+}
+
+float LightSet::SphereCone::pdf(float pmf) const {
+  return static_cast<float>(pmf * pdf_uniform_cone(one_minus_cos_max));
+}
+
+LightSet::SphericalTriangle LightSet::spherical_triangle(const Light& light, const Vec3& ref) {
+  SphericalTriangle st;
+  const Vec3d r = ref.cast<double>(), a = light.a.cast<double>();
+  st.a = (a - r).normalized();
+  st.b = (a + light.e1.cast<double>() - r).normalized();
+  st.c = (a + light.e2.cast<double>() - r).normalized();
+  st.area = spherical_triangle_area(st.a, st.b, st.c);
+  return st;
+}
+
+LightSet::SphericalQuad LightSet::spherical_quad(const Light& light, const Vec3& ref) {
+  SphericalQuad q;
+  const Vec3d r = ref.cast<double>(), a = light.a.cast<double>(), e1 = light.e1.cast<double>(),
+              e2 = light.e2.cast<double>();
+  const Vec3d va = (a - r).normalized(), vb = (a + e1 - r).normalized(), vc = (a + e1 + e2 - r).normalized(),
+              vd = (a + e2 - r).normalized();
+  q.t0 = {va, vb, vc, spherical_triangle_area(va, vb, vc)};
+  q.t1 = {va, vc, vd, spherical_triangle_area(va, vc, vd)};
+  q.area = q.t0.area + q.t1.area;
+  q.first_share = q.area > 0.0 ? q.t0.area / q.area : 0.0;
+  return q;
+}
+
+std::optional<LightSample> LightSet::plane_sample(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                                  const Vec3d& w, double omega) {
+  const Vec3d n = light.n.cast<double>();
+  const double t = n.dot(light.a.cast<double>() - ref.cast<double>()) / n.dot(w);
+  const float pdf = static_cast<float>(pmf / omega);
+  if (!(t > 0.0) || !std::isfinite(t) || !(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+  const Vec3 wf = w.cast<float>();
+  return LightSample{wf, static_cast<float>(t), light.Le, pdf, ref + static_cast<float>(t) * wf, light.n, id};
+}
+
+LightSet::SolidAngleSample LightSet::sample_solid_angle(const Light& light, std::uint32_t id, float pmf,
+                                                        const Vec3& ref, const Vec2& u) {
+  if (light.kind == Light::Kind::Triangle) {
+    const SphericalTriangle st = spherical_triangle(light, ref);
+    if (!solid_angle_usable(st.area)) return {};
+    return {true, plane_sample(light, id, pmf, ref, sample_spherical_triangle(st.a, st.b, st.c, u), st.area)};
+  }
+  if (light.rectangle) {
+    const Vec3d r = ref.cast<double>();
+    const SphericalRectangle sr = spherical_rectangle(r, light.frame);
+    if (!solid_angle_usable(sr.area)) return {};
+    const RectangleDirection d = sample_spherical_rectangle(sr, light.frame, u);
+    const float pdf = static_cast<float>(pmf / sr.area);
+    if (!(d.dist > 0.0) || !std::isfinite(d.dist) || !(pdf > 0.0f) || !std::isfinite(pdf)) return {true, {}};
+    return {true, LightSample{d.w.cast<float>(), static_cast<float>(d.dist), light.Le, pdf,
+                              (r + d.dist * d.w).cast<float>(), light.n, id}};
+  }
+  const SphericalQuad q = spherical_quad(light, ref);
+  if (!solid_angle_usable(q.area)) return {};
+  // One of the two spherical triangles, in proportion to its solid angle: the choice reuses u.x.
+  const bool first = u.x() < q.first_share;
+  const float ur = first ? rescale_choice_sample(u.x(), 0.0, q.first_share)
+                         : rescale_choice_sample(u.x(), q.first_share, 1.0 - q.first_share);
+  const SphericalTriangle& t = first ? q.t0 : q.t1;
+  return {true, plane_sample(light, id, pmf, ref, sample_spherical_triangle(t.a, t.b, t.c, Vec2(ur, u.y())), q.area)};
+}
+
+std::optional<LightSample> LightSet::sample_area(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                                 const Vec2& u) {
+  const Vec2 b = light.kind == Light::Kind::Triangle ? sample_uniform_triangle(u) : u;
+  const Vec3 y = light.a + b.x() * light.e1 + b.y() * light.e2;
+  const Vec3 d = y - ref;
+  const TriangleDensity td = triangle_density(light, pmf, d);
+  if (!(td.pdf > 0.0f)) return std::nullopt;
+  return LightSample{d * (td.nd * td.m), td.dist, light.Le, td.pdf, y, light.n, id};  // 1/dist = nd m
+}
+
+// Uniform in the cone of directions the sphere subtends (pbrt-v4, Sphere::Sample with a reference point).
+std::optional<LightSample> LightSet::sample_sphere(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                                   const Vec2& u) {
+  const Vec3d dc = (light.a - ref).cast<double>();
+  const SphereCone cone = sphere_cone(light, dc);
+  if (!(cone.one_minus_cos_max > 0.0)) return std::nullopt;  // inside: the outward-emitting surface is invisible
+  const Vec3 axis = dc.normalized().cast<float>();
+  const Vec3 wi = Frame(axis).to_world(sample_uniform_cone(u, cone.one_minus_cos_max)).normalized();
+  // Nearest intersection of ref + t wi with the sphere, in double: t = b - sqrt(r^2 - (d^2 - b^2)).
+  const double b = dc.dot(wi.cast<double>());
+  const double h2 = std::max(0.0, cone.d2 - b * b);
+  const double t = b - std::sqrt(std::max(0.0, cone.r2 - h2));
+  const Vec3 y = ref + static_cast<float>(t) * wi;
+  const Vec3 n = (y - light.a).normalized();
+  const float pdf = cone.pdf(pmf);
+  if (!(pdf > 0.0f) || !std::isfinite(pdf)) return std::nullopt;
+  return LightSample{wi, static_cast<float>(t), light.Le, pdf, y, n, id};
+}
+
+std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light, LightSampling strategy) const {
+  if (m_lights.empty()) return std::nullopt;
+  float ux = u_light.x();
+  const std::size_t li = m_selection.sample(ux);  // ux rescaled to the chosen light's interval
+  const Vec2 u(ux, u_light.y());
+  const float pmf = m_selection.pmf(li);
+  const Light& light = m_lights[li];
+  const auto id = static_cast<std::uint32_t>(li);
+  switch (light.kind) {
+    case Light::Kind::Background: {
+      const Vec3 wi = sample_uniform_sphere(u);
+      return LightSample{wi, kInf, m_background_Le, pmf * kUniformSpherePdf, Vec3::Zero(), -wi, id};
+    }
+    case Light::Kind::Sphere:
+      return sample_sphere(light, id, pmf, ref, u);
+    case Light::Kind::Triangle:
+    case Light::Kind::Quad:
+      if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+        if (!faces(light, ref.cast<double>())) return std::nullopt;  // behind it
+        if (SolidAngleSample s = sample_solid_angle(light, id, pmf, ref, u); s.usable) return s.sample;
+      }
+      return sample_area(light, id, pmf, ref, u);
+  }
+  return std::nullopt;
+}
+
+float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p,
+                    LightSampling strategy) const {
+  const auto li = index(shape, prim);
+  if (!li) return 0.0f;
+  const Light& light = m_lights[*li];
+  const float pmf = m_selection.pmf(*li);
+  if (light.kind == Light::Kind::Sphere) {
+    const SphereCone cone = sphere_cone(light, (light.a - ref).cast<double>());
+    return cone.one_minus_cos_max > 0.0 ? cone.pdf(pmf) : 0.0f;
+  }
+  if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+    const Vec3d r = ref.cast<double>();
+    if (!faces(light, r)) return 0.0f;
+    const double area = light.kind == Light::Kind::Triangle ? spherical_triangle(light, ref).area
+                        : light.rectangle                   ? spherical_rectangle(r, light.frame).area
+                                                            : spherical_quad(light, ref).area;
+    if (solid_angle_usable(area)) return static_cast<float>(pmf / area);
+  }
+  return triangle_density(light, pmf, p - ref).pdf;
+}
+
+float LightSet::background_pdf() const {
+  return m_background == kNoLight ? 0.0f : m_selection.pmf(m_background) * kUniformSpherePdf;
+}
+
+}  // namespace pathlab

@@ -1,0 +1,147 @@
+// The luminaires of a scene: the light table built from its emitting shapes and its background, the
+// choice of a light in proportion to power, and luminaire sampling from a reference point with the
+// density of a sampled or hit direction.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "math.h"
+#include "sampling.h"
+
+namespace pathlab {
+
+struct ShapeDesc;
+
+struct LightSample {
+  Vec3 wi;                  // unit direction from the reference point to the light
+  float dist;               // distance to the sampled point (infinity for the background)
+  Color Le;                 // emitted radiance toward the reference point
+  float pdf;                // solid-angle density, light selection included
+  Vec3 p, n;                // the sampled point and its normal (unused for the background)
+  std::uint32_t light = 0;  // the light entry sampled
+};
+
+// How a triangle or quad light is sampled from a reference point: uniformly in its area (the density
+// converted to solid angle by dist^2 / cos, unbounded near the light), or uniformly in the solid angle it
+// subtends (bounded): a triangle by Arvo's construction (1995), a rectangle by Urena, Fajardo and King's
+// (2013), any other parallelogram as its two spherical triangles, one chosen in proportion to its solid
+// angle. Spheres always sample their cone, the background its sphere of directions.
+enum class LightSampling { Area, SolidAngle };
+
+// A light source: one emitting triangle (its vertex a, edges e1, e2 and unit normal copied here, so a
+// sample touches one record), one emitting parallelogram (corner a, edges e1 to its second corner and e2
+// to its fourth; `rectangle` when they are orthogonal), one emitting sphere (centre a, radius), or the
+// background.
+struct Light {
+  enum class Kind { Triangle, Quad, Sphere, Background };
+  Kind kind;
+  std::uint32_t shape = 0, prim = 0;
+  float area = 0.0f, inv_area = 0.0f;  // inv_area: triangles and quads (0 for a zero-area one, never chosen)
+  Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
+  Color Le = Color::Zero();
+  float radius = 0.0f;  // a sphere's
+  bool rectangle = false;
+  RectangleFrame frame = {};  // a rectangle's frame, for sampling it in solid angle
+};
+
+class LightSet {
+ public:
+  LightSet() = default;
+  // One light per emitting sphere or parallelogram quad, one per triangle of any other emitting shape,
+  // and the background's when it emits; `scene_radius` bounds the geometry (the background's power).
+  // With no power at all, there are no lights.
+  LightSet(const std::vector<ShapeDesc>& shapes, const Color& background, float scene_radius);
+
+  bool empty() const { return m_lights.empty(); }
+  const std::vector<Light>& lights() const { return m_lights; }
+  const DiscreteDistribution& selection() const { return m_selection; }
+  bool emits(std::uint32_t shape) const { return m_first_light[shape] != kNoLight; }
+  // The light entry of primitive `prim` of an emitting shape (nullopt: the shape does not emit).
+  std::optional<std::uint32_t> index(std::uint32_t shape, std::uint32_t prim) const {
+    const std::uint32_t first = m_first_light[shape];
+    if (first == kNoLight) return std::nullopt;
+    return m_light_per_prim[shape] ? first + prim : first;
+  }
+  std::optional<std::uint32_t> background() const {
+    return m_background == kNoLight ? std::nullopt : std::optional<std::uint32_t>(m_background);
+  }
+
+  // A luminaire sample from a reference point, light chosen in proportion to power; nullopt when the
+  // sampled point cannot emit toward ref (its back side, or ref inside a sphere light). The choice reuses
+  // its sample: u.x picks the light from the power CDF and, rescaled to its interval, is the first value
+  // of the light's own 2D sample, so a stratified u stays stratified within each light.
+  std::optional<LightSample> sample(const Vec3& ref, const Vec2& u, LightSampling strategy) const;
+  // The density sample() has, with the same strategy, for the direction from ref to point p of
+  // primitive `prim` of emitting shape `shape`.
+  float pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p, LightSampling strategy) const;
+  // The density sample() has for a background direction (0 without a background light).
+  float background_pdf() const;
+
+  // Solid-angle sampling falls back to area sampling for a triangle that subtends less than this (where
+  // Arvo's construction loses precision) or more (nearly a hemisphere), as pbrt-v4 does with the same
+  // bounds; the density is then exactly the area strategy's, for sampled and hit directions alike.
+  static constexpr double kMinSphericalArea = 3e-4, kMaxSphericalArea = 6.22;
+  static bool solid_angle_usable(double omega) {
+    return omega >= kMinSphericalArea && omega <= kMaxSphericalArea && std::isfinite(omega);
+  }
+
+ private:
+  static constexpr std::uint32_t kNoLight = 0xffffffffu;
+  // Whether ref lies on the emitting (front) side of a triangle or quad light's plane.
+  static bool faces(const Light& light, const Vec3d& ref) {
+    return light.n.cast<double>().dot(ref - light.a.cast<double>()) > 0.0;
+  }
+  // The solid-angle density of triangle light `light` (chosen with probability pmf) at offset d from the
+  // reference point; pdf = 0 when the light is not seen from its front.
+  struct TriangleDensity {
+    float pdf = 0.0f, dist = 0.0f, nd = 0.0f, m = 0.0f;  // nd = dist cos_theta_light, m = 1 / (dist nd)
+  };
+  static TriangleDensity triangle_density(const Light& light, float pmf, const Vec3& d);
+  // The cone of directions a sphere light subtends (one_minus_cos_max = 0 from inside it) and its density.
+  struct SphereCone {
+    double d2 = 0.0, r2 = 0.0, one_minus_cos_max = 0.0;  // squared distance to the centre, squared radius
+    float pdf(float pmf) const;                          // uniform in the cone, light selection included
+  };
+  static SphereCone sphere_cone(const Light& sphere, const Vec3d& dc);
+  // The triangle as seen from ref: its unit vertex directions and solid angle.
+  struct SphericalTriangle {
+    Vec3d a, b, c;
+    double area = 0.0;
+  };
+  static SphericalTriangle spherical_triangle(const Light& light, const Vec3& ref);
+  // The same for a parallelogram light that is not a rectangle (a rectangle is a SphericalRectangle of its
+  // frame): the two spherical triangles a, a+e1, a+e1+e2 and a, a+e1+e2, a+e2 (first_share: the first's part).
+  struct SphericalQuad {
+    SphericalTriangle t0, t1;
+    double area = 0.0, first_share = 0.0;
+  };
+  static SphericalQuad spherical_quad(const Light& light, const Vec3& ref);
+  // A direction w uniform in solid angle omega (pdf = pmf / omega) and the point where it meets the
+  // light's plane.
+  static std::optional<LightSample> plane_sample(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                                 const Vec3d& w, double omega);
+  // The solid-angle strategy for a triangle or quad light seen from its front; `usable` false when the
+  // light subtends too little or too much (the area strategy then samples it).
+  struct SolidAngleSample {
+    bool usable = false;
+    std::optional<LightSample> sample;
+  };
+  static SolidAngleSample sample_solid_angle(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                             const Vec2& u);
+  static std::optional<LightSample> sample_area(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                                const Vec2& u);
+  static std::optional<LightSample> sample_sphere(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
+                                                  const Vec2& u);
+
+  std::vector<Light> m_lights;
+  DiscreteDistribution m_selection;
+  std::vector<std::uint32_t> m_first_light;    // per shape: its first light entry, or kNoLight
+  std::vector<std::uint8_t> m_light_per_prim;  // per shape: one light per triangle (else one for the shape)
+  std::uint32_t m_background = kNoLight;
+  Color m_background_Le = Color::Zero();
+};
+
+}  // namespace pathlab
