@@ -1,6 +1,10 @@
 add_library(pathlab_experiments STATIC
+  assembly.cpp
+  bench.cpp
+  columns.cpp
   csv.cpp
   driver.cpp
+  executor.cpp
   experiment_config.cpp
   hash.cpp
   metrics.cpp

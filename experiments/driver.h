@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "columns.h"
 #include "experiment_config.h"
 #include "plan.h"
 
@@ -64,18 +65,5 @@ MergeResult merge_shards(const std::filesystem::path& dir);
 // is at least 1/16 of the samples done. At a steady rate a run so ends within 1/16 of its budget instead of
 // anywhere in its second half, as pure doubling would.
 std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget);
-
-// One column of runs.csv: its name, meaning, kind and how its value is computed from a run.
-struct RunContext;
-struct Column {
-  enum class Kind { Text, Number };
-  std::string name, meaning;
-  Kind kind;
-  std::function<std::string(const RunContext&)> value;
-};
-// The schema of runs.csv, in file order (driver.cpp); summary.csv and costs.csv aggregate its columns.
-const std::vector<Column>& run_columns();
-// The schema as JSON, [{name, meaning, kind: "text" | "number"}], as OUT/columns.json holds it.
-json columns_json();
 
 }  // namespace pathlab::experiments

@@ -2,6 +2,7 @@
 // their sum over a render plus the invalid-sample counts and timings, returned by render() (no globals).
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -48,5 +49,10 @@ struct RenderStats {
   }
   nlohmann::json to_json() const;
 };
+
+// Seconds of the steady clock since t0.
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 }  // namespace pathlab

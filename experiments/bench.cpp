@@ -1,0 +1,473 @@
+#include "bench.h"
+
+#include <fcntl.h>
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "config.h"
+#include "fileio.h"
+#include "film.h"
+#include "image_io/image_io.h"
+#include "metadata.h"
+#include "render.h"
+#include "scene_loader.h"
+
+namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double median_of_sorted(const std::vector<double>& q) {
+  return q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
+}
+
+// Replays recorded rays through Embree alone (no shading), `passes` times over, with the given thread
+// count; returns rays/s.
+double replay(const Scene& scene, const std::vector<RecordedRay>& rays, int threads, int passes = 1) {
+  std::atomic<std::uint64_t> hits{0};
+  tbb::task_arena arena(threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int pass = 0; pass < passes; ++pass)
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size(), 4096), [&](const auto& range) {
+        enable_flush_to_zero();
+        std::uint64_t local = 0;
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const RecordedRay& r = rays[i];
+          const Vec3 o(r.o[0], r.o[1], r.o[2]), d(r.d[0], r.d[1], r.d[2]);
+          if (r.kind == RecordedRay::Kind::Shadow) {
+            local += scene.accel().occluded(o, d, r.tmax);
+          } else {
+            local += scene.accel().intersect(Ray{o, d, r.tmax}, r.kind == RecordedRay::Kind::Camera).has_value();
+          }
+        }
+        hits += local;
+      });
+    });
+  const double t = seconds_since(t0);
+  if (hits.load() == 0) std::cerr << "bench: no ray hit anything\n";
+  return static_cast<double>(rays.size()) * passes / t;
+}
+
+// Peak resident memory of a child `pathlab render` at the given width, in MiB: while rendering (scene,
+// BVH, film, threads; read by the child before it loads the image module) and for the whole process
+// (wait4), which includes writing the EXR and PNG through OpenImageIO.
+struct PeakMemory {
+  double rendering_mib, process_mib;
+};
+PeakMemory child_peak_memory(const BenchOptions& o) {
+  const std::string exe = fs::read_symlink("/proc/self/exe").string();
+  const fs::path tmp = fs::temp_directory_path() / ("pathlab_bench_mem_" + std::to_string(::getpid()) + ".exr");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string w = std::to_string(o.memory_width), t = std::to_string(o.threads);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    ::dup2(null_fd, 1);
+    ::execl(exe.c_str(), exe.c_str(), "render", "--scene", o.scene.c_str(), "--algorithm", o.algorithm.c_str(), "--spp",
+            "4", "--width", w.c_str(), "--threads", t.c_str(), "--out", tmp.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ::wait4(pid, &status, 0, &usage);
+  fs::path meta = tmp;
+  meta.replace_extension(".json");
+  double rendering = 0.0;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0)
+    rendering = load_json_file(meta)["memory"]["peak_resident_mib_rendering"].get<double>();
+  std::error_code ec;
+  for (const char* ext : {".exr", ".png", ".json"}) fs::remove(fs::path(tmp).replace_extension(ext), ec);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("bench: the memory-measuring render failed");
+  return {rendering, static_cast<double>(usage.ru_maxrss) / 1024.0};  // ru_maxrss is in KiB on Linux
+}
+
+// What loading the image module alone costs: a forked child (no exec, no render) reads its resident
+// size and the shared objects it maps, loads OpenImageIO through the module, and reports its peak
+// resident size's growth and how many shared objects came with it. This is the floor under the
+// whole-process figure of any run that reads or writes an image.
+struct ImageModuleCost {
+  double added_mib;
+  long added_shared_objects;
+};
+
+// VmRSS or VmHWM of this process from /proc/self/status, KiB.
+long status_kib(const char* key) {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
+  return -1;
+}
+
+// Distinct mapped files whose name contains ".so" (shared objects), from /proc/self/maps.
+long mapped_shared_objects() {
+  std::ifstream in("/proc/self/maps");
+  std::set<std::string> names;
+  for (std::string line; std::getline(in, line);) {
+    const auto slash = line.find('/');
+    if (slash != std::string::npos && line.find(".so", slash) != std::string::npos) names.insert(line.substr(slash));
+  }
+  return static_cast<long>(names.size());
+}
+
+ImageModuleCost image_module_cost() {
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error("bench: cannot create a pipe");
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    const long rss0 = status_kib("VmRSS:"), so0 = mapped_shared_objects();
+    int rc = 0;
+    try {
+      load_image_module();
+    } catch (const std::exception&) {
+      rc = 1;
+    }
+    const long hwm = status_kib("VmHWM:"), so1 = mapped_shared_objects();
+    const long out[3] = {rss0, hwm, so1 - so0};
+    if (::write(fds[1], out, sizeof out) != static_cast<ssize_t>(sizeof out)) rc = 1;
+    ::_exit(rc);
+  }
+  ::close(fds[1]);
+  long in[3] = {0, 0, 0};
+  const ssize_t got = ::read(fds[0], in, sizeof in);
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (got != static_cast<ssize_t>(sizeof in) || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || in[0] < 0 ||
+      in[1] < 0)
+    throw std::runtime_error("bench: the image module could not be loaded for its memory measurement");
+  return {static_cast<double>(in[1] - in[0]) / 1024.0, in[2]};
+}
+
+struct VersionRun {
+  std::string name;
+  double seconds, rays_per_s, samples_per_s, rays_per_sample;
+  double mean_vertices,
+      share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
+};
+
+VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
+                        const std::string& sampler = "independent", json params = json::object()) {
+  params.update(probe_params(Algorithms::info(name).traits));
+  const auto integ = Algorithms::make(name, params, "bench");
+  Film film = make_film(scene);
+  RenderSettings st;
+  st.spp = static_cast<std::uint32_t>(o.spp);
+  st.threads = threads;
+  st.seed = 1;
+  st.sampler.name = sampler;
+  const RenderStats s = render(scene, *integ, st, film);
+  std::uint64_t deeper = 0;  // more than 6 vertices: a vertex at depth 6 or beyond
+  for (std::size_t k = 7; k < s.path_length_histogram.size(); ++k) deeper += s.path_length_histogram[k];
+  return {name,
+          s.wall_seconds,
+          static_cast<double>(s.total_rays()) / s.wall_seconds,
+          static_cast<double>(s.samples) / s.wall_seconds,
+          static_cast<double>(s.total_rays()) / s.samples,
+          s.mean_path_length(),
+          static_cast<double>(deeper) / static_cast<double>(s.samples)};
+}
+
+// Where a best of repetitions starts: slower than any measurement.
+VersionRun unmeasured(const std::string& name) { return {name, 1e300, 0, 0, 0, 0, 0}; }
+
+// Everything one bench run measures.
+struct BenchResults {
+  PeakMemory memory;
+  ImageModuleCost image_module;
+  std::size_t recorded_rays = 0;
+  int recorded_spp = 0, passes = 0;
+  double raw = 0.0, raw_one_pass = 0.0;  // raw Embree rays/s on the headline version's recorded mix
+  double raw_by_kind[3] = {0, 0, 0};
+  std::size_t count_by_kind[3] = {0, 0, 0};
+  std::vector<VersionRun> runs;  // one per version, the headline's the best of the interleaved repetitions
+  VersionRun one, two;           // the headline version on one thread and on o.threads, the best of each
+  std::vector<std::pair<std::string, VersionRun>> samplers;  // the headline version with each sampler, the best of each
+  // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to
+  // back), sorted.
+  std::map<std::string, std::vector<double>> sampler_ratios;
+  VersionRun area, solid_angle;            // the headline version with each light sampling strategy, the best of each
+  std::vector<double> solid_angle_ratios;  // per repetition, solid angle's samples/s over area's just before, sorted
+  double independent_samples_per_s() const {
+    for (const auto& [name, r] : samplers)
+      if (name == "independent") return r.samples_per_s;
+    throw std::logic_error("bench: the independent sampler is not registered");
+  }
+  const VersionRun& headline(const std::string& algorithm) const {
+    for (const auto& r : runs)
+      if (r.name == algorithm) return r;
+    throw std::logic_error("bench: " + algorithm + " is not registered");
+  }
+};
+constexpr const char* kRayKindNames[] = {"camera", "indirect", "shadow"};
+
+// (a) The renderer's own ray mix for the headline version, recorded at a few spp and replayed through
+// Embree alone, interleaved with the headline render; returns the headline render's best repetition.
+VersionRun measure_raw(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+  std::vector<RecordedRay> rays;
+  res.recorded_spp = std::min(o.spp, 8);
+  // Replayed as often as it takes to trace as many rays as the render does, so that both are timed over
+  // windows of about the same length and meet the same share of a shared machine's interruptions (a
+  // 0.1 s replay against a 1.3 s render would let the best short window stand for raw Embree).
+  res.passes = std::max(1, (o.spp + res.recorded_spp / 2) / res.recorded_spp);
+  {
+    const auto integ = Algorithms::make(o.algorithm, json::object(), "bench");
+    Film film = make_film(scene);
+    RenderSettings st;
+    st.spp = static_cast<std::uint32_t>(res.recorded_spp);
+    st.seed = 1;
+    st.record_rays = &rays;
+    render(scene, *integ, st, film);
+  }
+  res.recorded_rays = rays.size();
+  replay(scene, rays, o.threads);  // warm-up
+  // The headline ratio: replay and the headline render interleaved, o.repeats times each, the best of each
+  // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
+  const VersionRun none = unmeasured(o.algorithm);
+  VersionRun headline_best = none;
+  for (int r = 0; r < o.repeats; ++r) {
+    res.raw_one_pass = std::max(res.raw_one_pass, replay(scene, rays, o.threads));
+    res.raw = std::max(res.raw, replay(scene, rays, o.threads, res.passes));
+    const VersionRun v = time_version(scene, o.algorithm, o, o.threads);
+    if (v.seconds < headline_best.seconds) headline_best = v;
+  }
+  // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
+  for (int k = 0; k < 3; ++k) {
+    std::vector<RecordedRay> subset;
+    for (const auto& r : rays)
+      if (static_cast<int>(r.kind) == k) subset.push_back(r);
+    res.count_by_kind[k] = subset.size();
+    if (!subset.empty()) res.raw_by_kind[k] = replay(scene, subset, o.threads, res.passes);
+  }
+  return headline_best;
+}
+
+// (b) Each version at the full settings, the headline version's being its best repetition of (a).
+void measure_versions(const Scene& scene, const BenchOptions& o, const VersionRun& headline_best, BenchResults& res) {
+  for (const auto& [name, info] : Algorithms::entries())
+    res.runs.push_back(name == o.algorithm ? headline_best : time_version(scene, name, o, o.threads));
+}
+
+void measure_samplers(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+  const VersionRun none = unmeasured(o.algorithm);
+  // The headline version with each sampler, interleaved the same way, so their ratios come from one stretch of time.
+  for (const auto& sampler : Samplers::names()) res.samplers.push_back({sampler, none});
+  for (int r = 0; r < o.repeats; ++r) {
+    double independent = 0.0;
+    for (auto& [sampler, best] : res.samplers) {
+      const VersionRun v = time_version(scene, o.algorithm, o, o.threads, sampler);
+      if (v.seconds < best.seconds) best = v;
+      if (sampler == "independent")
+        independent = v.samples_per_s;
+      else if (independent > 0.0)
+        res.sampler_ratios[sampler].push_back(v.samples_per_s / independent);
+    }
+  }
+  for (auto& [sampler, q] : res.sampler_ratios) std::sort(q.begin(), q.end());
+}
+
+void measure_light_sampling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+  const VersionRun none = unmeasured(o.algorithm);
+  // The headline version with area and with solid-angle light sampling (when it samples lights),
+  // interleaved the same way.
+  res.area = res.solid_angle = none;
+  for (int r = 0; r < o.repeats && Algorithms::info(o.algorithm).traits.samples_lights; ++r) {
+    const VersionRun a = time_version(scene, o.algorithm, o, o.threads);
+    const VersionRun s =
+        time_version(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
+    if (a.seconds < res.area.seconds) res.area = a;
+    if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
+    if (a.samples_per_s > 0.0) res.solid_angle_ratios.push_back(s.samples_per_s / a.samples_per_s);
+  }
+  std::sort(res.solid_angle_ratios.begin(), res.solid_angle_ratios.end());
+}
+
+void measure_thread_scaling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+  const VersionRun none = unmeasured(o.algorithm);
+  // Thread scaling, interleaved the same way.
+  res.one = res.two = none;
+  for (int r = 0; r < o.repeats; ++r) {
+    const VersionRun a = time_version(scene, o.algorithm, o, 1), b = time_version(scene, o.algorithm, o, o.threads);
+    if (a.seconds < res.one.seconds) res.one = a;
+    if (b.seconds < res.two.seconds) res.two = b;
+  }
+}
+
+BenchResults measure(const BenchOptions& o, SceneDesc d) {
+  BenchResults res;
+  // First, while this process is small: Linux carries a process's peak resident size across exec, so a
+  // child forked later would report this process's recorded rays and films as its own.
+  res.memory = child_peak_memory(o);
+  res.image_module = image_module_cost();
+  d.width = d.height = o.width;
+  const Scene scene(std::move(d));
+
+  const VersionRun headline_best = measure_raw(scene, o, res);
+  measure_versions(scene, o, headline_best, res);
+  measure_samplers(scene, o, res);
+  measure_light_sampling(scene, o, res);
+  measure_thread_scaling(scene, o, res);
+  return res;
+}
+
+std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
+  std::ostringstream csv;
+  csv << "metric,version,threads,value\n";
+  csv << "raw_embree_mrays_per_s," << o.algorithm << "-mix," << o.threads << "," << res.raw * 1e-6 << "\n";
+  csv << "raw_embree_mrays_per_s_one_pass," << o.algorithm << "-mix," << o.threads << "," << res.raw_one_pass * 1e-6
+      << "\n";
+  for (int k = 0; k < 3; ++k)
+    csv << "raw_embree_mrays_per_s_" << kRayKindNames[k] << "," << o.algorithm << "-mix," << o.threads << ","
+        << res.raw_by_kind[k] * 1e-6 << "\n";
+  for (const auto& r : res.runs) {
+    csv << "mrays_per_s," << r.name << "," << o.threads << "," << r.rays_per_s * 1e-6 << "\n";
+    csv << "msamples_per_s," << r.name << "," << o.threads << "," << r.samples_per_s * 1e-6 << "\n";
+    csv << "rays_per_sample," << r.name << "," << o.threads << "," << r.rays_per_sample << "\n";
+    csv << "mean_path_vertices," << r.name << "," << o.threads << "," << r.mean_vertices << "\n";
+    csv << "share_of_paths_deeper_than_5," << r.name << "," << o.threads << "," << r.share_deeper_than_5 << "\n";
+  }
+  const double independent = res.independent_samples_per_s();
+  for (const auto& [sampler, r] : res.samplers) {
+    csv << "msamples_per_s_sampler_" << sampler << "," << o.algorithm << "," << o.threads << ","
+        << r.samples_per_s * 1e-6 << "\n";
+    if (res.sampler_ratios.count(sampler))
+      csv << "samples_per_s_over_independent_median_" << sampler << "," << o.algorithm << "," << o.threads << ","
+          << median_of_sorted(res.sampler_ratios.at(sampler)) << "\n";
+    csv << "samples_per_s_over_independent_" << sampler << "," << o.algorithm << "," << o.threads << ","
+        << r.samples_per_s / independent << "\n";
+  }
+  if (Algorithms::info(o.algorithm).traits.samples_lights) {
+    csv << "msamples_per_s_light_sampling_area," << o.algorithm << "," << o.threads << ","
+        << res.area.samples_per_s * 1e-6 << "\n";
+    csv << "msamples_per_s_light_sampling_solid_angle," << o.algorithm << "," << o.threads << ","
+        << res.solid_angle.samples_per_s * 1e-6 << "\n";
+    csv << "solid_angle_over_area_samples_per_s," << o.algorithm << "," << o.threads << ","
+        << res.solid_angle.samples_per_s / res.area.samples_per_s << "\n";
+    csv << "solid_angle_over_area_samples_per_s_median," << o.algorithm << "," << o.threads << ","
+        << median_of_sorted(res.solid_angle_ratios) << "\n";
+  }
+  csv << "renderer_over_raw_embree," << o.algorithm << "," << o.threads << ","
+      << res.headline(o.algorithm).rays_per_s / res.raw << "\n";
+  csv << "thread_scaling," << o.algorithm << "," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
+  csv << "peak_memory_mib_rendering_" << o.memory_width << "," << o.algorithm << "," << o.threads << ","
+      << res.memory.rendering_mib << "\n";
+  csv << "peak_memory_mib_process_" << o.memory_width << "," << o.algorithm << "," << o.threads << ","
+      << res.memory.process_mib << "\n";
+  csv << "image_module_load_mib,none,1," << res.image_module.added_mib << "\n";
+  csv << "image_module_shared_objects,none,1," << res.image_module.added_shared_objects << "\n";
+  return csv.str();
+}
+
+std::string bench_md(const BenchOptions& o, const BenchResults& res) {
+  const PeakMemory& memory = res.memory;
+  const ImageModuleCost& image_module = res.image_module;
+  const VersionRun& v11 = res.headline(o.algorithm);
+  std::ostringstream md;
+  const json machine = machine_description();
+  md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
+     << o.threads << " threads; machine " << machine["cpu"].get<std::string>() << " (" << machine["hardware_threads"]
+     << " hardware threads), revision " << provenance()["git_revision"].get<std::string>()
+     << ". All figures from one run;"
+     << " the replay, " << o.algorithm << " and thread-scaling figures are the best of " << o.repeats
+     << " interleaved repetitions.\n\n"
+     << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
+     << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
+     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 "
+        "|\n|---|---|---|---|---|---|\n";
+  for (const auto& r : res.runs)
+    md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | "
+       << r.rays_per_sample << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
+  md << "\n"
+     << o.algorithm << " with each sampler (best of " << o.repeats << " interleaved repetitions; and the ratio to the"
+     << " independent sampler timed just before it in each repetition, median and range):\n\n"
+     << "| sampler | Msamples/s | samples/s over independent's (best over best) | per repetition: median [min, max] |\n"
+     << "|---|---|---|---|\n";
+  for (const auto& [sampler, r] : res.samplers) {
+    md << "| " << sampler << " | " << r.samples_per_s * 1e-6 << " | "
+       << r.samples_per_s / res.independent_samples_per_s() << " | ";
+    if (!res.sampler_ratios.count(sampler)) {
+      md << "- |\n";
+      continue;
+    }
+    const std::vector<double>& q = res.sampler_ratios.at(sampler);
+    md << median_of_sorted(q) << " [" << q.front() << ", " << q.back() << "] |\n";
+  }
+  if (Algorithms::info(o.algorithm).traits.samples_lights)
+    md << "\n"
+       << o.algorithm << " with each light sampling strategy (best of " << o.repeats
+       << " interleaved repetitions): area " << res.area.samples_per_s * 1e-6 << " million samples/s, solid angle "
+       << res.solid_angle.samples_per_s * 1e-6 << " million (" << res.solid_angle.samples_per_s / res.area.samples_per_s
+       << " of area's; per repetition, solid angle over the area run just before it: median "
+       << median_of_sorted(res.solid_angle_ratios) << " [" << res.solid_angle_ratios.front() << ", "
+       << res.solid_angle_ratios.back() << "]).\n";
+  md << "\n| measure | value |\n|---|---|\n"
+     << "| raw Embree, " << o.algorithm << "'s recorded ray mix (" << res.recorded_rays << " rays at "
+     << res.recorded_spp << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp
+     << "-spp render, Mrays/s | " << res.raw * 1e-6 << " |\n"
+     << "| the same, one pass, Mrays/s | " << res.raw_one_pass * 1e-6 << " |\n";
+  for (int k = 0; k < 3; ++k)
+    md << "| raw Embree, its " << kRayKindNames[k] << " rays alone (" << res.count_by_kind[k] << "), Mrays/s | "
+       << res.raw_by_kind[k] * 1e-6 << " |\n";
+  const double ratio = v11.rays_per_s / res.raw, scaling = res.one.seconds / res.two.seconds;
+  md << "| " << o.algorithm << " rays/s over raw Embree rays/s | " << ratio << " |\n"
+     << "| " << o.algorithm << " time 1 thread / " << o.threads << " threads | " << scaling << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
+     << memory.rendering_mib << " |\n"
+     << "| peak resident memory, " << o.memory_width << " x " << o.memory_width
+     << " render, whole process (with the EXR and PNG writes), MiB | " << memory.process_mib << " |\n"
+     << "| of which loading the image module alone (OpenImageIO and the " << image_module.added_shared_objects
+     << " shared objects it brings), MiB | " << image_module.added_mib << " |\n";
+  // The performance issue's targets, judged on this run.
+  const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
+  auto verdict = [](bool met) { return met ? "met" : "not met"; };
+  md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
+     << "| " << o.algorithm << " rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | "
+     << verdict(ratio >= 0.70) << " |\n"
+     << "| 2 threads >= 1.9 x as fast as 1 | " << scaling << " | " << verdict(scaling >= 1.9) << " |\n"
+     << "| " << o.algorithm << " >= 3 million samples/s | " << v11.samples_per_s * 1e-6 << " million | "
+     << verdict(v11.samples_per_s >= 3e6) << " |\n"
+     << "| peak resident memory <= 64 MB (" << 64 * mb << " MiB), " << o.memory_width << " x " << o.memory_width
+     << " render: while rendering | " << memory.rendering_mib << " MiB | " << verdict(memory.rendering_mib <= 64 * mb)
+     << " |\n"
+     << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
+     << verdict(memory.process_mib <= 64 * mb)
+     << (image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
+  return md.str();
+}
+
+}  // namespace
+
+std::string run_bench(const BenchOptions& o) {
+  require_in_range("--width", o.width, 8, 16384);
+  require_in_range("--memory-width", o.memory_width, 8, 16384);
+  require_in_range("--spp", o.spp, 1, 1 << 24);
+  require_in_range("--threads", o.threads, 1, 1024);
+  require_in_range("--repeats", o.repeats, 1, 100);
+  Algorithms::make(o.algorithm, json::object(), "--algorithm");  // an unknown name: one line, exit 2
+  // The scene is read (and a bad one reported in one line) before the memory-measuring child renders it.
+  SceneDesc d = load_scene_desc(o.scene);
+  ensure_writable_directory(o.out);
+  const BenchResults res = measure(o, std::move(d));
+  const std::string md = bench_md(o, res);
+  write_text_atomically(fs::path(o.out) / "bench.csv", bench_csv(o, res));
+  write_text_atomically(fs::path(o.out) / "bench.md", md);
+  return md;
+}
+
+}  // namespace pathlab::experiments
