@@ -43,7 +43,6 @@ from stats import t_sf  # noqa: E402
 from results import fail, load_json  # noqa: E402
 
 PIXEL_INDEPENDENT_SAMPLERS = {"independent", "stratified", "sobol"}
-GROUPS = 16
 
 
 def t_two_sided_p(t, dof):
@@ -83,7 +82,15 @@ def load(folder):
              f"({len(manifest.get('missing_jobs', []))} runs missing)")
     alpha = config.get("agreement", {}).get("alpha", 0.01)
     with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    # The pixel groups per region are the file's columns group0, group1, ... (the driver writes as many as it
+    # partitions pixels into).
+    groups = 0
+    while f"group{groups}" in (reader.fieldnames or []):
+        groups += 1
+    if groups < 2:
+        fail(f"pathlab agreement: {path}: expected the columns group0, group1, ... of at least two pixel groups")
     for r in rows:
         if r["sampler"] not in PIXEL_INDEPENDENT_SAMPLERS:
             fail(f"pathlab agreement: {path}: sampler {r['sampler']}: expected one whose pixels are independent "
@@ -91,15 +98,15 @@ def load(folder):
     if config.get("pixel_filter", "box") != "point" and any(r["algorithm"] == "bdpt" for r in rows):
         fail(f"pathlab agreement: {manifest_path}: /config/pixel_filter: expected \"point\" with bdpt "
              "(its light tracing splats into other pixels, so pixel groups would not be independent)")
-    return manifest, config, alpha, rows
+    return manifest, config, alpha, rows, groups
 
 
-def collect(rows):
+def collect(rows, groups):
     """{scene: {region: {label: {(trial, group): mean}}}}, the labels' algorithms, and the region means."""
     data, algorithm, means = {}, {}, {}
     for r in rows:
         per = data.setdefault(r["scene"], {}).setdefault(r["region"], {}).setdefault(r["label"], {})
-        for g in range(GROUPS):
+        for g in range(groups):
             per[(r["spp"], r["trial"], g)] = float(r[f"group{g}"])
         algorithm[r["label"]] = r["algorithm"]
         means.setdefault((r["scene"], r["region"], r["label"]), []).append(float(r["mean"]))
@@ -140,13 +147,13 @@ def pair_tests(tests, pair):
 LISTED = 10  # disagreements listed in a Markdown summary, the largest |t| first
 
 
-def print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, failed, pair, verdict,
-                   excluded_count):
+def print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_scene, exclusions, failed, pair,
+                   verdict, excluded_count):
     """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown [--scene S]`);
     the same figures as the text output (with --scene, that scene's rows and disagreements only; the header's
     family and verdict are still the whole run's), and agreement.csv is left as it is."""
     print(f"Experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
-          f"{GROUPS} pixel groups per test. Test: two-sided paired t over the (trial, pixel group) pairs, Sidak "
+          f"{groups} pixel groups per test. Test: two-sided paired t over the (trial, pixel group) pairs, Sidak "
           f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {excluded_count} tests "
           f"excluded by the experiment. **{verdict}.**")
     print()
@@ -219,8 +226,8 @@ def main(argv):
         fail("usage: pathlab agreement DIR [--pair A,B] [--markdown [--scene S]] (the output folder of an experiment "
              "with \"agreement\")")
     folder = args[0]
-    manifest, config, alpha, rows = load(folder)
-    data, algorithm, means = collect(rows)
+    manifest, config, alpha, rows, groups = load(folder)
+    data, algorithm, means = collect(rows, groups)
     if pair:
         for label in pair:
             if label not in algorithm:
@@ -274,11 +281,11 @@ def main(argv):
             tests = [t for t in tests if t["scene"] == only_scene]
             exclusions = [e for e in exclusions if e["scene"] == only_scene]
         listed = [t for t in failed if only_scene is None or t["scene"] == only_scene]
-        print_markdown(name, rows, spp, trials, m, alpha, level, tests, per_scene, exclusions, listed, pair,
+        print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_scene, exclusions, listed, pair,
                        ("FAILED: " if failed else "PASSED: ") + summary, excluded_count)
         return 1 if failed else 0
     print(f"agreement of experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} "
-          f"trials x {GROUPS} pixel groups per test")
+          f"trials x {groups} pixel groups per test")
     print(f"test: two-sided paired t over (trial, pixel group) pairs; Sidak over {m} tests at family-wise "
           f"alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests excluded by the experiment")
     for scene, sc in per_scene:

@@ -270,12 +270,13 @@ class StatisticsTest(unittest.TestCase):
         self.assertEqual(stats.holm([0.001, 0.02, 0.03], 0.05)[0], [True, True, True])
 
 
-REGION_COLS = ["scene", "algorithm", "label", "sampler", "spp", "trial", "seed", "region", "pixels", "mean",
-               "reference_mean"] + [f"group{g}" for g in range(16)] + ["fingerprint"]
+def region_cols(groups=16):
+    return (["scene", "algorithm", "label", "sampler", "spp", "trial", "seed", "region", "pixels", "mean",
+             "reference_mean"] + [f"group{g}" for g in range(groups)] + ["fingerprint"])
 
 
 def write_region_means(folder, shift=None, sampler="independent", pixel_filter="point", labels=None, seed=0,
-                       exclude=None):
+                       exclude=None, groups=16):
     """A synthetic agreement experiment: 4 trials, two regions, group means of each (trial, group) drawn
     as base + N(0, 0.01) independently per label, plus shift[(label, region)] where given."""
     import random
@@ -283,17 +284,17 @@ def write_region_means(folder, shift=None, sampler="independent", pixel_filter="
     labels = labels or {"v0.75": "v0.75", "v1.1": "v1.1", "bdpt": "bdpt"}
     shift = shift or {}
     with open(os.path.join(folder, "region_means.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, REGION_COLS)
+        w = csv.DictWriter(f, region_cols(groups))
         w.writeheader()
         for label, alg in labels.items():
             for trial in range(4):
                 for region, base in (("image", 0.5), ("light", 11.0)):
-                    groups = [base * (1 + 0.01 * g) + rng.gauss(0.0, 0.01) + shift.get((label, region), 0.0)
-                              for g in range(16)]
+                    means = [base * (1 + 0.01 * g) + rng.gauss(0.0, 0.01) + shift.get((label, region), 0.0)
+                             for g in range(groups)]
                     row = dict(scene="cornell-box", algorithm=alg, label=label, sampler=sampler, spp=64, trial=trial,
-                               seed=trial, region=region, pixels=160, mean=sum(groups) / 16, reference_mean=base,
+                               seed=trial, region=region, pixels=160, mean=sum(means) / groups, reference_mean=base,
                                fingerprint=f"{label}-{trial}")
-                    row.update({f"group{g}": v for g, v in enumerate(groups)})
+                    row.update({f"group{g}": v for g, v in enumerate(means)})
                     w.writerow(row)
     with open(os.path.join(folder, "manifest.json"), "w") as f:
         agreement = {"alpha": 0.01, **({"exclude": exclude} if exclude else {})}
@@ -312,6 +313,19 @@ class AgreementTest(unittest.TestCase):
                 self.assertIn("PASSED: every pair of labels agrees in every region at family-wise alpha = 0.01",
                               r.stdout)
                 self.assertIn("Sidak over 6 tests", r.stdout)
+
+    def test_the_pixel_groups_are_the_files_group_columns(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, groups=8)
+            r = run("agreement.py", d)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("4 trials x 8 pixel groups per test", r.stdout)
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, groups=1)
+            r = run("agreement.py", d)
+            self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertIn("expected the columns group0, group1, ... of at least two pixel groups", r.stderr)
 
     def test_markdown_prints_the_same_verdict_as_tables_and_writes_nothing(self):
         with tempfile.TemporaryDirectory() as d:
