@@ -5,9 +5,6 @@
 namespace pathlab {
 
 namespace {
-inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) {
-  return s.positions[s.indices[3 * prim + k]];
-}
 float triangle_area(const ShapeDesc& s, std::uint32_t prim) {
   const Vec3 a = triangle_vertex(s, prim, 0), b = triangle_vertex(s, prim, 1), c = triangle_vertex(s, prim, 2);
   return 0.5f * (b - a).cross(c - a).norm();

@@ -4,12 +4,6 @@
 
 namespace pathlab {
 
-namespace {
-inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) {
-  return s.positions[s.indices[3 * prim + k]];
-}
-}  // namespace
-
 Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
   // Bounds of the geometry set the scale of self-intersection offsets and of the background's power.
   Eigen::AlignedBox3f box;

@@ -32,6 +32,11 @@ struct ShapeDesc {
   float radius = 0.0f;
 };
 
+// Vertex k (0, 1, 2) of triangle `prim` of a triangle shape.
+inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) {
+  return s.positions[s.indices[3 * prim + k]];
+}
+
 // The pixels actually rendered: [x0, x1) x [y0, y1) of the width x height image (a crop window).
 struct PixelBounds {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
