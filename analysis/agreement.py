@@ -12,11 +12,11 @@ The unit of pairing. For labels A and B of one scene and a region, the pairs are
 with expectation 0 for every pair when A and B agree. The pairs are independent of each other:
   - trials have distinct seeds (they share seeds across labels, which pairing uses and does not assume
     away: A and B may be correlated within a pair);
-  - the groups of one run are disjoint sets of pixels, and the samplers allowed here (independent,
-    stratified, sobol) draw each pixel's values from a hash of (seed, pixel), independently of every other
-    pixel; with the point pixel filter no sample adds to another pixel's value (bdpt's light tracing,
-    which splats into other pixels, is off under it).
-So the mean of the d has its variance estimated by s^2 / n (n = trials x 16 pairs, whatever the spread of
+  - the groups of one run are disjoint sets of pixels, and the samplers allowed here (those the manifest's
+    catalog marks independent_pixels) draw each pixel's values from a hash of (seed, pixel), independently of
+    every other pixel; with the point pixel filter no sample adds to another pixel's value (the light
+    tracing of an algorithm with that trait, which splats into other pixels, is off under it).
+So the mean of the d has its variance estimated by s^2 / n (n = trials x groups pairs, whatever the spread of
 the samples within a pixel), and the test is a two-sided paired t-test with n - 1 degrees of freedom.
 The script refuses (exit 2) an experiment whose samplers or pixel filter break that independence.
 
@@ -41,8 +41,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from stats import t_sf  # noqa: E402
 from results import fail, load_json  # noqa: E402
-
-PIXEL_INDEPENDENT_SAMPLERS = {"independent", "stratified", "sobol"}
+from catalog import Catalog  # noqa: E402
 
 
 def t_two_sided_p(t, dof):
@@ -80,7 +79,12 @@ def load(folder):
     if not manifest.get("complete", False):
         fail(f"pathlab agreement: {manifest_path}: /complete: expected a finished experiment "
              f"({len(manifest.get('missing_jobs', []))} runs missing)")
-    alpha = config.get("agreement", {}).get("alpha", 0.01)
+    try:
+        catalog = Catalog(manifest)
+        alpha = float((manifest.get("agreement_settings") or config.get("agreement", {})).get(
+            "alpha", catalog.agreement_defaults()["alpha"]))
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
+        fail(f"pathlab agreement: {manifest_path}: /catalog: expected the renderer's facts, got {e}")
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
         rows = list(reader)
@@ -91,13 +95,16 @@ def load(folder):
         groups += 1
     if groups < 2:
         fail(f"pathlab agreement: {path}: expected the columns group0, group1, ... of at least two pixel groups")
+    independent = catalog.pixel_independent_samplers()
     for r in rows:
-        if r["sampler"] not in PIXEL_INDEPENDENT_SAMPLERS:
+        if r["sampler"] not in independent:
             fail(f"pathlab agreement: {path}: sampler {r['sampler']}: expected one whose pixels are independent "
-                 f"({', '.join(sorted(PIXEL_INDEPENDENT_SAMPLERS))}); groups of its pixels are not independent")
-    if config.get("pixel_filter", "box") != "point" and any(r["algorithm"] == "bdpt" for r in rows):
-        fail(f"pathlab agreement: {manifest_path}: /config/pixel_filter: expected \"point\" with bdpt "
-             "(its light tracing splats into other pixels, so pixel groups would not be independent)")
+                 f"({', '.join(independent)}); groups of its pixels are not independent")
+    tracing = sorted({r["algorithm"] for r in rows if catalog.light_tracing(r["algorithm"])})
+    if config.get("pixel_filter", "box") != "point" and tracing:
+        fail(f"pathlab agreement: {manifest_path}: /config/pixel_filter: expected \"point\" with "
+             f"{', '.join(tracing)} (light tracing splats into other pixels, so pixel groups would not be "
+             "independent)")
     return manifest, config, alpha, rows, groups
 
 

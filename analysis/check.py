@@ -52,25 +52,9 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from results import fail, results_from_argv  # noqa: E402
+from catalog import Catalog  # noqa: E402
 from stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedness,  # noqa: E402
                    wilcoxon_less, wilcoxon_two_sided)
-
-# The defaults in force before manifests recorded the expectations (experiments/experiment_config.cpp owns
-# today's, and the manifest carries them): only for reading such a manifest.
-DEFAULT_EXPECTATIONS = {
-    "*": [
-        {"test": "not_worse", "a": "v1.1", "than": ["v1.0", "v0.75"], "margin": 0.10},
-        {"test": "beats", "a": "v1.1", "b": "v1.0m", "metric": "mse_x_rays"},
-    ],
-    "veach-mis": [
-        {"test": "beats", "a": "v1.1", "b": "v0.75"},
-        {"test": "beats", "a": "v1.1", "b": "v1.0"},
-        {"test": "beats", "a": "v1.0m", "b": "v0.75"},
-        {"test": "beats", "a": "v1.0m", "b": "v1.0"},
-    ],
-    "cornell-box": [{"test": "slope", "algorithms": ["v0.5", "v0.75", "v1.0", "v1.0m", "v1.1"], "band": [-0.6, -0.4]}],
-}
-
 
 # --- the data -----------------------------------------------------------------------------------------
 
@@ -425,16 +409,25 @@ def report(argv):
     include_post_hoc = "--include-post-hoc" in argv
     res = results_from_argv([x for x in argv if x != "--include-post-hoc"], "check")
     config = res.manifest.get("config", {}).get("check", {})
-    settings = res.manifest.get("check_settings") or config
-    alpha = float(settings.get("alpha", 0.01))
-    margin = float(settings.get("margin", 0.10))
-    runs = Runs(res, int(settings.get("min_spp", 4)))
-    # The expectations in force: the manifest's (the C++ fills in the defaults); a manifest from before it
-    # recorded them, the config's, else the defaults that were in force then.
-    expectations = res.manifest.get("expectations") or config.get("expectations", DEFAULT_EXPECTATIONS)
+    # The settings and expectations in force: the manifest's (the C++ fills in the defaults); a manifest from
+    # before it recorded them, the config's over the built renderer's defaults (said on the report).
+    fallback = None
+    if not res.manifest.get("check_settings") or not res.manifest.get("expectations"):
+        try:
+            fallback = Catalog(res.manifest).check_defaults()
+        except (ValueError, KeyError, TypeError, AttributeError) as e:
+            fail(f"pathlab check: {res.folder}/manifest.json: /check_settings: expected it, or the renderer's "
+                 f"defaults: {e}")
+    settings = res.manifest.get("check_settings") or {**fallback, **config}
+    alpha = float(settings["alpha"])
+    margin = float(settings["margin"])
+    runs = Runs(res, int(settings["min_spp"]))
+    expectations = res.manifest.get("expectations") or config.get("expectations") or fallback["expectations"]
     registered_settings, registered = registration(res.manifest)
     scenes = res.scenes()
     print(f"pathlab check: experiment {res.name}, revision {res.revision}")
+    if not res.manifest.get("expectations") and not config.get("expectations"):
+        print("  the manifest records no expectations: the built renderer's defaults (pathlab catalog) are tested")
     unit = "(time budget, trial)" if res.equal_time else f"(spp >= {runs.min_spp}, trial)"
     print(f"  paired exact Wilcoxon signed-rank and TOST slope tests over {unit} pairs, Holm-corrected at"
           f" family-wise alpha = {alpha} within each family (confirmatory; post hoc)")

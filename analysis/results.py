@@ -8,12 +8,6 @@ import math
 import os
 import sys
 
-# runs.csv's text columns come from the folder's columns.json (the driver's one schema); these serve a
-# folder without one. Every other column is a number; summary.csv and costs.csv carry runs.csv's
-# identifying text columns and numbers.
-FALLBACK_TEXT = {"scene", "algorithm", "label", "sampler", "mode", "experiment", "fingerprint", "seed"}
-
-
 # The deepest nesting a result file may have (the C++ side's kMaxJsonDepth): the document is level 1.
 MAX_JSON_DEPTH = 64
 
@@ -72,8 +66,9 @@ def load_json(path):
 
 def text_columns(folder):
     path = os.path.join(folder, "columns.json")
-    if not os.path.isfile(path):
-        return FALLBACK_TEXT
+    if not os.path.isfile(path):  # a folder from before the driver wrote its schema: the built binary's
+        from catalog import text_columns_of_schema
+        return text_columns_of_schema()
     columns = load_json(path)
     try:
         return {c["name"] for c in columns if c["kind"] == "text"}
@@ -91,7 +86,7 @@ def _convert(row, text):
     return out
 
 
-def read_table(path, text=FALLBACK_TEXT):
+def read_table(path, text):
     with open(path, newline="") as f:
         return [_convert(r, text) for r in csv.DictReader(f)]
 
@@ -106,8 +101,9 @@ class Results:
                 raise FileNotFoundError(f"{folder}: expected {name} (a finished experiment's output folder)")
         text = text_columns(folder)
         self.runs = read_table(os.path.join(folder, "runs.csv"), text)
-        self.summary = read_table(os.path.join(folder, "summary.csv"), text | FALLBACK_TEXT)
-        self.costs = read_table(os.path.join(folder, "costs.csv"), text | FALLBACK_TEXT)
+        # summary.csv and costs.csv carry runs.csv's identifying text columns and numbers
+        self.summary = read_table(os.path.join(folder, "summary.csv"), text)
+        self.costs = read_table(os.path.join(folder, "costs.csv"), text)
         manifest = os.path.join(folder, "manifest.json")
         self.manifest = {}
         if os.path.isfile(manifest):

@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -15,12 +17,18 @@
 
 namespace pathlab {
 
+namespace fs = std::filesystem;
+
 namespace {
 // plot, check and report are Python programs under analysis/ that read only the result files; the binary
 // hands over to Debian's interpreter (which has numpy and matplotlib), keeping one command-line interface.
 [[noreturn]] void exec_analysis(const std::string& script, const std::vector<std::string>& args) {
   const std::string path = std::string(PATHLAB_ANALYSIS_DIR) + "/" + script;
   const char* python = "/usr/bin/python3";
+  // The scripts ask this binary for the facts a result folder's manifest does not carry (analysis/catalog.py).
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) setenv("PATHLAB_EXE", self.c_str(), 1);
   std::vector<char*> argv{const_cast<char*>(python), const_cast<char*>(path.c_str())};
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);

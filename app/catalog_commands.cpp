@@ -1,5 +1,5 @@
-// `pathlab algorithms`, `pathlab samplers`, `pathlab scenes` and `pathlab columns`: what the registries, the
-// scene folder and the experiment outputs' schema hold.
+// `pathlab algorithms`, `pathlab samplers`, `pathlab catalog`, `pathlab scenes` and `pathlab columns`: what the
+// registries, the scene folder and the experiment outputs' schema hold.
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -8,6 +8,7 @@
 #include <string>
 #include <system_error>
 
+#include "catalog.h"
 #include "commands.h"
 #include "driver.h"
 #include "integrator.h"
@@ -34,28 +35,6 @@ void run_scenes(const std::string& dir) {
   }
 }
 
-// A version's effective parameters with every default filled in; a required parameter
-// (AlgorithmTraits::required) has no default and is shown as "required".
-json default_params(const AlgorithmInfo& info) {
-  json p = Algorithms::make(info.name, probe_params(info.traits), "defaults")->parameters();
-  for (const RequiredParam& r : info.traits.required) p[r.key] = "required";
-  return p;
-}
-
-// Every version with its description, traits and effective defaults, for scripts (analysis/, the previews).
-json algorithms_json() {
-  json out = json::array();
-  for (const auto& [name, info] : Algorithms::entries())
-    out.push_back({{"name", name},
-                   {"description", info.description},
-                   {"unbiased", info.traits.unbiased},
-                   {"samples_lights", info.traits.samples_lights},
-                   {"light_tracing", info.traits.light_tracing},
-                   {"required", probe_params(info.traits)},
-                   {"params", default_params(info)}});
-  return out;
-}
-
 // A parameter's value as the listing prints it: a number stored from a float (every float key) in the float's
 // shortest form (0.01, not the double 0.009999999776482582); strings unquoted; the rest as JSON.
 std::string display(const json& value) {
@@ -80,24 +59,38 @@ void add_catalog_commands(CLI::App& app) {
   algorithms->add_flag("--json", *as_json, "Print name, description, traits and default parameters as JSON");
   algorithms->add_flag("--params", *params, "Print every parameter of each version with its effective default");
   algorithms->callback([as_json, params] {
+    const json list = experiments::algorithms_json();
     if (*as_json) {
-      std::cout << algorithms_json().dump(2) << "\n";
+      std::cout << list.dump(2) << "\n";
       return;
     }
-    for (const auto& [name, info] : Algorithms::entries()) {
-      std::cout << name << "  " << info.description << "\n";
+    for (const json& a : list) {
+      std::cout << a["name"].get<std::string>() << "  " << a["description"].get<std::string>() << "\n";
       if (!*params) continue;
-      const json defaults = default_params(info);
-      for (const auto& [key, value] : defaults.items()) std::cout << "    " << key << " = " << display(value) << "\n";
+      for (const auto& [key, value] : a["params"].items())
+        std::cout << "    " << key << " = " << display(value) << "\n";
     }
   });
 
   auto* samplers = app.add_subcommand("samplers", "List the registered samplers");
-  samplers->callback([] {
+  auto samplers_as_json = std::make_shared<bool>(false);
+  samplers->add_flag("--json", *samplers_as_json, "Print name, description and independence as JSON");
+  samplers->callback([samplers_as_json] {
+    if (*samplers_as_json) {
+      std::cout << experiments::samplers_json().dump(2) << "\n";
+      return;
+    }
     for (const auto& [name, info] : Samplers::entries())
-      std::cout << name << "  " << (info.independent ? "[independent samples]  " : "[correlated within a pixel]  ")
+      std::cout << name << "  "
+                << (info.independence.within_pixel ? "[independent samples]  " : "[correlated within a pixel]  ")
                 << info.description << "\n";
   });
+
+  auto* catalog = app.add_subcommand(
+      "catalog", "Print every fact the scripts read: algorithms, samplers, pixel groups, check defaults, columns");
+  auto catalog_as_json = std::make_shared<bool>(false);
+  catalog->add_flag("--json", *catalog_as_json, "As JSON (the only format; the flag states it in scripts)");
+  catalog->callback([] { std::cout << experiments::catalog_json().dump(2) << "\n"; });
 
   auto* columns = app.add_subcommand("columns", "List the columns of an experiment's runs.csv with their meanings");
   auto format = std::make_shared<std::string>("text");

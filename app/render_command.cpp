@@ -49,7 +49,7 @@ void run_render(const RenderOptions& o) {
   if (o.variance && !integrator->independent_samples())
     throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; these parameters of " +
                       o.algorithm + " share per-render state between samples (render several --seed values instead)");
-  if (o.variance && !Samplers::info(o.sampler).independent)
+  if (o.variance && !Samplers::info(o.sampler).independence.within_pixel)
     throw ConfigError(
         "--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +
         "\" correlates a pixel's samples (render several --seed values and take the variance across them)");

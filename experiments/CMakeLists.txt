@@ -1,6 +1,7 @@
 add_library(pathlab_experiments STATIC
   assembly.cpp
   bench.cpp
+  catalog.cpp
   columns.cpp
   csv.cpp
   driver.cpp

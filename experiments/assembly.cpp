@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 
+#include "catalog.h"
 #include "columns.h"
 #include "fileio.h"
 #include "integrator.h"
@@ -142,6 +143,8 @@ void write_outputs(const fs::path& out, const json& plan, const Assembly& a, con
                    {"registered_versions", Algorithms::names()},
                    {"expectations", effective_expectations(plan.value("config", json()))},
                    {"check_settings", check_settings(plan.value("config", json()))},
+                   {"agreement_settings", agreement_settings(plan.value("config", json()))},
+                   {"catalog", catalog_facts()},
                    {"preregistration", json()},
                    {"provenance", provenance()}};
   if (std::error_code ec; fs::exists(out / "preregistration.json", ec)) {

@@ -264,6 +264,7 @@ std::vector<std::string> read_version_list(JsonReader& r, const std::string& key
 // (analysis/check.py documents the tests). Validated here so that a typo fails when the experiment starts.
 constexpr double kCheckAlpha = 0.01, kCheckMargin = 0.10;
 constexpr int kCheckMinSpp = 4;
+constexpr double kAgreementAlpha = 0.01;  // "agreement": {alpha} (read_agreement below)
 
 void read_check(JsonReader& r, const std::set<std::string>& scene_names, const ExperimentConfig& c) {
   if (!r.has("check")) return;
@@ -353,6 +354,14 @@ json check_settings(const json& source) {
   return s;
 }
 
+json agreement_settings(const json& source) {
+  json s = {{"alpha", kAgreementAlpha}};
+  if (source.is_object() && source.contains("agreement") && source["agreement"].is_object() &&
+      source["agreement"].contains("alpha"))
+    s["alpha"] = source["agreement"]["alpha"];
+  return s;
+}
+
 namespace {
 
 // "agreement": {alpha, exclude: [{scene, algorithms, regions, reason}, ...]}, read by `pathlab agreement`
@@ -360,7 +369,7 @@ namespace {
 void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, ExperimentConfig& c) {
   if (!r.has("agreement")) return;
   JsonReader agreement = r.object("agreement");
-  agreement.in_range("alpha", 0.01, 1e-6, 0.5);
+  agreement.in_range("alpha", kAgreementAlpha, 1e-6, 0.5);
   if (agreement.has("exclude"))
     for (JsonReader& e : agreement.object_array("exclude")) {
       if (!scene_names.count(e.string("scene")))

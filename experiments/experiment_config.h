@@ -98,5 +98,7 @@ const json& default_expectations();
 // their tests ({alpha, margin, min_spp}, defaults filled in).
 json effective_expectations(const json& config_source);
 json check_settings(const json& config_source);
+// The agreement test's settings ({alpha}, the default filled in).
+json agreement_settings(const json& config_source);
 
 }  // namespace pathlab::experiments

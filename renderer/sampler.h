@@ -24,10 +24,11 @@
 // purposes in different samples; every sampler here pads (its dimensions are independent of each other
 // within a sample), so each sample is still a uniform point of [0,1)^n and every estimator stays unbiased.
 //
-// Independence: `independent` gives i.i.d. samples within a pixel, so a pixel's sample variance / N is
-// the variance of its mean. The others give samples of one pixel that are dependent by design; their
-// per-pixel variance is not that of the mean, and nothing reports it as such (samplers() tells which).
-// Pixels and seeds are independent for every sampler: each (seed, pixel) has its own scrambles.
+// Independence is a registered trait (SamplerIndependence): `independent` gives i.i.d. samples within a
+// pixel, so a pixel's sample variance / N is the variance of its mean. The others give samples of one pixel
+// that are dependent by design; their per-pixel variance is not that of the mean, and nothing reports it as
+// such. Every sampler registered here keys its scrambles by (seed, pixel), so its pixels and seeds are
+// independent of each other (a test checks each one that says so).
 #pragma once
 
 #include <cstdint>
@@ -61,11 +62,19 @@ class Sampler {
   virtual std::unique_ptr<Sampler> clone() const = 0;
 };
 
+// What a sampler's values are independent of; it decides which variance figures a run may report.
+struct SamplerIndependence {
+  bool within_pixel;   // one pixel's samples are i.i.d.: its sample variance / N is the variance of its mean
+  bool across_pixels;  // different pixels' values are independent: disjoint pixel groups are independent
+};
+inline constexpr SamplerIndependence kIidSamples{true, true};
+inline constexpr SamplerIndependence kIndependentPixels{false, true};  // correlated within a pixel only
+
 struct SamplerInfo {
   static constexpr const char* kKind = "sampler";  // registry.h: error messages and JSON paths
   std::string name;
   std::string description;  // one line
-  bool independent;         // samples of one pixel are independent (per-pixel variance is that of the mean)
+  SamplerIndependence independence;
   // Reads the parameters (the caller calls finish()) and returns what constructs the sampler per render.
   std::function<std::function<std::unique_ptr<Sampler>(const SamplerSetup&)>(JsonReader&)> make;
 };
@@ -87,14 +96,14 @@ void validate_sampler(const SamplerSpec& spec, const std::string& source, const 
 std::unique_ptr<Sampler> create_sampler(const SamplerSpec& spec, const SamplerSetup& setup);
 
 // Self-registration, one line at the end of a sampler file:
-//   PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", independent, "one-line description");
+//   PATHLAB_REGISTER_SAMPLER(SobolSampler, "sobol", kIndependentPixels, "one-line description");
 template <typename T>
 std::function<std::unique_ptr<Sampler>(const SamplerSetup&)> sampler_factory(JsonReader& r) {
   const typename T::Params p = T::Params::read(r);
   return [p](const SamplerSetup& s) -> std::unique_ptr<Sampler> { return std::make_unique<T>(p, s); };
 }
-#define PATHLAB_REGISTER_SAMPLER(Type, name, independent, description) \
-  static const bool registered_##Type =                                \
-      ::pathlab::Samplers::add({name, description, independent, &::pathlab::sampler_factory<Type>})
+#define PATHLAB_REGISTER_SAMPLER(Type, name, independence, description) \
+  static const bool registered_##Type =                                 \
+      ::pathlab::Samplers::add({name, description, independence, &::pathlab::sampler_factory<Type>})
 
 }  // namespace pathlab

@@ -58,6 +58,15 @@ target_compile_definitions(pathlab_alloc_tests PRIVATE PATHLAB_SOURCE_DIR="${CMA
 gtest_discover_tests(pathlab_alloc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 
 # analysis/: the check against synthetic CSVs (it must fail where MIS is worse), and plot.
+add_executable(pathlab_throwaway_tests experiments/throwaway_sampler_test.cpp test_util.cpp)
+target_link_libraries(pathlab_throwaway_tests PRIVATE pathlab_renderer pathlab_experiments GTest::gtest GTest::gtest_main)
+target_include_directories(pathlab_throwaway_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pathlab_throwaway_tests PRIVATE
+  PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  PATHLAB_BINARY="$<TARGET_FILE:pathlab>")
+gtest_discover_tests(pathlab_throwaway_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS python)
+
 add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_analysis.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 # The committed results/ regenerate from their CSVs: check.txt and the cost tables, byte for byte.

@@ -7,7 +7,7 @@
 namespace pathlab {
 
 PATHLAB_REGISTER_SAMPLER(
-    IndependentSampler, "independent", true,
+    IndependentSampler, "independent", kIidSamples,
     "independent uniform values: a counter-based hash of (seed, pixel, sample, dimension) (splitmix64)");
 
 }  // namespace pathlab

@@ -166,7 +166,7 @@ class SobolSampler final : public Sampler {
 };
 
 PATHLAB_REGISTER_SAMPLER(
-    SobolSampler, "sobol", false,
+    SobolSampler, "sobol", kIndependentPixels,
     "Owen-scrambled Sobol' (0,2)-sequence per dimension pair, index shuffled per pair (Burley 2020)");
 
 }  // namespace pathlab

@@ -99,7 +99,7 @@ class StratifiedSampler final : public Sampler {
 };
 
 PATHLAB_REGISTER_SAMPLER(
-    StratifiedSampler, "stratified", false,
+    StratifiedSampler, "stratified", kIndependentPixels,
     "jittered strata per dimension (N strata in 1D, an nx x ny = N grid in 2D), randomly permuted per dimension");
 
 }  // namespace pathlab

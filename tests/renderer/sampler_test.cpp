@@ -5,10 +5,13 @@
 //   stratified: every stratum of every dimension holds exactly one sample, for square and other N;
 //   sobol: the first 2^m samples of every dimension pair put one point in each elementary interval of
 //     area 2^-m, before scrambling and after it;
-//   all: marginally uniform (chi-square), deterministic, and bad names or parameters rejected.
+//   all: marginally uniform (chi-square), deterministic, and bad names or parameters rejected; those whose
+//     registered independence says across_pixels have uncorrelated pixel means.
 // alpha = 0.01 per test, Sidak-corrected over the comparisons inside each; fixed seeds.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <set>
 
 #include "rng.h"
@@ -250,6 +253,45 @@ TEST(Samplers, EveryValueIsUniformAcrossPixelsAndSamples) {
   }
 }
 
+TEST(Samplers, PixelsSaidIndependentHaveUncorrelatedMeans) {
+  // What the agreement test assumes of a sampler whose independence says across_pixels: pixel means are
+  // independent of each other. For 20000 pixel pairs (p, p + lag), the correlation r of the two pixels'
+  // 16-sample means of one dimension has sqrt(n) r ~ N(0, 1) under independence (a shared sequence gives
+  // r = 1). Dimensions 0..5, lags 1 and 97; Sidak over samplers x dimensions x lags.
+  const auto names = Samplers::names();
+  const double alpha = test::sidak(0.01, 12.0 * static_cast<double>(names.size()));
+  constexpr int kPairs = 20000;
+  for (const auto& [name, info] : Samplers::entries()) {
+    if (!info.independence.across_pixels) continue;
+    auto s = make(name, 16, 29);
+    auto means = [&](std::uint64_t pixel) {
+      std::array<double, 6> m{};
+      for (std::uint32_t i = 0; i < 16; ++i) {
+        s->start_pixel_sample(pixel, i);
+        for (int d = 0; d < 6; ++d) m[d] += s->next_1d() / 16.0;
+      }
+      return m;
+    };
+    for (const std::uint64_t lag : {1u, 97u}) {
+      std::array<double, 6> sa{}, sb{}, saa{}, sbb{}, sab{};
+      for (int k = 0; k < kPairs; ++k) {
+        const std::uint64_t p = 2 * 97 * static_cast<std::uint64_t>(k);
+        const auto a = means(p), b = means(p + lag);
+        for (int d = 0; d < 6; ++d) {
+          sa[d] += a[d], sb[d] += b[d], saa[d] += a[d] * a[d], sbb[d] += b[d] * b[d], sab[d] += a[d] * b[d];
+        }
+      }
+      for (int d = 0; d < 6; ++d) {
+        const double n = kPairs, cov = sab[d] / n - sa[d] / n * sb[d] / n;
+        const double r =
+            cov / std::sqrt((saa[d] / n - sa[d] * sa[d] / (n * n)) * (sbb[d] / n - sb[d] * sb[d] / (n * n)));
+        EXPECT_GT(test::normal_two_sided(r * std::sqrt(n)), alpha)
+            << name << " dimension " << d << ", lag " << lag << ": r = " << r;
+      }
+    }
+  }
+}
+
 TEST(Samplers, SameKeySameValues) {
   for (const auto& name : Samplers::names()) {
     auto a = make(name, 8, 4), b = make(name, 8, 4);
@@ -269,9 +311,10 @@ TEST(Samplers, SameKeySameValues) {
 
 TEST(Samplers, RegistryListsEverySamplerAndRejectsBadInput) {
   EXPECT_EQ(Samplers::names(), (std::vector<std::string>{"independent", "sobol", "stratified"}));
-  EXPECT_TRUE(Samplers::info("independent").independent);
-  EXPECT_FALSE(Samplers::info("sobol").independent);
-  EXPECT_FALSE(Samplers::info("stratified").independent);
+  EXPECT_TRUE(Samplers::info("independent").independence.within_pixel);
+  EXPECT_FALSE(Samplers::info("sobol").independence.within_pixel);
+  EXPECT_FALSE(Samplers::info("stratified").independence.within_pixel);
+  for (const auto& [name, info] : Samplers::entries()) EXPECT_TRUE(info.independence.across_pixels) << name;
   try {
     validate_sampler({"halton", json::object()}, "exp.json", "/samplers/1");
     FAIL();

@@ -1,0 +1,73 @@
+"""The facts the C++ owns, read instead of re-declared: the algorithms with their traits, the samplers with their
+independence, the pixel groups of region means, the check's and the agreement test's defaults, the runs.csv schema.
+
+An experiment's manifest carries them ("catalog", written by the driver), so a folder is read with the facts of
+the renderer that made it. A folder made before manifests carried them is read with `pathlab catalog --json` of
+the built binary: $PATHLAB_EXE (the CLI sets it when it hands over to a script), else build/release/bin/pathlab.
+"""
+import json
+import os
+import subprocess
+
+_REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+_current = None
+
+
+def current():
+    """`pathlab catalog --json` of the built binary (cached); ValueError in one line when there is none."""
+    global _current
+    if _current is None:
+        exe = os.environ.get("PATHLAB_EXE") or os.path.join(_REPO, "build", "release", "bin", "pathlab")
+        try:
+            out = subprocess.run([exe, "catalog", "--json"], check=True, capture_output=True, text=True).stdout
+            _current = json.loads(out)
+        except (OSError, subprocess.CalledProcessError, ValueError) as e:
+            raise ValueError(f"{exe}: expected a built pathlab that prints `catalog --json` (./pathlab build), "
+                             f"got {e}") from None
+    return _current
+
+
+class Catalog:
+    """One set of facts: a manifest's "catalog", else the built binary's."""
+
+    def __init__(self, manifest=None):
+        facts = (manifest or {}).get("catalog")
+        self.from_manifest = isinstance(facts, dict)
+        self.facts = facts if self.from_manifest else current()
+
+    def sampler(self, name):
+        """The sampler's record {name, description, independent, independent_pixels}, or None."""
+        return next((s for s in self.facts.get("samplers", []) if s.get("name") == name), None)
+
+    def independent_samplers(self):
+        """The samplers whose samples within one pixel are independent (a per-pixel variance is valid)."""
+        return sorted(s["name"] for s in self.facts.get("samplers", []) if s.get("independent"))
+
+    def pixel_independent_samplers(self):
+        """The samplers whose pixels are independent of each other (disjoint pixel groups are independent)."""
+        return sorted(s["name"] for s in self.facts.get("samplers", []) if s.get("independent_pixels"))
+
+    def samplers(self):
+        return [s["name"] for s in self.facts.get("samplers", [])]
+
+    def algorithm(self, name):
+        """The algorithm's traits {name, unbiased, samples_lights, light_tracing, required}, or None."""
+        return next((a for a in self.facts.get("algorithms", []) if a.get("name") == name), None)
+
+    def light_tracing(self, name):
+        a = self.algorithm(name)
+        return bool(a and a.get("light_tracing"))
+
+    def check_defaults(self):
+        return self.facts["check_defaults"]
+
+    def agreement_defaults(self):
+        return self.facts["agreement_defaults"]
+
+    def pixel_groups(self):
+        return int(self.facts["pixel_groups"])
+
+
+def text_columns_of_schema():
+    """The text columns of runs.csv as the built binary's schema names them."""
+    return {c["name"] for c in current().get("columns", []) if c.get("kind") == "text"}

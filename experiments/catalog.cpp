@@ -1,0 +1,74 @@
+#include "catalog.h"
+
+#include "columns.h"
+#include "experiment_config.h"
+#include "integrator.h"
+#include "region_means.h"
+#include "sampler.h"
+#include "version.h"
+
+namespace pathlab::experiments {
+
+namespace {
+
+// An algorithm's effective parameters with every default filled in; a required parameter
+// (AlgorithmTraits::required) has no default and is shown as "required".
+json default_params(const AlgorithmInfo& info) {
+  json p = Algorithms::make(info.name, probe_params(info.traits), "defaults")->parameters();
+  for (const RequiredParam& r : info.traits.required) p[r.key] = "required";
+  return p;
+}
+
+json traits_json(const std::string& name, const AlgorithmInfo& info) {
+  return {{"name", name},
+          {"description", info.description},
+          {"unbiased", info.traits.unbiased},
+          {"samples_lights", info.traits.samples_lights},
+          {"light_tracing", info.traits.light_tracing},
+          {"required", probe_params(info.traits)}};
+}
+
+json check_defaults() {
+  json d = check_settings(json());
+  d["expectations"] = default_expectations();
+  return d;
+}
+
+}  // namespace
+
+json algorithms_json() {
+  json out = json::array();
+  for (const auto& [name, info] : Algorithms::entries()) {
+    json a = traits_json(name, info);
+    a["params"] = default_params(info);
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+json samplers_json() {
+  json out = json::array();
+  for (const auto& [name, info] : Samplers::entries())
+    out.push_back({{"name", name},
+                   {"description", info.description},
+                   {"independent", info.independence.within_pixel},
+                   {"independent_pixels", info.independence.across_pixels}});
+  return out;
+}
+
+json catalog_facts() {
+  json algorithms = json::array();
+  for (const auto& [name, info] : Algorithms::entries()) algorithms.push_back(traits_json(name, info));
+  return {{"renderer_version", kRendererVersion}, {"algorithms", std::move(algorithms)},
+          {"samplers", samplers_json()},          {"pixel_groups", kRegionGroups},
+          {"check_defaults", check_defaults()},   {"agreement_defaults", agreement_settings(json())}};
+}
+
+json catalog_json() {
+  json c = catalog_facts();
+  c["algorithms"] = algorithms_json();
+  c["columns"] = columns_json();
+  return c;
+}
+
+}  // namespace pathlab::experiments
