@@ -8,10 +8,10 @@
 #include <string>
 #include <system_error>
 
+#include "algorithm.h"
 #include "catalog.h"
 #include "commands.h"
 #include "driver.h"
-#include "integrator.h"
 #include "sampler.h"
 #include "scene_loader.h"
 

@@ -42,11 +42,11 @@ void run_render(const RenderOptions& o) {
     desc.height = static_cast<int>(o.width);
   if (!o.crop.empty()) desc.crop = read_crop(json(o.crop), "pathlab render", "--crop");
   const json params = parse_overrides(o.set);
-  auto integrator = Algorithms::make(o.algorithm, params, "--set", "");
+  auto algorithm = Algorithms::make(o.algorithm, params, "--set", "");
   const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set, "--sampler-set")};
   validate_sampler(sampler, "--sampler");
   // The per-pixel sample variance / N is the variance of the mean only for independent samples.
-  if (o.variance && !integrator->independent_samples())
+  if (o.variance && !algorithm->independent_samples())
     throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; these parameters of " +
                       o.algorithm + " share per-render state between samples (render several --seed values instead)");
   if (o.variance && !Samplers::info(o.sampler).independence.within_pixel)
@@ -66,9 +66,9 @@ void run_render(const RenderOptions& o) {
   st.filter = o.pixel_filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   st.progress = [&](double f) { bar.update(f); };
   std::vector<Film> layers;
-  const std::vector<std::string> layer_names = integrator->layers();
+  const std::vector<std::string> layer_names = algorithm->layers();
   if (!layer_names.empty()) st.layers = &layers;
-  const RenderStats stats = render(scene, *integrator, st, film);
+  const RenderStats stats = render(scene, *algorithm, st, film);
   bar.finish();
 
   const auto mean = film.mean_image();
@@ -93,7 +93,7 @@ void run_render(const RenderOptions& o) {
   json meta = {
       {"scene", o.scene},
       {"algorithm", o.algorithm},
-      {"params", integrator->describe()},
+      {"params", algorithm->describe()},
       {"sampler", sampler.describe()},
       {"pixel_filter", o.pixel_filter},
       {"spp", o.spp},

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "accel.h"
+#include "algorithm.h"
 #include "hash.h"
-#include "integrator.h"
 #include "material.h"
 #include "render.h"
 #include "rng.h"

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cstdlib>
 
+#include "algorithm.h"
 #include "catalog.h"
 #include "columns.h"
 #include "fileio.h"
-#include "integrator.h"
 #include "metadata.h"
 #include "region_means.h"
 #include "summary.h"

@@ -1,8 +1,8 @@
 #include "catalog.h"
 
+#include "algorithm.h"
 #include "columns.h"
 #include "experiment_config.h"
-#include "integrator.h"
 #include "region_means.h"
 #include "sampler.h"
 #include "version.h"

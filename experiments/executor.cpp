@@ -4,12 +4,12 @@
 #include <cmath>
 #include <iostream>
 
+#include "algorithm.h"
 #include "columns.h"
 #include "csv.h"
 #include "fileio.h"
 #include "film.h"
 #include "image_io/image_io.h"
-#include "integrator.h"
 #include "metrics.h"
 #include "progress.h"
 #include "render.h"
@@ -37,7 +37,7 @@ struct RenderOutcome {
 };
 
 // Equal spp: one render. Equal time: passes scheduled by next_equal_time_pass.
-RenderOutcome render_point(const Scene& scene, const Integrator& integ, const SamplerSpec& sampler,
+RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const SamplerSpec& sampler,
                            const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
   RenderSettings st;

@@ -2,7 +2,7 @@
 
 #include <set>
 
-#include "integrator.h"
+#include "algorithm.h"
 #include "scene_loader.h"
 
 namespace pathlab::experiments {
@@ -35,9 +35,9 @@ AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::
     throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " +
                       describe_value(v));
   }
-  const auto integrator = Algorithms::make(a.algorithm, a.params, file, where);
-  a.effective = integrator->describe();
-  a.independent_samples = integrator->independent_samples();
+  const auto algorithm = Algorithms::make(a.algorithm, a.params, file, where);
+  a.effective = algorithm->describe();
+  a.independent_samples = algorithm->independent_samples();
   if (a.label.empty()) a.label = a.algorithm;
   if (!valid_label(a.label))
     throw ConfigError(file + ": " + where + "/label: expected 1 to 64 letters, digits or . - _ +, got \"" + a.label +

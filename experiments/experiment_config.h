@@ -40,10 +40,10 @@ namespace pathlab::experiments {
 struct AlgorithmSpec {
   std::string algorithm;
   json params = json::object();  // as given
-  json effective;                // describe() of the constructed integrator: defaults filled in
+  json effective;                // describe() of the constructed algorithm: defaults filled in
   std::string label;             // unique; "<label>+<sampler>" when the experiment names more than the default sampler
   SamplerSpec sampler;
-  bool independent_samples = true;  // Integrator::independent_samples()
+  bool independent_samples = true;  // Algorithm::independent_samples()
 };
 
 struct ReferenceSpec {

@@ -8,11 +8,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "algorithm.h"
 #include "fileio.h"
 #include "film.h"
 #include "hash.h"
 #include "image_io/image_io.h"
-#include "integrator.h"
 #include "metadata.h"
 #include "render.h"
 #include "scene_loader.h"
@@ -243,7 +243,7 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
   if (!ref.from_cache && !may_render) return ref;
   if (!ref.from_cache) {
     ensure_writable_directory(cache_dir);
-    const auto integrator =
+    const auto algorithm =
         Algorithms::make(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
     Film film = make_film(scene);
     RenderSettings st;
@@ -252,7 +252,7 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     st.threads = config.threads;
     st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
     st.progress = progress;
-    const RenderStats stats = render(scene, *integrator, st, film);
+    const RenderStats stats = render(scene, *algorithm, st, film);
     ref.mean = film.mean_image();
     ref.variance = film.variance_image();
     fs::remove(e.meta, ec);  // the entry is incomplete until its sidecar is written again

@@ -1,4 +1,4 @@
-# The renderer is an OBJECT library so that every integrator's self-registration is linked into each
+# The renderer is an OBJECT library so that every algorithm's self-registration is linked into each
 # executable (a static archive would drop the unreferenced registration objects).
 add_custom_target(pathlab_version
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/version.cpp
@@ -33,16 +33,16 @@ add_library(pathlab_renderer OBJECT
   samplers/registry.cpp
   samplers/sobol.cpp
   samplers/stratified.cpp
-  integrators/bdpt.cpp
-  integrators/bdpt_weights.cpp
-  integrators/bdpt_photons.cpp
-  integrators/common.cpp
-  integrators/v0_brute.cpp
-  integrators/v0_5_roulette.cpp
-  integrators/v0_75_brdf.cpp
-  integrators/v1_0_direct.cpp
-  integrators/v1_0m_mis.cpp
-  integrators/v1_1_shared.cpp
+  algorithms/bdpt/bdpt.cpp
+  algorithms/bdpt/bdpt_weights.cpp
+  algorithms/bdpt/bdpt_photons.cpp
+  algorithms/common.cpp
+  algorithms/v0_brute.cpp
+  algorithms/v0_5_roulette.cpp
+  algorithms/v0_75_brdf.cpp
+  algorithms/v1_0_direct.cpp
+  algorithms/v1_0m_mis.cpp
+  algorithms/v1_1_shared.cpp
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
 add_dependencies(pathlab_renderer pathlab_version pathlab_imageio)
 pathlab_precompile_headers(pathlab_renderer)

@@ -1,4 +1,4 @@
-// Strict JSON reading shared by the scene loader, the integrator parameters and the experiment driver.
+// Strict JSON reading shared by the scene loader, the algorithm parameters and the experiment driver.
 // A JsonReader is a view of one JSON object that remembers which keys were read; finish() rejects the
 // rest, so a typo fails loudly. Every error is one line: "FILE: /json/path: expected ..., got ...".
 #pragma once

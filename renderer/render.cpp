@@ -140,7 +140,7 @@ void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int fi
 // pixel, so a crop renders exactly the pixels of the full image. The camera rays of a pixel go to Embree
 // in packets of Accel::kPacketSize (coherent: they share the origin and nearly the direction); each
 // sample then continues on its own from its hit.
-TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const RenderSettings& st,
+TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st,
                         const Sampler& prototype, const RenderPass* pass, const PixelBounds& b, int x0, int y0, int x1,
                         int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays, SampleSink& sink,
                         SplatMerger& merger) {
@@ -171,8 +171,8 @@ TileSplats* render_tile(const Scene& scene, const Integrator& integrator, const 
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          Color L = integrator.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass}, scene, *samplers[i],
-                                        counters, sink);
+          Color L = algorithm.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass}, scene, *samplers[i],
+                                       counters, sink);
           deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
           stats.rays.add(counters);
           ++stats.samples;
@@ -199,7 +199,7 @@ Film make_film(const Scene& scene) {
   return Film(b.width(), b.height());
 }
 
-RenderStats render(const Scene& scene, const Integrator& integrator, const RenderSettings& st, Film& film) {
+RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film) {
   const PixelBounds bounds = scene.pixel_bounds();
   if (film.width() != bounds.width() || film.height() != bounds.height())
     throw std::invalid_argument("render: the film does not match the scene's pixel bounds");
@@ -220,7 +220,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   tbb::task_arena arena(threads);
   // Workers take tiles in order from one counter, so a finished tile's splats wait for at most the
   // tiles other workers are still on before they are merged (SplatMerger).
-  const std::size_t n_layers = st.layers ? 1 + integrator.layers().size() : 1;
+  const std::size_t n_layers = st.layers ? 1 + algorithm.layers().size() : 1;
   if (st.layers) st.layers->assign(n_layers - 1, Film(w, h));
   SplatMerger merger(film, st.layers, n_layers);
   std::atomic<int> next_tile{0};
@@ -228,7 +228,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
   PathCounters pass_counters;
   arena.execute([&] {
     enable_flush_to_zero();
-    pass = integrator.prepare(scene, PassSetup{st.seed, st.first_sample, st.spp, film.pixel_count()}, pass_counters);
+    pass = algorithm.prepare(scene, PassSetup{st.seed, st.first_sample, st.spp, film.pixel_count()}, pass_counters);
   });
   arena.execute([&] {
     tbb::parallel_for(0, threads, 1, [&](int) {
@@ -238,7 +238,7 @@ RenderStats render(const Scene& scene, const Integrator& integrator, const Rende
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
         RenderStats& stats = tile_stats[static_cast<std::size_t>(t)];
         TileSplats* splats = render_tile(
-            scene, integrator, st, *prototype, pass.get(), bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h),
+            scene, algorithm, st, *prototype, pass.get(), bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h),
             film, stats, st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink, merger);
         merger.finish(t, splats);
         const int finished = ++done;

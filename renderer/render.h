@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <functional>
 
+#include "algorithm.h"
 #include "film.h"
-#include "integrator.h"
 #include "sampler.h"
 
 namespace pathlab {
@@ -26,13 +26,13 @@ struct RenderSettings {
   PixelFilter filter = PixelFilter::Box;
   std::function<void(double)> progress;             // called with the finished fraction; may be empty
   std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
-  std::vector<Film>* layers = nullptr;              // when set, receives one film per Integrator::layers() entry
+  std::vector<Film>* layers = nullptr;              // when set, receives one film per Algorithm::layers() entry
 };
 
 // A film covering the scene's crop window (the whole image unless cropped).
 Film make_film(const Scene& scene);
 
-RenderStats render(const Scene& scene, const Integrator& integrator, const RenderSettings& settings, Film& film);
+RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderSettings& settings, Film& film);
 
 // Flush-to-zero and denormals-are-zero for the calling thread (denormal arithmetic is slow and never
 // matters at the precision of a radiance estimate).

@@ -1,6 +1,6 @@
 // What one camera sample contributes besides the value radiance() returns for its own pixel: splats to the
 // pixel a light-subpath vertex projects to (bdpt's light tracing, t = 1), and values of auxiliary layers
-// (bdpt's per-strategy images). The integrator appends entries; the render loop folds the sample's
+// (bdpt's per-strategy images). The algorithm appends entries; the render loop folds the sample's
 // main-layer entries for its own pixel into its value and merges the rest into the film in a fixed order
 // (render.cpp), so images stay bit-identical for any thread count.
 //
@@ -20,7 +20,7 @@ namespace pathlab {
 class SampleSink {
  public:
   struct Entry {
-    std::uint32_t layer;  // 0: the image; 1..: the integrator's layers(), in order
+    std::uint32_t layer;  // 0: the image; 1..: the algorithm's layers(), in order
     std::int32_t x, y;    // image pixel (full-image coordinates, before any crop)
     Color value;
   };

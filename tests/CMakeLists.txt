@@ -17,13 +17,13 @@ add_executable(pathlab_tests
   renderer/quad_light_test.cpp
   renderer/scene_loader_test.cpp
   renderer/scenes_test.cpp
-  renderer/integrators/agreement_test.cpp
-  renderer/integrators/bdpt_test.cpp
-  renderer/integrators/bdpt_photons_test.cpp
-  renderer/integrators/furnace_test.cpp
-  renderer/integrators/ladder_test.cpp
-  renderer/integrators/luminaire_test.cpp
-  renderer/integrators/sampler_render_test.cpp
+  renderer/algorithms/agreement_test.cpp
+  renderer/algorithms/bdpt_test.cpp
+  renderer/algorithms/bdpt_photons_test.cpp
+  renderer/algorithms/furnace_test.cpp
+  renderer/algorithms/ladder_test.cpp
+  renderer/algorithms/luminaire_test.cpp
+  renderer/algorithms/sampler_render_test.cpp
   experiments/driver_test.cpp
   experiments/hardening_test.cpp
   experiments/preregistration_test.cpp

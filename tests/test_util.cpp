@@ -55,7 +55,7 @@ SceneDesc furnace_desc(float albedo, float Le, int resolution) {
 
 RenderResult render_scene(const Scene& scene, const std::string& algorithm, const json& params, std::uint32_t spp,
                           std::uint64_t seed, int threads, const std::string& sampler, bool point_filter) {
-  auto integrator = Algorithms::make(algorithm, params, "test");
+  auto made = Algorithms::make(algorithm, params, "test");
   RenderResult r{make_film(scene), RenderStats()};
   RenderSettings st;
   st.spp = spp;
@@ -63,7 +63,7 @@ RenderResult render_scene(const Scene& scene, const std::string& algorithm, cons
   st.threads = threads;
   st.sampler = SamplerSpec{sampler, json::object()};
   if (point_filter) st.filter = RenderSettings::PixelFilter::Point;
-  r.stats = render(scene, *integrator, st, r.film);
+  r.stats = render(scene, *made, st, r.film);
   return r;
 }
 

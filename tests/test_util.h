@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "algorithm.h"
 #include "film.h"
-#include "integrator.h"
 #include "render.h"
 #include "scene.h"
 

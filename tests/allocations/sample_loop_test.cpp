@@ -31,7 +31,7 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 namespace pathlab {
 
 // Allocations made by one render of `spp` samples per pixel (the film is made before counting).
-std::uint64_t allocations_of_render(const Scene& scene, const Integrator& integ, const std::string& sampler,
+std::uint64_t allocations_of_render(const Scene& scene, const Algorithm& integ, const std::string& sampler,
                                     std::uint32_t spp, int threads) {
   Film film = make_film(scene);
   RenderSettings st;

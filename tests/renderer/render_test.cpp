@@ -98,8 +98,8 @@ TEST(Render, ACopiedBinaryLoadsTheImageModuleBesideIt) {
 }
 
 TEST(Render, InvalidSamplesAreExcludedAndCounted) {
-  // An integrator that returns NaN, Inf and negative values for chosen pixels.
-  struct Broken final : Integrator {
+  // An algorithm that returns NaN, Inf and negative values for chosen pixels.
+  struct Broken final : Algorithm {
     Color radiance(const CameraSample& camera, const Scene&, Sampler&, PathCounters&, SampleSink&) const override {
       const Ray& ray = camera.ray;
       if (ray.d.x() > 0.3f) return Color::Constant(std::numeric_limits<float>::quiet_NaN());

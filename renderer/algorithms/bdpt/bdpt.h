@@ -25,9 +25,9 @@
 #include <optional>
 #include <vector>
 
-#include "common.h"
+#include "../common.h"
 
-namespace pathlab::integrators::bdpt {
+namespace pathlab::algorithms::bdpt {
 
 // Each vertex is written whole when it is made (the subpath arrays are the worker's, reused across
 // samples: SampleSink::workspace).
@@ -121,9 +121,9 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
 // (0, 1], is the expected number of light subpaths per camera sample: the sample count of the light-tracing
 // strategies (t = 1); inner_rate <= light_rate that of the inner connections (s >= 2, t >= 2); those with
 // s = 0 and s = 1 have one per camera sample.
-// Paths of one edge (s + t = 2) get weight 1: the integrator uses either (0, 2), the camera ray that hits
+// Paths of one edge (s + t = 2) get weight 1: the algorithm uses either (0, 2), the camera ray that hits
 // the emitter, or (1, 1), light tracing of the emitter's point, never both for one path (light_edges).
 float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int s, Vertex* camera, int t, Heuristic h,
                  float light_rate, float inner_rate);
 
-}  // namespace pathlab::integrators::bdpt
+}  // namespace pathlab::algorithms::bdpt

@@ -1,8 +1,8 @@
-// bdpt's pieces on their own (renderer/integrators/bdpt.h): the densities its walks store are those of
+// bdpt's pieces on their own (renderer/algorithms/bdpt/bdpt.h): the densities its walks store are those of
 // their neighbours, every density integrates to 1 over a closed scene, and the MIS weights of all
 // strategies that can make one path sum to 1; then whole renders: the furnace and per-pixel agreement
 // with v1.1 on the scenes the issue names.
-#include "integrators/bdpt.h"
+#include "algorithms/bdpt/bdpt.h"
 
 #include <gtest/gtest.h>
 
@@ -16,10 +16,10 @@
 
 namespace pathlab {
 
-using integrators::Heuristic;
-using integrators::PathContext;
-using integrators::Roulette;
-using namespace integrators::bdpt;
+using algorithms::Heuristic;
+using algorithms::PathContext;
+using algorithms::Roulette;
+using namespace algorithms::bdpt;
 
 namespace {
 
@@ -40,7 +40,7 @@ Roulette long_walks() {
 
 bool close(float a, float b, float rel) { return std::abs(a - b) <= rel * std::max(std::abs(a), std::abs(b)); }
 
-// Both subpaths of many camera samples, through the integrator's own walks.
+// Both subpaths of many camera samples, through the algorithm's own walks.
 template <typename Visit>
 void for_each_subpath(const Scene& scene, int samples, Visit visit) {
   const auto sampler = create_sampler({"independent", json::object()}, {11, 0, 1});
@@ -335,14 +335,14 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
         const bool balance = std::string(heuristic) == "balance";
         // The thinned light subpaths once per heuristic: balance under the box filter, power under the point.
         if (light_paths < 1.0 && balance != (filter == RenderSettings::PixelFilter::Box)) continue;
-        const auto integrator =
+        const auto algorithm =
             Algorithms::make("bdpt", {{"heuristic", heuristic}, {"light_paths", light_paths}}, "test");
         Film film = make_film(scene);
         RenderSettings st;
         st.spp = 512;
         st.seed = 4;
         st.filter = filter;
-        const RenderStats stats = render(scene, *integrator, st, film);
+        const RenderStats stats = render(scene, *algorithm, st, film);
         const auto m = test::image_mean(film);
         const bool box = filter == RenderSettings::PixelFilter::Box;
         EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error)
@@ -353,25 +353,24 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
   // The inner connections thinned on their own (their weights with sample counts light_paths x
   // inner_connections): with every light subpath, and with one per two.
   for (const double light_paths : {1.0, 0.5}) {
-    const auto integrator =
-        Algorithms::make("bdpt", {{"inner_connections", 0.2}, {"light_paths", light_paths}}, "test");
+    const auto algorithm = Algorithms::make("bdpt", {{"inner_connections", 0.2}, {"light_paths", light_paths}}, "test");
     Film film = make_film(scene);
     RenderSettings st;
     st.spp = 512;
     st.seed = 6;
-    const RenderStats stats = render(scene, *integrator, st, film);
+    const RenderStats stats = render(scene, *algorithm, st, film);
     const auto m = test::image_mean(film);
     EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << "inner_connections 0.2, light_paths " << light_paths;
     EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
   }
   for (const double light_paths : {1.0, 0.25}) {
-    const auto integrator = Algorithms::make("bdpt", {{"connection_rr", 0.5}, {"light_paths", light_paths}}, "test");
+    const auto algorithm = Algorithms::make("bdpt", {{"connection_rr", 0.5}, {"light_paths", light_paths}}, "test");
     const auto plain = Algorithms::make("bdpt", {{"light_paths", light_paths}}, "test");
     Film film = make_film(scene), plain_film = make_film(scene);
     RenderSettings st;
     st.spp = 512;
     st.seed = 5;
-    const RenderStats stats = render(scene, *integrator, st, film);
+    const RenderStats stats = render(scene, *algorithm, st, film);
     const RenderStats plain_stats = render(scene, *plain, st, plain_film);
     const auto m = test::image_mean(film);
     EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << "connection_rr 0.5, light_paths " << light_paths;
@@ -505,7 +504,7 @@ TEST(BdptLightEdgesAgreement, AgreeWithV11AndLowerTheEdgePixelsVariance) {
     const Scene scene(std::move(d));
     PathCounters counters;
     const auto edges =
-        integrators::bdpt::find_edge_pixels(scene, integrators::bdpt::CameraModel(scene, false), 1.0f, counters);
+        algorithms::bdpt::find_edge_pixels(scene, algorithms::bdpt::CameraModel(scene, false), 1.0f, counters);
     EXPECT_EQ(counters.camera_rays, static_cast<std::uint64_t>((kRes + 1) * (scene.desc().height + 1))) << name;
     std::vector<std::size_t> edge_pixels;
     for (std::size_t p = 0; p < edges.edge.size(); ++p)

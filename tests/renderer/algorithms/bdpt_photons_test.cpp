@@ -1,9 +1,9 @@
-// bdpt's photon map for the paths no connection samples (renderer/integrators/bdpt_photons.h): its grid
+// bdpt's photon map for the paths no connection samples (renderer/algorithms/bdpt/bdpt_photons.h): its grid
 // finds exactly the photons a brute-force search finds, its density estimate is unbiased for a uniform
 // photon density, it is empty (and the image unchanged) without mirrors, and on cornell-mirror the
 // renders that use it agree per pixel with the unbiased bdpt reference, tested across independent renders
 // (a render's samples share its map, so its own per-pixel variance is not that of its mean).
-#include "integrators/bdpt_photons.h"
+#include "algorithms/bdpt/bdpt_photons.h"
 
 #include <gtest/gtest.h>
 
@@ -17,7 +17,7 @@
 
 namespace pathlab {
 
-using namespace integrators::bdpt;
+using namespace algorithms::bdpt;
 
 namespace {
 
@@ -87,7 +87,7 @@ TEST(BdptPhotons, NoMirrorNoPhotonsAndTheSameImage) {
     EXPECT_TRUE((plain.film.mean(p) == with.film.mean(p)).all()) << "pixel " << p;
   EXPECT_GT(with.stats.rays.light_rays, plain.stats.rays.light_rays + 8 * 8 * 16 / 2);
   PathCounters counters;
-  const auto map = trace_photons(scene, integrators::Roulette(), PassSetup{3, 0, 16, 64}, 1.0f, 0.01f, counters);
+  const auto map = trace_photons(scene, algorithms::Roulette(), PassSetup{3, 0, 16, 64}, 1.0f, 0.01f, counters);
   EXPECT_EQ(map->size(), 0u);
   EXPECT_EQ(map->paths(), 64.0 * 16.0);
   EXPECT_FALSE(Algorithms::make("bdpt", {{"sds_photons", 1.0}}, "test")->independent_samples());
@@ -190,7 +190,7 @@ TEST(BdptPhotons, MirroredFloorAgreesWithTheReferenceAcrossRenders) {
   EXPECT_LE(a.failed, 256 / 100) << a.failed << " pixels failed; largest |t| " << a.worst;
   EXPECT_LT(std::abs(a.image_t), 4.0);
   PathCounters counters;
-  const auto map = trace_photons(scene, integrators::Roulette(), PassSetup{3, 0, 128, 256}, 0.25f, 0.01f, counters);
+  const auto map = trace_photons(scene, algorithms::Roulette(), PassSetup{3, 0, 128, 256}, 0.25f, 0.01f, counters);
   EXPECT_GT(map->size(), 1000u);
   std::cout << "sds photons, mirrored floor: " << a.failed << " of 256 pixels failed, largest |t| " << a.worst
             << ", image mean t " << a.image_t << "; " << map->size() << " photons from " << map->paths() << " paths\n";

@@ -11,14 +11,14 @@
 //
 // | key             | type                    | default | meaning                                                |
 // |-----------------|-------------------------|---------|--------------------------------------------------------|
-// | rr, q, q_min, q_max | as the ladder (integrators/common.h) | | Russian roulette of each subpath; the throughput mode sees the throughput relative to the subpath's first vertex |
+// | rr, q, q_min, q_max | as the ladder (algorithms/common.h) | | Russian roulette of each subpath; the throughput mode sees the throughput relative to the subpath's first vertex |
 // | max_depth       | integer in [1, 10000]   | 10000   | safety cap of each subpath's bounces; each hit is counted (it is bias) |
 // | heuristic       | "balance" or "power"    | balance | MIS weighting of the strategies                        |
 // | light_sampling  | "area" or "solid_angle" | area    | how the s = 1 strategy samples triangle lights         |
 // | light_paths     | number in [0.001, 1]    | 1       | the probability that a camera sample also traces a light subpath; the strategies with s >= 2 are then weighted by their sample count (bdpt_weights.cpp) and divided by it |
 // | inner_connections | number in [0.001, 1]  | 1       | the probability that a camera sample with a light subpath also evaluates its inner connections (s >= 2, t >= 2); they are then weighted by their sample count light_paths x inner_connections and divided by it. Light tracing (t = 1) keeps its rate light_paths |
 // | connection_rr   | number in [0, 1e6]      | 0       | roulette of connections whose weighted contribution is small: below this value (channel mean, in radiance) a shadow ray is traced with probability contribution / value and its contribution divided by it; 0 traces every one |
-// | sds_photons     | number in [0, 64]       | 0       | light subpaths per camera sample for the photon map of the paths no connection samples (bdpt_photons.h); 0: none, and the estimator is unbiased. Otherwise it is consistent, not unbiased, and the samples of a render call share the map (Integrator::independent_samples) |
+// | sds_photons     | number in [0, 64]       | 0       | light subpaths per camera sample for the photon map of the paths no connection samples (bdpt_photons.h); 0: none, and the estimator is unbiased. Otherwise it is consistent, not unbiased, and the samples of a render call share the map (Algorithm::independent_samples) |
 // | sds_radius      | number in [1e-6, 1]     | 0.01    | the photon map's radius r_0 as a fraction of the scene's bounding radius, shrunk as n^(-1/6) with the render call's last sample index n |
 // | light_edges     | boolean                 | false   | in the pixels that a directly seen emitter's outline crosses and where light tracing lands enough points (bdpt.h, EdgePixels), its light comes from light tracing, (1, 1), instead of the camera ray, (0, 2) |
 // | strategy_images | boolean                 | false   | also write each strategy's image for paths of 1 to 4 edges, weighted and unweighted (Veach's figure 10.4) |
@@ -42,10 +42,10 @@
 #include <array>
 #include <string>
 
-#include "../sampling.h"
+#include "../../sampling.h"
 #include "bdpt_photons.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
 using bdpt::CameraModel;
 using bdpt::Vertex;
@@ -349,7 +349,7 @@ class BdptPass final : public RenderPass {
   std::optional<bdpt::EdgePixels> edges;
 };
 
-class Bdpt final : public Integrator {
+class Bdpt final : public Algorithm {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true, .light_tracing = true};
   struct Params {
@@ -377,7 +377,7 @@ class Bdpt final : public Integrator {
       return p;
     }
     // every_key: also the keys that are left out at their defaults, so that earlier runs keep their
-    // fingerprints (Integrator::parameters).
+    // fingerprints (Algorithm::parameters).
     json describe(bool every_key = false) const {
       json j = rr.describe();
       j["heuristic"] = to_string(heuristic);
@@ -610,4 +610,4 @@ PATHLAB_REGISTER_ALGORITHM(Bdpt, "bdpt",
                            "bidirectional path tracing: camera and light subpaths, every connection strategy "
                            "(s, t) combined by MIS, light tracing splatted");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

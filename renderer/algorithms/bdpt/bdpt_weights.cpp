@@ -1,7 +1,7 @@
-#include "../sampling.h"
+#include "../../sampling.h"
 #include "bdpt.h"
 
-namespace pathlab::integrators::bdpt {
+namespace pathlab::algorithms::bdpt {
 
 CameraModel::CameraModel(const Scene& scene, bool pixel_centre)
     : raster(scene.camera().raster(scene.desc().width, scene.desc().height)),
@@ -142,4 +142,4 @@ float mis_weight(const Scene& scene, const CameraModel& cam, Vertex* light, int 
   return static_cast<float>(1.0 / (1.0 + sum));
 }
 
-}  // namespace pathlab::integrators::bdpt
+}  // namespace pathlab::algorithms::bdpt

@@ -4,12 +4,12 @@
 // one BRDF sample B1 whose emission is weighted by the heuristic. The indirect light is estimated by a
 // second, independent BRDF sample B2 that counts reflected radiance only. Three rays per bounce.
 //
-// Parameters: MisParams (integrators/common.h).
+// Parameters: MisParams (algorithms/common.h).
 #include "common.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
-class V10mMis final : public Integrator {
+class V10mMis final : public Algorithm {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true};
   using Params = MisParams;
@@ -69,4 +69,4 @@ PATHLAB_REGISTER_ALGORITHM(
     V10mMis, "v1.0m",
     "direct lighting by MIS of L and B (balance heuristic) + a separate B ray for indirect: 3 rays per bounce");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

@@ -21,10 +21,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "../integrator.h"
+#include "../../algorithm.h"
 #include "bdpt.h"
 
-namespace pathlab::integrators::bdpt {
+namespace pathlab::algorithms::bdpt {
 
 struct Photon {
   Vec3 p;      // on a non-delta surface
@@ -91,4 +91,4 @@ Color PhotonMap::estimate(const Vec3& x, const Vec3& n, F&& f) const {
   return sum * static_cast<float>(1.0 / (m_paths * kPi * static_cast<double>(r2)));
 }
 
-}  // namespace pathlab::integrators::bdpt
+}  // namespace pathlab::algorithms::bdpt

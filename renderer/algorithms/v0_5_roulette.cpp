@@ -4,12 +4,12 @@
 // survivors are divided by q, so the expectation is the untruncated sum. Directions stay uniform in
 // projected solid angle. Unbiased, up to the safety cap (each of whose hits is counted).
 //
-// Parameters: RouletteParams (integrators/common.h).
+// Parameters: RouletteParams (algorithms/common.h).
 #include "common.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
-class V05Roulette final : public Integrator {
+class V05Roulette final : public Algorithm {
  public:
   static constexpr AlgorithmTraits kTraits{};
   using Params = RouletteParams;
@@ -34,4 +34,4 @@ PATHLAB_REGISTER_ALGORITHM(
     V05Roulette, "v0.5",
     "v0 with Russian roulette instead of a depth cap (unbiased), directions uniform in projected solid angle");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

@@ -11,9 +11,9 @@
 // | max_depth  | integer >= 0  | required | reflected bounces estimated; every path alive at the cap counts |
 #include "common.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
-class V0Brute final : public Integrator {
+class V0Brute final : public Algorithm {
  public:
   static constexpr RequiredParam kRequired[] = {{"max_depth", 5}};
   static constexpr AlgorithmTraits kTraits{.unbiased = false, .required = kRequired};
@@ -59,4 +59,4 @@ PATHLAB_REGISTER_ALGORITHM(
     V0Brute, "v0",
     "brute-force recursion, directions uniform in projected solid angle, stopped only by max_depth (biased)");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

@@ -2,7 +2,7 @@
 
 #include "../sampling.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
 ShadingPoint make_shading_point(const Scene& scene, const SurfaceHit& hit, const Vec3& wo) {
   const Vec3 n = face_toward(hit.ng, wo);
@@ -124,4 +124,4 @@ json Roulette::describe() const {
   return j;
 }
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

@@ -5,9 +5,9 @@
 
 #include <optional>
 
-#include "../integrator.h"
+#include "../algorithm.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
 // What one estimator evaluation needs besides the scene point: the scene, the sample's random stream
 // and its ray counters.
@@ -219,4 +219,4 @@ Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSam
   return b.weight * inv_q * reflected_radiance_est(ys, depth + 1, beta_y * inv_q);
 }
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

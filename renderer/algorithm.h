@@ -1,4 +1,4 @@
-// The algorithm interface and its registry. Each version lives in one file under integrators/, reads its
+// The algorithm interface and its registry. Each version lives in one file under algorithms/, reads its
 // Params from JSON (parse), is constructed from them (construct), and registers itself with one line.
 #pragma once
 
@@ -44,11 +44,11 @@ struct CameraSample {
   const RenderPass* pass = nullptr;  // the render call's prepare(); null when a sample is traced alone
 };
 
-class Integrator {
+class Algorithm {
  public:
-  virtual ~Integrator() = default;
+  virtual ~Algorithm() = default;
   // One sample of the radiance arriving along a camera ray, whose first hit is already traced (the
-  // version still counts the camera ray, through camera_hit in integrators/common.h). What the sample
+  // version still counts the camera ray, through camera_hit in algorithms/common.h). What the sample
   // gives other pixels (light tracing) or auxiliary layers goes to `sink`; the ladder never uses it.
   virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                          SampleSink& sink) const = 0;
@@ -83,7 +83,7 @@ struct RequiredParam {
 };
 
 // What the version-generic code (tests, the bench, the analysis) needs to know about a version; each
-// integrator class declares `static constexpr AlgorithmTraits kTraits`.
+// algorithm class declares `static constexpr AlgorithmTraits kTraits`.
 struct AlgorithmTraits {
   bool unbiased = true;         // false: only a required parameter (max_depth) stops it, and the truncation is its bias
   bool samples_lights = false;  // next-event estimation: a luminaire sample at every non-delta vertex
@@ -103,21 +103,21 @@ struct AlgorithmInfo {
   std::string name;
   std::string description;  // one line
   AlgorithmTraits traits;
-  std::function<std::unique_ptr<Integrator>(JsonReader&)> make;  // reads the Params; the caller calls finish()
+  std::function<std::unique_ptr<Algorithm>(JsonReader&)> make;  // reads the Params; the caller calls finish()
 };
 
 // The registered versions. Algorithms::make(name, params, source, where) builds one; unknown names and
 // parameters raise ConfigError naming `source` and the JSON path `where` (e.g. "/algorithms/2").
 using Algorithms = Registry<AlgorithmInfo>;
 
-// Self-registration, one line at the end of an integrator file (the traits come from Type::kTraits):
+// Self-registration, one line at the end of an algorithm file (the traits come from Type::kTraits):
 //   PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "one-line description");
 template <typename T>
-std::unique_ptr<Integrator> make_integrator(JsonReader& r) {
+std::unique_ptr<Algorithm> make_algorithm(JsonReader& r) {
   return std::make_unique<T>(T::Params::read(r));
 }
 #define PATHLAB_REGISTER_ALGORITHM(Type, name, description) \
   static const bool registered_##Type =                     \
-      ::pathlab::Algorithms::add({name, description, Type::kTraits, &::pathlab::make_integrator<Type>})
+      ::pathlab::Algorithms::add({name, description, Type::kTraits, &::pathlab::make_algorithm<Type>})
 
 }  // namespace pathlab

@@ -2,15 +2,15 @@
 // and mirrors under light sampling.
 #include <gtest/gtest.h>
 
-#include "integrators/common.h"
+#include "algorithms/common.h"
 #include "rng.h"
 #include "scene_loader.h"
 #include "test_util.h"
 
 namespace pathlab {
 
-using integrators::Heuristic;
-using integrators::mis_weight;
+using algorithms::Heuristic;
+using algorithms::mis_weight;
 
 TEST(Registry, AlgorithmsListsEveryVersion) {
   const auto names = Algorithms::names();

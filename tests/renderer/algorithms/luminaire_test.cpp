@@ -141,7 +141,7 @@ struct Estimate {
   double mean, standard_error;
   std::uint64_t shadow_rays;
 };
-Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& receiver, std::uint64_t seed) {
+Estimate estimate(const Scene& scene, const Algorithm& algorithm, const Vec3& receiver, std::uint64_t seed) {
   const Ray camera{receiver + Vec3(0, 1e-2f, 0), Vec3(0, -1, 0), kInf};
   const auto sampler = create_sampler({"independent", json::object()}, {seed, 0, 1});
   PathCounters counters;
@@ -152,7 +152,7 @@ Estimate estimate(const Scene& scene, const Integrator& integrator, const Vec3& 
   for (std::uint64_t budget = 8000000; n < budget;) {
     for (int i = 0; i < 250000; ++i, ++n) {
       sampler->start_pixel_sample(0, static_cast<std::uint32_t>(n));
-      const double v = integrator.radiance(camera, scene, *sampler, counters).mean();
+      const double v = algorithm.radiance(camera, scene, *sampler, counters).mean();
       sum += v;
       sum2 += v * v;
     }
@@ -199,9 +199,9 @@ TEST_P(LuminaireTest, EveryVersionMatchesTheExactIrradiance) {
   ASSERT_GT(exact, 0.0);
   std::uint64_t seed = 100;
   for (const auto& [version, params] : configurations()) {
-    const auto integrator = Algorithms::make(version, params, "luminaire_test");
+    const auto algorithm = Algorithms::make(version, params, "luminaire_test");
     const std::string name = version + (params.contains("light_sampling") ? " (solid angle)" : "");
-    const Estimate e = estimate(scene, *integrator, c.receiver, ++seed);
+    const Estimate e = estimate(scene, *algorithm, c.receiver, ++seed);
     const double z = (e.mean - exact) / e.standard_error;
     EXPECT_GT(test::normal_two_sided(z), alpha())
         << name << ": z = " << z << ", " << e.mean << " +/- " << e.standard_error << " against exact " << exact << " ("

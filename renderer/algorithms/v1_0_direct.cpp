@@ -6,12 +6,12 @@
 // luminaire sampling is impossible, so there B counts the emission too (as pbrt-v4's simplepath does).
 // Two rays per bounce. Unbiased.
 //
-// Parameters: DirectParams (integrators/common.h).
+// Parameters: DirectParams (algorithms/common.h).
 #include "common.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
-class V10Direct final : public Integrator {
+class V10Direct final : public Algorithm {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true};
   using Params = DirectParams;
@@ -52,4 +52,4 @@ PATHLAB_REGISTER_ALGORITHM(V10Direct, "v1.0",
                            "direct lighting by luminaire sampling (L) + a BRDF ray B counting reflected light only "
                            "(Kajiya): 2 rays per bounce");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

@@ -4,12 +4,12 @@
 // its emission is the BRDF strategy's half of a two-sample MIS estimate of direct lighting, and the
 // reflected light at the point it hits is the indirect estimate. Two rays per bounce (one shadow, one B).
 //
-// Parameters: MisParams (integrators/common.h).
+// Parameters: MisParams (algorithms/common.h).
 #include "common.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
-class V11Shared final : public Integrator {
+class V11Shared final : public Algorithm {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true};
   using Params = MisParams;
@@ -54,4 +54,4 @@ PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1",
                            "direct lighting by MIS (L + B, balance heuristic) sharing the B ray with the indirect "
                            "estimate: 2 rays per bounce");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms

@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../rng.h"
-#include "../samplers/independent.h"
+#include "../../rng.h"
+#include "../../samplers/independent.h"
 
-namespace pathlab::integrators::bdpt {
+namespace pathlab::algorithms::bdpt {
 
 PhotonMap::PhotonMap(std::vector<Photon> photons, double paths, float radius)
     : m_paths(std::max(paths, 1.0)), m_radius(radius), m_inv_cell(0.5f / radius), m_origin(Vec3::Zero()) {
@@ -69,4 +69,4 @@ std::unique_ptr<PhotonMap> trace_photons(const Scene& scene, const Roulette& rr,
   return std::make_unique<PhotonMap>(std::move(photons), n_paths, radius);
 }
 
-}  // namespace pathlab::integrators::bdpt
+}  // namespace pathlab::algorithms::bdpt

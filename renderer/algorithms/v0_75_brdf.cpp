@@ -4,12 +4,12 @@
 // surfaces, the cos^n lobe (mixed with the cosine lobe by albedo) for glossy ones, the mirror direction
 // for mirrors. Emission is found only by BRDF-sampled rays hitting emitters. Unbiased.
 //
-// Parameters: RouletteParams (integrators/common.h).
+// Parameters: RouletteParams (algorithms/common.h).
 #include "common.h"
 
-namespace pathlab::integrators {
+namespace pathlab::algorithms {
 
-class V075Brdf final : public Integrator {
+class V075Brdf final : public Algorithm {
  public:
   static constexpr AlgorithmTraits kTraits{};
   using Params = RouletteParams;
@@ -31,4 +31,4 @@ class V075Brdf final : public Integrator {
 
 PATHLAB_REGISTER_ALGORITHM(V075Brdf, "v0.75", "v0.5 with directions importance-sampled from the BRDF (unbiased)");
 
-}  // namespace pathlab::integrators
+}  // namespace pathlab::algorithms
