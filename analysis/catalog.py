@@ -2,8 +2,9 @@
 independence, the pixel groups of region means, the check's and the agreement test's defaults, the runs.csv schema.
 
 An experiment's manifest carries them ("catalog", written by the driver), so a folder is read with the facts of
-the renderer that made it. A folder made before manifests carried them is read with `pathlab catalog --json` of
-the built binary: $PATHLAB_EXE (the CLI sets it when it hands over to a script), else build/release/bin/pathlab.
+the renderer that made it. A folder made before manifests carried them is read with the built renderer's facts:
+the pathlab module's catalog() where it is importable, else `pathlab catalog --json` of $PATHLAB_EXE (the CLI
+sets it when it hands over to a script), else of build/release/bin/pathlab.
 """
 import json
 import os
@@ -17,6 +18,12 @@ def current():
     """`pathlab catalog --json` of the built binary (cached); ValueError in one line when there is none."""
     global _current
     if _current is None:
+        try:
+            import pathlab  # the module, where it is built (the CLI puts it on the path)
+            _current = pathlab.catalog()
+            return _current
+        except ImportError:
+            pass
         exe = os.environ.get("PATHLAB_EXE") or os.path.join(_REPO, "build", "release", "bin", "pathlab")
         try:
             out = subprocess.run([exe, "catalog", "--json"], check=True, capture_output=True, text=True).stdout

@@ -44,6 +44,7 @@ Findings are printed, never failed on: the other MIS-against-plain comparisons (
 two-sided p), and N x MSE against spp for each version with its drift (slope of log(N MSE) on log N, 95%
 interval, from the reference-noise-corrected MSE; an unbiased version with independent samples is flat).
 """
+import collections
 import contextlib
 import io
 import math
@@ -167,13 +168,20 @@ SAME_ESTIMATE = 0.01
 POWER = 0.8
 
 
+# One verdict of report(): the test's outcome ("holds", "FAILED", "uninformative"), its family, what it
+# claims, its effect as text, its p-value and the family-adjusted one, and the Test itself.
+Row = collections.namedtuple("Row", "verdict status what effect p p_adjusted test")
+
+
 class Test:
     """One test of one expectation on one compared pair: what it claims, its p-value, its effect, its notes,
     and whether it can inform (its arms differ somewhere)."""
 
-    def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False):
+    def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False, estimate=None):
         self.scene, self.key, self.expectation = scene, key, expectation
         self.what, self.p, self.effect, self.notes, self.uninformative = what, p, effect, list(notes), uninformative
+        # (statistic, value, interval low, interval high): the effect as numbers (no interval: None, None)
+        self.estimate = estimate
         self.kind = expectation["test"]
         self.status = "post hoc"
 
@@ -230,7 +238,8 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
             out.append(Test(scene, key, e, f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
                             f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
                             f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
-                            f"{len(d)} pairs" + (f"; {basis}" if basis else ""), notes, same))
+                            f"{len(d)} pairs" + (f"; {basis}" if basis else ""), notes, same,
+                            (f"{what} ratio", ratio[0], ratio[1], ratio[2])))
     elif kind == "not_worse":
         margin = e.get("margin", margin_default)
         for b in e["than"]:
@@ -243,7 +252,8 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                 out.append(Test(scene, key, e,
                                 f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
                                 f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
-                                + (f"; {basis}" if basis else ""), notes, same))
+                                + (f"; {basis}" if basis else ""), notes, same,
+                                ("MSE ratio", ratio[0], ratio[1], ratio[2])))
     elif kind == "unbiased":
         for a in e["algorithms"]:
             groups = runs.bias_groups(scene, a)
@@ -258,7 +268,7 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                          f" noisiest spp, {3 * min(ses):.2g} at the least noisy"]
                 out.append(Test(scene, key, e, f"{scene}: {a} is unbiased", p,
                                 f"chi-square {stat:.3g} on {k} spp points (the trials' mean error at each,"
-                                " standardized)", notes))
+                                " standardized)", notes, estimate=("chi-square", stat, None, None)))
     elif kind == "slope":
         # The band as given, or as the expected slope +/- a margin.
         lo, hi = e["band"] if "band" in e else (e["expected"] - e.get("margin", 0.05), e["expected"] + e.get("margin", 0.05))
@@ -276,7 +286,7 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                     notes.append("the design cannot resolve this band: more runs, or a wider margin")
                 out.append(Test(scene, key, e, f"{scene}: {a} RMSE slope in {band_text}", p,
                                 f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
-                                + (f"; {basis}" if basis else ""), notes))
+                                + (f"; {basis}" if basis else ""), notes, estimate=("slope", b, b - half, b + half)))
     return out
 
 
@@ -397,7 +407,7 @@ def main(argv):
         status, rows, summary = report([x for x in argv if x != "--markdown"])
     print("| verdict | family | expectation | effect | p | adjusted p |")
     print("|---|---|---|---|---|---|")
-    for verdict, status_, what, effect, p, padj in rows:
+    for verdict, status_, what, effect, p, padj, _ in rows:
         print(f"| {verdict} | {status_} | {what} | {effect} | {p:.2g} | {padj:.2g} |")
     print()
     print(summary)
@@ -495,7 +505,7 @@ def report(argv):
     if not tests:
         print("pathlab check: no expectation applies to this experiment's scenes and versions")
         return 1, [], "pathlab check: no expectation applies"
-    rows = [(verdicts[id(t)][0], t.status, t.what, t.effect, t.p, verdicts[id(t)][1]) for t in tests]
+    rows = [Row(verdicts[id(t)][0], t.status, t.what, t.effect, t.p, verdicts[id(t)][1], t) for t in tests]
     for t in tests:
         if verdicts[id(t)][0] != "holds":
             print(f"{'FAILED' if verdicts[id(t)][0] == 'FAILED' else 'UNINFORMATIVE'} [{t.status}]: {t.what}")

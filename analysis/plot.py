@@ -13,7 +13,7 @@ import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import convergence_slope, results_from_argv  # noqa: E402
+from results import convergence_slope, read_exr, results_from_argv  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -181,11 +181,8 @@ def image_grid(res, scene, out):
     ref_file = os.path.join(folder, "reference.exr")
     if not os.path.isfile(ref_file):
         return False
-    import OpenImageIO as oiio
-
     def load(path):
-        buf = oiio.ImageBuf(path)
-        return np.asarray(buf.get_pixels(oiio.FLOAT))[..., :3]
+        return read_exr(path, "image")
 
     def tonemap(img):
         return np.clip(np.where(img <= 0.0031308, 12.92 * img, 1.055 * np.power(np.maximum(img, 0), 1 / 2.4) - 0.055), 0, 1)

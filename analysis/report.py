@@ -20,7 +20,7 @@ import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import Results, fail  # noqa: E402
+from results import Results, fail, read_image  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -73,15 +73,8 @@ def check_output(folder):
 
 
 def read_exr(path):
-    import numpy as np
-    import OpenImageIO as oiio
-    img = oiio.ImageInput.open(path)
-    if img is None:
-        raise IOError(f"{path}: {oiio.geterror()}")
-    spec = img.spec()
-    px = np.asarray(img.read_image(format="float"), dtype=np.float32)[..., :3]
-    img.close()
-    return spec.width, spec.height, np.ascontiguousarray(px)
+    px = read_image(path)
+    return px.shape[1], px.shape[0], px
 
 
 def image_spp(folder, res, scene, wanted):

@@ -188,18 +188,38 @@ def fail(message):
     sys.exit(2)
 
 
-def read_exr(path, what):
-    """An EXR's first three channels as float64, rows x columns x 3; one line naming the file and what it was
-    meant to be, and exit status 2, when it cannot be read. (OpenImageIO is imported here, so that the
-    scripts that read only CSV files do not need it.)"""
+def read_image(path):
+    """An image's first three channels as float32, rows x columns x 3; IOError naming the file when it cannot
+    be read. Through the pathlab module where it is built (pathlab.read_exr: the renderer's own reader; the CLI
+    puts it on the path), else OpenImageIO's Python binding. (Imported here, so that the scripts that read only
+    CSV files need neither.)"""
     import numpy as np
+    try:
+        import pathlab
+    except ImportError:
+        pathlab = None
+    if pathlab is not None:
+        try:
+            return pathlab.read_exr(path)
+        except (ValueError, RuntimeError) as e:
+            raise IOError(f"{path}: {e}") from None
     import OpenImageIO as oiio
     img = oiio.ImageInput.open(path)
     if img is None:
-        fail(f"{path}: cannot read the {what} ({oiio.geterror()})")
+        raise IOError(f"{path}: {oiio.geterror()}")
     px = img.read_image(format="float")
     img.close()
-    return np.asarray(px, dtype=np.float64)[..., :3]
+    return np.ascontiguousarray(np.asarray(px, dtype=np.float32)[..., :3])
+
+
+def read_exr(path, what):
+    """read_image() as float64; one line naming the file and what it was meant to be, and exit status 2, when
+    it cannot be read."""
+    import numpy as np
+    try:
+        return read_image(path).astype(np.float64)
+    except IOError as e:
+        fail(f"{path}: cannot read the {what} ({e})")
 
 
 def results_from_argv(argv, command):

@@ -15,16 +15,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import OpenImageIO as oiio  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results import read_image  # noqa: E402
 
 EDGES = 4
 
 
 def read(path):
-    buf = oiio.ImageBuf(path)
-    if buf.has_error:
-        sys.exit(f"{path}: {buf.geterror()}")
-    return buf.get_pixels(oiio.FLOAT)[:, :, :3]
+    try:
+        return read_image(path)
+    except IOError as e:
+        sys.exit(str(e))
 
 
 def display(img, scale):

@@ -10,21 +10,22 @@ streams), so the 95% interval is a bootstrap over pixels (2000 resamples, fixed 
 the few high-variance pixels (a light's edges under the box filter) that dominate both sums.
 
 Usage: variance_ratio.py RENDER.exr... (each with RENDER.variance.exr beside it)
-Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-openimageio).
+Needs numpy, and the pathlab module or OpenImageIO's Python binding (Debian: python3-numpy, python3-openimageio).
 """
+import os
 import sys
 
 import numpy as np
-import OpenImageIO as oiio
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from results import read_image  # noqa: E402
 
 
 def read(path):
-    img = oiio.ImageInput.open(path)
-    if img is None:
-        sys.exit(f"{path}: cannot read ({oiio.geterror()})")
-    px = img.read_image(format="float")
-    img.close()
-    return np.asarray(px, dtype=np.float64)[..., :3].reshape(-1, 3)
+    try:
+        return read_image(path).astype(np.float64).reshape(-1, 3)
+    except IOError as e:
+        sys.exit(str(e))
 
 
 def main(paths):

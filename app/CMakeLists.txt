@@ -13,5 +13,6 @@ add_executable(pathlab
 target_link_libraries(pathlab PRIVATE pathlab_experiments pathlab_renderer CLI11::CLI11)
 pathlab_precompile_headers(pathlab <CLI/CLI.hpp>)
 target_compile_definitions(pathlab PRIVATE
-  PATHLAB_ANALYSIS_DIR="${CMAKE_SOURCE_DIR}/analysis")
+  PATHLAB_ANALYSIS_DIR="${CMAKE_SOURCE_DIR}/analysis"
+  PATHLAB_PYTHON_DIR="${CMAKE_BINARY_DIR}/python")
 set_target_properties(pathlab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

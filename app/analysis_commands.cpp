@@ -29,6 +29,12 @@ namespace {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) setenv("PATHLAB_EXE", self.c_str(), 1);
+  // ... and read images and facts through the Python module where this build made it (results.read_image).
+  if (fs::exists(fs::path(PATHLAB_PYTHON_DIR) / "pathlab", ec)) {
+    const char* old = std::getenv("PYTHONPATH");
+    const std::string python_path = std::string(PATHLAB_PYTHON_DIR) + (old && *old ? std::string(":") + old : "");
+    setenv("PYTHONPATH", python_path.c_str(), 1);
+  }
   std::vector<char*> argv{const_cast<char*>(python), const_cast<char*>(path.c_str())};
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -75,9 +81,12 @@ void add_analysis_commands(CLI::App& app) {
   auto post_hoc = std::make_shared<bool>(false);
   check->add_flag("--include-post-hoc", *post_hoc,
                   "Let the expectations added or changed after the runs decide the exit status too");
-  check->callback([dir, post_hoc] {
+  auto check_markdown = std::make_shared<bool>(false);
+  check->add_flag("--markdown", *check_markdown, "Print only the verdicts, as one Markdown table");
+  check->callback([dir, post_hoc, check_markdown] {
     std::vector<std::string> args{*dir};
     if (*post_hoc) args.push_back("--include-post-hoc");
+    if (*check_markdown) args.push_back("--markdown");
     exec_analysis("check.py", args);
   });
   auto pair = std::make_shared<std::string>();

@@ -6,7 +6,7 @@
 #include "image_io/image_io.h"
 #include "metadata.h"
 #include "progress.h"
-#include "render.h"
+#include "render_job.h"
 #include "scene_loader.h"
 
 namespace pathlab {
@@ -23,9 +23,8 @@ struct RenderOptions {
   bool variance = false;
 };
 
-void run_render(const RenderOptions& o) {
-  const fs::path out(o.out);
-  if (out.extension() != ".exr") throw ConfigError(o.out + ": --out: expected a file name ending in .exr");
+// The options as a render job, validated: every problem raises ConfigError naming the flag.
+RenderJob job_of(const RenderOptions& o) {
   require_in_range("--spp", o.spp, 1, 1 << 24);
   require_in_range("--threads", o.threads, 0, 1024);
   if (o.pixel_filter != "box" && o.pixel_filter != "point")
@@ -33,86 +32,81 @@ void run_render(const RenderOptions& o) {
   if (o.seed < 0) throw ConfigError("--seed: expected an integer >= 0, got " + std::to_string(o.seed));
   if (o.width < 0 || o.width > 16384 || o.height < 0 || o.height > 16384)
     throw ConfigError("--width/--height: expected integers in [1, 16384]");
-
-  SceneDesc desc = load_scene_desc(o.scene);
-  if (o.width > 0) desc.width = static_cast<int>(o.width);
+  RenderJob job;
+  job.scene = load_scene_desc(o.scene);
+  if (o.width > 0) job.scene.width = static_cast<int>(o.width);
   if (o.height > 0)
-    desc.height = static_cast<int>(o.height);
+    job.scene.height = static_cast<int>(o.height);
   else if (o.width > 0)
-    desc.height = static_cast<int>(o.width);
-  if (!o.crop.empty()) desc.crop = read_crop(json(o.crop), "pathlab render", "--crop");
-  const json params = parse_overrides(o.set);
-  auto algorithm = Algorithms::make(o.algorithm, params, "--set", "");
-  const SamplerSpec sampler{o.sampler, parse_overrides(o.sampler_set, "--sampler-set")};
-  validate_sampler(sampler, "--sampler");
-  // The per-pixel sample variance / N is the variance of the mean only for independent samples.
-  if (o.variance && !algorithm->independent_samples())
-    throw ConfigError("--variance: the per-pixel variance of the mean needs independent samples; these parameters of " +
-                      o.algorithm + " share per-render state between samples (render several --seed values instead)");
-  if (o.variance && !Samplers::info(o.sampler).independence.within_pixel)
-    throw ConfigError(
-        "--variance: the per-pixel variance of the mean needs independent samples; sampler \"" + o.sampler +
-        "\" correlates a pixel's samples (render several --seed values and take the variance across them)");
-  ensure_writable_directory(out.parent_path());
+    job.scene.height = static_cast<int>(o.width);
+  if (!o.crop.empty()) job.scene.crop = read_crop(json(o.crop), "pathlab render", "--crop");
+  job.algorithm = o.algorithm;
+  job.params = parse_overrides(o.set);
+  job.sampler = SamplerSpec{o.sampler, parse_overrides(o.sampler_set, "--sampler-set")};
+  job.spp = static_cast<std::uint32_t>(o.spp);
+  job.seed = static_cast<std::uint64_t>(o.seed);
+  job.threads = static_cast<int>(o.threads);
+  job.filter = o.pixel_filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
+  job.variance = o.variance;
+  return job;
+}
 
-  const Scene scene(std::move(desc));
-  Film film = make_film(scene);
-  ProgressBar bar("render " + o.algorithm, ProgressBar::stderr_is_terminal());
-  RenderSettings st;
-  st.spp = static_cast<std::uint32_t>(o.spp);
-  st.seed = static_cast<std::uint64_t>(o.seed);
-  st.threads = static_cast<int>(o.threads);
-  st.sampler = sampler;
-  st.filter = o.pixel_filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
-  st.progress = [&](double f) { bar.update(f); };
-  std::vector<Film> layers;
-  const std::vector<std::string> layer_names = algorithm->layers();
-  if (!layer_names.empty()) st.layers = &layers;
-  const RenderStats stats = render(scene, *algorithm, st, film);
-  bar.finish();
-
-  const auto mean = film.mean_image();
-  const double peak_rendering = peak_resident_mib();  // before the image module is loaded
-  const int w = film.width(), h = film.height();
+// FILE.exr, FILE.png, FILE.variance.exr (with --variance) and FILE.<layer>.exr for each of the algorithm's
+// layers (bdpt's strategy images); returns the layer files' names.
+json write_images(const fs::path& out, const RenderedImage& r, bool variance) {
+  const auto mean = r.film.mean_image();
+  const int w = r.film.width(), h = r.film.height();
   write_atomically(out, [&](const fs::path& tmp) { write_exr(tmp, mean, w, h); });
-  fs::path png = out;
-  png.replace_extension(".png");
-  write_atomically(png, [&](const fs::path& tmp) { write_png(tmp, mean, w, h); });
-  fs::path var = out;
-  var.replace_extension(".variance.exr");
-  if (o.variance) write_atomically(var, [&](const fs::path& tmp) { write_exr(tmp, film.variance_image(), w, h); });
-  // The version's auxiliary layers (bdpt's strategy images): FILE.<layer>.exr each.
+  write_atomically(fs::path(out).replace_extension(".png"), [&](const fs::path& tmp) { write_png(tmp, mean, w, h); });
+  if (variance)
+    write_atomically(fs::path(out).replace_extension(".variance.exr"),
+                     [&](const fs::path& tmp) { write_exr(tmp, r.film.variance_image(), w, h); });
   json layer_files = json::array();
-  for (std::size_t i = 0; i < layers.size(); ++i) {
-    fs::path lf = out;
-    lf.replace_extension("." + layer_names[i] + ".exr");
-    write_atomically(lf, [&](const fs::path& tmp) { write_exr(tmp, layers[i].mean_image(), w, h); });
+  for (std::size_t i = 0; i < r.layers.size(); ++i) {
+    const fs::path lf = fs::path(out).replace_extension("." + r.layer_names[i] + ".exr");
+    write_atomically(lf, [&](const fs::path& tmp) { write_exr(tmp, r.layers[i].mean_image(), w, h); });
     layer_files.push_back(lf.filename().string());
   }
+  return layer_files;
+}
 
-  json meta = {
+void run_render(const RenderOptions& o) {
+  const fs::path out(o.out);
+  if (out.extension() != ".exr") throw ConfigError(o.out + ": --out: expected a file name ending in .exr");
+  const RenderJob job = job_of(o);
+  const auto algorithm = prepare_render(job, RenderJobNames{});
+  ensure_writable_directory(out.parent_path());
+
+  ProgressBar bar("render " + o.algorithm, ProgressBar::stderr_is_terminal());
+  const RenderedImage rendered = render_job(job, *algorithm, [&](double f) { bar.update(f); });
+  bar.finish();
+  const RenderStats& stats = rendered.stats;
+  const double peak_rendering = peak_resident_mib();  // before the image module is loaded
+  const json layer_files = write_images(out, rendered, o.variance);
+
+  const json meta = {
       {"scene", o.scene},
       {"algorithm", o.algorithm},
       {"params", algorithm->describe()},
-      {"sampler", sampler.describe()},
+      {"sampler", job.sampler.describe()},
       {"pixel_filter", o.pixel_filter},
       {"spp", o.spp},
       {"seed", o.seed},
       {"threads", o.threads},
-      {"width", w},
-      {"height", h},
-      {"mean_value", film.mean_luminance()},
+      {"width", rendered.film.width()},
+      {"height", rendered.film.height()},
+      {"mean_value", rendered.film.mean_luminance()},
       {"layers", layer_files},
       {"stats", stats.to_json()},
       {"memory", {{"peak_resident_mib_rendering", peak_rendering}, {"peak_resident_mib", peak_resident_mib()}}},
       {"provenance", provenance()}};
-  fs::path meta_file = out;
-  meta_file.replace_extension(".json");
+  const fs::path meta_file = fs::path(out).replace_extension(".json");
   write_text_atomically(meta_file, meta.dump(2) + "\n");
-  std::cout << "wrote " << out.string() << ", " << png.string() << (o.variance ? ", " + var.string() : "") << ", "
+  std::cout << "wrote " << out.string() << ", " << fs::path(out).replace_extension(".png").string()
+            << (o.variance ? ", " + fs::path(out).replace_extension(".variance.exr").string() : "") << ", "
             << meta_file.string() << " (" << stats.samples << " samples, " << stats.total_rays() << " rays, "
             << stats.wall_seconds << " s";
-  if (!layers.empty()) std::cout << ", " << layers.size() << " layer images";
+  if (!rendered.layers.empty()) std::cout << ", " << rendered.layers.size() << " layer images";
   if (stats.invalid_samples()) std::cout << ", " << stats.invalid_samples() << " invalid samples excluded";
   std::cout << ")\n";
 }

@@ -16,6 +16,7 @@
 #include "hash.h"
 #include "metadata.h"
 #include "progress.h"
+#include "render.h"
 #include "stats.h"
 
 namespace pathlab::experiments {
@@ -167,7 +168,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   };
   auto counts = [&] { return json{{"runs_rendered_now", result.runs_done_now}, {"runs_reused", result.runs_reused}}; };
 
-  ProgressBar bar("experiment " + c.name, ProgressBar::stderr_is_terminal());
+  ProgressBar bar("experiment " + c.name, opt.progress_bars && ProgressBar::stderr_is_terminal());
   const bool log = opt.log && !bar.enabled();
   auto last_write = std::chrono::steady_clock::time_point{};
   for (const std::size_t n : job_order(c, plan)) {
@@ -176,8 +177,13 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
     if (j.kind == Job::Kind::Run && opt.max_runs >= 0 &&
         static_cast<std::int64_t>(result.runs_done_now) >= opt.max_runs)
       break;
+    if (opt.cancel && opt.cancel->load()) break;
     std::string line;
-    shards[n] = exec.execute(n, /*may_render_reference=*/true, &line);
+    try {
+      shards[n] = exec.execute(n, /*may_render_reference=*/true, &line);
+    } catch (const RenderCancelled&) {
+      break;  // nothing of the abandoned job was written
+    }
     if (j.kind == Job::Kind::Reference) {
       if (log) *opt.log << line << std::endl;
       continue;

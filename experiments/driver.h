@@ -8,6 +8,7 @@
 // the finished runs.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
@@ -26,6 +27,10 @@ struct DriverOptions {
   bool fresh = false;           // ignore finished runs and start over
   std::int64_t max_runs = -1;   // stop after this many new runs (for tests); -1: all
   std::ostream* log = nullptr;  // plain progress lines when not on a terminal
+  bool progress_bars = true;    // progress bars when stderr is a terminal
+  // When set and it turns true, the run or reference in progress is abandoned (nothing of it is written) and
+  // the experiment stops with the finished runs assembled, as if killed between two runs.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct DriverResult {

@@ -38,9 +38,12 @@ struct RenderOutcome {
 
 // Equal spp: one render. Equal time: passes scheduled by next_equal_time_pass.
 RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const SamplerSpec& sampler,
-                           const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed) {
+                           const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed,
+                           const std::atomic<bool>* cancel) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
+  const auto cancelled = [&] { return cancel && cancel->load(); };
   RenderSettings st;
+  st.cancel = cancel;
   st.seed = seed;
   st.sampler = sampler;
   st.threads = c.threads;
@@ -48,6 +51,7 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
   if (!c.equal_time) {
     st.spp = pt.spp;
     out.stats = render(scene, integ, st, out.film);
+    if (cancelled()) throw RenderCancelled();
     out.spp = pt.spp;
     return out;
   }
@@ -55,6 +59,7 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
     st.first_sample = out.spp;
     st.spp = pass;
     out.stats.merge(render(scene, integ, st, out.film));
+    if (cancelled()) throw RenderCancelled();
     out.spp += pass;
   }
   return out;
@@ -146,7 +151,7 @@ json JobExecutor::run_shard(const Job& j, const Reference& ref, json shard, std:
   const SweepPoint pt = m_p.point_of(j);
   const auto integ =
       Algorithms::make(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
-  const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed);
+  const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed, m_opt.cancel);
   const std::vector<float> image = o.film.mean_image();
   const ErrorMetrics m = compute_metrics(image, ref.mean, ref.variance);
   const auto region = m_c.regions.find(scene_name);
@@ -191,7 +196,7 @@ const ShapeRegions& JobExecutor::shape_regions_of(std::size_t si) {
 const Reference& JobExecutor::reference(std::size_t si, bool may_render) {
   if (m_refs[si] && !m_refs[si]->mean.empty()) return *m_refs[si];
   const std::string& name = m_p.scene_names[si];
-  const bool show = may_render && ProgressBar::stderr_is_terminal();
+  const bool show = may_render && m_opt.progress_bars && ProgressBar::stderr_is_terminal();
   ProgressBar bar("reference " + name, show);
   if (m_opt.log && !show && may_render) *m_opt.log << "reference for " << name << " ..." << std::endl;
   // A cache problem or a wait is one line of its own, below the progress bar.
@@ -203,7 +208,7 @@ const Reference& JobExecutor::reference(std::size_t si, bool may_render) {
   };
   m_refs[si] = obtain_reference(
       m_c, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar.update(f); }, may_render,
-      warn_below(bar));
+      warn_below(bar), m_opt.cancel);
   bar.finish();
   // The reference image is written where the reference is made or first used by a local run, not by every
   // run job of a sweep.
@@ -216,7 +221,7 @@ const Reference& JobExecutor::reference(std::size_t si, bool may_render) {
     ProgressBar bar2("second reference " + name, show);
     const Reference r2 = obtain_reference(
         second, m_p.scene_hashes[si], scene(si), m_opt.cache_dir, [&](double f) { bar2.update(f); }, true,
-        warn_below(bar2));
+        warn_below(bar2), m_opt.cancel);
     bar2.finish();
     json record = reference_agreement(*m_refs[si], r2);
     record["key"] = r2.key;

@@ -396,10 +396,12 @@ void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, Exp
 
 }  // namespace
 
-ExperimentConfig load_experiment(const fs::path& file) {
+ExperimentConfig load_experiment(const fs::path& file) { return parse_experiment(load_json_file(file), file); }
+
+ExperimentConfig parse_experiment(const json& source, const fs::path& file) {
   ExperimentConfig c;
   c.file = file;
-  c.source = load_json_file(file);
+  c.source = source;
   const std::string f = file.string();
   JsonReader r(c.source, f);
   c.name = r.string("name", file.stem().string());

@@ -90,6 +90,8 @@ struct ExperimentConfig {
 
 // Parses and validates; every problem raises ConfigError naming the file and key.
 ExperimentConfig load_experiment(const std::filesystem::path& file);
+// The same from parsed JSON; `file` names the source in messages and anchors the relative scene paths.
+ExperimentConfig parse_experiment(const json& source, const std::filesystem::path& file);
 
 // The expectations `pathlab check` tests when an experiment's "check" names none ({scene stem or "*":
 // [expectation, ...]}; analysis/check.py documents the tests). Each applies where its versions ran.

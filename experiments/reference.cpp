@@ -185,7 +185,7 @@ std::optional<json> verified_sidecar(const CacheEntry& e, std::string& problem) 
 
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
                            const fs::path& cache_dir, const std::function<void(double)>& progress, bool may_render,
-                           const std::function<void(const std::string&)>& warn) {
+                           const std::function<void(const std::string&)>& warn, const std::atomic<bool>* cancel) {
   const PixelBounds b = scene.pixel_bounds();
   const int w = b.width(), h = b.height();
   const std::size_t n = 3ull * w * h;
@@ -252,7 +252,9 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     st.threads = config.threads;
     st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
     st.progress = progress;
+    st.cancel = cancel;
     const RenderStats stats = render(scene, *algorithm, st, film);
+    if (cancel && cancel->load()) throw RenderCancelled();  // the cache entry stays as it was
     ref.mean = film.mean_image();
     ref.variance = film.variance_image();
     fs::remove(e.meta, ec);  // the entry is incomplete until its sidecar is written again

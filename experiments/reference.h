@@ -4,6 +4,7 @@
 // and never silently stale. Its per-pixel variance of the mean is kept, so its noise floor is known.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -54,6 +55,7 @@ std::optional<double> analytic_reference_value(const ExperimentConfig& config, c
 // lock an entry while they read or render it, so a reference two of them need is rendered once.
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
                            const std::filesystem::path& cache_dir, const std::function<void(double)>& progress,
-                           bool may_render, const std::function<void(const std::string&)>& warn);
+                           bool may_render, const std::function<void(const std::string&)>& warn,
+                           const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace pathlab::experiments

@@ -25,6 +25,7 @@ add_library(pathlab_renderer OBJECT
   metadata.cpp
   progress.cpp
   render.cpp
+  render_job.cpp
   sampling.cpp
   scene.cpp
   scene_loader.cpp

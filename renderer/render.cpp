@@ -156,6 +156,7 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
   const std::uint32_t end = st.first_sample + st.spp;
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
+      if (st.cancel && st.cancel->load(std::memory_order_relaxed)) return splats;
       const int x = fx + b.x0, y = fy + b.y0;
       const std::size_t image_pixel = static_cast<std::size_t>(y) * w + x;
       const std::size_t pixel = static_cast<std::size_t>(fy) * film.width() + fx;
@@ -234,7 +235,8 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
     tbb::parallel_for(0, threads, 1, [&](int) {
       enable_flush_to_zero();
       SampleSink sink(SampleSink::kCapacity);
-      for (int t = next_tile++; t < tiles; t = next_tile++) {
+      const auto cancelled = [&] { return st.cancel && st.cancel->load(std::memory_order_relaxed); };
+      for (int t = next_tile++; t < tiles && !cancelled(); t = next_tile++) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
         RenderStats& stats = tile_stats[static_cast<std::size_t>(t)];
         TileSplats* splats = render_tile(

@@ -3,8 +3,10 @@
 // from the film and counted in the returned RenderStats.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 
 #include "algorithm.h"
 #include "film.h"
@@ -27,6 +29,14 @@ struct RenderSettings {
   std::function<void(double)> progress;             // called with the finished fraction; may be empty
   std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
   std::vector<Film>* layers = nullptr;              // when set, receives one film per Algorithm::layers() entry
+  // When set and it turns true, each worker stops before its next pixel: render() returns early with an
+  // incomplete film, which the caller must discard (render_job() throws RenderCancelled).
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+// Thrown by the callers of render() that were given RenderSettings::cancel and saw it turn true.
+struct RenderCancelled : std::runtime_error {
+  RenderCancelled() : std::runtime_error("render cancelled") {}
 };
 
 // A film covering the scene's crop window (the whole image unless cropped).

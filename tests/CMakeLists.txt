@@ -67,6 +67,13 @@ target_compile_definitions(pathlab_throwaway_tests PRIVATE
 gtest_discover_tests(pathlab_throwaway_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS python)
 
+if(TARGET pathlab_python)
+  add_test(NAME python.module COMMAND /usr/bin/python3 -m unittest -v tests/python/test_module.py
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(python.module PROPERTIES LABELS python TIMEOUT 600
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PATHLAB_EXE=$<TARGET_FILE:pathlab>")
+endif()
+
 add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_analysis.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 # The committed results/ regenerate from their CSVs: check.txt and the cost tables, byte for byte.

@@ -1,5 +1,5 @@
-# The layering of the source tree: renderer/ includes nothing from experiments/ or app/, and experiments/
-# nothing from app/. Run as a test: cmake -DSRC=<source dir> -P tests/layers.cmake.
+# The layering of the source tree: renderer/ includes nothing from experiments/, app/ or python/, experiments/
+# nothing from app/ or python/, and python/ nothing from app/. Run as a test: cmake -DSRC=<source dir> -P tests/layers.cmake.
 # An include is resolved the way the targets' include paths resolve it: relative to the including file,
 # then in the layer's own folder and in the folders of the layers below it.
 function(check_layer layer allowed)
@@ -37,3 +37,4 @@ endfunction()
 
 check_layer(renderer "${SRC}/renderer")
 check_layer(experiments "${SRC}/experiments;${SRC}/renderer")
+check_layer(python "${SRC}/python;${SRC}/experiments;${SRC}/renderer")

@@ -1,0 +1,160 @@
+"""pathlab from Python: renders, scenes, the registries and experiments, with images as numpy arrays.
+
+    import pathlab
+    scene = pathlab.Scene.load("configs/scenes/cornell-box.json")
+    r = pathlab.render(scene, "v1.1", 64, width=128)
+    r.image            # H x W x 3 float32, linear radiance
+    pathlab.algorithms(), pathlab.samplers(), pathlab.scenes("configs/scenes")
+
+Renders go through the same code as `pathlab render` (the same arguments give the same pixels, bit for bit);
+the registries' facts are those of `pathlab catalog --json`. Bad arguments raise pathlab.ConfigError, a
+ValueError, with the command line's one-line message. Rendering releases the GIL; Ctrl-C stops a render within
+a fraction of a second. docs/python.md has a worked example.
+"""
+import csv as _csv
+import os as _os
+import sys as _sys
+
+from ._pathlab import ConfigError, Scene, read_exr, renderer_version, write_exr  # noqa: F401
+from . import _pathlab
+
+from ._build import PATHLAB_EXE as _EXE, SOURCE_DIR as _REPO
+
+__all__ = ["ConfigError", "Scene", "Render", "Results", "Verdict", "algorithms", "samplers", "scenes", "catalog",
+           "render", "run_experiment", "read_exr", "write_exr", "renderer_version"]
+
+
+def catalog():
+    """Every fact `pathlab catalog --json` prints: algorithms, samplers, pixel groups, check defaults, columns."""
+    return _pathlab.catalog()
+
+
+def algorithms():
+    """The registered algorithms: [{name, description, unbiased, samples_lights, light_tracing, required,
+    params}], params with every default filled in (a required one shown as "required")."""
+    return _pathlab.catalog()["algorithms"]
+
+
+def samplers():
+    """The registered samplers: [{name, description, independent, independent_pixels}]."""
+    return _pathlab.catalog()["samplers"]
+
+
+def scenes(dir="configs/scenes"):
+    """The scene files of a folder: [{name, path, width, height, purpose}], by name."""
+    return _pathlab.scenes(_os.fspath(dir))
+
+
+class Render:
+    """One render's outputs: image (H x W x 3 float32), variance (the same, or None), layers ({name: image}),
+    stats (rays by kind, path lengths, times), params (the algorithm's effective parameters), sampler."""
+
+    def __init__(self, d):
+        self.image, self.variance, self.layers = d["image"], d["variance"], d["layers"]
+        self.stats, self.params, self.sampler = d["stats"], d["params"], d["sampler"]
+
+    def __repr__(self):
+        h, w, _ = self.image.shape
+        return f"<pathlab.Render {w}x{h}, {self.stats.get('samples', '?')} samples>"
+
+
+def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler_params=None, seed=0, threads=0,
+           width=None, height=None, crop=None, pixel_filter="box", variance=False):
+    """Renders `scene` (a Scene, or a scene file's path) with `algorithm` at `spp` samples per pixel.
+
+    params and sampler_params are dicts of the parameters `pathlab algorithms --params` lists; width (height
+    defaults to it), height and crop ([x0, x1, y0, y1], fractions) override the scene's; pixel_filter "point"
+    sends every camera ray through the pixel centre. variance=True also returns the per-pixel variance of the
+    mean, which only independent samples give (refused otherwise, as on the command line)."""
+    if isinstance(scene, (str, _os.PathLike)):
+        scene = Scene.load(_os.fspath(scene))
+    if not isinstance(scene, Scene):
+        raise ConfigError(f"pathlab.render: scene: expected a pathlab.Scene or a scene file's path, got {scene!r}")
+    if not isinstance(variance, bool):
+        raise ConfigError(f"pathlab.render: variance: expected True or False, got {variance!r}")
+    return Render(_pathlab.render(scene, algorithm, spp, params, sampler, sampler_params, seed, threads, width,
+                                  height, crop, pixel_filter, variance))
+
+
+def _read_table(path, text):
+    with open(path, newline="") as f:
+        rows = list(_csv.DictReader(f))
+    for r in rows:
+        for k, v in r.items():
+            if k not in text:
+                try:
+                    r[k] = float(v)
+                except (TypeError, ValueError):
+                    pass
+    return rows
+
+
+class Verdict:
+    """One expectation's verdict as `pathlab check` reports it: scene, expectation (as configured), status
+    ("confirmatory" or "post hoc"), what (the claim), statistic with value and interval (the effect as numbers;
+    interval (None, None) where the test has none), effect (the same as text), p (family-adjusted: Holm, or
+    Bonferroni for the unbiasedness nulls), p_raw, verdict ("holds", "FAILED", "uninformative") and holds."""
+
+    def __init__(self, row):
+        t = row.test
+        self.scene, self.expectation, self.status, self.what = t.scene, t.expectation, row.status, row.what
+        self.statistic, self.value, lo, hi = t.estimate or (None, None, None, None)
+        self.interval = (lo, hi)
+        self.effect, self.p, self.p_raw, self.verdict = row.effect, row.p_adjusted, row.p, row.verdict
+        self.holds = row.verdict == "holds"
+
+    def __repr__(self):
+        return f"<pathlab.Verdict {self.verdict} [{self.status}]: {self.what}>"
+
+
+class Results:
+    """An experiment's output folder: runs and summary (lists of dicts, numbers as floats), manifest, and
+    check() (the verdicts of `pathlab check`)."""
+
+    def __init__(self, folder, complete=None):
+        import json
+        self.folder = _os.fspath(folder)
+        with open(_os.path.join(self.folder, "columns.json")) as f:
+            text = {c["name"] for c in json.load(f) if c["kind"] == "text"}
+        self.runs = _read_table(_os.path.join(self.folder, "runs.csv"), text)
+        summary = _os.path.join(self.folder, "summary.csv")
+        self.summary = _read_table(summary, text) if _os.path.isfile(summary) else []
+        with open(_os.path.join(self.folder, "manifest.json")) as f:
+            self.manifest = json.load(f)
+        self.complete = self.manifest.get("complete", False) if complete is None else complete
+
+    def check(self, include_post_hoc=False):
+        """The check's verdicts, as `pathlab check DIR` computes them (its report goes to a string, not stdout)."""
+        import contextlib
+        import io
+        analysis = _os.path.join(_REPO, "analysis")
+        if analysis not in _sys.path:
+            _sys.path.insert(0, analysis)
+        _os.environ.setdefault("PATHLAB_EXE", _EXE)  # the facts an old manifest lacks (analysis/catalog.py)
+        import check as _check
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            status, rows, summary = _check.report(["check", self.folder] +
+                                                  (["--include-post-hoc"] if include_post_hoc else []))
+        self.check_report = buf.getvalue()
+        return [Verdict(row) for row in rows]
+
+    def __repr__(self):
+        return f"<pathlab.Results {self.folder}: {len(self.runs)} runs{'' if self.complete else ', incomplete'}>"
+
+
+def run_experiment(config, out=None, *, cache=None, fresh=False, threads=None, progress=True):
+    """Runs an experiment (a config file's path, or a dict in that file's format whose relative scene paths are
+    relative to the current folder; its name defaults to out's folder name) into `out` (default
+    results/<name>) and returns its Results. Finished runs
+    are reused unless fresh; Ctrl-C abandons the run in progress (nothing of it is written) and keeps the
+    finished ones."""
+    if isinstance(config, dict):
+        config_file = _os.path.join(_os.getcwd(), "<dict>.json")
+        if "name" not in config:  # a file's name defaults to its stem; a dict's to the output folder's name
+            config = {**config, "name": _os.path.basename(_os.path.normpath(_os.fspath(out))) if out else "python"}
+    else:
+        config, config_file = _os.fspath(config), ""
+    r = _pathlab.run_experiment(config, config_file, _os.fspath(out) if out else "",
+                                _os.fspath(cache) if cache else "", fresh, threads, progress)
+    return Results(r["out"], r["complete"])

@@ -1,0 +1,38 @@
+#include "render_job.h"
+
+namespace pathlab {
+
+std::unique_ptr<Algorithm> prepare_render(const RenderJob& job, const RenderJobNames& names) {
+  auto algorithm = Algorithms::make(job.algorithm, job.params, names.params, "");
+  validate_sampler(job.sampler, names.sampler);
+  // The per-pixel sample variance / N is the variance of the mean only for independent samples.
+  if (job.variance && !algorithm->independent_samples())
+    throw ConfigError(names.variance + ": the per-pixel variance of the mean needs independent samples; these " +
+                      "parameters of " + job.algorithm + " share per-render state between samples (render several " +
+                      names.seed + " values instead)");
+  if (job.variance && !Samplers::info(job.sampler.name).independence.within_pixel)
+    throw ConfigError(names.variance + ": the per-pixel variance of the mean needs independent samples; sampler \"" +
+                      job.sampler.name + "\" correlates a pixel's samples (render several " + names.seed +
+                      " values and take the variance across them)");
+  return algorithm;
+}
+
+RenderedImage render_job(const RenderJob& job, const Algorithm& algorithm, const std::function<void(double)>& progress,
+                         const std::atomic<bool>* cancel) {
+  const Scene scene{SceneDesc(job.scene)};
+  RenderedImage out{make_film(scene), {}, algorithm.layers(), RenderStats()};
+  RenderSettings st;
+  st.spp = job.spp;
+  st.seed = job.seed;
+  st.threads = job.threads;
+  st.sampler = job.sampler;
+  st.filter = job.filter;
+  st.progress = progress;
+  st.cancel = cancel;
+  if (!out.layer_names.empty()) st.layers = &out.layers;
+  out.stats = render(scene, algorithm, st, out.film);
+  if (cancel && cancel->load()) throw RenderCancelled();
+  return out;
+}
+
+}  // namespace pathlab

@@ -1,0 +1,222 @@
+"""The Python module (import pathlab) against the command line it mirrors.
+
+Run by ctest with PYTHONPATH=BUILD/python and PATHLAB_EXE=BUILD/bin/pathlab. What is guarded:
+  - every algorithm with every sampler renders bit for bit the EXR `pathlab render` writes for the same arguments;
+  - the thread count changes no pixel;
+  - each kind of bad argument raises pathlab.ConfigError (a ValueError) with one line naming the argument;
+  - Ctrl-C (SIGINT) stops a render within 0.2 s;
+  - 100 renders of 128 x 128 in one process grow the resident set by less than 5 MB.
+"""
+import os
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+
+import pathlab
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+EXE = os.environ.get("PATHLAB_EXE", os.path.join(ROOT, "build", "release", "bin", "pathlab"))
+BOX = os.path.join(ROOT, "configs", "scenes", "cornell-box.json")
+
+
+def resident_kib():
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    raise RuntimeError("no VmRSS in /proc/self/status")
+
+
+class Registries(unittest.TestCase):
+    def test_the_facts_are_the_cli_catalog(self):
+        import json
+        cli = json.loads(subprocess.run([EXE, "catalog", "--json"], check=True, capture_output=True, text=True).stdout)
+        self.assertEqual(pathlab.catalog(), cli)
+        self.assertEqual([a["name"] for a in pathlab.algorithms()], [a["name"] for a in cli["algorithms"]])
+        self.assertIn({"name": "sobol", "independent": False, "independent_pixels": True,
+                       "description": next(s["description"] for s in cli["samplers"] if s["name"] == "sobol")},
+                      pathlab.samplers())
+
+    def test_scenes_lists_the_folder(self):
+        names = [s["name"] for s in pathlab.scenes(os.path.join(ROOT, "configs", "scenes"))]
+        self.assertIn("cornell-box", names)
+        self.assertEqual(names, sorted(names))
+
+    def test_a_scene_from_a_dict_resolves_extends(self):
+        scene = pathlab.Scene.from_dict({"extends": "cornell-box.json", "film": {"width": 40, "height": 30}},
+                                        os.path.join(ROOT, "configs", "scenes"))
+        self.assertEqual((scene.width, scene.height), (40, 30))
+        self.assertNotIn("extends", scene.describe())
+        self.assertEqual(pathlab.Scene.load(BOX).describe()["shapes"], scene.describe()["shapes"])
+
+
+class SameAsTheCommandLine(unittest.TestCase):
+    def test_every_algorithm_and_sampler_gives_the_cli_pixels(self):
+        scene = pathlab.Scene.load(BOX)
+        with tempfile.TemporaryDirectory() as d:
+            for a in pathlab.algorithms():
+                for s in pathlab.samplers():
+                    with self.subTest(algorithm=a["name"], sampler=s["name"]):
+                        out = os.path.join(d, f"{a['name']}-{s['name']}.exr")
+                        sets = [x for k, v in a["required"].items() for x in ("--set", f"{k}={v}")]
+                        subprocess.run([EXE, "render", "--scene", BOX, "--algorithm", a["name"], "--spp", "4",
+                                        "--width", "16", "--sampler", s["name"], "--seed", "3", "--out", out] + sets,
+                                       check=True, capture_output=True)
+                        r = pathlab.render(scene, a["name"], 4, params=a["required"], sampler=s["name"], seed=3,
+                                           width=16)
+                        self.assertEqual(r.image.dtype, np.float32)
+                        self.assertEqual(r.image.shape, (16, 16, 3))
+                        np.testing.assert_array_equal(r.image, pathlab.read_exr(out))
+
+    def test_the_thread_count_changes_no_pixel(self):
+        one = pathlab.render(BOX, "v1.1", 8, width=32, threads=1, seed=5)
+        two = pathlab.render(BOX, "v1.1", 8, width=32, threads=2, seed=5)
+        np.testing.assert_array_equal(one.image, two.image)
+        self.assertEqual(one.stats["samples"], 32 * 32 * 8)
+
+    def test_variance_crop_and_exr_round_trip(self):
+        r = pathlab.render(BOX, "v1.1", 4, width=32, crop=[0.25, 0.75, 0.0, 0.5], variance=True)
+        self.assertEqual(r.image.shape, (16, 16, 3))
+        self.assertEqual(r.variance.shape, (16, 16, 3))
+        self.assertTrue((r.variance >= 0).all())
+        with tempfile.TemporaryDirectory() as d:
+            pathlab.write_exr(os.path.join(d, "x.exr"), r.image)
+            np.testing.assert_array_equal(pathlab.read_exr(os.path.join(d, "x.exr")), r.image)
+
+
+class BadArguments(unittest.TestCase):
+    def assertRefused(self, fn, *fragments):
+        with self.assertRaises(pathlab.ConfigError) as cm:
+            fn()
+        message = str(cm.exception)
+        self.assertIsInstance(cm.exception, ValueError)
+        self.assertNotIn("\n", message)
+        for f in fragments:
+            self.assertIn(f, message)
+
+    def test_each_kind_of_error(self):
+        scene = pathlab.Scene.load(BOX)
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", "16"), "spp", "expected an integer", "'16'")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 0), "spp", "[1, 16777216]", "got 0")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", True), "spp")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, seed=-1), "seed")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, width=0), "width")
+        self.assertRefused(lambda: pathlab.render(scene, "v9", 4), "algorithm: unknown algorithm \"v9\"", "v1.1")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, params={"bogus": 1}), "params/bogus")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, params={"rr": "yes"}), "params/rr")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, sampler="halton"), "unknown sampler \"halton\"")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, sampler="sobol", variance=True),
+                           "variance", "sobol")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, crop=[0.5, 0.2, 0, 1]), "crop")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, pixel_filter="gauss"), "pixel_filter")
+        self.assertRefused(lambda: pathlab.Scene.load("/nonexistent/scene.json"), "/nonexistent/scene.json")
+        self.assertRefused(lambda: pathlab.Scene.from_dict({"extends": "cornell-box.json", "film": {"width": "wide"}},
+                                                           os.path.join(ROOT, "configs", "scenes")), "/film/width")
+        self.assertRefused(lambda: pathlab.Scene.from_dict([1, 2], ROOT), "expected a dict")
+        self.assertRefused(lambda: pathlab.run_experiment({"scenes": [BOX], "algorithms": ["v1.1"], "spp": [0]},
+                                                          tempfile.mkdtemp()), "spp")
+        self.assertRefused(lambda: pathlab.read_exr("/nonexistent.exr"), "/nonexistent.exr")
+
+
+def tiny_experiment(**extra):
+    config = {"scenes": [BOX], "algorithms": ["v0.75", "v1.1"], "spp": [4, 8], "trials": 6, "resolution": 16,
+              "reference": {"algorithm": "v1.1", "spp": 128},
+              "check": {"expectations": {"*": [{"test": "beats", "a": "v1.1", "b": "v0.75"}]}}}
+    config.update(extra)
+    return config
+
+
+class Experiments(unittest.TestCase):
+    def test_results_and_verdicts_are_those_of_the_cli(self):
+        with tempfile.TemporaryDirectory() as d:
+            res = pathlab.run_experiment(tiny_experiment(), os.path.join(d, "tiny"), cache=os.path.join(d, "cache"),
+                                         progress=False)
+            self.assertTrue(res.complete)
+            self.assertEqual(res.manifest["experiment"], "tiny")
+            self.assertEqual(len(res.runs), 2 * 2 * 6)
+            self.assertEqual({r["algorithm"] for r in res.runs}, {"v0.75", "v1.1"})
+            self.assertIsInstance(res.runs[0]["mse"], float)
+            self.assertEqual(len(res.summary), 2 * 2)
+            verdicts = res.check()
+            cli = subprocess.run([EXE, "check", res.folder, "--markdown", "--include-post-hoc"],
+                                 capture_output=True, text=True).stdout
+            rows = [l for l in cli.splitlines() if l.startswith("| ") and not l.startswith("| verdict")]
+            self.assertEqual(len(verdicts), len(rows))
+            for v, row in zip(verdicts, rows):
+                self.assertEqual(row.split(" | ")[0], "| " + v.verdict)
+                self.assertEqual(v.statistic, "MSE ratio")
+                lo, hi = v.interval
+                self.assertLessEqual(lo, v.value)
+                self.assertLessEqual(v.value, hi)
+                self.assertTrue(0.0 <= v.p <= 1.0)
+                self.assertEqual(v.holds, v.verdict == "holds")
+                self.assertEqual(v.expectation["test"], "beats")
+
+
+class Interrupt(unittest.TestCase):
+    def test_ctrl_c_stops_a_render_within_0_2_s(self):
+        sent = []
+
+        def interrupt():
+            sent.append(time.monotonic())
+            os.kill(os.getpid(), signal.SIGINT)
+
+        timer = threading.Timer(0.5, interrupt)
+        timer.start()
+        start = time.monotonic()
+        try:
+            with self.assertRaises(KeyboardInterrupt):
+                pathlab.render(BOX, "v1.1", 1 << 16, width=128)  # minutes, uninterrupted
+            stopped = time.monotonic()
+        finally:
+            timer.cancel()
+        self.assertEqual(len(sent), 1)
+        self.assertLess(stopped - sent[0], 0.2, f"stopped {stopped - sent[0]:.3f} s after SIGINT")
+        self.assertGreater(sent[0] - start, 0.4)
+        # the module is usable afterwards
+        self.assertEqual(pathlab.render(BOX, "v1.1", 1, width=8).image.shape, (8, 8, 3))
+
+
+    def test_ctrl_c_stops_an_experiment_and_leaves_no_partial_file(self):
+        with tempfile.TemporaryDirectory() as d:
+            out, cache = os.path.join(d, "long"), os.path.join(d, "cache")
+            config = tiny_experiment(spp=[4096], trials=50, resolution=64, allow_noisy_reference=True)
+            sent = []
+
+            def interrupt():
+                sent.append(time.monotonic())
+                os.kill(os.getpid(), signal.SIGINT)
+
+            timer = threading.Timer(2.0, interrupt)
+            timer.start()
+            try:
+                with self.assertRaises(KeyboardInterrupt):
+                    pathlab.run_experiment(config, out, cache=cache, progress=False)
+                stopped = time.monotonic()
+            finally:
+                timer.cancel()
+            self.assertLess(stopped - sent[0], 0.2, f"stopped {stopped - sent[0]:.3f} s after SIGINT")
+            for folder, _, files in os.walk(d):
+                self.assertEqual([f for f in files if ".tmp" in f], [], folder)
+
+
+class Memory(unittest.TestCase):
+    def test_100_renders_grow_the_resident_set_by_less_than_5_mb(self):
+        scene = pathlab.Scene.load(BOX)
+        for _ in range(10):  # allocator pools, the image module, TBB's threads
+            pathlab.render(scene, "v1.1", 1, width=128)
+        before = resident_kib()
+        for _ in range(100):
+            r = pathlab.render(scene, "v1.1", 1, width=128)
+            del r
+        grown = resident_kib() - before
+        self.assertLess(grown, 5 * 1024, f"the resident set grew by {grown} KiB")
+
+
+if __name__ == "__main__":
+    unittest.main()
