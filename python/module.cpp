@@ -2,7 +2,7 @@
 // Renders go through render_job.h like `pathlab render`, so the same arguments give the same pixels; registry
 // facts come from experiments/catalog.h like `pathlab catalog --json`. Bad arguments raise pathlab.ConfigError
 // (a ValueError) with the CLI's one-line message. The GIL is released while rendering; a pending signal
-// (Ctrl-C) is checked every 50 ms and cancels the render.
+// (Ctrl-C) is checked every 20 ms and cancels the render.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -102,7 +102,7 @@ struct PyScene {
   }
 };
 
-// Runs `work` on its own thread with the GIL released; every 50 ms the calling thread takes the GIL to run
+// Runs `work` on its own thread with the GIL released; every 20 ms the calling thread takes the GIL to run
 // Python's signal handlers, and on an exception (KeyboardInterrupt) sets `cancel`, waits for the work to
 // stop and re-raises it.
 template <typename Result>
@@ -113,7 +113,7 @@ Result run_interruptibly(std::atomic<bool>& cancel, std::function<Result()> work
   {
     py::gil_scoped_release release;
     std::thread worker(std::move(task));
-    while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+    while (done.wait_for(std::chrono::milliseconds(20)) != std::future_status::ready) {
       py::gil_scoped_acquire acquire;
       if (PyErr_CheckSignals() != 0) {
         interrupted = true;

@@ -156,11 +156,11 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
   const std::uint32_t end = st.first_sample + st.spp;
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
-      if (st.cancel && st.cancel->load(std::memory_order_relaxed)) return splats;
       const int x = fx + b.x0, y = fy + b.y0;
       const std::size_t image_pixel = static_cast<std::size_t>(y) * w + x;
       const std::size_t pixel = static_cast<std::size_t>(fy) * film.width() + fx;
       for (std::uint32_t s0 = st.first_sample; s0 < end; s0 += kPacket) {
+        if (st.cancel && st.cancel->load(std::memory_order_relaxed)) return splats;
         const int n = static_cast<int>(std::min<std::uint32_t>(kPacket, end - s0));
         for (int i = 0; i < n; ++i) {
           samplers[i]->start_pixel_sample(image_pixel, s0 + static_cast<std::uint32_t>(i));

@@ -29,7 +29,7 @@ struct RenderSettings {
   std::function<void(double)> progress;             // called with the finished fraction; may be empty
   std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
   std::vector<Film>* layers = nullptr;              // when set, receives one film per Algorithm::layers() entry
-  // When set and it turns true, each worker stops before its next pixel: render() returns early with an
+  // When set and it turns true, each worker stops before its next packet of samples: render() returns early with an
   // incomplete film, which the caller must discard (render_job() throws RenderCancelled).
   const std::atomic<bool>* cancel = nullptr;
 };

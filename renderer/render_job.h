@@ -47,7 +47,7 @@ struct RenderedImage {
 };
 
 // Renders the job with the algorithm prepare_render() made for it. progress gets the finished fraction; when
-// *cancel becomes true, each worker stops before its next pixel and RenderCancelled is thrown.
+// *cancel becomes true, each worker stops before its next packet of samples and RenderCancelled is thrown.
 RenderedImage render_job(const RenderJob& job, const Algorithm& algorithm,
                          const std::function<void(double)>& progress = {}, const std::atomic<bool>* cancel = nullptr);
 
