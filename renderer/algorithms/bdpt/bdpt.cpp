@@ -67,12 +67,8 @@ int strategy_layer(int s, int t) {
   return 1 + 2 * index;
 }
 
-// The hit record of a vertex on no surface (the pinhole, the background, a sampled light point).
-SurfaceHit no_hit() { return SurfaceHit{Vec3::Zero(), Vec3::Zero(), 0.0f, 0, 0}; }
-
 Vertex surface_vertex(const Scene& scene, const SurfaceHit& hit, const Vec3& wo, const Color& beta, float pdf_fwd) {
-  const Material& m = scene.material(hit);
-  return Vertex{Vertex::Kind::Surface, m.is_delta(), hit.p, hit.ng, wo, hit, beta, pdf_fwd, 0.0f, &m, 0};
+  return Vertex::surface(hit, scene.material(hit), wo, beta, pdf_fwd);
 }
 
 // The BRDF of a surface vertex toward its wo, two-sided: the frame faces wo, and f is zero for wi on the
@@ -194,32 +190,12 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
 int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera,
                    Vertex* z) {
   const Scene& scene = ctx.scene;
-  z[0] = Vertex{Vertex::Kind::Camera,
-                cam.delta,
-                camera.ray.o,
-                Vec3::Zero(),
-                Vec3::Zero(),
-                no_hit(),
-                Color::Ones(),
-                1.0f,
-                0.0f,
-                nullptr,
-                0};
+  z[0] = Vertex::camera(camera.ray.o, cam.delta);
   const float pdf_dir = cam.pdf(camera.ray.d);
   const auto& hit = camera_hit(ctx, camera);
   if (!hit) {
     if (!scene.background_light()) return 1;
-    z[1] = Vertex{Vertex::Kind::Background,
-                  false,
-                  Vec3::Zero(),
-                  -camera.ray.d,
-                  Vec3::Zero(),
-                  no_hit(),
-                  Color::Ones(),
-                  pdf_dir,
-                  0.0f,
-                  nullptr,
-                  *scene.background_light()};
+    z[1] = Vertex::background(-camera.ray.d, Color::Ones(), pdf_dir, *scene.background_light());
     return 2;
   }
   z[1] = surface_vertex(scene, *hit, -camera.ray.d, Color::Ones(), 0.0f);
@@ -247,17 +223,7 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
     const Frame f(w);
     const float r = R * std::sqrt(u_pos.x()), phi = 2.0f * kPi * u_pos.y();
     ray = Ray{scene.center() + R * w + r * std::cos(phi) * f.s + r * std::sin(phi) * f.t, -w, kInf};
-    y[0] = Vertex{Vertex::Kind::Background,
-                  false,
-                  Vec3::Zero(),
-                  -w,
-                  Vec3::Zero(),
-                  no_hit(),
-                  scene.background() / pdf_dir,
-                  pdf_dir,
-                  0.0f,
-                  nullptr,
-                  li};
+    y[0] = Vertex::background(-w, scene.background() / pdf_dir, pdf_dir, li);
     beta1 = scene.background() * (kPi * R * R / pdf_dir);
   } else {
     Vec3 p, n;
@@ -276,7 +242,7 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
     const Vec3 w_local = sample_cosine_hemisphere(u_dir);
     if (!(pdf_pos > 0.0f) || w_local.z() <= 0.0f) return 0;
     const SurfaceHit at{p, n, 0.0f, light.shape, prim};
-    y[0] = Vertex{Vertex::Kind::Light, false, p, n, Vec3::Zero(), at, light.Le / pdf_pos, pdf_pos, 0.0f, nullptr, li};
+    y[0] = Vertex::emitter(p, n, at, light.Le / pdf_pos, pdf_pos, li);
     ray = scene.spawn_ray(at, Frame(n).to_world(w_local));
     beta1 = light.Le * (kPi / pdf_pos);  // Le cos / (p_pos cos / pi)
   }
@@ -324,9 +290,7 @@ int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool lig
     }
     if (!hit) {
       if (light || !scene.background_light()) break;
-      v[n] = Vertex{
-          Vertex::Kind::Background, false, Vec3::Zero(), -wi, Vec3::Zero(), no_hit(), beta, pdf_fwd, 0.0f, nullptr,
-          *scene.background_light()};
+      v[n] = Vertex::background(-wi, beta, pdf_fwd, *scene.background_light());
       if (n >= 2) v[n - 2].pdf_rev = to_area(pdf_rev, cur, v[n - 2]);
       ++n;
       break;
@@ -519,67 +483,22 @@ class Bdpt final : public Algorithm {
   // weight is computed only for the connections that pass the first.
   Color connect(PathContext& ctx, const CameraModel& cam, Vertex* y, int s, Vertex* z, int t, std::array<int, 2>& pixel,
                 float& weight) const {
-    const Scene& scene = ctx.scene;
-    Vertex& pt = z[t - 1];
-    Color c = Color::Zero();
+    const Vertex& pt = z[t - 1];
     Vertex sampled;  // s = 1: the light point drawn from pt
-    Vertex* light = y;
+    Vertex* light = s == 1 ? &sampled : y;
     std::optional<Ray> shadow;  // the connection's visibility ray (none for s = 0)
-    if (s == 0) {
-      if (pt.kind == Vertex::Kind::Background)
-        c = pt.beta * scene.background();
-      else if (pt.kind == Vertex::Kind::Surface)
-        c = pt.beta * scene.emitted(pt.hit, pt.wo);
-      if (is_black(c)) return c;
-    } else if (t == 1) {
-      Vertex& qs = y[s - 1];
-      if (qs.kind == Vertex::Kind::Background || qs.delta) return c;
-      const auto px = cam.pixel_of(qs.p);
-      if (!px) return c;
-      pixel = *px;
-      const Vec3 to_cam = bdpt::direction(qs, pt);
-      const float d2 = (pt.p - qs.p).squaredNorm();
-      const float cos_q = qs.n.dot(to_cam);
-      const Color f =
-          qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f)) : scatter(qs, to_cam);
-      c = qs.beta * f * (cam.pdf_inside(-to_cam) / d2);
-      shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
-    } else if (s == 1) {
-      if (pt.kind != Vertex::Kind::Surface || pt.delta) return c;
-      ++ctx.counters.light_samples;
-      const auto ls = scene.sample_light(pt.p, ctx.sampler.next_2d(), m_p.light_sampling);
-      if (!ls) return c;
-      const bool sky = std::isinf(ls->dist);
-      sampled = Vertex{sky ? Vertex::Kind::Background : Vertex::Kind::Light,
-                       false,
-                       ls->p,
-                       sky ? Vec3(-ls->wi) : ls->n,
-                       Vec3::Zero(),
-                       no_hit(),
-                       ls->Le / ls->pdf,
-                       0.0f,
-                       0.0f,
-                       nullptr,
-                       ls->light};
-      sampled.pdf_fwd = bdpt::light_origin_density(scene, sampled);
-      light = &sampled;
-      c = pt.beta * scatter(pt, ls->wi) * ls->Le / ls->pdf;
-      shadow = scene.shadow_ray(pt.hit, *ls);
-    } else {
-      Vertex& qs = y[s - 1];
-      if (pt.kind != Vertex::Kind::Surface || pt.delta || qs.delta) return c;
-      const Vec3 d = pt.p - qs.p;
-      const float d2 = d.squaredNorm();
-      if (!(d2 > 0.0f)) return c;
-      const Vec3 w = d / std::sqrt(d2);  // from qs toward pt
-      c = qs.beta * scatter(qs, w) * scatter(pt, -w) * pt.beta / d2;
-      shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
-    }
+    Color c = s == 0   ? emission(ctx.scene, pt)
+              : t == 1 ? light_tracing(ctx.scene, cam, y[s - 1], pt, pixel, shadow)
+              : s == 1 ? luminaire_sample(ctx, pt, sampled, shadow)
+                       : inner(ctx.scene, y[s - 1], pt, shadow);
     if (is_black(c)) return c;
     if (t == 1)  // light tracing, (1, 1) included: light_paths subpaths per camera sample
       c /= m_p.light_paths;
     else if (s >= 2)
       c /= m_p.inner_rate();
+    auto mis = [&] {
+      return bdpt::mis_weight(ctx.scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths, m_p.inner_rate());
+    };
     if (shadow && m_p.connection_rr > 0.0f) {
       // Two stages, so that the weight is computed only for connections that pass the first.
       auto roulette = [&](float mean) {
@@ -590,7 +509,7 @@ class Bdpt final : public Algorithm {
         return true;
       };
       if (!roulette(c.mean())) return Color::Zero();
-      weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths, m_p.inner_rate());
+      weight = mis();
       if (!roulette((c * weight).mean())) return Color::Zero();
       ++ctx.counters.shadow_rays;
       return ctx.scene.occluded(*shadow) ? Color::Zero() : c;
@@ -599,8 +518,60 @@ class Bdpt final : public Algorithm {
       ++ctx.counters.shadow_rays;
       if (ctx.scene.occluded(*shadow)) return Color::Zero();
     }
-    weight = bdpt::mis_weight(scene, cam, light, s, z, t, m_p.heuristic, m_p.light_paths, m_p.inner_rate());
+    weight = mis();
     return c;
+  }
+
+  // The strategies' unweighted, unoccluded contributions C_{s,t}; each sets the visibility ray it needs.
+  // (s = 0) The camera subpath's last vertex is on an emitter or is the background.
+  static Color emission(const Scene& scene, const Vertex& pt) {
+    if (pt.kind == Vertex::Kind::Background) return pt.beta * scene.background();
+    if (pt.kind == Vertex::Kind::Surface) return pt.beta * scene.emitted(pt.hit, pt.wo);
+    return Color::Zero();
+  }
+
+  // (t = 1) The light subpath's last vertex qs seen from the pinhole pt: importance W = pdf of the direction,
+  // C = beta_qs f(qs -> pinhole) W / d^2, splatted to the pixel it falls into.
+  Color light_tracing(const Scene& scene, const CameraModel& cam, const Vertex& qs, const Vertex& pt,
+                      std::array<int, 2>& pixel, std::optional<Ray>& shadow) const {
+    if (qs.kind == Vertex::Kind::Background || qs.delta) return Color::Zero();
+    const auto px = cam.pixel_of(qs.p);
+    if (!px) return Color::Zero();
+    pixel = *px;
+    const Vec3 to_cam = bdpt::direction(qs, pt);
+    const float d2 = (pt.p - qs.p).squaredNorm();
+    const float cos_q = qs.n.dot(to_cam);
+    const Color f =
+        qs.kind == Vertex::Kind::Light ? Color(Color::Constant(cos_q > 0.0f ? cos_q : 0.0f)) : scatter(qs, to_cam);
+    shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
+    return qs.beta * f * (cam.pdf_inside(-to_cam) / d2);
+  }
+
+  // (s = 1) A luminaire sample from pt (next-event estimation): C = beta_pt f Le / p(light point), and the
+  // sampled point becomes the light subpath's only vertex for the MIS weight.
+  Color luminaire_sample(PathContext& ctx, const Vertex& pt, Vertex& sampled, std::optional<Ray>& shadow) const {
+    if (pt.kind != Vertex::Kind::Surface || pt.delta) return Color::Zero();
+    ++ctx.counters.light_samples;
+    const auto ls = ctx.scene.sample_light(pt.p, ctx.sampler.next_2d(), m_p.light_sampling);
+    if (!ls) return Color::Zero();
+    const bool sky = std::isinf(ls->dist);
+    sampled = sky ? Vertex::background(-ls->wi, ls->Le / ls->pdf, 0.0f, ls->light)
+                  : Vertex::emitter(ls->p, ls->n, Vertex::no_hit(), ls->Le / ls->pdf, 0.0f, ls->light);
+    sampled.pdf_fwd = bdpt::light_origin_density(ctx.scene, sampled);
+    shadow = ctx.scene.shadow_ray(pt.hit, *ls);
+    return pt.beta * scatter(pt, ls->wi) * ls->Le / ls->pdf;
+  }
+
+  // (s >= 2, t >= 2) An inner connection of qs and pt: C = beta_qs f_qs G f_pt beta_pt, G = 1 / d^2 here (the
+  // cosines are inside scatter()).
+  static Color inner(const Scene& scene, const Vertex& qs, const Vertex& pt, std::optional<Ray>& shadow) {
+    if (pt.kind != Vertex::Kind::Surface || pt.delta || qs.delta) return Color::Zero();
+    const Vec3 d = pt.p - qs.p;
+    const float d2 = d.squaredNorm();
+    if (!(d2 > 0.0f)) return Color::Zero();
+    const Vec3 w = d / std::sqrt(d2);  // from qs toward pt
+    shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
+    return qs.beta * scatter(qs, w) * scatter(pt, -w) * pt.beta / d2;
   }
 
   Params m_p;

@@ -45,6 +45,27 @@ struct Vertex {
   float pdf_rev;             // density the other side would have for it
   const Material* material;  // Surface
   std::uint32_t light;       // Light, Background: the light entry
+
+  // One constructor per kind, each setting the fields that kind uses (pdf_rev starts at 0; the others unused by
+  // a kind are zero).
+  static Vertex camera(const Vec3& pinhole, bool delta) {
+    return {Kind::Camera, delta, pinhole, Vec3::Zero(), Vec3::Zero(), no_hit(), Color::Ones(), 1.0f, 0.0f, nullptr, 0};
+  }
+  // The background as an emitter: `toward` is the direction its light travels at this vertex.
+  static Vertex background(const Vec3& toward, const Color& beta, float pdf_fwd, std::uint32_t light) {
+    return {Kind::Background, false, Vec3::Zero(), toward, Vec3::Zero(), no_hit(), beta, pdf_fwd, 0.0f, nullptr, light};
+  }
+  // A point on an emitting shape; `at` is where rays leave from (no_hit() for a luminaire sample, whose rays
+  // arrive instead).
+  static Vertex emitter(const Vec3& p, const Vec3& n, const SurfaceHit& at, const Color& beta, float pdf_fwd,
+                        std::uint32_t light) {
+    return {Kind::Light, false, p, n, Vec3::Zero(), at, beta, pdf_fwd, 0.0f, nullptr, light};
+  }
+  static Vertex surface(const SurfaceHit& hit, const Material& m, const Vec3& wo, const Color& beta, float pdf_fwd) {
+    return {Kind::Surface, m.is_delta(), hit.p, hit.ng, wo, hit, beta, pdf_fwd, 0.0f, &m, 0};
+  }
+  // The hit record of a vertex on no surface (the pinhole, the background, a sampled light point).
+  static SurfaceHit no_hit() { return SurfaceHit{Vec3::Zero(), Vec3::Zero(), 0.0f, 0, 0}; }
 };
 
 // The pinhole as a sensor of the rendered (cropped) film: a camera ray's direction has density
