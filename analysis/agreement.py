@@ -1,7 +1,7 @@
 #!/usr/bin/python3
-"""pathlab agreement DIR [--pair A,B]: does every version agree with every other, region by region?
+"""pathlab agreement DIR [--pair A,B]: does every algorithm agree with every other, region by region?
 
-Every unbiased version, with every sampler, has the same expected value for each pixel, so for each region
+Every unbiased algorithm, with every sampler, has the same expected value for each pixel, so for each region
 of a scene (the whole image, the pixels whose primary ray through the pixel centre hits one shape, the
 experiment's named window; experiments/region_means.h) the region means must agree. An experiment with an
 "agreement" key records them in region_means.csv: per run and region, the mean and the means of 16 groups
@@ -25,7 +25,7 @@ level alpha ("agreement": {"alpha"}, default 0.01) by Sidak's correction: a test
 below 1 - (1 - alpha)^(1/m).
 
 Some tests cannot hold, and the experiment says which and why ("agreement": {"exclude": [{scene,
-algorithms, regions, reason}]}): a version that cannot sample a delta lobe (v0.5 renders mirrors black),
+algorithms, regions, reason}]}): an algorithm that cannot sample a delta lobe (v0.5 renders mirrors black),
 or an estimator so heavy-tailed at the experiment's sample count that its trial means are skewed and its
 variance estimate misses the tail (the t-test's normal approximation does not hold). A test is excluded
 when its scene matches, one of its two labels runs one of the algorithms, and its region is one of

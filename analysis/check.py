@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """pathlab check DIR: the regression check, as paired statistical tests of what each scene is for.
 
-The unit of pairing. Trials share their seeds across versions (common random numbers), and every
+The unit of pairing. Trials share their seeds across algorithms (common random numbers), and every
 (spp, trial) point has a seed of its own, so for an equal-spp experiment the pairs
   d = log MSE_A - log MSE_B   over every (spp >= min_spp, trial)
 are independent of each other (they assume nothing of the samples within a pixel: each run's MSE is one
@@ -41,8 +41,8 @@ when p sits at its exact floor 2^-n; each slope test prints the half-width its d
 mean MSE ratio exp(mean d) with a 95% bootstrap interval over the pairs (fixed seed).
 
 Findings are printed, never failed on: the other MIS-against-plain comparisons (ratio, interval and a
-two-sided p), and N x MSE against spp for each version with its drift (slope of log(N MSE) on log N, 95%
-interval, from the reference-noise-corrected MSE; an unbiased version with independent samples is flat).
+two-sided p), and N x MSE against spp for each algorithm with its drift (slope of log(N MSE) on log N, 95%
+interval, from the reference-noise-corrected MSE; an unbiased algorithm with independent samples is flat).
 """
 import collections
 import contextlib
@@ -60,7 +60,7 @@ from stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedn
 # --- the data -----------------------------------------------------------------------------------------
 
 class Runs:
-    """The run rows of one experiment, indexed by (scene, version, spp, trial); a version is a label or,
+    """The run rows of one experiment, indexed by (scene, algorithm, spp, trial); an algorithm is a label or,
     where no label is named so, the label that runs that algorithm."""
 
     def __init__(self, res, min_spp):
@@ -80,7 +80,7 @@ class Runs:
 
     def pairs(self, scene, a, b, metric="mse"):
         """d = log E_A - log E_B over the pairs, E the run's error in `metric` less the reference's own noise
-        (error_values); None when a version is not in the scene. Returns (d, basis), basis "" when every
+        (error_values); None when an algorithm is not in the scene. Returns (d, basis), basis "" when every
         run's corrected error is positive, else a note that the comparison uses the raw errors."""
         la, lb = self.label(scene, a), self.label(scene, b)
         if la is None or lb is None:
@@ -120,7 +120,7 @@ def error_values(r, metric):
 
     The raw MSE against a reference R measures E|I - R|^2 = E|I - mu|^2 + E|R - mu|^2 (I and R independent
     renders, mu the truth): the reference's own noise is added to every run alike and pulls every ratio of
-    two versions' MSE toward 1, against the better one in "beats" and for the worse one in "not_worse".
+    two algorithms' MSE toward 1, against the better one in "beats" and for the worse one in "not_worse".
     The corrected MSE subtracts the reference's mean per-pixel variance of its mean (mse_corrected), an
     unbiased estimate of the run's own error since references use the independent sampler."""
     if metric == "region_mse":
@@ -318,13 +318,13 @@ def registration(manifest):
                                      if isinstance(x, dict)]
 
 
-def finding_pairs(versions):
+def finding_pairs(algorithms):
     """Each rung of the ladder against every rung below it, in the registry's order (by name)."""
-    return [(a, b) for i, a in enumerate(versions) for b in versions[:i]]
+    return [(a, b) for i, a in enumerate(algorithms) for b in algorithms[:i]]
 
 
-def findings(runs, scenes, covered, versions):
-    """Every pair of versions (finding_pairs), compared label against label within each sampler the
+def findings(runs, scenes, covered, algorithms):
+    """Every pair of algorithms (finding_pairs), compared label against label within each sampler the
     experiment ran (v1.1+sobol against bdpt+sobol, not against bdpt+independent)."""
     res = runs.res
     lines = []
@@ -335,7 +335,7 @@ def findings(runs, scenes, covered, versions):
             if key not in by_key or label == key[0]:
                 by_key[key] = label
         samplers = sorted({k[1] for k in by_key}, key=str)
-        for a, b in finding_pairs(versions):
+        for a, b in finding_pairs(algorithms):
             if (scene, a, b) in covered or (scene, b, a) in covered:
                 continue
             for sampler in samplers:
@@ -354,7 +354,7 @@ def findings(runs, scenes, covered, versions):
 
 
 def drift_diagnostics(res, runs, scenes):
-    """N x MSE per spp (trial mean, 95% t interval) and the slope of log(N MSE) on log N for each version.
+    """N x MSE per spp (trial mean, 95% t interval) and the slope of log(N MSE) on log N for each algorithm.
 
     MSE here is mse_corrected: the reference's own noise (its per-pixel variance of the mean, valid since
     references use the independent sampler) is subtracted, else it alone would make N MSE grow with N. Where
@@ -491,9 +491,9 @@ def report(argv):
         for e in expectations.get("*", []) + expectations.get(scene, []):
             if e["test"] == "beats" and e.get("metric", "mse") == "mse":
                 covered.add((scene, e["a"], e["b"]))
-    # Versions whose paths a depth cap cut (a truncated, biased estimate) are left out of the findings.
+    # Algorithms whose paths a depth cap cut (a truncated, biased estimate) are left out of the findings.
     capped = {r["algorithm"] for r in res.runs if float(r.get("depth_cap_hits", 0) or 0) > 0}
-    lines = findings(runs, scenes, covered, [v for v in res.versions() if v not in capped])
+    lines = findings(runs, scenes, covered, [v for v in res.algorithms() if v not in capped])
     if lines:
         print("\nfindings (not expectations; reported, not judged):")
         print("\n".join(lines))

@@ -9,8 +9,8 @@ pixel (the reference's own variance per pixel removed, as mse_corrected does) in
   - rest: all other pixels.
 A path seen through a mirror that reaches the light through another mirror is sampled only by the strategy
 that follows the camera subpath to the emitter (s = 0), the one v1.1 also has; so in those pixels no
-bidirectional strategy reduces the error per sample, and per unit time a version that costs more per sample
-does worse. The bound: if a version had v1.1's error per unit time in the mirror and light pixels and no error
+bidirectional strategy reduces the error per sample, and per unit time an algorithm that costs more per sample
+does worse. The bound: if an algorithm had v1.1's error per unit time in the mirror and light pixels and no error
 anywhere else, its whole-image RMSE ratio against v1.1 would be 1 / sqrt(v1.1's share of its error there).
 
 The trials are independent (each has its own seed); the 95% intervals are bootstraps over them (2000 resamples,
@@ -112,7 +112,7 @@ def main():
             else:
                 row += " | | | |"
             print(row)
-    print(f"\nBound: a version with {a.baseline}'s error per unit time in the mirror and light pixels and none "
+    print(f"\nBound: an algorithm with {a.baseline}'s error per unit time in the mirror and light pixels and none "
           "elsewhere has a whole-image RMSE ratio of 1 / sqrt(" + a.baseline + "'s share there):")
     for label in sorted(runs):
         if not label.startswith(a.baseline + "+"):

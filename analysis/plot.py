@@ -32,7 +32,7 @@ LINESTYLES = {"independent": "-", "stratified": "--", "sobol": ":"}
 
 
 def colour(res, scene, label, i):
-    versions = sorted(res.registered_versions(), key=lambda v: (not re.match(r"v\d", v), v))
+    versions = sorted(res.registered_algorithms(), key=lambda v: (not re.match(r"v\d", v), v))
     a = res.algorithm_of(scene, label)
     return PALETTE[versions.index(a) % len(PALETTE)] if a in versions else plt.cm.tab10(i % 10)
 

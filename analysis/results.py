@@ -134,13 +134,13 @@ class Results:
                 seen.append(r["label"])
         return seen
 
-    def versions(self):
-        """The versions this experiment ran, in the registry's order (sorted by name)."""
+    def algorithms(self):
+        """The algorithms this experiment ran, in the registry's order (sorted by name)."""
         return sorted({r["algorithm"] for r in self.runs})
 
-    def registered_versions(self):
-        """Every version registered when the experiment ran (the manifest's list), else the versions it ran."""
-        return self.manifest.get("registered_versions") or self.versions()
+    def registered_algorithms(self):
+        """Every algorithm registered when the experiment ran (the manifest's list), else the algorithms it ran."""
+        return self.manifest.get("registered_versions") or self.algorithms()
 
     def algorithm_of(self, scene, label):
         for r in self.summary:

@@ -15,7 +15,7 @@ void add_bench_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("bench", "Throughput against raw Embree for the same ray mix, thread scaling, peak memory");
   cmd->add_option("--scene", o->scene, "Scene (default configs/scenes/cornell-box.json)");
-  cmd->add_option("--algorithm", o->algorithm, "The headline version the targets judge (default v1.1)");
+  cmd->add_option("--algorithm", o->algorithm, "The headline algorithm the targets judge (default v1.1)");
   cmd->add_option("--width", o->width, "Square image size (default 256)");
   cmd->add_option("--spp", o->spp, "Samples per pixel (default 64)");
   cmd->add_option("--threads", o->threads, "Threads (default 2)");

@@ -54,10 +54,10 @@ std::string display(const json& value) {
 }  // namespace
 
 void add_catalog_commands(CLI::App& app) {
-  auto* algorithms = app.add_subcommand("algorithms", "List the registered versions of the ladder");
+  auto* algorithms = app.add_subcommand("algorithms", "List the registered algorithms of the ladder");
   auto as_json = std::make_shared<bool>(false), params = std::make_shared<bool>(false);
   algorithms->add_flag("--json", *as_json, "Print name, description, traits and default parameters as JSON");
-  algorithms->add_flag("--params", *params, "Print every parameter of each version with its effective default");
+  algorithms->add_flag("--params", *params, "Print every parameter of each algorithm with its effective default");
   algorithms->callback([as_json, params] {
     const json list = experiments::algorithms_json();
     if (*as_json) {

@@ -1,4 +1,4 @@
-// `pathlab render`: one scene, one version, one sampler; writes the EXR, a PNG preview and a JSON record.
+// `pathlab render`: one scene, one algorithm, one sampler; writes the EXR, a PNG preview and a JSON record.
 #include <iostream>
 
 #include "commands.h"
@@ -115,9 +115,10 @@ void run_render(const RenderOptions& o) {
 
 void add_render_command(CLI::App& app) {
   auto o = std::make_shared<RenderOptions>();
-  auto* render_cmd = app.add_subcommand("render", "Render a scene with one version; writes EXR, PNG preview and JSON");
+  auto* render_cmd =
+      app.add_subcommand("render", "Render a scene with one algorithm; writes EXR, PNG preview and JSON");
   render_cmd->add_option("--scene", o->scene, "Scene file (JSON)")->required();
-  render_cmd->add_option("--algorithm", o->algorithm, "Version name (see `pathlab algorithms`)")->required();
+  render_cmd->add_option("--algorithm", o->algorithm, "Algorithm name (see `pathlab algorithms`)")->required();
   render_cmd->add_option("--set", o->set, "Algorithm parameter key=value (repeatable)");
   render_cmd->add_option("--spp", o->spp, "Samples per pixel")->required();
   render_cmd->add_option("--sampler", o->sampler, "Sampler name (see `pathlab samplers`; default independent)");

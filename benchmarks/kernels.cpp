@@ -1,5 +1,5 @@
 // Google Benchmark kernels: the random stream, each sampling routine, BRDF evaluation and sampling,
-// light sampling, Embree queries on the Cornell box, one path sample per version, and the checksum that
+// light sampling, Embree queries on the Cornell box, one path sample per algorithm, and the checksum that
 // verifies a cache entry.
 // Run: build/release/benchmarks/pathlab_kernels (CI only checks that it runs, with a tiny min time).
 #include <benchmark/benchmark.h>
@@ -204,10 +204,10 @@ void BM_EmbreeOccluded(benchmark::State& state) {
 }
 BENCHMARK(BM_EmbreeOccluded);
 
-// One path sample of a version (required parameters at their probe values: v0 capped at 5 bounces).
-void BM_PathSample(benchmark::State& state, const std::string& version) {
+// One path sample of an algorithm (required parameters at their probe values: v0 capped at 5 bounces).
+void BM_PathSample(benchmark::State& state, const std::string& algorithm) {
   const Scene& scene = cornell();
-  const auto integ = Algorithms::make(version, probe_params(Algorithms::info(version).traits), "bench");
+  const auto integ = Algorithms::make(algorithm, probe_params(Algorithms::info(algorithm).traits), "bench");
   const auto s = create_sampler({"independent", json::object()}, {1, 0, 1u << 20});
   std::uint32_t i = 0;
   for (auto _ : state) {
@@ -222,7 +222,7 @@ void BM_PathSample(benchmark::State& state, const std::string& version) {
 }  // namespace
 }  // namespace pathlab
 
-// The per-version and per-sampler kernels come from the registries.
+// The per-algorithm and per-sampler kernels come from the registries.
 int main(int argc, char** argv) {
   for (const auto& s : pathlab::Samplers::names())
     benchmark::RegisterBenchmark(("BM_SamplerSample/" + s).c_str(),

@@ -155,15 +155,15 @@ ImageModuleCost image_module_cost() {
   return {static_cast<double>(in[1] - in[0]) / 1024.0, in[2]};
 }
 
-struct VersionRun {
+struct AlgorithmRun {
   std::string name;
   double seconds, rays_per_s, samples_per_s, rays_per_sample;
   double mean_vertices,
       share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
 };
 
-VersionRun time_version(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
-                        const std::string& sampler = "independent", json params = json::object()) {
+AlgorithmRun time_algorithm(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
+                            const std::string& sampler = "independent", json params = json::object()) {
   params.update(probe_params(Algorithms::info(name).traits));
   const auto integ = Algorithms::make(name, params, "bench");
   Film film = make_film(scene);
@@ -185,7 +185,7 @@ VersionRun time_version(const Scene& scene, const std::string& name, const Bench
 }
 
 // Where a best of repetitions starts: slower than any measurement.
-VersionRun unmeasured(const std::string& name) { return {name, 1e300, 0, 0, 0, 0, 0}; }
+AlgorithmRun unmeasured(const std::string& name) { return {name, 1e300, 0, 0, 0, 0, 0}; }
 
 // Everything one bench run measures.
 struct BenchResults {
@@ -193,23 +193,24 @@ struct BenchResults {
   ImageModuleCost image_module;
   std::size_t recorded_rays = 0;
   int recorded_spp = 0, passes = 0;
-  double raw = 0.0, raw_one_pass = 0.0;  // raw Embree rays/s on the headline version's recorded mix
+  double raw = 0.0, raw_one_pass = 0.0;  // raw Embree rays/s on the headline algorithm's recorded mix
   double raw_by_kind[3] = {0, 0, 0};
   std::size_t count_by_kind[3] = {0, 0, 0};
-  std::vector<VersionRun> runs;  // one per version, the headline's the best of the interleaved repetitions
-  VersionRun one, two;           // the headline version on one thread and on o.threads, the best of each
-  std::vector<std::pair<std::string, VersionRun>> samplers;  // the headline version with each sampler, the best of each
+  std::vector<AlgorithmRun> runs;  // one per algorithm, the headline's the best of the interleaved repetitions
+  AlgorithmRun one, two;           // the headline algorithm on one thread and on o.threads, the best of each
+  std::vector<std::pair<std::string, AlgorithmRun>>
+      samplers;  // the headline algorithm with each sampler, the best of each
   // Per sampler, its samples/s over the independent sampler's in each repetition (the two timed back to
   // back), sorted.
   std::map<std::string, std::vector<double>> sampler_ratios;
-  VersionRun area, solid_angle;            // the headline version with each light sampling strategy, the best of each
+  AlgorithmRun area, solid_angle;          // the headline algorithm with each light sampling strategy, the best of each
   std::vector<double> solid_angle_ratios;  // per repetition, solid angle's samples/s over area's just before, sorted
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
     throw std::logic_error("bench: the independent sampler is not registered");
   }
-  const VersionRun& headline(const std::string& algorithm) const {
+  const AlgorithmRun& headline(const std::string& algorithm) const {
     for (const auto& r : runs)
       if (r.name == algorithm) return r;
     throw std::logic_error("bench: " + algorithm + " is not registered");
@@ -217,9 +218,9 @@ struct BenchResults {
 };
 constexpr const char* kRayKindNames[] = {"camera", "indirect", "shadow"};
 
-// (a) The renderer's own ray mix for the headline version, recorded at a few spp and replayed through
+// (a) The renderer's own ray mix for the headline algorithm, recorded at a few spp and replayed through
 // Embree alone, interleaved with the headline render; returns the headline render's best repetition.
-VersionRun measure_raw(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+AlgorithmRun measure_raw(const Scene& scene, const BenchOptions& o, BenchResults& res) {
   std::vector<RecordedRay> rays;
   res.recorded_spp = std::min(o.spp, 8);
   // Replayed as often as it takes to trace as many rays as the render does, so that both are timed over
@@ -239,12 +240,12 @@ VersionRun measure_raw(const Scene& scene, const BenchOptions& o, BenchResults& 
   replay(scene, rays, o.threads);  // warm-up
   // The headline ratio: replay and the headline render interleaved, o.repeats times each, the best of each
   // kept (the minimum time is the measurement least disturbed by other work on a shared machine).
-  const VersionRun none = unmeasured(o.algorithm);
-  VersionRun headline_best = none;
+  const AlgorithmRun none = unmeasured(o.algorithm);
+  AlgorithmRun headline_best = none;
   for (int r = 0; r < o.repeats; ++r) {
     res.raw_one_pass = std::max(res.raw_one_pass, replay(scene, rays, o.threads));
     res.raw = std::max(res.raw, replay(scene, rays, o.threads, res.passes));
-    const VersionRun v = time_version(scene, o.algorithm, o, o.threads);
+    const AlgorithmRun v = time_algorithm(scene, o.algorithm, o, o.threads);
     if (v.seconds < headline_best.seconds) headline_best = v;
   }
   // The same rays by kind, for orientation (camera rays are coherent, shadow rays any-hit).
@@ -258,20 +259,21 @@ VersionRun measure_raw(const Scene& scene, const BenchOptions& o, BenchResults& 
   return headline_best;
 }
 
-// (b) Each version at the full settings, the headline version's being its best repetition of (a).
-void measure_versions(const Scene& scene, const BenchOptions& o, const VersionRun& headline_best, BenchResults& res) {
+// (b) Each algorithm at the full settings, the headline algorithm's being its best repetition of (a).
+void measure_algorithms(const Scene& scene, const BenchOptions& o, const AlgorithmRun& headline_best,
+                        BenchResults& res) {
   for (const auto& [name, info] : Algorithms::entries())
-    res.runs.push_back(name == o.algorithm ? headline_best : time_version(scene, name, o, o.threads));
+    res.runs.push_back(name == o.algorithm ? headline_best : time_algorithm(scene, name, o, o.threads));
 }
 
 void measure_samplers(const Scene& scene, const BenchOptions& o, BenchResults& res) {
-  const VersionRun none = unmeasured(o.algorithm);
-  // The headline version with each sampler, interleaved the same way, so their ratios come from one stretch of time.
+  const AlgorithmRun none = unmeasured(o.algorithm);
+  // The headline algorithm with each sampler, interleaved the same way, so their ratios come from one stretch of time.
   for (const auto& sampler : Samplers::names()) res.samplers.push_back({sampler, none});
   for (int r = 0; r < o.repeats; ++r) {
     double independent = 0.0;
     for (auto& [sampler, best] : res.samplers) {
-      const VersionRun v = time_version(scene, o.algorithm, o, o.threads, sampler);
+      const AlgorithmRun v = time_algorithm(scene, o.algorithm, o, o.threads, sampler);
       if (v.seconds < best.seconds) best = v;
       if (sampler == "independent")
         independent = v.samples_per_s;
@@ -283,14 +285,14 @@ void measure_samplers(const Scene& scene, const BenchOptions& o, BenchResults& r
 }
 
 void measure_light_sampling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
-  const VersionRun none = unmeasured(o.algorithm);
-  // The headline version with area and with solid-angle light sampling (when it samples lights),
+  const AlgorithmRun none = unmeasured(o.algorithm);
+  // The headline algorithm with area and with solid-angle light sampling (when it samples lights),
   // interleaved the same way.
   res.area = res.solid_angle = none;
   for (int r = 0; r < o.repeats && Algorithms::info(o.algorithm).traits.samples_lights; ++r) {
-    const VersionRun a = time_version(scene, o.algorithm, o, o.threads);
-    const VersionRun s =
-        time_version(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
+    const AlgorithmRun a = time_algorithm(scene, o.algorithm, o, o.threads);
+    const AlgorithmRun s =
+        time_algorithm(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
     if (a.seconds < res.area.seconds) res.area = a;
     if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
     if (a.samples_per_s > 0.0) res.solid_angle_ratios.push_back(s.samples_per_s / a.samples_per_s);
@@ -299,11 +301,12 @@ void measure_light_sampling(const Scene& scene, const BenchOptions& o, BenchResu
 }
 
 void measure_thread_scaling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
-  const VersionRun none = unmeasured(o.algorithm);
+  const AlgorithmRun none = unmeasured(o.algorithm);
   // Thread scaling, interleaved the same way.
   res.one = res.two = none;
   for (int r = 0; r < o.repeats; ++r) {
-    const VersionRun a = time_version(scene, o.algorithm, o, 1), b = time_version(scene, o.algorithm, o, o.threads);
+    const AlgorithmRun a = time_algorithm(scene, o.algorithm, o, 1),
+                       b = time_algorithm(scene, o.algorithm, o, o.threads);
     if (a.seconds < res.one.seconds) res.one = a;
     if (b.seconds < res.two.seconds) res.two = b;
   }
@@ -318,8 +321,8 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   d.width = d.height = o.width;
   const Scene scene(std::move(d));
 
-  const VersionRun headline_best = measure_raw(scene, o, res);
-  measure_versions(scene, o, headline_best, res);
+  const AlgorithmRun headline_best = measure_raw(scene, o, res);
+  measure_algorithms(scene, o, headline_best, res);
   measure_samplers(scene, o, res);
   measure_light_sampling(scene, o, res);
   measure_thread_scaling(scene, o, res);
@@ -328,7 +331,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
 
 std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   std::ostringstream csv;
-  csv << "metric,version,threads,value\n";
+  csv << "metric,algorithm,threads,value\n";
   csv << "raw_embree_mrays_per_s," << o.algorithm << "-mix," << o.threads << "," << res.raw * 1e-6 << "\n";
   csv << "raw_embree_mrays_per_s_one_pass," << o.algorithm << "-mix," << o.threads << "," << res.raw_one_pass * 1e-6
       << "\n";
@@ -377,7 +380,7 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
 std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   const PeakMemory& memory = res.memory;
   const ImageModuleCost& image_module = res.image_module;
-  const VersionRun& v11 = res.headline(o.algorithm);
+  const AlgorithmRun& v11 = res.headline(o.algorithm);
   std::ostringstream md;
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
@@ -386,9 +389,9 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
      << ". All figures from one run;"
      << " the replay, " << o.algorithm << " and thread-scaling figures are the best of " << o.repeats
      << " interleaved repetitions.\n\n"
-     << "v0 stops at `max_depth` 5; the other versions end paths by roulette alone (safety cap 10000), so their paths"
+     << "v0 stops at `max_depth` 5; the other algorithms end paths by roulette alone (safety cap 10000), so their paths"
      << " are at least as long as under a cap at depth 5: the last column is the share such a cap would cut.\n\n"
-     << "| version | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 "
+     << "| algorithm | Mrays/s | Msamples/s | rays/sample | vertices/path | paths deeper than 5 "
         "|\n|---|---|---|---|---|---|\n";
   for (const auto& r : res.runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | "

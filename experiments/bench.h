@@ -8,7 +8,7 @@
 namespace pathlab::experiments {
 
 struct BenchOptions {
-  // The headline version: the one the performance targets are about (the ladder's top rung).
+  // The headline algorithm: the one the performance targets are about (the ladder's top rung).
   std::string scene = "configs/scenes/cornell-box.json", out = "results/perf", algorithm = "v1.1";
   int width = 256, spp = 64, threads = 2, memory_width = 512, repeats = 3;
 };

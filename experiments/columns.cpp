@@ -9,7 +9,7 @@ const std::vector<Column>& run_columns() {
   static const std::vector<Column> cols = {
       {"experiment", "experiment name", Column::Kind::Text, [](R r) { return r.config.name; }},
       {"scene", "scene file stem", Column::Kind::Text, [](R r) { return r.scene; }},
-      {"algorithm", "registered version name", Column::Kind::Text, [](R r) { return r.algorithm.algorithm; }},
+      {"algorithm", "registered algorithm name", Column::Kind::Text, [](R r) { return r.algorithm.algorithm; }},
       {"label", "the algorithm entry's label (unique per experiment; names the sampler unless only the default)",
        Column::Kind::Text, [](R r) { return r.algorithm.label; }},
       {"sampler", "registered sampler name (pathlab samplers)", Column::Kind::Text,

@@ -240,14 +240,14 @@ void read_reference(JsonReader& r, ExperimentConfig& c) {
 }
 
 // An algorithm named by an expectation: one of the experiment's labels or algorithm names.
-std::string read_version_name(JsonReader& r, const std::string& key, const ExperimentConfig& c) {
+std::string read_algorithm_name(JsonReader& r, const std::string& key, const ExperimentConfig& c) {
   const std::string name = r.string(key);
   for (const auto& a : c.algorithms)
     if (a.label == name || a.algorithm == name) return name;
   r.fail_value(key, "an algorithm or label of the experiment");
 }
 
-std::vector<std::string> read_version_list(JsonReader& r, const std::string& key, const ExperimentConfig& c) {
+std::vector<std::string> read_algorithm_list(JsonReader& r, const std::string& key, const ExperimentConfig& c) {
   const json& list = r.array(key);
   if (list.empty()) r.fail_value(key, "a non-empty array of algorithms");
   std::vector<std::string> out;
@@ -255,7 +255,7 @@ std::vector<std::string> read_version_list(JsonReader& r, const std::string& key
     const json entry = {{"name", list[i]}};  // the reader keeps a reference: it must outlive it
     JsonReader one(entry, r.file(), r.key_path(key) + "/" + std::to_string(i));
     if (!list[i].is_string()) one.fail_value("name", "an algorithm name");
-    out.push_back(read_version_name(one, "name", c));
+    out.push_back(read_algorithm_name(one, "name", c));
   }
   return out;
 }
@@ -282,19 +282,19 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
       for (JsonReader& e : ex.object_array(it.key())) {
         const std::string test = e.choice("test", "", {"beats", "not_worse", "slope", "unbiased"});
         if (test == "beats") {
-          read_version_name(e, "a", c);
-          read_version_name(e, "b", c);
+          read_algorithm_name(e, "a", c);
+          read_algorithm_name(e, "b", c);
           e.choice("metric", "mse", {"mse", "mse_x_rays", "region_mse"});
           e.in_range("factor", 1.0, 1.0, 1e6);
         } else if (test == "not_worse") {
-          read_version_name(e, "a", c);
-          read_version_list(e, "than", c);
+          read_algorithm_name(e, "a", c);
+          read_algorithm_list(e, "than", c);
           e.in_range("margin", kCheckMargin, 0.0, 10.0);
         } else if (test == "unbiased") {
-          read_version_list(e, "algorithms", c);
+          read_algorithm_list(e, "algorithms", c);
         } else {
           // The band as [lo, hi], or as the expected slope and a margin either side.
-          read_version_list(e, "algorithms", c);
+          read_algorithm_list(e, "algorithms", c);
           if (e.has("band") == (e.has("expected") || e.has("margin")))
             e.fail_value("band", "either \"band\": [lo, hi] or \"expected\" with \"margin\"");
           if (e.has("band")) {
@@ -374,7 +374,7 @@ void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, Exp
     for (JsonReader& e : agreement.object_array("exclude")) {
       if (!scene_names.count(e.string("scene")))
         e.fail_value("scene", "the file stem of one of the experiment's scenes");
-      read_version_list(e, "algorithms", c);
+      read_algorithm_list(e, "algorithms", c);
       if (e.has("regions")) {
         const json& regions = e.array("regions");
         for (const json& name : regions)
@@ -388,7 +388,7 @@ void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, Exp
   for (const AlgorithmSpec& a : c.algorithms)
     if (!a.independent_samples)
       throw ConfigError(c.file.string() +
-                        ": /algorithms: expected versions whose pixels are independent (agreement pairs groups of "
+                        ": /algorithms: expected algorithms whose pixels are independent (agreement pairs groups of "
                         "pixels), got " +
                         a.label + ", whose samples share per-render state (bdpt's sds_photons)");
   c.region_means = true;
@@ -418,7 +418,7 @@ ExperimentConfig parse_experiment(const json& source, const fs::path& file) {
   const auto reference = Algorithms::make(c.reference.algorithm, c.reference.params, f, "/reference");
   c.reference.effective = reference->describe();
   if (!c.reference.analytic && !reference->independent_samples())
-    throw ConfigError(f + ": /reference/params: expected a version whose samples are independent (a reference's " +
+    throw ConfigError(f + ": /reference/params: expected an algorithm whose samples are independent (a reference's " +
                       "per-pixel variance is its noise), got one that shares per-render state (bdpt's sds_photons)");
   c.allow_noisy_reference = r.boolean("allow_noisy_reference", false);
   // Scenes whose own analytic value serves as their reference need no rendered one.

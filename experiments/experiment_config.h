@@ -94,7 +94,7 @@ ExperimentConfig load_experiment(const std::filesystem::path& file);
 ExperimentConfig parse_experiment(const json& source, const std::filesystem::path& file);
 
 // The expectations `pathlab check` tests when an experiment's "check" names none ({scene stem or "*":
-// [expectation, ...]}; analysis/check.py documents the tests). Each applies where its versions ran.
+// [expectation, ...]}; analysis/check.py documents the tests). Each applies where its algorithms ran.
 const json& default_expectations();
 // The expectations in force for a config's JSON (its "check"'s, else the defaults), and the settings of
 // their tests ({alpha, margin, min_spp}, defaults filled in).

@@ -14,8 +14,8 @@ namespace pathlab::experiments {
 namespace fs = std::filesystem;
 
 namespace {
-// Trials of one point share their seeds across the algorithms (common random numbers): every version sees
-// the same camera jitter, so differences between versions are not swamped by the pixel-coverage noise
+// Trials of one point share their seeds across the algorithms (common random numbers): every algorithm sees
+// the same camera jitter, so differences between algorithms are not swamped by the pixel-coverage noise
 // they all share. Seeds have the top bit clear; references set it (reference_seed), so the two never meet.
 std::uint64_t trial_seed(const ExperimentConfig& c, std::size_t point, int trial) {
   return mix64(mix64(c.seed) ^ (point * 0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(trial))) & ~(1ull << 63);

@@ -1,8 +1,8 @@
 // Region means of an image, for the agreement experiment (`pathlab agreement`): the mean over pixels and
 // channels of the whole film ("image"), of the pixels whose primary ray through the pixel centre hits each
 // shape (named after the shape; "background" for a miss), and of the experiment's named window if the
-// scene has one. Every unbiased version has the same expected value for each of them, whatever its
-// sampler, so comparing them across versions tests agreement region by region.
+// scene has one. Every unbiased algorithm has the same expected value for each of them, whatever its
+// sampler, so comparing them across algorithms tests agreement region by region.
 #pragma once
 
 #include <array>
@@ -30,7 +30,7 @@ ShapeRegions shape_regions(const Scene& scene);
 PixelBounds window_pixels(const std::array<float, 4>& window, int w, int h);
 
 // A region's pixels are dealt, in raster order, to kRegionGroups groups in turn (pixel k of the region to
-// group k mod kRegionGroups). Every version has the same expectation for a group's mean, and for samplers
+// group k mod kRegionGroups). Every algorithm has the same expectation for a group's mean, and for samplers
 // whose pixels are independent of each other the groups of one run are independent estimates: the unit
 // of pairing of `pathlab agreement`.
 inline constexpr std::size_t kRegionGroups = 16;

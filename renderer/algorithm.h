@@ -1,4 +1,4 @@
-// The algorithm interface and its registry. Each version lives in one file under algorithms/, reads its
+// The algorithm interface and its registry. Each algorithm lives in one file under algorithms/, reads its
 // Params from JSON (parse), is constructed from them (construct), and registers itself with one line.
 #pragma once
 
@@ -19,8 +19,8 @@
 
 namespace pathlab {
 
-// What a version builds once per render call, before the pixel loop, for every sample of that call to
-// read (bdpt's photon map of the paths that no connection samples). Null for the versions that need none.
+// What an algorithm builds once per render call, before the pixel loop, for every sample of that call to
+// read (bdpt's photon map of the paths that no connection samples). Null for the algorithms that need none.
 class RenderPass {
  public:
   virtual ~RenderPass() = default;
@@ -48,12 +48,12 @@ class Algorithm {
  public:
   virtual ~Algorithm() = default;
   // One sample of the radiance arriving along a camera ray, whose first hit is already traced (the
-  // version still counts the camera ray, through camera_hit in algorithms/common.h). What the sample
+  // algorithm still counts the camera ray, through camera_hit in algorithms/common.h). What the sample
   // gives other pixels (light tracing) or auxiliary layers goes to `sink`; the ladder never uses it.
   virtual Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                          SampleSink& sink) const = 0;
-  // The same for a ray not yet traced (tests and benchmarks that trace one sample at a time; a version
-  // with light tracing then loses its splats, so such tests leave those versions out).
+  // The same for a ray not yet traced (tests and benchmarks that trace one sample at a time; an algorithm
+  // with light tracing then loses its splats, so such tests leave those algorithms out).
   Color radiance(const Ray& camera_ray, const Scene& scene, Sampler& sampler, PathCounters& counters) const {
     SampleSink discarded;
     return radiance(CameraSample{camera_ray, scene.intersect(camera_ray, /*coherent=*/true)}, scene, sampler, counters,
@@ -66,7 +66,7 @@ class Algorithm {
   // False when samples share the prepared state, so that neither a pixel's samples nor different pixels
   // are independent: no per-pixel variance of the mean, no comparison that pairs pixels, no reference.
   virtual bool independent_samples() const { return true; }
-  // Names of the auxiliary layers the version writes into the sink (layer i + 1 is names[i]).
+  // Names of the auxiliary layers the algorithm writes into the sink (layer i + 1 is names[i]).
   virtual std::vector<std::string> layers() const { return {}; }
   // The effective parameters, echoed into every result's metadata and hashed into experiment fingerprints.
   virtual json describe() const = 0;
@@ -75,14 +75,14 @@ class Algorithm {
   virtual json parameters() const { return describe(); }
 };
 
-// A parameter a version cannot default (v0's max_depth), with the value that version-generic tools (the
-// bench, the kernels, the catalog's listing) build the version with when no configuration gives one.
+// A parameter an algorithm cannot default (v0's max_depth), with the value that algorithm-generic tools (the
+// bench, the kernels, the catalog's listing) build the algorithm with when no configuration gives one.
 struct RequiredParam {
   const char* key;
   int probe;
 };
 
-// What the version-generic code (tests, the bench, the analysis) needs to know about a version; each
+// What the algorithm-generic code (tests, the bench, the analysis) needs to know about an algorithm; each
 // algorithm class declares `static constexpr AlgorithmTraits kTraits`.
 struct AlgorithmTraits {
   bool unbiased = true;         // false: only a required parameter (max_depth) stops it, and the truncation is its bias
@@ -91,7 +91,7 @@ struct AlgorithmTraits {
   std::span<const RequiredParam> required{};  // parameters without a default
 };
 
-// {key: probe} for every required parameter of a version (an empty object for most).
+// {key: probe} for every required parameter of an algorithm (an empty object for most).
 inline json probe_params(const AlgorithmTraits& traits) {
   json p = json::object();
   for (const RequiredParam& r : traits.required) p[r.key] = r.probe;
@@ -106,7 +106,7 @@ struct AlgorithmInfo {
   std::function<std::unique_ptr<Algorithm>(JsonReader&)> make;  // reads the Params; the caller calls finish()
 };
 
-// The registered versions. Algorithms::make(name, params, source, where) builds one; unknown names and
+// The registered algorithms. Algorithms::make(name, params, source, where) builds one; unknown names and
 // parameters raise ConfigError naming `source` and the JSON path `where` (e.g. "/algorithms/2").
 using Algorithms = Registry<AlgorithmInfo>;
 

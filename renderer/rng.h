@@ -1,6 +1,6 @@
 // Hashing and a plain pseudo-random stream. Rng is one pcg32 stream keyed by a hash of up to three
 // integers, for code that needs a stream of its own (tests, benchmarks, the samplers' jitter); the
-// values a version draws come from a Sampler (sampler.h).
+// values an algorithm draws come from a Sampler (sampler.h).
 #pragma once
 
 #include <cstdint>

@@ -40,7 +40,7 @@ class SampleSink {
   std::vector<Entry>& entries() { return m_entries; }
   std::uint64_t dropped() const { return m_dropped; }
 
-  // Memory a version keeps across the samples of one worker (bdpt's subpath arrays), made on first use, so
+  // Memory an algorithm keeps across the samples of one worker (bdpt's subpath arrays), made on first use, so
   // the sample loop allocates nothing: n values of T, their contents left from the previous sample.
   template <typename T>
   T* workspace(std::size_t n) {

@@ -1,11 +1,11 @@
-// The sampler interface every version draws its random numbers from, and the registry of samplers.
+// The sampler interface every algorithm draws its random numbers from, and the registry of samplers.
 //
 // The render loop starts a sampler at (pixel, sample index); the values are then drawn in order, one
 // dimension per call: next_1d() takes one, next_2d() one pair (stratified and quasi-Monte Carlo samplers
 // stratify the two values of a pair jointly). The order is fixed and documented once, here:
 //   1. the pixel position (2D), drawn by the render loop for every filter, so the streams stay aligned;
-//   2. then per shaded vertex, in the order the version's code draws them (algorithms/common.h):
-//      the luminaire sample (2D) when the version samples luminaires (none at a delta vertex); the BRDF
+//   2. then per shaded vertex, in the order the algorithm's code draws them (algorithms/common.h):
+//      the luminaire sample (2D) when the algorithm samples luminaires (none at a delta vertex); the BRDF
 //      direction (2D), or the projected-solid-angle direction (2D); the roulette (1D) at the next vertex;
 //      v1.0m draws its second BRDF sample after the first.
 //      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D), then

@@ -7,6 +7,6 @@ const char* git_revision();
 // the build was made from); "" for a clean one.
 const char* git_diff_hash();
 // Part of every reference cache key: bump it whenever rendered values change (CHANGELOG.md says what
-// each version changed).
+// each algorithm changed).
 inline constexpr const char* kRendererVersion = "0.8.1";
 }  // namespace pathlab

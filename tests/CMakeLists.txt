@@ -42,7 +42,7 @@ pathlab_precompile_headers(pathlab_tests <gtest/gtest.h>)
 # the faster tests of the same routines leave unexercised), `python` the tests whose code is Python. .ci/run
 # leaves both out of the sanitizer run.
 set(long_gtests
-  *CornellBoxImageMeanAgrees* *EveryVersionMatchesTheExactIrradiance* *BdptAgreementTest* *BdptLightEdgesAgreement*
+  *CornellBoxImageMeanAgrees* *EveryAlgorithmMatchesTheExactIrradiance* *BdptAgreementTest* *BdptLightEdgesAgreement*
   *BdptMirror* *ShadowRayAgreement* *RouletteQOf0_05And0_99* IndependentSamplerRender.VarianceAcrossSeeds*
   BdptPhotons.CornellMirror*)
 list(JOIN long_gtests ":" long_filter)

@@ -13,17 +13,17 @@
 
 namespace pathlab::test {
 
-std::vector<std::string> versions() { return Algorithms::names(); }
+std::vector<std::string> algorithms() { return Algorithms::names(); }
 
-std::vector<std::string> unbiased_versions() {
+std::vector<std::string> unbiased_algorithms() {
   std::vector<std::string> out;
   for (const auto& [name, info] : Algorithms::entries())
     if (info.traits.unbiased) out.push_back(name);
   return out;
 }
 
-json test_params(const std::string& version, int max_depth) {
-  return Algorithms::info(version).traits.unbiased ? json::object() : json{{"max_depth", max_depth}};
+json test_params(const std::string& algorithm, int max_depth) {
+  return Algorithms::info(algorithm).traits.unbiased ? json::object() : json{{"max_depth", max_depth}};
 }
 
 std::string gtest_name(std::string name) {

@@ -17,13 +17,13 @@ namespace pathlab::test {
 inline const std::string kSourceDir = PATHLAB_SOURCE_DIR;
 inline const std::string kBinary = PATHLAB_BINARY;
 
-// The registry is the only list of versions: version-generic tests iterate over these.
-std::vector<std::string> versions();           // every registered version
-std::vector<std::string> unbiased_versions();  // those whose AlgorithmTraits say unbiased
-// A version's parameters for a test: none, or for a biased version (AlgorithmTraits::unbiased false) the
+// The registry is the only list of algorithms: algorithm-generic tests iterate over these.
+std::vector<std::string> algorithms();           // every registered algorithm
+std::vector<std::string> unbiased_algorithms();  // those whose AlgorithmTraits say unbiased
+// An algorithm's parameters for a test: none, or for a biased algorithm (AlgorithmTraits::unbiased false) the
 // depth cap it requires.
-json test_params(const std::string& version, int max_depth);
-// A version or scene name as a GoogleTest parameter name ("v1.0m" -> "v1_0m").
+json test_params(const std::string& algorithm, int max_depth);
+// An algorithm or scene name as a GoogleTest parameter name ("v1.0m" -> "v1_0m").
 std::string gtest_name(std::string name);
 
 // The white furnace: a closed cube of albedo a whose inner faces all emit Le, camera inside at its centre.

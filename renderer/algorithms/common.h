@@ -1,5 +1,5 @@
-// What the versions of the ladder share: the shading frame, ray tracing with accounting, BRDF and
-// luminaire sampling, MIS weights and Russian roulette. Each version composes these in its own file;
+// What the algorithms of the ladder share: the shading frame, ray tracing with accounting, BRDF and
+// luminaire sampling, MIS weights and Russian roulette. Each algorithm composes these in its own file;
 // none of them copies another's loop.
 #pragma once
 
@@ -15,7 +15,7 @@ struct PathContext {
   const Scene& scene;
   Sampler& sampler;
   PathCounters& counters;
-  LightSampling light_sampling = LightSampling::Area;  // of the versions that sample luminaires
+  LightSampling light_sampling = LightSampling::Area;  // of the algorithms that sample luminaires
 };
 
 // A hit prepared for shading: surfaces are two-sided, so the frame's normal is turned toward wo.
@@ -52,7 +52,7 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
 // needs (p_L of the light strategy, p_B the BRDF strategy would have for the same direction). Drawn in
 // two steps: draw_direct_light takes the random numbers and weighs the sample (nullopt when it
 // contributes nothing, so no shadow ray is needed; at a delta vertex, which no light sample can reach,
-// without drawing any), unoccluded traces its shadow ray. A version draws its
+// without drawing any), unoccluded traces its shadow ray. An algorithm draws its
 // BRDF sample between the two, so that the two samples' arithmetic, independent of each other, runs
 // back to back instead of on either side of a ray query; the random numbers are drawn in the same order.
 struct DirectLightSample {
@@ -95,7 +95,7 @@ inline float mis_weight(float pdf_a, float pdf_b, Heuristic h) {
 // Russian roulette: a vertex is shaded with probability q and the survivors' estimates divided by q.
 // q is constant, the path throughput's largest channel, or the vertex's largest albedo, clamped to
 // [q_min, q_max] with q_max < 1 so no path is certain to go on. An optional safety cap on the depth
-// ends the rest: each cap hit is truncation bias and is counted. Its keys, shared by every version but v0:
+// ends the rest: each cap hit is truncation bias and is counted. Its keys, shared by every algorithm but v0:
 //
 // | key        | type                               | default    | meaning                                      |
 // |------------|------------------------------------|------------|----------------------------------------------|
@@ -134,7 +134,7 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
   return static_cast<float>(p);
 }
 
-// The parameter sets of the versions: RouletteParams (the roulette's keys), DirectParams (with
+// The parameter sets of the algorithms: RouletteParams (the roulette's keys), DirectParams (with
 // light_sampling) and MisParams (with light_sampling and heuristic):
 //
 // | key            | type                    | default | meaning                                                  |
@@ -193,7 +193,7 @@ Color roulette_ray_radiance_est(PathContext& ctx, const Roulette& rr, SampleDire
   return Le + s->weight * inv_q * roulette_ray_radiance_est(ctx, rr, sample, y, s->wi, depth + 1, beta_y);
 }
 
-// The camera ray of the v1.x versions: L = Le(x) + L_r(x), the first hit always shaded.
+// The camera ray of the v1.x algorithms: L = Le(x) + L_r(x), the first hit always shaded.
 template <typename Reflected>
 Color first_hit_radiance(PathContext& ctx, const CameraSample& camera, Reflected reflected_radiance_est) {
   const auto& x = camera_hit(ctx, camera);
@@ -203,7 +203,7 @@ Color first_hit_radiance(PathContext& ctx, const CameraSample& camera, Reflected
   return Le + reflected_radiance_est(make_shading_point(ctx.scene, *x, -d), 0, Color::Ones());
 }
 
-// The indirect term of the v1.x versions: the reflected radiance at the point y that a B ray (direction
+// The indirect term of the v1.x algorithms: the reflected radiance at the point y that a B ray (direction
 // sample b from a vertex at `depth`) hit, shaded with the roulette's probability q and divided by it:
 //   f cos / p_B [xi < q] L_r(y) / q.
 template <typename Reflected>

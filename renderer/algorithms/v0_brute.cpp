@@ -37,7 +37,7 @@ class V0Brute final : public Algorithm {
     const Color Le = emitted_toward(ctx.scene, x, d);
     if (!x) return Le;
     if (depth >= m_p.max_depth) {
-      ++ctx.counters.depth_cap_hits;  // the truncated tail: the bias of this version
+      ++ctx.counters.depth_cap_hits;  // the truncated tail: the bias of this algorithm
       return Le;
     }
     return Le + reflected_radiance_est(ctx, make_shading_point(ctx.scene, *x, -d), depth);

@@ -47,7 +47,7 @@ std::uint64_t allocations_of_render(const Scene& scene, const Algorithm& integ, 
 }
 
 // 16 x 16 pixels at 4 and at 64 spp (16 times the samples, bounces and rays): the same count for every
-// version with every sampler on the box and on Veach's scene (sphere lights, glossy plates), on one
+// algorithm with every sampler on the box and on Veach's scene (sphere lights, glossy plates), on one
 // thread and on two; the samplers are made per tile, before its sample loop. (An
 // allocation per v1.1 bounce, put in to try the test, turned 1860 allocations into 31025.)
 TEST(Allocations, NoneInTheSampleLoop) {

@@ -46,7 +46,7 @@ PENDING_RERENDER = {"agreement"}
 # Committed results whose values the current renderer no longer reproduces (by rounding): each rendered with
 # light_sampling solid_angle by the renderer named, before the next one changed how a rectangle is sampled in
 # solid angle. Each is a known, named exception listed in CHANGELOG.md, to be rendered again; the test fails
-# once one of them records another version, so the list cannot outlive its reason.
+# once one of them records another algorithm, so the list cannot outlive its reason.
 PENDING_NEW_RENDERER = {}
 
 
@@ -153,7 +153,7 @@ class CommittedResultsTest(unittest.TestCase):
     def test_pending_renders_are_still_of_their_renderer(self):
         """The results the current renderer changed (PENDING_NEW_RENDERER) still record the renderer they were
         rendered by, and only it."""
-        for name, version in PENDING_NEW_RENDERER.items():
+        for name, algorithm in PENDING_NEW_RENDERER.items():
             with self.subTest(experiment=name):
                 manifest = json.loads(read(os.path.join(ROOT, "results", name, "manifest.json")))
                 self.assertEqual({v for _, v in values_of(manifest, "renderer_version")}, {version},

@@ -23,7 +23,7 @@ RAYS_PER_SAMPLE = {"v0.5": 3.0, "v0.75": 3.0, "v1.0": 4.5, "v1.0m": 6.5, "v1.1":
 
 
 def write_experiment(folder, rmse_at_1spp):
-    """A synthetic experiment: RMSE = c / sqrt(spp) per version, CI 2% of the mean."""
+    """A synthetic experiment: RMSE = c / sqrt(spp) per algorithm, CI 2% of the mean."""
     with open(os.path.join(folder, "summary.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, SUMMARY_COLS)
         w.writeheader()
@@ -58,7 +58,7 @@ def run(script, folder, *args):
 
 
 RUN_COLS = ["experiment", "scene", "algorithm", "label", "sampler", "mode", "spp", "trial", "mse", "mse_corrected", "rays_pp"]
-# MSE at 1 spp per scene and version: on the box light sampling and MIS within 3% of each other, BRDF
+# MSE at 1 spp per scene and algorithm: on the box light sampling and MIS within 3% of each other, BRDF
 # sampling far behind; on Veach's plates MIS far ahead of both plain strategies.
 MSE_AT_1SPP = {"cornell-box": {"v0.5": 0.5, "v0.75": 0.5, "v1.0": 0.0075, "v1.0m": 0.0077, "v1.1": 0.0078},
                "veach-mis": {"v0.5": 9e3, "v0.75": 40.0, "v1.0": 30.0, "v1.0m": 5.5, "v1.1": 5.5}}
@@ -67,8 +67,8 @@ MSE_AT_1SPP = {"cornell-box": {"v0.5": 0.5, "v0.75": 0.5, "v1.0": 0.0075, "v1.0m
 def write_runs(folder, trials=3, spps=(1, 2, 4, 8, 16, 32, 64, 128, 256), scale=None, slope=None, seed=7, sigma=0.02,
                reference_noise=None):
     """Synthetic runs at the demo's budget: MSE = c / spp with lognormal trial noise (sd `sigma` of log MSE,
-    like paired runs under common random numbers); `scale` multiplies some versions' MSE, `slope` sets one
-    version's RMSE slope on the box ({version: slope}); `reference_noise` ({scene: v}) adds a reference's
+    like paired runs under common random numbers); `scale` multiplies some algorithms' MSE, `slope` sets one
+    algorithm's RMSE slope on the box ({algorithm: slope}); `reference_noise` ({scene: v}) adds a reference's
     noise v to the raw MSE (mse_corrected stays the run's own error)."""
     import random
     rng = random.Random(seed)
@@ -208,7 +208,7 @@ class CheckTest(unittest.TestCase):
             self.assertIn("21 pairs", r.stdout)  # none dropped: 7 spp (4 to 256) x 3 trials
 
     def test_drift_is_flat_for_unbiased_runs_and_fitted_below_the_reference_resolution(self):
-        # MSE = c / N for every version: N x MSE is flat, within its interval. With one of v1.0m's corrected
+        # MSE = c / N for every algorithm: N x MSE is flat, within its interval. With one of v1.0m's corrected
         # errors at 256 spp not positive, its fit stops at 128 spp (and says so); with one at 16 spp, only
         # 4 and 8 spp would remain, and there is no estimate.
         def with_unresolved(d, spp):
@@ -229,7 +229,7 @@ class CheckTest(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d)
             out = run("check.py", d).stdout
-            self.assertEqual(len(drift_lines(out)), 10, out)  # 2 scenes x 5 versions
+            self.assertEqual(len(drift_lines(out)), 10, out)  # 2 scenes x 5 algorithms
             self.assertTrue(all(line.endswith(" flat") for line in drift_lines(out)), out)
         with tempfile.TemporaryDirectory() as d:
             out = with_unresolved(d, 256)

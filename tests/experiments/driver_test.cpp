@@ -49,7 +49,7 @@ std::vector<std::vector<std::string>> metric_columns(const Table& t) {
 }
 }  // namespace
 
-TEST(Driver, RmseFallsAtSlopeMinusOneHalfForAnUnbiasedVersion) {
+TEST(Driver, RmseFallsAtSlopeMinusOneHalfForAnUnbiasedAlgorithm) {
   // The furnace has an analytic reference, so the fit sees the estimator's error alone.
   const fs::path dir = scratch("slope");
   const json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},

@@ -188,7 +188,7 @@ TEST(Sharding, ARunJobWaitsForItsReferenceAndMergeNamesTheMissingJobs) {
   EXPECT_EQ(m.missing_references, std::vector<std::size_t>{0});
   EXPECT_EQ(read_csv(dir / "out/runs.csv").rows.size(), 2u);
   EXPECT_FALSE(fs::exists(dir / "out/summary.csv"));
-  // A shard from an earlier version of the config (other fingerprint) does not count.
+  // A shard from an earlier algorithm of the config (other fingerprint) does not count.
   json shard = load_json_file(shard_path(dir / "out", 9));
   shard["fingerprint"] = "stale";
   std::ofstream(shard_path(dir / "out", 9)) << shard.dump();

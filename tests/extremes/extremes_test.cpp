@@ -1,4 +1,4 @@
-// Numerical stability at the extremes: every version on configurations that push a limit. Each test
+// Numerical stability at the extremes: every algorithm on configurations that push a limit. Each test
 // asserts no NaN or Inf in the image, an invalid-sample count of 0, and the mean where it is known.
 #include <gtest/gtest.h>
 
@@ -78,7 +78,7 @@ TEST(Extremes, TinySphereLightOfRadius1eMinus5OfTheScene) {
   d.camera = Camera(Vec3(3.0f, 5, 0.01f), Vec3(0.3f, 0, 0), Vec3::UnitY(), 0.001f);  // beside the light
   const Scene scene(d);
   const double exact = 0.5 * L * r * r / (h * h);
-  for (const auto& v : test::versions()) {
+  for (const auto& v : test::algorithms()) {
     const auto res = render_centre(scene, v, 4096);
     expect_clean(res, v);
     if (v.rfind("v1", 0) == 0) {  // luminaire sampling finds the light every time
@@ -95,7 +95,7 @@ TEST(Extremes, LightCoveringTheHemisphere) {
   d.shapes.push_back(quad(Vec3(-s, h, -s), Vec3(s, h, -s), Vec3(s, h, s), Vec3(-s, h, s), 1, Color::Constant(L)));
   d.camera = Camera(Vec3(0.3f, 0.5f, 0.01f), Vec3(0.3f, 0, 0), Vec3::UnitZ(), 0.01f);
   const Scene scene(d);
-  for (const auto& v : test::versions()) {
+  for (const auto& v : test::algorithms()) {
     const auto res = render_centre(scene, v, 2048);
     expect_clean(res, v);
     // v1.0 is the documented failure here: it samples the emitter uniformly by area, so all but ~1e-6
@@ -120,7 +120,7 @@ TEST(Extremes, GlossyExponentsOf1e6AndZero) {
     d.width = d.height = 8;
     d.camera = Camera(Vec3(0.3f, 3, 0), Vec3(0, 0, 0), Vec3::UnitY(), 30.0f);
     const Scene scene(d);
-    for (const auto& v : test::versions())
+    for (const auto& v : test::algorithms())
       expect_clean(test::render_scene(scene, v, params_for(v), 64), v + " n=" + std::to_string(n));
   }
 }
@@ -132,7 +132,7 @@ TEST(Extremes, GrazingCamera) {
   d.width = d.height = 4;
   d.camera = Camera(Vec3(-900.0f, 1e-4f, 0), Vec3(900.0f, 0.0f, 0), Vec3::UnitY(), 1e-3f);
   const Scene scene(d);
-  for (const auto& v : test::versions()) expect_clean(test::render_scene(scene, v, params_for(v), 64), v);
+  for (const auto& v : test::algorithms()) expect_clean(test::render_scene(scene, v, params_for(v), 64), v);
 }
 
 TEST(Extremes, RouletteQOf0_05And0_99) {
@@ -141,7 +141,7 @@ TEST(Extremes, RouletteQOf0_05And0_99) {
   // (a^4 < q^3). So q = 0.05 runs in a furnace of albedo 0.1 (exact 1/0.9), q = 0.99 in one of 0.5.
   for (const auto& [q, a] : {std::pair{0.05, 0.1f}, std::pair{0.99, 0.5f}}) {
     const Scene scene(test::furnace_desc(a, 1.0f, 8));
-    for (const auto& v : test::unbiased_versions()) {
+    for (const auto& v : test::unbiased_algorithms()) {
       // bdpt connects every pair of its subpaths' vertices, about 100 x 100 per sample at q = 0.99: it gets
       // an eighth of the samples.
       const std::uint32_t spp = Algorithms::info(v).traits.light_tracing ? 32 : 256;
@@ -163,7 +163,7 @@ TEST(Extremes, RadianceScalesOf1eMinus8And1e8ScaleTheErrorLinearly) {
   // The same seeds on the furnace with Le scaled: roulette decisions do not depend on Le, so every pixel,
   // and so the RMSE against the analytic value, scales by exactly the same factor (to float rounding).
   const Scene base(test::furnace_desc(0.8f, 1.0f, 8));
-  for (const auto& v : test::versions()) {
+  for (const auto& v : test::algorithms()) {
     const auto r1 = test::render_scene(base, v, params_for(v), 16, 4);
     for (float scale : {1e-8f, 1e8f}) {
       const Scene scaled(test::furnace_desc(0.8f, scale, 8));
@@ -206,7 +206,7 @@ TEST(Extremes, DegenerateTrianglesAreHarmless) {
   d.camera = Camera(Vec3(0.3f, 5, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 40.0f);
   const Scene scene(d);
   EXPECT_EQ(scene.light_selection().pmf(0), 0.0f);
-  for (const auto& v : test::versions()) expect_clean(test::render_scene(scene, v, params_for(v), 32), v);
+  for (const auto& v : test::algorithms()) expect_clean(test::render_scene(scene, v, params_for(v), 32), v);
 }
 
 TEST(Extremes, CameraInsideGeometry) {
@@ -216,7 +216,7 @@ TEST(Extremes, CameraInsideGeometry) {
   d.width = d.height = 4;
   d.camera = Camera(Vec3(0, 3, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 60.0f);
   const Scene scene(d);
-  for (const auto& v : test::versions()) {
+  for (const auto& v : test::algorithms()) {
     const auto r = test::render_scene(scene, v, params_for(v), 16);
     expect_clean(r, v);
     EXPECT_EQ(r.film.mean_luminance(), 0.0) << v;
@@ -232,7 +232,7 @@ TEST(Extremes, RaysEscapingToTheBackground) {
   d.background = Color(0.25f, 0.5f, 1.0f);
   d.camera = Camera(Vec3::Zero(), Vec3(0, 0, 1), Vec3::UnitY(), 30.0f);
   const Scene scene(d);
-  for (const auto& v : test::versions()) {
+  for (const auto& v : test::algorithms()) {
     const auto r = test::render_scene(scene, v, params_for(v), 8);
     expect_clean(r, v);
     for (std::size_t p = 0; p < r.film.pixel_count(); ++p) {

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The fuzzers' dictionary, made from the sources so that it always holds today's keys: every key the loaders
 read through a JsonReader (scene, experiment, algorithm and sampler parameters), every option of a
-JsonReader.choice, every registered version and sampler name, the keys read by hand (the scene loader's
+JsonReader.choice, every registered algorithm and sampler name, the keys read by hand (the scene loader's
 "extends" and "remove", the plan's, shards' and cache sidecars') and the JSON punctuation. Usage: dictionary.py SOURCE_DIR OUT_FILE (libFuzzer's -dict
 format: one quoted token per line)."""
 import glob

@@ -1,4 +1,4 @@
-// Every scene of configs/scenes loads and renders at 16 spp with every version without a NaN or Inf.
+// Every scene of configs/scenes loads and renders at 16 spp with every algorithm without a NaN or Inf.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -20,31 +20,32 @@ std::vector<std::string> scene_names() {
 }
 }  // namespace
 
-class SceneVersionTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
+class SceneAlgorithmTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
-TEST_P(SceneVersionTest, RendersWithoutInvalidSamples) {
-  const auto& [scene_name, version] = GetParam();
+TEST_P(SceneAlgorithmTest, RendersWithoutInvalidSamples) {
+  const auto& [scene_name, algorithm] = GetParam();
   SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + scene_name + ".json");
   EXPECT_FALSE(d.purpose.empty());
   const double aspect = static_cast<double>(d.width) / d.height;
   d.height = 12;
   d.width = static_cast<int>(std::lround(12 * aspect));
   const Scene scene(std::move(d));
-  const json params = test::test_params(version, 20);
-  const auto r = test::render_scene(scene, version, params, 16, 5);
+  const json params = test::test_params(algorithm, 20);
+  const auto r = test::render_scene(scene, algorithm, params, 16, 5);
   EXPECT_EQ(r.stats.nan_samples, 0u);
   EXPECT_EQ(r.stats.inf_samples, 0u);
   EXPECT_EQ(r.stats.negative_samples, 0u);
   EXPECT_EQ(r.stats.samples, static_cast<std::uint64_t>(scene.desc().width) * scene.desc().height * 16);
-  // Light-sampling versions see every scene's light at once; BRDF sampling may miss the small light at 16 spp.
-  if (Algorithms::info(version).traits.samples_lights) {
+  // Light-sampling algorithms see every scene's light at once; BRDF sampling may miss the small light at 16 spp.
+  if (Algorithms::info(algorithm).traits.samples_lights) {
     EXPECT_GT(r.film.mean_luminance(), 0.0);
   }
   for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_TRUE(r.film.mean(p).allFinite());
 }
 
-INSTANTIATE_TEST_SUITE_P(AllScenesAllVersions, SceneVersionTest,
-                         ::testing::Combine(::testing::ValuesIn(scene_names()), ::testing::ValuesIn(test::versions())),
+INSTANTIATE_TEST_SUITE_P(AllScenesAllAlgorithms, SceneAlgorithmTest,
+                         ::testing::Combine(::testing::ValuesIn(scene_names()),
+                                            ::testing::ValuesIn(test::algorithms())),
                          [](const auto& info) {
                            return test::gtest_name(std::get<0>(info.param) + "_" + std::get<1>(info.param));
                          });

@@ -127,7 +127,7 @@ wait_for_job() {
 cat > "$dir/sweep.json" << EOF
 {
   "name": "slurm-test",
-  "comment": "tests/slurm/cluster_test.sh: two scenes (one with a rendered reference, one analytic), two versions",
+  "comment": "tests/slurm/cluster_test.sh: two scenes (one with a rendered reference, one analytic), two algorithms",
   "scenes": ["$source_dir/configs/scenes/cornell-box.json", "$source_dir/configs/scenes/furnace.json"],
   "algorithms": ["v1.1", "v0.75"],
   "spp": [1, 4],

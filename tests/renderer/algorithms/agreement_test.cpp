@@ -1,4 +1,4 @@
-// Every registered version agrees on the Cornell box: a per-pixel z-test of each version against a v1.1
+// Every registered algorithm agrees on the Cornell box: a per-pixel z-test of each algorithm against a v1.1
 // reference (the method of Mitsuba's render regression tests), Sidak-corrected alpha = 0.01 over the
 // pixels and channels; at least 99% of pixels must pass.
 #include <gtest/gtest.h>
@@ -30,12 +30,12 @@ class AgreementTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   const std::string& name = GetParam();
-  // A biased version gets a depth cap: with albedos <= 0.725 and an open box, the tail beyond 40 bounces
+  // A biased algorithm gets a depth cap: with albedos <= 0.725 and an open box, the tail beyond 40 bounces
   // is below 0.725^40 = 2.6e-6 of the image, far below the per-pixel noise at these sample counts.
   const json params = test::test_params(name, 40);
   // Without light sampling, pixels lit only indirectly (the blocks' front faces) are heavy-tailed: at
   // 2048 spp v0.5 finds the light in 1 sample of 2048 there, and a z-test on so few non-zero samples is
-  // not normal. Versions that do not sample lights get 8 times the samples.
+  // not normal. Algorithms that do not sample lights get 8 times the samples.
   const bool nee = Algorithms::info(name).traits.samples_lights;
   const auto r = test::render_scene(cornell(), name, params, nee ? 2048 : 16384, 7);
   const auto z = test::pixel_z_test(r.film, reference().film, test::sidak(0.01, 3.0 * kRes * kRes));
@@ -43,7 +43,7 @@ TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   EXPECT_LE(z.failed, static_cast<int>(0.01 * kRes * kRes)) << name << ": " << z.failed << " pixels failed" << z.report;
 }
 
-INSTANTIATE_TEST_SUITE_P(Versions, AgreementTest, ::testing::ValuesIn(test::versions()),
+INSTANTIATE_TEST_SUITE_P(Algorithms, AgreementTest, ::testing::ValuesIn(test::algorithms()),
                          [](const auto& info) { return test::gtest_name(info.param); });
 
 // The pair that exposed the shadow-ray bug of renderer 0.5.0 (results/agreement-large-light): under
@@ -60,8 +60,8 @@ TEST(ShadowRayAgreement, BrdfSamplingAndMisAgreeUnderTheLargeLight) {
   d.width = d.height = 64;
   d.crop = {0.14f, 0.5f, 0.2f, 0.42f};
   const Scene scene(std::move(d));
-  auto patch_mean = [&](const std::string& version) {
-    const auto r = test::render_scene(scene, version, json::object(), 65536, 5, 0, "independent", true);
+  auto patch_mean = [&](const std::string& algorithm) {
+    const auto r = test::render_scene(scene, algorithm, json::object(), 65536, 5, 0, "independent", true);
     Eigen::Array3d sum = Eigen::Array3d::Zero(), var = Eigen::Array3d::Zero();
     for (std::size_t p = 0; p < r.film.pixel_count(); ++p) {
       sum += r.film.mean(p).cast<double>();

@@ -387,7 +387,7 @@ namespace pathlab {
 
 // Per-pixel agreement with v1.1 (test::pixel_z_test, Sidak-corrected alpha = 0.01 over pixels and
 // channels, at most 1% of pixels failing), box filter, on the scenes with glossy lobes, sphere lights and
-// the background; cornell-box is in agreement_test.cpp with every version. v1.1's glossy caustics are
+// the background; cornell-box is in agreement_test.cpp with every algorithm. v1.1's glossy caustics are
 // heavy-tailed (its 1024-spp images sit below its 16384-spp ones there), so its reference has 16 times
 // bdpt's samples.
 class BdptAgreementTest : public ::testing::TestWithParam<std::string> {};

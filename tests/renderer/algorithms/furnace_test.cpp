@@ -1,5 +1,5 @@
-// The analytic furnace through every version: a closed diffuse cube of albedo a emitting Le everywhere.
-// Unbiased versions must give Le / (1 - a) within 3 standard errors estimated from the render itself;
+// The analytic furnace through every algorithm: a closed diffuse cube of albedo a emitting Le everywhere.
+// Unbiased algorithms must give Le / (1 - a) within 3 standard errors estimated from the render itself;
 // v0 with max_depth N must give exactly the truncated sum Le (1 - a^(N+1)) / (1 - a).
 #include <gtest/gtest.h>
 
@@ -16,7 +16,7 @@ void PrintTo(const FurnaceCase& c, std::ostream* os) { *os << c.algorithm << " a
 
 class FurnaceTest : public ::testing::TestWithParam<FurnaceCase> {};
 
-TEST_P(FurnaceTest, UnbiasedVersionsConvergeToLeOverOneMinusA) {
+TEST_P(FurnaceTest, UnbiasedAlgorithmsConvergeToLeOverOneMinusA) {
   const auto c = GetParam();
   const float Le = 0.5f;
   const Scene scene(test::furnace_desc(c.albedo, Le, 8));
@@ -31,11 +31,11 @@ TEST_P(FurnaceTest, UnbiasedVersionsConvergeToLeOverOneMinusA) {
 
 std::vector<FurnaceCase> furnace_cases() {
   std::vector<FurnaceCase> out;
-  for (const auto& a : test::unbiased_versions())
+  for (const auto& a : test::unbiased_algorithms())
     for (float albedo : {0.3f, 0.8f, 0.95f}) out.push_back({a, albedo});
   return out;
 }
-INSTANTIATE_TEST_SUITE_P(Versions, FurnaceTest, ::testing::ValuesIn(furnace_cases()), [](const auto& info) {
+INSTANTIATE_TEST_SUITE_P(Algorithms, FurnaceTest, ::testing::ValuesIn(furnace_cases()), [](const auto& info) {
   return test::gtest_name(info.param.algorithm + "_a" + std::to_string(static_cast<int>(info.param.albedo * 100)));
 });
 

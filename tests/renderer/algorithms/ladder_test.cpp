@@ -1,4 +1,4 @@
-// Each version is what it claims: the registry, MIS weights, ray accounting, roulette path lengths,
+// Each algorithm is what it claims: the registry, MIS weights, ray accounting, roulette path lengths,
 // and mirrors under light sampling.
 #include <gtest/gtest.h>
 
@@ -12,14 +12,14 @@ namespace pathlab {
 using algorithms::Heuristic;
 using algorithms::mis_weight;
 
-TEST(Registry, AlgorithmsListsEveryVersion) {
+TEST(Registry, AlgorithmsListsEveryAlgorithm) {
   const auto names = Algorithms::names();
   std::string out;
   ASSERT_EQ(test::run_command(test::kBinary + " algorithms", &out), 0);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), static_cast<long>(names.size()));
   for (const auto& [name, info] : Algorithms::entries())
     EXPECT_NE(out.find(name + "  " + info.description + "\n"), std::string::npos) << out;
-  // --json carries each version's traits and effective defaults: every parameter, including those that
+  // --json carries each algorithm's traits and effective defaults: every parameter, including those that
   // describe() leaves out at their defaults, and each of them is accepted back with the same meaning.
   ASSERT_EQ(test::run_command(test::kBinary + " algorithms --json 2>/dev/null", &out), 0);
   const json j = json::parse(out);
@@ -61,7 +61,7 @@ TEST(Registry, UnknownAlgorithmAndParameterAreConfigErrors) {
 }
 
 // A required parameter has no default: leaving any one of them out is a ConfigError naming its key. Only
-// biased versions need one (what stops v0 is its bias).
+// biased algorithms need one (what stops v0 is its bias).
 TEST(Registry, RequiredParametersHaveNoDefault) {
   int required = 0;
   for (const auto& [name, info] : Algorithms::entries()) {
@@ -185,7 +185,7 @@ SceneDesc mirror_scene() {
 }
 }  // namespace
 
-TEST(Mirror, LightSamplingVersionsStillSeeTheLightInAMirror) {
+TEST(Mirror, LightSamplingAlgorithmsStillSeeTheLightInAMirror) {
   const Scene scene(mirror_scene());
   ASSERT_GT(scene.light_pdf(Vec3::Zero(), *scene.intersect(Ray{Vec3(0, 0, 1e-3f), Vec3(1, 0, 1).normalized(), kInf})),
             0.0f);

@@ -1,4 +1,4 @@
-// Direct lighting against exact answers, through every registered version: a diffuse receiver (albedo a)
+// Direct lighting against exact answers, through every registered algorithm: a diffuse receiver (albedo a)
 // on the plane y = 0 under one luminaire whose own material is black, so the outgoing radiance is exactly
 // a / pi E with E the irradiance:
 //   polygon (Lambert's formula; Arvo 1995, eq. 3.1-3.3): E = L / 2 |sum_i Theta_i (Gamma_i . n)|, Theta_i
@@ -8,9 +8,9 @@
 //     horizon: E = pi L (r / d)^2 cos theta.
 // Each estimate passes a two-sided z-test against the exact value (independent samples of the
 // `independent` sampler), Sidak-corrected alpha = 0.01 over every (case, configuration) pair: 21 cases x
-// (6 versions + the 3 that sample luminaires again with solid-angle sampling), |z| < 3.9, where a bound
+// (6 algorithms + the 3 that sample luminaires again with solid-angle sampling), |z| < 3.9, where a bound
 // of 3 standard errors would flag a correct pair in about every fourth run of this suite.
-// The versions that sample luminaires also resolve 0.1% (3 standard errors <= 0.1% of the value), which is
+// The algorithms that sample luminaires also resolve 0.1% (3 standard errors <= 0.1% of the value), which is
 // the size of the loss that shadow rays stopping on their own light caused at (0.8, 0, 0). And every
 // luminaire sample from the receiver, whose segment is clear of other geometry, is unoccluded.
 #include <gtest/gtest.h>
@@ -147,7 +147,7 @@ Estimate estimate(const Scene& scene, const Algorithm& algorithm, const Vec3& re
   PathCounters counters;
   double sum = 0.0, sum2 = 0.0;
   std::uint64_t n = 0;
-  // Batches until 3 standard errors resolve 0.1%; versions without shadow rays are the control and stop
+  // Batches until 3 standard errors resolve 0.1%; algorithms without shadow rays are the control and stop
   // at 1e6 samples (a luminaire miss costs them nothing, and they are held to their own 3 standard errors).
   for (std::uint64_t budget = 8000000; n < budget;) {
     for (int i = 0; i < 250000; ++i, ++n) {
@@ -165,15 +165,15 @@ Estimate estimate(const Scene& scene, const Algorithm& algorithm, const Vec3& re
 }
 
 json default_params(const std::string& name) {
-  return test::test_params(name, 2);  // a biased version's cap is required; 1 bounce is exact here
+  return test::test_params(name, 2);  // a biased algorithm's cap is required; 1 bounce is exact here
 }
 
-// Every registered version with its defaults, and again with solid-angle light sampling where it takes
+// Every registered algorithm with its defaults, and again with solid-angle light sampling where it takes
 // the key. A function, not a constant: the registry fills during static initialisation of another library.
 std::vector<std::pair<std::string, json>> configurations() {
   std::vector<std::pair<std::string, json>> out;
   for (const std::string& name : Algorithms::names()) {
-    // One radiance() call per ray is the whole estimate only for versions without light tracing (whose
+    // One radiance() call per ray is the whole estimate only for algorithms without light tracing (whose
     // splats need the render loop's film; bdpt is tested in bdpt_test.cpp).
     if (Algorithms::info(name).traits.light_tracing) continue;
     out.push_back({name, default_params(name)});
@@ -192,16 +192,16 @@ double alpha() { return test::sidak(0.01, static_cast<double>(cases().size() * c
 
 class LuminaireTest : public ::testing::TestWithParam<LuminaireCase> {};
 
-TEST_P(LuminaireTest, EveryVersionMatchesTheExactIrradiance) {
+TEST_P(LuminaireTest, EveryAlgorithmMatchesTheExactIrradiance) {
   const LuminaireCase& c = GetParam();
   const Scene scene = make_scene(c);
   const double exact = kAlbedo / M_PI * exact_irradiance(c);
   ASSERT_GT(exact, 0.0);
   std::uint64_t seed = 100;
-  for (const auto& [version, params] : configurations()) {
-    const auto algorithm = Algorithms::make(version, params, "luminaire_test");
-    const std::string name = version + (params.contains("light_sampling") ? " (solid angle)" : "");
-    const Estimate e = estimate(scene, *algorithm, c.receiver, ++seed);
+  for (const auto& [algorithm, params] : configurations()) {
+    const auto made = Algorithms::make(algorithm, params, "luminaire_test");
+    const std::string name = algorithm + (params.contains("light_sampling") ? " (solid angle)" : "");
+    const Estimate e = estimate(scene, *made, c.receiver, ++seed);
     const double z = (e.mean - exact) / e.standard_error;
     EXPECT_GT(test::normal_two_sided(z), alpha())
         << name << ": z = " << z << ", " << e.mean << " +/- " << e.standard_error << " against exact " << exact << " ("

@@ -1,14 +1,14 @@
 // Whole renders with every sampler:
 //   unbiased: the white furnace (albedo 0.5, Le 1: exact 2; v0 with its cap: 2 (1 - 0.5^(N+1))) through
-//     every version with every sampler; the image mean over 8 seeds (independent scrambles) passes a
-//     t-test (7 degrees of freedom) with the variance across seeds, Sidak-corrected alpha = 0.01 over versions x
+//     every algorithm with every sampler; the image mean over 8 seeds (independent scrambles) passes a
+//     t-test (7 degrees of freedom) with the variance across seeds, Sidak-corrected alpha = 0.01 over algorithms x
 //     samplers;
 //   honest variance: with the independent sampler the variance of a pixel across seeds matches what the
 //     renders' own per-pixel variance of the mean predicts (the ratio, pooled over 4096 pixels with 7
 //     degrees of freedom each, has a standard deviation of 0.008; the band is [0.96, 1.04]);
-//   agreeing: on the Cornell box (16 x 16, box filter) the image mean of every version with every sampler,
+//   agreeing: on the Cornell box (16 x 16, box filter) the image mean of every algorithm with every sampler,
 //     over 8 seeds, passes a t-test against an independent v1.1 reference at 16384 spp (the variance: across
-//     seeds plus the reference's own), Sidak-corrected alpha = 0.01 over versions x samplers;
+//     seeds plus the reference's own), Sidak-corrected alpha = 0.01 over algorithms x samplers;
 //   deterministic: byte-identical films for 1 and 2 threads.
 #include <gtest/gtest.h>
 
@@ -18,10 +18,10 @@
 namespace pathlab {
 
 namespace {
-json params_for(const std::string& version) { return test::test_params(version, 20); }
-// Albedo 0.5, Le 1: 2, or truncated after the 20 bounces of a biased version's cap, 2 (1 - 0.5^21).
-double furnace_exact(const std::string& version) {
-  return Algorithms::info(version).traits.unbiased ? 2.0 : 2.0 * (1.0 - std::pow(0.5, 21));
+json params_for(const std::string& algorithm) { return test::test_params(algorithm, 20); }
+// Albedo 0.5, Le 1: 2, or truncated after the 20 bounces of a biased algorithm's cap, 2 (1 - 0.5^21).
+double furnace_exact(const std::string& algorithm) {
+  return Algorithms::info(algorithm).traits.unbiased ? 2.0 : 2.0 * (1.0 - std::pow(0.5, 21));
 }
 
 // The mean over 8 seeds of the image mean, with its standard error across the seeds.
@@ -50,14 +50,14 @@ const Scene& cornell16() {
 
 class SamplerRenderTest : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryVersion) {
+TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryAlgorithm) {
   const std::string& sampler = GetParam();
   const Scene scene(test::furnace_desc(0.5f, 1.0f, 8));
-  const auto versions = Algorithms::names();
-  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * Samplers::names().size()));
-  for (const auto& v : versions) {
+  const auto algorithms = Algorithms::names();
+  const double alpha = test::sidak(0.01, static_cast<double>(algorithms.size() * Samplers::names().size()));
+  for (const auto& v : algorithms) {
     const auto [mean, se] = mean_over_seeds(scene, v, params_for(v), 64, sampler);
-    if (!(se > 0.0)) {  // a depth-capped version in the furnace: every path returns the same truncated sum
+    if (!(se > 0.0)) {  // a depth-capped algorithm in the furnace: every path returns the same truncated sum
       EXPECT_NEAR(mean, furnace_exact(v), 1e-6) << v << " with " << sampler;
       continue;
     }
@@ -66,13 +66,13 @@ TEST_P(SamplerRenderTest, FurnaceIsUnbiasedForEveryVersion) {
   }
 }
 
-TEST_P(SamplerRenderTest, CornellBoxImageMeanAgreesWithV11ForEveryVersion) {
+TEST_P(SamplerRenderTest, CornellBoxImageMeanAgreesWithV11ForEveryAlgorithm) {
   const std::string& sampler = GetParam();
   static const test::MeanEstimate reference =
       test::image_mean(test::render_scene(cornell16(), "v1.1", json::object(), 16384, 1000).film);
-  const auto versions = Algorithms::names();
-  const double alpha = test::sidak(0.01, static_cast<double>(versions.size() * Samplers::names().size()));
-  for (const auto& v : versions) {
+  const auto algorithms = Algorithms::names();
+  const double alpha = test::sidak(0.01, static_cast<double>(algorithms.size() * Samplers::names().size()));
+  for (const auto& v : algorithms) {
     // Without light sampling a pixel finds the small light rarely: 4 times the samples.
     const std::uint32_t spp = Algorithms::info(v).traits.samples_lights ? 256 : 1024;
     const auto m = mean_over_seeds(cornell16(), v, test::test_params(v, 40), spp, sampler);
@@ -86,7 +86,7 @@ TEST_P(SamplerRenderTest, ThreadCountDoesNotChangeTheImage) {
   const std::string& sampler = GetParam();
   // 20 x 20 pixels are four tiles, so bdpt's splats cross tiles and are merged in tile order.
   const Scene scene(test::furnace_desc(0.5f, 1.0f, 20));
-  for (const auto& v : test::versions()) {
+  for (const auto& v : test::algorithms()) {
     const json params = test::test_params(v, 5);
     const auto a = test::render_scene(scene, v, params, 12, 3, 1, sampler);
     const auto b = test::render_scene(scene, v, params, 12, 3, 2, sampler);
