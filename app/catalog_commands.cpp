@@ -3,35 +3,24 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <filesystem>
 #include <iostream>
 #include <string>
-#include <system_error>
 
 #include "algorithm.h"
 #include "catalog.h"
 #include "commands.h"
 #include "driver.h"
 #include "sampler.h"
-#include "scene_loader.h"
 
 namespace pathlab {
-
-namespace fs = std::filesystem;
 
 namespace {
 
 void run_scenes(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw ConfigError(dir + ": --dir: expected a folder of scene files");
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".json") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) {
-    const SceneDesc d = load_scene_desc(f);
-    std::cout << f.stem().string() << "  " << d.width << "x" << d.height << "  "
-              << (d.purpose.empty() ? "(no purpose given)" : d.purpose) << "\n";
+  for (const json& sc : experiments::scenes_json(dir, "--dir")) {
+    const std::string purpose = sc["purpose"];
+    std::cout << sc["name"].get<std::string>() << "  " << sc["width"] << "x" << sc["height"] << "  "
+              << (purpose.empty() ? "(no purpose given)" : purpose) << "\n";
   }
 }
 

@@ -34,11 +34,7 @@ RenderJob job_of(const RenderOptions& o) {
     throw ConfigError("--width/--height: expected integers in [1, 16384]");
   RenderJob job;
   job.scene = load_scene_desc(o.scene);
-  if (o.width > 0) job.scene.width = static_cast<int>(o.width);
-  if (o.height > 0)
-    job.scene.height = static_cast<int>(o.height);
-  else if (o.width > 0)
-    job.scene.height = static_cast<int>(o.width);
+  set_resolution(job.scene, static_cast<int>(o.width), static_cast<int>(o.height));
   if (!o.crop.empty()) job.scene.crop = read_crop(json(o.crop), "pathlab render", "--crop");
   job.algorithm = o.algorithm;
   job.params = parse_overrides(o.set);

@@ -1,13 +1,20 @@
 #include "catalog.h"
 
+#include <algorithm>
+#include <filesystem>
+#include <vector>
+
 #include "algorithm.h"
 #include "columns.h"
 #include "experiment_config.h"
 #include "region_means.h"
 #include "sampler.h"
+#include "scene_loader.h"
 #include "version.h"
 
 namespace pathlab::experiments {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -62,6 +69,25 @@ json catalog_facts() {
   return {{"renderer_version", kRendererVersion}, {"algorithms", std::move(algorithms)},
           {"samplers", samplers_json()},          {"pixel_groups", kRegionGroups},
           {"check_defaults", check_defaults()},   {"agreement_defaults", agreement_settings(json())}};
+}
+
+json scenes_json(const std::string& dir, const std::string& key) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw ConfigError(dir + ": " + key + ": expected a folder of scene files");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  json out = json::array();
+  for (const auto& f : files) {
+    const SceneDesc d = load_scene_desc(f);
+    out.push_back({{"name", f.stem().string()},
+                   {"path", f.string()},
+                   {"width", d.width},
+                   {"height", d.height},
+                   {"purpose", d.purpose}});
+  }
+  return out;
 }
 
 json catalog_json() {

@@ -19,5 +19,8 @@ json samplers_json();
 json catalog_json();
 // catalog_json() less the algorithms' parameters and the columns (columns.json holds those).
 json catalog_facts();
+// The scene files of a folder, by name: [{name, path, width, height, purpose}]. A path that is no folder raises
+// ConfigError "DIR: KEY: expected a folder of scene files"; a bad scene file, its own one-line error.
+json scenes_json(const std::string& dir, const std::string& key);
 
 }  // namespace pathlab::experiments

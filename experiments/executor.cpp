@@ -41,7 +41,6 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
                            const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed,
                            const std::atomic<bool>* cancel) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
-  const auto cancelled = [&] { return cancel && cancel->load(); };
   RenderSettings st;
   st.cancel = cancel;
   st.seed = seed;
@@ -51,7 +50,6 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
   if (!c.equal_time) {
     st.spp = pt.spp;
     out.stats = render(scene, integ, st, out.film);
-    if (cancelled()) throw RenderCancelled();
     out.spp = pt.spp;
     return out;
   }
@@ -59,7 +57,6 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
     st.first_sample = out.spp;
     st.spp = pass;
     out.stats.merge(render(scene, integ, st, out.film));
-    if (cancelled()) throw RenderCancelled();
     out.spp += pass;
   }
   return out;

@@ -253,8 +253,7 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
     st.progress = progress;
     st.cancel = cancel;
-    const RenderStats stats = render(scene, *algorithm, st, film);
-    if (cancel && cancel->load()) throw RenderCancelled();  // the cache entry stays as it was
+    const RenderStats stats = render(scene, *algorithm, st, film);  // RenderCancelled: the entry stays as it was
     ref.mean = film.mean_image();
     ref.variance = film.variance_image();
     fs::remove(e.meta, ec);  // the entry is incomplete until its sidecar is written again

@@ -141,29 +141,22 @@ py::object py_render(const PyScene& scene, const py::object& algorithm, const py
   RenderJob job;
   job.scene = scene.desc;
   job.algorithm = string_arg(algorithm, src, "algorithm");
-  if (!Algorithms::entries().count(job.algorithm)) {
-    std::string list;
-    for (const auto& n : Algorithms::names()) list += (list.empty() ? "" : ", ") + n;
-    throw ConfigError(src + ": algorithm: unknown algorithm \"" + job.algorithm + "\" (registered: " + list + ")");
-  }
   job.spp = static_cast<std::uint32_t>(integer_arg(spp, src, "spp", 1, 1 << 24));
   if (!params.is_none()) job.params = from_python(params, src, "params");
   job.sampler.name = string_arg(sampler, src, "sampler");
   if (!sampler_params.is_none()) job.sampler.params = from_python(sampler_params, src, "sampler_params");
   job.seed = static_cast<std::uint64_t>(integer_arg(seed, src, "seed", 0, std::numeric_limits<std::int64_t>::max()));
   job.threads = static_cast<int>(integer_arg(threads, src, "threads", 0, 1024));
-  if (!width.is_none()) {
-    job.scene.width = static_cast<int>(integer_arg(width, src, "width", 1, 16384));
-    if (height.is_none()) job.scene.height = job.scene.width;  // as the CLI: --height defaults to the width
-  }
-  if (!height.is_none()) job.scene.height = static_cast<int>(integer_arg(height, src, "height", 1, 16384));
+  set_resolution(job.scene, width.is_none() ? 0 : static_cast<int>(integer_arg(width, src, "width", 1, 16384)),
+                 height.is_none() ? 0 : static_cast<int>(integer_arg(height, src, "height", 1, 16384)));
   if (!crop.is_none()) job.scene.crop = read_crop(from_python(crop, src, "crop"), src, "crop");
   const std::string filter = string_arg(pixel_filter, src, "pixel_filter");
   if (filter != "box" && filter != "point")
     throw ConfigError(src + ": pixel_filter: expected \"box\" or \"point\", got \"" + filter + "\"");
   job.filter = filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   job.variance = variance;
-  const auto made = prepare_render(job, {src + ": params", src + ": sampler", src + ": variance", "seed"});
+  // The registry's messages: "pathlab.render: /algorithm: unknown algorithm ...", ".../params/KEY: ...".
+  const auto made = prepare_render(job, {src, src + ": sampler", src + ": variance", "seed"});
 
   std::atomic<bool> cancel{false};
   ProgressBar bar("render " + job.algorithm, ProgressBar::stderr_is_terminal());
@@ -215,25 +208,6 @@ py::object py_run_experiment(const py::object& config, const std::string& config
   return result;
 }
 
-py::object scenes(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw ConfigError("pathlab.scenes: " + dir + ": expected a folder of scene files");
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".json") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  json out = json::array();
-  for (const auto& f : files) {
-    const SceneDesc d = load_scene_desc(f);
-    out.push_back({{"name", f.stem().string()},
-                   {"path", f.string()},
-                   {"width", d.width},
-                   {"height", d.height},
-                   {"purpose", d.purpose}});
-  }
-  return to_python(out);
-}
-
 void write_exr_array(const std::string& path, const py::array_t<float, py::array::c_style | py::array::forcecast>& a) {
   if (a.ndim() != 3 || a.shape(2) != 3)
     throw ConfigError("pathlab.write_exr: array: expected an H x W x 3 array, got " + std::to_string(a.ndim()) +
@@ -264,7 +238,9 @@ PYBIND11_MODULE(_pathlab, m) {
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
   m.attr("renderer_version") = kRendererVersion;
   m.def("catalog", [] { return to_python(experiments::catalog_json()); });
-  m.def("scenes", &scenes, py::arg("dir"));
+  m.def(
+      "scenes", [](const std::string& dir) { return to_python(experiments::scenes_json(dir, "pathlab.scenes: dir")); },
+      py::arg("dir"));
   py::class_<PyScene>(m, "Scene")
       .def_static("load", &PyScene::load, py::arg("path"))
       .def_static("from_dict", &PyScene::from_dict, py::arg("d"), py::arg("base_dir") = ".")

@@ -255,6 +255,7 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
       }
     });
   });
+  if (st.cancel && st.cancel->load()) throw RenderCancelled();
   film.add_splat_spp(st.spp);
   if (st.layers)
     for (auto& l : *st.layers) l.add_splat_spp(st.spp);

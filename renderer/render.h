@@ -29,12 +29,12 @@ struct RenderSettings {
   std::function<void(double)> progress;             // called with the finished fraction; may be empty
   std::vector<RecordedRay>* record_rays = nullptr;  // when set, receives every ray traced, in tile order
   std::vector<Film>* layers = nullptr;              // when set, receives one film per Algorithm::layers() entry
-  // When set and it turns true, each worker stops before its next packet of samples: render() returns early with an
-  // incomplete film, which the caller must discard (render_job() throws RenderCancelled).
+  // When set and it turns true, each worker stops before its next packet of samples and render() throws
+  // RenderCancelled (the film is then incomplete).
   const std::atomic<bool>* cancel = nullptr;
 };
 
-// Thrown by the callers of render() that were given RenderSettings::cancel and saw it turn true.
+// Thrown by render() when RenderSettings::cancel turned true before it finished.
 struct RenderCancelled : std::runtime_error {
   RenderCancelled() : std::runtime_error("render cancelled") {}
 };

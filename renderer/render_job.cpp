@@ -2,6 +2,14 @@
 
 namespace pathlab {
 
+void set_resolution(SceneDesc& scene, int width, int height) {
+  if (width > 0) scene.width = width;
+  if (height > 0)
+    scene.height = height;
+  else if (width > 0)
+    scene.height = width;
+}
+
 std::unique_ptr<Algorithm> prepare_render(const RenderJob& job, const RenderJobNames& names) {
   auto algorithm = Algorithms::make(job.algorithm, job.params, names.params, "");
   validate_sampler(job.sampler, names.sampler);
@@ -31,7 +39,6 @@ RenderedImage render_job(const RenderJob& job, const Algorithm& algorithm, const
   st.cancel = cancel;
   if (!out.layer_names.empty()) st.layers = &out.layers;
   out.stats = render(scene, algorithm, st, out.film);
-  if (cancel && cancel->load()) throw RenderCancelled();
   return out;
 }
 

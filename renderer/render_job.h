@@ -30,6 +30,10 @@ struct RenderJob {
   bool variance = false;  // the per-pixel variance of the mean is wanted
 };
 
+// A front end's resolution override: width and height in pixels, 0 keeping the scene's; a width alone sets the
+// height too (a square image).
+void set_resolution(SceneDesc& scene, int width, int height);
+
 // What the front end calls the job's fields, for its one-line messages.
 struct RenderJobNames {
   std::string params = "--set", sampler = "--sampler", variance = "--variance", seed = "--seed";
@@ -47,7 +51,7 @@ struct RenderedImage {
 };
 
 // Renders the job with the algorithm prepare_render() made for it. progress gets the finished fraction; when
-// *cancel becomes true, each worker stops before its next packet of samples and RenderCancelled is thrown.
+// *cancel becomes true, render() stops and throws RenderCancelled.
 RenderedImage render_job(const RenderJob& job, const Algorithm& algorithm,
                          const std::function<void(double)>& progress = {}, const std::atomic<bool>* cancel = nullptr);
 
