@@ -39,23 +39,11 @@ class Catalog:
 
     def __init__(self, manifest=None):
         facts = (manifest or {}).get("catalog")
-        self.from_manifest = isinstance(facts, dict)
-        self.facts = facts if self.from_manifest else current()
-
-    def sampler(self, name):
-        """The sampler's record {name, description, independent, independent_pixels}, or None."""
-        return next((s for s in self.facts.get("samplers", []) if s.get("name") == name), None)
-
-    def independent_samplers(self):
-        """The samplers whose samples within one pixel are independent (a per-pixel variance is valid)."""
-        return sorted(s["name"] for s in self.facts.get("samplers", []) if s.get("independent"))
+        self.facts = facts if isinstance(facts, dict) else current()
 
     def pixel_independent_samplers(self):
         """The samplers whose pixels are independent of each other (disjoint pixel groups are independent)."""
         return sorted(s["name"] for s in self.facts.get("samplers", []) if s.get("independent_pixels"))
-
-    def samplers(self):
-        return [s["name"] for s in self.facts.get("samplers", [])]
 
     def algorithm(self, name):
         """The algorithm's traits {name, unbiased, samples_lights, light_tracing, required}, or None."""
@@ -70,9 +58,6 @@ class Catalog:
 
     def agreement_defaults(self):
         return self.facts["agreement_defaults"]
-
-    def pixel_groups(self):
-        return int(self.facts["pixel_groups"])
 
 
 def text_columns_of_schema():

@@ -11,7 +11,6 @@ the registries' facts are those of `pathlab catalog --json`. Bad arguments raise
 ValueError, with the command line's one-line message. Rendering releases the GIL; Ctrl-C stops a render within
 a fraction of a second. docs/python.md has a worked example.
 """
-import csv as _csv
 import os as _os
 import sys as _sys
 
@@ -76,17 +75,14 @@ def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler
                                   height, crop, pixel_filter, variance))
 
 
-def _read_table(path, text):
-    with open(path, newline="") as f:
-        rows = list(_csv.DictReader(f))
-    for r in rows:
-        for k, v in r.items():
-            if k not in text:
-                try:
-                    r[k] = float(v)
-                except (TypeError, ValueError):
-                    pass
-    return rows
+def _analysis(name):
+    """A module of the source tree's analysis/ (the scripts behind `pathlab check`, `plot`, ...)."""
+    import importlib
+    folder = _os.path.join(_REPO, "analysis")
+    if folder not in _sys.path:
+        _sys.path.insert(0, folder)
+    _os.environ.setdefault("PATHLAB_EXE", _EXE)  # the facts an old manifest lacks (analysis/catalog.py)
+    return importlib.import_module(name)
 
 
 class Verdict:
@@ -112,26 +108,20 @@ class Results:
     check() (the verdicts of `pathlab check`)."""
 
     def __init__(self, folder, complete=None):
-        import json
+        results = _analysis("results")  # the reader pathlab check and plot use
         self.folder = _os.fspath(folder)
-        with open(_os.path.join(self.folder, "columns.json")) as f:
-            text = {c["name"] for c in json.load(f) if c["kind"] == "text"}
-        self.runs = _read_table(_os.path.join(self.folder, "runs.csv"), text)
+        text = results.text_columns(self.folder)
+        self.runs = results.read_table(_os.path.join(self.folder, "runs.csv"), text)
         summary = _os.path.join(self.folder, "summary.csv")
-        self.summary = _read_table(summary, text) if _os.path.isfile(summary) else []
-        with open(_os.path.join(self.folder, "manifest.json")) as f:
-            self.manifest = json.load(f)
+        self.summary = results.read_table(summary, text) if _os.path.isfile(summary) else []
+        self.manifest = results.load_json(_os.path.join(self.folder, "manifest.json"))
         self.complete = self.manifest.get("complete", False) if complete is None else complete
 
     def check(self, include_post_hoc=False):
         """The check's verdicts, as `pathlab check DIR` computes them (its report goes to a string, not stdout)."""
         import contextlib
         import io
-        analysis = _os.path.join(_REPO, "analysis")
-        if analysis not in _sys.path:
-            _sys.path.insert(0, analysis)
-        _os.environ.setdefault("PATHLAB_EXE", _EXE)  # the facts an old manifest lacks (analysis/catalog.py)
-        import check as _check
+        _check = _analysis("check")
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
             status, rows, summary = _check.report(["check", self.folder] +

@@ -159,48 +159,39 @@ class Experiments(unittest.TestCase):
 
 
 class Interrupt(unittest.TestCase):
-    def test_ctrl_c_stops_a_render_within_0_2_s(self):
+    def assertStopsOnSigint(self, after, call):
+        """Sends SIGINT to this process `after` seconds into call(); asserts that call() raises
+        KeyboardInterrupt within 0.2 s of it. Returns the seconds from the start of call() to the signal."""
         sent = []
 
         def interrupt():
             sent.append(time.monotonic())
             os.kill(os.getpid(), signal.SIGINT)
 
-        timer = threading.Timer(0.5, interrupt)
-        timer.start()
+        timer = threading.Timer(after, interrupt)
         start = time.monotonic()
+        timer.start()
         try:
             with self.assertRaises(KeyboardInterrupt):
-                pathlab.render(BOX, "v1.1", 1 << 16, width=128)  # minutes, uninterrupted
+                call()
             stopped = time.monotonic()
         finally:
             timer.cancel()
         self.assertEqual(len(sent), 1)
         self.assertLess(stopped - sent[0], 0.2, f"stopped {stopped - sent[0]:.3f} s after SIGINT")
-        self.assertGreater(sent[0] - start, 0.4)
+        return sent[0] - start
+
+    def test_ctrl_c_stops_a_render_within_0_2_s(self):
+        ran = self.assertStopsOnSigint(0.5, lambda: pathlab.render(BOX, "v1.1", 1 << 16, width=128))  # minutes
+        self.assertGreater(ran, 0.4)
         # the module is usable afterwards
         self.assertEqual(pathlab.render(BOX, "v1.1", 1, width=8).image.shape, (8, 8, 3))
-
 
     def test_ctrl_c_stops_an_experiment_and_leaves_no_partial_file(self):
         with tempfile.TemporaryDirectory() as d:
             out, cache = os.path.join(d, "long"), os.path.join(d, "cache")
             config = tiny_experiment(spp=[4096], trials=50, resolution=64, allow_noisy_reference=True)
-            sent = []
-
-            def interrupt():
-                sent.append(time.monotonic())
-                os.kill(os.getpid(), signal.SIGINT)
-
-            timer = threading.Timer(2.0, interrupt)
-            timer.start()
-            try:
-                with self.assertRaises(KeyboardInterrupt):
-                    pathlab.run_experiment(config, out, cache=cache, progress=False)
-                stopped = time.monotonic()
-            finally:
-                timer.cancel()
-            self.assertLess(stopped - sent[0], 0.2, f"stopped {stopped - sent[0]:.3f} s after SIGINT")
+            self.assertStopsOnSigint(2.0, lambda: pathlab.run_experiment(config, out, cache=cache, progress=False))
             for folder, _, files in os.walk(d):
                 self.assertEqual([f for f in files if ".tmp" in f], [], folder)
 
