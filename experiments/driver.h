@@ -64,11 +64,4 @@ struct MergeResult {
 };
 MergeResult merge_shards(const std::filesystem::path& dir);
 
-// The equal-time schedule: after `done` spp in `seconds`, the spp of the next pass within `budget` seconds,
-// or 0 to stop. Passes double the samples (1, 1, 2, 4, ...) while the doubled count is predicted to fit, at
-// the rate measured so far; then one pass takes what is predicted to fit in the rest of the budget, if that
-// is at least 1/16 of the samples done. At a steady rate a run so ends within 1/16 of its budget instead of
-// anywhere in its second half, as pure doubling would.
-std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget);
-
 }  // namespace pathlab::experiments

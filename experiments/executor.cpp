@@ -18,16 +18,6 @@ namespace pathlab::experiments {
 
 namespace fs = std::filesystem;
 
-std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget) {
-  constexpr std::uint32_t kMaxSpp = 1u << 24;
-  if (done == 0) return 1;
-  if (done >= kMaxSpp || !(seconds < budget)) return 0;
-  const double fit = std::floor((budget - seconds) / (seconds / done));
-  const std::uint32_t next = std::min(done, kMaxSpp - done);
-  if (fit >= next) return next;
-  return fit >= std::max(1.0, done / 16.0) ? static_cast<std::uint32_t>(fit) : 0;
-}
-
 namespace {
 
 struct RenderOutcome {
@@ -36,7 +26,8 @@ struct RenderOutcome {
   std::uint32_t spp;
 };
 
-// Equal spp: one render. Equal time: passes scheduled by next_equal_time_pass.
+// Equal spp: one render. Equal time: passes scheduled by next_equal_time_pass (render.h); a learning
+// algorithm schedules its own iterations within the budget in one render.
 RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const SamplerSpec& sampler,
                            const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed,
                            const std::atomic<bool>* cancel) {
@@ -51,6 +42,12 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
     st.spp = pt.spp;
     out.stats = render(scene, integ, st, out.film);
     out.spp = pt.spp;
+    return out;
+  }
+  if (integ.traits().learns) {
+    st.time_budget = pt.budget;
+    out.stats = render(scene, integ, st, out.film);
+    for (const auto& it : out.stats.iterations) out.spp += it.spp;
     return out;
   }
   for (std::uint32_t pass = 1; pass > 0; pass = next_equal_time_pass(out.spp, out.stats.wall_seconds, pt.budget)) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "config.h"
+#include "film.h"
 #include "registry.h"
 #include "sample_sink.h"
 #include "sampler.h"
@@ -19,18 +20,40 @@
 
 namespace pathlab {
 
-// What an algorithm builds once per render call, before the pixel loop, for every sample of that call to
-// read (bdpt's photon map of the paths that no connection samples). Null for the algorithms that need none.
+// What the samples of one tile add to their render pass (guided's records of incident radiance). render()
+// gives each tile its own and hands them back to the pass in tile order (RenderPass::merge), so that what
+// the pass sums runs in the same order for any thread count.
+class TileRecord {
+ public:
+  virtual ~TileRecord() = default;
+};
+
+// What an algorithm builds once per render call (once per iteration of a learning algorithm), before the
+// pixel loop, for every sample of that call to read (bdpt's photon map of the paths that no connection
+// samples, guided's SD-tree). Null for the algorithms that need none.
 class RenderPass {
  public:
   virtual ~RenderPass() = default;
+  // A record for one tile's samples (null: the pass records nothing); render() reuses it for later tiles
+  // after merge() has emptied it.
+  virtual std::unique_ptr<TileRecord> make_tile_record() const { return nullptr; }
+  // Adds a tile's record to the pass and empties it; called one tile at a time, in tile order.
+  virtual void merge(TileRecord&) {}
+  // Facts about the pass for the render's metadata (guided: its tree's size); null for none.
+  virtual json describe() const { return nullptr; }
 };
 
-// The render call a RenderPass is built for.
+// The render call (or iteration) a RenderPass is built for.
 struct PassSetup {
   std::uint64_t seed = 0;
   std::uint32_t first_sample = 0, spp = 1;  // the call's sample indices [first_sample, first_sample + spp)
   std::size_t film_pixels = 0;              // pixels of the rendered (cropped) film
+  // A learning algorithm's iteration: its index, whether no iteration follows (known in advance only
+  // for a fixed sample count), and the previous iteration's pass with every tile merged into it, which
+  // prepare() may move from (null for the first).
+  int iteration = 0;
+  bool last = true;
+  RenderPass* previous = nullptr;
 };
 
 // A camera ray with its first hit: the render loop traces the camera rays of a pixel together, in one
@@ -42,11 +65,33 @@ struct CameraSample {
   // tracing cannot hit (bdpt then leaves out its t = 1 strategies).
   bool pixel_centre = false;
   const RenderPass* pass = nullptr;  // the render call's prepare(); null when a sample is traced alone
+  TileRecord* record = nullptr;      // the tile's record of that pass; null when it records nothing
+};
+
+// A parameter an algorithm cannot default (v0's max_depth), with the value that algorithm-generic tools (the
+// bench, the kernels, the catalog's listing) build the algorithm with when no configuration gives one.
+struct RequiredParam {
+  const char* key;
+  int probe;
+};
+
+// What the algorithm-generic code (tests, the bench, the analysis) needs to know about an algorithm; each
+// algorithm class declares `static constexpr AlgorithmTraits kTraits`.
+struct AlgorithmTraits {
+  bool unbiased = true;         // false: only a required parameter (max_depth) stops it, and the truncation is its bias
+  bool samples_lights = false;  // next-event estimation: a luminaire sample at every non-delta vertex
+  bool light_tracing = false;   // splats into other pixels: only the render loop gives its estimate
+  // Learns from its own samples: render() renders each call in iterations of doubling sample counts, each
+  // prepared from the records of the one before (render.h); no splats, no layers.
+  bool learns = false;
+  std::span<const RequiredParam> required{};  // parameters without a default
 };
 
 class Algorithm {
  public:
   virtual ~Algorithm() = default;
+  // The registered class's kTraits (set by Algorithms::make).
+  const AlgorithmTraits& traits() const { return m_traits; }
   // One sample of the radiance arriving along a camera ray, whose first hit is already traced (the
   // algorithm still counts the camera ray, through camera_hit in algorithms/common.h). What the sample
   // gives other pixels (light tracing) or auxiliary layers goes to `sink`; the ladder never uses it.
@@ -66,6 +111,12 @@ class Algorithm {
   // False when samples share the prepared state, so that neither a pixel's samples nor different pixels
   // are independent: no per-pixel variance of the mean, no comparison that pairs pixels, no reference.
   virtual bool independent_samples() const { return true; }
+  // A learning algorithm's weight for one iteration's film in the image (unnormalised; render() divides
+  // by the weights' sum per pixel): the image is sum_k w_k I_k / sum_k w_k, its variance of the mean
+  // sum_k w_k^2 V_k / (sum_k w_k)^2.
+  virtual double iteration_weight(const Film& /*iteration*/, bool /*last*/) const { return 1.0; }
+  // A learning algorithm's largest number of iterations in one render call (next_iteration, render.h).
+  virtual int max_iterations() const { return 1; }
   // Names of the auxiliary layers the algorithm writes into the sink (layer i + 1 is names[i]).
   virtual std::vector<std::string> layers() const { return {}; }
   // The effective parameters, echoed into every result's metadata and hashed into experiment fingerprints.
@@ -73,22 +124,11 @@ class Algorithm {
   // Every parameter with its value, for `pathlab algorithms --params`: describe() plus the keys it leaves out
   // at their defaults (so that adding a key keeps earlier runs' fingerprints).
   virtual json parameters() const { return describe(); }
-};
 
-// A parameter an algorithm cannot default (v0's max_depth), with the value that algorithm-generic tools (the
-// bench, the kernels, the catalog's listing) build the algorithm with when no configuration gives one.
-struct RequiredParam {
-  const char* key;
-  int probe;
-};
-
-// What the algorithm-generic code (tests, the bench, the analysis) needs to know about an algorithm; each
-// algorithm class declares `static constexpr AlgorithmTraits kTraits`.
-struct AlgorithmTraits {
-  bool unbiased = true;         // false: only a required parameter (max_depth) stops it, and the truncation is its bias
-  bool samples_lights = false;  // next-event estimation: a luminaire sample at every non-delta vertex
-  bool light_tracing = false;   // splats into other pixels: only the render loop gives its estimate
-  std::span<const RequiredParam> required{};  // parameters without a default
+ private:
+  template <typename T>
+  friend std::unique_ptr<Algorithm> make_algorithm(JsonReader& r);
+  AlgorithmTraits m_traits{};
 };
 
 // {key: probe} for every required parameter of an algorithm (an empty object for most).
@@ -114,7 +154,9 @@ using Algorithms = Registry<AlgorithmInfo>;
 //   PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "one-line description");
 template <typename T>
 std::unique_ptr<Algorithm> make_algorithm(JsonReader& r) {
-  return std::make_unique<T>(T::Params::read(r));
+  std::unique_ptr<Algorithm> a = std::make_unique<T>(T::Params::read(r));
+  a->m_traits = T::kTraits;
+  return a;
 }
 #define PATHLAB_REGISTER_ALGORITHM(Type, name, description) \
   static const bool registered_##Type =                     \

@@ -30,6 +30,15 @@ void Film::merge(const Film& other) {
   m_splat_spp += other.m_splat_spp;
 }
 
+void Film::set_estimate(std::size_t pixel, const Color3d& mean, const Color3d& variance_of_mean, std::uint64_t count) {
+  const double n = static_cast<double>(count);
+  m_count[pixel] = count;
+  m_sum[pixel] = mean * n;
+  // variance_of_mean() = (sum_sq - n m^2) / ((n - 1) n)
+  m_sum_sq[pixel] =
+      count < 2 ? Color3d(mean * mean * n) : Color3d(variance_of_mean * (n * (n - 1.0)) + n * mean * mean);
+}
+
 Color3d Film::mean(std::size_t pixel) const {
   Color3d m = m_count[pixel] ? Color3d(m_sum[pixel] / static_cast<double>(m_count[pixel])) : Color3d::Zero();
   if (has_splats() && m_splat_spp > 0) m += m_splat_sum[pixel] / static_cast<double>(m_splat_spp);

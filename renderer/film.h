@@ -42,6 +42,11 @@ class Film {
   void add_splat_spp(std::uint64_t spp) { m_splat_spp += spp; }
   bool has_splats() const { return !m_splat_sum.empty(); }
 
+  // Makes the pixel hold an estimate combined elsewhere (a learning algorithm's iterations, render.cpp):
+  // the sums of `count` samples whose mean and variance of the mean are the given ones. Only for a film
+  // without splats, and before nothing else is added to the pixel.
+  void set_estimate(std::size_t pixel, const Color3d& mean, const Color3d& variance_of_mean, std::uint64_t count);
+
   std::uint64_t count(std::size_t pixel) const { return m_count[pixel]; }
   Color3d mean(std::size_t pixel) const;
   // Unbiased estimate of the variance of the pixel mean: s^2 / n.

@@ -136,13 +136,19 @@ void deliver_splats(SampleSink& sink, int x, int y, const PixelBounds& b, int fi
   sink.clear();
 }
 
+// The render call's pass and the tile's record of it.
+struct TilePass {
+  const RenderPass* pass;
+  TileRecord* record;
+};
+
 // Film pixel (fx, fy) is image pixel (fx + b.x0, fy + b.y0); the random stream is keyed by the image
 // pixel, so a crop renders exactly the pixels of the full image. The camera rays of a pixel go to Embree
 // in packets of Accel::kPacketSize (coherent: they share the origin and nearly the direction); each
 // sample then continues on its own from its hit.
 TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st,
-                        const Sampler& prototype, const RenderPass* pass, const PixelBounds& b, int x0, int y0, int x1,
-                        int y1, Film& film, RenderStats& stats, std::vector<RecordedRay>* rays, SampleSink& sink,
+                        const Sampler& prototype, TilePass pass, const PixelBounds& b, int x0, int y0, int x1, int y1,
+                        Film& film, RenderStats& stats, std::vector<RecordedRay>* rays, SampleSink& sink,
                         SplatMerger& merger) {
   constexpr int kPacket = Accel::kPacketSize;
   const int w = scene.desc().width, h = scene.desc().height;
@@ -172,8 +178,8 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          Color L = algorithm.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass}, scene, *samplers[i],
-                                       counters, sink);
+          Color L = algorithm.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass.pass, pass.record},
+                                       scene, *samplers[i], counters, sink);
           deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
           stats.rays.add(counters);
           ++stats.samples;
@@ -200,12 +206,47 @@ Film make_film(const Scene& scene) {
   return Film(b.width(), b.height());
 }
 
-RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film) {
+namespace {
+
+// Tiles' records merged into their pass in tile order (as SplatMerger does for splats); the records are
+// reused for later tiles.
+class RecordMerger {
+ public:
+  explicit RecordMerger(RenderPass* pass) : m_pass(pass) {}
+  std::unique_ptr<TileRecord> acquire() {
+    std::lock_guard lock(m_mutex);
+    if (!m_pass) return nullptr;
+    if (m_free.empty()) return m_pass->make_tile_record();
+    auto r = std::move(m_free.back());
+    m_free.pop_back();
+    return r;
+  }
+  void finish(int tile, std::unique_ptr<TileRecord> record) {
+    std::lock_guard lock(m_mutex);
+    m_pending[tile] = std::move(record);
+    for (auto it = m_pending.find(m_next); it != m_pending.end(); it = m_pending.find(m_next)) {
+      if (it->second) {
+        m_pass->merge(*it->second);
+        m_free.push_back(std::move(it->second));
+      }
+      m_pending.erase(it);
+      ++m_next;
+    }
+  }
+
+ private:
+  RenderPass* m_pass;
+  std::mutex m_mutex;
+  std::vector<std::unique_ptr<TileRecord>> m_free;
+  std::map<int, std::unique_ptr<TileRecord>> m_pending;
+  int m_next = 0;
+};
+
+// One call's samples [st.first_sample, st.first_sample + st.spp) into `film`, with the pass that
+// algorithm.prepare() builds for `setup` (returned, every tile's record merged into it).
+std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st,
+                                           PassSetup setup, Film& film, RenderStats& total) {
   const PixelBounds bounds = scene.pixel_bounds();
-  if (film.width() != bounds.width() || film.height() != bounds.height())
-    throw std::invalid_argument("render: the film does not match the scene's pixel bounds");
-  const auto wall0 = std::chrono::steady_clock::now();
-  const double cpu0 = process_cpu_seconds();
   const int w = film.width(), h = film.height(), ts = std::max(1, st.tile_size);
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
   std::vector<RenderStats> tile_stats(static_cast<std::size_t>(tiles));
@@ -215,8 +256,6 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
   std::mutex progress_mutex;
   std::uint64_t dropped = 0;
 
-  // The recursive estimators go as deep as Russian roulette lets them: give workers a deep stack.
-  tbb::global_control stack(tbb::global_control::thread_stack_size, 64u << 20);
   const int threads = st.threads > 0 ? st.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   // Workers take tiles in order from one counter, so a finished tile's splats wait for at most the
@@ -227,10 +266,12 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
   std::atomic<int> next_tile{0};
   std::unique_ptr<RenderPass> pass;
   PathCounters pass_counters;
+  setup = {st.seed, st.first_sample, st.spp, film.pixel_count(), setup.iteration, setup.last, setup.previous};
   arena.execute([&] {
     enable_flush_to_zero();
-    pass = algorithm.prepare(scene, PassSetup{st.seed, st.first_sample, st.spp, film.pixel_count()}, pass_counters);
+    pass = algorithm.prepare(scene, setup, pass_counters);
   });
+  RecordMerger records(pass.get());
   arena.execute([&] {
     tbb::parallel_for(0, threads, 1, [&](int) {
       enable_flush_to_zero();
@@ -239,10 +280,13 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
       for (int t = next_tile++; t < tiles && !cancelled(); t = next_tile++) {
         const int x0 = (t % tiles_x) * ts, y0 = (t / tiles_x) * ts;
         RenderStats& stats = tile_stats[static_cast<std::size_t>(t)];
-        TileSplats* splats = render_tile(
-            scene, algorithm, st, *prototype, pass.get(), bounds, x0, y0, std::min(x0 + ts, w), std::min(y0 + ts, h),
-            film, stats, st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink, merger);
+        std::unique_ptr<TileRecord> record = records.acquire();
+        TileSplats* splats =
+            render_tile(scene, algorithm, st, *prototype, {pass.get(), record.get()}, bounds, x0, y0,
+                        std::min(x0 + ts, w), std::min(y0 + ts, h), film, stats,
+                        st.record_rays ? &tile_rays[static_cast<std::size_t>(t)] : nullptr, sink, merger);
         merger.finish(t, splats);
+        records.finish(t, std::move(record));
         const int finished = ++done;
         if (st.progress) {
           std::lock_guard lock(progress_mutex);
@@ -261,10 +305,118 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
     for (auto& l : *st.layers) l.add_splat_spp(st.spp);
   if (dropped) throw std::runtime_error("render: a sample made more than SampleSink::kCapacity splats");
 
-  RenderStats total;
   for (const auto& s : tile_stats) total.merge(s);
   total.rays.add(pass_counters);
   for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
+  return pass;
+}
+
+// The iterations' films combined with the algorithm's weights (Algorithm::iteration_weight): per pixel,
+// sum_k w_k I_k / W and sum_k w_k^2 V_k / W^2 with W = sum_k w_k over the iterations that have a valid
+// sample there.
+class IterationCombiner {
+ public:
+  explicit IterationCombiner(std::size_t pixels)
+      : m_mean(pixels, Color3d::Zero()), m_var(pixels, Color3d::Zero()), m_weight(pixels, 0.0), m_count(pixels, 0) {}
+  void add(const Film& f, double weight) {
+    if (!(weight > 0.0)) return;
+    for (std::size_t p = 0; p < m_mean.size(); ++p) {
+      if (!f.count(p)) continue;
+      m_mean[p] += weight * f.mean(p);
+      m_var[p] += weight * weight * f.variance_of_mean(p);
+      m_weight[p] += weight;
+      m_count[p] += f.count(p);
+    }
+  }
+  void write(Film& film) const {
+    for (std::size_t p = 0; p < m_mean.size(); ++p)
+      if (m_weight[p] > 0.0)
+        film.set_estimate(p, m_mean[p] / m_weight[p], m_var[p] / (m_weight[p] * m_weight[p]), m_count[p]);
+  }
+
+ private:
+  std::vector<Color3d> m_mean, m_var;
+  std::vector<double> m_weight;
+  std::vector<std::uint64_t> m_count;
+};
+
+// The iterations of a learning algorithm (render.h).
+void render_iterations(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film,
+                       RenderStats& total) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool timed = st.time_budget > 0.0;
+  const int max_iterations = algorithm.max_iterations();
+  IterationCombiner combined(film.pixel_count());
+  std::unique_ptr<RenderPass> pass;
+  std::uint32_t done = 0;
+  for (int k = 0;; ++k) {
+    const IterationPlan next = timed ? next_timed_iteration(done, seconds_since(t0), st.time_budget, k, max_iterations)
+                                     : next_iteration(done, st.spp, k, max_iterations);
+    if (next.spp == 0) break;
+    RenderSettings it = st;
+    it.first_sample = st.first_sample + done;
+    it.spp = next.spp;
+    if (st.progress && !timed) it.progress = [&](double f) { st.progress((done + f * it.spp) / double(st.spp)); };
+    Film iteration(film.width(), film.height());
+    RenderStats stats;
+    const double start = seconds_since(t0);
+    pass = render_samples(scene, algorithm, it, PassSetup{.iteration = k, .last = next.last, .previous = pass.get()},
+                          iteration, stats);
+    done += next.spp;
+    stats.wall_seconds = seconds_since(t0) - start;
+    total.merge(stats);
+    total.iterations.push_back({next.spp, stats.wall_seconds});
+    combined.add(iteration, algorithm.iteration_weight(iteration, next.last));
+    if (next.last) break;
+  }
+  combined.write(film);
+  if (pass) total.pass = pass->describe();
+}
+
+}  // namespace
+
+std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget) {
+  constexpr std::uint32_t kMaxSpp = 1u << 24;
+  if (done == 0) return 1;
+  if (done >= kMaxSpp || !(seconds < budget)) return 0;
+  const double fit = std::floor((budget - seconds) / (seconds / done));
+  const std::uint32_t next = std::min(done, kMaxSpp - done);
+  if (fit >= next) return next;
+  return fit >= std::max(1.0, done / 16.0) ? static_cast<std::uint32_t>(fit) : 0;
+}
+
+IterationPlan next_iteration(std::uint32_t done, std::uint32_t spp, int k, int max_iterations) {
+  if (done >= spp) return {0, true};
+  const std::uint32_t rest = spp - done, next = std::max<std::uint32_t>(done, 1);
+  if (k + 1 >= max_iterations || next >= rest || rest - next < 2 * next) return {rest, true};
+  return {next, false};
+}
+
+IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations) {
+  constexpr double kMaxSpp = 1u << 24;
+  if (done == 0) return {1, false};
+  if (!(seconds < budget)) return {0, true};
+  const double fit = std::min(std::floor((budget - seconds) / (seconds / done)), kMaxSpp - done);
+  if (fit < 1.0) return {0, true};
+  return next_iteration(done, done + static_cast<std::uint32_t>(fit), k, max_iterations);
+}
+
+RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film) {
+  const PixelBounds bounds = scene.pixel_bounds();
+  if (film.width() != bounds.width() || film.height() != bounds.height())
+    throw std::invalid_argument("render: the film does not match the scene's pixel bounds");
+  const bool learns = algorithm.traits().learns;
+  if (st.time_budget > 0.0 && !learns)
+    throw std::invalid_argument("render: a time budget is for learning algorithms only");
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = process_cpu_seconds();
+  // The recursive estimators go as deep as Russian roulette lets them: give workers a deep stack.
+  tbb::global_control stack(tbb::global_control::thread_stack_size, 64u << 20);
+  RenderStats total;
+  if (learns)
+    render_iterations(scene, algorithm, st, film, total);
+  else
+    render_samples(scene, algorithm, st, PassSetup{}, film, total);
   total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   total.cpu_seconds = process_cpu_seconds() - cpu0;
   return total;

@@ -32,6 +32,9 @@ struct RenderSettings {
   // When set and it turns true, each worker stops before its next packet of samples and render() throws
   // RenderCancelled (the film is then incomplete).
   const std::atomic<bool>* cancel = nullptr;
+  // A learning algorithm only (AlgorithmTraits::learns): when positive, its iterations fill this many
+  // seconds (next_timed_iteration) and `spp` is not used.
+  double time_budget = 0.0;
 };
 
 // Thrown by render() when RenderSettings::cancel turned true before it finished.
@@ -42,7 +45,31 @@ struct RenderCancelled : std::runtime_error {
 // A film covering the scene's crop window (the whole image unless cropped).
 Film make_film(const Scene& scene);
 
+// Renders `settings.spp` samples per pixel into `film`. A learning algorithm renders them in iterations
+// (next_iteration, or next_timed_iteration within a time budget), each into a film of its own with the pass
+// prepared from the previous iteration's records, and the film receives the iterations' combination by
+// the algorithm's weights (Algorithm::iteration_weight); RenderStats::iterations lists them.
 RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderSettings& settings, Film& film);
+
+// A learning algorithm's schedule. With a fixed budget, after `done` of `spp` samples per pixel in k
+// iterations: iterations double the samples (1, 1, 2, 4, ...), and one takes the rest (and is the last)
+// when doubling would leave less than twice its own size, so that the last is at least as large as the one
+// before and a power-of-two budget ends on a power-of-two block; so does the max_iterations-th. Within a
+// time budget, the same rule applied to the samples predicted to fit at the rate measured so far (which
+// includes each iteration's preparation).
+struct IterationPlan {
+  std::uint32_t spp;  // 0: no more
+  bool last;
+};
+IterationPlan next_iteration(std::uint32_t done, std::uint32_t spp, int k, int max_iterations);
+IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations);
+
+// The equal-time schedule: after `done` spp in `seconds`, the spp of the next pass within `budget` seconds,
+// or 0 to stop. Passes double the samples (1, 1, 2, 4, ...) while the doubled count is predicted to fit, at
+// the rate measured so far; then one pass takes what is predicted to fit in the rest of the budget, if that
+// is at least 1/16 of the samples done. At a steady rate a run so ends within 1/16 of its budget instead of
+// anywhere in its second half, as pure doubling would.
+std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget);
 
 // Flush-to-zero and denormals-are-zero for the calling thread (denormal arithmetic is slow and never
 // matters at the precision of a radiance estimate).

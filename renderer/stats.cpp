@@ -25,6 +25,8 @@ void RenderStats::merge(const RenderStats& o) {
   for (std::size_t i = 0; i < kHistogramBins; ++i) path_length_histogram[i] += o.path_length_histogram[i];
   wall_seconds += o.wall_seconds;
   cpu_seconds += o.cpu_seconds;
+  iterations.insert(iterations.end(), o.iterations.begin(), o.iterations.end());
+  if (!o.pass.is_null()) pass = o.pass;
 }
 
 double RenderStats::mean_path_length() const {
@@ -33,7 +35,7 @@ double RenderStats::mean_path_length() const {
 
 nlohmann::json RenderStats::to_json() const {
   const double n = samples ? static_cast<double>(samples) : 1.0;
-  return {
+  nlohmann::json j = {
       {"samples", samples},
       {"rays",
        {{"camera", rays.camera_rays},
@@ -59,6 +61,13 @@ nlohmann::json RenderStats::to_json() const {
       {"cpu_seconds", cpu_seconds},
       {"mrays_per_second", wall_seconds > 0.0 ? static_cast<double>(total_rays()) / wall_seconds * 1e-6 : 0.0},
   };
+  if (!iterations.empty()) {
+    nlohmann::json its = nlohmann::json::array();
+    for (const Iteration& it : iterations) its.push_back({{"spp", it.spp}, {"wall_seconds", it.wall_seconds}});
+    j["iterations"] = its;
+  }
+  if (!pass.is_null()) j["pass"] = pass;
+  return j;
 }
 
 }  // namespace pathlab

@@ -37,6 +37,13 @@ struct RenderStats {
   std::uint64_t nan_samples = 0, inf_samples = 0, negative_samples = 0;  // excluded from the image
   std::vector<std::uint64_t> path_length_histogram;  // [k] = samples with k vertices; the last bin is "or more"
   double wall_seconds = 0.0, cpu_seconds = 0.0;
+  // A learning algorithm's iterations (render.h), in order, and its last pass's facts (RenderPass::describe).
+  struct Iteration {
+    std::uint32_t spp;
+    double wall_seconds;
+  };
+  std::vector<Iteration> iterations;
+  nlohmann::json pass;
 
   static constexpr std::size_t kHistogramBins = 65;
   RenderStats() : path_length_histogram(kHistogramBins, 0) {}

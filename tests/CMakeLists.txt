@@ -21,9 +21,11 @@ add_executable(pathlab_tests
   renderer/algorithms/bdpt_test.cpp
   renderer/algorithms/bdpt_photons_test.cpp
   renderer/algorithms/furnace_test.cpp
+  renderer/algorithms/guided_test.cpp
   renderer/algorithms/ladder_test.cpp
   renderer/algorithms/luminaire_test.cpp
   renderer/algorithms/sampler_render_test.cpp
+  renderer/algorithms/sd_tree_test.cpp
   experiments/driver_test.cpp
   experiments/hardening_test.cpp
   experiments/preregistration_test.cpp
@@ -44,7 +46,7 @@ pathlab_precompile_headers(pathlab_tests <gtest/gtest.h>)
 set(long_gtests
   *CornellBoxImageMeanAgrees* *EveryAlgorithmMatchesTheExactIrradiance* *BdptAgreementTest* *BdptLightEdgesAgreement*
   *BdptMirror* *ShadowRayAgreement* *RouletteQOf0_05And0_99* IndependentSamplerRender.VarianceAcrossSeeds*
-  BdptPhotons.CornellMirror*)
+  BdptPhotons.CornellMirror* Guided.AgreesWithV11OnEveryScene Guided.A512SquaredRenderStaysWithin256MB)
 list(JOIN long_gtests ":" long_filter)
 gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      TEST_FILTER "-${long_filter}")

@@ -57,7 +57,12 @@ TEST(Allocations, NoneInTheSampleLoop) {
     d.crop = {0.0f, 1.0f, 0.0f, 1.0f};
     const Scene scene(std::move(d));
     for (const auto& [name, info] : Algorithms::entries()) {
-      const auto integ = Algorithms::make(name, probe_params(info.traits), "test");
+      // A learning algorithm gets a fixed number of iterations, 3: then 4 spp render as 1, 1, 2 and 64 as
+      // 1, 1, 62, with the same recorded iterations and trees, and differ only in the last iteration's
+      // samples (which record nothing).
+      json params = probe_params(info.traits);
+      if (info.traits.learns) params["max_iterations"] = 3;
+      const auto integ = Algorithms::make(name, params, "test");
       for (const auto& sampler : Samplers::names())
         for (int threads : {1, 2}) {
           allocations_of_render(scene, *integ, sampler, 1, threads);  // warm-up: first-use allocations of the pool

@@ -169,6 +169,14 @@ TEST(Extremes, RadianceScalesOf1eMinus8And1e8ScaleTheErrorLinearly) {
       const Scene scaled(test::furnace_desc(0.8f, scale, 8));
       const auto rs = test::render_scene(scaled, v, params_for(v), 16, 4);
       expect_clean(rs, v);
+      // A learning algorithm's density comes from the radiance it recorded: scaled, its floats round
+      // otherwise, and a few discrete choices (a quadrant, a roulette draw) flip, so its paths are not the
+      // same ones. Its image still scales: the means agree within their standard errors.
+      if (Algorithms::info(v).traits.learns) {
+        const auto m1 = test::image_mean(r1.film), ms = test::image_mean(rs.film);
+        EXPECT_NEAR(ms.mean / scale, m1.mean, 3.0 * std::hypot(ms.standard_error / scale, m1.standard_error)) << v;
+        continue;
+      }
       double se1 = 0, ses = 0;
       for (std::size_t p = 0; p < r1.film.pixel_count(); ++p) {
         EXPECT_NEAR(rs.film.mean(p)[0] / scale, r1.film.mean(p)[0], 1e-4 * r1.film.mean(p)[0]) << v;

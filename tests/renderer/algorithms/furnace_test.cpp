@@ -10,6 +10,7 @@ namespace pathlab {
 struct FurnaceCase {
   std::string algorithm;
   float albedo;
+  json params = json::object();
 };
 
 void PrintTo(const FurnaceCase& c, std::ostream* os) { *os << c.algorithm << " a=" << c.albedo; }
@@ -20,7 +21,7 @@ TEST_P(FurnaceTest, UnbiasedAlgorithmsConvergeToLeOverOneMinusA) {
   const auto c = GetParam();
   const float Le = 0.5f;
   const Scene scene(test::furnace_desc(c.albedo, Le, 8));
-  const auto r = test::render_scene(scene, c.algorithm, json::object(), 512, 17);
+  const auto r = test::render_scene(scene, c.algorithm, c.params, 512, 17);
   const auto m = test::image_mean(r.film);
   const double exact = Le / (1.0 - c.albedo);
   EXPECT_EQ(r.stats.invalid_samples(), 0u);
@@ -31,8 +32,15 @@ TEST_P(FurnaceTest, UnbiasedAlgorithmsConvergeToLeOverOneMinusA) {
 
 std::vector<FurnaceCase> furnace_cases() {
   std::vector<FurnaceCase> out;
+  // guided's mixture has a finite variance only while its second moment per bounce stays below q_max
+  // (guided.cpp): in the furnace its learnt density is uniform, and with brdf_probability 0.5 that holds
+  // for albedos below 0.82 only, so at 0.95 it draws 99% of its directions from the BRDF (limit 0.97).
   for (const auto& a : test::unbiased_algorithms())
-    for (float albedo : {0.3f, 0.8f, 0.95f}) out.push_back({a, albedo});
+    for (float albedo : {0.3f, 0.8f, 0.95f}) {
+      json params = json::object();
+      if (Algorithms::info(a).traits.learns && albedo > 0.82f) params["brdf_probability"] = 0.99;
+      out.push_back({a, albedo, params});
+    }
   return out;
 }
 INSTANTIATE_TEST_SUITE_P(Algorithms, FurnaceTest, ::testing::ValuesIn(furnace_cases()), [](const auto& info) {

@@ -1,0 +1,267 @@
+// # guided: v1.1 with path guiding (Müller, Gross and Novák 2017, "Practical Path Guiding for Efficient
+// Light-Transport Simulation")
+//
+// v1.1's estimator (one luminaire sample L and one direction sample B per bounce, B's emission MIS-weighted
+// against L, the light reflected where B lands its indirect estimate), with B drawn from a one-sample
+// mixture of the BRDF and a learnt density of incident radiance:
+//   p_B(wi) = a p_f(wi) + (1 - a) p_g(wi),   a = brdf_probability,   weight f cos / p_B,
+// the one-sample balance heuristic of the two strategies (the discrete choice reuses the first value of
+// B's 2D sample). p_B replaces the BRDF density in the MIS weights of L and B, so emission is still counted
+// once. p_g is the D-tree of the spatial leaf that holds the vertex (sd_tree.h); at a delta vertex B is
+// the BRDF's.
+//
+// Learning. A render call runs in iterations of 1, 1, 2, 4, ... samples per pixel (render.h). Iteration k
+// draws from the tree built from iteration k-1's records and records, at each non-delta vertex, the
+// estimate of the incident radiance along B over its density, (Le(y) + L_r(y) / q) / p_B, in the recording
+// D-tree of its leaf. Between iterations each leaf that recorded more than c sqrt(n) samples (n: the
+// iteration's spp, c = spatial_threshold) splits, and each leaf's recorded D-tree becomes its sampling one,
+// refined where a quadrant holds more than rho of its energy into the tree that records the next iteration
+// (SDTree::rebuild). The trees' memory stays within max_memory_mb.
+//
+// Unbiasedness and variance. Given the tree it is drawn from (a function of earlier iterations only), an
+// iteration's samples are independent, and unbiased since a > 0 keeps p_B > 0 wherever f cos > 0. So each
+// sample's error has mean zero given every earlier sample: the errors are uncorrelated (martingale
+// differences), within a pixel and across pixels, although not independent. Each iteration's pixel mean and
+// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with fixed weights,
+// whose variance is sum_k w_k^2 V_k. combine = "last" (the last iteration alone) is unbiased. combine =
+// "inverse_variance" (the default; Müller 2019, "Practical path guiding in production") weighs iteration k
+// by 1 / V_k, V_k its image's mean variance of the mean: consistent, but not exactly unbiased, since V_k
+// comes from the same samples as the image and correlates with it; the bias is of the order of the product
+// of the two estimates' relative standard errors, far below one standard error of the image. An iteration
+// of one sample per pixel has no variance estimate and weighs 0 there. Measured (tests/renderer/algorithms/
+// guided_test.cpp, 256 renders of cornell-occluded at 24 x 24 and 64 spp): the variance across renders is
+// 1.003 +- 0.013 times the reported one for "last", 1.08 +- 0.03 for "inverse_variance", whose reported
+// variance treats the weights as fixed.
+//
+// Finite variance needs the second moment of a bounce's weight, E[(f cos / p_B)^2], below the roulette's
+// q_max (0.95), or long paths' contributions grow without bound. Where the learnt density is uniform (a
+// closed diffuse furnace of albedo A, whose incident radiance is the same in every direction), it is
+//   2 A^2 int_0^1 mu^2 / (a mu + (1 - a) / 4) d mu = 1.40 A^2 for a = 0.5 (1.06 A^2 for 0.9, A^2 for the BRDF),
+// so such a furnace has finite variance for A < 0.82 only with the default, and for A < 0.97 with a = 0.99.
+//
+// Parameters (besides v1.1's rr, heuristic and light_sampling):
+//
+// | key               | type                            | default          | meaning                                   |
+// |-------------------|---------------------------------|------------------|-------------------------------------------|
+// | brdf_probability  | number in (0, 1)                | 0.5              | a: the mixture's probability of the BRDF  |
+// | rho               | number in (0, 1]                | 0.01             | D-tree refinement: energy share to split  |
+// | spatial_threshold | number > 0                      | 12000            | c: a leaf splits past c sqrt(spp) records |
+// | max_iterations    | integer in [1, 32]              | 16               | iterations per render call, at most       |
+// | max_memory_mb     | number in [0.01, 65536]         | 64               | bound on the SD-tree's memory             |
+// | combine           | "inverse_variance" or "last"    | inverse_variance | how the iterations' images combine        |
+#include <cmath>
+
+#include "../common.h"
+#include "sd_tree.h"
+
+namespace pathlab::algorithms {
+
+using guiding::DTree;
+using guiding::SDTree;
+
+namespace {
+
+// One record of incident radiance: the spatial leaf, the direction on the unit square, the value.
+struct GuideRecord {
+  std::uint32_t leaf;
+  Vec2 u;
+  float value;
+};
+struct GuideRecords final : TileRecord {
+  std::vector<GuideRecord> entries;
+};
+
+// The SD-tree of one iteration: sampled by its samples, recording them unless the iteration is the last.
+class GuidedPass final : public RenderPass {
+ public:
+  GuidedPass(SDTree tree, bool recording, std::uint32_t spp, std::size_t peak_bytes)
+      : m_tree(std::move(tree)), m_recording(recording), m_spp(spp), m_peak(std::max(peak_bytes, m_tree.bytes())) {}
+  const SDTree& tree() const { return m_tree; }
+  SDTree take_tree() { return std::move(m_tree); }
+  std::uint32_t spp() const { return m_spp; }
+  std::size_t peak_bytes() const { return m_peak; }
+
+  std::unique_ptr<TileRecord> make_tile_record() const override {
+    if (!m_recording) return nullptr;
+    return std::make_unique<GuideRecords>();
+  }
+  void merge(TileRecord& r) override {
+    auto& records = static_cast<GuideRecords&>(r);
+    for (const GuideRecord& e : records.entries) m_tree.leaf(e.leaf).recording.record(e.u, e.value);
+    records.entries.clear();
+  }
+  json describe() const override {
+    std::size_t nodes = 0;
+    int depth = 0;
+    for (std::size_t i = 0; i < m_tree.leaves(); ++i) {
+      nodes += m_tree.leaf(static_cast<std::uint32_t>(i)).sampling.nodes();
+      depth = std::max(depth, m_tree.leaf(static_cast<std::uint32_t>(i)).sampling.depth());
+    }
+    return {{"sd_tree",
+             {{"spatial_leaves", m_tree.leaves()},
+              {"spatial_depth", m_tree.depth()},
+              {"dtree_nodes", nodes},
+              {"dtree_depth", depth},
+              {"bytes", m_tree.bytes()},
+              {"peak_bytes", m_peak}}}};
+  }
+
+ private:
+  SDTree m_tree;
+  bool m_recording;
+  std::uint32_t m_spp;
+  std::size_t m_peak;
+};
+
+struct GuidedParams {
+  MisParams mis;
+  double brdf_probability = 0.5, rho = 0.01, spatial_threshold = 12000.0, max_memory_mb = 64.0;
+  int max_iterations = 16;
+  bool last_only = false;
+
+  static GuidedParams read(JsonReader& r) {
+    GuidedParams p;
+    p.mis = MisParams::read(r);
+    p.brdf_probability = r.number("brdf_probability", p.brdf_probability);
+    if (!(p.brdf_probability > 0.0 && p.brdf_probability < 1.0)) r.fail_value("brdf_probability", "a number in (0, 1)");
+    p.rho = r.number("rho", p.rho);
+    if (!(p.rho > 0.0 && p.rho <= 1.0)) r.fail_value("rho", "a number in (0, 1]");
+    p.spatial_threshold = r.positive("spatial_threshold", p.spatial_threshold);
+    p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
+    p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
+    p.last_only = r.choice("combine", "inverse_variance", {"inverse_variance", "last"}) == "last";
+    return p;
+  }
+  json describe() const {
+    json j = mis.describe();
+    j["brdf_probability"] = brdf_probability;
+    j["rho"] = rho;
+    j["spatial_threshold"] = spatial_threshold;
+    j["max_iterations"] = max_iterations;
+    j["max_memory_mb"] = max_memory_mb;
+    j["combine"] = last_only ? "last" : "inverse_variance";
+    return j;
+  }
+};
+
+}  // namespace
+
+class Guided final : public Algorithm {
+ public:
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true, .learns = true};
+  using Params = GuidedParams;
+  explicit Guided(Params p) : m_p(p) {}
+
+  json describe() const override { return m_p.describe(); }
+  int max_iterations() const override { return m_p.max_iterations; }
+
+  std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup, PathCounters&) const override {
+    const auto max_bytes = static_cast<std::size_t>(m_p.max_memory_mb * 1024.0 * 1024.0);
+    auto* previous = dynamic_cast<GuidedPass*>(setup.previous);
+    if (!previous)
+      return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius()), !setup.last, setup.spp, 0);
+    const double threshold = m_p.spatial_threshold * std::sqrt(static_cast<double>(previous->spp()));
+    SDTree tree = previous->take_tree();
+    tree.rebuild(m_p.rho, threshold, max_bytes);
+    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, setup.spp, previous->peak_bytes());
+  }
+
+  // Weight 1 / V_k (inverse_variance) or the last iteration alone; see the header.
+  double iteration_weight(const Film& film, bool last) const override {
+    if (m_p.last_only) return last ? 1.0 : 0.0;
+    double v = 0.0;
+    for (std::size_t p = 0; p < film.pixel_count(); ++p) v += film.variance_of_mean(p).mean();
+    v /= static_cast<double>(std::max<std::size_t>(1, film.pixel_count()));
+    if (v > 0.0) return 1.0 / v;
+    return last ? 1.0 : 0.0;
+  }
+
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
+                 SampleSink&) const override {
+    PathContext ctx{scene, sampler, counters, m_p.mis.light_sampling};
+    const auto* pass = static_cast<const GuidedPass*>(camera.pass);
+    const Guide guide{pass ? &pass->tree() : nullptr, static_cast<GuideRecords*>(camera.record)};
+    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
+      return reflected_radiance_est(ctx, guide, x, depth, beta);
+    });
+  }
+
+ private:
+  // The tree to sample (null: none trained, p_g uniform) and the tile's records (null: none kept).
+  struct Guide {
+    const SDTree* tree;
+    GuideRecords* records;
+  };
+
+  // p_g(wi) per unit solid angle.
+  static float guide_pdf(const DTree* g, const Vec3& wi) {
+    return (g ? g->pdf(guiding::direction_to_square(wi)) : 1.0f) * guiding::kInvFourPi;
+  }
+
+  // B from the mixture a p_f + (1 - a) p_g (header); the BRDF's own sample at a delta vertex.
+  std::optional<DirectionSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTree* g) const {
+    if (x.material->is_delta()) return sample_brdf(ctx, x);
+    const float a = static_cast<float>(m_p.brdf_probability);
+    Vec2 u = ctx.sampler.next_2d();
+    Vec3 wi, wi_local;
+    if (u.x() < a) {
+      u.x() = std::min(u.x() / a, std::nextafter(1.0f, 0.0f));
+      const auto bs = bsdf_sample(*x.material, x.wo_local, u);
+      if (!bs) return std::nullopt;
+      wi_local = bs->wi;
+      wi = x.frame.to_world(wi_local);
+    } else {
+      u.x() = std::min((u.x() - a) / (1.0f - a), std::nextafter(1.0f, 0.0f));
+      wi = guiding::square_to_direction(g ? g->sample(u) : u);
+      wi_local = x.frame.to_local(wi);
+    }
+    if (!(wi_local.z() > 0.0f)) return std::nullopt;
+    const float p = a * bsdf_pdf(*x.material, x.wo_local, wi_local) + (1.0f - a) * guide_pdf(g, wi);
+    if (!(p > 0.0f)) return std::nullopt;
+    return DirectionSample{wi, bsdf_eval(*x.material, x.wo_local, wi_local) * (wi_local.z() / p), p, false};
+  }
+
+  // v1.1's reflected radiance at x (v1_1_shared.cpp) with B from the mixture, recording B's incident
+  // radiance estimate (header).
+  Color reflected_radiance_est(PathContext& ctx, const Guide& guide, const ShadingPoint& x, int depth,
+                               const Color& beta) const {
+    ++ctx.counters.bounces;
+    const std::uint32_t leaf = guide.tree ? guide.tree->leaf_of(x.hit.p) : 0;
+    const DTree* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
+    const float a = static_cast<float>(m_p.brdf_probability);
+    Color L = Color::Zero();
+    const auto ls = draw_direct_light(ctx, x);
+    const auto b = sample_mixture(ctx, x, g);
+    if (ls && unoccluded(ctx, *ls)) {
+      const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->shadow.d);
+      L += ls->value * mis_weight(ls->pdf_light, p_b, m_p.mis.heuristic);
+    }
+    if (!b) return L;
+    const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
+    const EmissionFound e = emission_found(ctx, x, y, b->wi);
+    if (!is_black(e.Le)) L += b->weight * e.Le * (b->delta ? 1.0f : mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic));
+    // L_r(y) / q when y is shaded (with probability q), else 0.
+    Color reflected = Color::Zero();
+    if (y) {
+      const Color beta_y = beta * b->weight;
+      if (const auto q = m_p.mis.rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y))) {
+        const float inv_q = 1.0f / *q;
+        reflected = inv_q * reflected_radiance_est(ctx, guide, make_shading_point(ctx.scene, *y, -b->wi), depth + 1,
+                                                   beta_y * inv_q);
+      }
+    }
+    if (guide.records && !b->delta) {
+      const float value = luminance(e.Le + reflected) / b->pdf;
+      if (std::isfinite(value)) guide.records->entries.push_back({leaf, guiding::direction_to_square(b->wi), value});
+    }
+    return L + b->weight * reflected;
+  }
+
+  Params m_p;
+};
+
+PATHLAB_REGISTER_ALGORITHM(Guided, "guided",
+                           "v1.1 with BRDF-ray directions from a one-sample mixture of the BRDF and an SD-tree of "
+                           "incident radiance learnt in iterations (practical path guiding)");
+
+}  // namespace pathlab::algorithms

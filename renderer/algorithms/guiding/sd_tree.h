@@ -1,0 +1,109 @@
+// The SD-tree of practical path guiding (Müller, Gross and Novák 2017): a binary tree over space whose
+// leaves each hold quadtrees over the sphere of directions, learnt from the incident radiance that earlier
+// samples found.
+//
+// Directions map to the unit square by the cylindrical (equal-area) map
+//   (u, v) = ((cos theta + 1) / 2, phi / (2 pi)),   d omega = 4 pi du dv,
+// so a density p on the square is p / (4 pi) per unit solid angle.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "../../math.h"
+
+namespace pathlab::guiding {
+
+Vec2 direction_to_square(const Vec3& d);
+Vec3 square_to_direction(const Vec2& u);
+inline constexpr float kInvFourPi = 1.0f / (4.0f * kPi);
+
+// A quadtree over the unit square (a D-tree). Each node holds its four quadrants' energies and children
+// (0: the quadrant is a leaf); quadrant q covers x in [qx/2, (qx+1)/2), y in [qy/2, (qy+1)/2) of its node,
+// q = qx + 2 qy. Recording adds a value to every quadrant on a point's path, so a quadrant's energy is the
+// sum of the values recorded inside it.
+//
+// Sampling descends from the root: the x half with probability proportional to its energy, then the y
+// quadrant within it, each choice rescaling its coordinate of the 2D sample (the choices reuse the sample
+// and take no dimension of their own), then uniformly within the leaf. The density at u is
+//   p(u) = prod over the levels of 4 e_q / (e_0 + e_1 + e_2 + e_3),
+// a quadrant without energy is never drawn (p = 0 there), and a tree with no energy is uniform (p = 1).
+class DTree {
+ public:
+  static constexpr int kMaxDepth = 20;
+
+  DTree();  // the root alone: four leaf quadrants without energy
+
+  void record(Vec2 u, double value);
+  double energy() const { return m_total; }
+  std::uint64_t records() const { return m_records; }
+  float pdf(Vec2 u) const;
+  Vec2 sample(Vec2 u) const;
+
+  // The structure that records the next iteration, from this tree's energies (Müller et al., sec. 5.1): a
+  // quadrant holding more than `rho` of the total energy is subdivided, a quadrant this tree refined is
+  // assumed to hold its energy in its children's proportions and a leaf quadrant in four equal parts,
+  // down to kMaxDepth and up to `max_nodes` nodes. Its energies are zero. A tree without energy keeps
+  // its structure.
+  DTree refined(double rho, std::size_t max_nodes) const;
+
+  std::size_t nodes() const { return m_nodes.size(); }
+  int depth() const;
+  static constexpr std::size_t kNodeBytes = 4 * sizeof(double) + 4 * sizeof(std::uint32_t);
+  std::size_t bytes() const { return m_nodes.size() * kNodeBytes; }
+
+ private:
+  struct Node {
+    std::array<double, 4> energy{};
+    std::array<std::uint32_t, 4> child{};
+  };
+  std::vector<Node> m_nodes;
+  double m_total = 0.0;
+  std::uint64_t m_records = 0;
+};
+
+// One spatial leaf: the D-tree its samples are drawn from (built from the previous iteration's records)
+// and the D-tree that records this iteration's.
+struct GuideLeaf {
+  DTree sampling, recording;
+};
+
+// The binary tree over space (an S-tree) over a cube: each node splits its cell at the midpoint of one
+// axis, x, y and z in turn by depth; each leaf owns a GuideLeaf. Starts as one leaf.
+class SDTree {
+ public:
+  SDTree(const Vec3& center, float half_size);
+
+  // The leaf whose cell holds p (points outside the cube go to the nearest cell).
+  std::uint32_t leaf_of(const Vec3& p) const;
+  const GuideLeaf& leaf(std::uint32_t i) const { return m_leaves[i]; }
+  GuideLeaf& leaf(std::uint32_t i) { return m_leaves[i]; }
+  std::size_t leaves() const { return m_leaves.size(); }
+
+  // The end of an iteration: every leaf's recorded D-tree becomes its sampling one, and the recording
+  // one is its refinement (DTree::refined with rho and a node budget that keeps the total within
+  // max_bytes). Then each leaf that recorded more than `threshold` samples splits in two, its children
+  // copying its D-trees and each assumed to hold half its samples, again while they do, as long as the
+  // copies fit in max_bytes (sec. 5.1: the threshold is c sqrt(2^k) at iteration k).
+  void rebuild(double rho, double threshold, std::size_t max_bytes);
+
+  std::size_t bytes() const;
+  int depth() const;
+
+ private:
+  struct Node {
+    std::uint32_t child = 0;  // the first of two children, or 0 for a leaf
+    std::uint32_t leaf = 0;   // the leaf's index into m_leaves
+  };
+  void split(std::uint32_t node, std::uint64_t samples, double threshold, std::size_t max_bytes, int depth);
+  static constexpr std::size_t kNodeBytes = sizeof(Node);
+
+  Vec3 m_lo;
+  float m_size;
+  std::vector<Node> m_nodes;
+  std::vector<GuideLeaf> m_leaves;
+  std::size_t m_bytes = 0;  // of all D-trees and nodes, kept by rebuild
+};
+
+}  // namespace pathlab::guiding

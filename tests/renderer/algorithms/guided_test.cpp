@@ -1,0 +1,212 @@
+// `guided` (algorithms/guiding/guided.cpp): its iteration schedule, that its variance estimate holds across
+// renders whose trees differ, that it agrees with v1.1 on every scene, that it learns, and its bad input.
+// (The furnace, thread-count identity, every scene and the Cornell-box agreement cover it with every
+// other algorithm.)
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <numeric>
+
+#include "scene_loader.h"
+#include "test_util.h"
+
+namespace pathlab {
+
+namespace {
+
+Scene small_scene(const std::string& name, int res) {
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/" + name + ".json");
+  d.width = d.height = res;
+  return Scene(std::move(d));
+}
+
+std::vector<std::uint32_t> schedule(std::uint32_t spp, int max_iterations) {
+  std::vector<std::uint32_t> out;
+  std::uint32_t done = 0;
+  for (int k = 0;; ++k) {
+    const IterationPlan it = next_iteration(done, spp, k, max_iterations);
+    if (!it.spp) break;
+    out.push_back(it.spp);
+    done += it.spp;
+    if (it.last) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(GuidedSchedule, IterationsDoubleAndTheLastTakesTheRest) {
+  using V = std::vector<std::uint32_t>;
+  EXPECT_EQ(schedule(1, 16), V({1}));
+  EXPECT_EQ(schedule(4, 16), V({1, 1, 2}));
+  EXPECT_EQ(schedule(64, 16), V({1, 1, 2, 4, 8, 16, 32}));
+  EXPECT_EQ(schedule(12, 16), V({1, 1, 2, 8}));  // 1, 1, 2, 4, 4 would end on a smaller iteration
+  EXPECT_EQ(schedule(64, 3), V({1, 1, 62}));
+  for (std::uint32_t spp = 1; spp <= 3000; ++spp) {
+    const V s = schedule(spp, 16);
+    ASSERT_EQ(std::accumulate(s.begin(), s.end(), 0u), spp);
+    if (s.size() > 1) {
+      ASSERT_GE(s.back(), s[s.size() - 2]) << spp;
+    }
+  }
+  // Within a time budget, at a steady 1 ms per spp: the same doubling, and the last fills the rest.
+  std::uint32_t done = 0;
+  int k = 0;
+  for (;; ++k) {
+    const IterationPlan it = next_timed_iteration(done, 0.001 * done, 1.0, k, 16);
+    if (!it.spp) break;
+    done += it.spp;
+    if (it.last) break;
+  }
+  EXPECT_GE(done, 990u);
+  EXPECT_LE(done, 1000u);
+}
+
+TEST(Guided, RenderStatsListTheIterationsAndTheTree) {
+  const Scene scene = small_scene("cornell-occluded", 16);
+  const auto r = test::render_scene(scene, "guided", json{{"spatial_threshold", 20}}, 64, 3);
+  ASSERT_EQ(r.stats.iterations.size(), 7u);
+  EXPECT_EQ(r.stats.iterations.back().spp, 32u);
+  EXPECT_EQ(r.stats.samples, 64u * 16 * 16);
+  const json tree = r.stats.to_json()["pass"]["sd_tree"];
+  EXPECT_GT(tree["spatial_leaves"].get<int>(), 8);  // the threshold of 20 sqrt(spp) records splits it
+  EXPECT_GT(tree["dtree_depth"].get<int>(), 2);     // and the D-trees refine toward the lit ceiling
+  EXPECT_LE(tree["peak_bytes"].get<std::size_t>(), std::size_t{64} << 20);
+  // The two iterations of one sample per pixel have no variance estimate and weigh 0 (inverse_variance).
+  for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_EQ(r.film.count(p), 62u);
+}
+
+// The records reach the tree in tile order, so the trees, and the images drawn from them, do not depend on the
+// thread count: 32 x 32 pixels are four tiles, and the low threshold splits the tree in space.
+TEST(Guided, ThreadCountDoesNotChangeTheTreeOrTheImage) {
+  const Scene scene = small_scene("cornell-occluded", 32);
+  for (const char* sampler : {"independent", "sobol"}) {
+    const json params = {{"spatial_threshold", 20}};
+    const auto a = test::render_scene(scene, "guided", params, 16, 3, 1, sampler);
+    const auto b = test::render_scene(scene, "guided", params, 16, 3, 2, sampler);
+    EXPECT_EQ(a.stats.pass, b.stats.pass) << sampler;
+    EXPECT_GT(a.stats.pass["sd_tree"]["spatial_leaves"].get<int>(), 4) << sampler;
+    for (std::size_t p = 0; p < a.film.pixel_count(); ++p) {
+      ASSERT_TRUE((a.film.mean(p) == b.film.mean(p)).all()) << sampler;
+      ASSERT_TRUE((a.film.variance_of_mean(p) == b.film.variance_of_mean(p)).all()) << sampler;
+    }
+  }
+}
+
+// Each render trains its own tree, so renders with different seeds differ in their trees as well as their
+// samples; the variance of a pixel across them must still be what each render reports (the martingale
+// argument of guided.cpp's header). Per combination: 32 seeds of a 24 x 24 render of cornell-occluded;
+// R = sum over pixels and channels of the across-seed variance / sum of the mean reported variance, with
+// its standard error from the pixels' spread (pixels are uncorrelated, a pixel's channels are not); |R - 1| must be below 4 standard errors, and
+// the standard error below 0.05 so that the test can tell a factor of 1.2.
+TEST(Guided, VarianceAcrossSeedsMatchesTheRendersOwnVariance) {
+  const Scene scene = small_scene("cornell-occluded", 24);
+  for (const char* combine : {"last", "inverse_variance"}) {
+    const json params = {{"spatial_threshold", 20}, {"combine", combine}};
+    constexpr int kSeeds = 64;
+    std::vector<test::RenderResult> r;
+    for (int seed = 1; seed <= kSeeds; ++seed)
+      r.push_back(test::render_scene(scene, "guided", params, 64, seed, 0, "independent", true));
+    // Per pixel and channel (a channel average's variance is not the average of the channels' variances).
+    std::vector<double> across, predicted;
+    for (std::size_t p = 0; p < r[0].film.pixel_count(); ++p)
+      for (int c = 0; c < 3; ++c) {
+        double s = 0.0, s2 = 0.0, v = 0.0;
+        for (const auto& x : r) {
+          const double m = x.film.mean(p)[c];
+          s += m;
+          s2 += m * m;
+          v += x.film.variance_of_mean(p)[c];
+        }
+        across.push_back((s2 - s * s / kSeeds) / (kSeeds - 1));
+        predicted.push_back(v / kSeeds);
+      }
+    const double a = std::accumulate(across.begin(), across.end(), 0.0);
+    const double b = std::accumulate(predicted.begin(), predicted.end(), 0.0);
+    const double ratio = a / b;
+    double spread = 0.0;  // of the residuals summed per pixel: its channels are correlated
+    for (std::size_t p = 0; p < across.size(); p += 3) {
+      double residual = 0.0;
+      for (std::size_t c = p; c < p + 3; ++c) residual += across[c] - ratio * predicted[c];
+      spread += residual * residual;
+    }
+    const double se = std::sqrt(spread) / b;
+    EXPECT_LT(se, 0.05) << combine;
+    EXPECT_LT(std::abs(ratio - 1.0), 4.0 * se) << combine << ": ratio " << ratio << " +- " << se;
+    std::cout << combine << ": variance across seeds / reported = " << ratio << " +- " << se << "\n";
+  }
+}
+
+// guided against v1.1 on every scene (16 x 16, pixel centres): the image means agree in a two-sided z-test
+// at alpha = 0.01, Sidak over the scenes, and the per-pixel z-test of AgreementTest passes on 99% of the
+// pixels.
+TEST(Guided, AgreesWithV11OnEveryScene) {
+  std::vector<std::string> scenes;
+  for (const auto& e : std::filesystem::directory_iterator(test::kSourceDir + "/configs/scenes"))
+    if (e.path().extension() == ".json") scenes.push_back(e.path().stem().string());
+  std::sort(scenes.begin(), scenes.end());
+  ASSERT_GE(scenes.size(), 9u);
+  const double alpha = test::sidak(0.01, static_cast<double>(scenes.size()));
+  for (const auto& name : scenes) {
+    const Scene scene = small_scene(name, 16);
+    const auto ref = test::render_scene(scene, "v1.1", json::object(), 4096, 1001, 0, "independent", true);
+    const auto g =
+        test::render_scene(scene, "guided", json{{"spatial_threshold", 50}}, 1024, 5, 0, "independent", true);
+    const auto a = test::image_mean(g.film), b = test::image_mean(ref.film);
+    const double z = (a.mean - b.mean) / std::hypot(a.standard_error, b.standard_error);
+    EXPECT_GT(test::normal_two_sided(z), alpha)
+        << name << ": " << a.mean << " +- " << a.standard_error << " against " << b.mean << " +- " << b.standard_error;
+    const auto px = test::pixel_z_test(g.film, ref.film, test::sidak(0.01, 3.0 * 16 * 16));
+    EXPECT_LE(px.failed, static_cast<int>(0.01 * 16 * 16)) << name << px.report;
+    EXPECT_EQ(g.stats.invalid_samples(), 0u) << name;
+  }
+}
+
+// The bound: a 512 x 512 render with the default parameters peaks at 256 MB or less (this test's
+// process: one test per process under ctest).
+TEST(Guided, A512SquaredRenderStaysWithin256MB) {
+  const Scene scene = small_scene("cornell-occluded", 512);
+  const auto r = test::render_scene(scene, "guided", json::object(), 8, 1);
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  const double mb = static_cast<double>(u.ru_maxrss) / 1024.0;
+  EXPECT_LE(mb, 256.0);
+  EXPECT_LE(r.stats.pass["sd_tree"]["peak_bytes"].get<double>(), 64.0 * 1024 * 1024);
+  std::cout << "peak resident set " << mb << " MB; tree " << r.stats.pass["sd_tree"].dump() << "\n";
+}
+
+TEST(Guided, ParametersOutOfRangeAreRejectedWithTheKey) {
+  const std::vector<std::pair<json, std::string>> bad = {{{{"brdf_probability", 0}}, "brdf_probability"},
+                                                         {{{"brdf_probability", 1}}, "brdf_probability"},
+                                                         {{{"brdf_probability", -0.5}}, "brdf_probability"},
+                                                         {{{"rho", 0}}, "rho"},
+                                                         {{{"rho", 1.5}}, "rho"},
+                                                         {{{"spatial_threshold", 0}}, "spatial_threshold"},
+                                                         {{{"max_iterations", 0}}, "max_iterations"},
+                                                         {{{"max_iterations", 33}}, "max_iterations"},
+                                                         {{{"max_memory_mb", 0}}, "max_memory_mb"},
+                                                         {{{"combine", "average"}}, "combine"},
+                                                         {{{"guide", true}}, "guide"}};
+  for (const auto& [params, key] : bad) {
+    try {
+      Algorithms::make("guided", params, "test.json", "/algorithms/0");
+      ADD_FAILURE() << params.dump() << " was accepted";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("test.json"), std::string::npos) << what;
+      EXPECT_NE(what.find(key), std::string::npos) << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    }
+  }
+  std::string out;
+  const int status = test::run_command(
+      "cd " + test::kSourceDir + " && " + test::kBinary +
+          " render --scene configs/scenes/cornell-occluded.json --algorithm guided --set rho=0 --spp 1 --out " +
+          (test::scratch_dir("guided_bad") / "x.exr").string(),
+      &out);
+  EXPECT_EQ(status, 2) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  EXPECT_NE(out.find("rho"), std::string::npos) << out;
+}
+
+}  // namespace pathlab

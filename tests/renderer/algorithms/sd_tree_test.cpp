@@ -1,0 +1,167 @@
+// The SD-tree of `guided` (algorithms/guiding/sd_tree.h): its quadtree samples its own density (chi-square
+// on the square and on the sphere, Sidak over the file's 4 chi-square tests at alpha = 0.01), the density
+// integrates to 1, the spatial tree splits by record counts and stays within its memory bound.
+#include "algorithms/guiding/sd_tree.h"
+
+#include <gtest/gtest.h>
+
+#include <pcg_random.hpp>
+#include <random>
+
+#include "test_util.h"
+
+namespace pathlab::guiding {
+
+namespace {
+
+constexpr double kAlpha = 0.01;
+const double kPerTest = test::sidak(kAlpha, 4.0);
+
+Vec2 uniform2(pcg32& rng) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const float x = u(rng);
+  return {x, u(rng)};
+}
+
+// A D-tree learnt from a peaked function on the square (a bright spot and a dimmer band over a floor), in
+// three rounds of recording and refinement, as guided's iterations do; its depth stays at most 10 so that
+// a 1024 x 1024 midpoint grid integrates its piecewise-constant density exactly.
+DTree learnt_tree() {
+  const auto f = [](const Vec2& u) {
+    const double spot = std::exp(-((u - Vec2(0.7f, 0.3f)).squaredNorm()) / 0.002);
+    const double band = std::abs(u.y() - 0.8f) < 0.05f ? 0.5 : 0.0;
+    return 0.02 + spot + band;
+  };
+  pcg32 rng(7);
+  DTree tree;
+  for (int round = 0; round < 3; ++round) {
+    DTree next = tree.refined(0.01, 1 << 16);
+    for (int i = 0; i < 20000; ++i) {
+      const Vec2 u = uniform2(rng);
+      next.record(u, f(u));
+    }
+    tree = std::move(next);
+  }
+  return tree;
+}
+
+// Expected fraction of samples in each cell of an n x n grid: the density's midpoint integral on a
+// 1024 x 1024 grid (exact for trees of depth <= 10 in 4^10 leaves).
+std::vector<double> cell_probabilities(const DTree& tree, int n) {
+  constexpr int kFine = 1024;
+  std::vector<double> p(static_cast<std::size_t>(n) * n, 0.0);
+  for (int y = 0; y < kFine; ++y)
+    for (int x = 0; x < kFine; ++x) {
+      const Vec2 u((x + 0.5f) / kFine, (y + 0.5f) / kFine);
+      p[static_cast<std::size_t>(y * n / kFine) * n + x * n / kFine] += tree.pdf(u) / (double(kFine) * kFine);
+    }
+  return p;
+}
+
+}  // namespace
+
+TEST(SquareMap, RoundTripsAndIsEqualArea) {
+  pcg32 rng(1);
+  for (int i = 0; i < 1000; ++i) {
+    const Vec2 u = uniform2(rng);
+    const Vec3 d = square_to_direction(u);
+    EXPECT_NEAR(d.norm(), 1.0f, 1e-5f);
+    const Vec2 back = direction_to_square(d);
+    EXPECT_NEAR(back.x(), u.x(), 1e-4f);
+    EXPECT_NEAR(std::min(std::abs(back.y() - u.y()), 1.0f - std::abs(back.y() - u.y())), 0.0f, 1e-4f);
+  }
+  // Uniform on the square is uniform on the sphere: p = 1 / (4 pi).
+  const auto r = test::chi_square_directions([&] { return std::optional<Vec3>(square_to_direction(uniform2(rng))); },
+                                             [](const Vec3&) { return 1.0 / (4.0 * kPi); }, Vec3::UnitZ(), kPi, 100000);
+  EXPECT_GT(r.p_value, kPerTest) << "chi2 " << r.chi2 << " dof " << r.dof;
+}
+
+TEST(DTree, AnEmptyTreeIsUniform) {
+  const DTree t;
+  EXPECT_EQ(t.pdf(Vec2(0.2f, 0.9f)), 1.0f);
+  EXPECT_EQ(t.sample(Vec2(0.25f, 0.75f)), Vec2(0.25f, 0.75f));
+}
+
+TEST(DTree, LearntDensityIntegratesToOneAndFollowsTheRecords) {
+  const DTree t = learnt_tree();
+  ASSERT_LE(t.depth(), 10);
+  ASSERT_GT(t.depth(), 3);  // it did refine
+  double sum = 0.0;
+  for (double p : cell_probabilities(t, 16)) sum += p;
+  EXPECT_NEAR(sum, 1.0, 1e-6);  // the density is a float
+  // The spot holds the most energy: its density far above the floor's.
+  EXPECT_GT(t.pdf(Vec2(0.7f, 0.3f)), 20.0f * t.pdf(Vec2(0.1f, 0.1f)));
+}
+
+TEST(DTree, SamplesFollowItsDensityOnTheSquare) {
+  const DTree t = learnt_tree();
+  constexpr int kGrid = 32, kSamples = 400000;
+  const std::vector<double> p = cell_probabilities(t, kGrid);
+  std::vector<double> observed(p.size(), 0.0), expected(p.size());
+  pcg32 rng(11);
+  for (int i = 0; i < kSamples; ++i) {
+    const Vec2 s = t.sample(uniform2(rng));
+    ASSERT_TRUE(s.x() >= 0.0f && s.x() < 1.0f && s.y() >= 0.0f && s.y() < 1.0f);
+    ASSERT_GT(t.pdf(s), 0.0f);  // never a quadrant without energy
+    observed[static_cast<std::size_t>(s.y() * kGrid) * kGrid + static_cast<std::size_t>(s.x() * kGrid)] += 1.0;
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) expected[i] = p[i] * kSamples;
+  const auto r = test::chi_square(observed, expected);
+  EXPECT_GT(r.p_value, kPerTest) << "chi2 " << r.chi2 << " dof " << r.dof;
+}
+
+TEST(DTree, DirectionsFollowItsDensityOnTheSphere) {
+  const DTree t = learnt_tree();
+  pcg32 rng(13);
+  const auto r = test::chi_square_directions(
+      [&] { return std::optional<Vec3>(square_to_direction(t.sample(uniform2(rng)))); },
+      [&](const Vec3& d) { return t.pdf(direction_to_square(d)) * kInvFourPi; }, Vec3::UnitZ(), kPi, 200000, 24, 32);
+  EXPECT_GT(r.p_value, kPerTest) << "chi2 " << r.chi2 << " dof " << r.dof;
+}
+
+TEST(DTree, RefinementKeepsWithinItsNodeBudgetAndStartsEmpty) {
+  const DTree t = learnt_tree();
+  const DTree small = t.refined(0.001, 9);
+  EXPECT_LE(small.nodes(), 9u);
+  EXPECT_EQ(small.energy(), 0.0);
+  EXPECT_EQ(small.records(), 0u);
+  EXPECT_EQ(small.pdf(Vec2(0.7f, 0.3f)), 1.0f);  // no energy yet: uniform
+}
+
+TEST(SDTree, LeavesSplitByRecordCountsAndEveryCellHasItsLeaf) {
+  SDTree tree(Vec3::Zero(), 1.0f);
+  EXPECT_EQ(tree.leaves(), 1u);
+  for (int i = 0; i < 1000; ++i) tree.leaf(0).recording.record(Vec2(0.5f, 0.5f), 1.0);
+  // 1000 records against a threshold of 100: halving per level, 1000 -> 500 -> 250 -> 125 -> 62 stops
+  // after four levels, 16 leaves.
+  tree.rebuild(0.01, 100.0, 64u << 20);
+  EXPECT_EQ(tree.leaves(), 16u);
+  EXPECT_EQ(tree.depth(), 5);
+  std::vector<int> seen(tree.leaves(), 0);
+  pcg32 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int i = 0; i < 4000; ++i) {
+    const float x = u(rng), y = u(rng), z = u(rng);
+    ++seen.at(tree.leaf_of(Vec3(x, y, z)));
+  }
+  for (int s : seen) EXPECT_GT(s, 100);  // equal cells of an even split: 250 each on average
+  // Each leaf samples what the one leaf recorded: all its energy at (0.5, 0.5).
+  for (std::size_t i = 0; i < tree.leaves(); ++i) EXPECT_GT(tree.leaf(std::uint32_t(i)).sampling.energy(), 0.0);
+  // Points outside the cube go to the nearest cell.
+  EXPECT_EQ(tree.leaf_of(Vec3(-5.0f, -5.0f, -5.0f)), tree.leaf_of(Vec3(-0.99f, -0.99f, -0.99f)));
+}
+
+TEST(SDTree, StaysWithinItsMemoryBound) {
+  SDTree tree(Vec3::Zero(), 1.0f);
+  const DTree t = learnt_tree();
+  tree.leaf(0).recording = t.refined(0.01, 1 << 16);
+  pcg32 rng(5);
+  for (int i = 0; i < 100000; ++i) tree.leaf(0).recording.record(uniform2(rng), 1.0);
+  // Room for the recorded tree, a few copies and their refinements: the splits stop short of it.
+  const std::size_t bound = 10 * DTree::kNodeBytes * tree.leaf(0).recording.nodes();
+  tree.rebuild(0.001, 10.0, bound);
+  EXPECT_LE(tree.bytes(), bound);
+  EXPECT_GT(tree.leaves(), 1u);
+}
+
+}  // namespace pathlab::guiding
