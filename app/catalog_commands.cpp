@@ -40,9 +40,7 @@ std::string display(const json& value) {
   return value.dump();
 }
 
-}  // namespace
-
-void add_catalog_commands(CLI::App& app) {
+void add_algorithms_command(CLI::App& app) {
   auto* algorithms = app.add_subcommand("algorithms", "List the registered algorithms of the ladder");
   auto as_json = std::make_shared<bool>(false), params = std::make_shared<bool>(false);
   algorithms->add_flag("--json", *as_json, "Print name, description, traits and default parameters as JSON");
@@ -60,7 +58,9 @@ void add_catalog_commands(CLI::App& app) {
         std::cout << "    " << key << " = " << display(value) << "\n";
     }
   });
+}
 
+void add_samplers_command(CLI::App& app) {
   auto* samplers = app.add_subcommand("samplers", "List the registered samplers");
   auto samplers_as_json = std::make_shared<bool>(false);
   samplers->add_flag("--json", *samplers_as_json, "Print name, description and independence as JSON");
@@ -74,13 +74,9 @@ void add_catalog_commands(CLI::App& app) {
                 << (info.independence.within_pixel ? "[independent samples]  " : "[correlated within a pixel]  ")
                 << info.description << "\n";
   });
+}
 
-  auto* catalog = app.add_subcommand(
-      "catalog", "Print every fact the scripts read: algorithms, samplers, pixel groups, check defaults, columns");
-  auto catalog_as_json = std::make_shared<bool>(false);
-  catalog->add_flag("--json", *catalog_as_json, "As JSON (the only format; the flag states it in scripts)");
-  catalog->callback([] { std::cout << experiments::catalog_json().dump(2) << "\n"; });
-
+void add_columns_command(CLI::App& app) {
   auto* columns = app.add_subcommand("columns", "List the columns of an experiment's runs.csv with their meanings");
   auto format = std::make_shared<std::string>("text");
   columns
@@ -100,7 +96,19 @@ void add_catalog_commands(CLI::App& app) {
         std::cout << c.name << "  [" << kind << "]  " << c.meaning << "\n";
     }
   });
+}
 
+}  // namespace
+
+void add_catalog_commands(CLI::App& app) {
+  add_algorithms_command(app);
+  add_samplers_command(app);
+  auto* catalog = app.add_subcommand(
+      "catalog", "Print every fact the scripts read: algorithms, samplers, pixel groups, check defaults, columns");
+  auto catalog_as_json = std::make_shared<bool>(false);
+  catalog->add_flag("--json", *catalog_as_json, "As JSON (the only format; the flag states it in scripts)");
+  catalog->callback([] { std::cout << experiments::catalog_json().dump(2) << "\n"; });
+  add_columns_command(app);
   auto dir = std::make_shared<std::string>("configs/scenes");
   auto* scenes = app.add_subcommand("scenes", "List the scenes with their default resolution and one-line purpose");
   scenes->add_option("--dir", *dir, "Folder of scene files (default configs/scenes)");

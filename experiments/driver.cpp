@@ -144,6 +144,18 @@ bool reference_needed(const ExperimentPlan& plan, const Job& j, const std::map<s
   return false;
 }
 
+// The runs so far, rewritten at most once a second: assembling and writing are linear in the runs, so after
+// every run they would be quadratic in a sweep of thousands of short runs.
+void write_runs_so_far(const fs::path& out, const json& plan_json,
+                       const std::function<const json*(std::size_t)>& shard_of,
+                       std::chrono::steady_clock::time_point& last_write) {
+  if (seconds_since(last_write) < 1.0) return;
+  const Assembly so_far = assemble(plan_json, shard_of);
+  write_csv(out / "runs.csv", so_far.runs);
+  if (records_region_means(plan_json)) write_csv(out / "region_means.csv", so_far.region_means);
+  last_write = std::chrono::steady_clock::now();
+}
+
 }  // namespace
 
 DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt) {
@@ -189,14 +201,7 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
       continue;
     }
     ++result.runs_done_now;
-    // Rewritten at most once a second: assembling and writing are linear in the runs, so after every
-    // run they would be quadratic in a sweep of thousands of short runs.
-    if (seconds_since(last_write) >= 1.0) {
-      const Assembly so_far = assemble(plan_json, shard_of);
-      write_csv(result.out_dir / "runs.csv", so_far.runs);
-      if (records_region_means(plan_json)) write_csv(result.out_dir / "region_means.csv", so_far.region_means);
-      last_write = std::chrono::steady_clock::now();
-    }
+    write_runs_so_far(result.out_dir, plan_json, shard_of, last_write);
     const std::size_t finished = result.runs_reused + result.runs_done_now;
     bar.update(static_cast<double>(finished) / static_cast<double>(result.runs_total));
     if (log) *opt.log << "[" << finished << "/" << result.runs_total << "] " << line << std::endl;

@@ -36,6 +36,59 @@ SceneDesc load_at_resolution(const ExperimentConfig& c, const fs::path& file) {
   return d;
 }
 
+namespace {
+
+// The reference job of scene si, whose fingerprint is its cache key (both references' when there are two).
+Job reference_job_for(const ExperimentConfig& c, const ExperimentPlan& p, std::size_t si) {
+  const SceneDesc& d = p.scenes[si];
+  Job j;
+  j.kind = Job::Kind::Reference;
+  j.scene = si;
+  j.seed = reference_seed(c.reference.seed);
+  j.fingerprint = p.reference_keys[si];
+  if (c.reference.second_seed)  // the job renders both references
+    j.fingerprint = hash_text(j.fingerprint + " " +
+                              reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter,
+                                            second_reference_spec(c.reference)));
+  return j;
+}
+
+// A run's fingerprint: the hash of everything its result depends on.
+std::string run_fingerprint(const ExperimentConfig& c, const ExperimentPlan& p, const Job& j) {
+  const std::string& name = p.scene_names[j.scene];
+  const auto& a = c.algorithms[j.algorithm];
+  const std::size_t si = j.scene, pi = j.point;
+  const int t = j.trial;
+  json fp = {{"scene", p.scene_hashes[si]},
+             {"algorithm", a.algorithm},
+             {"params", a.effective},
+             {"w", c.width},
+             {"h", c.height},
+             {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
+             {"spp", p.point_of(j).spp},
+             {"budget", p.points[pi].budget},
+             {"seed", j.seed},
+             {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
+             {"ref_spp", c.reference.spp},
+             {"point_filter", c.point_filter},
+             {"ref_seed", c.reference.seed},
+             {"use_analytic", c.reference.use_analytic},
+             {"label", a.label},
+             {"experiment", c.name},
+             {"sampler", a.sampler.describe()},
+             {"trial", t},
+             {"images", c.write_images}};
+  // A named window (regions) determines the region_* columns; it is hashed only where a scene has
+  // one, so other runs keep the fingerprints they had before it existed.
+  // The equal-time pass schedule determines the spp reached (next_equal_time_pass).
+  if (c.equal_time) fp["schedule"] = "double-then-fill";
+  if (const auto r = c.regions.find(name); r != c.regions.end())
+    fp["region"] = {{"name", r->second.name}, {"window", r->second.window}};
+  return hash_text(fp.dump());
+}
+
+}  // namespace
+
 ExperimentPlan plan_experiment(const ExperimentConfig& c) {
   ExperimentPlan p;
   if (c.equal_time) {
@@ -57,25 +110,14 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
     }
     p.reference_keys.push_back(
         reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter, c.reference));
-    Job j;
-    j.kind = Job::Kind::Reference;
-    j.scene = si;
-    j.seed = reference_seed(c.reference.seed);
-    j.fingerprint = p.reference_keys[si];
-    if (c.reference.second_seed)  // the job renders both references
-      j.fingerprint = hash_text(j.fingerprint + " " +
-                                reference_key(p.scene_hashes[si], d.width, d.height, d.crop, c.point_filter,
-                                              second_reference_spec(c.reference)));
     reference_job[si] = p.jobs.size();
-    p.jobs.push_back(j);
+    p.jobs.push_back(reference_job_for(c, p, si));
   }
   p.reference_jobs = p.jobs.size();
   for (std::size_t si = 0; si < c.scenes.size(); ++si) {
-    const std::string& name = p.scene_names[si];
     for (std::size_t ai = 0; ai < c.algorithms.size(); ++ai)
       for (std::size_t pi = 0; pi < p.points.size(); ++pi)
         for (int t = 0; t < c.trials; ++t) {
-          const auto& a = c.algorithms[ai];
           Job j;
           j.scene = si;
           j.algorithm = ai;
@@ -83,32 +125,7 @@ ExperimentPlan plan_experiment(const ExperimentConfig& c) {
           j.trial = t;
           j.seed = trial_seed(c, pi, t);
           j.needs = reference_job[si];
-          json fp = {{"scene", p.scene_hashes[si]},
-                     {"algorithm", a.algorithm},
-                     {"params", a.effective},
-                     {"w", c.width},
-                     {"h", c.height},
-                     {"crop", c.crop.count(name) ? json(c.crop.at(name)) : json()},
-                     {"spp", p.point_of(j).spp},
-                     {"budget", p.points[pi].budget},
-                     {"seed", j.seed},
-                     {"reference", c.reference.analytic ? json(*c.reference.analytic) : json(c.reference.effective)},
-                     {"ref_spp", c.reference.spp},
-                     {"point_filter", c.point_filter},
-                     {"ref_seed", c.reference.seed},
-                     {"use_analytic", c.reference.use_analytic},
-                     {"label", a.label},
-                     {"experiment", c.name},
-                     {"sampler", a.sampler.describe()},
-                     {"trial", t},
-                     {"images", c.write_images}};
-          // A named window (regions) determines the region_* columns; it is hashed only where a scene has
-          // one, so other runs keep the fingerprints they had before it existed.
-          // The equal-time pass schedule determines the spp reached (next_equal_time_pass).
-          if (c.equal_time) fp["schedule"] = "double-then-fill";
-          if (const auto r = c.regions.find(name); r != c.regions.end())
-            fp["region"] = {{"name", r->second.name}, {"window", r->second.window}};
-          j.fingerprint = hash_text(fp.dump());
+          j.fingerprint = run_fingerprint(c, p, j);
           p.jobs.push_back(j);
         }
   }

@@ -99,6 +99,58 @@ std::string sbatch_script(const ExperimentConfig& c, const SlurmOptions& o, cons
   return s.str();
 }
 
+// The sbatch arrays: the reference array (if any), then the run arrays.
+std::vector<ArrayScript> array_scripts(const ExperimentConfig& c, const ExperimentPlan& plan, const SlurmOptions& o) {
+  std::vector<ArrayScript> arrays;
+  if (plan.reference_jobs > 0)
+    arrays.push_back(
+        {"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus, std::nullopt});
+  const std::size_t first_run_array = arrays.size();
+  // Run arrays: contiguous runs that need the same reference (the plan nests runs inside scenes), at most
+  // max_array_size tasks each, so a scene's runs start as soon as its own reference is done.
+  for (std::size_t first = plan.reference_jobs; first < plan.jobs.size();) {
+    const std::optional<std::size_t> needs = plan.jobs[first].needs;
+    std::size_t end = first + 1;
+    while (end < plan.jobs.size() && end - first < o.max_array_size && plan.jobs[end].needs == needs) ++end;
+    arrays.push_back({"runs-" + std::to_string(arrays.size() - first_run_array), "pathlab-" + c.name + "-runs", first,
+                      end - first, o.cpus, needs});
+    first = end;
+  }
+  return arrays;
+}
+
+// submit.sh: the dependency chain. sbatch --parsable prints "jobid" or "jobid;cluster".
+std::string submit_script(const fs::path& config, const ExperimentPlan& plan, const fs::path& dir,
+                          const std::vector<ArrayScript>& arrays, std::size_t first_run_array) {
+  std::ostringstream s;
+  s << "#!/bin/bash\n"
+    << "# Written by `pathlab slurm`: submits the sweep of " << config.string() << "\n"
+    << "# (" << plan.reference_jobs << " reference jobs, " << plan.run_jobs() << " run jobs, then the merge).\n"
+    << "set -euo pipefail\n"
+    << "cd " << shell_quote(dir.string()) << "\n"
+    << "submit() { local id; id=$(sbatch --parsable \"$@\"); echo \"${id%%;*}\"; }\n"
+    << ": > submitted.txt\n";
+  // A run array waits for its one reference task (afterok:JOBID_TASK), not the whole reference array.
+  std::string run_ids;
+  if (plan.reference_jobs > 0) {
+    s << "refs=$(submit references.sbatch)\n"
+      << "echo \"references $refs\" | tee -a submitted.txt\n";
+  }
+  for (std::size_t k = 0; first_run_array + k < arrays.size(); ++k) {
+    const ArrayScript& a = arrays[first_run_array + k];
+    s << "runs" << k << "=$(submit "
+      << (a.reference ? "--dependency=afterok:${refs}_" + std::to_string(*a.reference) + " --kill-on-invalid-dep=yes "
+                      : "")
+      << "runs-" << k << ".sbatch)\n"
+      << "echo \"runs $runs" << k << "\" | tee -a submitted.txt\n";
+    run_ids += ":$runs" + std::to_string(k);
+  }
+  s << "merge=$(submit " << (run_ids.empty() ? "" : "--dependency=afterok" + run_ids + " --kill-on-invalid-dep=yes ")
+    << "merge.sbatch)\n"
+    << "echo \"merge $merge\" | tee -a submitted.txt\n";
+  return s.str();
+}
+
 }  // namespace
 
 SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan& plan, const SlurmOptions& o) {
@@ -117,21 +169,8 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
   const std::string job_command = "exec " + shell_quote(exe) + " experiment " + shell_quote(config.string()) +
                                   " --out " + shell_quote(out.string()) + " --cache " + shell_quote(cache.string()) +
                                   " --threads \"${SLURM_CPUS_PER_TASK:-1}\"";
-  std::vector<ArrayScript> arrays;  // the reference array (if any), then the run arrays
-  if (plan.reference_jobs > 0)
-    arrays.push_back(
-        {"references", "pathlab-" + c.name + "-references", 0, plan.reference_jobs, o.reference_cpus, std::nullopt});
-  const std::size_t first_run_array = arrays.size();
-  // Run arrays: contiguous runs that need the same reference (the plan nests runs inside scenes), at most
-  // max_array_size tasks each, so a scene's runs start as soon as its own reference is done.
-  for (std::size_t first = plan.reference_jobs; first < plan.jobs.size();) {
-    const std::optional<std::size_t> needs = plan.jobs[first].needs;
-    std::size_t end = first + 1;
-    while (end < plan.jobs.size() && end - first < o.max_array_size && plan.jobs[end].needs == needs) ++end;
-    arrays.push_back({"runs-" + std::to_string(arrays.size() - first_run_array), "pathlab-" + c.name + "-runs", first,
-                      end - first, o.cpus, needs});
-    first = end;
-  }
+  const std::vector<ArrayScript> arrays = array_scripts(c, plan, o);
+  const std::size_t first_run_array = plan.reference_jobs > 0 ? 1 : 0;
   result.run_arrays = arrays.size() - first_run_array;
   for (const ArrayScript& a : arrays) {
     const std::string comment = "array task i runs job " + std::to_string(a.first_job) + " + i (" +
@@ -149,35 +188,8 @@ SlurmScripts write_slurm_scripts(const ExperimentConfig& c, const ExperimentPlan
                                              "exec " + shell_quote(exe) + " merge " + shell_quote(out.string())));
   result.files.push_back(merge);
 
-  // submit.sh: the dependency chain. sbatch --parsable prints "jobid" or "jobid;cluster".
-  std::ostringstream s;
-  s << "#!/bin/bash\n"
-    << "# Written by `pathlab slurm`: submits the sweep of " << config.string() << "\n"
-    << "# (" << plan.reference_jobs << " reference jobs, " << plan.run_jobs() << " run jobs, then the merge).\n"
-    << "set -euo pipefail\n"
-    << "cd " << shell_quote(result.dir.string()) << "\n"
-    << "submit() { local id; id=$(sbatch --parsable \"$@\"); echo \"${id%%;*}\"; }\n"
-    << ": > submitted.txt\n";
-  // A run array waits for its one reference task (afterok:JOBID_TASK), not the whole reference array.
-  std::string run_ids;
-  if (plan.reference_jobs > 0) {
-    s << "refs=$(submit references.sbatch)\n"
-      << "echo \"references $refs\" | tee -a submitted.txt\n";
-  }
-  for (std::size_t k = 0; k < result.run_arrays; ++k) {
-    const ArrayScript& a = arrays[first_run_array + k];
-    s << "runs" << k << "=$(submit "
-      << (a.reference ? "--dependency=afterok:${refs}_" + std::to_string(*a.reference) + " --kill-on-invalid-dep=yes "
-                      : "")
-      << "runs-" << k << ".sbatch)\n"
-      << "echo \"runs $runs" << k << "\" | tee -a submitted.txt\n";
-    run_ids += ":$runs" + std::to_string(k);
-  }
-  s << "merge=$(submit " << (run_ids.empty() ? "" : "--dependency=afterok" + run_ids + " --kill-on-invalid-dep=yes ")
-    << "merge.sbatch)\n"
-    << "echo \"merge $merge\" | tee -a submitted.txt\n";
   result.submit = result.dir / "submit.sh";
-  write_text_atomically(result.submit, s.str());
+  write_text_atomically(result.submit, submit_script(config, plan, result.dir, arrays, first_run_array));
   fs::permissions(result.submit, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
                   fs::perm_options::add);
   return result;

@@ -37,6 +37,7 @@ add_library(pathlab_renderer OBJECT
   algorithms/bdpt/bdpt.cpp
   algorithms/bdpt/bdpt_weights.cpp
   algorithms/bdpt/bdpt_photons.cpp
+  algorithms/bdpt/camera_model.cpp
   algorithms/common.cpp
   algorithms/v0_brute.cpp
   algorithms/v0_5_roulette.cpp

@@ -242,10 +242,27 @@ class RecordMerger {
   int m_next = 0;
 };
 
+// After a call's tiles: the cancellation and the splat guard, the splats' normalisation, and the tiles'
+// stats and recorded rays in tile order.
+void finish_samples(const RenderSettings& st, Film& film, std::uint64_t dropped, const std::vector<RenderStats>& tiles,
+                    const PathCounters& pass_counters, std::vector<std::vector<RecordedRay>>& tile_rays,
+                    RenderStats& total) {
+  if (st.cancel && st.cancel->load()) throw RenderCancelled();
+  film.add_splat_spp(st.spp);
+  if (st.layers)
+    for (auto& l : *st.layers) l.add_splat_spp(st.spp);
+  if (dropped) throw std::runtime_error("render: a sample made more than SampleSink::kCapacity splats");
+  for (const auto& s : tiles) total.merge(s);
+  total.rays.add(pass_counters);
+  for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
+}
+
 // One call's samples [st.first_sample, st.first_sample + st.spp) into `film`, with the pass that
-// algorithm.prepare() builds for `setup` (returned, every tile's record merged into it).
+// algorithm.prepare() builds for `setup` (returned, every tile's record merged into it; the seconds
+// prepare() took in *prepare_seconds).
 std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st,
-                                           PassSetup setup, Film& film, RenderStats& total) {
+                                           PassSetup setup, Film& film, RenderStats& total,
+                                           double* prepare_seconds = nullptr) {
   const PixelBounds bounds = scene.pixel_bounds();
   const int w = film.width(), h = film.height(), ts = std::max(1, st.tile_size);
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
@@ -267,10 +284,12 @@ std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& 
   std::unique_ptr<RenderPass> pass;
   PathCounters pass_counters;
   setup = {st.seed, st.first_sample, st.spp, film.pixel_count(), setup.iteration, setup.last, setup.previous};
+  const auto prepare0 = std::chrono::steady_clock::now();
   arena.execute([&] {
     enable_flush_to_zero();
     pass = algorithm.prepare(scene, setup, pass_counters);
   });
+  if (prepare_seconds) *prepare_seconds = seconds_since(prepare0);
   RecordMerger records(pass.get());
   arena.execute([&] {
     tbb::parallel_for(0, threads, 1, [&](int) {
@@ -299,15 +318,7 @@ std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& 
       }
     });
   });
-  if (st.cancel && st.cancel->load()) throw RenderCancelled();
-  film.add_splat_spp(st.spp);
-  if (st.layers)
-    for (auto& l : *st.layers) l.add_splat_spp(st.spp);
-  if (dropped) throw std::runtime_error("render: a sample made more than SampleSink::kCapacity splats");
-
-  for (const auto& s : tile_stats) total.merge(s);
-  total.rays.add(pass_counters);
-  for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
+  finish_samples(st, film, dropped, tile_stats, pass_counters, tile_rays, total);
   return pass;
 }
 
@@ -349,8 +360,10 @@ void render_iterations(const Scene& scene, const Algorithm& algorithm, const Ren
   IterationCombiner combined(film.pixel_count());
   std::unique_ptr<RenderPass> pass;
   std::uint32_t done = 0;
+  double seconds_per_spp = 0.0, prepare = 0.0;  // of the latest iteration: its samples' rate, its preparation
   for (int k = 0;; ++k) {
-    const IterationPlan next = timed ? next_timed_iteration(done, seconds_since(t0), st.time_budget, k, max_iterations)
+    const IterationPlan next = timed ? next_timed_iteration(done, seconds_since(t0), st.time_budget, k, max_iterations,
+                                                            seconds_per_spp, prepare)
                                      : next_iteration(done, st.spp, k, max_iterations);
     if (next.spp == 0) break;
     RenderSettings it = st;
@@ -361,15 +374,20 @@ void render_iterations(const Scene& scene, const Algorithm& algorithm, const Ren
     RenderStats stats;
     const double start = seconds_since(t0);
     pass = render_samples(scene, algorithm, it, PassSetup{.iteration = k, .last = next.last, .previous = pass.get()},
-                          iteration, stats);
+                          iteration, stats, &prepare);
     done += next.spp;
     stats.wall_seconds = seconds_since(t0) - start;
+    seconds_per_spp = std::max(stats.wall_seconds - prepare, 0.0) / next.spp;
     total.merge(stats);
-    total.iterations.push_back({next.spp, stats.wall_seconds});
-    combined.add(iteration, algorithm.iteration_weight(iteration, next.last));
+    const double weight = algorithm.iteration_weight(iteration, next.last);
+    total.iterations.push_back({next.spp, stats.wall_seconds, prepare, weight});
+    combined.add(iteration, weight);
     if (next.last) break;
   }
   combined.write(film);
+  double sum = 0.0;
+  for (const auto& it : total.iterations) sum += it.weight;
+  for (auto& it : total.iterations) it.weight = sum > 0.0 ? it.weight / sum : 0.0;
   if (pass) total.pass = pass->describe();
 }
 
@@ -392,11 +410,13 @@ IterationPlan next_iteration(std::uint32_t done, std::uint32_t spp, int k, int m
   return {next, false};
 }
 
-IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations) {
+IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations,
+                                   double seconds_per_spp, double prepare_seconds) {
   constexpr double kMaxSpp = 1u << 24;
   if (done == 0) return {1, false};
   if (!(seconds < budget)) return {0, true};
-  const double fit = std::min(std::floor((budget - seconds) / (seconds / done)), kMaxSpp - done);
+  const double rate = seconds_per_spp > 0.0 ? seconds_per_spp : seconds / done;
+  const double fit = std::min(std::floor((budget - seconds - prepare_seconds) / rate), kMaxSpp - done);
   if (fit < 1.0) return {0, true};
   return next_iteration(done, done + static_cast<std::uint32_t>(fit), k, max_iterations);
 }

@@ -55,14 +55,16 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
 // iterations: iterations double the samples (1, 1, 2, 4, ...), and one takes the rest (and is the last)
 // when doubling would leave less than twice its own size, so that the last is at least as large as the one
 // before and a power-of-two budget ends on a power-of-two block; so does the max_iterations-th. Within a
-// time budget, the same rule applied to the samples predicted to fit at the rate measured so far (which
-// includes each iteration's preparation).
+// time budget, the same rule applied to the samples predicted to fit in the rest of it: after a preparation
+// as long as the latest (`prepare_seconds`), at the latest iteration's rate of samples (`seconds_per_spp`,
+// its preparation left out; 0: the average so far, preparations included).
 struct IterationPlan {
   std::uint32_t spp;  // 0: no more
   bool last;
 };
 IterationPlan next_iteration(std::uint32_t done, std::uint32_t spp, int k, int max_iterations);
-IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations);
+IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations,
+                                   double seconds_per_spp = 0.0, double prepare_seconds = 0.0);
 
 // The equal-time schedule: after `done` spp in `seconds`, the spp of the next pass within `budget` seconds,
 // or 0 to stop. Passes double the samples (1, 1, 2, 4, ...) while the doubled count is predicted to fit, at

@@ -63,7 +63,11 @@ nlohmann::json RenderStats::to_json() const {
   };
   if (!iterations.empty()) {
     nlohmann::json its = nlohmann::json::array();
-    for (const Iteration& it : iterations) its.push_back({{"spp", it.spp}, {"wall_seconds", it.wall_seconds}});
+    for (const Iteration& it : iterations)
+      its.push_back({{"spp", it.spp},
+                     {"wall_seconds", it.wall_seconds},
+                     {"prepare_seconds", it.prepare_seconds},
+                     {"weight", it.weight}});
     j["iterations"] = its;
   }
   if (!pass.is_null()) j["pass"] = pass;

@@ -41,6 +41,8 @@ struct RenderStats {
   struct Iteration {
     std::uint32_t spp;
     double wall_seconds;
+    double prepare_seconds;  // of that, in Algorithm::prepare (guided: rebuilding its tree)
+    double weight;           // its share of the image: w_k / sum w (Algorithm::iteration_weight)
   };
   std::vector<Iteration> iterations;
   nlohmann::json pass;

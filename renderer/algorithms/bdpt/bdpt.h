@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "../common.h"
+#include "camera_model.h"
 
 namespace pathlab::algorithms::bdpt {
 
@@ -66,24 +67,6 @@ struct Vertex {
   }
   // The hit record of a vertex on no surface (the pinhole, the background, a sampled light point).
   static SurfaceHit no_hit() { return SurfaceHit{Vec3::Zero(), Vec3::Zero(), 0.0f, 0, 0}; }
-};
-
-// The pinhole as a sensor of the rendered (cropped) film: a camera ray's direction has density
-// 1 / (A cos^3 theta) over the film (A: its area on the plane at distance 1, theta: the angle to the
-// axis), and the importance is the same function, so that a splat divided by the samples per pixel is
-// the light-tracing estimate of the pixel (sample_sink.h).
-struct CameraModel {
-  Camera::Raster raster;
-  PixelBounds bounds;
-  float inv_film_area;
-  bool delta;  // the point filter
-  CameraModel(const Scene& scene, bool pixel_centre);
-  // The image pixel that the direction from the pinhole toward p falls into, if it is rendered.
-  std::optional<std::array<int, 2>> pixel_of(const Vec3& p) const;
-  // Density (and importance) of direction d (unit) from the pinhole; 0 outside the rendered film.
-  float pdf(const Vec3& d) const;
-  // The same for a direction already known to fall inside the rendered film (pixel_of found its pixel).
-  float pdf_inside(const Vec3& d) const;
 };
 
 // The pixels that the outline of a directly seen emitter crosses: those whose four corners' rays from the

@@ -60,6 +60,28 @@ TEST(GuidedSchedule, IterationsDoubleAndTheLastTakesTheRest) {
   }
   EXPECT_GE(done, 990u);
   EXPECT_LE(done, 1000u);
+  // With a preparation of 20 ms per iteration besides the 1 ms per spp (2% of the budget each), the latest
+  // iteration's rate and preparation fill the budget to within 3%; the average rate, inflated by the first
+  // iterations' preparations, stops at 62%.
+  for (const bool latest : {true, false}) {
+    double t = 0.0, rate = 0.0;
+    done = 0;
+    for (k = 0;; ++k) {
+      const IterationPlan it = next_timed_iteration(done, t, 1.0, k, 16, latest ? rate : 0.0, latest ? 0.02 : 0.0);
+      if (!it.spp) break;
+      t += 0.02 + 0.001 * it.spp;
+      rate = 0.001;
+      done += it.spp;
+      if (it.last) break;
+    }
+    if (latest) {
+      EXPECT_GT(t, 0.97);
+    } else {
+      EXPECT_LT(t, 0.7);
+    }
+    EXPECT_LE(t, 1.0);
+    std::cout << (latest ? "latest" : "average") << " rate: " << done << " spp in " << t << " s of 1 s\n";
+  }
 }
 
 TEST(Guided, RenderStatsListTheIterationsAndTheTree) {
