@@ -219,4 +219,44 @@ Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSam
   return b.weight * inv_q * reflected_radiance_est(ys, depth + 1, beta_y * inv_q);
 }
 
+// The class of v0.5 and v0.75: Params, describe() and radiance() as the roulette recursion
+// (roulette_ray_radiance_est) with directions from `Sample`; each algorithm's file names its Sample and
+// traits.
+template <std::optional<DirectionSample> (*Sample)(PathContext&, const ShadingPoint&)>
+class RouletteRecursion : public Algorithm {
+ public:
+  using Params = RouletteParams;
+  explicit RouletteRecursion(Params p) : m_p(p) {}
+  json describe() const override { return m_p.describe(); }
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
+                 SampleSink&) const override {
+    PathContext ctx{scene, sampler, counters};
+    return roulette_ray_radiance_est(ctx, m_p.rr, Sample, camera_hit(ctx, camera), camera.ray.d, 0, Color::Ones());
+  }
+
+ private:
+  Params m_p;
+};
+
+// The class of the v1.x algorithms: Params (with light_sampling), describe(), and radiance() as
+// L(camera ray) = Le(x) + L_r(x) with the first hit always shaded (first_hit_radiance), L_r being the
+// derived class's reflected_radiance_est(ctx, x, depth, beta).
+template <typename Derived, typename ParamsT>
+class FirstHitAlgorithm : public Algorithm {
+ public:
+  using Params = ParamsT;
+  explicit FirstHitAlgorithm(Params p) : m_p(p) {}
+  json describe() const override { return m_p.describe(); }
+  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
+                 SampleSink&) const override {
+    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
+    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
+      return static_cast<const Derived&>(*this).reflected_radiance_est(ctx, x, depth, beta);
+    });
+  }
+
+ protected:
+  Params m_p;
+};
+
 }  // namespace pathlab::algorithms

@@ -9,25 +9,12 @@
 
 namespace pathlab::algorithms {
 
-class V05Roulette final : public Algorithm {
+// L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
+// L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_projected_solid_angle.
+class V05Roulette final : public RouletteRecursion<sample_projected_solid_angle> {
  public:
   static constexpr AlgorithmTraits kTraits{};
-  using Params = RouletteParams;
-  explicit V05Roulette(Params p) : m_p(p) {}
-
-  json describe() const override { return m_p.describe(); }
-
-  // L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
-  // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_projected_solid_angle.
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
-                 SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters};
-    return roulette_ray_radiance_est(ctx, m_p.rr, sample_projected_solid_angle, camera_hit(ctx, camera), camera.ray.d,
-                                     0, Color::Ones());
-  }
-
- private:
-  Params m_p;
+  using RouletteRecursion::RouletteRecursion;
 };
 
 PATHLAB_REGISTER_ALGORITHM(

@@ -9,24 +9,12 @@
 
 namespace pathlab::algorithms {
 
-class V075Brdf final : public Algorithm {
+// L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
+// L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_brdf.
+class V075Brdf final : public RouletteRecursion<sample_brdf> {
  public:
   static constexpr AlgorithmTraits kTraits{};
-  using Params = RouletteParams;
-  explicit V075Brdf(Params p) : m_p(p) {}
-
-  json describe() const override { return m_p.describe(); }
-
-  // L(camera ray) by roulette_ray_radiance_est (common.h): Le(x) + [xi < q] L_r(x) / q, with
-  // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_brdf.
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
-                 SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters};
-    return roulette_ray_radiance_est(ctx, m_p.rr, sample_brdf, camera_hit(ctx, camera), camera.ray.d, 0, Color::Ones());
-  }
-
- private:
-  Params m_p;
+  using RouletteRecursion::RouletteRecursion;
 };
 
 PATHLAB_REGISTER_ALGORITHM(V075Brdf, "v0.75", "v0.5 with directions importance-sampled from the BRDF (unbiased)");

@@ -11,24 +11,11 @@
 
 namespace pathlab::algorithms {
 
-class V10Direct final : public Algorithm {
+class V10Direct final : public FirstHitAlgorithm<V10Direct, DirectParams> {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true};
-  using Params = DirectParams;
-  explicit V10Direct(Params p) : m_p(p) {}
+  using FirstHitAlgorithm::FirstHitAlgorithm;
 
-  json describe() const override { return m_p.describe(); }
-
-  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
-                 SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
-    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
-      return reflected_radiance_est(ctx, x, depth, beta);
-    });
-  }
-
- private:
   // L_r(x) = f cos Le / p_L (wi_L)  +  f cos / p_B [ L_r(y) / q ]        at a non-delta x
   // L_r(x) = R [ Le(y) + L_r(y) / q ]                                    at a mirror (y: the B hit)
   Color reflected_radiance_est(PathContext& ctx, const ShadingPoint& x, int depth, const Color& beta) const {
@@ -44,8 +31,6 @@ class V10Direct final : public Algorithm {
              return reflected_radiance_est(ctx, ys, d, bt);
            });
   }
-
-  Params m_p;
 };
 
 PATHLAB_REGISTER_ALGORITHM(V10Direct, "v1.0",

@@ -9,24 +9,11 @@
 
 namespace pathlab::algorithms {
 
-class V10mMis final : public Algorithm {
+class V10mMis final : public FirstHitAlgorithm<V10mMis, MisParams> {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true};
-  using Params = MisParams;
-  explicit V10mMis(Params p) : m_p(p) {}
+  using FirstHitAlgorithm::FirstHitAlgorithm;
 
-  json describe() const override { return m_p.describe(); }
-
-  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
-                 SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
-    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
-      return reflected_radiance_est(ctx, x, depth, beta);
-    });
-  }
-
- private:
   // L_r(x) = w_L f cos Le / p_L  +  w_B1 f cos Le(y1) / p_B(wi1)  +  f cos / p_B(wi2) L_r(y2) / q
   // with w_L + w_B = 1 per direction (balance heuristic by default). At a mirror, one B ray counts
   // Le(y) + L_r(y) / q. Unbiased.
@@ -61,8 +48,6 @@ class V10mMis final : public Algorithm {
       return reflected_radiance_est(ctx, ys, d, bt);
     });
   }
-
-  Params m_p;
 };
 
 PATHLAB_REGISTER_ALGORITHM(

@@ -9,24 +9,11 @@
 
 namespace pathlab::algorithms {
 
-class V11Shared final : public Algorithm {
+class V11Shared final : public FirstHitAlgorithm<V11Shared, MisParams> {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true};
-  using Params = MisParams;
-  explicit V11Shared(Params p) : m_p(p) {}
+  using FirstHitAlgorithm::FirstHitAlgorithm;
 
-  json describe() const override { return m_p.describe(); }
-
-  // L(camera ray) = Le(x) + L_r(x), the first hit always shaded (first_hit_radiance, common.h).
-  Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
-                 SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
-    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
-      return reflected_radiance_est(ctx, x, depth, beta);
-    });
-  }
-
- private:
   // Reflected radiance at x toward wo, from one L sample (density p_L) and one B sample (p_B, hitting y):
   //   L_r(x) = w_L(wi_L) f cos Le / p_L  +  f cos / p_B [ w_B(wi_B) Le(y) + L_r(y) / q ]
   // with w_L + w_B = 1 for every direction (balance: w_L = p_L / (p_L + p_B)), so the emitted light is
@@ -46,8 +33,6 @@ class V11Shared final : public Algorithm {
              return reflected_radiance_est(ctx, ys, d, bt);
            });
   }
-
-  Params m_p;
 };
 
 PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1",
