@@ -184,7 +184,7 @@ TEST(Guided, AgreesWithV11OnEveryScene) {
   }
 }
 
-// The bound: a 512 x 512 render with the default parameters peaks at 256 MB or less (this test's
+// The memory bound: a 512 x 512 render with the default parameters peaks at 256 MB or less (this test's
 // process: one test per process under ctest).
 TEST(Guided, A512SquaredRenderStaysWithin256MB) {
   const Scene scene = small_scene("cornell-occluded", 512);
