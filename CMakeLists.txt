@@ -29,14 +29,31 @@ endif()
 if(PATHLAB_NATIVE)
   add_compile_options(-march=native)
 endif()
-if(PATHLAB_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+# The sanitizers instrument the code under test, the two libraries (pathlab_sanitize); the test programs and
+# the command line link their runtime but are compiled without them, as is code they only drive (their own
+# memory and UB errors would be the tests', and instrumenting them doubled the build).
+if(PATHLAB_FUZZ AND NOT PATHLAB_SANITIZE)
+  message(FATAL_ERROR "PATHLAB_FUZZ needs PATHLAB_SANITIZE: the fuzzers run the sanitized libraries")
 endif()
 if(PATHLAB_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  set(PATHLAB_SANITIZE_OPTIONS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# The coverage the fuzzers' search follows (libFuzzer's -fsanitize=fuzzer-no-link instrumentation, named
+# directly so that the libraries' precompiled headers still apply): only the readers of files, whose
+# branches the fuzzers are to find, so that the tests of the same build run at the sanitizers' speed.
+set(PATHLAB_FUZZ_COVERAGE -fsanitize-coverage=inline-8bit-counters,indirect-calls,trace-cmp,pc-table)
+function(pathlab_sanitize target)
+  if(PATHLAB_SANITIZE)
+    target_compile_options(${target} PRIVATE ${PATHLAB_SANITIZE_OPTIONS})
+  endif()
+endfunction()
+# pathlab_fuzz_coverage(SOURCE...): the sources of the current directory the fuzzers' search covers.
+function(pathlab_fuzz_coverage)
+  if(PATHLAB_FUZZ)
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "${PATHLAB_FUZZ_COVERAGE}")
+  endif()
+endfunction()
 
 # Every dependency comes from a Debian package (see ./pathlab for the list).
 find_package(embree 3 REQUIRED)

@@ -144,6 +144,37 @@ void BM_LightPdf(benchmark::State& state) {
 }
 BENCHMARK(BM_LightPdf)->ArgName("solid_angle")->Arg(0)->Arg(1);
 
+// A luminaire sample on cornell-many-lights (64 quads) from a floor point, the light chosen uniformly (0), by
+// power (1) or through the light BVH (2); then the density of a hit on a light (what a BRDF ray's MIS weight
+// needs: for bvh, the choice's probability recomputed along the tree).
+const Scene& many_lights() {
+  static const Scene scene(load_scene_desc(PATHLAB_SOURCE_DIR "/configs/scenes/cornell-many-lights.json"));
+  return scene;
+}
+LightSelection bench_selection(std::int64_t k) {
+  return k == 0 ? LightSelection::Uniform : k == 1 ? LightSelection::Power : LightSelection::Bvh;
+}
+
+void BM_LightSampleManyLights(benchmark::State& state) {
+  const Scene& scene = many_lights();
+  const LightStrategy strategy(LightSampling::Area, bench_selection(state.range(0)));
+  Rng s(1, 2, 3);
+  const Vec3 p(278, 0.01f, 279), n(0, 1, 0);
+  for (auto _ : state) benchmark::DoNotOptimize(scene.sample_light(p, s.next_2d(), strategy, n));
+}
+BENCHMARK(BM_LightSampleManyLights)->ArgName("selection")->Arg(0)->Arg(1)->Arg(2);
+
+void BM_LightPdfManyLights(benchmark::State& state) {
+  const Scene& scene = many_lights();
+  const LightStrategy strategy(LightSampling::Area, bench_selection(state.range(0)));
+  const Vec3 p(278, 0.01f, 279), n(0, 1, 0);
+  Rng s(1, 2, 3);
+  std::optional<SurfaceHit> hit;
+  while (!hit || !scene.is_emitter(*hit)) hit = scene.intersect(Ray{p, sample_cosine_hemisphere(s.next_2d()), kInf});
+  for (auto _ : state) benchmark::DoNotOptimize(scene.light_pdf(p, *hit, strategy, n));
+}
+BENCHMARK(BM_LightPdfManyLights)->ArgName("selection")->Arg(0)->Arg(1)->Arg(2);
+
 void BM_EmbreeIntersect(benchmark::State& state) {
   const Scene& scene = cornell();
   Rng s(1, 2, 3);

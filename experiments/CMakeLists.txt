@@ -17,3 +17,5 @@ add_library(pathlab_experiments STATIC
 target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experiments)
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)
 pathlab_precompile_headers(pathlab_experiments)
+pathlab_sanitize(pathlab_experiments)
+pathlab_fuzz_coverage(experiment_config.cpp assembly.cpp driver.cpp plan.cpp csv.cpp)

@@ -24,6 +24,7 @@
 #include "image_io/image_io.h"
 #include "metadata.h"
 #include "render.h"
+#include "rng.h"
 #include "scene_loader.h"
 
 namespace pathlab::experiments {
@@ -205,6 +206,15 @@ struct BenchResults {
   std::map<std::string, std::vector<double>> sampler_ratios;
   AlgorithmRun area, solid_angle;          // the headline algorithm with each light sampling strategy, the best of each
   std::vector<double> solid_angle_ratios;  // per repetition, solid angle's samples/s over area's just before, sorted
+  // The headline algorithm with each light selection (uniform, power, bvh): one luminaire sample's cost
+  // (the light's choice and its point, from the scene's first hits) and the whole render's samples/s, the
+  // best of each.
+  struct SelectionCost {
+    std::string name;
+    double ns_per_light_sample = std::numeric_limits<double>::infinity();
+    AlgorithmRun run;
+  };
+  std::vector<SelectionCost> selections;
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
@@ -300,6 +310,45 @@ void measure_light_sampling(const Scene& scene, const BenchOptions& o, BenchResu
   std::sort(res.solid_angle_ratios.begin(), res.solid_angle_ratios.end());
 }
 
+// One luminaire sample's cost by each light selection: sample_light (the choice, then the light's point) from
+// the first hits of a 32 x 32 grid of camera rays, each with its normal toward the camera, 2^18 samples per
+// timing; then the headline render with each selection. Interleaved, the best of o.repeats of each.
+void measure_light_selection(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+  res.selections.clear();
+  if (!Algorithms::info(o.algorithm).traits.samples_lights || !scene.has_lights()) return;
+  std::vector<std::pair<Vec3, Vec3>> points;
+  const int w = scene.desc().width, h = scene.desc().height;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const Ray ray = scene.camera().generate_ray((x + 0.5f) / 32.0f * w, (y + 0.5f) / 32.0f * h, w, h);
+      if (const auto hit = scene.intersect(ray)) points.emplace_back(hit->p, face_toward(hit->ng, -ray.d));
+    }
+  if (points.empty()) return;
+  const std::vector<std::pair<std::string, LightSelection>> kinds = {
+      {"uniform", LightSelection::Uniform}, {"power", LightSelection::Power}, {"bvh", LightSelection::Bvh}};
+  for (const auto& k : kinds)
+    res.selections.push_back({k.first, std::numeric_limits<double>::infinity(), unmeasured(o.algorithm)});
+  constexpr std::size_t kSamples = std::size_t{1} << 18;
+  for (int r = 0; r < o.repeats; ++r)
+    for (std::size_t i = 0; i < kinds.size(); ++i) {
+      Rng rng(7, 0, 0);
+      double sink = 0.0;
+      const auto start = std::chrono::steady_clock::now();
+      for (std::size_t s = 0; s < kSamples; ++s) {
+        const auto& [p, n] = points[s % points.size()];
+        if (const auto ls = scene.sample_light(p, rng.next_2d(), {LightSampling::Area, kinds[i].second}, n))
+          sink += ls->pdf;
+      }
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (!(sink >= 0.0)) throw std::runtime_error("bench: a light sample's density is not a number");
+      auto& best = res.selections[i];
+      best.ns_per_light_sample = std::min(best.ns_per_light_sample, seconds / kSamples * 1e9);
+      const AlgorithmRun v =
+          time_algorithm(scene, o.algorithm, o, o.threads, "independent", json{{"light_selection", kinds[i].first}});
+      if (v.seconds < best.run.seconds) best.run = v;
+    }
+}
+
 void measure_thread_scaling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
   const AlgorithmRun none = unmeasured(o.algorithm);
   // Thread scaling, interleaved the same way.
@@ -325,6 +374,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   measure_algorithms(scene, o, headline_best, res);
   measure_samplers(scene, o, res);
   measure_light_sampling(scene, o, res);
+  measure_light_selection(scene, o, res);
   measure_thread_scaling(scene, o, res);
   return res;
 }
@@ -365,6 +415,11 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
     csv << "solid_angle_over_area_samples_per_s_median," << o.algorithm << "," << o.threads << ","
         << median_of_sorted(res.solid_angle_ratios) << "\n";
   }
+  for (const auto& s : res.selections) {
+    csv << "ns_per_light_sample_selection_" << s.name << "," << o.algorithm << ",1," << s.ns_per_light_sample << "\n";
+    csv << "msamples_per_s_light_selection_" << s.name << "," << o.algorithm << "," << o.threads << ","
+        << s.run.samples_per_s * 1e-6 << "\n";
+  }
   csv << "renderer_over_raw_embree," << o.algorithm << "," << o.threads << ","
       << res.headline(o.algorithm).rays_per_s / res.raw << "\n";
   csv << "thread_scaling," << o.algorithm << "," << o.threads << "," << res.one.seconds / res.two.seconds << "\n";
@@ -375,6 +430,24 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
   csv << "image_module_load_mib,none,1," << res.image_module.added_mib << "\n";
   csv << "image_module_shared_objects,none,1," << res.image_module.added_shared_objects << "\n";
   return csv.str();
+}
+
+// The light selection table of bench.md (nothing when the headline algorithm samples no luminaire).
+std::string light_selection_md(const BenchOptions& o, const BenchResults& res) {
+  if (res.selections.empty()) return "";
+  std::ostringstream md;
+  md << "\n"
+     << o.algorithm << " with each light selection (best of " << o.repeats
+     << " interleaved repetitions): one luminaire sample (the choice of a light, then its point, by area) from the "
+        "first hits of a 32 x 32 grid of camera rays, 1 thread, and the whole render:\n\n"
+     << "| light_selection | ns per light sample | Msamples/s | samples/s over power's |\n|---|---|---|---|\n";
+  double power = 0.0;
+  for (const auto& s : res.selections)
+    if (s.name == "power") power = s.run.samples_per_s;
+  for (const auto& s : res.selections)
+    md << "| " << s.name << " | " << s.ns_per_light_sample << " | " << s.run.samples_per_s * 1e-6 << " | "
+       << s.run.samples_per_s / power << " |\n";
+  return md.str();
 }
 
 std::string bench_md(const BenchOptions& o, const BenchResults& res) {
@@ -419,6 +492,7 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
        << " of area's; per repetition, solid angle over the area run just before it: median "
        << median_of_sorted(res.solid_angle_ratios) << " [" << res.solid_angle_ratios.front() << ", "
        << res.solid_angle_ratios.back() << "]).\n";
+  md << light_selection_md(o, res);
   md << "\n| measure | value |\n|---|---|\n"
      << "| raw Embree, " << o.algorithm << "'s recorded ray mix (" << res.recorded_rays << " rays at "
      << res.recorded_spp << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp

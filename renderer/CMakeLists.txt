@@ -12,6 +12,7 @@ add_library(pathlab_imageio MODULE image_io/oiio_module.cpp)
 target_include_directories(pathlab_imageio PRIVATE ${CMAKE_SOURCE_DIR}/renderer)
 target_link_libraries(pathlab_imageio PRIVATE OpenImageIO::OpenImageIO)
 set_target_properties(pathlab_imageio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+pathlab_sanitize(pathlab_imageio)
 
 add_library(pathlab_renderer OBJECT
   accel.cpp
@@ -19,6 +20,7 @@ add_library(pathlab_renderer OBJECT
   config.cpp
   fileio.cpp
   film.cpp
+  light_bvh.cpp
   lights.cpp
   image_io/image_io.cpp
   material.cpp
@@ -50,6 +52,8 @@ add_library(pathlab_renderer OBJECT
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
 add_dependencies(pathlab_renderer pathlab_version pathlab_imageio)
 pathlab_precompile_headers(pathlab_renderer)
+pathlab_sanitize(pathlab_renderer)
+pathlab_fuzz_coverage(scene_loader.cpp config.cpp fileio.cpp)
 target_compile_definitions(pathlab_renderer PRIVATE PATHLAB_IMAGE_MODULE="$<TARGET_FILE:pathlab_imageio>")
 target_include_directories(pathlab_renderer PUBLIC ${CMAKE_SOURCE_DIR}/renderer ${PCG_INCLUDE_DIR})
 target_link_libraries(pathlab_renderer PUBLIC

@@ -77,10 +77,38 @@ LightSet::LightSet(const std::vector<ShapeDesc>& shapes, const Color& background
   }
   double total = 0.0;
   for (double w : power) total += w;
-  if (total > 0.0)
-    m_selection = DiscreteDistribution(power);
-  else
+  if (!(total > 0.0)) {
     m_lights.clear();
+    return;
+  }
+  m_selection = DiscreteDistribution(power);
+  std::vector<double> emits(power.size());
+  for (std::size_t i = 0; i < power.size(); ++i) emits[i] = power[i] > 0.0 ? 1.0 : 0.0;
+  m_uniform = DiscreteDistribution(emits);
+  build_bvh(power);
+}
+
+// The bounds of every bounded light that emits: a triangle or parallelogram one-sided about its normal, a
+// sphere in every direction.
+void LightSet::build_bvh(const std::vector<double>& power) {
+  std::vector<LightBounds> bounds;
+  std::vector<std::uint32_t> ids;
+  for (std::uint32_t i = 0; i < m_lights.size(); ++i) {
+    const Light& l = m_lights[i];
+    if (!(power[i] > 0.0) || l.kind == Light::Kind::Background) continue;
+    const Vec3d a = l.a.cast<double>();
+    if (l.kind == Light::Kind::Sphere) {
+      const Vec3d r = Vec3d::Constant(l.radius);
+      bounds.push_back(LightBounds::omnidirectional(a - r, a + r, power[i]));
+    } else {
+      const Vec3d b = a + l.e1.cast<double>(), c = a + l.e2.cast<double>();
+      const Vec3d d = l.kind == Light::Kind::Quad ? Vec3d(b + l.e2.cast<double>()) : c;
+      bounds.push_back(LightBounds::planar(a.cwiseMin(b).cwiseMin(c).cwiseMin(d), a.cwiseMax(b).cwiseMax(c).cwiseMax(d),
+                                           l.n.cast<double>(), power[i]));
+    }
+    ids.push_back(i);
+  }
+  m_bvh = LightBvh(bounds, ids);
 }
 
 // Uniform in area, converted to solid angle: pdf_w = pmf / area * dist^2 / cos_theta_light, for the point
@@ -208,14 +236,47 @@ std::optional<LightSample> LightSet::sample_sphere(const Light& light, std::uint
   return LightSample{wi, static_cast<float>(t), light.Le, pdf, y, n, id};
 }
 
-std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light, LightSampling strategy) const {
+std::optional<LightSet::Chosen> LightSet::select(LightSelection selection, const Vec3& ref, const Vec3& n,
+                                                 float& u) const {
+  if (selection == LightSelection::Power || selection == LightSelection::Uniform) {
+    const DiscreteDistribution& d = selection == LightSelection::Power ? m_selection : m_uniform;
+    const std::size_t li = d.sample(u);  // u rescaled to the chosen light's interval
+    return Chosen{static_cast<std::uint32_t>(li), d.pmf(li)};
+  }
+  // bvh: the background with its power share, else a bounded light through the tree.
+  const double p_background = m_background == kNoLight ? 0.0 : m_selection.pmf(m_background);
+  if (u < p_background) {
+    u = rescale_choice_sample(u, 0.0, p_background);
+    return Chosen{m_background, static_cast<float>(p_background)};
+  }
+  double ut = std::clamp((static_cast<double>(u) - p_background) / (1.0 - p_background), 0.0, 0x1.fffffffffffffp-1);
+  const auto c = m_bvh.sample(ref.cast<double>(), n.cast<double>(), ut);
+  if (!c) return std::nullopt;
+  u = static_cast<float>(std::min(ut, 0.99999994));
+  const float pmf = static_cast<float>((1.0 - p_background) * c->pmf);
+  if (!(pmf > 0.0f)) return std::nullopt;
+  return Chosen{c->light, pmf};
+}
+
+float LightSet::selection_pmf(std::uint32_t light, LightSelection selection, const Vec3& ref, const Vec3& n) const {
+  if (light >= m_lights.size()) return 0.0f;
+  if (selection == LightSelection::Power) return m_selection.pmf(light);
+  if (selection == LightSelection::Uniform) return m_uniform.pmf(light);
+  const double p_background = m_background == kNoLight ? 0.0 : m_selection.pmf(m_background);
+  if (light == m_background) return static_cast<float>(p_background);
+  return static_cast<float>((1.0 - p_background) * m_bvh.pmf(ref.cast<double>(), n.cast<double>(), light));
+}
+
+std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light, LightStrategy strategy,
+                                            const Vec3& n) const {
   if (m_lights.empty()) return std::nullopt;
   float ux = u_light.x();
-  const std::size_t li = m_selection.sample(ux);  // ux rescaled to the chosen light's interval
+  const auto chosen = select(strategy.selection, ref, n, ux);
+  if (!chosen) return std::nullopt;
   const Vec2 u(ux, u_light.y());
-  const float pmf = m_selection.pmf(li);
-  const Light& light = m_lights[li];
-  const auto id = static_cast<std::uint32_t>(li);
+  const float pmf = chosen->pmf;
+  const std::uint32_t id = chosen->light;
+  const Light& light = m_lights[id];
   switch (light.kind) {
     case Light::Kind::Background: {
       const Vec3 wi = sample_uniform_sphere(u);
@@ -225,7 +286,7 @@ std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light
       return sample_sphere(light, id, pmf, ref, u);
     case Light::Kind::Triangle:
     case Light::Kind::Quad:
-      if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+      if (strategy.sampling == LightSampling::SolidAngle && light.inv_area > 0.0f) {
         if (!faces(light, ref.cast<double>())) return std::nullopt;  // behind it
         if (SolidAngleSample s = sample_solid_angle(light, id, pmf, ref, u); s.usable) return s.sample;
       }
@@ -234,17 +295,18 @@ std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light
   return std::nullopt;
 }
 
-float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p,
-                    LightSampling strategy) const {
+float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p, LightStrategy strategy,
+                    const Vec3& n) const {
   const auto li = index(shape, prim);
   if (!li) return 0.0f;
   const Light& light = m_lights[*li];
-  const float pmf = m_selection.pmf(*li);
+  const float pmf = selection_pmf(*li, strategy.selection, ref, n);
+  if (!(pmf > 0.0f)) return 0.0f;
   if (light.kind == Light::Kind::Sphere) {
     const SphereCone cone = sphere_cone(light, (light.a - ref).cast<double>());
     return cone.one_minus_cos_max > 0.0 ? cone.pdf(pmf) : 0.0f;
   }
-  if (strategy == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+  if (strategy.sampling == LightSampling::SolidAngle && light.inv_area > 0.0f) {
     const Vec3d r = ref.cast<double>();
     if (!faces(light, r)) return 0.0f;
     const double area = light.kind == Light::Kind::Triangle ? spherical_triangle(light, ref).area
@@ -255,8 +317,10 @@ float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, co
   return triangle_density(light, pmf, p - ref).pdf;
 }
 
-float LightSet::background_pdf() const {
-  return m_background == kNoLight ? 0.0f : m_selection.pmf(m_background) * kUniformSpherePdf;
+float LightSet::background_pdf(LightSelection selection) const {
+  if (m_background == kNoLight) return 0.0f;
+  const float pmf = selection == LightSelection::Uniform ? m_uniform.pmf(m_background) : m_selection.pmf(m_background);
+  return pmf * kUniformSpherePdf;
 }
 
 }  // namespace pathlab

@@ -1,6 +1,6 @@
 // The luminaires of a scene: the light table built from its emitting shapes and its background, the
-// choice of a light in proportion to power, and luminaire sampling from a reference point with the
-// density of a sampled or hit direction.
+// choice of a light (uniform, by power, or by importance through a light BVH), and luminaire sampling from
+// a reference point with the density of a sampled or hit direction.
 #pragma once
 
 #include <cmath>
@@ -8,6 +8,7 @@
 #include <optional>
 #include <vector>
 
+#include "light_bvh.h"
 #include "math.h"
 #include "sampling.h"
 
@@ -30,6 +31,20 @@ struct LightSample {
 // (2013), any other parallelogram as its two spherical triangles, one chosen in proportion to its solid
 // angle. Spheres always sample their cone, the background its sphere of directions.
 enum class LightSampling { Area, SolidAngle };
+
+// How a luminaire sample chooses its light: with equal probability among the lights that emit (uniform), in
+// proportion to power (power), or by importance from the reference point through a light BVH (bvh,
+// light_bvh.h; the background, which has no position, is chosen with its share of the power, as by power,
+// and the bounded lights through the tree otherwise). Every choice reuses its sample (see sample()).
+enum class LightSelection { Uniform, Power, Bvh };
+
+// A luminaire sampling strategy: how the light is chosen and how it is then sampled.
+struct LightStrategy {
+  LightSampling sampling = LightSampling::Area;
+  LightSelection selection = LightSelection::Power;
+  LightStrategy(LightSampling s = LightSampling::Area, LightSelection c = LightSelection::Power)  // NOLINT: implicit
+      : sampling(s), selection(c) {}
+};
 
 // A light source: one emitting triangle (its vertex a, edges e1, e2 and unit normal copied here, so a
 // sample touches one record), one emitting parallelogram (corner a, edges e1 to its second corner and e2
@@ -57,7 +72,9 @@ class LightSet {
 
   bool empty() const { return m_lights.empty(); }
   const std::vector<Light>& lights() const { return m_lights; }
-  const DiscreteDistribution& selection() const { return m_selection; }
+  // The choice in proportion to power, which is also that of the light subpaths of bdpt (no reference point).
+  const DiscreteDistribution& power_selection() const { return m_selection; }
+  const LightBvh& bvh() const { return m_bvh; }
   bool emits(std::uint32_t shape) const { return m_first_light[shape] != kNoLight; }
   // The light entry of primitive `prim` of an emitting shape (nullopt: the shape does not emit).
   std::optional<std::uint32_t> index(std::uint32_t shape, std::uint32_t prim) const {
@@ -69,16 +86,30 @@ class LightSet {
     return m_background == kNoLight ? std::nullopt : std::optional<std::uint32_t>(m_background);
   }
 
-  // A luminaire sample from a reference point, light chosen in proportion to power; nullopt when the
-  // sampled point cannot emit toward ref (its back side, or ref inside a sphere light). The choice reuses
-  // its sample: u.x picks the light from the power CDF and, rescaled to its interval, is the first value
-  // of the light's own 2D sample, so a stratified u stays stratified within each light.
-  std::optional<LightSample> sample(const Vec3& ref, const Vec2& u, LightSampling strategy) const;
-  // The density sample() has, with the same strategy, for the direction from ref to point p of
+  // A luminaire sample from a reference point with receiving normal n (the shading normal on wo's side; 0
+  // for none: only bvh uses it); nullopt when the sampled point cannot emit toward ref (its back side, or
+  // ref inside a sphere light) or, for bvh, no light reaches ref. The choice reuses its sample: u.x picks
+  // the light and, rescaled to its interval, is the first value of the light's own 2D sample, so a
+  // stratified u stays stratified within each light.
+  std::optional<LightSample> sample(const Vec3& ref, const Vec2& u, LightStrategy strategy,
+                                    const Vec3& n = Vec3::Zero()) const;
+  // The density sample() has, with the same strategy and normal, for the direction from ref to point p of
   // primitive `prim` of emitting shape `shape`.
-  float pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p, LightSampling strategy) const;
+  float pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p, LightStrategy strategy,
+            const Vec3& n = Vec3::Zero()) const;
   // The density sample() has for a background direction (0 without a background light).
-  float background_pdf() const;
+  float background_pdf(LightSelection selection = LightSelection::Power) const;
+  // The light a strategy chooses from ref (normal n) with u, and its probability (the first step of
+  // sample()); u is rescaled to the chosen light's interval, a fresh uniform for reuse. nullopt: no light
+  // reaches ref (bvh only).
+  struct Chosen {
+    std::uint32_t light;
+    float pmf;
+  };
+  std::optional<Chosen> select(LightSelection selection, const Vec3& ref, const Vec3& n, float& u) const;
+  // The probability that the strategy chooses light `light` from ref (normal n): select()'s, exactly.
+  float selection_pmf(std::uint32_t light, LightSelection selection, const Vec3& ref,
+                      const Vec3& n = Vec3::Zero()) const;
 
   // Solid-angle sampling falls back to area sampling for a triangle that subtends less than this (where
   // Arvo's construction loses precision) or more (nearly a hemisphere), as pbrt-v4 does with the same
@@ -136,8 +167,11 @@ class LightSet {
   static std::optional<LightSample> sample_sphere(const Light& light, std::uint32_t id, float pmf, const Vec3& ref,
                                                   const Vec2& u);
 
+  void build_bvh(const std::vector<double>& power);
+
   std::vector<Light> m_lights;
-  DiscreteDistribution m_selection;
+  DiscreteDistribution m_selection, m_uniform;
+  LightBvh m_bvh;
   std::vector<std::uint32_t> m_first_light;    // per shape: its first light entry, or kNoLight
   std::vector<std::uint8_t> m_light_per_prim;  // per shape: one light per triangle (else one for the shape)
   std::uint32_t m_background = kNoLight;

@@ -84,7 +84,7 @@ class Scene {
   bool has_lights() const { return !m_lights.empty(); }
   const LightSet& light_set() const { return m_lights; }
   const std::vector<Light>& lights() const { return m_lights.lights(); }
-  const DiscreteDistribution& light_selection() const { return m_lights.selection(); }
+  const DiscreteDistribution& light_power_selection() const { return m_lights.power_selection(); }
   float radius() const { return m_radius; }  // of a sphere around the geometry's bounds
   const Vec3& center() const { return m_center; }
   // The light entry of an emitter hit, and that of the background (nullopt: none).
@@ -131,16 +131,19 @@ class Scene {
   }
   bool is_emitter(const SurfaceHit& h) const { return m_lights.emits(h.shape); }
 
-  // Luminaire sampling from a reference point (LightSet::sample), and the density it has for the
-  // direction from ref to the emitter point at `h` or to the background.
-  std::optional<LightSample> sample_light(const Vec3& ref, const Vec2& u,
-                                          LightSampling strategy = LightSampling::Area) const {
-    return m_lights.sample(ref, u, strategy);
+  // Luminaire sampling from a reference point with receiving normal n (LightSet::sample), and the density it
+  // has for the direction from ref to the emitter point at `h` or to the background.
+  std::optional<LightSample> sample_light(const Vec3& ref, const Vec2& u, LightStrategy strategy = {},
+                                          const Vec3& n = Vec3::Zero()) const {
+    return m_lights.sample(ref, u, strategy, n);
   }
-  float light_pdf(const Vec3& ref, const SurfaceHit& h, LightSampling strategy = LightSampling::Area) const {
-    return m_lights.pdf(ref, h.shape, h.prim, h.p, strategy);
+  float light_pdf(const Vec3& ref, const SurfaceHit& h, LightStrategy strategy = {},
+                  const Vec3& n = Vec3::Zero()) const {
+    return m_lights.pdf(ref, h.shape, h.prim, h.p, strategy, n);
   }
-  float background_pdf() const { return m_lights.background_pdf(); }
+  float background_pdf(LightSelection selection = LightSelection::Power) const {
+    return m_lights.background_pdf(selection);
+  }
 
   // The origin offset used against self-intersection at p: a few thousand ulps of the coordinate,
   // with a floor scaled to the scene so points near the origin are safe too.

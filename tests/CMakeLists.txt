@@ -7,6 +7,7 @@ add_executable(pathlab_tests
   renderer/config_test.cpp
   renderer/film_test.cpp
   renderer/light_sampling_test.cpp
+  renderer/light_selection_test.cpp
   renderer/material_test.cpp
   renderer/registry_test.cpp
   renderer/render_test.cpp
@@ -37,7 +38,8 @@ target_link_libraries(pathlab_tests PRIVATE pathlab_renderer pathlab_experiments
 target_include_directories(pathlab_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pathlab_tests PRIVATE
   PATHLAB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  PATHLAB_BINARY="$<TARGET_FILE:pathlab>")
+  PATHLAB_BINARY="$<TARGET_FILE:pathlab>"
+  PATHLAB_SANITIZED=$<BOOL:${PATHLAB_SANITIZE}>)
 add_dependencies(pathlab_tests pathlab)
 pathlab_precompile_headers(pathlab_tests <gtest/gtest.h>)
 # Labels: `long` marks the large statistical renders (minutes each under the sanitizers, with no code that

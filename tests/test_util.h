@@ -16,6 +16,13 @@ namespace pathlab::test {
 
 inline const std::string kSourceDir = PATHLAB_SOURCE_DIR;
 inline const std::string kBinary = PATHLAB_BINARY;
+// Whether the libraries under test are built with the sanitizers (about 10 times slower): the largest renders
+// of a test then shrink (fewer pixels or samples, the same statistics at lower power), never their tolerances.
+#ifdef PATHLAB_SANITIZED
+inline constexpr bool kSanitized = PATHLAB_SANITIZED;
+#else
+inline constexpr bool kSanitized = false;
+#endif
 
 // The registry is the only list of algorithms: algorithm-generic tests iterate over these.
 std::vector<std::string> algorithms();           // every registered algorithm

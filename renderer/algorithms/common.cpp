@@ -59,7 +59,7 @@ std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const Shadi
   if (x.material->is_delta()) return std::nullopt;
   const Scene& scene = ctx.scene;
   ++ctx.counters.light_samples;
-  const auto ls = scene.sample_light(x.hit.p, ctx.sampler.next_2d(), ctx.light_sampling);
+  const auto ls = scene.sample_light(x.hit.p, ctx.sampler.next_2d(), ctx.light, x.frame.n);
   if (!ls) return std::nullopt;
   const Vec3 wi = x.frame.to_local(ls->wi);
   const Color f = bsdf_eval(*x.material, x.wo_local, wi);
@@ -77,9 +77,9 @@ bool unoccluded(PathContext& ctx, const DirectLightSample& ls) {
 EmissionFound emission_found(const PathContext& ctx, const ShadingPoint& x, const std::optional<SurfaceHit>& y,
                              const Vec3& wi) {
   const Scene& scene = ctx.scene;
-  if (!y) return {scene.background(), scene.background_pdf()};
+  if (!y) return {scene.background(), scene.background_pdf(ctx.light.selection)};
   const Color Le = scene.emitted(*y, -wi);
-  return {Le, is_black(Le) ? 0.0f : scene.light_pdf(x.hit.p, *y, ctx.light_sampling)};
+  return {Le, is_black(Le) ? 0.0f : scene.light_pdf(x.hit.p, *y, ctx.light, x.frame.n)};
 }
 
 Heuristic read_heuristic(JsonReader& r) {
@@ -88,12 +88,24 @@ Heuristic read_heuristic(JsonReader& r) {
 
 const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "balance"; }
 
-LightSampling read_light_sampling(JsonReader& r) {
-  return r.choice("light_sampling", "area", {"area", "solid_angle"}) == "solid_angle" ? LightSampling::SolidAngle
-                                                                                      : LightSampling::Area;
+LightStrategy read_light_strategy(JsonReader& r) {
+  LightStrategy s;
+  s.sampling = r.choice("light_sampling", "area", {"area", "solid_angle"}) == "solid_angle" ? LightSampling::SolidAngle
+                                                                                            : LightSampling::Area;
+  const std::string selection = r.choice("light_selection", "power", {"uniform", "power", "bvh"});
+  s.selection = selection == "uniform" ? LightSelection::Uniform
+                : selection == "bvh"   ? LightSelection::Bvh
+                                       : LightSelection::Power;
+  return s;
 }
 
-const char* to_string(LightSampling s) { return s == LightSampling::SolidAngle ? "solid_angle" : "area"; }
+void describe(const LightStrategy& s, json& j, bool every_key) {
+  j["light_sampling"] = s.sampling == LightSampling::SolidAngle ? "solid_angle" : "area";
+  if (every_key || s.selection != LightSelection::Power)
+    j["light_selection"] = s.selection == LightSelection::Uniform ? "uniform"
+                           : s.selection == LightSelection::Bvh   ? "bvh"
+                                                                  : "power";
+}
 
 Roulette Roulette::read(JsonReader& r, int default_max_depth, int largest_max_depth) {
   Roulette rr;

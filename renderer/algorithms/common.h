@@ -15,7 +15,7 @@ struct PathContext {
   const Scene& scene;
   Sampler& sampler;
   PathCounters& counters;
-  LightSampling light_sampling = LightSampling::Area;  // of the algorithms that sample luminaires
+  LightStrategy light = {};  // of the algorithms that sample luminaires
 };
 
 // A hit prepared for shading: surfaces are two-sided, so the frame's normal is turned toward wo.
@@ -135,38 +135,41 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
 }
 
 // The parameter sets of the algorithms: RouletteParams (the roulette's keys), DirectParams (with
-// light_sampling) and MisParams (with light_sampling and heuristic):
+// light_sampling and light_selection) and MisParams (with those and heuristic):
 //
-// | key            | type                    | default | meaning                                                  |
-// |----------------|-------------------------|---------|----------------------------------------------------------|
-// | light_sampling | "area" or "solid_angle" | area    | triangle lights: uniform in area or in solid angle       |
-// | heuristic      | "balance" or "power"    | balance | MIS weighting of the luminaire and BRDF direct-light rays |
+// | key             | type                        | default | meaning                                               |
+// |-----------------|-----------------------------|---------|-------------------------------------------------------|
+// | light_sampling  | "area" or "solid_angle"     | area    | triangle lights: uniform in area or in solid angle    |
+// | light_selection | "uniform", "power" or "bvh" | power   | how a luminaire sample chooses its light (lights.h)    |
+// | heuristic       | "balance" or "power"        | balance | MIS weighting of the luminaire and BRDF direct-light rays |
 struct RouletteParams {
   Roulette rr;
   static RouletteParams read(JsonReader& r) { return {Roulette::read(r)}; }
   json describe() const { return rr.describe(); }
 };
-LightSampling read_light_sampling(JsonReader& r);
-const char* to_string(LightSampling s);
+// light_sampling and light_selection; describe() leaves light_selection out at its default unless every_key
+// (Algorithm::parameters: earlier runs keep their fingerprints).
+LightStrategy read_light_strategy(JsonReader& r);
+void describe(const LightStrategy& s, json& j, bool every_key);
 struct DirectParams {
   Roulette rr;
-  LightSampling light_sampling = LightSampling::Area;
-  static DirectParams read(JsonReader& r) { return {Roulette::read(r), read_light_sampling(r)}; }
-  json describe() const {
+  LightStrategy light = {};
+  static DirectParams read(JsonReader& r) { return {Roulette::read(r), read_light_strategy(r)}; }
+  json describe(bool every_key = false) const {
     json j = rr.describe();
-    j["light_sampling"] = to_string(light_sampling);
+    algorithms::describe(light, j, every_key);
     return j;
   }
 };
 struct MisParams {
   Roulette rr;
   Heuristic heuristic = Heuristic::Balance;
-  LightSampling light_sampling = LightSampling::Area;
-  static MisParams read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r), read_light_sampling(r)}; }
-  json describe() const {
+  LightStrategy light = {};
+  static MisParams read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r), read_light_strategy(r)}; }
+  json describe(bool every_key = false) const {
     json j = rr.describe();
     j["heuristic"] = to_string(heuristic);
-    j["light_sampling"] = to_string(light_sampling);
+    algorithms::describe(light, j, every_key);
     return j;
   }
 };
@@ -238,7 +241,7 @@ class RouletteRecursion : public Algorithm {
   Params m_p;
 };
 
-// The class of the v1.x algorithms: Params (with light_sampling), describe(), and radiance() as
+// The class of the v1.x algorithms: Params (with the light strategy), describe(), and radiance() as
 // L(camera ray) = Le(x) + L_r(x) with the first hit always shaded (first_hit_radiance), L_r being the
 // derived class's reflected_radiance_est(ctx, x, depth, beta).
 template <typename Derived, typename ParamsT>
@@ -247,9 +250,10 @@ class FirstHitAlgorithm : public Algorithm {
   using Params = ParamsT;
   explicit FirstHitAlgorithm(Params p) : m_p(p) {}
   json describe() const override { return m_p.describe(); }
+  json parameters() const override { return m_p.describe(/*every_key=*/true); }
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
+    PathContext ctx{scene, sampler, counters, m_p.light};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return static_cast<const Derived&>(*this).reflected_radiance_est(ctx, x, depth, beta);
     });

@@ -213,7 +213,7 @@ TEST(Extremes, DegenerateTrianglesAreHarmless) {
   d.width = d.height = 4;
   d.camera = Camera(Vec3(0.3f, 5, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 40.0f);
   const Scene scene(d);
-  EXPECT_EQ(scene.light_selection().pmf(0), 0.0f);
+  EXPECT_EQ(scene.light_power_selection().pmf(0), 0.0f);
   for (const auto& v : test::algorithms()) expect_clean(test::render_scene(scene, v, params_for(v), 32), v);
 }
 

@@ -68,6 +68,12 @@ TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
         std::string("render --scene ") + scene +
             " --algorithm v0.75 --set light_sampling=area --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene +
+            " --algorithm v1.1 --set light_selection=nearest --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v0.75 --set light_selection=bvh --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v0 --set light_selection=power --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
             " --algorithm v1.1 --sampler sobol --sampler-set scramble=xor --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene +
             " --algorithm v1.1 --sampler sobol --variance --spp 1 --out /tmp/pathlab_x.exr",

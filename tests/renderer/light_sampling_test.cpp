@@ -95,7 +95,7 @@ TEST(LightSelection, ProportionalToPower) {
   const int n = 200000;
   for (int i = 0; i < n; ++i) {
     float u = rng.next_1d();
-    const std::size_t li = scene.light_selection().sample(u);
+    const std::size_t li = scene.light_power_selection().sample(u);
     observed[scene.lights()[li].shape] += 1;
   }
   for (int k = 0; k < 3; ++k) expected[k] = power[k] / total * n;
@@ -104,7 +104,7 @@ TEST(LightSelection, ProportionalToPower) {
   // And the pmf each light reports sums, per shape, to its share of the power.
   std::vector<double> pmf(3, 0.0);
   for (std::size_t li = 0; li < scene.lights().size(); ++li)
-    pmf[scene.lights()[li].shape] += scene.light_selection().pmf(li);
+    pmf[scene.lights()[li].shape] += scene.light_power_selection().pmf(li);
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(pmf[k], power[k] / total, 1e-6);
 }
 

@@ -171,7 +171,7 @@ TEST(QuadLuminaire, OneLightOfTheQuadsPowerAndTwoForAQuadThatIsNoParallelogram) 
   ASSERT_EQ(two.lights().size(), 2u);
   EXPECT_EQ(two.lights()[0].kind, Light::Kind::Triangle);
   const float a0 = two.lights()[0].area, a1 = two.lights()[1].area;
-  EXPECT_NEAR(two.light_selection().pmf(0), a0 / (a0 + a1), 1e-6f);
+  EXPECT_NEAR(two.light_power_selection().pmf(0), a0 / (a0 + a1), 1e-6f);
 }
 
 TEST(DiscreteChoice, AStratifiedSampleStaysStratifiedWithinEachChoice) {

@@ -15,6 +15,7 @@
 // | max_depth       | integer in [1, 10000]   | 10000   | safety cap of each subpath's bounces; each hit is counted (it is bias) |
 // | heuristic       | "balance" or "power"    | balance | MIS weighting of the strategies                        |
 // | light_sampling  | "area" or "solid_angle" | area    | how the s = 1 strategy samples triangle lights         |
+// | light_selection | "uniform", "power" or "bvh" | power | how the s = 1 strategy chooses its light (lights.h); the light subpaths start by power, and the MIS weights take s = 1's light vertex at that density (as pbrt-v4's), which keeps them summing to 1 |
 // | light_paths     | number in [0.001, 1]    | 1       | the probability that a camera sample also traces a light subpath; the strategies with s >= 2 are then weighted by their sample count (bdpt_weights.cpp) and divided by it |
 // | inner_connections | number in [0.001, 1]  | 1       | the probability that a camera sample with a light subpath also evaluates its inner connections (s >= 2, t >= 2); they are then weighted by their sample count light_paths x inner_connections and divided by it. Light tracing (t = 1) keeps its rate light_paths |
 // | connection_rr   | number in [0, 1e6]      | 0       | roulette of connections whose weighted contribution is small: below this value (channel mean, in radiance) a shadow ray is traced with probability contribution / value and its contribution divided by it; 0 traces every one |
@@ -122,7 +123,7 @@ EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float li
   auto points = [&](std::uint32_t li, float footprint) {
     const Light& light = scene.lights()[li];
     if (!(light.area > 0.0f)) return 0.0f;
-    return rate * scene.light_selection().pmf(li) * std::min(footprint, light.area) / light.area;
+    return rate * scene.light_power_selection().pmf(li) * std::min(footprint, light.area) / light.area;
   };
   // Per corner: 0 when its ray does not first hit the front of an emitter, else 1 + (whether light tracing
   // is better there, by the footprint of a pixel around the corner).
@@ -210,8 +211,8 @@ int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_ed
   // The light is chosen with the position sample's first value, which is then rescaled for the position.
   Vec2 u_pos = ctx.sampler.next_2d();
   const Vec2 u_dir = ctx.sampler.next_2d();
-  const std::uint32_t li = static_cast<std::uint32_t>(scene.light_selection().sample(u_pos.x()));
-  const float pmf = scene.light_selection().pmf(li);
+  const std::uint32_t li = static_cast<std::uint32_t>(scene.light_power_selection().sample(u_pos.x()));
+  const float pmf = scene.light_power_selection().pmf(li);
   const Light& light = scene.lights()[li];
   ++ctx.counters.light_vertices;
   Ray ray;
@@ -319,7 +320,7 @@ class Bdpt final : public Algorithm {
   struct Params {
     Roulette rr;
     Heuristic heuristic = Heuristic::Balance;
-    LightSampling light_sampling = LightSampling::Area;
+    LightStrategy light = {};
     float light_paths = 1.0f;
     float inner_connections = 1.0f;
     float connection_rr = 0.0f;
@@ -330,7 +331,7 @@ class Bdpt final : public Algorithm {
     // The sample count of the inner connections (s >= 2, t >= 2) per camera sample.
     float inner_rate() const { return light_paths * inner_connections; }
     static Params read(JsonReader& r) {
-      Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_sampling(r)};
+      Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_strategy(r)};
       p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
       p.inner_connections = static_cast<float>(r.in_range("inner_connections", 1.0, 0.001, 1.0));
       p.connection_rr = static_cast<float>(r.in_range("connection_rr", 0.0, 0.0, 1e6));
@@ -345,7 +346,7 @@ class Bdpt final : public Algorithm {
     json describe(bool every_key = false) const {
       json j = rr.describe();
       j["heuristic"] = to_string(heuristic);
-      j["light_sampling"] = to_string(light_sampling);
+      algorithms::describe(light, j, every_key);
       if (every_key || light_paths < 1.0f) j["light_paths"] = light_paths;
       if (every_key || inner_connections < 1.0f) j["inner_connections"] = inner_connections;
       if (every_key || connection_rr > 0.0f) j["connection_rr"] = connection_rr;
@@ -399,7 +400,7 @@ class Bdpt final : public Algorithm {
   // of s = 0's.
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink& sink) const override {
-    PathContext ctx{scene, sampler, counters, m_p.light_sampling};
+    PathContext ctx{scene, sampler, counters, m_p.light};
     const CameraModel cam(scene, camera.pixel_centre);
     // The subpath arrays: the worker's, kept across its samples.
     Vertex* const z = sink.workspace<Vertex>(2 * kMaxVertices);
@@ -552,7 +553,7 @@ class Bdpt final : public Algorithm {
   Color luminaire_sample(PathContext& ctx, const Vertex& pt, Vertex& sampled, std::optional<Ray>& shadow) const {
     if (pt.kind != Vertex::Kind::Surface || pt.delta) return Color::Zero();
     ++ctx.counters.light_samples;
-    const auto ls = ctx.scene.sample_light(pt.p, ctx.sampler.next_2d(), m_p.light_sampling);
+    const auto ls = ctx.scene.sample_light(pt.p, ctx.sampler.next_2d(), m_p.light, face_toward(pt.n, pt.wo));
     if (!ls) return Color::Zero();
     const bool sky = std::isinf(ls->dist);
     sampled = sky ? Vertex::background(-ls->wi, ls->Le / ls->pdf, 0.0f, ls->light)

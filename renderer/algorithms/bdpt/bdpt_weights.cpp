@@ -19,7 +19,7 @@ float light_origin_density(const Scene& scene, const Vertex& emitter) {
   else if (emitter.kind == Vertex::Kind::Light || emitter.kind == Vertex::Kind::Background)
     li = emitter.light;
   if (!li || !scene.has_lights()) return 0.0f;
-  const float pmf = scene.light_selection().pmf(*li);
+  const float pmf = scene.light_power_selection().pmf(*li);
   const Light& light = scene.lights()[*li];
   if (light.kind == Light::Kind::Background) return pmf * kUniformSpherePdf;
   return light.area > 0.0f ? pmf / light.area : 0.0f;

@@ -39,7 +39,7 @@
 //   2 A^2 int_0^1 mu^2 / (a mu + (1 - a) / 4) d mu = 1.40 A^2 for a = 0.5 (1.06 A^2 for 0.9, A^2 for the BRDF),
 // so such a furnace has finite variance for A < 0.82 only with the default, and for A < 0.97 with a = 0.99.
 //
-// Parameters (besides v1.1's rr, heuristic and light_sampling):
+// Parameters (besides v1.1's rr, heuristic, light_sampling and light_selection):
 //
 // | key               | type                            | default          | meaning                                   |
 // |-------------------|---------------------------------|------------------|-------------------------------------------|
@@ -132,8 +132,8 @@ struct GuidedParams {
     p.last_only = r.choice("combine", "inverse_variance", {"inverse_variance", "last"}) == "last";
     return p;
   }
-  json describe() const {
-    json j = mis.describe();
+  json describe(bool every_key = false) const {
+    json j = mis.describe(every_key);
     j["brdf_probability"] = brdf_probability;
     j["rho"] = rho;
     j["spatial_threshold"] = spatial_threshold;
@@ -153,6 +153,7 @@ class Guided final : public Algorithm {
   explicit Guided(Params p) : m_p(p) {}
 
   json describe() const override { return m_p.describe(); }
+  json parameters() const override { return m_p.describe(/*every_key=*/true); }
   int max_iterations() const override { return m_p.max_iterations; }
 
   std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup, PathCounters&) const override {
@@ -178,7 +179,7 @@ class Guided final : public Algorithm {
 
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters, m_p.mis.light_sampling};
+    PathContext ctx{scene, sampler, counters, m_p.mis.light};
     const auto* pass = static_cast<const GuidedPass*>(camera.pass);
     const Guide guide{pass ? &pass->tree() : nullptr, static_cast<GuideRecords*>(camera.record)};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {

@@ -1,6 +1,7 @@
 // Every registered algorithm agrees on the Cornell box: a per-pixel z-test of each algorithm against a v1.1
 // reference (the method of Mitsuba's render regression tests), Sidak-corrected alpha = 0.01 over the
-// pixels and channels; at least 99% of pixels must pass.
+// pixels and channels; at least 99% of pixels must pass. Under the sanitizers the image is 8 x 8 instead of
+// 16 x 16 (the same samples per pixel).
 #include <gtest/gtest.h>
 
 #include "scene_loader.h"
@@ -9,7 +10,7 @@
 namespace pathlab {
 
 namespace {
-constexpr int kRes = 16;
+constexpr int kRes = test::kSanitized ? 8 : 16;
 
 const Scene& cornell() {
   static const Scene scene = [] {

@@ -1,6 +1,7 @@
 // The analytic furnace through every algorithm: a closed diffuse cube of albedo a emitting Le everywhere.
 // Unbiased algorithms must give Le / (1 - a) within 3 standard errors estimated from the render itself;
-// v0 with max_depth N must give exactly the truncated sum Le (1 - a^(N+1)) / (1 - a).
+// v0 with max_depth N must give exactly the truncated sum Le (1 - a^(N+1)) / (1 - a). Under the sanitizers the
+// unbiased algorithms render 128 spp instead of 512.
 #include <gtest/gtest.h>
 
 #include "test_util.h"
@@ -21,7 +22,7 @@ TEST_P(FurnaceTest, UnbiasedAlgorithmsConvergeToLeOverOneMinusA) {
   const auto c = GetParam();
   const float Le = 0.5f;
   const Scene scene(test::furnace_desc(c.albedo, Le, 8));
-  const auto r = test::render_scene(scene, c.algorithm, c.params, 512, 17);
+  const auto r = test::render_scene(scene, c.algorithm, c.params, test::kSanitized ? 128 : 512, 17);
   const auto m = test::image_mean(r.film);
   const double exact = Le / (1.0 - c.albedo);
   EXPECT_EQ(r.stats.invalid_samples(), 0u);

@@ -1,0 +1,272 @@
+#include "light_bvh.h"
+
+#include <algorithm>
+#include <array>
+
+namespace pathlab {
+
+namespace {
+// An angle in [0, pi] by its cosine and (non-negative) sine, so that sums and differences need no
+// trigonometric call.
+struct Angle {
+  double c = 1.0, s = 0.0;
+  static Angle of_cos(double c) {
+    c = std::clamp(c, -1.0, 1.0);
+    return {c, std::sqrt(std::max(0.0, 1.0 - c * c))};
+  }
+};
+// min(a + b, pi): a + b <= pi exactly when cos b >= cos(pi - a) = -cos a.
+Angle sum_at_most_pi(Angle a, Angle b) {
+  if (b.c < -a.c) return {-1.0, 0.0};
+  return {a.c * b.c - a.s * b.s, a.s * b.c + a.c * b.s};
+}
+// max(a - b, 0): a <= b exactly when cos a >= cos b.
+Angle difference_at_least_0(Angle a, Angle b) {
+  if (a.c >= b.c) return {1.0, 0.0};
+  return {a.c * b.c + a.s * b.s, a.s * b.c - a.c * b.s};
+}
+
+// The orientation measure M_Omega of a cone of normals (half-angle theta_o) whose emitters spread theta_e
+// about their normals: the cosine-weighted solid angle of the directions they emit into (Conty Estevez and
+// Kulla 2018, eq. 1), theta_w = min(theta_o + theta_e, pi).
+double orientation_measure(double theta_o, double theta_e) {
+  const double theta_w = std::min(theta_o + theta_e, M_PI);
+  return 2.0 * M_PI * (1.0 - std::cos(theta_o)) +
+         0.5 * M_PI *
+             (2.0 * theta_w * std::sin(theta_o) - std::cos(theta_o - 2.0 * theta_w) -
+              2.0 * theta_o * std::sin(theta_o) + std::cos(theta_o));
+}
+
+double surface_area(const LightBounds& b) {
+  const Vec3d d = (b.hi - b.lo).cwiseMax(0.0);
+  return 2.0 * (d.x() * d.y() + d.y() * d.z() + d.z() * d.x());
+}
+
+// The cost of a node in the surface area orientation heuristic, Kr of the parent's box along the split axis.
+double node_cost(const LightBounds& b, double kr) {
+  return b.empty() ? 0.0 : kr * b.phi * orientation_measure(b.theta_o, b.theta_e) * surface_area(b);
+}
+}  // namespace
+
+LightBounds LightBounds::planar(const Vec3d& lo, const Vec3d& hi, const Vec3d& n, double phi) {
+  LightBounds b;
+  b.lo = lo;
+  b.hi = hi;
+  b.phi = phi;
+  b.set_cone(n.normalized(), 0.0, 0.5 * M_PI);
+  return b;
+}
+
+LightBounds LightBounds::omnidirectional(const Vec3d& lo, const Vec3d& hi, double phi) {
+  LightBounds b = planar(lo, hi, Vec3d::UnitZ(), phi);
+  b.set_cone(Vec3d::UnitZ(), M_PI, 0.5 * M_PI);
+  return b;
+}
+
+void LightBounds::set_cone(const Vec3d& axis, double half_angle, double spread) {
+  w = axis;
+  theta_o = half_angle;
+  theta_e = spread;
+  cos_o = std::cos(theta_o);
+  sin_o = std::sin(theta_o);
+  cos_e = std::cos(theta_e);
+}
+
+// The largest of v.(c - p) over the box's corners c: at most 0 when the whole box lies on the far side of the
+// plane through p normal to v.
+double LightBounds::max_ahead(const Vec3d& v, const Vec3d& p) const {
+  const Vec3d far =
+      Vec3d(v.x() >= 0.0 ? hi.x() : lo.x(), v.y() >= 0.0 ? hi.y() : lo.y(), v.z() >= 0.0 ? hi.z() : lo.z());
+  return v.dot(far - p);
+}
+
+double LightBounds::importance(const Vec3d& p, const Vec3d& n) const {
+  if (empty()) return 0.0;
+  // Exact for the box where the cone is one direction (coplanar or parallel emitters, theta_o = 0): none emits
+  // toward p when p is behind every point of the box; and for any node, nothing of it is above p's horizon when
+  // the whole box is below it. The angle bounds below use the box's bounding sphere and cannot see either.
+  if (theta_o == 0.0 && theta_e <= 0.5 * M_PI && max_ahead(-w, p) <= 0.0) return 0.0;
+  if (n.squaredNorm() > 0.0 && max_ahead(n, p) <= 0.0) return 0.0;
+  const Vec3d d = p - centre();
+  const double d2 = d.squaredNorm(), r2 = 0.25 * (hi - lo).squaredNorm();
+  // From inside the bounding sphere every angle's lower bound is 0.
+  if (d2 <= r2) return r2 > 0.0 ? phi / r2 : phi;
+  const Vec3d to_p = d / std::sqrt(d2);
+  const Angle b = Angle::of_cos(std::sqrt(1.0 - r2 / d2));                                                  // theta_b
+  const Angle emit = difference_at_least_0(Angle::of_cos(w.dot(to_p)), sum_at_most_pi({cos_o, sin_o}, b));  // theta'
+  if (emit.c <= cos_e) return 0.0;
+  double importance = phi * emit.c / d2;
+  if (n.squaredNorm() > 0.0) {
+    const Angle in = difference_at_least_0(Angle::of_cos(-n.dot(to_p)), b);  // theta_i'
+    if (!(in.c > 0.0)) return 0.0;
+    importance *= in.c;
+  }
+  return importance;
+}
+
+LightBounds merge(const LightBounds& a, const LightBounds& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  LightBounds m;
+  m.lo = a.lo.cwiseMin(b.lo);
+  m.hi = a.hi.cwiseMax(b.hi);
+  m.phi = a.phi + b.phi;
+  const double theta_e = std::max(a.theta_e, b.theta_e);
+  const double theta_d = std::acos(std::clamp(a.w.dot(b.w), -1.0, 1.0));
+  if (std::min(theta_d + b.theta_o, M_PI) <= a.theta_o) {
+    m.set_cone(a.w, a.theta_o, theta_e);
+  } else if (std::min(theta_d + a.theta_o, M_PI) <= b.theta_o) {
+    m.set_cone(b.w, b.theta_o, theta_e);
+  } else {
+    // The cone spanning both: half-angle (theta_a + theta_d + theta_b) / 2, its axis a's turned toward b's by
+    // theta_o - theta_a; a little wider than that against rounding, and every direction when the axes oppose.
+    const double theta_o = 0.5 * (a.theta_o + theta_d + b.theta_o);
+    const Vec3d axis = a.w.cross(b.w);
+    m.set_cone(a.w, M_PI, theta_e);
+    if (theta_o < M_PI && axis.norm() > 1e-12) {
+      const Vec3d k = axis.normalized();
+      const double r = theta_o - a.theta_o;
+      m.set_cone((a.w * std::cos(r) + k.cross(a.w) * std::sin(r)).normalized(), std::min(theta_o + 1e-9, M_PI),
+                 theta_e);
+    }
+  }
+  return m;
+}
+
+LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<std::uint32_t>& ids) {
+  std::vector<Item> items;
+  std::uint32_t largest = 0;
+  for (std::size_t k = 0; k < bounds.size(); ++k) {
+    items.push_back({bounds[k], ids[k]});
+    largest = std::max(largest, ids[k]);
+  }
+  if (items.empty()) return;
+  m_trail.assign(static_cast<std::size_t>(largest) + 1, 0);
+  m_leaf.assign(static_cast<std::size_t>(largest) + 1, kNotInTree);
+  m_nodes.reserve(2 * items.size() - 1);
+  build(items, 0, items.size(), 0, 0);
+}
+
+// Splits by the surface area orientation heuristic over 12 buckets of the centroids per axis, down to single
+// lights; below depth 32, or where no bucket boundary separates the centroids, at the median of the widest
+// centroid axis instead, so no path is deeper than 64.
+std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth,
+                              std::uint64_t trail) {
+  const auto index = static_cast<std::uint32_t>(m_nodes.size());
+  m_nodes.emplace_back();
+  m_depth = std::max(m_depth, depth);
+  if (end - begin == 1) {
+    const Item& it = items[begin];
+    m_nodes[index] = {it.bounds, 0, it.id, true};
+    m_trail[it.id] = trail;
+    m_leaf[it.id] = index;
+    return index;
+  }
+  LightBounds all;
+  Vec3d cmin = Vec3d::Constant(std::numeric_limits<double>::infinity()), cmax = -cmin;
+  for (std::size_t k = begin; k < end; ++k) {
+    all = merge(all, items[k].bounds);
+    cmin = cmin.cwiseMin(items[k].bounds.centre());
+    cmax = cmax.cwiseMax(items[k].bounds.centre());
+  }
+  constexpr int kBuckets = 12;
+  auto bucket_of = [&](const Item& it, int axis) {
+    const double t = (it.bounds.centre()[axis] - cmin[axis]) / (cmax[axis] - cmin[axis]);
+    return std::clamp(static_cast<int>(kBuckets * t), 0, kBuckets - 1);
+  };
+  double best_cost = std::numeric_limits<double>::infinity();
+  int best_axis = -1, best_split = 0;
+  const Vec3d extent = all.hi - all.lo;
+  for (int axis = 0; axis < 3 && depth < 32; ++axis) {
+    if (!(cmax[axis] > cmin[axis])) continue;
+    std::array<LightBounds, kBuckets> bucket;
+    for (std::size_t k = begin; k < end; ++k) {
+      const int b = bucket_of(items[k], axis);
+      bucket[b] = merge(bucket[b], items[k].bounds);
+    }
+    const double kr = extent.maxCoeff() / extent[axis];
+    for (int split = 1; split < kBuckets; ++split) {
+      LightBounds left, right;
+      for (int b = 0; b < split; ++b) left = merge(left, bucket[b]);
+      for (int b = split; b < kBuckets; ++b) right = merge(right, bucket[b]);
+      if (left.empty() || right.empty()) continue;
+      const double cost = node_cost(left, kr) + node_cost(right, kr);
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_axis = axis;
+        best_split = split;
+      }
+    }
+  }
+  std::size_t mid = begin;
+  if (best_axis >= 0)
+    mid =
+        static_cast<std::size_t>(std::partition(items.begin() + static_cast<std::ptrdiff_t>(begin),
+                                                items.begin() + static_cast<std::ptrdiff_t>(end),
+                                                [&](const Item& it) { return bucket_of(it, best_axis) < best_split; }) -
+                                 items.begin());
+  if (mid == begin || mid == end) {
+    int axis = 0;
+    (cmax - cmin).maxCoeff(&axis);
+    mid = begin + (end - begin) / 2;
+    std::nth_element(
+        items.begin() + static_cast<std::ptrdiff_t>(begin), items.begin() + static_cast<std::ptrdiff_t>(mid),
+        items.begin() + static_cast<std::ptrdiff_t>(end),
+        [axis](const Item& a, const Item& b) { return a.bounds.centre()[axis] < b.bounds.centre()[axis]; });
+  }
+  m_nodes[index].bounds = all;
+  build(items, begin, mid, depth + 1, trail);
+  const std::uint32_t second = build(items, mid, end, depth + 1, trail | (std::uint64_t{1} << depth));
+  m_nodes[index].second = second;
+  return index;
+}
+
+std::optional<double> LightBvh::first_child_probability(std::size_t node, const Vec3d& p, const Vec3d& n) const {
+  const double i0 = m_nodes[node + 1].bounds.importance(p, n),
+               i1 = m_nodes[m_nodes[node].second].bounds.importance(p, n);
+  const double total = i0 + i1;
+  if (!(total > 0.0) || !std::isfinite(total)) return std::nullopt;
+  return i0 / total;
+}
+
+std::optional<LightBvh::Choice> LightBvh::sample(const Vec3d& p, const Vec3d& n, double& u) const {
+  if (m_nodes.empty()) return std::nullopt;
+  std::size_t at = 0;
+  double pmf = 1.0;
+  while (!m_nodes[at].leaf) {
+    const auto p0 = first_child_probability(at, p, n);
+    if (!p0) return std::nullopt;
+    if (u < *p0) {
+      u /= *p0;
+      pmf *= *p0;
+      at += 1;
+    } else {
+      u = (u - *p0) / (1.0 - *p0);
+      pmf *= 1.0 - *p0;
+      at = m_nodes[at].second;
+    }
+    u = std::min(u, 0x1.fffffffffffffp-1);
+  }
+  return Choice{m_nodes[at].light, pmf};
+}
+
+double LightBvh::pmf(const Vec3d& p, const Vec3d& n, std::uint32_t id) const {
+  if (id >= m_leaf.size() || m_leaf[id] == kNotInTree) return 0.0;
+  const std::uint64_t trail = m_trail[id];
+  std::size_t at = 0;
+  double pmf = 1.0;
+  for (int depth = 0; !m_nodes[at].leaf; ++depth) {
+    const auto p0 = first_child_probability(at, p, n);
+    if (!p0) return 0.0;
+    if ((trail >> depth) & 1u) {
+      pmf *= 1.0 - *p0;
+      at = m_nodes[at].second;
+    } else {
+      pmf *= *p0;
+      at += 1;
+    }
+  }
+  return pmf;
+}
+
+}  // namespace pathlab
