@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cfloat>
+#include <cmath>
 
 namespace pathlab {
 
@@ -9,21 +11,43 @@ namespace {
 // An angle in [0, pi] by its cosine and (non-negative) sine, so that sums and differences need no
 // trigonometric call.
 struct Angle {
-  double c = 1.0, s = 0.0;
-  static Angle of_cos(double c) {
-    c = std::clamp(c, -1.0, 1.0);
-    return {c, std::sqrt(std::max(0.0, 1.0 - c * c))};
+  float c = 1.0f, s = 0.0f;
+  static Angle of_cos(float c) {
+    c = std::clamp(c, -1.0f, 1.0f);
+    return {c, std::sqrt(std::max(0.0f, 1.0f - c * c))};
   }
 };
 // min(a + b, pi): a + b <= pi exactly when cos b >= cos(pi - a) = -cos a.
 Angle sum_at_most_pi(Angle a, Angle b) {
-  if (b.c < -a.c) return {-1.0, 0.0};
+  if (b.c < -a.c) return {-1.0f, 0.0f};
   return {a.c * b.c - a.s * b.s, a.s * b.c + a.c * b.s};
 }
 // max(a - b, 0): a <= b exactly when cos a >= cos b.
 Angle difference_at_least_0(Angle a, Angle b) {
-  if (a.c >= b.c) return {1.0, 0.0};
+  if (a.c >= b.c) return {1.0f, 0.0f};
   return {a.c * b.c + a.s * b.s, a.s * b.c - a.c * b.s};
+}
+
+// The largest of v.(c - p) over the corners c of the box [lo, hi], in double (exact but for the last
+// rounding, as the inputs are floats): at most 0 when the whole box lies on the far side of the plane through p
+// normal to v.
+double max_ahead(const Vec3& lo, const Vec3& hi, const Vec3& v, const Vec3& p) {
+  double ahead = 0.0;
+  for (int k = 0; k < 3; ++k)
+    ahead +=
+        static_cast<double>(v[k]) * (static_cast<double>(v[k] >= 0.0f ? hi[k] : lo[k]) - static_cast<double>(p[k]));
+  return ahead;
+}
+
+// The float nearest x on the side away from the box: below it for a lower corner, above for an upper one
+// (clamped to float's range first: the conversion of a larger double is undefined).
+float round_down(double x) {
+  const auto f = static_cast<float>(std::clamp(x, -static_cast<double>(FLT_MAX), static_cast<double>(FLT_MAX)));
+  return static_cast<double>(f) > x ? std::nextafter(f, -FLT_MAX) : f;
+}
+float round_up(double x) {
+  const auto f = static_cast<float>(std::clamp(x, -static_cast<double>(FLT_MAX), static_cast<double>(FLT_MAX)));
+  return static_cast<double>(f) < x ? std::nextafter(f, FLT_MAX) : f;
 }
 
 // The orientation measure M_Omega of a cone of normals (half-angle theta_o) whose emitters spread theta_e
@@ -67,38 +91,50 @@ void LightBounds::set_cone(const Vec3d& axis, double half_angle, double spread) 
   w = axis;
   theta_o = half_angle;
   theta_e = spread;
-  cos_o = std::cos(theta_o);
-  sin_o = std::sin(theta_o);
-  cos_e = std::cos(theta_e);
 }
 
-// The largest of v.(c - p) over the box's corners c: at most 0 when the whole box lies on the far side of the
-// plane through p normal to v.
-double LightBounds::max_ahead(const Vec3d& v, const Vec3d& p) const {
-  const Vec3d far =
-      Vec3d(v.x() >= 0.0 ? hi.x() : lo.x(), v.y() >= 0.0 ? hi.y() : lo.y(), v.z() >= 0.0 ? hi.z() : lo.z());
-  return v.dot(far - p);
+LightBvh::NodeBounds::NodeBounds(const LightBounds& b, double root_phi) {
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = round_down(b.lo[k]);
+    hi[k] = round_up(b.hi[k]);
+  }
+  centre = 0.5f * (lo + hi);
+  // The bounding sphere about the (rounded) centre holds the box: its farthest corner, with a margin for
+  // float's rounding.
+  r = (hi - centre).cwiseMax(centre - lo).norm() * (1.0f + 0x1p-20f);
+  r2 = r * r;
+  w = b.w.cast<float>().normalized();
+  phi = static_cast<float>(b.phi / root_phi);
+  cos_o = static_cast<float>(std::cos(b.theta_o));
+  sin_o = static_cast<float>(std::sin(b.theta_o));
+  cos_e = static_cast<float>(std::cos(b.theta_e));
+  one_direction = b.theta_o == 0.0 && b.theta_e <= 0.5 * M_PI;
 }
 
-double LightBounds::importance(const Vec3d& p, const Vec3d& n) const {
-  if (empty()) return 0.0;
-  // Exact for the box where the cone is one direction (coplanar or parallel emitters, theta_o = 0): none emits
-  // toward p when p is behind every point of the box; and for any node, nothing of it is above p's horizon when
-  // the whole box is below it. The angle bounds below use the box's bounding sphere and cannot see either.
-  if (theta_o == 0.0 && theta_e <= 0.5 * M_PI && max_ahead(-w, p) <= 0.0) return 0.0;
-  if (n.squaredNorm() > 0.0 && max_ahead(n, p) <= 0.0) return 0.0;
-  const Vec3d d = p - centre();
-  const double d2 = d.squaredNorm(), r2 = 0.25 * (hi - lo).squaredNorm();
+// The importance I of the file comment. Exact for the box where the cone is one direction (coplanar or
+// parallel emitters, theta_o = 0): none emits toward p when p is behind every point of the box; and for any
+// node, nothing of it is above p's horizon when the whole box is below it. The angle bounds after them use
+// the box's bounding sphere and cannot see either. With relative powers (<= 1) and squared distances held at
+// or above FLT_MIN, I stays finite.
+float LightBvh::NodeBounds::importance(const Vec3& p, const Vec3& n) const {
+  if (!(phi > 0.0f)) return 0.0f;
+  const bool has_normal = n.squaredNorm() > 0.0f;
+  if (one_direction && max_ahead(lo, hi, -w, p) <= 0.0) return 0.0f;
+  if (has_normal && max_ahead(lo, hi, n, p) <= 0.0) return 0.0f;
+  const Vec3 d = p - centre;
+  const float d2 = std::max(d.squaredNorm(), FLT_MIN);
   // From inside the bounding sphere every angle's lower bound is 0.
-  if (d2 <= r2) return r2 > 0.0 ? phi / r2 : phi;
-  const Vec3d to_p = d / std::sqrt(d2);
-  const Angle b = Angle::of_cos(std::sqrt(1.0 - r2 / d2));                                                  // theta_b
-  const Angle emit = difference_at_least_0(Angle::of_cos(w.dot(to_p)), sum_at_most_pi({cos_o, sin_o}, b));  // theta'
-  if (emit.c <= cos_e) return 0.0;
-  double importance = phi * emit.c / d2;
-  if (n.squaredNorm() > 0.0) {
-    const Angle in = difference_at_least_0(Angle::of_cos(-n.dot(to_p)), b);  // theta_i'
-    if (!(in.c > 0.0)) return 0.0;
+  if (d2 <= r2) return phi / std::max(r2, FLT_MIN);
+  const float inv_d = 1.0f / std::sqrt(d2);
+  const float sin_b = std::min(1.0f, r * inv_d);
+  const Angle b{std::sqrt(std::max(0.0f, 1.0f - sin_b * sin_b)), sin_b};  // theta_b
+  const Angle emit =
+      difference_at_least_0(Angle::of_cos(w.dot(d) * inv_d), sum_at_most_pi({cos_o, sin_o}, b));  // theta'
+  if (emit.c <= cos_e) return 0.0f;
+  float importance = phi * emit.c * (inv_d * inv_d);
+  if (has_normal) {
+    const Angle in = difference_at_least_0(Angle::of_cos(-n.dot(d) * inv_d), b);  // theta_i'
+    if (!(in.c > 0.0f)) return 0.0f;
     importance *= in.c;
   }
   return importance;
@@ -144,20 +180,22 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<std
   m_trail.assign(static_cast<std::size_t>(largest) + 1, 0);
   m_leaf.assign(static_cast<std::size_t>(largest) + 1, kNotInTree);
   m_nodes.reserve(2 * items.size() - 1);
-  build(items, 0, items.size(), 0, 0);
+  double root_phi = 0.0;
+  for (const Item& it : items) root_phi += it.bounds.phi;
+  build(items, 0, items.size(), 0, 0, root_phi);
 }
 
 // Splits by the surface area orientation heuristic over 12 buckets of the centroids per axis, down to single
 // lights; below depth 32, or where no bucket boundary separates the centroids, at the median of the widest
 // centroid axis instead, so no path is deeper than 64.
 std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth,
-                              std::uint64_t trail) {
+                              std::uint64_t trail, double root_phi) {
   const auto index = static_cast<std::uint32_t>(m_nodes.size());
   m_nodes.emplace_back();
   m_depth = std::max(m_depth, depth);
   if (end - begin == 1) {
     const Item& it = items[begin];
-    m_nodes[index] = {it.bounds, 0, it.id, true};
+    m_nodes[index] = {NodeBounds(it.bounds, root_phi), 0, it.id, true};
     m_trail[it.id] = trail;
     m_leaf[it.id] = index;
     return index;
@@ -214,14 +252,14 @@ std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::
         items.begin() + static_cast<std::ptrdiff_t>(end),
         [axis](const Item& a, const Item& b) { return a.bounds.centre()[axis] < b.bounds.centre()[axis]; });
   }
-  m_nodes[index].bounds = all;
-  build(items, begin, mid, depth + 1, trail);
-  const std::uint32_t second = build(items, mid, end, depth + 1, trail | (std::uint64_t{1} << depth));
+  m_nodes[index].bounds = NodeBounds(all, root_phi);
+  build(items, begin, mid, depth + 1, trail, root_phi);
+  const std::uint32_t second = build(items, mid, end, depth + 1, trail | (std::uint64_t{1} << depth), root_phi);
   m_nodes[index].second = second;
   return index;
 }
 
-std::optional<double> LightBvh::first_child_probability(std::size_t node, const Vec3d& p, const Vec3d& n) const {
+std::optional<double> LightBvh::first_child_probability(std::size_t node, const Vec3& p, const Vec3& n) const {
   const double i0 = m_nodes[node + 1].bounds.importance(p, n),
                i1 = m_nodes[m_nodes[node].second].bounds.importance(p, n);
   const double total = i0 + i1;
@@ -229,7 +267,7 @@ std::optional<double> LightBvh::first_child_probability(std::size_t node, const 
   return i0 / total;
 }
 
-std::optional<LightBvh::Choice> LightBvh::sample(const Vec3d& p, const Vec3d& n, double& u) const {
+std::optional<LightBvh::Choice> LightBvh::sample(const Vec3& p, const Vec3& n, double& u) const {
   if (m_nodes.empty()) return std::nullopt;
   std::size_t at = 0;
   double pmf = 1.0;
@@ -250,7 +288,7 @@ std::optional<LightBvh::Choice> LightBvh::sample(const Vec3d& p, const Vec3d& n,
   return Choice{m_nodes[at].light, pmf};
 }
 
-double LightBvh::pmf(const Vec3d& p, const Vec3d& n, std::uint32_t id) const {
+double LightBvh::pmf(const Vec3& p, const Vec3& n, std::uint32_t id) const {
   if (id >= m_leaf.size() || m_leaf[id] == kNotInTree) return 0.0;
   const std::uint64_t trail = m_trail[id];
   std::size_t at = 0;

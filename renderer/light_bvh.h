@@ -39,7 +39,6 @@ struct LightBounds {
   double phi = 0.0;  // power
   Vec3d w = Vec3d::UnitZ();
   double theta_o = 0.0, theta_e = 0.5 * M_PI;
-  double cos_o = 1.0, sin_o = 0.0, cos_e = 0.0;  // of theta_o and theta_e, for importance()
 
   // A one-sided planar emitter (normal n) over the box [lo, hi], and an emitter of every direction
   // (a sphere).
@@ -48,9 +47,6 @@ struct LightBounds {
   void set_cone(const Vec3d& axis, double half_angle, double spread);
   bool empty() const { return !(phi > 0.0); }
   Vec3d centre() const { return 0.5 * (lo + hi); }
-  // The importance I above (0: no light of the set reaches p; n = 0: no receiving surface).
-  double importance(const Vec3d& p, const Vec3d& n) const;
-  double max_ahead(const Vec3d& v, const Vec3d& p) const;
 };
 
 // The smallest bounds holding both (the cones merged as in Conty Estevez and Kulla 2018, Algorithm 1).
@@ -69,17 +65,29 @@ class LightBvh {
   };
   // A light chosen by importance from p; u in [0, 1) is rescaled to a fresh uniform for reuse. nullopt when no
   // light reaches p (every importance 0).
-  std::optional<Choice> sample(const Vec3d& p, const Vec3d& n, double& u) const;
+  std::optional<Choice> sample(const Vec3& p, const Vec3& n, double& u) const;
   // The probability sample() chooses light `id` from p (0 for a light not in the tree).
-  double pmf(const Vec3d& p, const Vec3d& n, std::uint32_t id) const;
+  double pmf(const Vec3& p, const Vec3& n, std::uint32_t id) const;
 
   std::size_t node_count() const { return m_nodes.size(); }
   int depth() const { return m_depth; }
 
  private:
+  // What the importance I of a node needs, in single precision like the points it is evaluated at: the box
+  // (rounded outward), its centre and bounding radius, the cone's axis and the cosines and sines of its
+  // angles, and the power relative to the root's (so that I stays within float's range).
+  struct NodeBounds {
+    Vec3 lo, hi, centre, w;
+    float r2 = 0, r = 0, phi = 0, cos_o = 1, sin_o = 0, cos_e = 0;
+    bool one_direction = false;  // theta_o = 0 and theta_e <= pi/2: the exact back-side test applies
+    NodeBounds() = default;
+    NodeBounds(const LightBounds& b, double root_phi);
+    // I from p with receiving normal n (0: no light of the node reaches p; n = 0: no receiving surface).
+    float importance(const Vec3& p, const Vec3& n) const;
+  };
   // Depth-first: an interior node's first child follows it, its second is at `second`; a leaf holds `light`.
   struct Node {
-    LightBounds bounds;
+    NodeBounds bounds;
     std::uint32_t second = 0, light = 0;
     bool leaf = false;
   };
@@ -87,9 +95,10 @@ class LightBvh {
     LightBounds bounds;
     std::uint32_t id;
   };
-  std::uint32_t build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth, std::uint64_t trail);
+  std::uint32_t build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth, std::uint64_t trail,
+                      double root_phi);
   // The probability of an interior node's first child from p (nullopt when both children have importance 0).
-  std::optional<double> first_child_probability(std::size_t node, const Vec3d& p, const Vec3d& n) const;
+  std::optional<double> first_child_probability(std::size_t node, const Vec3& p, const Vec3& n) const;
 
   static constexpr int kMaxDepth = 64;  // the paths are 64-bit
   static constexpr std::uint32_t kNotInTree = 0xffffffffu;

@@ -250,7 +250,7 @@ std::optional<LightSet::Chosen> LightSet::select(LightSelection selection, const
     return Chosen{m_background, static_cast<float>(p_background)};
   }
   double ut = std::clamp((static_cast<double>(u) - p_background) / (1.0 - p_background), 0.0, 0x1.fffffffffffffp-1);
-  const auto c = m_bvh.sample(ref.cast<double>(), n.cast<double>(), ut);
+  const auto c = m_bvh.sample(ref, n, ut);
   if (!c) return std::nullopt;
   u = static_cast<float>(std::min(ut, 0.99999994));
   const float pmf = static_cast<float>((1.0 - p_background) * c->pmf);
@@ -264,7 +264,7 @@ float LightSet::selection_pmf(std::uint32_t light, LightSelection selection, con
   if (selection == LightSelection::Uniform) return m_uniform.pmf(light);
   const double p_background = m_background == kNoLight ? 0.0 : m_selection.pmf(m_background);
   if (light == m_background) return static_cast<float>(p_background);
-  return static_cast<float>((1.0 - p_background) * m_bvh.pmf(ref.cast<double>(), n.cast<double>(), light));
+  return static_cast<float>((1.0 - p_background) * m_bvh.pmf(ref, n, light));
 }
 
 std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light, LightStrategy strategy,
