@@ -324,10 +324,9 @@ void measure_light_selection(const Scene& scene, const BenchOptions& o, BenchRes
       if (const auto hit = scene.intersect(ray)) points.emplace_back(hit->p, face_toward(hit->ng, -ray.d));
     }
   if (points.empty()) return;
-  const std::vector<std::pair<std::string, LightSelection>> kinds = {
-      {"uniform", LightSelection::Uniform}, {"power", LightSelection::Power}, {"bvh", LightSelection::Bvh}};
-  for (const auto& k : kinds)
-    res.selections.push_back({k.first, std::numeric_limits<double>::infinity(), unmeasured(o.algorithm)});
+  const std::vector<LightSelection> kinds = {LightSelection::Uniform, LightSelection::Power, LightSelection::Bvh};
+  for (const LightSelection k : kinds)
+    res.selections.push_back({to_string(k), std::numeric_limits<double>::infinity(), unmeasured(o.algorithm)});
   constexpr std::size_t kSamples = std::size_t{1} << 18;
   for (int r = 0; r < o.repeats; ++r)
     for (std::size_t i = 0; i < kinds.size(); ++i) {
@@ -336,15 +335,14 @@ void measure_light_selection(const Scene& scene, const BenchOptions& o, BenchRes
       const auto start = std::chrono::steady_clock::now();
       for (std::size_t s = 0; s < kSamples; ++s) {
         const auto& [p, n] = points[s % points.size()];
-        if (const auto ls = scene.sample_light(p, rng.next_2d(), {LightSampling::Area, kinds[i].second}, n))
-          sink += ls->pdf;
+        if (const auto ls = scene.sample_light(p, rng.next_2d(), {LightSampling::Area, kinds[i]}, n)) sink += ls->pdf;
       }
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (!(sink >= 0.0)) throw std::runtime_error("bench: a light sample's density is not a number");
       auto& best = res.selections[i];
       best.ns_per_light_sample = std::min(best.ns_per_light_sample, seconds / kSamples * 1e9);
-      const AlgorithmRun v =
-          time_algorithm(scene, o.algorithm, o, o.threads, "independent", json{{"light_selection", kinds[i].first}});
+      const AlgorithmRun v = time_algorithm(scene, o.algorithm, o, o.threads, "independent",
+                                            json{{"light_selection", to_string(kinds[i])}});
       if (v.seconds < best.run.seconds) best.run = v;
     }
 }

@@ -244,7 +244,7 @@ std::optional<LightSet::Chosen> LightSet::select(LightSelection selection, const
     return Chosen{static_cast<std::uint32_t>(li), d.pmf(li)};
   }
   // bvh: the background with its power share, else a bounded light through the tree.
-  const double p_background = m_background == kNoLight ? 0.0 : m_selection.pmf(m_background);
+  const double p_background = background_share();
   if (u < p_background) {
     u = rescale_choice_sample(u, 0.0, p_background);
     return Chosen{m_background, static_cast<float>(p_background)};
@@ -262,7 +262,7 @@ float LightSet::selection_pmf(std::uint32_t light, LightSelection selection, con
   if (light >= m_lights.size()) return 0.0f;
   if (selection == LightSelection::Power) return m_selection.pmf(light);
   if (selection == LightSelection::Uniform) return m_uniform.pmf(light);
-  const double p_background = m_background == kNoLight ? 0.0 : m_selection.pmf(m_background);
+  const double p_background = background_share();
   if (light == m_background) return static_cast<float>(p_background);
   return static_cast<float>((1.0 - p_background) * m_bvh.pmf(ref, n, light));
 }

@@ -3,6 +3,7 @@
 // a reference point with the density of a sampled or hit direction.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -37,6 +38,9 @@ enum class LightSampling { Area, SolidAngle };
 // light_bvh.h; the background, which has no position, is chosen with its share of the power, as by power,
 // and the bounded lights through the tree otherwise). Every choice reuses its sample (see sample()).
 enum class LightSelection { Uniform, Power, Bvh };
+// The names light_selection takes, in the enum's order.
+inline constexpr std::array<const char*, 3> kLightSelectionNames = {"uniform", "power", "bvh"};
+inline const char* to_string(LightSelection s) { return kLightSelectionNames[static_cast<std::size_t>(s)]; }
 
 // A luminaire sampling strategy: how the light is chosen and how it is then sampled.
 struct LightStrategy {
@@ -168,6 +172,8 @@ class LightSet {
                                                   const Vec2& u);
 
   void build_bvh(const std::vector<double>& power);
+  // The probability bvh selection gives the background: its share of the power (0 without one).
+  double background_share() const { return m_background == kNoLight ? 0.0 : m_selection.pmf(m_background); }
 
   std::vector<Light> m_lights;
   DiscreteDistribution m_selection, m_uniform;

@@ -129,3 +129,10 @@ add_test(NAME docs.formats COMMAND /usr/bin/python3 tests/docs/formats_test.py $
 # after the fuzzers were written: extends, samplers, light_sampling, the bdpt keys, spp_scale, agreement, regions.
 add_test(NAME fuzz.dictionary COMMAND /usr/bin/python3 tests/fuzz/dictionary.py --check
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+
+# ctest starts the tests of highest COST first. On a fresh build (no timings from an earlier run) it would
+# otherwise start them in the order above, the minutes-long experiments last, and one core would idle while
+# they end: these estimates (seconds on a 2-core machine) make them start first, beside the short tests.
+set_tests_properties(analysis.demo_seeds PROPERTIES COST 220)
+set_tests_properties(analysis.check_experiment PROPERTIES COST 150)
+set_tests_properties(analysis.committed_results PROPERTIES COST 80)

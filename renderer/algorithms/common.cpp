@@ -92,19 +92,16 @@ LightStrategy read_light_strategy(JsonReader& r) {
   LightStrategy s;
   s.sampling = r.choice("light_sampling", "area", {"area", "solid_angle"}) == "solid_angle" ? LightSampling::SolidAngle
                                                                                             : LightSampling::Area;
-  const std::string selection = r.choice("light_selection", "power", {"uniform", "power", "bvh"});
-  s.selection = selection == "uniform" ? LightSelection::Uniform
-                : selection == "bvh"   ? LightSelection::Bvh
-                                       : LightSelection::Power;
+  const std::string selection =
+      r.choice("light_selection", "power", {kLightSelectionNames.begin(), kLightSelectionNames.end()});
+  for (std::size_t k = 0; k < kLightSelectionNames.size(); ++k)
+    if (selection == kLightSelectionNames[k]) s.selection = static_cast<LightSelection>(k);
   return s;
 }
 
 void describe(const LightStrategy& s, json& j, bool every_key) {
   j["light_sampling"] = s.sampling == LightSampling::SolidAngle ? "solid_angle" : "area";
-  if (every_key || s.selection != LightSelection::Power)
-    j["light_selection"] = s.selection == LightSelection::Uniform ? "uniform"
-                           : s.selection == LightSelection::Bvh   ? "bvh"
-                                                                  : "power";
+  if (every_key || s.selection != LightSelection::Power) j["light_selection"] = to_string(s.selection);
 }
 
 Roulette Roulette::read(JsonReader& r, int default_max_depth, int largest_max_depth) {

@@ -19,9 +19,7 @@ constexpr int kRenderTests = 4 * 2 + 4 * 2 * 2;  // furnace: versions x strategi
 const double kAlpha = test::sidak(0.01, kChiSquareTests + kRenderTests);
 
 const std::vector<LightSelection> kSelections = {LightSelection::Uniform, LightSelection::Power, LightSelection::Bvh};
-std::string name_of(LightSelection s) {
-  return s == LightSelection::Uniform ? "uniform" : s == LightSelection::Power ? "power" : "bvh";
-}
+std::string name_of(LightSelection s) { return to_string(s); }
 
 const Scene& many_lights() {
   static const Scene scene(load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-many-lights.json"));
