@@ -448,10 +448,8 @@ std::string light_selection_md(const BenchOptions& o, const BenchResults& res) {
   return md.str();
 }
 
-std::string bench_md(const BenchOptions& o, const BenchResults& res) {
-  const PeakMemory& memory = res.memory;
-  const ImageModuleCost& image_module = res.image_module;
-  const AlgorithmRun& v11 = res.headline(o.algorithm);
+// The heading and the table of every algorithm's rays and samples per second.
+std::string algorithms_md(const BenchOptions& o, const BenchResults& res) {
   std::ostringstream md;
   const json machine = machine_description();
   md << "# pathlab bench\n\nScene `" << o.scene << "`, " << o.width << " x " << o.width << ", " << o.spp << " spp, "
@@ -467,6 +465,12 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   for (const auto& r : res.runs)
     md << "| " << r.name << " | " << r.rays_per_s * 1e-6 << " | " << r.samples_per_s * 1e-6 << " | "
        << r.rays_per_sample << " | " << r.mean_vertices << " | " << 100.0 * r.share_deeper_than_5 << "% |\n";
+  return md.str();
+}
+
+// The headline algorithm with each sampler, and with each light sampling strategy.
+std::string samplers_md(const BenchOptions& o, const BenchResults& res) {
+  std::ostringstream md;
   md << "\n"
      << o.algorithm << " with each sampler (best of " << o.repeats << " interleaved repetitions; and the ratio to the"
      << " independent sampler timed just before it in each repetition, median and range):\n\n"
@@ -490,7 +494,14 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
        << " of area's; per repetition, solid angle over the area run just before it: median "
        << median_of_sorted(res.solid_angle_ratios) << " [" << res.solid_angle_ratios.front() << ", "
        << res.solid_angle_ratios.back() << "]).\n";
-  md << light_selection_md(o, res);
+  return md.str();
+}
+
+// Raw Embree on the recorded ray mix, the renderer's share of it, thread scaling and memory.
+std::string measures_md(const BenchOptions& o, const BenchResults& res) {
+  const PeakMemory& memory = res.memory;
+  const ImageModuleCost& image_module = res.image_module;
+  std::ostringstream md;
   md << "\n| measure | value |\n|---|---|\n"
      << "| raw Embree, " << o.algorithm << "'s recorded ray mix (" << res.recorded_rays << " rays at "
      << res.recorded_spp << " spp) replayed " << res.passes << " times, as many rays as the " << o.spp
@@ -499,18 +510,27 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   for (int k = 0; k < 3; ++k)
     md << "| raw Embree, its " << kRayKindNames[k] << " rays alone (" << res.count_by_kind[k] << "), Mrays/s | "
        << res.raw_by_kind[k] * 1e-6 << " |\n";
-  const double ratio = v11.rays_per_s / res.raw, scaling = res.one.seconds / res.two.seconds;
-  md << "| " << o.algorithm << " rays/s over raw Embree rays/s | " << ratio << " |\n"
-     << "| " << o.algorithm << " time 1 thread / " << o.threads << " threads | " << scaling << " |\n"
+  md << "| " << o.algorithm << " rays/s over raw Embree rays/s | " << res.headline(o.algorithm).rays_per_s / res.raw
+     << " |\n"
+     << "| " << o.algorithm << " time 1 thread / " << o.threads << " threads | " << res.one.seconds / res.two.seconds
+     << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width << " render, while rendering, MiB | "
      << memory.rendering_mib << " |\n"
      << "| peak resident memory, " << o.memory_width << " x " << o.memory_width
      << " render, whole process (with the EXR and PNG writes), MiB | " << memory.process_mib << " |\n"
      << "| of which loading the image module alone (OpenImageIO and the " << image_module.added_shared_objects
      << " shared objects it brings), MiB | " << image_module.added_mib << " |\n";
-  // The performance issue's targets, judged on this run.
+  return md.str();
+}
+
+// The performance targets, judged on this run.
+std::string targets_md(const BenchOptions& o, const BenchResults& res) {
+  const PeakMemory& memory = res.memory;
+  const AlgorithmRun& v11 = res.headline(o.algorithm);
+  const double ratio = v11.rays_per_s / res.raw, scaling = res.one.seconds / res.two.seconds;
   const double mb = 1e6 / (1024.0 * 1024.0);  // MiB per MB
   auto verdict = [](bool met) { return met ? "met" : "not met"; };
+  std::ostringstream md;
   md << "\n| target (Cornell box, 2 threads) | measured | met? |\n|---|---|---|\n"
      << "| " << o.algorithm << " rays/s >= 0.70 x raw Embree on the same rays | " << ratio << " | "
      << verdict(ratio >= 0.70) << " |\n"
@@ -522,8 +542,13 @@ std::string bench_md(const BenchOptions& o, const BenchResults& res) {
      << " |\n"
      << "| the same, whole process (with OpenImageIO loaded for the EXR and PNG) | " << memory.process_mib << " MiB | "
      << verdict(memory.process_mib <= 64 * mb)
-     << (image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
+     << (res.image_module.added_mib > 64 * mb ? " (loading OpenImageIO alone exceeds it)" : "") << " |\n";
   return md.str();
+}
+
+std::string bench_md(const BenchOptions& o, const BenchResults& res) {
+  return algorithms_md(o, res) + samplers_md(o, res) + light_selection_md(o, res) + measures_md(o, res) +
+         targets_md(o, res);
 }
 
 }  // namespace
