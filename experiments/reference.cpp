@@ -183,6 +183,82 @@ std::optional<json> verified_sidecar(const CacheEntry& e, std::string& problem) 
 }
 }  // namespace
 
+namespace {
+// The entry's cached reference read into ref (from_cache then set), its raw copy made again from the EXRs
+// where it is missing or of another size (and written back when the caller holds the entry's lock); a
+// problem is warned, and the reference is then to be rendered again.
+void read_cached_reference(const CacheEntry& e, int w, int h, bool locked, bool may_render,
+                           const std::function<void(const std::string&)>& warn, Reference& ref) {
+  std::error_code ec;
+  if (!fs::exists(e.meta, ec)) return;  // the sidecar is written last: without it the rest may be incomplete
+  std::string problem;
+  if (const auto meta = verified_sidecar(e, problem)) {
+    const std::string raw_problem = file_problem(*meta, e.raw);
+    if (raw_problem.empty() && read_raw_reference(e.raw, w, h, ref.mean, ref.variance)) {
+      ref.from_cache = true;
+    } else {
+      // The raw copy is made again from the EXRs (which need the image module).
+      if (fs::exists(e.raw, ec))
+        warn((raw_problem.empty() ? e.raw.string() + ": expected a " + std::to_string(w) + " x " + std::to_string(h) +
+                                        " reference, got another"
+                                  : raw_problem) +
+             "; made again from the EXRs");
+      int rw = 0, rh = 0, vw = 0, vh = 0;
+      ref.mean = read_image(e.exr, rw, rh);
+      ref.variance = read_image(e.var, vw, vh);
+      ref.from_cache = rw == w && rh == h && vw == w && vh == h;
+      if (!ref.from_cache) {
+        problem = e.exr.string() + ": expected a " + std::to_string(w) + " x " + std::to_string(h) + " image, got " +
+                  std::to_string(rw) + " x " + std::to_string(rh);
+      } else if (locked) {
+        write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
+        write_sidecar(e, *meta);
+      }
+    }
+  }
+  if (!ref.from_cache) {
+    ref.mean.clear();
+    ref.variance.clear();
+    warn(problem + (may_render ? "; the reference is rendered again" : ""));
+  }
+}
+
+// The reference rendered into ref and written to its entry: the EXRs and the raw copy, then the sidecar.
+void render_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
+                      const CacheEntry& e, const std::function<void(double)>& progress, const std::atomic<bool>* cancel,
+                      Reference& ref) {
+  const PixelBounds b = scene.pixel_bounds();
+  const int w = b.width(), h = b.height();
+  const auto algorithm =
+      Algorithms::make(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
+  Film film = make_film(scene);
+  RenderSettings st;
+  st.spp = config.reference.spp;
+  st.seed = reference_seed(config.reference.seed);
+  st.threads = config.threads;
+  st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
+  st.progress = progress;
+  st.cancel = cancel;
+  const RenderStats stats = render(scene, *algorithm, st, film);  // RenderCancelled: the entry stays as it was
+  ref.mean = film.mean_image();
+  ref.variance = film.variance_image();
+  std::error_code ec;
+  fs::remove(e.meta, ec);  // the entry is incomplete until its sidecar is written again
+  write_atomically(e.exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
+  write_atomically(e.var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
+  write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
+  write_sidecar(e, {{"scene_hash", scene_hash},
+                    {"width", w},
+                    {"height", h},
+                    {"algorithm", config.reference.algorithm},
+                    {"params", config.reference.effective},
+                    {"spp", config.reference.spp},
+                    {"seed", reference_seed(config.reference.seed)},
+                    {"stats", stats.to_json()},
+                    {"provenance", provenance()}});
+}
+}  // namespace
+
 Reference obtain_reference(const ExperimentConfig& config, const std::string& scene_hash, const Scene& scene,
                            const fs::path& cache_dir, const std::function<void(double)>& progress, bool may_render,
                            const std::function<void(const std::string&)>& warn, const std::atomic<bool>* cancel) {
@@ -208,67 +284,11 @@ Reference obtain_reference(const ExperimentConfig& config, const std::string& sc
     lock.emplace(FileLock::wait_for(e.lock, FileLock::Mode::Exclusive, [&] {
       warn(e.meta.string() + ": waiting for " + FileLock::holder(e.lock) + ", which is rendering this reference");
     }));
-  if (fs::exists(e.meta, ec)) {  // the sidecar is written last: without it the rest may be incomplete
-    std::string problem;
-    if (const auto meta = verified_sidecar(e, problem)) {
-      const std::string raw_problem = file_problem(*meta, e.raw);
-      if (raw_problem.empty() && read_raw_reference(e.raw, w, h, ref.mean, ref.variance)) {
-        ref.from_cache = true;
-      } else {
-        // The raw copy is made again from the EXRs (which need the image module).
-        if (fs::exists(e.raw, ec))
-          warn((raw_problem.empty() ? e.raw.string() + ": expected a " + std::to_string(w) + " x " + std::to_string(h) +
-                                          " reference, got another"
-                                    : raw_problem) +
-               "; made again from the EXRs");
-        int rw = 0, rh = 0, vw = 0, vh = 0;
-        ref.mean = read_image(e.exr, rw, rh);
-        ref.variance = read_image(e.var, vw, vh);
-        ref.from_cache = rw == w && rh == h && vw == w && vh == h;
-        if (!ref.from_cache) {
-          problem = e.exr.string() + ": expected a " + std::to_string(w) + " x " + std::to_string(h) + " image, got " +
-                    std::to_string(rw) + " x " + std::to_string(rh);
-        } else if (lock) {
-          write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
-          write_sidecar(e, *meta);
-        }
-      }
-    }
-    if (!ref.from_cache) {
-      ref.mean.clear();
-      ref.variance.clear();
-      warn(problem + (may_render ? "; the reference is rendered again" : ""));
-    }
-  }
+  read_cached_reference(e, w, h, lock.has_value(), may_render, warn, ref);
   if (!ref.from_cache && !may_render) return ref;
   if (!ref.from_cache) {
     ensure_writable_directory(cache_dir);
-    const auto algorithm =
-        Algorithms::make(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
-    Film film = make_film(scene);
-    RenderSettings st;
-    st.spp = config.reference.spp;
-    st.seed = reference_seed(config.reference.seed);
-    st.threads = config.threads;
-    st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
-    st.progress = progress;
-    st.cancel = cancel;
-    const RenderStats stats = render(scene, *algorithm, st, film);  // RenderCancelled: the entry stays as it was
-    ref.mean = film.mean_image();
-    ref.variance = film.variance_image();
-    fs::remove(e.meta, ec);  // the entry is incomplete until its sidecar is written again
-    write_atomically(e.exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
-    write_atomically(e.var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
-    write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
-    write_sidecar(e, {{"scene_hash", scene_hash},
-                      {"width", w},
-                      {"height", h},
-                      {"algorithm", config.reference.algorithm},
-                      {"params", config.reference.effective},
-                      {"spp", config.reference.spp},
-                      {"seed", reference_seed(config.reference.seed)},
-                      {"stats", stats.to_json()},
-                      {"provenance", provenance()}});
+    render_reference(config, scene_hash, scene, e, progress, cancel, ref);
   }
   for (float v : ref.variance) ref.mean_variance += v;
   ref.mean_variance /= static_cast<double>(n);

@@ -185,28 +185,11 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<std
   build(items, 0, items.size(), 0, 0, root_phi);
 }
 
-// Splits by the surface area orientation heuristic over 12 buckets of the centroids per axis, down to single
-// lights; below depth 32, or where no bucket boundary separates the centroids, at the median of the widest
-// centroid axis instead, so no path is deeper than 64.
-std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth,
-                              std::uint64_t trail, double root_phi) {
-  const auto index = static_cast<std::uint32_t>(m_nodes.size());
-  m_nodes.emplace_back();
-  m_depth = std::max(m_depth, depth);
-  if (end - begin == 1) {
-    const Item& it = items[begin];
-    m_nodes[index] = {NodeBounds(it.bounds, root_phi), 0, it.id, true};
-    m_trail[it.id] = trail;
-    m_leaf[it.id] = index;
-    return index;
-  }
-  LightBounds all;
-  Vec3d cmin = Vec3d::Constant(std::numeric_limits<double>::infinity()), cmax = -cmin;
-  for (std::size_t k = begin; k < end; ++k) {
-    all = merge(all, items[k].bounds);
-    cmin = cmin.cwiseMin(items[k].bounds.centre());
-    cmax = cmax.cwiseMax(items[k].bounds.centre());
-  }
+// The SAOH split of items [begin, end) over 12 buckets of the centroids per axis (within [cmin, cmax]), the
+// cost of each side Kr Phi M_Omega SA, Kr the box's largest extent over the axis' extent: the index of the
+// first item of the second child after partitioning, or begin where no bucket boundary separates the items.
+std::size_t LightBvh::saoh_split(std::vector<Item>& items, std::size_t begin, std::size_t end, const LightBounds& all,
+                                 const Vec3d& cmin, const Vec3d& cmax) {
   constexpr int kBuckets = 12;
   auto bucket_of = [&](const Item& it, int axis) {
     const double t = (it.bounds.centre()[axis] - cmin[axis]) / (cmax[axis] - cmin[axis]);
@@ -215,7 +198,7 @@ std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::
   double best_cost = std::numeric_limits<double>::infinity();
   int best_axis = -1, best_split = 0;
   const Vec3d extent = all.hi - all.lo;
-  for (int axis = 0; axis < 3 && depth < 32; ++axis) {
+  for (int axis = 0; axis < 3; ++axis) {
     if (!(cmax[axis] > cmin[axis])) continue;
     std::array<LightBounds, kBuckets> bucket;
     for (std::size_t k = begin; k < end; ++k) {
@@ -236,13 +219,37 @@ std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::
       }
     }
   }
-  std::size_t mid = begin;
-  if (best_axis >= 0)
-    mid =
-        static_cast<std::size_t>(std::partition(items.begin() + static_cast<std::ptrdiff_t>(begin),
-                                                items.begin() + static_cast<std::ptrdiff_t>(end),
-                                                [&](const Item& it) { return bucket_of(it, best_axis) < best_split; }) -
-                                 items.begin());
+  if (best_axis < 0) return begin;
+  return static_cast<std::size_t>(
+      std::partition(items.begin() + static_cast<std::ptrdiff_t>(begin),
+                     items.begin() + static_cast<std::ptrdiff_t>(end),
+                     [&](const Item& it) { return bucket_of(it, best_axis) < best_split; }) -
+      items.begin());
+}
+
+// Splits by the surface area orientation heuristic (saoh_split), down to single lights; below depth 32, or
+// where no bucket boundary separates the centroids, at the median of the widest centroid axis instead, so no
+// path is deeper than 64.
+std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth,
+                              std::uint64_t trail, double root_phi) {
+  const auto index = static_cast<std::uint32_t>(m_nodes.size());
+  m_nodes.emplace_back();
+  m_depth = std::max(m_depth, depth);
+  if (end - begin == 1) {
+    const Item& it = items[begin];
+    m_nodes[index] = {NodeBounds(it.bounds, root_phi), 0, it.id, true};
+    m_trail[it.id] = trail;
+    m_leaf[it.id] = index;
+    return index;
+  }
+  LightBounds all;
+  Vec3d cmin = Vec3d::Constant(std::numeric_limits<double>::infinity()), cmax = -cmin;
+  for (std::size_t k = begin; k < end; ++k) {
+    all = merge(all, items[k].bounds);
+    cmin = cmin.cwiseMin(items[k].bounds.centre());
+    cmax = cmax.cwiseMax(items[k].bounds.centre());
+  }
+  std::size_t mid = depth < 32 ? saoh_split(items, begin, end, all, cmin, cmax) : begin;
   if (mid == begin || mid == end) {
     int axis = 0;
     (cmax - cmin).maxCoeff(&axis);

@@ -97,6 +97,8 @@ class LightBvh {
   };
   std::uint32_t build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth, std::uint64_t trail,
                       double root_phi);
+  static std::size_t saoh_split(std::vector<Item>& items, std::size_t begin, std::size_t end, const LightBounds& all,
+                                const Vec3d& cmin, const Vec3d& cmax);
   // The probability of an interior node's first child from p (nullopt when both children have importance 0).
   std::optional<double> first_child_probability(std::size_t node, const Vec3& p, const Vec3& n) const;
 

@@ -19,8 +19,46 @@ bool is_parallelogram(const ShapeDesc& s) {
 }
 }  // namespace
 
-// Power of a uniform one-sided emitter: Le * area * pi; of a uniform environment seen by a scene of
-// radius R: Le * pi * 4 pi R^2 (as in pbrt-v4).
+namespace {
+// The light entries of an emitting shape: a sphere, a parallelogram, one triangle of a mesh.
+Light sphere_light(std::uint32_t si, const ShapeDesc& s) {
+  Light l{Light::Kind::Sphere, si, 0, 4.0f * kPi * s.radius * s.radius};
+  l.a = s.center;
+  l.radius = s.radius;
+  l.Le = s.emission;
+  return l;
+}
+
+Light parallelogram_light(std::uint32_t si, const ShapeDesc& s) {
+  Light l{Light::Kind::Quad, si, 0};
+  l.a = s.positions[0];
+  l.e1 = s.positions[1] - l.a;
+  l.e2 = s.positions[3] - l.a;
+  const Vec3 c = l.e1.cross(l.e2);
+  l.area = c.norm();
+  l.n = c / l.area;
+  l.inv_area = 1.0f / l.area;
+  l.Le = s.emission;
+  l.rectangle = std::abs(l.e1.dot(l.e2)) <= 1e-6f * l.e1.norm() * l.e2.norm();
+  if (l.rectangle) l.frame = rectangle_frame(l.a.cast<double>(), l.e1.cast<double>(), l.e2.cast<double>());
+  return l;
+}
+
+Light triangle_light(std::uint32_t si, const ShapeDesc& s, std::uint32_t prim) {
+  const float area = triangle_area(s, prim);
+  Light l{Light::Kind::Triangle, si, prim, area};
+  l.a = triangle_vertex(s, prim, 0);
+  l.e1 = triangle_vertex(s, prim, 1) - l.a;
+  l.e2 = triangle_vertex(s, prim, 2) - l.a;
+  l.n = l.e1.cross(l.e2).normalized();
+  l.inv_area = area > 0.0f ? 1.0f / area : 0.0f;
+  l.Le = s.emission;
+  return l;
+}
+}  // namespace
+
+// Power of a uniform one-sided emitter: Le * area * pi (zero-area triangles get weight 0 and are never
+// chosen); of a uniform environment seen by a scene of radius R: Le * pi * 4 pi R^2 (as in pbrt-v4).
 LightSet::LightSet(const std::vector<ShapeDesc>& shapes, const Color& background, float scene_radius)
     : m_background_Le(background) {
   std::vector<double> power;
@@ -31,43 +69,16 @@ LightSet::LightSet(const std::vector<ShapeDesc>& shapes, const Color& background
     const double le = s.emission.mean();
     if (!(le > 0.0)) continue;
     m_first_light[si] = static_cast<std::uint32_t>(m_lights.size());
-    if (s.kind == ShapeDesc::Kind::Sphere) {
-      const float area = 4.0f * kPi * s.radius * s.radius;
-      Light l{Light::Kind::Sphere, si, 0, area};
-      l.a = s.center;
-      l.radius = s.radius;
-      l.Le = s.emission;
-      m_lights.push_back(l);
-      power.push_back(le * area * M_PI);
+    const bool one_light = s.kind == ShapeDesc::Kind::Sphere || is_parallelogram(s);
+    if (one_light) {
+      m_lights.push_back(s.kind == ShapeDesc::Kind::Sphere ? sphere_light(si, s) : parallelogram_light(si, s));
+      power.push_back(le * m_lights.back().area * M_PI);
       m_light_per_prim[si] = 0;
-    } else if (is_parallelogram(s)) {
-      Light l{Light::Kind::Quad, si, 0};
-      l.a = s.positions[0];
-      l.e1 = s.positions[1] - l.a;
-      l.e2 = s.positions[3] - l.a;
-      const Vec3 c = l.e1.cross(l.e2);
-      l.area = c.norm();
-      l.n = c / l.area;
-      l.inv_area = 1.0f / l.area;
-      l.Le = s.emission;
-      l.rectangle = std::abs(l.e1.dot(l.e2)) <= 1e-6f * l.e1.norm() * l.e2.norm();
-      if (l.rectangle) l.frame = rectangle_frame(l.a.cast<double>(), l.e1.cast<double>(), l.e2.cast<double>());
-      m_lights.push_back(l);
-      power.push_back(le * l.area * M_PI);
-      m_light_per_prim[si] = 0;
-    } else {
-      for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
-        const float area = triangle_area(s, prim);
-        Light l{Light::Kind::Triangle, si, prim, area};
-        l.a = triangle_vertex(s, prim, 0);
-        l.e1 = triangle_vertex(s, prim, 1) - l.a;
-        l.e2 = triangle_vertex(s, prim, 2) - l.a;
-        l.n = l.e1.cross(l.e2).normalized();
-        l.inv_area = area > 0.0f ? 1.0f / area : 0.0f;
-        l.Le = s.emission;
-        m_lights.push_back(l);
-        power.push_back(le * area * M_PI);  // zero-area triangles get weight 0 and are never chosen
-      }
+      continue;
+    }
+    for (std::uint32_t prim = 0; prim < s.indices.size() / 3; ++prim) {
+      m_lights.push_back(triangle_light(si, s, prim));
+      power.push_back(le * m_lights.back().area * M_PI);
     }
   }
   if (background.mean() > 0.0f) {
