@@ -257,6 +257,20 @@ void finish_samples(const RenderSettings& st, Film& film, std::uint64_t dropped,
   for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
 }
 
+// algorithm.prepare() for `setup` in the render's arena (flush to zero on, as in the tiles), the seconds it took
+// in *seconds.
+std::unique_ptr<RenderPass> prepare_pass(tbb::task_arena& arena, const Scene& scene, const Algorithm& algorithm,
+                                         const PassSetup& setup, PathCounters& counters, double* seconds) {
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<RenderPass> pass;
+  arena.execute([&] {
+    enable_flush_to_zero();
+    pass = algorithm.prepare(scene, setup, counters);
+  });
+  if (seconds) *seconds = seconds_since(start);
+  return pass;
+}
+
 // One call's samples [st.first_sample, st.first_sample + st.spp) into `film`, with the pass that
 // algorithm.prepare() builds for `setup` (returned, every tile's record merged into it; the seconds
 // prepare() took in *prepare_seconds).
@@ -281,15 +295,9 @@ std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& 
   if (st.layers) st.layers->assign(n_layers - 1, Film(w, h));
   SplatMerger merger(film, st.layers, n_layers);
   std::atomic<int> next_tile{0};
-  std::unique_ptr<RenderPass> pass;
   PathCounters pass_counters;
   setup = {st.seed, st.first_sample, st.spp, film.pixel_count(), setup.iteration, setup.last, setup.previous};
-  const auto prepare0 = std::chrono::steady_clock::now();
-  arena.execute([&] {
-    enable_flush_to_zero();
-    pass = algorithm.prepare(scene, setup, pass_counters);
-  });
-  if (prepare_seconds) *prepare_seconds = seconds_since(prepare0);
+  std::unique_ptr<RenderPass> pass = prepare_pass(arena, scene, algorithm, setup, pass_counters, prepare_seconds);
   RecordMerger records(pass.get());
   arena.execute([&] {
     tbb::parallel_for(0, threads, 1, [&](int) {
