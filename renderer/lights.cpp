@@ -330,8 +330,7 @@ float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, co
 
 float LightSet::background_pdf(LightSelection selection) const {
   if (m_background == kNoLight) return 0.0f;
-  const float pmf = selection == LightSelection::Uniform ? m_uniform.pmf(m_background) : m_selection.pmf(m_background);
-  return pmf * kUniformSpherePdf;
+  return selection_pmf(m_background, selection, Vec3::Zero()) * kUniformSpherePdf;  // no position: any ref
 }
 
 }  // namespace pathlab
