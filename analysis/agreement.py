@@ -33,15 +33,15 @@ when its scene matches, one of its two labels runs one of the algorithms, and it
 and left out of the family. Exit status 0 when every other test passes, 1 when some pair disagrees.
 Output: the summary on stdout, every test in DIR/agreement.csv (with its exclusion, if any).
 """
+import argparse
 import csv
 import math
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from stats import t_sf  # noqa: E402
-from results import fail, load_json  # noqa: E402
-from catalog import Catalog  # noqa: E402
+from .stats import t_sf
+from .results import ArgumentParser, fail, load_json
+from .catalog import Catalog
 
 
 def t_two_sided_p(t, dof):
@@ -211,28 +211,29 @@ def print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_
                   + ("excluded" if t["excluded"] else "DISAGREE" if t["fails"] else "") + " |")
 
 
-def main(argv):
-    pair = None
-    args = [a for a in argv[1:]]
-    markdown = "--markdown" in args
-    args = [a for a in args if a != "--markdown"]
-    only_scene = None
-    if "--scene" in args:
-        i = args.index("--scene")
-        if i + 1 >= len(args) or not markdown:
-            fail("pathlab agreement: --scene: expected a scene name, with --markdown")
-        only_scene = args[i + 1]
-        del args[i:i + 2]
-    if "--pair" in args:
-        i = args.index("--pair")
-        if i + 1 >= len(args) or args[i + 1].count(",") != 1:
-            fail("pathlab agreement: --pair: expected two labels, A,B")
-        pair = tuple(args[i + 1].split(","))
-        del args[i:i + 2]
-    if len(args) != 1:
-        fail("usage: pathlab agreement DIR [--pair A,B] [--markdown [--scene S]] (the output folder of an experiment "
-             "with \"agreement\")")
-    folder = args[0]
+def label_pair(text):
+    """--pair's value: two labels, A,B."""
+    if text.count(",") != 1:
+        raise argparse.ArgumentTypeError("expected two labels, A,B")
+    return tuple(text.split(","))
+
+
+def parse_args(argv=None):
+    ap = ArgumentParser(prog="pathlab agreement",
+                        description="Does every label agree with every other, region by region?")
+    ap.add_argument("dir", help="the output folder of an experiment with \"agreement\"")
+    ap.add_argument("--pair", type=label_pair, help="only the tests of these two labels, A,B")
+    ap.add_argument("--markdown", action="store_true", help="the tests as Markdown tables (for a results README)")
+    ap.add_argument("--scene", help="with --markdown: only this scene's tests")
+    a = ap.parse_args(argv)
+    if a.scene is not None and not a.markdown:
+        fail("pathlab agreement: --scene: expected a scene name, with --markdown")
+    return a
+
+
+def main(argv=None):
+    a = parse_args(argv)
+    folder, pair, markdown, only_scene = a.dir, a.pair, a.markdown, a.scene
     manifest, config, alpha, rows, groups = load(folder)
     data, algorithm, means = collect(rows, groups)
     if pair:
@@ -338,4 +339,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

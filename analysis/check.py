@@ -48,13 +48,11 @@ import collections
 import contextlib
 import io
 import math
-import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import fail, results_from_argv  # noqa: E402
-from catalog import Catalog  # noqa: E402
-from stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedness,  # noqa: E402
+from .results import ArgumentParser, fail, open_results
+from .catalog import Catalog
+from .stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedness,
                    wilcoxon_less, wilcoxon_two_sided)
 
 # --- the data -----------------------------------------------------------------------------------------
@@ -397,14 +395,25 @@ def drift_diagnostics(res, runs, scenes):
     return lines
 
 
-def main(argv):
-    """pathlab check DIR [--include-post-hoc] [--markdown]: --markdown prints only the verdicts, as one table
-    (for a results README; check.txt keeps the whole report)."""
-    if "--markdown" not in argv:
-        return report(argv)[0]
+def parse_args(argv=None):
+    ap = ArgumentParser(prog="pathlab check", description="The regression check of an experiment's output folder.")
+    ap.add_argument("dir", help="an experiment's output folder")
+    ap.add_argument("--include-post-hoc", action="store_true",
+                    help="let the post hoc expectations decide the exit status too")
+    ap.add_argument("--markdown", action="store_true",
+                    help="print only the verdicts, as one table (for a results README; check.txt keeps the whole "
+                         "report)")
+    return ap.parse_args(argv)
+
+
+def main(argv=None):
+    """pathlab check DIR [--include-post-hoc] [--markdown]."""
+    a = parse_args(argv)
+    if not a.markdown:
+        return report(a.dir, a.include_post_hoc)[0]
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        status, rows, summary = report([x for x in argv if x != "--markdown"])
+        status, rows, summary = report(a.dir, a.include_post_hoc)
     print("| verdict | family | expectation | effect | p | adjusted p |")
     print("|---|---|---|---|---|---|")
     for verdict, status_, what, effect, p, padj, _ in rows:
@@ -414,10 +423,9 @@ def main(argv):
     return status
 
 
-def report(argv):
+def report(folder, include_post_hoc=False):
     """The check's whole report on stdout; returns (exit status, the verdict rows, the summary line)."""
-    include_post_hoc = "--include-post-hoc" in argv
-    res = results_from_argv([x for x in argv if x != "--include-post-hoc"], "check")
+    res = open_results(folder, "check")
     config = res.manifest.get("config", {}).get("check", {})
     # The settings and expectations in force: the manifest's (the C++ fills in the defaults); a manifest from
     # before it recorded them, the config's over the built renderer's defaults (said on the report).
@@ -533,4 +541,4 @@ def report(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

@@ -12,14 +12,13 @@ import os
 import re
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import convergence_slope, read_exr, results_from_argv  # noqa: E402
-
-import matplotlib  # noqa: E402
+import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from .results import ArgumentParser, convergence_slope, open_results, read_exr  # noqa: E402
 
 # The version sets the colour: its place in the registry (the manifest's list of registered versions), the
 # ladder's versions (v0 ... v1.1, in name order) first and the others after them, on one fixed palette, so a
@@ -227,9 +226,12 @@ def image_grid(res, scene, out):
     return True
 
 
-def main(argv):
-    res = results_from_argv(argv, "plot")
-    out = os.path.join(argv[1], "plots")
+def main(argv=None):
+    ap = ArgumentParser(prog="pathlab plot", description="Every plot of an experiment, from its CSV files alone.")
+    ap.add_argument("dir", help="an experiment's output folder (the plots go to DIR/plots/)")
+    a = ap.parse_args(argv)
+    res = open_results(a.dir, "plot")
+    out = os.path.join(a.dir, "plots")
     os.makedirs(out, exist_ok=True)
     grids = 0
     for scene in res.scenes():
@@ -243,4 +245,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

@@ -2,13 +2,14 @@
 """`pathlab report DIR`: one self-contained HTML page per experiment, DIR/report.html.
 
 It reads only the results folder (like plot and check): the CSV files, the manifest, the plots that `pathlab plot`
-wrote, the check's verdicts (computed here by check.py's own code) and, when the experiment wrote images, the
+wrote, the check's verdicts (computed here by analysis.check's own code) and, when the experiment wrote images, the
 reference and each label's EXR at one spp. Linear float data goes to DIR/report/<scene>.js as base64 float32 RGB;
 the page tone-maps it for display only (sRGB with an exposure) and shows the linear values under the cursor.
 Nothing is fetched over a network; the page opens from the file system.
 
-Usage: report.py DIR [--spp N]   (default: the experiment's spp nearest 16 for which images exist)
+Usage: python3 -m analysis.report DIR [--spp N]   (default: the experiment's spp nearest 16 for which images exist)
 """
+import argparse
 import base64
 import contextlib
 import html
@@ -19,8 +20,8 @@ import os
 import re
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import Results, fail, read_image  # noqa: E402
+from . import check
+from .results import ArgumentParser, fail, open_results, read_image
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -61,12 +62,11 @@ def filter_rows(table_lines, scene):
 
 
 def check_output(folder):
-    import check  # noqa: E402  (analysis/check.py)
     buf = io.StringIO()
     status = 0
     with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
         try:
-            status = check.main(["check", folder])
+            status = check.main([folder])
         except SystemExit as e:
             status = e.code if isinstance(e.code, int) else 1
     return status, buf.getvalue()
@@ -118,25 +118,25 @@ def machine_line(prov):
     return f"{m.get('cpu', '?')}, {m.get('hardware_threads', '?')} threads, host {m.get('host', '?')}"
 
 
-def main(argv):
-    args = argv[1:]
-    wanted = 16
-    if "--spp" in args:
-        i = args.index("--spp")
-        try:
-            wanted = int(args[i + 1])
-            if wanted < 1:
-                raise ValueError
-        except (IndexError, ValueError):
-            fail("pathlab report: --spp: expected a positive integer")
-        del args[i:i + 2]
-    if len(args) != 1:
-        fail("usage: pathlab report DIR [--spp N] (an experiment's output folder)")
-    folder = args[0]
+def positive_int(text):
+    """--spp's value: a positive integer."""
     try:
-        res = Results(folder)
-    except (FileNotFoundError, KeyError, ValueError) as e:
-        fail(f"pathlab report: {e}")
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError("expected a positive integer")
+    return n
+
+
+def main(argv=None):
+    ap = ArgumentParser(prog="pathlab report", description="One self-contained HTML page per experiment.")
+    ap.add_argument("dir", help="an experiment's output folder (the page is DIR/report.html)")
+    ap.add_argument("--spp", type=positive_int, default=16,
+                    help="the spp whose images the page shows (the experiment's nearest with images)")
+    a = ap.parse_args(argv)
+    folder, wanted = a.dir, a.spp
+    res = open_results(folder, "report")
     out_dir = os.path.join(folder, "report")
     os.makedirs(out_dir, exist_ok=True)
     man = res.manifest
@@ -224,4 +224,4 @@ regression check <b class="verdict {verdict}">{verdict}</b> (paired exact tests,
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

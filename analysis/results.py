@@ -2,6 +2,7 @@
 
 analysis/ reads only these files: it never renders and never imports the renderer.
 """
+import argparse
 import csv
 import json
 import math
@@ -67,7 +68,7 @@ def load_json(path):
 def text_columns(folder):
     path = os.path.join(folder, "columns.json")
     if not os.path.isfile(path):  # a folder from before the driver wrote its schema: the built binary's
-        from catalog import text_columns_of_schema
+        from .catalog import text_columns_of_schema
         return text_columns_of_schema()
     columns = load_json(path)
     try:
@@ -222,11 +223,17 @@ def read_exr(path, what):
         fail(f"{path}: cannot read the {what} ({e})")
 
 
-def results_from_argv(argv, command):
-    """The Results of `pathlab COMMAND DIR`; a usage error or an unreadable folder exits 2 with one line."""
-    if len(argv) != 2:
-        fail(f"usage: pathlab {command} DIR (an experiment's output folder)")
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse under the rule for bad input: a usage error is one line on stderr, naming the command and what
+    it expected, with exit status 2 (argparse's own prints the usage too)."""
+
+    def error(self, message):
+        fail(f"{self.prog}: {message}")
+
+
+def open_results(folder, command):
+    """The Results of `pathlab COMMAND DIR`; an unreadable folder exits 2 with one line."""
     try:
-        return Results(argv[1])
+        return Results(folder)
     except (FileNotFoundError, KeyError, ValueError) as e:
         fail(f"pathlab {command}: {e}")

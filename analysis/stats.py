@@ -1,4 +1,4 @@
-"""The statistical tests of pathlab's analysis scripts (check.py, agreement.py), in plain Python (no scipy):
+"""The statistical tests of pathlab's analysis scripts (analysis.check, analysis.agreement), in plain Python (no scipy):
 the exact Wilcoxon signed-rank test, Student's t distribution, a least-squares slope, a bootstrap ratio and
 Holm's step-down procedure."""
 import math

@@ -15,12 +15,9 @@ In a README, a block between
   <!-- end of pathlab summarize -->
 is what `pathlab summarize ARGS` prints (ARGS: the folder, relative to the repository, then the options).
 """
-import argparse
-import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import fail, Results  # noqa: E402
+from .results import ArgumentParser, fail, open_results
 
 
 def fmt(v):
@@ -94,19 +91,16 @@ def pivot(res, spp, column):
     return "\n".join(out) + "\n"
 
 
-def main(argv):
-    ap = argparse.ArgumentParser(prog="pathlab summarize")
+def main(argv=None):
+    ap = ArgumentParser(prog="pathlab summarize", description="An experiment's summary as Markdown tables.")
     ap.add_argument("dir")
     ap.add_argument("--markdown", action="store_true", required=True, help="Markdown tables (the one format)")
     ap.add_argument("--spp", type=int, help="The spp of the tables (default: each scene's largest)")
     ap.add_argument("--scene", help="Only this scene")
     ap.add_argument("--pivot", choices=["rmse_mean", "mse_mean", "mse_corrected_mean"],
                     help="One table of this column, scenes by labels, at --spp (required with it)")
-    a = ap.parse_args(argv[1:])
-    try:
-        res = Results(a.dir)
-    except (FileNotFoundError, KeyError, ValueError) as e:
-        fail(f"pathlab summarize: {e}")
+    a = ap.parse_args(argv)
+    res = open_results(a.dir, "summarize")
     if a.spp is not None and not any(int(r["point_spp"]) == a.spp for r in res.summary):
         fail(f"pathlab summarize: {a.dir}: --spp {a.spp}: expected one of the experiment's spp")
     if a.pivot:
@@ -119,4 +113,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(main())

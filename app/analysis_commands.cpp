@@ -1,5 +1,5 @@
-// `pathlab plot`, `check`, `agreement` and `report`: the analysis scripts under analysis/, given an experiment's output
-// folder; they read only its result files.
+// `pathlab plot`, `check`, `agreement`, `report` and `summarize`: modules of the analysis package (analysis/),
+// given an experiment's output folder; they read only its result files.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,37 +20,38 @@ namespace pathlab {
 namespace fs = std::filesystem;
 
 namespace {
-// plot, check and report are Python programs under analysis/ that read only the result files; the binary
-// hands over to Debian's interpreter (which has numpy and matplotlib), keeping one command-line interface.
-[[noreturn]] void exec_analysis(const std::string& script, const std::vector<std::string>& args) {
-  const std::string path = std::string(PATHLAB_ANALYSIS_DIR) + "/" + script;
+// plot, check, agreement, report and summarize are modules of the analysis package (analysis/) that read only
+// the result files; the binary hands over to Debian's interpreter (which has numpy and matplotlib) as
+// `python3 -m analysis.MODULE ARGS`, keeping one command-line interface.
+[[noreturn]] void exec_analysis(const std::string& module, const std::vector<std::string>& args) {
+  const std::string name = "analysis." + module;
   const char* python = "/usr/bin/python3";
   // The scripts ask this binary for the facts a result folder's manifest does not carry (analysis/catalog.py).
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) setenv("PATHLAB_EXE", self.c_str(), 1);
-  // ... and read images and facts through the Python module where this build made it (results.read_image).
-  if (fs::exists(fs::path(PATHLAB_PYTHON_DIR) / "pathlab", ec)) {
-    const char* old = std::getenv("PYTHONPATH");
-    const std::string python_path = std::string(PATHLAB_PYTHON_DIR) + (old && *old ? std::string(":") + old : "");
-    setenv("PYTHONPATH", python_path.c_str(), 1);
-  }
-  std::vector<char*> argv{const_cast<char*>(python), const_cast<char*>(path.c_str())};
+  // The package is found from the source tree's root; images and facts are read through the Python module where
+  // this build made it (results.read_image).
+  std::string python_path = fs::path(PATHLAB_ANALYSIS_DIR).parent_path().string();
+  if (fs::exists(fs::path(PATHLAB_PYTHON_DIR) / "pathlab", ec)) python_path += std::string(":") + PATHLAB_PYTHON_DIR;
+  if (const char* old = std::getenv("PYTHONPATH"); old && *old) python_path += std::string(":") + old;
+  setenv("PYTHONPATH", python_path.c_str(), 1);
+  std::vector<char*> argv{const_cast<char*>(python), const_cast<char*>("-m"), const_cast<char*>(name.c_str())};
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
   execv(python, argv.data());
-  throw std::runtime_error(std::string("cannot run ") + python + " " + path + ": " + std::strerror(errno));
+  throw std::runtime_error(std::string("cannot run ") + python + " -m " + name + ": " + std::strerror(errno));
 }
 
 }  // namespace
 
-int run_analysis_script(const std::string& script, const std::vector<std::string>& args) {
+int run_analysis(const std::string& module, const std::vector<std::string>& args) {
   std::cout.flush();
   const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error(std::string("cannot start ") + script + ": " + std::strerror(errno));
+  if (pid < 0) throw std::runtime_error(std::string("cannot start ") + module + ": " + std::strerror(errno));
   if (pid == 0) {
     try {
-      exec_analysis(script, args);
+      exec_analysis(module, args);
     } catch (const std::exception& e) {
       std::cerr << "pathlab: " << e.what() << "\n";
     }
@@ -67,13 +68,13 @@ void add_analysis_commands(CLI::App& app) {
   auto* plot =
       app.add_subcommand("plot", "Regenerate an experiment's plots and cost tables from its CSV files (DIR/plots/)");
   plot->add_option("dir", *dir, "Experiment output folder")->required();
-  plot->callback([dir] { exec_analysis("plot.py", {*dir}); });
+  plot->callback([dir] { exec_analysis("plot", {*dir}); });
   auto* summarize = app.add_subcommand(
       "summarize",
       "An experiment's summary as Markdown tables, each column headed by its statistic (results READMEs quote them)");
   // DIR --markdown [--spp N] [--scene S], handed over as given (the script parses and checks them).
   summarize->prefix_command();
-  summarize->callback([summarize] { exec_analysis("summarize.py", summarize->remaining()); });
+  summarize->callback([summarize] { exec_analysis("summarize", summarize->remaining()); });
   auto* check = app.add_subcommand("check",
                                    "Regression check: paired tests of each scene's expectations (Holm, alpha 0.01); "
                                    "exit 0 when the confirmatory hold");
@@ -87,7 +88,7 @@ void add_analysis_commands(CLI::App& app) {
     std::vector<std::string> args{*dir};
     if (*post_hoc) args.push_back("--include-post-hoc");
     if (*check_markdown) args.push_back("--markdown");
-    exec_analysis("check.py", args);
+    exec_analysis("check", args);
   });
   auto pair = std::make_shared<std::string>();
   auto* agreement = app.add_subcommand(
@@ -99,7 +100,7 @@ void add_analysis_commands(CLI::App& app) {
   agreement->callback([dir, pair] {
     std::vector<std::string> args{*dir};
     if (!pair->empty()) args.insert(args.end(), {"--pair", *pair});
-    exec_analysis("agreement.py", args);
+    exec_analysis("agreement", args);
   });
   auto spp = std::make_shared<int>(16);
   auto* report = app.add_subcommand(
@@ -107,7 +108,7 @@ void add_analysis_commands(CLI::App& app) {
   report->add_option("dir", *dir, "Experiment output folder")->required();
   report->add_option("--spp", *spp, "The spp of the image comparison (default: the available one nearest 16)")
       ->check(CLI::PositiveNumber);
-  report->callback([dir, spp] { exec_analysis("report.py", {*dir, "--spp", std::to_string(*spp)}); });
+  report->callback([dir, spp] { exec_analysis("report", {*dir, "--spp", std::to_string(*spp)}); });
 }
 
 }  // namespace pathlab

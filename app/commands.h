@@ -14,6 +14,6 @@ void add_merge_command(CLI::App& app);       // merge
 void add_slurm_command(CLI::App& app);       // slurm
 void add_analysis_commands(CLI::App& app);   // plot, check, report
 
-// Runs analysis/SCRIPT (plot.py, check.py, report.py) with ARGS in a child process; returns its exit status.
-int run_analysis_script(const std::string& script, const std::vector<std::string>& args);
+// Runs `python3 -m analysis.MODULE ARGS` (plot, check, report, ...) in a child process; returns its exit status.
+int run_analysis(const std::string& module, const std::vector<std::string>& args);
 }  // namespace pathlab

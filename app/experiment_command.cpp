@@ -101,7 +101,7 @@ void add_experiment_command(CLI::App& app) {
               << r.out_dir.string() << "/\n";
     if (o->report && r.complete) {
       const std::string dir = r.out_dir.string();
-      if (run_analysis_script("plot.py", {dir}) != 0 || run_analysis_script("report.py", {dir}) != 0)
+      if (run_analysis("plot", {dir}) != 0 || run_analysis("report", {dir}) != 0)
         throw std::runtime_error("the plots or the report of " + dir + " could not be written");
     }
   });

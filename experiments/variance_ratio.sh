@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Is the render's own variance image honest on the Cornell box? Renders SEEDS seeds of v1.1 with the
 # independent sampler and the box pixel filter, each with --variance, and compares the variance across the
-# seeds with the renders' predicted variance of the mean (analysis/variance_ratio.py: the ratio of sums with
+# seeds with the renders' predicted variance of the mean (analysis/studies/variance_ratio.py: the ratio of sums with
 # a bootstrap interval over pixels). The image is 64 x 64 cropped to the 16 x 6 pixels around the light's
 # front edge, which carry nearly all of the full image's variance (pixel coverage of the light); a full
 # 64 x 64 image has too few effective pixels for 8 or 32 seeds to resolve a few percent.
@@ -22,4 +22,4 @@ for seed in $(seq 1 "$seeds"); do
   files+=("$tmp/r-$seed.exr")
 done
 echo "cornell-box light edge, v1.1, independent, box filter, $spp spp:"
-/usr/bin/python3 analysis/variance_ratio.py "${files[@]}"
+/usr/bin/python3 -m analysis.studies.variance_ratio "${files[@]}"

@@ -80,12 +80,19 @@ if(TARGET pathlab_python)
                        ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PATHLAB_EXE=$<TARGET_FILE:pathlab>")
 endif()
 
-add_test(NAME analysis.unit COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_analysis.py
-         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# The analysis package's modules, one test file each (tests/analysis/test_MODULE.py).
+file(GLOB ANALYSIS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/test_*.py)
+foreach(path ${ANALYSIS_UNIT_TESTS})
+  get_filename_component(name ${path} NAME_WE)
+  string(REGEX REPLACE "^test_" "" module ${name})
+  add_test(NAME analysis.unit.${module} COMMAND /usr/bin/python3 -m unittest -v tests/analysis/test_${module}.py
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(analysis.unit.${module} PROPERTIES LABELS python)
+endforeach()
 # The committed results/ regenerate from their CSVs: check.txt and the cost tables, byte for byte.
 add_test(NAME analysis.committed_results COMMAND /usr/bin/python3 tests/analysis/committed_results_test.py
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(analysis.unit analysis.committed_results PROPERTIES LABELS python)
+set_tests_properties(analysis.committed_results PROPERTIES LABELS python)
 # The regression check CI runs: the small fixed-seed experiment, its plots and report (--report), and
 # `pathlab check`.
 add_test(NAME analysis.check_experiment

@@ -76,13 +76,12 @@ def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler
 
 
 def _analysis(name):
-    """A module of the source tree's analysis/ (the scripts behind `pathlab check`, `plot`, ...)."""
+    """A module of the source tree's analysis package (the code behind `pathlab check`, `plot`, ...)."""
     import importlib
-    folder = _os.path.join(_REPO, "analysis")
-    if folder not in _sys.path:
-        _sys.path.insert(0, folder)
+    if _REPO not in _sys.path:
+        _sys.path.insert(0, _REPO)
     _os.environ.setdefault("PATHLAB_EXE", _EXE)  # the facts an old manifest lacks (analysis/catalog.py)
-    return importlib.import_module(name)
+    return importlib.import_module("analysis." + name)
 
 
 class Verdict:
@@ -124,8 +123,7 @@ class Results:
         _check = _analysis("check")
         buf = io.StringIO()
         with contextlib.redirect_stdout(buf):
-            status, rows, summary = _check.report(["check", self.folder] +
-                                                  (["--include-post-hoc"] if include_post_hoc else []))
+            status, rows, summary = _check.report(self.folder, include_post_hoc)
         self.check_report = buf.getvalue()
         return [Verdict(row) for row in rows]
 

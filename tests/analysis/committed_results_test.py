@@ -17,10 +17,15 @@ import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
-ANALYSIS = os.path.join(ROOT, "analysis")
-sys.path.insert(0, ANALYSIS)
-import plot  # noqa: E402
-from results import Results  # noqa: E402
+sys.path.insert(0, ROOT)
+from analysis import plot  # noqa: E402
+from analysis.results import Results  # noqa: E402
+
+
+def analysis(module, *args):
+    """`python3 -m analysis.MODULE ARGS` from the repository's root, as the pathlab binary runs it."""
+    return subprocess.run([sys.executable, "-m", "analysis." + module, *args], capture_output=True, text=True,
+                          cwd=ROOT)
 
 
 def experiment_folders():
@@ -43,10 +48,9 @@ def read(path):
 # outlive its reason): results/agreement, 576 runs, about two hours on a 2-core machine.
 PENDING_RERENDER = {"agreement"}
 
-# Committed results whose values the current renderer no longer reproduces (by rounding): each rendered with
-# light_sampling solid_angle by the renderer named, before the next one changed how a rectangle is sampled in
-# solid angle. Each is a known, named exception listed in CHANGELOG.md, to be rendered again; the test fails
-# once one of them records another algorithm, so the list cannot outlive its reason.
+# Committed results whose values the current renderer no longer reproduces (by rounding), each mapped to the
+# renderer version that rendered it: known, named exceptions listed in CHANGELOG.md, to be rendered again;
+# the test fails once one of them records another renderer, so the list cannot outlive its reason.
 PENDING_NEW_RENDERER = {}
 
 
@@ -74,8 +78,7 @@ class CommittedResultsTest(unittest.TestCase):
             if not os.path.isfile(committed):
                 continue
             with self.subTest(experiment=name):
-                r = subprocess.run([sys.executable, os.path.join(ANALYSIS, "check.py"), folder], capture_output=True,
-                                   text=True)
+                r = analysis("check", folder)
                 self.assertEqual(r.stdout, read(committed), f"results/{name}/check.txt: regenerate it with "
                                  f"`pathlab check results/{name} > results/{name}/check.txt`")
                 checked += 1
@@ -91,8 +94,7 @@ class CommittedResultsTest(unittest.TestCase):
                     argv[0] = os.path.join(ROOT, argv[0])
                     if command in ("agreement", "check"):
                         self.assertIn("--markdown", argv, "an agreement or check block is its --markdown output")
-                    r = subprocess.run([sys.executable, os.path.join(ANALYSIS, command + ".py")] + argv,
-                                       capture_output=True, text=True)
+                    r = analysis(command, *argv)
                     self.assertIn(r.returncode, (0, 1) if command in ("agreement", "check") else (0,), r.stderr)
                     self.assertEqual(r.stdout, text, f"{os.path.relpath(readme, ROOT)}: regenerate the block with"
                                      f" `pathlab {command} {args}`")
@@ -113,8 +115,7 @@ class CommittedResultsTest(unittest.TestCase):
                 text = read(committed)
                 pair = re.search(r"^(\S+) against (\S+), every region", text, re.M)
                 argv = ["--pair", f"{pair.group(1)},{pair.group(2)}"] if pair else []
-                r = subprocess.run([sys.executable, os.path.join(ANALYSIS, "agreement.py"), copy] + argv,
-                                   capture_output=True, text=True)
+                r = analysis("agreement", copy, *argv)
                 hint = f"regenerate with `pathlab agreement results/{name} {' '.join(argv)} > results/{name}/agreement.txt`"
                 self.assertEqual(r.stdout, text, f"results/{name}/agreement.txt: {hint}")
                 self.assertEqual(read(os.path.join(copy, "agreement.csv")), read(os.path.join(folder, "agreement.csv")),
@@ -153,7 +154,7 @@ class CommittedResultsTest(unittest.TestCase):
     def test_pending_renders_are_still_of_their_renderer(self):
         """The results the current renderer changed (PENDING_NEW_RENDERER) still record the renderer they were
         rendered by, and only it."""
-        for name, algorithm in PENDING_NEW_RENDERER.items():
+        for name, version in PENDING_NEW_RENDERER.items():
             with self.subTest(experiment=name):
                 manifest = json.loads(read(os.path.join(ROOT, "results", name, "manifest.json")))
                 self.assertEqual({v for _, v in values_of(manifest, "renderer_version")}, {version},

@@ -1,5 +1,5 @@
 // A sampler registered outside the renderer's own files (in this test binary only) goes through the experiment
-// driver, `pathlab agreement` (analysis/agreement.py) and the report (plot.py, report.py) although analysis/
+// driver, `pathlab agreement` (analysis.agreement) and the report (analysis.plot, analysis.report) although analysis/
 // never names it: the scripts read its independence from the manifest's catalog. Its own executable, so that
 // no other test sees a fourth sampler.
 #include <gtest/gtest.h>
@@ -68,23 +68,16 @@ TEST(ThrowawaySampler, AgreementAndTheReportAcceptASamplerTheScriptsDoNotName) {
     if (s["name"] == "throwaway") listed = s["independent_pixels"] == true && s["independent"] == false;
   EXPECT_TRUE(listed) << manifest["catalog"]["samplers"].dump();
 
-  const std::string analysis = test::kSourceDir + "/analysis/";
   std::string out;
   // The built CLI's catalog has no throwaway sampler: PATHLAB_EXE points at a binary that cannot be run, so
-  // a script that fell back to it instead of reading the manifest would fail.
-  const std::string env = "PATHLAB_EXE=/nonexistent ";
-  ASSERT_EQ(test::run_command(env + "/usr/bin/python3 " + analysis + "agreement.py " + (dir / "out").string() + " 2>&1",
-                              &out),
-            0)
-      << out;
+  // a module that fell back to it instead of reading the manifest would fail.
+  const std::string python =
+      "PATHLAB_EXE=/nonexistent PYTHONPATH=" + test::kSourceDir + " /usr/bin/python3 -m analysis.";
+  const std::string folder = (dir / "out").string();
+  ASSERT_EQ(test::run_command(python + "agreement " + folder + " 2>&1", &out), 0) << out;
   EXPECT_NE(out.find("v1.1+throwaway"), std::string::npos) << out;
-  ASSERT_EQ(
-      test::run_command(env + "/usr/bin/python3 " + analysis + "plot.py " + (dir / "out").string() + " 2>&1", &out), 0)
-      << out;
-  ASSERT_EQ(test::run_command(
-                env + "/usr/bin/python3 " + analysis + "report.py " + (dir / "out").string() + " --spp 16 2>&1", &out),
-            0)
-      << out;
+  ASSERT_EQ(test::run_command(python + "plot " + folder + " 2>&1", &out), 0) << out;
+  ASSERT_EQ(test::run_command(python + "report " + folder + " --spp 16 2>&1", &out), 0) << out;
   const std::string html = test::read_file_bytes((dir / "out/report.html").string());
   EXPECT_NE(html.find("v1.1+throwaway"), std::string::npos);
 }

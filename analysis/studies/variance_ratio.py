@@ -9,28 +9,27 @@ samples of a pixel are independent, so R estimates 1. Pixels are independent of 
 streams), so the 95% interval is a bootstrap over pixels (2000 resamples, fixed seed), which accounts for
 the few high-variance pixels (a light's edges under the box filter) that dominate both sums.
 
-Usage: variance_ratio.py RENDER.exr... (each with RENDER.variance.exr beside it)
+Usage: python3 -m analysis.studies.variance_ratio RENDER.exr... (each with RENDER.variance.exr beside it)
 Needs numpy, and the pathlab module or OpenImageIO's Python binding (Debian: python3-numpy, python3-openimageio).
 """
-import os
-import sys
-
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import read_image  # noqa: E402
+from ..results import ArgumentParser, fail, read_image
 
 
 def read(path):
     try:
         return read_image(path).astype(np.float64).reshape(-1, 3)
     except IOError as e:
-        sys.exit(str(e))
+        fail(str(e))
 
 
-def main(paths):
+def main(argv=None):
+    ap = ArgumentParser(prog="analysis.studies.variance_ratio", description="Is a render's own variance image honest?")
+    ap.add_argument("renders", nargs="+", help="RENDER.exr, each with RENDER.variance.exr beside it")
+    paths = ap.parse_args(argv).renders
     if len(paths) < 2:
-        sys.exit("variance_ratio.py: expected at least 2 renders")
+        fail("analysis.studies.variance_ratio: expected at least 2 renders")
     means = np.stack([read(p) for p in paths])
     predicted = np.stack([read(p[:-4] + ".variance.exr" if p.endswith(".exr") else p + ".variance.exr") for p in paths])
     across = means.var(axis=0, ddof=1).sum(axis=1)  # per pixel, summed over channels
@@ -48,4 +47,4 @@ def main(paths):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

@@ -17,21 +17,21 @@ The trials are independent (each has its own seed); the 95% intervals are bootst
 fixed seed). No per-pixel variance of a correlated sampler enters: the reference is rendered with the
 independent sampler, and its variance image is that of a mean of independent samples.
 
-Usage: error_share.py EXPERIMENT_DIR [--scene S] [--mask EXR] [--baseline LABEL] [--light L]
+Usage: python3 -m analysis.studies.error_share EXPERIMENT_DIR [--scene S] [--mask EXR] [--baseline LABEL] [--light L]
 The mask of results/caustics (default EXPERIMENT_DIR/mirrors-black.exr) is made by
   pathlab render --scene results/caustics/mirrors-black.json --algorithm v1.1 --spp 64 --pixel-filter point \
     --width 64 --height 64 --seed 1 --out results/caustics/mirrors-black.exr
 Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-openimageio).
 """
-import argparse
 import glob
 import os
 import re
 
 import numpy as np
 
-from results import fail, load_json, read_exr
-from stats import bootstrap_interval
+from ..results import ArgumentParser, fail, read_exr
+from .images import scene_images
+from ..stats import bootstrap_interval
 
 
 def read(path, what):
@@ -39,26 +39,15 @@ def read(path, what):
     return read_exr(path, what).mean(axis=2)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def main(argv=None):
+    ap = ArgumentParser(prog="analysis.studies.error_share", description=__doc__.split("\n")[0])
     ap.add_argument("experiment")
     ap.add_argument("--scene", default="cornell-mirror")
     ap.add_argument("--mask", default=None, help="default: EXPERIMENT/mirrors-black.exr")
     ap.add_argument("--baseline", default="v1.1")
     ap.add_argument("--light", type=float, default=1.0)
-    a = ap.parse_args()
-    images = os.path.join(a.experiment, "images", a.scene)
-    manifest_path = os.path.join(a.experiment, "manifest.json")
-    if not os.path.isdir(images) or not os.path.isfile(manifest_path):
-        fail(f"{a.experiment}: expected an experiment folder with manifest.json and images/{a.scene}/")
-    try:
-        manifest = load_json(manifest_path)
-    except ValueError as e:
-        fail(str(e))
-    ref_entry = manifest.get("references", {}).get(a.scene)
-    if ref_entry is None:
-        fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")
-    cache = os.path.join(os.path.dirname(os.path.abspath(a.experiment)), "cache")
+    a = ap.parse_args(argv)
+    images, ref_entry, cache = scene_images(a.experiment, a.scene)
     ref = read(os.path.join(images, "reference.exr"), "reference")
     var_path = os.path.join(cache, ref_entry["key"] + ".variance.exr")
     ref_var = read(var_path, "reference's variance") if os.path.isfile(var_path) else np.zeros_like(ref)

@@ -14,7 +14,7 @@ reference R2 of the same scene, rendered with another seed (so independent of R1
 The trials are independent (each its own seed); both references use the independent sampler, so their
 variance images are those of means of independent samples.
 
-Usage: reference_check.py EXPERIMENT_DIR --second R2.exr [--scene S] [--baseline LABEL]
+Usage: python3 -m analysis.studies.reference_check EXPERIMENT_DIR --second R2.exr [--scene S] [--baseline LABEL]
 R2.exr needs R2.variance.exr beside it, e.g. for results/caustics:
   pathlab render --scene configs/scenes/cornell-mirror.json --algorithm bdpt --spp 32768 --width 64 --seed 2 \
     --variance --out /tmp/cornell-mirror-ref2.exr
@@ -23,7 +23,6 @@ and for its veach-mis, at the experiment's resolution and crop (then --scene vea
     --crop 0.2,0.8,0.44,0.8 --seed 2 --variance --out /tmp/veach-mis-ref2.exr
 Needs numpy and OpenImageIO's Python module (Debian: python3-numpy, python3-openimageio).
 """
-import argparse
 import glob
 import math
 import os
@@ -31,8 +30,9 @@ import re
 
 import numpy as np
 
-from check import log_differences
-from results import fail, load_json, read_exr
+from ..check import log_differences
+from ..results import ArgumentParser, fail, read_exr
+from .images import scene_images
 
 
 def factor(scores, label, baseline):
@@ -45,24 +45,14 @@ def factor(scores, label, baseline):
     return (math.exp(0.5 * sum(d) / len(d)), len(d)) if d else (float("nan"), 0)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def main(argv=None):
+    ap = ArgumentParser(prog="analysis.studies.reference_check", description=__doc__.split("\n")[0])
     ap.add_argument("experiment")
     ap.add_argument("--second", required=True, help="the second reference's EXR (its .variance.exr beside it)")
     ap.add_argument("--scene", default="cornell-mirror")
     ap.add_argument("--baseline", default="v1.1")
-    a = ap.parse_args()
-    images = os.path.join(a.experiment, "images", a.scene)
-    manifest_path = os.path.join(a.experiment, "manifest.json")
-    if not os.path.isdir(images) or not os.path.isfile(manifest_path):
-        fail(f"{a.experiment}: expected an experiment folder with manifest.json and images/{a.scene}/")
-    try:
-        ref_entry = load_json(manifest_path).get("references", {}).get(a.scene)
-    except (ValueError, AttributeError) as e:
-        fail(f"{manifest_path}: expected an experiment's manifest ({e})")
-    if ref_entry is None:
-        fail(f"{manifest_path}: /references/{a.scene}: expected the scene's reference")
-    cache = os.path.join(os.path.dirname(os.path.abspath(a.experiment)), "cache")
+    a = ap.parse_args(argv)
+    images, ref_entry, cache = scene_images(a.experiment, a.scene)
     r1 = read_exr(os.path.join(images, "reference.exr"), "reference")
     v1 = read_exr(os.path.join(cache, ref_entry["key"] + ".variance.exr"), "reference's variance (the cache's)")
     if not a.second.endswith(".exr"):

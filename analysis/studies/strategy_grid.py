@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""strategy_grid.py BASE.exr OUT.png: the strategy images of one bdpt render as a grid (Veach 1997, fig. 10.4).
+"""python3 -m analysis.studies.strategy_grid BASE.exr OUT.png: the strategy images of one bdpt render as a grid (Veach 1997, fig. 10.4).
 
 `pathlab render --algorithm bdpt --set strategy_images=true --out BASE.exr` writes BASE.k<k>-s<s>-t<t>.exr (the
 strategy's MIS-weighted contribution) and BASE.k<k>-s<s>-t<t>-unweighted.exr (what the strategy alone
@@ -8,7 +8,6 @@ unweighted on the right, every image at one exposure (the mean of the full image
 that brightness compares across the grid. The weighted images of a row sum to the k-edge part of the image.
 """
 import os
-import sys
 
 import matplotlib
 
@@ -16,8 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from results import read_image  # noqa: E402
+from ..results import ArgumentParser, fail, read_image  # noqa: E402
 
 EDGES = 4
 
@@ -26,17 +24,19 @@ def read(path):
     try:
         return read_image(path)
     except IOError as e:
-        sys.exit(str(e))
+        fail(str(e))
 
 
 def display(img, scale):
     return np.clip(img * scale, 0.0, 1.0) ** (1.0 / 2.2)
 
 
-def main(argv):
-    if len(argv) != 3:
-        sys.exit("usage: strategy_grid.py BASE.exr OUT.png")
-    base, out = argv[1], argv[2]
+def main(argv=None):
+    ap = ArgumentParser(prog="analysis.studies.strategy_grid", description="The strategy images of a bdpt render as a grid.")
+    ap.add_argument("base", help="the render, BASE.exr, with its strategy images BASE.k<k>-s<s>-t<t>[-unweighted].exr")
+    ap.add_argument("out", help="the grid, a PNG")
+    a = ap.parse_args(argv)
+    base, out = a.base, a.out
     stem = base[:-4] if base.endswith(".exr") else base
     full = read(stem + ".exr")
     scale = 0.18 / max(float(full.mean()), 1e-12)
@@ -63,4 +63,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    main(sys.argv)
+    main()

@@ -1,0 +1,9 @@
+"""pathlab's analysis: programs that read an experiment's result files and never render.
+
+Each command is a module run as `python3 -m analysis.NAME ARGS` from the repository root (the `pathlab`
+binary's plot, check, agreement, report and summarize subcommands hand over to it):
+  check, agreement, plot, report, summarize   the subcommands' code;
+  results, stats, catalog                     the readers, the statistics, the facts the C++ owns;
+  studies/                                    one-off studies a results README cites (error_share,
+                                              reference_check, strategy_grid, variance_ratio).
+"""
