@@ -4,13 +4,16 @@
 #include <charconv>
 #include <cmath>
 #include <iostream>
+#include <span>
 #include <string>
 
 #include "algorithm.h"
 #include "catalog.h"
 #include "commands.h"
 #include "driver.h"
+#include "experiment_config.h"
 #include "sampler.h"
+#include "scene_loader.h"
 
 namespace pathlab {
 
@@ -98,11 +101,36 @@ void add_columns_command(CLI::App& app) {
   });
 }
 
+// `pathlab keys FORMAT`: a file format's key table, as the readers document it (scene_keys(), experiment_keys()).
+void add_keys_command(CLI::App& app) {
+  auto* keys = app.add_subcommand("keys", "List the keys of the scene or experiment file format with their meanings");
+  auto which = std::make_shared<std::string>();
+  keys->add_option("kind", *which, "scene or experiment")->required()->check(CLI::IsMember({"scene", "experiment"}));
+  auto format = std::make_shared<std::string>("text");
+  keys->add_option("--format", *format, "text (default) or markdown (docs/scenes.md, docs/experiments.md)")
+      ->check(CLI::IsMember({"text", "markdown"}));
+  keys->callback([which, format] {
+    const std::span<const KeyDoc> rows = *which == "scene" ? scene_keys() : experiments::experiment_keys();
+    const bool defaults = *which == "experiment";
+    if (*format == "markdown")
+      std::cout << (defaults ? "| key | value | default |\n|---|---|---|\n" : "| key | value |\n|---|---|\n");
+    for (const KeyDoc& k : rows) {
+      if (*format == "markdown")
+        std::cout << "| " << k.key << " | " << k.value << (defaults ? std::string(" | ") + k.default_value : "")
+                  << " |\n";
+      else
+        std::cout << k.key << "  " << k.value << (defaults ? std::string("  [default: ") + k.default_value + "]" : "")
+                  << "\n";
+    }
+  });
+}
+
 }  // namespace
 
 void add_catalog_commands(CLI::App& app) {
   add_algorithms_command(app);
   add_samplers_command(app);
+  add_keys_command(app);
   auto* catalog = app.add_subcommand(
       "catalog", "Print every fact the scripts read: algorithms, samplers, pixel groups, check defaults, columns");
   auto catalog_as_json = std::make_shared<bool>(false);

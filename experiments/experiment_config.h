@@ -1,34 +1,12 @@
-// The experiment file (configs/experiments/*.json), read strictly like the scene loader:
-//   name          string, default: the file's stem; names the output folder results/<name>/
-//   scenes        [path, ...] relative to the experiment file
-//   algorithms    [name | {algorithm, params, label}, ...]; labels must be unique
-//   samplers      [name | {sampler, params}, ...] (default ["independent"]): every algorithm runs with each;
-//                 unless the list is the default, labels become "<label>+<sampler>"
-//   spp           [n, ...] increasing (equal-spp mode)
-//   spp_scale     {scene stem: k}: that scene renders k x every swept spp (equal-spp mode; k integer in
-//                 [1, 1024]), for a scene that needs more samples to reach the experiment's resolution
-//   trials        independent seeds per point (default 3)
-//   resolution    [width, height], or a height (each scene keeps its aspect ratio); default the scene's
-//   reference     {algorithm, params, spp, seed} | {analytic: value}, always with the independent sampler
-//                 (its per-pixel variance is then that of its mean); a scene with analytic_radiance
-//                 uses it unless "use_analytic": false
-//   allow_noisy_reference  accept a reference below 16 x the largest swept spp (default false)
-//   mode          "equal-spp" (default) | "equal-time" with time_budgets [seconds, ...]
-//   crop          {scene stem: [x0, x1, y0, y1]}: measure (and render) only that window of the scene
-//   regions       {scene stem: {name, window: [x0, x1, y0, y1]}}: also measure that window of the rendered film
-//                 (the region_* columns), the whole film still rendered and measured
-//   pixel_filter  "box" (default: jittered over the pixel) | "point" (pixel centres: no pixel-coverage noise)
-//   seed          base seed of the trials (default 0); threads (default 0: all); write_images (default false)
-//   check         {alpha, min_spp, margin, expectations}: what `pathlab check` tests (analysis/check.py)
-//   agreement     {alpha, exclude}: record each run's region means (region_means.h) in region_means.csv,
-//                 which `pathlab agreement` tests (analysis/agreement.py); exclude: [{scene, algorithms,
-//                 regions, reason}] names the tests that cannot hold and why
+// The experiment file (configs/experiments/*.json), read strictly like the scene loader: its keys are
+// experiment_keys() below, which `pathlab keys experiment` prints and docs/experiments.md quotes.
 #pragma once
 
 #include <array>
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -87,6 +65,9 @@ struct ExperimentConfig {
   bool write_images = false;
   bool region_means = false;  // the experiment has an "agreement" key
 };
+
+// The experiment format's top-level keys, one row each, in the order docs/experiments.md gives them.
+std::span<const KeyDoc> experiment_keys();
 
 // Parses and validates; every problem raises ConfigError naming the file and key.
 ExperimentConfig load_experiment(const std::filesystem::path& file);

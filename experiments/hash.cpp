@@ -30,6 +30,17 @@ struct Fnv128 {
   }
 };
 
+// The scene's JSON without its free text: every "comment" member (JsonReader skips them at any level) and the
+// top-level "purpose".
+void drop_free_text(json& node) {
+  if (node.is_object()) {
+    node.erase("comment");
+    for (auto& [key, value] : node.items()) drop_free_text(value);
+  } else if (node.is_array()) {
+    for (auto& value : node) drop_free_text(value);
+  }
+}
+
 }  // namespace
 
 std::string hash_text(const std::string& text) {
@@ -42,7 +53,10 @@ std::string scene_content_hash(const fs::path& scene_file) {
   std::vector<fs::path> objs;
   for (const auto& f : scene_dependencies(scene_file))
     if (f.extension() != ".json") objs.push_back(f);
-  return hash_text(load_scene_json(scene_file).dump() + hash_files(objs));
+  json scene = load_scene_json(scene_file);
+  drop_free_text(scene);
+  if (scene.is_object()) scene.erase("purpose");
+  return hash_text(scene.dump() + hash_files(objs));
 }
 
 std::string hash_files(const std::vector<fs::path>& files) {

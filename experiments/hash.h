@@ -15,7 +15,8 @@ std::string hash_files(const std::vector<std::filesystem::path>& files);
 // differ in one byte always differ in checksum.
 std::string file_checksum(const std::filesystem::path& file);
 // What a scene renders from: its JSON with the "extends" chain resolved (so formatting and the split into
-// files do not matter) and the bytes of every OBJ it includes.
+// files do not matter), without its free text (every "comment" and the top-level "purpose", which no reader
+// renders from), and the bytes of every OBJ it includes.
 std::string scene_content_hash(const std::filesystem::path& scene_file);
 
 }  // namespace pathlab::experiments

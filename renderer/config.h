@@ -44,6 +44,15 @@ std::string describe_value(const json& v);
 // A command-line option's range: raises ConfigError "OPTION: expected an integer in [LO, HI], got VALUE".
 void require_in_range(const std::string& option, std::int64_t value, std::int64_t lo, std::int64_t hi);
 
+// One row of a file format's key table (scene_keys(), experiment_keys()): the key or keys as Markdown (`name`,
+// or a shape type's "shape `quad`"), what its value is, and its default ("" where the format's table has no
+// default column). The table is the format's one description: `pathlab keys` prints it and docs/ quote it.
+struct KeyDoc {
+  const char* key;
+  const char* value;
+  const char* default_value = "";
+};
+
 class JsonReader {
  public:
   JsonReader(const json& node, std::string file, std::string path = "");

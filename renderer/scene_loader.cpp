@@ -290,6 +290,40 @@ json resolve_scene_json(const json& root, const fs::path& file) {
   return resolve(root, file, chain);
 }
 
+std::span<const KeyDoc> scene_keys() {
+  static const KeyDoc keys[] = {
+      {"`purpose`, `comment`",
+       "one line for `pathlab scenes`; free text (a `comment` may stand in any object; neither is part of what the "
+       "scene renders from, so editing them invalidates no reference)"},
+      {"`camera`",
+       "`position`, and `look_at` or `direction`; `up` (default `[0, 1, 0]`); `fov_y` in degrees, or `focal_length` "
+       "with `film_size`"},
+      {"`film`", "`width`, `height` (default: the width), `crop` `[x0, x1, y0, y1]` fractions (pbrt's cropwindow)"},
+      {"`materials`",
+       "name to `{\"type\": \"diffuse\", \"albedo\"}`, `{\"type\": \"glossy\", \"diffuse\", \"specular\", "
+       "\"exponent\" or \"roughness\"}` (normalised modified Phong, or Beckmann roughness) or `{\"type\": \"mirror\", "
+       "\"reflectance\"}`"},
+      {"`shapes`",
+       "a list; each has a `type`, a `material`, an optional `name` and an optional `emission` `[r, g, b]` "
+       "(one-sided, along the normal); coordinates (after an OBJ's `scale` and `translate`) and radii are at most 1e9 "
+       "in magnitude, so that areas stay finite in single precision"},
+      {"shape `quad`",
+       "`vertices`: 4 points p0 p1 p2 p3, counter-clockwise seen from the lit side (the triangles p0 p1 p2 and p0 p2 "
+       "p3). An emitting quad that is a parallelogram (p0 + p2 = p1 + p3 to 1e-5 of its edges) is one luminaire: "
+       "`area` light sampling draws a point uniformly on it, `solid_angle` a direction uniformly in its solid angle "
+       "(spherical-rectangle sampling when its edges are orthogonal, else its two spherical triangles, one chosen by "
+       "its solid angle). Any other emitting quad (the measured box's walls are not exact parallelograms) is its two "
+       "triangle lights, chosen by power. An emitting quad with zero area or three collinear corners is rejected"},
+      {"shape `triangles`", "`vertices` (points) and `indices` (3 per triangle)"},
+      {"shape `obj`", "`file` (relative to the scene file), optional `scale` and `translate`"},
+      {"shape `sphere`", "`center`, `radius`"},
+      {"`background`", "constant radiance `[r, g, b]` of escaping rays, itself a light (default black)"},
+      {"`analytic_radiance`", "the exact value of every pixel, for analytic scenes (the furnace)"},
+      {"`extends`", "a scene file this one changes (below)"},
+  };
+  return keys;
+}
+
 json load_scene_json(const fs::path& file) { return resolve_scene_json(load_json_file(file), file); }
 
 SceneDesc load_scene_desc(const fs::path& file) { return parse_scene_desc(load_scene_json(file), file); }

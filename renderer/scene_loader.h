@@ -1,27 +1,17 @@
-// The JSON scene format (configs/scenes/*.json), read strictly: documented in docs/scenes.md.
-//   camera      {position, look_at | direction, up = [0,1,0], fov_y | focal_length + film_size}
-//   film        {width, height, crop = [x0, x1, y0, y1] fractions (pbrt's cropwindow)}
-//   materials   {name: {type: diffuse, albedo} | {type: glossy, diffuse, specular, exponent | roughness}
-//                     | {type: mirror, reflectance}}
-//   shapes      [{type: quad, vertices: 4 points} | {type: triangles, vertices, indices}
-//                | {type: obj, file, scale, translate} | {type: sphere, center, radius};
-//                each with material, optional emission [r,g,b] and name]
-//   background  [r,g,b] constant radiance of escaping rays (default black)
-//   analytic_radiance  [r,g,b] the exact value of every pixel, for analytic scenes (the furnace)
-//   purpose, comment   free text; purpose is the one line `pathlab scenes` prints
-//   extends     a scene file (relative to this one) that this file overrides:
-//                 shapes merge by name: an entry whose name is a shape of the extended scene patches it
-//                 in place, as below ({name, remove: true} deletes it); any other entry is appended;
-//                 every other key is a JSON merge patch (RFC 7386): objects merge key by key, this file
-//                 winning, null deletes a key, any other value (arrays included) replaces the old one.
+// The JSON scene format (configs/scenes/*.json), read strictly: its keys are scene_keys() below, which
+// `pathlab keys scene` prints and docs/scenes.md quotes.
 #pragma once
 
 #include <filesystem>
+#include <span>
 
 #include "config.h"
 #include "scene.h"
 
 namespace pathlab {
+
+// The scene format's keys, one row each, in the order docs/scenes.md gives them.
+std::span<const KeyDoc> scene_keys();
 
 // A crop window [x0, x1, y0, y1] (fractions of the image, y downwards), validated.
 std::array<float, 4> read_crop(const json& v, const std::string& file, const std::string& key_path);

@@ -305,6 +305,32 @@ TEST(Driver, ChangingARegionRendersItsRunsAgain) {
   EXPECT_EQ(changed.runs_done_now, 2u);
 }
 
+// A scene's free text is not what it renders from: a variant that changes only its comments (at any level) and
+// its purpose reuses every run and the reference; one that changes a value renders them again.
+TEST(Driver, SceneCommentsDoNotInvalidateRuns) {
+  const fs::path dir = scratch("scene_comments");
+  fs::create_directories(dir);
+  const auto write_scene = [&](const json& changes) {
+    json scene = {{"extends", test::kSourceDir + "/configs/scenes/furnace.json"}};
+    if (changes.is_object()) scene.update(changes);
+    std::ofstream(dir / "scene.json") << scene.dump(1);
+  };
+  write_scene(json::object());
+  const json cfg = {{"scenes", {(dir / "scene.json").string()}},
+                    {"algorithms", {"v1.1"}},
+                    {"spp", {4}},
+                    {"trials", 2},
+                    {"resolution", 8}};
+  const fs::path config = write_config(dir, cfg);
+  run(config, dir / "out", dir / "cache");
+  write_scene({{"comment", "another comment"},
+               {"purpose", "another purpose"},
+               {"camera", {{"comment", "a comment inside an object"}}}});
+  EXPECT_EQ(run(config, dir / "out", dir / "cache").runs_reused, 2u);
+  write_scene({{"camera", {{"fov_y", 60}}}});
+  EXPECT_EQ(run(config, dir / "out", dir / "cache").runs_reused, 0u);
+}
+
 // spp_scale multiplies one scene's sweep: its runs render k x each point's spp with the seeds they had,
 // and the other scenes' runs keep their fingerprints, so adding it reuses them.
 TEST(Driver, SppScaleRendersOneSceneAtMoreSamples) {
@@ -419,18 +445,33 @@ namespace pathlab::experiments {
 
 // The schema is written once: the docs' table is what `pathlab columns --format markdown` prints, and an
 // experiment's columns.json lists the CSV header's columns in order.
-TEST(Columns, DocsTableIsTheSchema) {
+namespace {
+// The block of `doc` between "<!-- NAME: begin -->" and "<!-- NAME: end -->" is what `pathlab ARGS` prints.
+void expect_doc_block_is_command(const std::string& doc, const std::string& name, const std::string& args) {
   std::string out;
-  ASSERT_EQ(test::run_command(test::kBinary + " columns --format markdown 2>/dev/null", &out), 0);
-  const std::string doc = test::read_file_bytes(test::kSourceDir + "/docs/experiments.md");
-  const std::string begin = "<!-- columns: begin -->\n", end = "<!-- columns: end -->";
-  const auto a = doc.find(begin), b = doc.find(end);
-  ASSERT_NE(a, std::string::npos);
-  ASSERT_NE(b, std::string::npos);
-  EXPECT_EQ(doc.substr(a + begin.size(), b - a - begin.size()), out) << "regenerate docs/experiments.md's table";
+  ASSERT_EQ(test::run_command(test::kBinary + " " + args + " 2>/dev/null", &out), 0) << args;
+  const std::string text = test::read_file_bytes(test::kSourceDir + "/" + doc);
+  const std::string begin = "<!-- " + name + ": begin -->\n", end = "<!-- " + name + ": end -->";
+  const auto a = text.find(begin), b = text.find(end);
+  ASSERT_NE(a, std::string::npos) << doc << ": " << begin;
+  ASSERT_NE(b, std::string::npos) << doc << ": " << end;
+  EXPECT_EQ(text.substr(a + begin.size(), b - a - begin.size()), out)
+      << "regenerate " << doc << "'s table with `pathlab " << args << "`";
+}
+}  // namespace
+
+TEST(Columns, DocsTableIsTheSchema) {
+  expect_doc_block_is_command("docs/experiments.md", "columns", "columns --format markdown");
   const json cols = columns_json();
   ASSERT_EQ(cols.size(), run_columns().size());
   for (std::size_t i = 0; i < cols.size(); ++i) EXPECT_EQ(cols[i]["name"], run_columns()[i].name);
+}
+
+// The scene and experiment keys are described once, by their readers (scene_keys(), experiment_keys()); the
+// docs quote those tables (docs.formats checks the tables against the keys the readers read).
+TEST(Keys, DocsTablesAreTheReaders) {
+  expect_doc_block_is_command("docs/scenes.md", "keys scene", "keys scene --format markdown");
+  expect_doc_block_is_command("docs/experiments.md", "keys experiment", "keys experiment --format markdown");
 }
 
 }  // namespace pathlab::experiments
