@@ -163,15 +163,22 @@ struct AlgorithmRun {
       share_deeper_than_5;  // path length in vertices; share of paths past depth 5 (the camera hit is depth 0)
 };
 
+// Every render the bench times or records: seed 1, spp samples per pixel on `threads` threads (0: all), the
+// independent sampler and the box filter unless the caller says otherwise.
+RenderSettings bench_settings(int spp, int threads) {
+  RenderSettings st;
+  st.spp = static_cast<std::uint32_t>(spp);
+  st.threads = threads;
+  st.seed = 1;
+  return st;
+}
+
 AlgorithmRun time_algorithm(const Scene& scene, const std::string& name, const BenchOptions& o, int threads,
                             const std::string& sampler = "independent", json params = json::object()) {
   params.update(probe_params(Algorithms::info(name).traits));
   const auto integ = Algorithms::make(name, params, "bench");
   Film film = make_film(scene);
-  RenderSettings st;
-  st.spp = static_cast<std::uint32_t>(o.spp);
-  st.threads = threads;
-  st.seed = 1;
+  RenderSettings st = bench_settings(o.spp, threads);
   st.sampler.name = sampler;
   const RenderStats s = render(scene, *integ, st, film);
   std::uint64_t deeper = 0;  // more than 6 vertices: a vertex at depth 6 or beyond
@@ -240,9 +247,7 @@ AlgorithmRun measure_raw(const Scene& scene, const BenchOptions& o, BenchResults
   {
     const auto integ = Algorithms::make(o.algorithm, json::object(), "bench");
     Film film = make_film(scene);
-    RenderSettings st;
-    st.spp = static_cast<std::uint32_t>(res.recorded_spp);
-    st.seed = 1;
+    RenderSettings st = bench_settings(res.recorded_spp, 0);
     st.record_rays = &rays;
     render(scene, *integ, st, film);
   }

@@ -32,12 +32,8 @@ RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const Sam
                            const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed,
                            const std::atomic<bool>* cancel) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
-  RenderSettings st;
-  st.cancel = cancel;
-  st.seed = seed;
+  RenderSettings st = render_settings(c, seed, cancel);
   st.sampler = sampler;
-  st.threads = c.threads;
-  st.filter = c.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   if (!c.equal_time) {
     st.spp = pt.spp;
     out.stats = render(scene, integ, st, out.film);

@@ -396,6 +396,15 @@ void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, Exp
 
 }  // namespace
 
+RenderSettings render_settings(const ExperimentConfig& c, std::uint64_t seed, const std::atomic<bool>* cancel) {
+  RenderSettings st;
+  st.seed = seed;
+  st.threads = c.threads;
+  st.filter = c.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
+  st.cancel = cancel;
+  return st;
+}
+
 std::span<const KeyDoc> experiment_keys() {
   static const KeyDoc keys[] = {
       {"`name`", "the experiment's name (the output folder's default name)", "the file's name without `.json`"},

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "config.h"
+#include "render.h"
 #include "sampler.h"
 
 namespace pathlab::experiments {
@@ -65,6 +67,10 @@ struct ExperimentConfig {
   bool write_images = false;
   bool region_means = false;  // the experiment has an "agreement" key
 };
+
+// The settings of one render of the experiment (a run's pass or a reference), from its experiment-wide ones:
+// threads and pixel filter; the caller adds what the render itself needs (spp, sampler, progress, budget).
+RenderSettings render_settings(const ExperimentConfig& c, std::uint64_t seed, const std::atomic<bool>* cancel);
 
 // The experiment format's top-level keys, one row each, in the order docs/experiments.md gives them.
 std::span<const KeyDoc> experiment_keys();

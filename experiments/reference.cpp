@@ -232,13 +232,9 @@ void render_reference(const ExperimentConfig& config, const std::string& scene_h
   const auto algorithm =
       Algorithms::make(config.reference.algorithm, config.reference.params, config.file.string(), "/reference");
   Film film = make_film(scene);
-  RenderSettings st;
+  RenderSettings st = render_settings(config, reference_seed(config.reference.seed), cancel);
   st.spp = config.reference.spp;
-  st.seed = reference_seed(config.reference.seed);
-  st.threads = config.threads;
-  st.filter = config.point_filter ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   st.progress = progress;
-  st.cancel = cancel;
   const RenderStats stats = render(scene, *algorithm, st, film);  // RenderCancelled: the entry stays as it was
   ref.mean = film.mean_image();
   ref.variance = film.variance_image();
