@@ -47,26 +47,26 @@ const std::vector<Column>& run_columns() {
        [](R r) { return fmt(r.stats.cpu_seconds); }},
       {"samples", "camera samples traced", Column::Kind::Number, [](R r) { return fmt(r.stats.samples); }},
       {"camera_rays_pp", "camera rays per pixel", Column::Kind::Number,
-       [](R r) { return fmt(static_cast<double>(r.stats.rays.camera_rays) / r.pixels()); }},
+       [](R r) { return fmt(static_cast<double>(r.stats.paths.camera_rays) / r.pixels()); }},
       {"shadow_rays_pp", "shadow rays per pixel", Column::Kind::Number,
-       [](R r) { return fmt(static_cast<double>(r.stats.rays.shadow_rays) / r.pixels()); }},
+       [](R r) { return fmt(static_cast<double>(r.stats.paths.shadow_rays) / r.pixels()); }},
       {"indirect_rays_pp", "indirect (BRDF-sampled) rays per pixel", Column::Kind::Number,
-       [](R r) { return fmt(static_cast<double>(r.stats.rays.indirect_rays) / r.pixels()); }},
+       [](R r) { return fmt(static_cast<double>(r.stats.paths.indirect_rays) / r.pixels()); }},
       {"light_rays_pp", "light-subpath rays per pixel (bdpt; its connections count as shadow rays)",
-       Column::Kind::Number, [](R r) { return fmt(static_cast<double>(r.stats.rays.light_rays) / r.pixels()); }},
+       Column::Kind::Number, [](R r) { return fmt(static_cast<double>(r.stats.paths.light_rays) / r.pixels()); }},
       {"rays_pp", "all rays per pixel", Column::Kind::Number, [](R r) { return fmt(r.rays_pp()); }},
       {"rays_per_bounce", "(luminaire samples + indirect rays) per bounce: the design figure (2 for v1.1, 3 for v1.0m)",
        Column::Kind::Number,
-       [](R r) { return fmt(r.per_bounce(r.stats.rays.light_samples + r.stats.rays.indirect_rays)); }},
+       [](R r) { return fmt(r.per_bounce(r.stats.paths.light_samples + r.stats.paths.indirect_rays)); }},
       {"shadow_rays_per_bounce",
        "shadow rays actually traced per bounce (a light sample that cannot contribute traces none)",
-       Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.rays.shadow_rays)); }},
+       Column::Kind::Number, [](R r) { return fmt(r.per_bounce(r.stats.paths.shadow_rays)); }},
       {"mean_path_length", "surface hits per camera sample", Column::Kind::Number,
        [](R r) { return fmt(r.stats.mean_path_length()); }},
       {"light_path_length", "light-subpath vertices per camera sample, the light point included (bdpt)",
        Column::Kind::Number,
        [](R r) {
-         return fmt(r.stats.samples ? static_cast<double>(r.stats.rays.light_vertices) / r.stats.samples : 0.0);
+         return fmt(r.stats.samples ? static_cast<double>(r.stats.paths.light_vertices) / r.stats.samples : 0.0);
        }},
       {"mrays_per_s", "million rays per wall-clock second", Column::Kind::Number,
        [](R r) {
@@ -76,7 +76,7 @@ const std::vector<Column>& run_columns() {
       {"invalid_samples", "NaN, Inf or negative samples (excluded from the image)", Column::Kind::Number,
        [](R r) { return fmt(r.stats.invalid_samples()); }},
       {"depth_cap_hits", "paths cut by a depth cap (truncation bias)", Column::Kind::Number,
-       [](R r) { return fmt(r.stats.rays.depth_cap_hits); }},
+       [](R r) { return fmt(r.stats.paths.depth_cap_hits); }},
       {"efficiency_time", "1 / (mse x wall_s): what a user waits for", Column::Kind::Number,
        [](R r) {
          const double mse = r.metrics.mse, t = r.stats.wall_seconds;

@@ -36,7 +36,7 @@ struct RunContext {
   double pixels() const { return static_cast<double>(film.pixel_count()); }
   double rays_pp() const { return static_cast<double>(stats.total_rays()) / pixels(); }
   double per_bounce(std::uint64_t n) const {
-    const double b = static_cast<double>(stats.rays.bounces);
+    const double b = static_cast<double>(stats.paths.bounces);
     return b > 0 ? static_cast<double>(n) / b : 0.0;
   }
 };

@@ -181,7 +181,7 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
           Color L = algorithm.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass.pass, pass.record},
                                        scene, *samplers[i], counters, sink);
           deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
-          stats.rays.add(counters);
+          stats.paths.add(counters);
           ++stats.samples;
           ++stats.path_length_histogram[std::min<std::uint64_t>(counters.vertices, RenderStats::kHistogramBins - 1)];
           if (L.isNaN().any())
@@ -253,7 +253,7 @@ void finish_samples(const RenderSettings& st, Film& film, std::uint64_t dropped,
     for (auto& l : *st.layers) l.add_splat_spp(st.spp);
   if (dropped) throw std::runtime_error("render: a sample made more than SampleSink::kCapacity splats");
   for (const auto& s : tiles) total.merge(s);
-  total.rays.add(pass_counters);
+  total.paths.add(pass_counters);
   for (auto& r : tile_rays) st.record_rays->insert(st.record_rays->end(), r.begin(), r.end());
 }
 

@@ -16,7 +16,7 @@ void PathCounters::add(const PathCounters& o) {
 }
 
 void RenderStats::merge(const RenderStats& o) {
-  rays.add(o.rays);
+  paths.add(o.paths);
   samples += o.samples;
   nan_samples += o.nan_samples;
   inf_samples += o.inf_samples;
@@ -30,7 +30,7 @@ void RenderStats::merge(const RenderStats& o) {
 }
 
 double RenderStats::mean_path_length() const {
-  return samples ? static_cast<double>(rays.vertices) / static_cast<double>(samples) : 0.0;
+  return samples ? static_cast<double>(paths.vertices) / static_cast<double>(samples) : 0.0;
 }
 
 nlohmann::json RenderStats::to_json() const {
@@ -38,22 +38,22 @@ nlohmann::json RenderStats::to_json() const {
   nlohmann::json j = {
       {"samples", samples},
       {"rays",
-       {{"camera", rays.camera_rays},
-        {"shadow", rays.shadow_rays},
-        {"indirect", rays.indirect_rays},
-        {"light", rays.light_rays},
+       {{"camera", paths.camera_rays},
+        {"shadow", paths.shadow_rays},
+        {"indirect", paths.indirect_rays},
+        {"light", paths.light_rays},
         {"total", total_rays()}}},
       {"rays_per_sample", static_cast<double>(total_rays()) / n},
-      {"light_samples", rays.light_samples},
-      {"vertices", rays.vertices},
-      {"light_vertices", rays.light_vertices},
-      {"bounces", rays.bounces},
-      {"rays_per_bounce",
-       rays.bounces ? static_cast<double>(rays.light_samples + rays.indirect_rays) / static_cast<double>(rays.bounces)
-                    : 0.0},
+      {"light_samples", paths.light_samples},
+      {"vertices", paths.vertices},
+      {"light_vertices", paths.light_vertices},
+      {"bounces", paths.bounces},
+      {"rays_per_bounce", paths.bounces ? static_cast<double>(paths.light_samples + paths.indirect_rays) /
+                                              static_cast<double>(paths.bounces)
+                                        : 0.0},
       {"mean_path_length", mean_path_length()},
-      {"rr_terminations", rays.rr_terminations},
-      {"depth_cap_hits", rays.depth_cap_hits},
+      {"rr_terminations", paths.rr_terminations},
+      {"depth_cap_hits", paths.depth_cap_hits},
       {"invalid_samples", {{"nan", nan_samples}, {"inf", inf_samples}, {"negative", negative_samples}}},
       {"invalid_splats", invalid_splats},
       {"path_length_histogram", path_length_histogram},

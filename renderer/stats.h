@@ -32,7 +32,7 @@ struct PathCounters {
 };
 
 struct RenderStats {
-  PathCounters rays;
+  PathCounters paths;  // the samples' counters summed: rays by kind, vertices, bounces, path ends
   std::uint64_t samples = 0;
   std::uint64_t nan_samples = 0, inf_samples = 0, negative_samples = 0;  // excluded from the image
   std::vector<std::uint64_t> path_length_histogram;  // [k] = samples with k vertices; the last bin is "or more"
@@ -54,7 +54,7 @@ struct RenderStats {
   std::uint64_t invalid_samples() const { return nan_samples + inf_samples + negative_samples; }
   double mean_path_length() const;
   std::uint64_t total_rays() const {
-    return rays.camera_rays + rays.shadow_rays + rays.indirect_rays + rays.light_rays;
+    return paths.camera_rays + paths.shadow_rays + paths.indirect_rays + paths.light_rays;
   }
   nlohmann::json to_json() const;
 };

@@ -154,7 +154,7 @@ TEST(Extremes, RouletteQOf0_05And0_99) {
       if (std::string(v) != "v1.0") {
         EXPECT_NEAR(m.mean, 1.0 / (1.0 - a), 3.0 * m.standard_error) << v << " q=" << q;
       }
-      EXPECT_EQ(r.stats.rays.depth_cap_hits, 0u);
+      EXPECT_EQ(r.stats.paths.depth_cap_hits, 0u);
     }
   }
 }

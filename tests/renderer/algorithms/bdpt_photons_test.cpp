@@ -85,7 +85,7 @@ TEST(BdptPhotons, NoMirrorNoPhotonsAndTheSameImage) {
   const auto with = test::render_scene(scene, "bdpt", {{"sds_photons", 1.0}}, 16, 3);
   for (std::size_t p = 0; p < plain.film.pixel_count(); ++p)
     EXPECT_TRUE((plain.film.mean(p) == with.film.mean(p)).all()) << "pixel " << p;
-  EXPECT_GT(with.stats.rays.light_rays, plain.stats.rays.light_rays + 8 * 8 * 16 / 2);
+  EXPECT_GT(with.stats.paths.light_rays, plain.stats.paths.light_rays + 8 * 8 * 16 / 2);
   PathCounters counters;
   const auto map = trace_photons(scene, algorithms::Roulette(), PassSetup{3, 0, 16, 64}, 1.0f, 0.01f, counters);
   EXPECT_EQ(map->size(), 0u);

@@ -376,7 +376,7 @@ TEST(Bdpt, FurnaceGivesLeOverOneMinusA) {
     EXPECT_NEAR(m.mean, 0.5 / 0.3, 3.0 * m.standard_error) << "connection_rr 0.5, light_paths " << light_paths;
     EXPECT_EQ(stats.invalid_samples() + stats.invalid_splats, 0u);
     // The roulette skips shadow rays: fewer than 60% of those of the same render without it.
-    EXPECT_LT(static_cast<double>(stats.rays.shadow_rays), 0.6 * static_cast<double>(plain_stats.rays.shadow_rays))
+    EXPECT_LT(static_cast<double>(stats.paths.shadow_rays), 0.6 * static_cast<double>(plain_stats.paths.shadow_rays))
         << "light_paths " << light_paths;
   }
 }

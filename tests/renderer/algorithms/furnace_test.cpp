@@ -26,7 +26,7 @@ TEST_P(FurnaceTest, UnbiasedAlgorithmsConvergeToLeOverOneMinusA) {
   const auto m = test::image_mean(r.film);
   const double exact = Le / (1.0 - c.albedo);
   EXPECT_EQ(r.stats.invalid_samples(), 0u);
-  EXPECT_EQ(r.stats.rays.depth_cap_hits, 0u);
+  EXPECT_EQ(r.stats.paths.depth_cap_hits, 0u);
   EXPECT_GT(m.standard_error, 0.0);
   EXPECT_NEAR(m.mean, exact, 3.0 * m.standard_error) << c.algorithm << " a=" << c.albedo << " se=" << m.standard_error;
 }
@@ -59,7 +59,7 @@ TEST(FurnaceV0, BiasIsExactlyTheMissingTail) {
       const auto m = test::image_mean(r.film);
       const double expected = Le * (1.0 - std::pow(static_cast<double>(a), N + 1)) / (1.0 - a);
       EXPECT_NEAR(m.mean, expected, std::max(3.0 * m.standard_error, 1e-5 * expected)) << "a=" << a << " N=" << N;
-      EXPECT_EQ(r.stats.rays.depth_cap_hits, r.stats.samples);  // every path is cut: that is the bias
+      EXPECT_EQ(r.stats.paths.depth_cap_hits, r.stats.samples);  // every path is cut: that is the bias
     }
 }
 

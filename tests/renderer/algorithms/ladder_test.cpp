@@ -127,7 +127,7 @@ TEST(RayAccounting, RaysPerBounceOnTheCornellBox) {
   const std::pair<const char*, double> expect[] = {{"v1.0m", 3.0}, {"v1.1", 2.0}, {"v1.0", 2.0}};
   for (const auto& [name, per_bounce] : expect) {
     const auto r = test::render_scene(scene, name, json::object(), 64, 3);
-    const auto& c = r.stats.rays;
+    const auto& c = r.stats.paths;
     const double measured = static_cast<double>(c.light_samples + c.indirect_rays) / static_cast<double>(c.bounces);
     // A cosine sample exactly on the horizon is rejected (probability ~1e-7 per bounce): allow 1e-5.
     EXPECT_NEAR(measured, per_bounce, 1e-5) << name;
