@@ -222,45 +222,54 @@ Color roulette_indirect(PathContext& ctx, const Roulette& rr, const DirectionSam
   return b.weight * inv_q * reflected_radiance_est(ys, depth + 1, beta_y * inv_q);
 }
 
+// An algorithm configured by one Params value (each algorithm's Params::read reads it from the JSON): holds it
+// and reports it, describe() as Params::describe() (the keys an experiment's manifest records) and parameters()
+// as Params::describe(every_key = true) where Params takes that argument (`pathlab algorithms --params`).
+template <typename P>
+class ParamsAlgorithm : public Algorithm {
+ public:
+  using Params = P;
+  explicit ParamsAlgorithm(Params p) : m_p(std::move(p)) {}
+  json describe() const override { return m_p.describe(); }
+  json parameters() const override {
+    if constexpr (requires(const Params& q) { q.describe(true); })
+      return m_p.describe(/*every_key=*/true);
+    else
+      return m_p.describe();
+  }
+
+ protected:
+  Params m_p;
+};
+
 // The class of v0.5 and v0.75: Params, describe() and radiance() as the roulette recursion
 // (roulette_ray_radiance_est) with directions from `Sample`; each algorithm's file names its Sample and
 // traits.
 template <std::optional<DirectionSample> (*Sample)(PathContext&, const ShadingPoint&)>
-class RouletteRecursion : public Algorithm {
+class RouletteRecursion : public ParamsAlgorithm<RouletteParams> {
  public:
-  using Params = RouletteParams;
-  explicit RouletteRecursion(Params p) : m_p(p) {}
-  json describe() const override { return m_p.describe(); }
+  using ParamsAlgorithm::ParamsAlgorithm;
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
     PathContext ctx{scene, sampler, counters};
     return roulette_ray_radiance_est(ctx, m_p.rr, Sample, camera_hit(ctx, camera), camera.ray.d, 0, Color::Ones());
   }
-
- private:
-  Params m_p;
 };
 
 // The class of the v1.x algorithms: Params (with the light strategy), describe(), and radiance() as
 // L(camera ray) = Le(x) + L_r(x) with the first hit always shaded (first_hit_radiance), L_r being the
 // derived class's reflected_radiance_est(ctx, x, depth, beta).
 template <typename Derived, typename ParamsT>
-class FirstHitAlgorithm : public Algorithm {
+class FirstHitAlgorithm : public ParamsAlgorithm<ParamsT> {
  public:
-  using Params = ParamsT;
-  explicit FirstHitAlgorithm(Params p) : m_p(p) {}
-  json describe() const override { return m_p.describe(); }
-  json parameters() const override { return m_p.describe(/*every_key=*/true); }
+  using ParamsAlgorithm<ParamsT>::ParamsAlgorithm;
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
-    PathContext ctx{scene, sampler, counters, m_p.light};
+    PathContext ctx{scene, sampler, counters, this->m_p.light};
     return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return static_cast<const Derived&>(*this).reflected_radiance_est(ctx, x, depth, beta);
     });
   }
-
- protected:
-  Params m_p;
 };
 
 }  // namespace pathlab::algorithms

@@ -13,17 +13,17 @@
 
 namespace pathlab::algorithms {
 
-class V0Brute final : public Algorithm {
+struct V0Params {
+  int max_depth = 0;
+  static V0Params read(JsonReader& r) { return {static_cast<int>(r.integer("max_depth", 0, 100000))}; }
+  json describe() const { return {{"max_depth", max_depth}}; }
+};
+
+class V0Brute final : public ParamsAlgorithm<V0Params> {
  public:
   static constexpr RequiredParam kRequired[] = {{"max_depth", 5}};
   static constexpr AlgorithmTraits kTraits{.unbiased = false, .required = kRequired};
-  struct Params {
-    int max_depth = 0;
-    static Params read(JsonReader& r) { return {static_cast<int>(r.integer("max_depth", 0, 100000))}; }
-  };
-  explicit V0Brute(Params p) : m_p(p) {}
-
-  json describe() const override { return {{"max_depth", m_p.max_depth}}; }
+  using ParamsAlgorithm::ParamsAlgorithm;
 
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
                  SampleSink&) const override {
@@ -51,8 +51,6 @@ class V0Brute final : public Algorithm {
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, s->wi));
     return s->weight * ray_radiance_est(ctx, y, s->wi, depth + 1);
   }
-
-  Params m_p;
 };
 
 PATHLAB_REGISTER_ALGORITHM(

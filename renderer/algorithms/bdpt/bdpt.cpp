@@ -338,55 +338,53 @@ class BdptPass final : public RenderPass {
   std::optional<bdpt::EdgePixels> edges;
 };
 
-class Bdpt final : public Algorithm {
+struct BdptParams {
+  Roulette rr;
+  Heuristic heuristic = Heuristic::Balance;
+  LightStrategy light = {};
+  float light_paths = 1.0f;
+  float inner_connections = 1.0f;
+  float connection_rr = 0.0f;
+  float sds_photons = 0.0f;  // 0: no photon map
+  float sds_radius = 0.01f;
+  bool light_edges = false;
+  bool strategy_images = false;
+  // The sample count of the inner connections (s >= 2, t >= 2) per camera sample.
+  float inner_rate() const { return light_paths * inner_connections; }
+  static BdptParams read(JsonReader& r) {
+    BdptParams p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_strategy(r)};
+    p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
+    p.inner_connections = static_cast<float>(r.in_range("inner_connections", 1.0, 0.001, 1.0));
+    p.connection_rr = static_cast<float>(r.in_range("connection_rr", 0.0, 0.0, 1e6));
+    p.sds_photons = static_cast<float>(r.in_range("sds_photons", 0.0, 0.0, 64.0));
+    p.sds_radius = static_cast<float>(r.in_range("sds_radius", 0.01, 1e-6, 1.0));
+    p.light_edges = r.boolean("light_edges", false);
+    p.strategy_images = r.boolean("strategy_images", false);
+    return p;
+  }
+  // every_key: also the keys that are left out at their defaults, so that earlier runs keep their
+  // fingerprints (Algorithm::parameters).
+  json describe(bool every_key = false) const {
+    json j = rr.describe();
+    j["heuristic"] = to_string(heuristic);
+    algorithms::describe(light, j, every_key);
+    if (every_key || light_paths < 1.0f) j["light_paths"] = light_paths;
+    if (every_key || inner_connections < 1.0f) j["inner_connections"] = inner_connections;
+    if (every_key || connection_rr > 0.0f) j["connection_rr"] = connection_rr;
+    if (every_key || sds_photons > 0.0f) {
+      j["sds_photons"] = sds_photons;
+      j["sds_radius"] = sds_radius;
+    }
+    if (every_key || light_edges) j["light_edges"] = light_edges;
+    j["strategy_images"] = strategy_images;
+    return j;
+  }
+};
+
+class Bdpt final : public ParamsAlgorithm<BdptParams> {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true, .light_tracing = true};
-  struct Params {
-    Roulette rr;
-    Heuristic heuristic = Heuristic::Balance;
-    LightStrategy light = {};
-    float light_paths = 1.0f;
-    float inner_connections = 1.0f;
-    float connection_rr = 0.0f;
-    float sds_photons = 0.0f;  // 0: no photon map
-    float sds_radius = 0.01f;
-    bool light_edges = false;
-    bool strategy_images = false;
-    // The sample count of the inner connections (s >= 2, t >= 2) per camera sample.
-    float inner_rate() const { return light_paths * inner_connections; }
-    static Params read(JsonReader& r) {
-      Params p{Roulette::read(r, kMaxDepth, kMaxDepth), read_heuristic(r), read_light_strategy(r)};
-      p.light_paths = static_cast<float>(r.in_range("light_paths", 1.0, 0.001, 1.0));
-      p.inner_connections = static_cast<float>(r.in_range("inner_connections", 1.0, 0.001, 1.0));
-      p.connection_rr = static_cast<float>(r.in_range("connection_rr", 0.0, 0.0, 1e6));
-      p.sds_photons = static_cast<float>(r.in_range("sds_photons", 0.0, 0.0, 64.0));
-      p.sds_radius = static_cast<float>(r.in_range("sds_radius", 0.01, 1e-6, 1.0));
-      p.light_edges = r.boolean("light_edges", false);
-      p.strategy_images = r.boolean("strategy_images", false);
-      return p;
-    }
-    // every_key: also the keys that are left out at their defaults, so that earlier runs keep their
-    // fingerprints (Algorithm::parameters).
-    json describe(bool every_key = false) const {
-      json j = rr.describe();
-      j["heuristic"] = to_string(heuristic);
-      algorithms::describe(light, j, every_key);
-      if (every_key || light_paths < 1.0f) j["light_paths"] = light_paths;
-      if (every_key || inner_connections < 1.0f) j["inner_connections"] = inner_connections;
-      if (every_key || connection_rr > 0.0f) j["connection_rr"] = connection_rr;
-      if (every_key || sds_photons > 0.0f) {
-        j["sds_photons"] = sds_photons;
-        j["sds_radius"] = sds_radius;
-      }
-      if (every_key || light_edges) j["light_edges"] = light_edges;
-      j["strategy_images"] = strategy_images;
-      return j;
-    }
-  };
-  explicit Bdpt(Params p) : m_p(p) {}
-
-  json describe() const override { return m_p.describe(); }
-  json parameters() const override { return m_p.describe(/*every_key=*/true); }
+  using ParamsAlgorithm::ParamsAlgorithm;
 
   std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup,
                                       PathCounters& counters) const override {
@@ -598,8 +596,6 @@ class Bdpt final : public Algorithm {
     shadow = scene.spawn_ray_to(qs.p, qs.n, pt.p, pt.n);
     return qs.beta * scatter(qs, w) * scatter(pt, -w) * pt.beta / d2;
   }
-
-  Params m_p;
 };
 
 PATHLAB_REGISTER_ALGORITHM(Bdpt, "bdpt",

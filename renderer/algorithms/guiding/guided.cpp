@@ -146,14 +146,11 @@ struct GuidedParams {
 
 }  // namespace
 
-class Guided final : public Algorithm {
+class Guided final : public ParamsAlgorithm<GuidedParams> {
  public:
   static constexpr AlgorithmTraits kTraits{.samples_lights = true, .learns = true};
-  using Params = GuidedParams;
-  explicit Guided(Params p) : m_p(p) {}
+  using ParamsAlgorithm::ParamsAlgorithm;
 
-  json describe() const override { return m_p.describe(); }
-  json parameters() const override { return m_p.describe(/*every_key=*/true); }
   int max_iterations() const override { return m_p.max_iterations; }
 
   std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup, PathCounters&) const override {
@@ -257,8 +254,6 @@ class Guided final : public Algorithm {
     }
     return L + b->weight * reflected;
   }
-
-  Params m_p;
 };
 
 PATHLAB_REGISTER_ALGORITHM(Guided, "guided",
