@@ -29,9 +29,9 @@ own mean variance of its mean, so that the reference's noise does not pull every
 corrected error is not positive (the reference cannot resolve it), that comparison uses the raw errors of all
 its pairs and says so.
 Confirmatory or post hoc. The driver writes OUT/preregistration.json once, before the folder's first run:
-the expectations then in force and the check's settings. An expectation found there, unchanged, is
-confirmatory; one added or changed since is post hoc (as is every one when alpha, margin or min_spp changed,
-or the folder predates pre-registration). Each family is Holm-corrected on its own, and only the
+the expectations then in force and the check's settings. An expectation found there, unchanged (its "comment"
+aside), is confirmatory; one added or changed since is post hoc (as is every one when alpha, margin or min_spp
+changed, or the folder predates pre-registration). Each family is Holm-corrected on its own, and only the
 confirmatory decide the exit status unless --include-post-hoc is given.
 An expectation holds when its H0 is rejected by Holm's step-down procedure over its family at family-wise
 level alpha ("check": {"alpha"}, default 0.01). It is uninformative, and does not hold, when its two arms'
@@ -303,6 +303,13 @@ def reference_lines(references, scenes):
     return lines
 
 
+def substance(expectation):
+    """An expectation without its free text: its "comment" says why, and changes nothing of what is tested."""
+    if isinstance(expectation, dict):
+        return {k: v for k, v in expectation.items() if k != "comment"}
+    return expectation
+
+
 def registration(manifest):
     """(settings, list of (scene key, expectation)) fixed before the runs, or (None, None) with the reason
     there is none: the folder was rendered before pre-registration existed, or its runs came first."""
@@ -312,7 +319,7 @@ def registration(manifest):
         return None, why or "rendered before pre-registration existed"
     if not pre.get("fixed_before_runs", False):
         return None, "its runs existed before its expectations were registered"
-    return pre.get("settings", {}), [(x.get("scene"), x.get("expectation")) for x in pre["expectations"]
+    return pre.get("settings", {}), [(x.get("scene"), substance(x.get("expectation"))) for x in pre["expectations"]
                                      if isinstance(x, dict)]
 
 
@@ -465,7 +472,7 @@ def report(folder, include_post_hoc=False):
 
     tests = expectation_tests(runs, expectations, scenes, margin, alpha)
     for t in tests:
-        if registered and (t.key, t.expectation) in registered:
+        if registered and (t.key, substance(t.expectation)) in registered:
             t.status = "confirmatory"
     families = {"confirmatory": [t for t in tests if t.status == "confirmatory"],
                 "post hoc": [t for t in tests if t.status == "post hoc"]}

@@ -1,4 +1,4 @@
-// "No allocation in the sample loop" (the performance issue), checked rather than claimed: this binary
+// No allocation in the sample loop, checked rather than claimed: this binary
 // replaces the global operator new with one that counts, and a render's count of heap allocations must
 // not depend on its sample count. Its own executable, so the counting new serves only this test.
 #include <gtest/gtest.h>

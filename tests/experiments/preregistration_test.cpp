@@ -1,6 +1,6 @@
 // Pre-registration: the expectations in force before a folder's first run are recorded once; `pathlab
-// check` calls them confirmatory, and an expectation added or edited after the runs post hoc, which does
-// not decide the exit status unless --include-post-hoc is given.
+// check` calls them confirmatory (a comment given later aside), and an expectation added or edited after
+// the runs post hoc, which does not decide the exit status unless --include-post-hoc is given.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -59,6 +59,14 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   EXPECT_NE(log.find("FAILED        [post hoc] cornell-box: v0.75 beats v1.1"), std::string::npos) << log;
   EXPECT_NE(log.find("confirmatory: 1 of 1 hold; post hoc: 0 of 1 hold, 1 not shown"), std::string::npos) << log;
   EXPECT_EQ(check(out, &log, " --include-post-hoc"), 1) << log;
+
+  // A comment given after the runs changes nothing of what is tested: the expectation stays confirmatory.
+  json commented = kHolds;
+  commented["comment"] = "why v1.1 should win, written after the runs";
+  std::ofstream(exp) << config(json::array({commented})).dump(2);
+  ASSERT_EQ(test::run_command(run), 0);  // every run reused
+  EXPECT_EQ(check(out, &log), 0) << log;
+  EXPECT_NE(log.find("holds         [confirmatory] cornell-box: v1.1 beats v0.75"), std::string::npos) << log;
 
   // Edited after the runs (a factor of 1.2 added), the registered expectation is post hoc too; with no
   // confirmatory one left the check does not pass. --fresh renders again and keeps the registration.

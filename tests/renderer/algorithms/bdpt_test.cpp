@@ -1,7 +1,7 @@
 // bdpt's pieces on their own (renderer/algorithms/bdpt/bdpt.h): the densities its walks store are those of
 // their neighbours, every density integrates to 1 over a closed scene, and the MIS weights of all
 // strategies that can make one path sum to 1; then whole renders: the furnace and per-pixel agreement
-// with v1.1 on the scenes the issue names.
+// with v1.1 on cornell-glossy, veach-mis, cornell-sky and cornell-small-light.
 #include "algorithms/bdpt/bdpt.h"
 
 #include <gtest/gtest.h>
