@@ -45,8 +45,8 @@ def read(path):
 
 # Committed results from a tree with uncommitted changes that are still to be rendered again (each a known,
 # named exception, listed in CHANGELOG.md; the test fails once one of them is clean, so the list cannot
-# outlive its reason): results/agreement, 576 runs, about two hours on a 2-core machine.
-PENDING_RERENDER = {"agreement"}
+# outlive its reason). None now.
+PENDING_RERENDER = set()
 
 # Committed results whose values the current renderer no longer reproduces (by rounding), each mapped to the
 # renderer version that rendered it: known, named exceptions listed in CHANGELOG.md, to be rendered again;
