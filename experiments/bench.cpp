@@ -306,8 +306,8 @@ void measure_light_sampling(const Scene& scene, const BenchOptions& o, BenchResu
   res.area = res.solid_angle = none;
   for (int r = 0; r < o.repeats && Algorithms::info(o.algorithm).traits.samples_lights; ++r) {
     const AlgorithmRun a = time_algorithm(scene, o.algorithm, o, o.threads);
-    const AlgorithmRun s =
-        time_algorithm(scene, o.algorithm, o, o.threads, "independent", json{{"light_sampling", "solid_angle"}});
+    const AlgorithmRun s = time_algorithm(scene, o.algorithm, o, o.threads, "independent",
+                                          json{{"light_sampling", to_string(LightSampling::SolidAngle)}});
     if (a.seconds < res.area.seconds) res.area = a;
     if (s.seconds < res.solid_angle.seconds) res.solid_angle = s;
     if (a.samples_per_s > 0.0) res.solid_angle_ratios.push_back(s.samples_per_s / a.samples_per_s);

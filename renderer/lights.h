@@ -32,6 +32,9 @@ struct LightSample {
 // (2013), any other parallelogram as its two spherical triangles, one chosen in proportion to its solid
 // angle. Spheres always sample their cone, the background its sphere of directions.
 enum class LightSampling { Area, SolidAngle };
+// The names light_sampling takes, in the enum's order.
+inline constexpr std::array<const char*, 2> kLightSamplingNames = {"area", "solid_angle"};
+inline const char* to_string(LightSampling s) { return kLightSamplingNames[static_cast<std::size_t>(s)]; }
 
 // How a luminaire sample chooses its light: with equal probability among the lights that emit (uniform), in
 // proportion to power (power), or by importance from the reference point through a light BVH (bvh,

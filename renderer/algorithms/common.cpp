@@ -90,8 +90,10 @@ const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "b
 
 LightStrategy read_light_strategy(JsonReader& r) {
   LightStrategy s;
-  s.sampling = r.choice("light_sampling", "area", {"area", "solid_angle"}) == "solid_angle" ? LightSampling::SolidAngle
-                                                                                            : LightSampling::Area;
+  const std::string sampling =
+      r.choice("light_sampling", "area", {kLightSamplingNames.begin(), kLightSamplingNames.end()});
+  for (std::size_t k = 0; k < kLightSamplingNames.size(); ++k)
+    if (sampling == kLightSamplingNames[k]) s.sampling = static_cast<LightSampling>(k);
   const std::string selection =
       r.choice("light_selection", "power", {kLightSelectionNames.begin(), kLightSelectionNames.end()});
   for (std::size_t k = 0; k < kLightSelectionNames.size(); ++k)
@@ -100,7 +102,7 @@ LightStrategy read_light_strategy(JsonReader& r) {
 }
 
 void describe(const LightStrategy& s, json& j, bool every_key) {
-  j["light_sampling"] = s.sampling == LightSampling::SolidAngle ? "solid_angle" : "area";
+  j["light_sampling"] = to_string(s.sampling);
   if (every_key || s.selection != LightSelection::Power) j["light_selection"] = to_string(s.selection);
 }
 
