@@ -1,5 +1,7 @@
 #include "common.h"
 
+#include <algorithm>
+
 #include "../sampling.h"
 
 namespace pathlab::algorithms {
@@ -88,17 +90,22 @@ Heuristic read_heuristic(JsonReader& r) {
 
 const char* to_string(Heuristic h) { return h == Heuristic::Power ? "power" : "balance"; }
 
+namespace {
+// The value of Enum that `name` is among `names` (the enum's values in order); name is one of them.
+template <typename Enum, std::size_t N>
+Enum named(const std::string& name, const std::array<const char*, N>& names) {
+  return static_cast<Enum>(std::find_if(names.begin(), names.end(), [&](const char* n) { return name == n; }) -
+                           names.begin());
+}
+}  // namespace
+
 LightStrategy read_light_strategy(JsonReader& r) {
-  LightStrategy s;
-  const std::string sampling =
-      r.choice("light_sampling", "area", {kLightSamplingNames.begin(), kLightSamplingNames.end()});
-  for (std::size_t k = 0; k < kLightSamplingNames.size(); ++k)
-    if (sampling == kLightSamplingNames[k]) s.sampling = static_cast<LightSampling>(k);
-  const std::string selection =
-      r.choice("light_selection", "power", {kLightSelectionNames.begin(), kLightSelectionNames.end()});
-  for (std::size_t k = 0; k < kLightSelectionNames.size(); ++k)
-    if (selection == kLightSelectionNames[k]) s.selection = static_cast<LightSelection>(k);
-  return s;
+  return {
+      named<LightSampling>(r.choice("light_sampling", "area", {kLightSamplingNames.begin(), kLightSamplingNames.end()}),
+                           kLightSamplingNames),
+      named<LightSelection>(
+          r.choice("light_selection", "power", {kLightSelectionNames.begin(), kLightSelectionNames.end()}),
+          kLightSelectionNames)};
 }
 
 void describe(const LightStrategy& s, json& j, bool every_key) {
