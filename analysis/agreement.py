@@ -24,6 +24,19 @@ Every (scene, region, pair of labels) is one test; the family is every test of t
 level alpha ("agreement": {"alpha"}, default 0.01) by Sidak's correction: a test fails when its p-value is
 below 1 - (1 - alpha)^(1/m).
 
+A tolerance ("agreement": {"tolerance": tau}, default 0) makes each test one of a minimum effect: the null
+hypothesis is |E d| <= tau m (m the mean of the two labels' region means), the alternative |E d| > tau m, and
+p = min(1, 2 P(T >= (|mean d| - tau m) / se)), which is the two-sided p above at tau = 0 and has size at most
+alpha at every point of the null. It is for pairs of labels that trace the same paths under a trial's common
+random numbers (v0.5 and v0.75 on Lambertian surfaces, where BRDF sampling is cosine sampling): their
+differences hold no Monte Carlo noise, only rounding, which a test of E d = 0 resolves. tau is set far above
+rounding (1e-7 of the mean) and far below the bugs the test is for (0.06% of the image).
+
+The test's registration: the driver records the config's "agreement" block, without its comments, in
+preregistration.json before the folder's first run. The script compares it with the block in force and says
+whether the test (alpha, tolerance, exclusions) is the registered one, and a verdict of a test changed after
+the runs is printed as post hoc.
+
 Some tests cannot hold, and the experiment says which and why ("agreement": {"exclude": [{scene,
 algorithms, regions, reason}]}): an algorithm that cannot sample a delta lobe (v0.5 renders mirrors black),
 or an estimator so heavy-tailed at the experiment's sample count that its trial means are skewed and its
@@ -51,16 +64,20 @@ def t_two_sided_p(t, dof):
 
 # --- the tests -------------------------------------------------------------------------------------------
 
-def paired_t(d):
-    """(mean, standard error, t, p) of the paired differences d; t = 0 and p = 1 when every d is 0."""
+def paired_t(d, bound=0.0):
+    """(mean, standard error, t, p) of the paired differences d; t = 0 and p = 1 when every d is 0. With a
+    bound b > 0, p is that of the minimum-effect test of |E d| <= b: min(1, 2 P(T >= (|mean| - b) / se))."""
     n = len(d)
     mean = sum(d) / n
     var = sum((x - mean) ** 2 for x in d) / (n - 1)
     se = math.sqrt(var / n)
     if se == 0.0:
-        return mean, 0.0, (0.0 if mean == 0.0 else math.copysign(math.inf, mean)), (1.0 if mean == 0.0 else 0.0)
+        return mean, 0.0, (0.0 if mean == 0.0 else math.copysign(math.inf, mean)), (1.0 if abs(mean) <= bound else 0.0)
     t = mean / se
-    return mean, se, t, t_two_sided_p(t, n - 1)
+    if bound == 0.0:
+        return mean, se, t, t_two_sided_p(t, n - 1)
+    excess = (abs(mean) - bound) / se
+    return mean, se, t, (1.0 if excess <= 0.0 else min(1.0, 2.0 * t_sf(excess, n - 1)))
 
 
 def load(folder):
@@ -81,8 +98,10 @@ def load(folder):
              f"({len(manifest.get('missing_jobs', []))} runs missing)")
     try:
         catalog = Catalog(manifest)
-        alpha = float((manifest.get("agreement_settings") or config.get("agreement", {})).get(
-            "alpha", catalog.agreement_defaults()["alpha"]))
+        settings = manifest.get("agreement_settings") or config.get("agreement", {})
+        defaults = catalog.agreement_defaults()
+        alpha = float(settings.get("alpha", defaults["alpha"]))
+        tolerance = float(settings.get("tolerance", defaults.get("tolerance", 0.0)))
     except (ValueError, KeyError, TypeError, AttributeError) as e:
         fail(f"pathlab agreement: {manifest_path}: /catalog: expected the renderer's facts, got {e}")
     with open(path, newline="") as f:
@@ -105,7 +124,7 @@ def load(folder):
         fail(f"pathlab agreement: {manifest_path}: /config/pixel_filter: expected \"point\" with "
              f"{', '.join(tracing)} (light tracing splats into other pixels, so pixel groups would not be "
              "independent)")
-    return manifest, config, alpha, rows, groups
+    return manifest, config, alpha, tolerance, rows, groups
 
 
 def collect(rows, groups):
@@ -120,7 +139,7 @@ def collect(rows, groups):
     return data, algorithm, means
 
 
-def run_tests(data, means):
+def run_tests(data, means, tolerance=0.0):
     tests = []
     for scene, regions in data.items():
         for region, labels in regions.items():
@@ -133,9 +152,9 @@ def run_tests(data, means):
                     d = [labels[a][k] - labels[b][k] for k in keys]
                     if not any(d):
                         continue  # identical (a black region): nothing to test
-                    mean, se, t, p = paired_t(d)
                     ma = sum(means[(scene, region, a)]) / len(means[(scene, region, a)])
                     mb = sum(means[(scene, region, b)]) / len(means[(scene, region, b)])
+                    mean, se, t, p = paired_t(d, tolerance * 0.5 * (abs(ma) + abs(mb)))
                     tests.append({"scene": scene, "region": region, "a": a, "b": b, "pairs": len(keys),
                                   "mean_a": ma, "mean_b": mb, "diff": mean, "se": se, "t": t, "p": p})
     return tests
@@ -147,6 +166,40 @@ def rel(x, scale, other=0.0):
     return x / scale if scale > 0 else float("nan")
 
 
+def without_comments(node):
+    """A JSON value without its free text: every "comment" member, at any depth."""
+    if isinstance(node, dict):
+        return {k: without_comments(v) for k, v in node.items() if k != "comment"}
+    if isinstance(node, list):
+        return [without_comments(v) for v in node]
+    return node
+
+
+def registration(manifest, config):
+    """(confirmatory: True, False or None when nothing was recorded, one line saying which and why): the test
+    in force (the config's "agreement" block, comments aside) against the one preregistration.json holds."""
+    pre = manifest.get("preregistration")
+    if not isinstance(pre, dict) or "agreement" not in pre:
+        why = pre.get("damaged") if isinstance(pre, dict) else None
+        return None, "not recorded (" + (why or "preregistration.json holds no agreement block: the folder "
+                                         "was rendered before pathlab recorded the test") + ")"
+    where = (pre.get("provenance") or {})
+    stamp = f"revision {where.get('git_revision', '?')}, {where.get('time_utc', '?')}"
+    if not pre.get("fixed_before_runs", False):
+        return False, f"post hoc: the folder's runs came before the test was registered ({stamp})"
+    if without_comments(config.get("agreement", {})) != without_comments(pre["agreement"]):
+        return False, f"post hoc: the test differs from the one registered before the runs ({stamp})"
+    return True, f"confirmatory: the test (alpha, tolerance, exclusions) registered before the runs ({stamp})"
+
+
+def test_name(tolerance):
+    """The test, in words."""
+    if tolerance > 0:
+        return (f"paired t of a minimum effect (null: |E d| <= {tolerance:g} of the region mean, two-sided p) "
+                "over the (trial, pixel group) pairs")
+    return "two-sided paired t over the (trial, pixel group) pairs"
+
+
 def pair_tests(tests, pair):
     return [t for t in tests if {t["a"], t["b"]} == set(pair)]
 
@@ -155,14 +208,14 @@ LISTED = 10  # disagreements listed in a Markdown summary, the largest |t| first
 
 
 def print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_scene, exclusions, failed, pair,
-                   verdict, excluded_count):
+                   verdict, excluded_count, tolerance, registered):
     """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown [--scene S]`);
     the same figures as the text output (with --scene, that scene's rows and disagreements only; the header's
     family and verdict are still the whole run's), and agreement.csv is left as it is."""
     print(f"Experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
-          f"{groups} pixel groups per test. Test: two-sided paired t over the (trial, pixel group) pairs, Sidak "
+          f"{groups} pixel groups per test. Test: {test_name(tolerance)}, Sidak "
           f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {excluded_count} tests "
-          f"excluded by the experiment. **{verdict}.**")
+          f"excluded by the experiment. Registration: {registered}. **{verdict}.**")
     print()
     print("| scene | regions | tests | disagree | image-mean difference, standard error: median over pairs "
           "(range), % of the mean | largest \\|t\\| (pair, region) |")
@@ -234,14 +287,15 @@ def parse_args(argv=None):
 def main(argv=None):
     a = parse_args(argv)
     folder, pair, markdown, only_scene = a.dir, a.pair, a.markdown, a.scene
-    manifest, config, alpha, rows, groups = load(folder)
+    manifest, config, alpha, tolerance, rows, groups = load(folder)
+    confirmatory, registered = registration(manifest, config)
     data, algorithm, means = collect(rows, groups)
     if pair:
         for label in pair:
             if label not in algorithm:
                 fail(f"pathlab agreement: --pair: label {label} is not in {folder}/region_means.csv "
                      f"(expected one of {', '.join(sorted(algorithm))})")
-    tests = run_tests(data, means)
+    tests = run_tests(data, means, tolerance)
     if not tests:
         fail(f"pathlab agreement: {folder}/region_means.csv: expected at least two labels per scene")
     exclusions = config.get("agreement", {}).get("exclude", [])
@@ -267,6 +321,8 @@ def main(argv=None):
     summary = (f"{len(failed)} of {m} tests disagree" if failed else
                "every pair of labels agrees in every region"
                + (f" (the {len(tests) - m} excluded tests aside)" if len(tests) > m else ""))
+    if confirmatory is False:
+        summary += " (post hoc: see the registration)"
     per_scene = []
     for scene in data:
         st = [t for t in family if t["scene"] == scene]
@@ -290,12 +346,13 @@ def main(argv=None):
             exclusions = [e for e in exclusions if e["scene"] == only_scene]
         listed = [t for t in failed if only_scene is None or t["scene"] == only_scene]
         print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_scene, exclusions, listed, pair,
-                       ("FAILED: " if failed else "PASSED: ") + summary, excluded_count)
+                       ("FAILED: " if failed else "PASSED: ") + summary, excluded_count, tolerance, registered)
         return 1 if failed else 0
     print(f"agreement of experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} "
           f"trials x {groups} pixel groups per test")
-    print(f"test: two-sided paired t over (trial, pixel group) pairs; Sidak over {m} tests at family-wise "
+    print(f"test: {test_name(tolerance)}; Sidak over {m} tests at family-wise "
           f"alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests excluded by the experiment")
+    print(f"registration: {registered}")
     for scene, sc in per_scene:
         if sc is None:
             print(f"  {scene}: every test excluded")

@@ -39,7 +39,8 @@ FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
 }
 
 // OUT/preregistration.json: the expectations in force when the folder's first run was about to render
-// (each as canonical JSON with its hash), the check's settings, the time and the revision. Written once,
+// (each as canonical JSON with its hash), the check's settings, the agreement test (`agreement`: the config's
+// block without its comments, when it has one), the time and the revision. Written once,
 // before any run, and never rewritten, --fresh included: a fresh render of the same config reproduces the
 // same data, so it cannot make an expectation fixed after that data confirmatory (a new pre-registration
 // takes a new output folder, with its own seed). `runs_exist`: the folder holds runs that this run keeps
@@ -69,10 +70,11 @@ void preregister(const json& config_source, const fs::path& out, bool runs_exist
       list.push_back(
           {{"scene", it.key()}, {"expectation", e}, {"canonical", canonical}, {"hash", hash_text(canonical)}});
     }
-  const json doc = {{"fixed_before_runs", !runs_exist},
-                    {"settings", check_settings(config_source)},
-                    {"expectations", list},
-                    {"provenance", provenance()}};
+  json doc = {{"fixed_before_runs", !runs_exist},
+              {"settings", check_settings(config_source)},
+              {"expectations", list},
+              {"provenance", provenance()}};
+  if (const json agreement = agreement_registration(config_source); !agreement.is_null()) doc["agreement"] = agreement;
   // Create-if-absent, atomically: a complete temporary file hard-linked to the name (link fails if a job
   // of the same sweep got there first; its record stands).
   const fs::path tmp = out / (".preregistration.tmp" + std::to_string(::getpid()));

@@ -3,6 +3,7 @@
 #include <set>
 
 #include "algorithm.h"
+#include "hash.h"
 #include "scene_loader.h"
 
 namespace pathlab::experiments {
@@ -264,7 +265,7 @@ std::vector<std::string> read_algorithm_list(JsonReader& r, const std::string& k
 // (analysis/check.py documents the tests). Validated here so that a typo fails when the experiment starts.
 constexpr double kCheckAlpha = 0.01, kCheckMargin = 0.10;
 constexpr int kCheckMinSpp = 4;
-constexpr double kAgreementAlpha = 0.01;  // "agreement": {alpha} (read_agreement below)
+constexpr double kAgreementAlpha = 0.01, kAgreementTolerance = 0.0;  // "agreement" (read_agreement below)
 
 void read_check(JsonReader& r, const std::set<std::string>& scene_names, const ExperimentConfig& c) {
   if (!r.has("check")) return;
@@ -355,21 +356,29 @@ json check_settings(const json& source) {
 }
 
 json agreement_settings(const json& source) {
-  json s = {{"alpha", kAgreementAlpha}};
-  if (source.is_object() && source.contains("agreement") && source["agreement"].is_object() &&
-      source["agreement"].contains("alpha"))
-    s["alpha"] = source["agreement"]["alpha"];
+  json s = {{"alpha", kAgreementAlpha}, {"tolerance", kAgreementTolerance}};
+  if (source.is_object() && source.contains("agreement") && source["agreement"].is_object())
+    for (const char* k : {"alpha", "tolerance"})
+      if (source["agreement"].contains(k)) s[k] = source["agreement"][k];
   return s;
+}
+
+json agreement_registration(const json& source) {
+  if (!source.is_object() || !source.contains("agreement")) return json();
+  json a = source["agreement"];
+  drop_free_text(a);
+  return a;
 }
 
 namespace {
 
-// "agreement": {alpha, exclude: [{scene, algorithms, regions, reason}, ...]}, read by `pathlab agreement`
-// (analysis/agreement.py documents the test). Its presence makes the driver record region means.
+// "agreement": {alpha, tolerance, exclude: [{scene, algorithms, regions, reason}, ...]}, read by `pathlab
+// agreement` (analysis/agreement.py documents the test). Its presence makes the driver record region means.
 void read_agreement(JsonReader& r, const std::set<std::string>& scene_names, ExperimentConfig& c) {
   if (!r.has("agreement")) return;
   JsonReader agreement = r.object("agreement");
   agreement.in_range("alpha", kAgreementAlpha, 1e-6, 0.5);
+  agreement.in_range("tolerance", kAgreementTolerance, 0.0, 0.01);
   if (agreement.has("exclude"))
     for (JsonReader& e : agreement.object_array("exclude")) {
       if (!scene_names.count(e.string("scene")))
@@ -449,8 +458,8 @@ std::span<const KeyDoc> experiment_keys() {
       {"`check`", "the regression check's settings (below): `alpha`, `min_spp`, `margin`, `expectations`",
        "the defaults"},
       {"`agreement`",
-       "`{\"alpha\", \"exclude\"}`: also record each run's region means in `region_means.csv`, tested by `pathlab "
-       "agreement` (below)",
+       "`{\"alpha\", \"tolerance\", \"exclude\"}`: also record each run's region means in `region_means.csv`, "
+       "tested by `pathlab agreement` (below)",
        "none"},
   };
   return keys;

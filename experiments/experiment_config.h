@@ -87,7 +87,9 @@ const json& default_expectations();
 // their tests ({alpha, margin, min_spp}, defaults filled in).
 json effective_expectations(const json& config_source);
 json check_settings(const json& config_source);
-// The agreement test's settings ({alpha}, the default filled in).
+// The agreement test's settings ({alpha, tolerance}, the defaults filled in), and what pre-registration
+// records of it: the config's "agreement" block without its comments (null without one).
 json agreement_settings(const json& config_source);
+json agreement_registration(const json& config_source);
 
 }  // namespace pathlab::experiments

@@ -30,8 +30,8 @@ struct Fnv128 {
   }
 };
 
-// The scene's JSON without its free text: every "comment" member (JsonReader skips them at any level) and the
-// top-level "purpose".
+}  // namespace
+
 void drop_free_text(json& node) {
   if (node.is_object()) {
     node.erase("comment");
@@ -40,8 +40,6 @@ void drop_free_text(json& node) {
     for (auto& value : node) drop_free_text(value);
   }
 }
-
-}  // namespace
 
 std::string hash_text(const std::string& text) {
   Fnv128 h;
@@ -54,7 +52,7 @@ std::string scene_content_hash(const fs::path& scene_file) {
   for (const auto& f : scene_dependencies(scene_file))
     if (f.extension() != ".json") objs.push_back(f);
   json scene = load_scene_json(scene_file);
-  drop_free_text(scene);
+  drop_free_text(scene);  // and the top-level "purpose"
   if (scene.is_object()) scene.erase("purpose");
   return hash_text(scene.dump() + hash_files(objs));
 }

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "config.h"
+
 namespace pathlab::experiments {
 
 std::string hash_text(const std::string& text);
@@ -18,5 +20,8 @@ std::string file_checksum(const std::filesystem::path& file);
 // files do not matter), without its free text (every "comment" and the top-level "purpose", which no reader
 // renders from), and the bytes of every OBJ it includes.
 std::string scene_content_hash(const std::filesystem::path& scene_file);
+// Removes every "comment" member, at any depth: the free text that JsonReader skips and no hash or
+// registration holds.
+void drop_free_text(json& node);
 
 }  // namespace pathlab::experiments

@@ -102,29 +102,41 @@ def region_cols(groups=16):
 
 
 def write_region_means(folder, shift=None, sampler="independent", pixel_filter="point", labels=None, seed=0,
-                       exclude=None, groups=16):
+                       exclude=None, groups=16, tolerance=None, twins=None, registered=None):
     """A synthetic agreement experiment: 4 trials, two regions, group means of each (trial, group) drawn
-    as base + N(0, 0.01) independently per label, plus shift[(label, region)] where given."""
+    as base + N(0, 0.01) independently per label, plus shift[(label, region)] where given. twins = {B: (A,
+    r)}: label B's group means are A's (before A's shift) times 1 + r (1 + N(0, 0.1)), the same paths rounded
+    otherwise. registered: the manifest's preregistration.json (with "agreement": the test registered)."""
     import random
     rng = random.Random(seed)
     labels = labels or {"v0.75": "v0.75", "v1.1": "v1.1", "bdpt": "bdpt"}
     shift = shift or {}
+    twins = twins or {}
+    drawn = {}
     with open(os.path.join(folder, "region_means.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, region_cols(groups))
         w.writeheader()
         for label, alg in labels.items():
             for trial in range(4):
                 for region, base in (("image", 0.5), ("light", 11.0)):
-                    means = [base * (1 + 0.01 * g) + rng.gauss(0.0, 0.01) + shift.get((label, region), 0.0)
-                             for g in range(groups)]
+                    if label in twins:
+                        a, r = twins[label]
+                        noise = drawn[(a, trial, region)]
+                        noise = [x * (1 + r * (1 + rng.gauss(0.0, 0.1))) for x in noise]
+                    else:
+                        noise = [base * (1 + 0.01 * g) + rng.gauss(0.0, 0.01) for g in range(groups)]
+                    drawn[(label, trial, region)] = noise
+                    means = [x + shift.get((label, region), 0.0) for x in noise]
                     row = dict(scene="cornell-box", algorithm=alg, label=label, sampler=sampler, spp=64, trial=trial,
                                seed=trial, region=region, pixels=160, mean=sum(means) / groups, reference_mean=base,
                                fingerprint=f"{label}-{trial}")
                     row.update({f"group{g}": v for g, v in enumerate(means)})
                     w.writerow(row)
     with open(os.path.join(folder, "manifest.json"), "w") as f:
-        agreement = {"alpha": 0.01, **({"exclude": exclude} if exclude else {})}
-        json.dump({"complete": True, "config": {"pixel_filter": pixel_filter, "agreement": agreement}}, f)
+        agreement = {"alpha": 0.01, **({"tolerance": tolerance} if tolerance is not None else {}),
+                     **({"exclude": exclude} if exclude else {})}
+        json.dump({"complete": True, "config": {"pixel_filter": pixel_filter, "agreement": agreement},
+                   **({"preregistration": registered} if registered is not None else {})}, f)
 
 
 def write_exr(path, values):

@@ -94,6 +94,72 @@ class AgreementTest(unittest.TestCase):
             self.assertEqual(len(r.stderr.strip().splitlines()), 1)
             self.assertIn("label v9", r.stderr)
 
+    def test_a_tolerance_passes_rounding_and_still_flags_a_bias(self):
+        # v0.5 and v0.75 on Lambertian surfaces: the same paths, weights rounded otherwise (relative 1e-7 here).
+        # Their paired differences hold no Monte Carlo noise, so E d = 0 is rejected at a 1e-7 offset; the
+        # minimum-effect test of |E d| <= 1e-5 m holds it, and still flags a bias of 1e-3 of the mean.
+        labels = {"v0.75": "v0.75", "v0.5": "v0.5", "v1.1": "v1.1"}  # a twin after its original
+        twins = {"v0.5": ("v0.75", 1e-7)}
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, labels=labels, twins=twins)
+            r = run("agreement", d)
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertIn("cornell-box image: v0.5 - v0.75", r.stdout)
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, labels=labels, twins=twins, tolerance=1e-5)
+            r = run("agreement", d)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("paired t of a minimum effect (null: |E d| <= 1e-05 of the region mean", r.stdout)
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, labels=labels, twins=twins, tolerance=1e-5, shift={("v0.5", "light"): 11e-3})
+            r = run("agreement", d)
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertIn("cornell-box light: v0.5 - v0.75", r.stdout)
+
+    def test_minimum_effect_p(self):
+        from analysis import agreement
+        from analysis.stats import t_sf
+        d = [0.1 * k for k in range(-5, 6)] + [0.05]
+        mean, se, t, p = agreement.paired_t(d)
+        self.assertEqual(agreement.paired_t(d, 0.0)[3], p)
+        # |mean| within the bound: p = 1; beyond it: twice the one-sided tail of the excess.
+        self.assertEqual(agreement.paired_t(d, abs(mean))[3], 1.0)
+        shifted = [x + 1.0 for x in d]
+        m2, se2, _, p2 = agreement.paired_t(shifted, 0.5)
+        self.assertAlmostEqual(p2, 2 * t_sf((m2 - 0.5) / se2, len(d) - 1), places=12)
+        self.assertLess(p2, agreement.paired_t(shifted, 0.8)[3])
+        # At the null's boundary the rejection rate is alpha / 2 (one side's tail), below alpha.
+        import random
+        rng = random.Random(3)
+        rejected = sum(agreement.paired_t([0.2 + rng.gauss(0, 1) for _ in range(64)], 0.2)[3] < 0.05
+                       for _ in range(4000))
+        self.assertLess(rejected / 4000, 0.05)
+        self.assertGreater(rejected / 4000, 0.015)
+
+    def test_the_test_is_compared_with_its_registration(self):
+        test = {"alpha": 0.01, "tolerance": 1e-5}
+        stamp = {"git_revision": "abc", "time_utc": "2026-12-21T00:00:00Z"}
+        cases = [
+            (None, "registration: not recorded"),
+            ({"fixed_before_runs": True, "agreement": dict(test), "provenance": stamp},
+             "registration: confirmatory: the test (alpha, tolerance, exclusions) registered before the runs "
+             "(revision abc, 2026-12-21T00:00:00Z)"),
+            ({"fixed_before_runs": True, "agreement": {**test, "comment": "why", "tolerance": 1e-5},
+              "provenance": stamp}, "registration: confirmatory"),
+            ({"fixed_before_runs": True, "agreement": {"alpha": 0.01, "tolerance": 1e-4}, "provenance": stamp},
+             "registration: post hoc: the test differs from the one registered before the runs"),
+            ({"fixed_before_runs": False, "agreement": dict(test), "provenance": stamp},
+             "registration: post hoc: the folder's runs came before the test was registered"),
+        ]
+        for registered, line in cases:
+            with tempfile.TemporaryDirectory() as d:
+                write_region_means(d, tolerance=1e-5, registered=registered)
+                r = run("agreement", d)
+                self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+                self.assertIn(line, r.stdout)
+                post_hoc = "post hoc" in line
+                self.assertEqual("(post hoc: see the registration) at family-wise" in r.stdout, post_hoc, r.stdout)
+
     def test_student_t_two_sided(self):
         from analysis import agreement
         self.assertAlmostEqual(agreement.t_two_sided_p(2.228139, 10), 0.05, places=5)

@@ -94,4 +94,55 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   EXPECT_EQ(check(out, &log), 0) << log;
 }
 
+// An agreement experiment registers its test too: the config's "agreement" block without its comments.
+// `pathlab agreement` calls it confirmatory while the block in force is the registered one (comments
+// aside), and post hoc once the test is edited after the runs.
+TEST(Preregistration, TheAgreementTestIsRegisteredWithItsRuns) {
+  const fs::path dir = test::scratch_dir("prereg_agreement");
+  const fs::path exp = dir / "exp.json", out = dir / "out";
+  const std::string run =
+      test::kBinary + " experiment " + exp.string() + " --out " + out.string() + " --cache " + (dir / "c").string();
+  const json test_block = {{"alpha", 0.01},
+                           {"tolerance", 1e-5},
+                           {"exclude",
+                            {{{"scene", "cornell-box"},
+                              {"algorithms", {"v0.75"}},
+                              {"regions", {"light"}},
+                              {"reason", "a reason"},
+                              {"comment", "free text"}}}}};
+  auto agreement_config = [&](json block) {
+    json c = config(json::array({kHolds}));
+    c["spp"] = {16};
+    c["trials"] = 2;
+    c["pixel_filter"] = "point";
+    c["agreement"] = std::move(block);
+    return c;
+  };
+  json commented = test_block;
+  commented["comment"] = "why this tolerance";
+  std::ofstream(exp) << agreement_config(commented).dump(2);
+  ASSERT_EQ(test::run_command(run), 0);
+  const json pre = load_json_file(out / "preregistration.json");
+  json expected = test_block;
+  expected["exclude"][0].erase("comment");
+  EXPECT_EQ(pre["agreement"], expected);
+  std::string log;
+  EXPECT_EQ(test::run_command(test::kBinary + " agreement " + out.string(), &log), 0) << log;
+  EXPECT_NE(log.find("registration: confirmatory: the test (alpha, tolerance, exclusions) registered before the runs"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("null: |E d| <= 1e-05 of the region mean"), std::string::npos) << log;
+
+  json edited = test_block;
+  edited["tolerance"] = 1e-3;
+  std::ofstream(exp) << agreement_config(edited).dump(2);
+  ASSERT_EQ(test::run_command(run), 0);  // every run reused: the tolerance changes no render
+  EXPECT_EQ(load_json_file(out / "preregistration.json")["agreement"], expected);
+  EXPECT_EQ(test::run_command(test::kBinary + " agreement " + out.string(), &log), 0) << log;
+  EXPECT_NE(log.find("registration: post hoc: the test differs from the one registered before the runs"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("(post hoc: see the registration)"), std::string::npos) << log;
+}
+
 }  // namespace pathlab::experiments
