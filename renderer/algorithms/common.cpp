@@ -66,7 +66,7 @@ std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const Shadi
   const Vec3 wi = x.frame.to_local(ls->wi);
   const Color f = bsdf_eval(*x.material, x.wo_local, wi);
   if (is_black(f) || wi.z() <= 0.0f) return std::nullopt;  // no contribution: no shadow ray
-  return DirectLightSample{f * ls->Le * (wi.z() / ls->pdf), ls->pdf, bsdf_pdf(*x.material, x.wo_local, wi),
+  return DirectLightSample{f * ls->Le * (wi.z() / ls->pdf), ls->pdf, bsdf_pdf(*x.material, x.wo_local, wi), ls->wi,
                            scene.shadow_ray(x.hit, *ls)};
 }
 

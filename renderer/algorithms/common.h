@@ -55,10 +55,13 @@ std::optional<DirectionSample> sample_projected_solid_angle(PathContext& ctx, co
 // without drawing any), unoccluded traces its shadow ray. An algorithm draws its
 // BRDF sample between the two, so that the two samples' arithmetic, independent of each other, runs
 // back to back instead of on either side of a ray query; the random numbers are drawn in the same order.
+// wi is the direction from x to the sample, the one at which pdf_brdf (and any other density of the B
+// strategy, such as guided's) is evaluated; the shadow ray's own direction runs between the two offset ends.
 struct DirectLightSample {
   Color value;
   float pdf_light;
   float pdf_brdf;
+  Vec3 wi;
   Ray shadow;
 };
 std::optional<DirectLightSample> draw_direct_light(PathContext& ctx, const ShadingPoint& x);

@@ -231,7 +231,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto ls = draw_direct_light(ctx, x);
     const auto b = sample_mixture(ctx, x, g);
     if (ls && unoccluded(ctx, *ls)) {
-      const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->shadow.d);
+      const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->wi);
       L += ls->value * mis_weight(ls->pdf_light, p_b, m_p.mis.heuristic);
     }
     if (!b) return L;

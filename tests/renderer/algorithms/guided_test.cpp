@@ -7,6 +7,7 @@
 
 #include <numeric>
 
+#include "algorithms/common.h"
 #include "scene_loader.h"
 #include "test_util.h"
 
@@ -82,6 +83,37 @@ TEST(GuidedSchedule, IterationsDoubleAndTheLastTakesTheRest) {
     EXPECT_LE(t, 1.0);
     std::cout << (latest ? "latest" : "average") << " rate: " << done << " spp in " << t << " s of 1 s\n";
   }
+}
+
+// The MIS weight of a light sample needs the density B would give its direction: the BRDF's (pdf_brdf) and,
+// in guided, the guide's, both at DirectLightSample::wi, the direction from x to the sample. It is that
+// direction exactly (pdf_brdf is the BRDF's density there, bit for bit), and not the shadow ray's, which
+// runs between the two offset ends and differs from it by about 1e-5 rad here: near a D-tree cell's edge
+// the guide's density would differ between the two, and the weights of one direction would not sum to 1.
+TEST(Guided, TheLightSampleNamesTheDirectionOfItsBDensities) {
+  const Scene scene = small_scene("cornell-glossy", 16);
+  const auto sampler = create_sampler({"independent", json::object()}, {5, 0, 1});
+  PathCounters counters;
+  algorithms::PathContext ctx{scene, *sampler, counters};
+  int samples = 0, shifted = 0;
+  for (int i = 0; i < 4000; ++i) {
+    sampler->start_pixel_sample(static_cast<std::uint64_t>(i), 0);
+    const Vec2 u = sampler->next_2d();
+    const Ray ray = scene.camera().generate_ray(u.x() * 16.0f, u.y() * 16.0f, 16, 16);
+    const auto hit = scene.intersect(ray, true);
+    if (!hit || scene.is_emitter(*hit)) continue;
+    const auto x = algorithms::make_shading_point(scene, *hit, -ray.d);
+    const auto ls = algorithms::draw_direct_light(ctx, x);
+    if (!ls) continue;
+    ++samples;
+    EXPECT_NEAR(ls->wi.norm(), 1.0f, 1e-6f);
+    EXPECT_EQ(ls->pdf_brdf, bsdf_pdf(*x.material, x.wo_local, x.frame.to_local(ls->wi)));
+    const float angle = std::acos(std::clamp(ls->wi.dot(ls->shadow.d), -1.0f, 1.0f));
+    EXPECT_LT(angle, 1e-3f);
+    shifted += ls->wi != ls->shadow.d;
+  }
+  EXPECT_GT(samples, 1000);
+  EXPECT_GT(shifted, samples / 2);  // the two directions differ for most samples
 }
 
 TEST(Guided, RenderStatsListTheIterationsAndTheTree) {
