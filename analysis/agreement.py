@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""pathlab agreement DIR [--pair A,B]: does every algorithm agree with every other, region by region?
+"""pathlab agreement DIR [--pair A,B] [--tolerance TAU]: does every algorithm agree with every other, region
+by region?
 
 Every unbiased algorithm, with every sampler, has the same expected value for each pixel, so for each region
 of a scene (the whole image, the pixels whose primary ray through the pixel centre hits one shape, the
@@ -35,7 +36,8 @@ rounding (1e-7 of the mean) and far below the bugs the test is for (0.06% of the
 The test's registration: the driver records the config's "agreement" block, without its comments, in
 preregistration.json before the folder's first run. The script compares it with the block in force and says
 whether the test (alpha, tolerance, exclusions) is the registered one, and a verdict of a test changed after
-the runs is printed as post hoc.
+the runs is printed as post hoc. `--tolerance TAU` tests with another tolerance: an exploratory analysis, whose
+verdict is printed as post hoc.
 
 Some tests cannot hold, and the experiment says which and why ("agreement": {"exclude": [{scene,
 algorithms, regions, reason}]}): an algorithm that cannot sample a delta lobe (v0.5 renders mirrors black),
@@ -278,7 +280,11 @@ def parse_args(argv=None):
     ap.add_argument("--pair", type=label_pair, help="only the tests of these two labels, A,B")
     ap.add_argument("--markdown", action="store_true", help="the tests as Markdown tables (for a results README)")
     ap.add_argument("--scene", help="with --markdown: only this scene's tests")
+    ap.add_argument("--tolerance", type=float,
+                    help="test with this tolerance instead of the experiment's (an exploratory, post hoc analysis)")
     a = ap.parse_args(argv)
+    if a.tolerance is not None and not 0.0 <= a.tolerance <= 0.01:
+        fail(f"pathlab agreement: --tolerance: expected a number in [0, 0.01], got {a.tolerance:g}")
     if a.scene is not None and not a.markdown:
         fail("pathlab agreement: --scene: expected a scene name, with --markdown")
     return a
@@ -289,6 +295,9 @@ def main(argv=None):
     folder, pair, markdown, only_scene = a.dir, a.pair, a.markdown, a.scene
     manifest, config, alpha, tolerance, rows, groups = load(folder)
     confirmatory, registered = registration(manifest, config)
+    if a.tolerance is not None and a.tolerance != tolerance:
+        tolerance = a.tolerance
+        confirmatory, registered = False, f"post hoc: --tolerance {tolerance:g} given instead of the experiment's"
     data, algorithm, means = collect(rows, groups)
     if pair:
         for label in pair:

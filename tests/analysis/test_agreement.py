@@ -116,6 +116,18 @@ class AgreementTest(unittest.TestCase):
             self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
             self.assertIn("cornell-box light: v0.5 - v0.75", r.stdout)
 
+    def test_a_tolerance_from_the_command_line_is_post_hoc(self):
+        labels = {"v0.75": "v0.75", "v0.5": "v0.5", "v1.1": "v1.1"}
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, labels=labels, twins={"v0.5": ("v0.75", 1e-7)})
+            r = run("agreement", d, "--tolerance", "1e-5")
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("registration: post hoc: --tolerance 1e-05 given instead of the experiment's", r.stdout)
+            self.assertIn("(post hoc: see the registration)", r.stdout)
+            r = run("agreement", d, "--tolerance", "0.5")
+            self.assertEqual(r.returncode, 2)
+            self.assertEqual(r.stderr.strip(), "pathlab agreement: --tolerance: expected a number in [0, 0.01], got 0.5")
+
     def test_minimum_effect_p(self):
         from analysis import agreement
         from analysis.stats import t_sf
