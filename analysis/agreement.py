@@ -26,9 +26,10 @@ level alpha ("agreement": {"alpha"}, default 0.01) by Sidak's correction: a test
 below 1 - (1 - alpha)^(1/m).
 
 A tolerance ("agreement": {"tolerance": tau}, default 0) makes each test one of a minimum effect: the null
-hypothesis is |E d| <= tau m (m the mean of the two labels' region means), the alternative |E d| > tau m, and
-p = min(1, 2 P(T >= (|mean d| - tau m) / se)), which is the two-sided p above at tau = 0 and has size at most
-alpha at every point of the null. It is for pairs of labels that trace the same paths under a trial's common
+hypothesis is |E d| <= tau m (m the mean of the two labels' region means), the alternative |E d| > tau m, the
+statistic t = (|mean d| - tau m) / se with the sign of mean d (0 within the tolerance; every t printed and in
+agreement.csv is this one), and p = min(1, 2 P(T >= t)), which is the two-sided p above at tau = 0 and has size
+at most alpha at every point of the null. It is for pairs of labels that trace the same paths under a trial's common
 random numbers (v0.5 and v0.75 on Lambertian surfaces, where BRDF sampling is cosine sampling): their
 differences hold no Monte Carlo noise, only rounding, which a test of E d = 0 resolves. tau is set far above
 rounding (1e-7 of the mean) and far below the bugs the test is for (0.06% of the image).
@@ -68,18 +69,20 @@ def t_two_sided_p(t, dof):
 
 def paired_t(d, bound=0.0):
     """(mean, standard error, t, p) of the paired differences d; t = 0 and p = 1 when every d is 0. With a
-    bound b > 0, p is that of the minimum-effect test of |E d| <= b: min(1, 2 P(T >= (|mean| - b) / se))."""
+    bound b > 0 the test is the minimum-effect test of |E d| <= b: t = (|mean| - b) / se with the sign of the
+    mean (0 within the bound) and p = min(1, 2 P(T >= t))."""
     n = len(d)
     mean = sum(d) / n
     var = sum((x - mean) ** 2 for x in d) / (n - 1)
     se = math.sqrt(var / n)
     if se == 0.0:
-        return mean, 0.0, (0.0 if mean == 0.0 else math.copysign(math.inf, mean)), (1.0 if abs(mean) <= bound else 0.0)
-    t = mean / se
+        beyond = abs(mean) > bound
+        return mean, 0.0, (math.copysign(math.inf, mean) if beyond else 0.0), (0.0 if beyond else 1.0)
     if bound == 0.0:
+        t = mean / se
         return mean, se, t, t_two_sided_p(t, n - 1)
-    excess = (abs(mean) - bound) / se
-    return mean, se, t, (1.0 if excess <= 0.0 else min(1.0, 2.0 * t_sf(excess, n - 1)))
+    excess = max(0.0, (abs(mean) - bound) / se)
+    return mean, se, math.copysign(excess, mean), (1.0 if excess == 0.0 else min(1.0, 2.0 * t_sf(excess, n - 1)))
 
 
 def load(folder):
