@@ -347,20 +347,22 @@ json effective_expectations(const json& source) {
   return default_expectations();
 }
 
+namespace {
+// The defaults, each replaced by the value the config's `block` gives for its key.
+json settings_of(const json& source, const char* block, json defaults) {
+  if (source.is_object() && source.contains(block) && source[block].is_object())
+    for (auto& [key, value] : defaults.items())
+      if (source[block].contains(key)) value = source[block][key];
+  return defaults;
+}
+}  // namespace
+
 json check_settings(const json& source) {
-  json s = {{"alpha", kCheckAlpha}, {"margin", kCheckMargin}, {"min_spp", kCheckMinSpp}};
-  if (source.is_object() && source.contains("check") && source["check"].is_object())
-    for (const char* k : {"alpha", "margin", "min_spp"})
-      if (source["check"].contains(k)) s[k] = source["check"][k];
-  return s;
+  return settings_of(source, "check", {{"alpha", kCheckAlpha}, {"margin", kCheckMargin}, {"min_spp", kCheckMinSpp}});
 }
 
 json agreement_settings(const json& source) {
-  json s = {{"alpha", kAgreementAlpha}, {"tolerance", kAgreementTolerance}};
-  if (source.is_object() && source.contains("agreement") && source["agreement"].is_object())
-    for (const char* k : {"alpha", "tolerance"})
-      if (source["agreement"].contains(k)) s[k] = source["agreement"][k];
-  return s;
+  return settings_of(source, "agreement", {{"alpha", kAgreementAlpha}, {"tolerance", kAgreementTolerance}});
 }
 
 json agreement_registration(const json& source) {
