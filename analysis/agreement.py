@@ -56,7 +56,7 @@ import os
 import sys
 
 from .stats import t_sf
-from .results import ArgumentParser, fail, load_json
+from .results import ArgumentParser, fail, load_json, read_rows, verify_files
 from .catalog import Catalog
 
 
@@ -109,14 +109,18 @@ def load(folder):
         tolerance = float(settings.get("tolerance", defaults.get("tolerance", 0.0)))
     except (ValueError, KeyError, TypeError, AttributeError) as e:
         fail(f"pathlab agreement: {manifest_path}: /catalog: expected the renderer's facts, got {e}")
-    with open(path, newline="") as f:
-        reader = csv.DictReader(f)
-        rows = list(reader)
+    try:
+        verify_files(folder, manifest)
+        rows, header = read_rows(path, numeric=lambda column: column.startswith("group"))
+    except ValueError as e:
+        fail(f"pathlab agreement: {e}")
     # The pixel groups per region are the file's columns group0, group1, ... (the driver writes as many as it
     # partitions pixels into).
     groups = 0
-    while f"group{groups}" in (reader.fieldnames or []):
+    while f"group{groups}" in header:
         groups += 1
+    if rows and any(c not in header for c in ("scene", "region", "label", "algorithm", "sampler")):
+        fail(f"pathlab agreement: {path}: line 1: expected the columns scene, region, label, algorithm and sampler")
     if groups < 2:
         fail(f"pathlab agreement: {path}: expected the columns group0, group1, ... of at least two pixel groups")
     independent = catalog.pixel_independent_samplers()

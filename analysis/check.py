@@ -47,12 +47,13 @@ interval, from the reference-noise-corrected MSE; an unbiased algorithm with ind
 import collections
 import contextlib
 import io
+import json
 import math
 import sys
 
 from .results import ArgumentParser, fail, open_results
 from .catalog import Catalog
-from .stats import (bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedness,
+from .stats import (EXACT_WILCOXON_MAX, bootstrap_ratio, holm, slope_fit, t_quantile, t_sf, unbiasedness,
                    wilcoxon_less, wilcoxon_two_sided)
 
 # --- the data -----------------------------------------------------------------------------------------
@@ -160,10 +161,22 @@ def log_differences(values):
 
 # --- the check ------------------------------------------------------------------------------------------
 
-# Two arms whose MSEs agree within this factor in every pair give the same estimate: their comparison cannot
-# fail, whatever its metric (a ray-count ratio, a margin), and is reported as uninformative.
+# Two arms whose MSEs agree within this factor in at least SAME_SHARE of their pairs are the same estimate: a
+# comparison of them cannot fail, whatever its metric (a ray-count ratio, a margin), and is reported as
+# uninformative; an expectation on one of them repeats the other's (a duplicate, counted once).
 SAME_ESTIMATE = 0.01
+SAME_SHARE = 0.99
+# A band or margin more than this many times wider than what the design resolves cannot fail either.
+TOO_WIDE = 5.0
 POWER = 0.8
+
+
+def same_estimate(d_mse):
+    """Whether pairs of log MSE ratios say the two arms are the same estimate."""
+    if not d_mse:
+        return False
+    same = sum(1 for x in d_mse if abs(x) < math.log(1.0 + SAME_ESTIMATE))
+    return same >= SAME_SHARE * len(d_mse)
 
 
 # One verdict of report(): the test's outcome ("holds", "FAILED", "uninformative"), its family, what it
@@ -175,8 +188,10 @@ class Test:
     """One test of one expectation on one compared pair: what it claims, its p-value, its effect, its notes,
     and whether it can inform (its arms differ somewhere)."""
 
-    def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False, estimate=None):
-        self.scene, self.key, self.expectation = scene, key, expectation
+    def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False, estimate=None,
+                 arms=()):
+        self.scene, self.key, self.expectation, self.arms = scene, key, expectation, tuple(arms)
+        self.duplicate_of = None  # the Test this one repeats (the same test on the same estimates)
         self.what, self.p, self.effect, self.notes, self.uninformative = what, p, effect, list(notes), uninformative
         # (statistic, value, interval low, interval high): the effect as numbers (no interval: None, None)
         self.estimate = estimate
@@ -203,9 +218,10 @@ def paired_notes(d, d_mse, p, alpha):
     n = sum(1 for x in d if x != 0.0)
     if n and p <= 2.0 ** -n * (1 + 1e-9):
         notes.append(f"p at its floor 2^-{n}: every one of the {n} pairs favours the claim")
-    same = bool(d_mse) and max(abs(x) for x in d_mse) < math.log(1.0 + SAME_ESTIMATE)
+    same = same_estimate(d_mse)
     if same:
-        notes.append(f"uninformative: the two arms' MSEs agree within {100 * SAME_ESTIMATE:g}% in every pair")
+        notes.append(f"uninformative: the two arms are the same estimate (their MSEs agree within"
+                     f" {100 * SAME_ESTIMATE:g}% in at least {100 * SAME_SHARE:g}% of the pairs)")
     return notes, same
 
 
@@ -237,7 +253,7 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                             f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
                             f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
                             f"{len(d)} pairs" + (f"; {basis}" if basis else ""), notes, same,
-                            (f"{what} ratio", ratio[0], ratio[1], ratio[2])))
+                            (f"{what} ratio", ratio[0], ratio[1], ratio[2]), arms=(e["a"], e["b"])))
     elif kind == "not_worse":
         margin = e.get("margin", margin_default)
         for b in e["than"]:
@@ -247,11 +263,16 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                 shifted = [x - math.log(1.0 + margin) for x in d]
                 p = wilcoxon_less(shifted)
                 notes, same = paired_notes(shifted, d, p, alpha)
+                shift = detectable(shifted, alpha)
+                if not same and math.log(1.0 + margin) > TOO_WIDE * shift:
+                    notes.append(f"uninformative: the margin ({100 * margin:g}%) is more than {TOO_WIDE:g} times the"
+                                 f" {100 * (math.exp(shift) - 1.0):.3g}% shift the design resolves")
+                    same = True
                 out.append(Test(scene, key, e,
                                 f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
                                 f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
                                 + (f"; {basis}" if basis else ""), notes, same,
-                                ("MSE ratio", ratio[0], ratio[1], ratio[2])))
+                                ("MSE ratio", ratio[0], ratio[1], ratio[2]), arms=(e["a"], b)))
     elif kind == "unbiased":
         for a in e["algorithms"]:
             groups = runs.bias_groups(scene, a)
@@ -266,14 +287,14 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                          f" noisiest spp, {3 * min(ses):.2g} at the least noisy"]
                 out.append(Test(scene, key, e, f"{scene}: {a} is unbiased", p,
                                 f"chi-square {stat:.3g} on {k} spp points (the trials' mean error at each,"
-                                " standardized)", notes, estimate=("chi-square", stat, None, None)))
+                                " standardized)", notes, estimate=("chi-square", stat, None, None), arms=(a,)))
     elif kind == "slope":
         # The band as given, or as the expected slope +/- a margin.
         lo, hi = e["band"] if "band" in e else (e["expected"] - e.get("margin", 0.05), e["expected"] + e.get("margin", 0.05))
         band_text = (f"[{lo}, {hi}]" if "band" in e else f"{e['expected']:g} +/- {e.get('margin', 0.05):g}")
         for a in e["algorithms"]:
             pts, basis = runs.slope_points(scene, a)
-            if pts and len(pts) > 2:
+            if pts and len(pts) > 2 and len({x for x, _ in pts}) > 1:
                 b, se, dof = slope_fit(pts)
                 p = max(t_sf((b - lo) / se, dof), t_sf((hi - b) / se, dof))
                 half = t_quantile(0.025, dof) * se
@@ -282,10 +303,44 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                          f" (alpha = {alpha:g}, power {POWER:g})"]
                 if resolvable > (hi - lo) / 2:
                     notes.append("the design cannot resolve this band: more runs, or a wider margin")
+                wide = (hi - lo) / 2 > TOO_WIDE * resolvable
+                if wide:
+                    notes.append(f"uninformative: the band is more than {TOO_WIDE:g} times wider than the design"
+                                 " resolves")
                 out.append(Test(scene, key, e, f"{scene}: {a} RMSE slope in {band_text}", p,
-                                f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}], {len(pts)} runs"
-                                + (f"; {basis}" if basis else ""), notes, estimate=("slope", b, b - half, b + half)))
+                                f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}] (95% t interval of the"
+                                f" least-squares slope), {len(pts)} runs"
+                                + (f"; {basis}" if basis else ""), notes, wide, ("slope", b, b - half, b + half),
+                                arms=(a,)))
     return out
+
+
+def mark_duplicates(runs, tests):
+    """Marks each test that repeats an earlier one (duplicate_of): the same kind and settings, on arms that are
+    the same estimates (same_estimate over their pairs), in the same scene. The confirmatory come first, so a
+    duplicate of a confirmatory test is the other one."""
+    same = {}
+
+    def representative(scene, label):
+        for other in runs.res.labels(scene):
+            if other == label or runs.label(scene, other) == runs.label(scene, label):
+                return runs.label(scene, label)
+            key = (scene, other, label)
+            if key not in same:
+                d, _ = runs.pairs(scene, other, label)
+                same[key] = bool(d) and same_estimate(d)
+            if same[key]:
+                return runs.label(scene, other)
+        return runs.label(scene, label)
+
+    seen = {}
+    for t in sorted(tests, key=lambda t: t.status != "confirmatory"):
+        rest = {k: v for k, v in substance(t.expectation).items() if k not in ("a", "b", "than", "algorithms")}
+        signature = (t.scene, json.dumps(rest, sort_keys=True), tuple(representative(t.scene, a) for a in t.arms))
+        if signature in seen:
+            t.duplicate_of = seen[signature]
+        else:
+            seen[signature] = t
 
 
 def reference_lines(references, scenes):
@@ -310,10 +365,17 @@ def substance(expectation):
     return expectation
 
 
-def registration(manifest):
-    """(settings, list of (scene key, expectation)) fixed before the runs, or (None, None) with the reason
-    there is none: the folder was rendered before pre-registration existed, or its runs came first."""
-    pre = manifest.get("preregistration")
+def registration(res):
+    """(settings, list of (scene key, expectation)) fixed before the runs, or (None, reason) when there is none:
+    the folder was rendered before pre-registration existed, or its runs came first. The registration is the
+    first one the folder's history (registrations.jsonl) records for the runs' seed, else preregistration.json:
+    a registration made again on the same seed is post hoc, since the same seed gives the same data."""
+    seed = int((res.manifest.get("config") or {}).get("seed", 0) or 0)
+    pre = next((line["registration"] for line in res.registrations
+                if isinstance(line, dict) and isinstance(line.get("registration"), dict)
+                and int(line.get("seed", -1)) == seed), None)
+    if pre is None:
+        pre = res.manifest.get("preregistration")
     if not isinstance(pre, dict) or "expectations" not in pre:
         why = (pre or {}).get("damaged") if isinstance(pre, dict) else None
         return None, why or "rendered before pre-registration existed"
@@ -321,6 +383,18 @@ def registration(manifest):
         return None, "its runs existed before its expectations were registered"
     return pre.get("settings", {}), [(x.get("scene"), substance(x.get("expectation"))) for x in pre["expectations"]
                                      if isinstance(x, dict)]
+
+
+def history_line(res):
+    """What the registration history says, in one line (None without one)."""
+    lines = [x for x in res.registrations if isinstance(x, dict)]
+    if not lines:
+        return None
+    first = lines[0]
+    events = collections.Counter(x.get("event", "?") for x in lines)
+    return (f"  registration history (registrations.jsonl): {len(lines)} line{'s' if len(lines) != 1 else ''} ("
+            + ", ".join(f"{n} {e}" for e, n in sorted(events.items())) + f"); the first: {first.get('event')} at"
+            f" {first.get('time_utc')}, revision {first.get('git_revision')}, seed {first.get('seed')}")
 
 
 def finding_pairs(algorithms):
@@ -448,16 +522,23 @@ def report(folder, include_post_hoc=False):
     margin = float(settings["margin"])
     runs = Runs(res, int(settings["min_spp"]))
     expectations = res.manifest.get("expectations") or config.get("expectations") or fallback["expectations"]
-    registered_settings, registered = registration(res.manifest)
+    registered_settings, registered = registration(res)
     scenes = res.scenes()
     print(f"pathlab check: experiment {res.name}, revision {res.revision}")
     if not res.manifest.get("expectations") and not config.get("expectations"):
         print("  the manifest records no expectations: the built renderer's defaults (pathlab catalog) are tested")
     unit = "(time budget, trial)" if res.equal_time else f"(spp >= {runs.min_spp}, trial)"
-    print(f"  paired exact Wilcoxon signed-rank and TOST slope tests over {unit} pairs, Holm-corrected at"
+    print(f"  beats: one-sided Wilcoxon signed-rank test of the log MSE ratios over {unit} pairs (exact up to"
+          f" {EXACT_WILCOXON_MAX} pairs, else its normal approximation); not_worse: the same test of the log ratios"
+          " shifted by the margin; slope: two one-sided t-tests of the least-squares slope against the band;"
+          " unbiased: a chi-square of the trials' standardized mean errors. Intervals of ratios: BCa bootstrap 95%"
+          " intervals of the geometric mean ratio over the pairs. Holm-corrected at"
           f" family-wise alpha = {alpha} within each family (confirmatory; post hoc)")
     print("  errors are each run's MSE less the reference's own noise (mse_corrected; references use the independent"
           " sampler), raw where a comparison says so")
+    history = history_line(res)
+    if history:
+        print(history)
     if registered_settings is None:
         print(f"  no pre-registration ({registered}): every expectation is post hoc")
         registered = []
@@ -474,6 +555,7 @@ def report(folder, include_post_hoc=False):
     for t in tests:
         if registered and (t.key, substance(t.expectation)) in registered:
             t.status = "confirmatory"
+    mark_duplicates(runs, tests)
     families = {"confirmatory": [t for t in tests if t.status == "confirmatory"],
                 "post hoc": [t for t in tests if t.status == "post hoc"]}
     verdicts = {}
@@ -489,6 +571,13 @@ def report(folder, include_post_hoc=False):
         for t in nulls:
             padj = min(1.0, t.p * len(nulls))
             verdicts[id(t)] = ("holds" if padj >= alpha else "FAILED", padj)
+    # A duplicate keeps its own figures and counts once, as the test it repeats (kept in its family's Holm
+    # correction, which only makes the others more conservative).
+    for t in tests:
+        if t.duplicate_of is not None:
+            verdicts[id(t)] = ("duplicate", verdicts[id(t)][1])
+            t.notes.append(f"duplicate: the same test on the same estimates as \"{t.duplicate_of.what}\""
+                           f" [{t.duplicate_of.status}]; it counts once, as that one")
     print()
     for t in tests:
         verdict, padj = verdicts[id(t)]
@@ -523,26 +612,30 @@ def report(folder, include_post_hoc=False):
     rows = [Row(verdicts[id(t)][0], t.status, t.what, t.effect, t.p, verdicts[id(t)][1], t) for t in tests]
     for t in tests:
         if verdicts[id(t)][0] != "holds":
-            print(f"{'FAILED' if verdicts[id(t)][0] == 'FAILED' else 'UNINFORMATIVE'} [{t.status}]: {t.what}")
+            print(f"{verdicts[id(t)][0].upper()} [{t.status}]: {t.what}")
 
     def count(family):
         held = sum(1 for t in family if verdicts[id(t)][0] == "holds")
         un = sum(1 for t in family if verdicts[id(t)][0] == "uninformative")
-        return held, un, len(family) - held - un
+        dup = sum(1 for t in family if verdicts[id(t)][0] == "duplicate")
+        return held, un, dup, len(family) - held - un - dup
 
-    deciding = tests if include_post_hoc else families["confirmatory"]
+    # Only informative tests, each once, decide: an uninformative test could not have failed, and a duplicate
+    # is counted as the test it repeats.
+    deciding = [t for t in (tests if include_post_hoc else families["confirmatory"])
+                if verdicts[id(t)][0] in ("holds", "FAILED")]
     parts = []
     for name, family in families.items():
-        held, un, failed = count(family)
+        held, un, dup, failed = count(family)
         parts.append(f"{name}: {held} of {len(family)} hold" + (f", {un} uninformative" if un else "")
-                     + (f", {failed} not shown" if failed else ""))
+                     + (f", {dup} duplicates" if dup else "") + (f", {failed} not shown" if failed else ""))
     summary = (f"pathlab check: {'; '.join(parts)} (Holm, family-wise alpha = {alpha}; "
                + ("every expectation decides the exit status)" if include_post_hoc
                   else "the confirmatory decide the exit status; --include-post-hoc for all)"))
     print(summary)
     if not deciding:
-        print("pathlab check: no confirmatory expectation: nothing was fixed before these runs"
-              " (--include-post-hoc judges the post hoc ones)")
+        print("pathlab check: no informative confirmatory expectation: nothing informative was fixed before these"
+              " runs (--include-post-hoc judges the post hoc ones)")
         return 1, rows, summary
     return (0 if all(verdicts[id(t)][0] == "holds" for t in deciding) else 1), rows, summary
 

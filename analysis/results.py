@@ -8,6 +8,7 @@ import json
 import math
 import os
 import sys
+import zlib
 
 # The deepest nesting a result file may have (the C++ side's kMaxJsonDepth): the document is level 1.
 MAX_JSON_DEPTH = 64
@@ -77,19 +78,122 @@ def text_columns(folder):
         raise ValueError(f"{path}: expected a list of {{name, meaning, kind}}") from None
 
 
-def _convert(row, text):
+def _convert(row, text, path, line):
     out = {}
     for k, v in row.items():
-        try:
-            out[k] = v if k in text else float(v)
-        except ValueError:
+        if k in text or v == "":
             out[k] = v
+            continue
+        try:
+            out[k] = float(v)
+        except ValueError:
+            raise ValueError(f"{path}: line {line}: column {k}: expected a number, got {v[:40]!r}") from None
     return out
 
 
+def read_history(path):
+    """The lines of a registration history (registrations.jsonl), [] without one; ValueError naming the file
+    and line when one is not a JSON object."""
+    if not os.path.isfile(path):
+        return []
+    lines = []
+    with open(path, encoding="utf-8", errors="replace") as f:
+        for n, text in enumerate(f, 1):
+            if not text.strip():
+                continue
+            try:
+                line = json.loads(text)
+            except ValueError:
+                line = None
+            if not isinstance(line, dict):
+                raise ValueError(f"{path}: line {n}: expected one JSON object per line, got something else")
+            lines.append(line)
+    return lines
+
+
+# The columns each table must have for the analysis to read it.
+REQUIRED = {"runs.csv": ("scene", "label", "algorithm", "spp", "trial", "mse"),
+            "summary.csv": ("scene", "label", "algorithm", "mode"),
+            "costs.csv": ("scene", "label", "algorithm")}
+
+
+def read_rows(path, numeric=lambda column: False):
+    """A CSV file's rows as strings, each checked as read_table checks them (numeric(column) says which columns
+    hold numbers), and its header."""
+    with open(path, newline="", encoding="utf-8", errors="replace") as f:
+        reader = csv.DictReader(f)
+        rows = []
+        try:
+            header = reader.fieldnames or []
+            for r in reader:
+                if None in r or None in r.values():
+                    got = len(header) - sum(1 for v in r.values() if v is None) + len(r.get(None) or [])
+                    raise ValueError(f"{path}: line {reader.line_num}: expected {len(header)} fields, got {got}"
+                                     " (the file is cut short or garbled)")
+                for k, v in r.items():
+                    if numeric(k) and v != "":
+                        try:
+                            float(v)
+                        except ValueError:
+                            raise ValueError(f"{path}: line {reader.line_num}: column {k}: expected a number, got"
+                                             f" {v[:40]!r}") from None
+                rows.append(r)
+        except csv.Error as e:
+            raise ValueError(f"{path}: line {reader.line_num}: expected CSV, got {e}") from None
+    return rows, header
+
+
 def read_table(path, text):
-    with open(path, newline="") as f:
-        return [_convert(r, text) for r in csv.DictReader(f)]
+    """A CSV table's rows, numbers converted; ValueError naming the file and line when a row is cut short,
+    has extra fields, or holds a non-number in a numeric column, or a required column is missing."""
+    with open(path, newline="", encoding="utf-8", errors="replace") as f:
+        reader = csv.DictReader(f)
+        try:
+            header = reader.fieldnames or []
+            missing = [c for c in REQUIRED.get(os.path.basename(path), ()) if c not in header]
+            if missing:
+                raise ValueError(f"{path}: line 1: expected the columns {', '.join(missing)} in its header, got"
+                                 f" {len(header)} others (not an experiment's table, or garbled)")
+            rows = []
+            for r in reader:
+                if None in r or None in r.values():
+                    got = len(header) - sum(1 for v in r.values() if v is None) + len(r.get(None) or [])
+                    raise ValueError(f"{path}: line {reader.line_num}: expected {len(header)} fields, got {got}"
+                                     " (the file is cut short or garbled)")
+                rows.append(_convert(r, text, path, reader.line_num))
+        except csv.Error as e:
+            raise ValueError(f"{path}: line {reader.line_num}: expected CSV, got {e}") from None
+    return rows
+
+
+def file_crc32(path):
+    """{"bytes", "crc32"} of a file, as experiments/hash.cpp's file_record writes them."""
+    crc, size = 0, 0
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            crc = zlib.crc32(block, crc)
+            size += len(block)
+    return {"bytes": size, "crc32": f"{crc:08x}"}
+
+
+def verify_files(folder, manifest):
+    """Every file the manifest records ("files") is there and is what the experiment wrote; a summary.csv or
+    costs.csv it does not record (left from an earlier render) is not this render's. ValueError naming the
+    file otherwise. A manifest from before the records checks nothing here."""
+    records = manifest.get("files")
+    if not isinstance(records, dict):
+        return
+    for name, record in records.items():
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            raise ValueError(f"{path}: missing (manifest.json records it)")
+        if record != file_crc32(path):
+            raise ValueError(f"{path}: expected the file manifest.json records ({record}), got another"
+                             " (changed, cut short or garbled after the experiment wrote it)")
+    for name in ("summary.csv", "costs.csv"):
+        if name not in records and os.path.isfile(os.path.join(folder, name)):
+            raise ValueError(f"{os.path.join(folder, name)}: not written by the render manifest.json describes"
+                             " (its runs are incomplete: rerun the experiment to finish them)")
 
 
 class Results:
@@ -100,17 +204,19 @@ class Results:
         for name in ("runs.csv", "summary.csv", "costs.csv"):
             if not os.path.isfile(os.path.join(folder, name)):
                 raise FileNotFoundError(f"{folder}: expected {name} (a finished experiment's output folder)")
-        text = text_columns(folder)
-        self.runs = read_table(os.path.join(folder, "runs.csv"), text)
-        # summary.csv and costs.csv carry runs.csv's identifying text columns and numbers
-        self.summary = read_table(os.path.join(folder, "summary.csv"), text)
-        self.costs = read_table(os.path.join(folder, "costs.csv"), text)
         manifest = os.path.join(folder, "manifest.json")
         self.manifest = {}
         if os.path.isfile(manifest):
             self.manifest = load_json(manifest)
             if not isinstance(self.manifest, dict):
                 raise ValueError(f"{manifest}: expected an object (an experiment's manifest)")
+        verify_files(folder, self.manifest)
+        text = text_columns(folder)
+        self.runs = read_table(os.path.join(folder, "runs.csv"), text)
+        # summary.csv and costs.csv carry runs.csv's identifying text columns and numbers
+        self.summary = read_table(os.path.join(folder, "summary.csv"), text)
+        self.costs = read_table(os.path.join(folder, "costs.csv"), text)
+        self.registrations = read_history(os.path.join(folder, "registrations.jsonl"))
         self.name = self.manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
         provenance = self.manifest.get("provenance", {})
         self.revision = provenance.get("git_revision", "unknown")

@@ -12,8 +12,8 @@ namespace pathlab {
 
 namespace {
 struct ExperimentOptions {
-  std::string config, out, cache = "results/cache";
-  bool fresh = false, list_jobs = false, report = false;
+  std::string config, out, cache = "results/cache", committed = "results";
+  bool fresh = false, list_jobs = false, report = false, post_hoc = false;
   std::int64_t max_runs = -1, job = -1;
   int threads = -1;
 };
@@ -66,6 +66,11 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output folder (default results/<experiment name>)");
   cmd->add_option("--cache", o->cache, "Reference cache folder (default results/cache)");
   cmd->add_flag("--fresh", o->fresh, "Start over instead of skipping the finished runs");
+  cmd->add_flag("--post-hoc", o->post_hoc,
+                "Render expectations changed after runs of the experiment's seed existed (this folder's, or a "
+                "committed folder's of the same experiment); the check reports every changed one post hoc");
+  cmd->add_option("--committed", o->committed,
+                  "The committed output folders a registration is held against (default results)");
   cmd->add_flag("--report", o->report,
                 "When complete, also write the plots and OUT/report.html (pathlab plot, report)");
   auto* max_runs = cmd->add_option("--max-runs", o->max_runs, "Stop after this many new runs (resumable; for tests)");
@@ -87,6 +92,8 @@ void add_experiment_command(CLI::App& app) {
     opt.out_dir = o->out;
     opt.cache_dir = o->cache;
     opt.fresh = o->fresh;
+    opt.post_hoc = o->post_hoc;
+    opt.committed_dir = o->committed;
     opt.max_runs = o->max_runs;
     opt.log = &std::cerr;
     if (job->count() > 0) {

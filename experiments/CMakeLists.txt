@@ -11,6 +11,7 @@ add_library(pathlab_experiments STATIC
   metrics.cpp
   plan.cpp
   reference.cpp
+  registration.cpp
   region_means.cpp
   slurm.cpp
   summary.cpp)

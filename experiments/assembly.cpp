@@ -7,8 +7,10 @@
 #include "catalog.h"
 #include "columns.h"
 #include "fileio.h"
+#include "hash.h"
 #include "metadata.h"
 #include "region_means.h"
+#include "registration.h"
 #include "summary.h"
 
 namespace pathlab::experiments {
@@ -154,6 +156,20 @@ void write_outputs(const fs::path& out, const json& plan, const Assembly& a, con
       manifest["preregistration"] = {{"damaged", e.what()}};
     }
   }
+  try {
+    const std::vector<json> history = registration_history(out);
+    manifest["registrations"] = history;
+  } catch (const ConfigError& e) {
+    manifest["registrations"] = {{{"damaged", e.what()}}};
+  }
+  // The files the analysis reads, as written now: it verifies each against its record. A summary.csv or
+  // costs.csv left from an earlier complete render is not recorded, so it is not read as this one's.
+  json files = json::object();
+  std::vector<std::string> written = {"runs.csv", "columns.json"};
+  if (records_region_means(plan)) written.push_back("region_means.csv");
+  if (a.complete()) written.insert(written.end(), {"summary.csv", "costs.csv"});
+  for (const std::string& name : written) files[name] = file_record(out / name);
+  manifest["files"] = files;
   manifest.update(counts);
   write_text_atomically(out / "manifest.json", manifest.dump(2) + "\n");
 }

@@ -16,6 +16,7 @@
 #include "hash.h"
 #include "metadata.h"
 #include "progress.h"
+#include "registration.h"
 #include "render.h"
 #include "stats.h"
 
@@ -36,57 +37,6 @@ FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
                     (mode == FileLock::Mode::Exclusive ? " is writing this output folder"
                                                        : " is running the whole experiment in this output folder") +
                     "; wait for it to finish, or give another --out");
-}
-
-// OUT/preregistration.json: the expectations in force when the folder's first run was about to render
-// (each as canonical JSON with its hash), the check's settings, the agreement test (`agreement`: the config's
-// block without its comments, when it has one), the time and the revision. Written once,
-// before any run, and never rewritten, --fresh included: a fresh render of the same config reproduces the
-// same data, so it cannot make an expectation fixed after that data confirmatory (a new pre-registration
-// takes a new output folder, with its own seed). `runs_exist`: the folder holds runs that this run keeps
-// (made before pre-registration existed), so none of its expectations was fixed before them; a --fresh
-// run of such a folder discards them and registers.
-void preregister(const json& config_source, const fs::path& out, bool runs_exist) {
-  const fs::path file = out / "preregistration.json";
-  std::error_code ec;
-  if (fs::exists(file, ec)) {
-    // A registration made before the runs stands. One that says the runs came first protects nothing: when
-    // those runs are gone (a --fresh run discards them), the expectations are registered anew.
-    bool stands = true;
-    try {
-      const json old = load_json_file(file);
-      stands = !old.is_object() || old.value("fixed_before_runs", true) || runs_exist;
-    } catch (const ConfigError&) {
-      stands = runs_exist;  // a damaged record: made again before fresh runs
-    }
-    if (stands) return;
-    fs::remove(file, ec);
-  }
-  json list = json::array();
-  const json expectations = effective_expectations(config_source);
-  for (auto it = expectations.begin(); it != expectations.end(); ++it)
-    for (const json& e : it.value()) {
-      const std::string canonical = e.dump();
-      list.push_back(
-          {{"scene", it.key()}, {"expectation", e}, {"canonical", canonical}, {"hash", hash_text(canonical)}});
-    }
-  json doc = {{"fixed_before_runs", !runs_exist},
-              {"settings", check_settings(config_source)},
-              {"expectations", list},
-              {"provenance", provenance()}};
-  if (const json agreement = agreement_registration(config_source); !agreement.is_null()) doc["agreement"] = agreement;
-  // Create-if-absent, atomically: a complete temporary file hard-linked to the name (link fails if a job
-  // of the same sweep got there first; its record stands).
-  const fs::path tmp = out / (".preregistration.tmp" + std::to_string(::getpid()));
-  write_text_atomically(tmp, doc.dump(2) + "\n");
-  fs::create_hard_link(tmp, file, ec);
-  fs::remove(tmp, ec);
-}
-
-bool holds_runs(const fs::path& out) {
-  std::error_code ec;
-  return !read_csv(out / "runs.csv").rows.empty() ||
-         (fs::is_directory(out / "shards", ec) && !fs::is_empty(out / "shards", ec));
 }
 
 // The finished runs of an earlier run of this folder, as shards by job index: the rows of runs.csv whose
@@ -169,11 +119,11 @@ DriverResult run_experiment(const ExperimentConfig& c, const DriverOptions& opt)
   result.out_dir = exec.out_dir();
   ensure_writable_directory(result.out_dir);
   const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Exclusive);
-  preregister(c.source, result.out_dir, !opt.fresh && holds_runs(result.out_dir));
-
   // The shards of this run, in memory: the finished rows of an earlier run and the jobs executed now.
   std::map<std::size_t, json> shards;
   if (!opt.fresh) shards = reusable_shards(plan, plan_json, result.out_dir);
+  // Registered before any run renders; the runs it keeps are the finished ones this plan still has.
+  register_expectations(c, result.out_dir, !shards.empty(), {opt.post_hoc, opt.committed_dir});
   result.runs_total = plan.run_jobs();
   result.runs_reused = shards.size();
   auto shard_of = [&](std::size_t n) -> const json* {
@@ -228,7 +178,7 @@ JobResult run_job(const ExperimentConfig& c, const DriverOptions& opt, std::int6
   result.shard = shard_path(result.out_dir, n);
   ensure_writable_directory(result.out_dir);
   const FileLock lock = lock_output_dir(result.out_dir, FileLock::Mode::Shared);
-  preregister(c.source, result.out_dir, !opt.fresh && holds_runs(result.out_dir));
+  register_expectations(c, result.out_dir, !opt.fresh && has_runs(result.out_dir), {opt.post_hoc, opt.committed_dir});
   write_plan(c, plan, result.out_dir);
   ensure_writable_directory(result.shard.parent_path());
   if (!opt.fresh && fs::exists(result.shard)) {

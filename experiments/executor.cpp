@@ -86,7 +86,9 @@ void write_images(const fs::path& out, const std::string& scene, const std::stri
 }
 
 json reference_record(const Reference& ref) {
-  return {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
+  json record = {{"key", ref.key}, {"from_cache", ref.from_cache}, {"noise", ref.mean_variance}};
+  if (!ref.provenance.is_null()) record["provenance"] = ref.provenance;
+  return record;
 }
 
 void write_reference_image(const ExperimentConfig& c, const fs::path& out, const std::string& scene_name,
@@ -218,6 +220,7 @@ const Reference& JobExecutor::reference(std::size_t si, bool may_render) {
     record["seed"] = *m_c.reference.second_seed;
     record["from_cache"] = r2.from_cache;
     record["noise"] = r2.mean_variance;
+    if (!r2.provenance.is_null()) record["provenance"] = r2.provenance;
     m_second[si] = record;
   }
   return *m_refs[si];

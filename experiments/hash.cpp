@@ -83,4 +83,28 @@ std::string file_checksum(const fs::path& file) {
   return in.eof() ? h.hex() : "";
 }
 
+json file_record(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return nullptr;
+  std::uint32_t table[256];
+  for (std::uint32_t n = 0; n < 256; ++n) {
+    std::uint32_t c = n;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    table[n] = c;
+  }
+  std::uint32_t crc = 0xFFFFFFFFu;
+  std::uint64_t bytes = 0;
+  std::vector<char> block(1 << 16);
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    for (std::size_t i = 0; i < got; ++i) crc = table[(crc ^ static_cast<unsigned char>(block[i])) & 0xFFu] ^ (crc >> 8);
+    bytes += got;
+  }
+  if (!in.eof()) return nullptr;
+  std::ostringstream hex;
+  hex << std::hex << std::setfill('0') << std::setw(8) << (crc ^ 0xFFFFFFFFu);
+  return {{"bytes", bytes}, {"crc32", hex.str()}};
+}
+
 }  // namespace pathlab::experiments

@@ -184,6 +184,22 @@ std::optional<json> verified_sidecar(const CacheEntry& e, std::string& problem) 
 }  // namespace
 
 namespace {
+// The provenance a manifest records of a rendered reference, from its sidecar (a sidecar written before
+// the machine's ISA was recorded says "not recorded").
+json provenance_of(const json& sidecar) {
+  const json prov = sidecar.value("provenance", json::object());
+  const json machine = prov.value("machine", json::object());
+  json p = {{"git_revision", prov.value("git_revision", std::string("not recorded"))},
+            {"renderer_version", prov.value("renderer_version", std::string("not recorded"))},
+            {"cpu", machine.value("cpu", std::string("not recorded"))},
+            {"embree_isa", machine.value("embree_isa", std::string("not recorded"))},
+            {"spp", sidecar.value("spp", 0)},
+            {"seed", sidecar.value("seed", std::uint64_t{0})},
+            {"time_utc", prov.value("time_utc", std::string("not recorded"))}};
+  if (prov.contains("git_diff")) p["git_diff"] = prov["git_diff"];
+  return p;
+}
+
 // The entry's cached reference read into ref (from_cache then set), its raw copy made again from the EXRs
 // where it is missing or of another size (and written back when the caller holds the entry's lock); a
 // problem is warned, and the reference is then to be rendered again.
@@ -193,6 +209,7 @@ void read_cached_reference(const CacheEntry& e, int w, int h, bool locked, bool 
   if (!fs::exists(e.meta, ec)) return;  // the sidecar is written last: without it the rest may be incomplete
   std::string problem;
   if (const auto meta = verified_sidecar(e, problem)) {
+    ref.provenance = provenance_of(*meta);
     const std::string raw_problem = file_problem(*meta, e.raw);
     if (raw_problem.empty() && read_raw_reference(e.raw, w, h, ref.mean, ref.variance)) {
       ref.from_cache = true;
@@ -219,6 +236,7 @@ void read_cached_reference(const CacheEntry& e, int w, int h, bool locked, bool 
   if (!ref.from_cache) {
     ref.mean.clear();
     ref.variance.clear();
+    ref.provenance = nullptr;
     warn(problem + (may_render ? "; the reference is rendered again" : ""));
   }
 }
@@ -243,15 +261,17 @@ void render_reference(const ExperimentConfig& config, const std::string& scene_h
   write_atomically(e.exr, [&](const fs::path& tmp) { write_exr(tmp, ref.mean, w, h); });
   write_atomically(e.var, [&](const fs::path& tmp) { write_exr(tmp, ref.variance, w, h); });
   write_raw_reference(e.raw, w, h, ref.mean, ref.variance);
-  write_sidecar(e, {{"scene_hash", scene_hash},
-                    {"width", w},
-                    {"height", h},
-                    {"algorithm", config.reference.algorithm},
-                    {"params", config.reference.effective},
-                    {"spp", config.reference.spp},
-                    {"seed", reference_seed(config.reference.seed)},
-                    {"stats", stats.to_json()},
-                    {"provenance", provenance()}});
+  const json sidecar = {{"scene_hash", scene_hash},
+                        {"width", w},
+                        {"height", h},
+                        {"algorithm", config.reference.algorithm},
+                        {"params", config.reference.effective},
+                        {"spp", config.reference.spp},
+                        {"seed", reference_seed(config.reference.seed)},
+                        {"stats", stats.to_json()},
+                        {"provenance", provenance()}};
+  write_sidecar(e, sidecar);
+  ref.provenance = provenance_of(sidecar);
 }
 }  // namespace
 

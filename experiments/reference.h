@@ -23,6 +23,9 @@ struct Reference {
   bool from_cache = false;
   std::vector<float> mean, variance;  // RGB; variance empty for an analytic reference
   double mean_variance = 0.0;         // mean over pixels and channels of the variance of the mean
+  // Where the rendered reference came from (its cache sidecar's): revision, renderer version, CPU, Embree's
+  // ISA, spp, seed and time; null for an analytic one.
+  json provenance;
 };
 
 // The seed space of references is disjoint from the trials' (its top bit is set).

@@ -45,6 +45,17 @@ Accel::Accel() : m_impl(std::make_unique<Impl>()) {
   m_impl->raise_if_error();
 }
 
+std::string Accel::isa() {
+  RTCDevice device = rtcNewDevice("set_affinity=0");
+  if (!device) return "unknown";
+  const bool w16 = rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
+  const bool w8 = rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED) != 0;
+  rtcReleaseDevice(device);
+  if (w16) return "AVX512";
+  if (w8) return __builtin_cpu_supports("avx2") ? "AVX2" : "AVX";
+  return "SSE";
+}
+
 Accel::~Accel() {
   if (m_impl->scene) rtcReleaseScene(m_impl->scene);
   if (m_impl->device) rtcReleaseDevice(m_impl->device);

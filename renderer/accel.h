@@ -27,6 +27,11 @@ class Accel {
   Accel(const Accel&) = delete;
   Accel& operator=(const Accel&) = delete;
 
+  // The widest ISA the Embree library runs with on this CPU, from its native ray-packet support (Embree 3
+  // names no ISA): "AVX512" with 16-wide packets, "AVX2" or "AVX" with 8-wide (by the CPU's avx2 flag),
+  // "SSE" with 4-wide. Traversal code, and so the last bits of a hit, can differ between them.
+  static std::string isa();
+
   // Returns the geometry id. Index triples refer to `positions`.
   std::uint32_t add_triangles(std::span<const Vec3> positions, std::span<const std::uint32_t> indices);
   std::uint32_t add_sphere(const Vec3& center, float radius);

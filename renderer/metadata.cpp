@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "accel.h"
 #include "version.h"
 
 namespace pathlab {
@@ -23,7 +24,12 @@ nlohmann::json machine_description() {
       cpu = line.substr(line.find(':') + 2);
       break;
     }
-  return {{"host", host}, {"cpu", cpu}, {"hardware_threads", std::thread::hardware_concurrency()}};
+  // Asked of Embree once per process: it creates a device.
+  static const std::string isa = Accel::isa();
+  return {{"host", host},
+          {"cpu", cpu},
+          {"embree_isa", isa},
+          {"hardware_threads", std::thread::hardware_concurrency()}};
 }
 
 nlohmann::json provenance() {

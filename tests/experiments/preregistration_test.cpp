@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "config.h"
+#include "registration.h"
 #include "test_util.h"
 
 namespace pathlab::experiments {
@@ -51,16 +52,26 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   EXPECT_EQ(check(out, &log), 0) << log;
   EXPECT_NE(log.find("holds         [confirmatory] cornell-box: v1.1 beats v0.75"), std::string::npos) << log;
 
-  // Added after the runs: a failing expectation is post hoc and does not decide, unless asked to.
+  // Added after the runs: the same seed would give the same data, so the render is refused with one line
+  // naming the seed and the earlier registration, and the folder is left as it was.
   std::ofstream(exp) << config(json::array({kHolds, kFails})).dump(2);
-  ASSERT_EQ(test::run_command(run), 0);  // every run reused
+  std::string refusal;
+  EXPECT_EQ(test::run_command(run, &refusal), 2);
+  EXPECT_NE(refusal.find("/check/expectations: expected the expectations registered for seed 0 in"), std::string::npos)
+      << refusal;
+  EXPECT_NE(refusal.find("give the experiment a new \"seed\", or pass --post-hoc"), std::string::npos) << refusal;
+  EXPECT_EQ(test::read_file_bytes((out / "preregistration.json").string()), registered);
+  ASSERT_EQ(registration_history(out).size(), 1u);
+  // With --post-hoc it runs, and the added expectation is reported post hoc; it does not decide unless asked to.
+  ASSERT_EQ(test::run_command(run + " --post-hoc"), 0);  // every run reused
   EXPECT_EQ(test::read_file_bytes((out / "preregistration.json").string()), registered);
   EXPECT_EQ(check(out, &log), 0) << log;
   EXPECT_NE(log.find("FAILED        [post hoc] cornell-box: v0.75 beats v1.1"), std::string::npos) << log;
   EXPECT_NE(log.find("confirmatory: 1 of 1 hold; post hoc: 0 of 1 hold, 1 not shown"), std::string::npos) << log;
   EXPECT_EQ(check(out, &log, " --include-post-hoc"), 1) << log;
 
-  // A comment given after the runs changes nothing of what is tested: the expectation stays confirmatory.
+  // A comment given after the runs changes nothing of what is tested: the render is not refused, and the
+  // expectation stays confirmatory.
   json commented = kHolds;
   commented["comment"] = "why v1.1 should win, written after the runs";
   std::ofstream(exp) << config(json::array({commented})).dump(2);
@@ -73,15 +84,34 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   json edited = kHolds;
   edited["factor"] = 1.2;
   std::ofstream(exp) << config(json::array({edited})).dump(2);
-  ASSERT_EQ(test::run_command(run + " --fresh"), 0);
+  EXPECT_EQ(test::run_command(run + " --fresh"), 2);
+  ASSERT_EQ(test::run_command(run + " --fresh --post-hoc"), 0);
   EXPECT_EQ(test::read_file_bytes((out / "preregistration.json").string()), registered);
   EXPECT_EQ(check(out, &log), 1) << log;
   EXPECT_NE(log.find("[post hoc] cornell-box: v1.1 beats v0.75 in MSE by 1.2x"), std::string::npos) << log;
-  EXPECT_NE(log.find("no confirmatory expectation"), std::string::npos) << log;
+  EXPECT_NE(log.find("no informative confirmatory expectation"), std::string::npos) << log;
   EXPECT_EQ(check(out, &log, " --include-post-hoc"), 0) << log;
 
-  // A folder whose runs came before any registration (from an older pathlab): nothing in it is confirmatory.
+  // The history kept every step: the registration, the post hoc renders and the render of the commented
+  // (unchanged) registration, in order, each with its seed and revision.
+  const std::vector<json> history = registration_history(out);
+  ASSERT_EQ(history.size(), 4u);
+  EXPECT_EQ(history[0]["event"], "registered");
+  EXPECT_EQ(history[0]["registration"], pre);
+  EXPECT_EQ(history[1]["event"], "post hoc");
+  EXPECT_EQ(history[2]["event"], "rendered");
+  EXPECT_EQ(history[3]["event"], "post hoc");
+  for (const json& line : history) {
+    EXPECT_EQ(line["seed"], 0);
+    EXPECT_FALSE(line["git_revision"].get<std::string>().empty());
+  }
+  EXPECT_EQ(history[2]["registration_hash"], history[0]["registration_hash"]);
+  EXPECT_NE(history[3]["registration_hash"], history[0]["registration_hash"]);
+
+  // A folder whose runs came before any registration (from an older pathlab, without a history): nothing in
+  // it is confirmatory.
   fs::remove(out / "preregistration.json");
+  fs::remove(out / "registrations.jsonl");
   std::ofstream(exp) << config(json::array({kHolds})).dump(2);
   ASSERT_EQ(test::run_command(run), 0);
   EXPECT_FALSE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
@@ -92,6 +122,39 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   ASSERT_EQ(test::run_command(run + " --fresh"), 0);
   EXPECT_TRUE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
   EXPECT_EQ(check(out, &log), 0) << log;
+}
+
+// A registration is held against the committed folders of the same experiment: a new folder with the same
+// seed and changed expectations is refused; with --post-hoc it takes the committed registration as its own,
+// so the change is reported post hoc; a new seed registers afresh.
+TEST(Preregistration, ACommittedSeedCannotBeRegisteredAgain) {
+  const fs::path dir = test::scratch_dir("prereg-committed");
+  const fs::path exp = dir / "exp.json", committed = dir / "results", first = committed / "prereg";
+  const std::string base = test::kBinary + " experiment " + exp.string() + " --cache " + (dir / "c").string() +
+                           " --committed " + committed.string() + " --out ";
+  std::ofstream(exp) << config(json::array({kHolds})).dump(2);
+  ASSERT_EQ(test::run_command(base + first.string()), 0);
+
+  json changed = config(json::array({kHolds, kFails}));
+  std::ofstream(exp) << changed.dump(2);
+  std::string log;
+  EXPECT_EQ(test::run_command(base + (dir / "again").string(), &log), 2);
+  EXPECT_NE(log.find("registered for seed 0 in " + first.string()), std::string::npos) << log;
+  ASSERT_EQ(test::run_command(base + (dir / "again").string() + " --post-hoc"), 0);
+  const json inherited = load_json_file(dir / "again" / "preregistration.json");
+  EXPECT_EQ(inherited["inherited_from"], first.string());
+  EXPECT_EQ(inherited["expectations"].size(), 1u);
+  EXPECT_EQ(check(dir / "again", &log), 0) << log;
+  EXPECT_NE(log.find("[post hoc] cornell-box: v0.75 beats v1.1"), std::string::npos) << log;
+  EXPECT_NE(log.find("holds         [confirmatory] cornell-box: v1.1 beats v0.75"), std::string::npos) << log;
+
+  changed["seed"] = 7;
+  std::ofstream(exp) << changed.dump(2);
+  ASSERT_EQ(test::run_command(base + (dir / "seed7").string()), 0);
+  const json fresh = load_json_file(dir / "seed7" / "preregistration.json");
+  EXPECT_EQ(fresh["seed"], 7);
+  EXPECT_EQ(fresh["expectations"].size(), 2u);
+  EXPECT_FALSE(fresh.contains("inherited_from"));
 }
 
 // An agreement experiment registers its test too: the config's "agreement" block without its comments.
