@@ -150,12 +150,13 @@ def read_table(path, text):
         reader = csv.DictReader(f)
         try:
             header = reader.fieldnames or []
+            # (A table without rows says nothing, whatever its header.)
             missing = [c for c in REQUIRED.get(os.path.basename(path), ()) if c not in header]
-            if missing:
-                raise ValueError(f"{path}: line 1: expected the columns {', '.join(missing)} in its header, got"
-                                 f" {len(header)} others (not an experiment's table, or garbled)")
             rows = []
             for r in reader:
+                if missing:
+                    raise ValueError(f"{path}: line 1: expected the columns {', '.join(missing)} in its header, got"
+                                     f" {len(header)} others (not an experiment's table, or garbled)")
                 if None in r or None in r.values():
                     got = len(header) - sum(1 for v in r.values() if v is None) + len(r.get(None) or [])
                     raise ValueError(f"{path}: line {reader.line_num}: expected {len(header)} fields, got {got}"

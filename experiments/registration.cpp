@@ -194,17 +194,16 @@ void register_expectations(const ExperimentConfig& c, const fs::path& out, bool 
   json now = registration_record(c.source, c.seed, !runs_exist);
   const std::string hash = registration_hash(now);
 
-  // The folder's own registration: it stands when it was made before runs, or runs it did not precede are kept.
+  // The folder's own registration stands for its seed; another seed's data registers anew.
   std::optional<json> own = json_or_none(file);
   std::error_code ec;
   if (!own && fs::exists(file, ec) && !runs_exist) fs::remove(file, ec);  // damaged, and no runs to protect
   if (own && own->is_object()) {
     const std::uint64_t own_seed = seed_of(*own, out, c.seed);
     start_history(out, *own, own_seed);
-    if (!own->value("fixed_before_runs", true) && !runs_exist) {
-      fs::remove(file, ec);  // it protected nothing, and those runs are gone: register anew
-      own.reset();
-    } else if (own_seed != c.seed && !runs_exist) {
+    // A record that says the runs came first stands for its seed too: rendered again, that seed gives the
+    // data that was seen before the registration.
+    if (own_seed != c.seed && !runs_exist) {
       fs::remove(file, ec);  // another seed, other data: its registration stays in the history
       own.reset();
     }

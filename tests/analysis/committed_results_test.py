@@ -135,7 +135,17 @@ class CommittedResultsTest(unittest.TestCase):
                 continue
             with self.subTest(experiment=name):
                 manifest = json.loads(read(os.path.join(folder, "manifest.json")))
-                found = list(values_of(manifest, "git_revision", skip=("preregistration",)))
+                # The registration records date the expectations, not the data.
+                found = list(values_of(manifest, "git_revision", skip=("preregistration", "registrations")))
+                # A folder rendered since manifests record the analysed files also records where each rendered
+                # reference came from (its revision, checked here with the rest, renderer, CPU, Embree's ISA).
+                if "files" in manifest:
+                    for scene, ref in (manifest.get("references") or {}).items():
+                        if isinstance(ref, dict) and ref.get("key") != "analytic":
+                            self.assertIn("provenance", ref, f"results/{name}: the reference of {scene} records no"
+                                          " provenance")
+                            for k in ("git_revision", "renderer_version", "cpu", "embree_isa", "spp"):
+                                self.assertIn(k, ref["provenance"], f"results/{name}: reference of {scene}: {k}")
                 self.assertTrue(found, f"results/{name}/manifest.json records no revision")
                 dirty = [f"{p}: {v}" for p, v in found if v.endswith("-dirty") or v == "unknown"]
                 if name in PENDING_RERENDER:

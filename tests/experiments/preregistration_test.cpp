@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "config.h"
+#include "hash.h"
 #include "registration.h"
 #include "test_util.h"
 
@@ -117,9 +118,15 @@ TEST(Preregistration, ExpectationsAddedOrEditedAfterTheRunsArePostHoc) {
   EXPECT_FALSE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
   EXPECT_EQ(check(out, &log), 1) << log;
   EXPECT_NE(log.find("its runs existed before its expectations were registered"), std::string::npos) << log;
-  // Rendered afresh, such a folder's old runs are discarded, and its expectations registered before the new
-  // (the record that said the runs came first is replaced).
+  // Rendered afresh on the same seed, it gives the data seen before: still nothing is confirmatory. A new seed
+  // registers before its runs.
   ASSERT_EQ(test::run_command(run + " --fresh"), 0);
+  EXPECT_FALSE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
+  EXPECT_EQ(check(out, &log), 1) << log;
+  json reseeded = config(json::array({kHolds}));
+  reseeded["seed"] = 5;
+  std::ofstream(exp) << reseeded.dump(2);
+  ASSERT_EQ(test::run_command(run), 0);
   EXPECT_TRUE(load_json_file(out / "preregistration.json")["fixed_before_runs"].get<bool>());
   EXPECT_EQ(check(out, &log), 0) << log;
 }
@@ -206,6 +213,39 @@ TEST(Preregistration, TheAgreementTestIsRegisteredWithItsRuns) {
             std::string::npos)
       << log;
   EXPECT_NE(log.find("(post hoc: see the registration)"), std::string::npos) << log;
+}
+
+}  // namespace pathlab::experiments
+
+namespace pathlab::experiments {
+
+// What a manifest records of an analysed file is IEEE 802.3's CRC-32 (check value cbf43926 for "123456789"),
+// the one Python's zlib.crc32 computes, so that analysis/results.py verifies it.
+TEST(FileRecord, IsTheCrc32ThatZlibComputes) {
+  const fs::path dir = test::scratch_dir("file-record");
+  std::ofstream(dir / "f") << "123456789";
+  EXPECT_EQ(file_record(dir / "f"), (json{{"bytes", 9}, {"crc32", "cbf43926"}}));
+  EXPECT_TRUE(file_record(dir / "missing").is_null());
+}
+
+// The registration hash ignores comments and is the one experiments/backfill_registrations.py computes for
+// the histories it writes from git (the same FNV-1a text hash over the same canonical JSON).
+TEST(Registration, TheHashIgnoresCommentsAndMatchesTheBackfill) {
+  json with = registration_record(config(json::array({kHolds})), 1, true);
+  json commented = kHolds;
+  commented["comment"] = "a reason";
+  json without = registration_record(config(json::array({commented})), 1, true);
+  EXPECT_EQ(registration_hash(with), registration_hash(without));
+  const fs::path dir = test::scratch_dir("registration-hash");
+  std::ofstream(dir / "record.json") << with.dump();
+  std::string out;
+  ASSERT_EQ(test::run_command("cd " + test::kSourceDir + " && /usr/bin/python3 -c 'import json,sys; sys.path.insert(0, "
+                              "\"experiments\"); import backfill_registrations as b; print(b.registration_hash(json.load("
+                              "open(\"" + (dir / "record.json").string() + "\"))))'",
+                              &out),
+            0)
+      << out;
+  EXPECT_EQ(out, registration_hash(with) + "\n");
 }
 
 }  // namespace pathlab::experiments
