@@ -189,8 +189,11 @@ class Test:
     and whether it can inform (its arms differ somewhere)."""
 
     def __init__(self, scene, key, expectation, what, p, effect, notes=(), uninformative=False, estimate=None,
-                 arms=()):
+                 arms=(), wide=False):
         self.scene, self.key, self.expectation, self.arms = scene, key, expectation, tuple(arms)
+        # A band or margin far wider than the design resolves: the test cannot fail where it should, so it
+        # informs only by failing (a pass is reported as uninformative).
+        self.wide = wide
         self.duplicate_of = None  # the Test this one repeats (the same test on the same estimates)
         self.what, self.p, self.effect, self.notes, self.uninformative = what, p, effect, list(notes), uninformative
         # (statistic, value, interval low, interval high): the effect as numbers (no interval: None, None)
@@ -264,15 +267,16 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                 p = wilcoxon_less(shifted)
                 notes, same = paired_notes(shifted, d, p, alpha)
                 shift = detectable(shifted, alpha)
-                if not same and math.log(1.0 + margin) > TOO_WIDE * shift:
-                    notes.append(f"uninformative: the margin ({100 * margin:g}%) is more than {TOO_WIDE:g} times the"
-                                 f" {100 * (math.exp(shift) - 1.0):.3g}% shift the design resolves")
-                    same = True
+                wide = not same and math.log(1.0 + margin) > TOO_WIDE * shift
+                if wide:
+                    notes.append(f"uninformative if it holds: the margin ({100 * margin:g}%) is more than"
+                                 f" {TOO_WIDE:g} times the {100 * (math.exp(shift) - 1.0):.3g}% shift the design"
+                                 " resolves")
                 out.append(Test(scene, key, e,
                                 f"{scene}: {e['a']} is not worse than {b} by more than {100 * margin:.0f}% in MSE", p,
                                 f"MSE ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}], {len(d)} pairs"
                                 + (f"; {basis}" if basis else ""), notes, same,
-                                ("MSE ratio", ratio[0], ratio[1], ratio[2]), arms=(e["a"], b)))
+                                ("MSE ratio", ratio[0], ratio[1], ratio[2]), arms=(e["a"], b), wide=wide))
     elif kind == "unbiased":
         for a in e["algorithms"]:
             groups = runs.bias_groups(scene, a)
@@ -305,13 +309,13 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                     notes.append("the design cannot resolve this band: more runs, or a wider margin")
                 wide = (hi - lo) / 2 > TOO_WIDE * resolvable
                 if wide:
-                    notes.append(f"uninformative: the band is more than {TOO_WIDE:g} times wider than the design"
-                                 " resolves")
+                    notes.append(f"uninformative if it holds: the band is more than {TOO_WIDE:g} times wider than"
+                                 " the design resolves")
                 out.append(Test(scene, key, e, f"{scene}: {a} RMSE slope in {band_text}", p,
                                 f"slope {b:+.3f} [{b - half:+.3f}, {b + half:+.3f}] (95% t interval of the"
                                 f" least-squares slope), {len(pts)} runs"
-                                + (f"; {basis}" if basis else ""), notes, wide, ("slope", b, b - half, b + half),
-                                arms=(a,)))
+                                + (f"; {basis}" if basis else ""), notes, False, ("slope", b, b - half, b + half),
+                                arms=(a,), wide=wide))
     return out
 
 
@@ -567,7 +571,8 @@ def report(folder, include_post_hoc=False):
         nulls = [t for t in family if t.kind == "unbiased"]
         rejected, adjusted = holm([t.p for t in claims], alpha)
         for t, ok, padj in zip(claims, rejected, adjusted):
-            verdicts[id(t)] = ("uninformative" if t.uninformative else "holds" if ok else "FAILED", padj)
+            verdicts[id(t)] = ("uninformative" if t.uninformative or (ok and t.wide) else "holds" if ok else "FAILED",
+                               padj)
         for t in nulls:
             padj = min(1.0, t.p * len(nulls))
             verdicts[id(t)] = ("holds" if padj >= alpha else "FAILED", padj)

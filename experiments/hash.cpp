@@ -98,7 +98,8 @@ json file_record(const fs::path& file) {
   while (in) {
     in.read(block.data(), static_cast<std::streamsize>(block.size()));
     const auto got = static_cast<std::size_t>(in.gcount());
-    for (std::size_t i = 0; i < got; ++i) crc = table[(crc ^ static_cast<unsigned char>(block[i])) & 0xFFu] ^ (crc >> 8);
+    for (std::size_t i = 0; i < got; ++i)
+      crc = table[(crc ^ static_cast<unsigned char>(block[i])) & 0xFFu] ^ (crc >> 8);
     bytes += got;
   }
   if (!in.eof()) return nullptr;

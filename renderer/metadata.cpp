@@ -26,10 +26,7 @@ nlohmann::json machine_description() {
     }
   // Asked of Embree once per process: it creates a device.
   static const std::string isa = Accel::isa();
-  return {{"host", host},
-          {"cpu", cpu},
-          {"embree_isa", isa},
-          {"hardware_threads", std::thread::hardware_concurrency()}};
+  return {{"host", host}, {"cpu", cpu}, {"embree_isa", isa}, {"hardware_threads", std::thread::hardware_concurrency()}};
 }
 
 nlohmann::json provenance() {

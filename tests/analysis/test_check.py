@@ -21,7 +21,7 @@ class CheckTest(unittest.TestCase):
                 write_runs(d, seed=seed)
                 r = run("check", d)
                 self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
-                self.assertIn("hold (Holm, family-wise alpha = 0.01; every expectation decides the exit status)", r.stdout)
+                self.assertIn("every expectation decides the exit status)", r.stdout)
                 self.assertNotIn("not shown", r.stdout)
 
     def test_rejects_mis_made_20_percent_worse(self):
@@ -52,9 +52,10 @@ class CheckTest(unittest.TestCase):
                 self.assertIn("FAILED [post hoc]: cornell-box: v1.0 RMSE slope in [-0.6, -0.4]", r.stdout)
 
     def test_slope_as_expected_and_margin_and_a_band_the_design_cannot_resolve(self):
-        # "expected" -0.5 with "margin" 0.1 is the band [-0.6, -0.4]; a margin of 0.001 is narrower than what
-        # 27 runs resolve, and the check says so (and the test is not shown).
-        for margin, rc, said in ((0.1, 0, False), (0.001, 1, True)):
+        # "expected" -0.5 with "margin" 0.02 is the band [-0.52, -0.48]; a margin of 0.001 is narrower than what
+        # 27 runs resolve, and the check says so (and the test is not shown); one of 0.1 is more than 5 times
+        # what they resolve, so its pass is uninformative and nothing decides (exit 1).
+        for margin, rc, said in ((0.02, 0, False), (0.001, 1, True), (0.1, 1, False)):
             with tempfile.TemporaryDirectory() as d:
                 write_runs(d)
                 with open(os.path.join(d, "manifest.json"), "w") as f:

@@ -239,11 +239,14 @@ TEST(Registration, TheHashIgnoresCommentsAndMatchesTheBackfill) {
   const fs::path dir = test::scratch_dir("registration-hash");
   std::ofstream(dir / "record.json") << with.dump();
   std::string out;
-  ASSERT_EQ(test::run_command("cd " + test::kSourceDir + " && /usr/bin/python3 -c 'import json,sys; sys.path.insert(0, "
-                              "\"experiments\"); import backfill_registrations as b; print(b.registration_hash(json.load("
-                              "open(\"" + (dir / "record.json").string() + "\"))))'",
-                              &out),
-            0)
+  ASSERT_EQ(
+      test::run_command("cd " + test::kSourceDir +
+                            " && /usr/bin/python3 -c 'import json,sys; sys.path.insert(0, "
+                            "\"experiments\"); import backfill_registrations as b; print(b.registration_hash(json.load("
+                            "open(\"" +
+                            (dir / "record.json").string() + "\"))))'",
+                        &out),
+      0)
       << out;
   EXPECT_EQ(out, registration_hash(with) + "\n");
 }
