@@ -85,6 +85,10 @@ def paired_t(d, bound=0.0):
     return mean, se, math.copysign(excess, mean), (1.0 if excess == 0.0 else min(1.0, 2.0 * t_sf(excess, n - 1)))
 
 
+# The columns of region_means.csv that are not numbers.
+REGION_MEAN_TEXT = ("scene", "algorithm", "label", "sampler", "region", "fingerprint", "seed")
+
+
 def load(folder):
     path = os.path.join(folder, "region_means.csv")
     manifest_path = os.path.join(folder, "manifest.json")
@@ -111,7 +115,7 @@ def load(folder):
         fail(f"pathlab agreement: {manifest_path}: /catalog: expected the renderer's facts, got {e}")
     try:
         verify_files(folder, manifest)
-        rows, header = read_rows(path, numeric=lambda column: column.startswith("group"))
+        rows, header = read_rows(path, numeric=lambda column: column not in REGION_MEAN_TEXT)
     except ValueError as e:
         fail(f"pathlab agreement: {e}")
     # The pixel groups per region are the file's columns group0, group1, ... (the driver writes as many as it

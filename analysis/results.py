@@ -78,17 +78,19 @@ def text_columns(folder):
         raise ValueError(f"{path}: expected a list of {{name, meaning, kind}}") from None
 
 
+def _number(v, path, line, column):
+    """A numeric field's value; ValueError naming the file, line and column unless it is a finite number."""
+    try:
+        x = float(v)
+    except ValueError:
+        x = None
+    if x is None or not math.isfinite(x):
+        raise ValueError(f"{path}: line {line}: column {column}: expected a finite number, got {v[:40]!r}")
+    return x
+
+
 def _convert(row, text, path, line):
-    out = {}
-    for k, v in row.items():
-        if k in text or v == "":
-            out[k] = v
-            continue
-        try:
-            out[k] = float(v)
-        except ValueError:
-            raise ValueError(f"{path}: line {line}: column {k}: expected a number, got {v[:40]!r}") from None
-    return out
+    return {k: v if k in text else _number(v, path, line, k) for k, v in row.items()}
 
 
 def read_history(path):
@@ -131,12 +133,8 @@ def read_rows(path, numeric=lambda column: False):
                     raise ValueError(f"{path}: line {reader.line_num}: expected {len(header)} fields, got {got}"
                                      " (the file is cut short or garbled)")
                 for k, v in r.items():
-                    if numeric(k) and v != "":
-                        try:
-                            float(v)
-                        except ValueError:
-                            raise ValueError(f"{path}: line {reader.line_num}: column {k}: expected a number, got"
-                                             f" {v[:40]!r}") from None
+                    if numeric(k):
+                        _number(v, path, reader.line_num, k)
                 rows.append(r)
         except csv.Error as e:
             raise ValueError(f"{path}: line {reader.line_num}: expected CSV, got {e}") from None

@@ -131,6 +131,9 @@ set_tests_properties(cli.algorithms_params PROPERTIES PASS_REGULAR_EXPRESSION "s
 # The format docs name every key the scene and experiment loaders read.
 add_test(NAME docs.formats COMMAND /usr/bin/python3 tests/docs/formats_test.py ${CMAKE_SOURCE_DIR}
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# Every figure the READMEs quote with its source beside it is its source's (tests/docs/figures_test.py).
+add_test(NAME docs.figures COMMAND /usr/bin/python3 tests/docs/figures_test.py ${CMAKE_SOURCE_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 # The record `pathlab render` writes (FILE.json) has exactly the keys of its table in docs/render-files.md.
 add_test(NAME docs.render_record COMMAND /usr/bin/python3 tests/docs/render_record_test.py ${CMAKE_SOURCE_DIR}
          $<TARGET_FILE:pathlab> WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

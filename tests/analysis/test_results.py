@@ -69,7 +69,7 @@ class ResultsFilesTest(unittest.TestCase):
         lines[1] = ",".join(row)
         with open(path, "w") as f:
             f.write("\n".join(lines) + "\n")
-        self.assert_one_line(folder, "column mse: expected a number, got 'lots'")
+        self.assert_one_line(folder, "column mse: expected a finite number, got 'lots'")
 
     def test_a_file_that_is_not_the_one_the_manifest_records(self):
         """A manifest that records its files ("files": bytes and CRC-32, as the driver writes them) catches a
