@@ -202,6 +202,10 @@ class Test:
         self.status = "post hoc"
 
 
+class TooFewPoints(ValueError):
+    """An expectation the experiment's runs cannot test (one line: what it needs and what there is)."""
+
+
 def detectable(d, alpha):
     """The smallest shift of the mean log MSE ratio that a one-sided paired test at alpha detects with power 0.8,
     from the spread of the pairs (a t approximation of the signed-rank test, whose efficiency is 0.955 of it)."""
@@ -298,7 +302,11 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
         band_text = (f"[{lo}, {hi}]" if "band" in e else f"{e['expected']:g} +/- {e.get('margin', 0.05):g}")
         for a in e["algorithms"]:
             pts, basis = runs.slope_points(scene, a)
-            if pts and len(pts) > 2 and len({x for x, _ in pts}) > 1:
+            if pts is not None and (len(pts) < 3 or len({x for x, _ in pts}) < 2):
+                raise TooFewPoints(f"{scene}: {a} RMSE slope: expected at least 3 runs at 2 or more sample counts"
+                                   f" >= min_spp ({runs.min_spp}), got {len(pts)} at {len({x for x, _ in pts})}"
+                                   " (render more sample counts, or lower check.min_spp)")
+            if pts:
                 b, se, dof = slope_fit(pts)
                 p = max(t_sf((b - lo) / se, dof), t_sf((hi - b) / se, dof))
                 half = t_quantile(0.025, dof) * se
@@ -494,11 +502,15 @@ def parse_args(argv=None):
 def main(argv=None):
     """pathlab check DIR [--include-post-hoc] [--markdown]."""
     a = parse_args(argv)
-    if not a.markdown:
-        return report(a.dir, a.include_post_hoc)[0]
     out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        status, rows, summary = report(a.dir, a.include_post_hoc)
+    try:
+        with contextlib.redirect_stdout(out):
+            status, rows, summary = report(a.dir, a.include_post_hoc)
+    except TooFewPoints as e:
+        fail(f"pathlab check: {a.dir}: {e}")
+    if not a.markdown:
+        sys.stdout.write(out.getvalue())
+        return status
     print("| verdict | family | expectation | effect | p | adjusted p |")
     print("|---|---|---|---|---|---|")
     for verdict, status_, what, effect, p, padj, _ in rows:

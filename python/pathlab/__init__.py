@@ -44,6 +44,24 @@ def scenes(dir="configs/scenes"):
     return _pathlab.scenes(_os.fspath(dir))
 
 
+def _native(value):
+    """numpy scalars and arrays as the Python values they hold (np.int64(16) is 16, np.bool_(True) is True, an
+    array is a nested list), inside dicts, lists and tuples too; anything else unchanged. numpy is looked up,
+    not imported: without it nothing can be a numpy value."""
+    np = _sys.modules.get("numpy")
+    if np is None:
+        return value
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, dict):
+        return {_native(k): _native(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_native(v) for v in value)
+    return value
+
+
 class Render:
     """One render's outputs: image (H x W x 3 float32), variance (the same, or None), layers ({name: image}),
     stats (rays by kind, path lengths, times), params (the algorithm's effective parameters), sampler."""
@@ -65,6 +83,9 @@ def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler
     defaults to it), height and crop ([x0, x1, y0, y1], fractions) override the scene's; pixel_filter "point"
     sends every camera ray through the pixel centre. variance=True also returns the per-pixel variance of the
     mean, which only independent samples give (refused otherwise, as on the command line)."""
+    # numpy values are accepted wherever a number, a bool or a list is (a sweep over 2 ** np.arange(7)).
+    spp, params, sampler_params, seed, threads = (_native(x) for x in (spp, params, sampler_params, seed, threads))
+    width, height, crop, variance = (_native(x) for x in (width, height, crop, variance))
     if isinstance(scene, (str, _os.PathLike)):
         scene = Scene.load(_os.fspath(scene))
     if not isinstance(scene, Scene):
@@ -88,7 +109,8 @@ class Verdict:
     """One expectation's verdict as `pathlab check` reports it: scene, expectation (as configured), status
     ("confirmatory" or "post hoc"), what (the claim), statistic with value and interval (the effect as numbers;
     interval (None, None) where the test has none), effect (the same as text), p (family-adjusted: Holm, or
-    Bonferroni for the unbiasedness nulls), p_raw, verdict ("holds", "FAILED", "uninformative") and holds."""
+    Bonferroni for the unbiasedness nulls), p_raw, verdict ("holds", "FAILED", "uninformative", "duplicate") and
+    holds."""
 
     def __init__(self, row):
         t = row.test
@@ -122,8 +144,11 @@ class Results:
         import io
         _check = _analysis("check")
         buf = io.StringIO()
-        with contextlib.redirect_stdout(buf):
-            status, rows, summary = _check.report(self.folder, include_post_hoc)
+        try:
+            with contextlib.redirect_stdout(buf):
+                status, rows, summary = _check.report(self.folder, include_post_hoc)
+        except _check.TooFewPoints as e:
+            raise ConfigError(f"pathlab check: {self.folder}: {e}") from None
         self.check_report = buf.getvalue()
         return [Verdict(row) for row in rows]
 
@@ -137,6 +162,7 @@ def run_experiment(config, out=None, *, cache=None, fresh=False, threads=None, p
     results/<name>) and returns its Results. Finished runs
     are reused unless fresh; Ctrl-C abandons the run in progress (nothing of it is written) and keeps the
     finished ones."""
+    config, threads = _native(config), _native(threads)
     if isinstance(config, dict):
         config_file = _os.path.join(_os.getcwd(), "<dict>.json")
         if "name" not in config:  # a file's name defaults to its stem; a dict's to the output folder's name

@@ -66,6 +66,17 @@ class CheckTest(unittest.TestCase):
                 self.assertIn(f"cornell-box: v1.1 RMSE slope in -0.5 +/- {margin:g}", r.stdout)
                 self.assertEqual("the design cannot resolve this band" in r.stdout, said, r.stdout)
 
+    def test_too_few_points_for_a_slope_is_one_line_and_status_2(self):
+        """spp 1, 2 and 4 leave a slope one sample count at min_spp 4: the check says so in one line."""
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d, spps=(1, 2, 4))
+            r = run("check", d)
+            self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+            self.assertNotIn("Traceback", r.stderr)
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertIn("RMSE slope: expected at least 3 runs at 2 or more sample counts >= min_spp (4), got",
+                          r.stderr)
+
     def test_rejects_mis_that_does_not_beat_plain_on_veach(self):
         with tempfile.TemporaryDirectory() as d:
             write_runs(d, scale={"v1.0m": 40.0 / 5.5})  # v1.0m as good as BRDF sampling, not better

@@ -52,6 +52,24 @@ class ResultsFilesTest(unittest.TestCase):
             f.write(text[: len(text) // 2])
         self.assert_one_line(folder, "runs.csv: line ")
 
+    def test_a_region_means_csv_cut_short(self):
+        """agreement reads region_means.csv: cut short, it too gives one line and exit status 2."""
+        folder = tempfile.mkdtemp()
+        self.addCleanup(shutil.rmtree, folder)
+        source = os.path.join(ROOT, "results", "agreement-veach")
+        for name in ("region_means.csv", "manifest.json"):
+            shutil.copy(os.path.join(source, name), folder)
+        path = os.path.join(folder, "region_means.csv")
+        with open(path) as f:
+            text = f.read()
+        with open(path, "w") as f:
+            f.write(text[: len(text) // 3])
+        r = analysis("agreement", folder)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertNotIn("Traceback", r.stderr)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        self.assertIn("region_means.csv: line ", r.stderr)
+
     def test_a_runs_csv_of_garbage(self):
         folder = self.copy()
         with open(os.path.join(folder, "runs.csv"), "w") as f:

@@ -123,6 +123,41 @@ class BadArguments(unittest.TestCase):
         self.assertRefused(lambda: pathlab.read_exr("/nonexistent.exr"), "/nonexistent.exr")
 
 
+class NumpyArguments(unittest.TestCase):
+    def test_numpy_scalars_and_arrays_are_the_numbers_and_lists_they_hold(self):
+        """np.int64, np.float32, np.bool_ and arrays give the pixels of the Python values they hold."""
+        scene = pathlab.Scene.load(BOX)
+        plain = pathlab.render(scene, "v1.1", 4, width=16, height=16, seed=3, crop=[0.25, 0.75, 0.0, 1.0],
+                               params={"rr": "throughput", "q_max": 0.5}, variance=True)
+        numpy = pathlab.render(scene, "v1.1", np.int64(4), width=np.int32(16), height=np.uint16(16), seed=np.int64(3),
+                               crop=np.array([0.25, 0.75, 0.0, 1.0]),
+                               params={"rr": "throughput", "q_max": np.float32(0.5)}, variance=np.bool_(True))
+        np.testing.assert_array_equal(plain.image, numpy.image)
+        np.testing.assert_array_equal(plain.variance, numpy.variance)
+        for spp in 2 ** np.arange(3):
+            self.assertEqual(pathlab.render(scene, "v1.1", spp, width=8).stats["samples"], 64 * int(spp))
+
+    def test_a_numpy_value_of_the_wrong_kind_is_still_refused(self):
+        scene = pathlab.Scene.load(BOX)
+        with self.assertRaises(pathlab.ConfigError) as cm:
+            pathlab.render(scene, "v1.1", np.float64(4.5))
+        self.assertIn("spp: expected an integer", str(cm.exception))
+        self.assertIn("got 4.5", str(cm.exception))
+
+
+class TooFewPoints(unittest.TestCase):
+    def test_a_check_that_cannot_fit_a_slope_raises_config_error(self):
+        out = tempfile.mkdtemp()
+        r = pathlab.run_experiment({"scenes": [BOX], "algorithms": ["v1.1"], "spp": [1, 2, 4], "trials": 2,
+                                    "resolution": 8, "reference": {"spp": 64},
+                                    "check": {"expectations": {"*": [{"test": "slope", "algorithms": ["v1.1"],
+                                                                      "expected": -0.5, "margin": 0.1}]}}},
+                                   out, cache=os.path.join(out, "cache"), progress=False)
+        with self.assertRaises(pathlab.ConfigError) as cm:
+            r.check()
+        self.assertIn("v1.1 RMSE slope: expected at least 3 runs", str(cm.exception))
+
+
 def tiny_experiment(**extra):
     config = {"scenes": [BOX], "algorithms": ["v0.75", "v1.1"], "spp": [4, 8], "trials": 6, "resolution": 16,
               "reference": {"algorithm": "v1.1", "spp": 128},
