@@ -232,13 +232,20 @@ def paired_notes(d, d_mse, p, alpha):
     return notes, same
 
 
-def expectation_tests(runs, expectations, scenes, margin_default, alpha):
-    """The Tests of every (scene, expectation, compared pair)."""
+def expectation_tests(runs, expectations, scenes, margin_default, alpha, configured=True):
+    """The Tests of every (scene, expectation, compared pair). An expectation the runs cannot test raises
+    TooFewPoints when the experiment configured it; a default one (configured False) is left out, and
+    said so on stdout."""
     tests = []
     for scene in scenes:
         for key in ("*", scene):
             for e in expectations.get(key, []):
-                tests.extend(tests_of(runs, scene, key, e, margin_default, alpha))
+                try:
+                    tests.extend(tests_of(runs, scene, key, e, margin_default, alpha))
+                except TooFewPoints as why:
+                    if configured:
+                        raise
+                    print(f"  not tested (a default expectation these runs cannot test): {why}")
     return tests
 
 
@@ -567,7 +574,8 @@ def report(folder, include_post_hoc=False):
         if changed:
             registered = []
 
-    tests = expectation_tests(runs, expectations, scenes, margin, alpha)
+    tests = expectation_tests(runs, expectations, scenes, margin, alpha,
+                              configured=bool(config.get("expectations")))
     for t in tests:
         if registered and (t.key, substance(t.expectation)) in registered:
             t.status = "confirmatory"

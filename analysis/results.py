@@ -187,6 +187,8 @@ def verify_files(folder, manifest):
         if not os.path.isfile(path):
             raise ValueError(f"{path}: missing (manifest.json records it)")
         if record != file_crc32(path):
+            if name.endswith(".json"):
+                load_json(path)  # a file that is not even JSON says so, more precisely
             raise ValueError(f"{path}: expected the file manifest.json records ({record}), got another"
                              " (changed, cut short or garbled after the experiment wrote it)")
     for name in ("summary.csv", "costs.csv"):

@@ -70,12 +70,22 @@ class CheckTest(unittest.TestCase):
         """spp 1, 2 and 4 leave a slope one sample count at min_spp 4: the check says so in one line."""
         with tempfile.TemporaryDirectory() as d:
             write_runs(d, spps=(1, 2, 4))
+            with open(os.path.join(d, "manifest.json"), "w") as f:
+                json.dump({"complete": True, "config": {"check": {"expectations": {"cornell-box": [
+                    {"test": "slope", "algorithms": ["v1.1"], "expected": -0.5, "margin": 0.02}]}}}}, f)
             r = run("check", d)
             self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
             self.assertNotIn("Traceback", r.stderr)
             self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
             self.assertIn("RMSE slope: expected at least 3 runs at 2 or more sample counts >= min_spp (4), got",
                           r.stderr)
+
+    def test_a_default_slope_the_runs_cannot_fit_is_left_out_and_said_so(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_runs(d, spps=(1, 2, 4))
+            r = run("check", d)
+            self.assertNotEqual(r.returncode, 2, r.stdout + r.stderr)
+            self.assertIn("not tested (a default expectation these runs cannot test): cornell-box:", r.stdout)
 
     def test_rejects_mis_that_does_not_beat_plain_on_veach(self):
         with tempfile.TemporaryDirectory() as d:

@@ -63,4 +63,27 @@ TEST(Scenes, CommandListsEveryScene) {
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), static_cast<long>(scene_names().size()));
 }
 
+// cornell-door's comment states that at most 5% of the camera's first hits are on the light: traced here
+// through the centres of 256 x 256 pixels. The light is closed in a lantern, so it is seen only through the
+// lantern's opening.
+TEST(Scenes, CornellDoorShowsTheCameraLittleOfItsLight) {
+  SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-door.json");
+  d.width = d.height = 256;
+  const Scene scene(std::move(d));
+  int on_light = 0, hits = 0;
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x) {
+      const Ray ray = scene.camera().generate_ray(x + 0.5f, y + 0.5f, 256, 256);
+      const auto h = scene.intersect(ray);
+      if (!h) continue;
+      ++hits;
+      if (scene.is_emitter(*h)) ++on_light;
+    }
+  EXPECT_GT(hits, 256 * 256 * 9 / 10);  // the box is open toward the camera: its edge pixels see nothing
+  const double share = static_cast<double>(on_light) / hits;
+  std::cout << "cornell-door: " << on_light << " of " << hits << " first hits on the light (" << 100.0 * share
+            << "%)\n";
+  EXPECT_LE(share, 0.05);
+}
+
 }  // namespace pathlab

@@ -22,22 +22,33 @@
 // iteration's samples are independent, and unbiased since a > 0 keeps p_B > 0 wherever f cos > 0. So each
 // sample's error has mean zero given every earlier sample: the errors are uncorrelated (martingale
 // differences), within a pixel and across pixels, although not independent. Each iteration's pixel mean and
-// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with fixed weights,
-// whose variance is sum_k w_k^2 V_k. combine = "last" (the last iteration alone) is unbiased. combine =
-// "inverse_variance" (the default; Müller 2019, "Practical path guiding in production") weighs iteration k
-// by 1 / V_k, V_k its image's mean variance of the mean: consistent, but not exactly unbiased, since V_k
-// comes from the same samples as the image and correlates with it; the bias is of the order of the product
-// of the two estimates' relative standard errors, far below one standard error of the image. An iteration
-// of one sample per pixel has no variance estimate and weighs 0 there. Measured (tests/renderer/algorithms/
-// guided_test.cpp, 256 renders of cornell-occluded at 24 x 24 and 64 spp): the variance across renders is
-// 1.003 +- 0.013 times the reported one for "last", 1.08 +- 0.03 for "inverse_variance", whose reported
-// variance treats the weights as fixed.
+// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with weights fixed
+// before each iteration's own samples, whose variance is sum_k w_k^2 V_k. combine = "last" (the last
+// iteration alone) is exactly unbiased. combine = "inverse_variance" (the default, after Müller 2019,
+// "Practical path guiding in production") weighs iteration k by 1 / V^_k, the variance of the mean predicted
+// from the previous iteration, V_{k-1} n_{k-1} / n_k, since an iteration's own V_k comes from its samples and
+// correlates with its image (weighing by it biased the furnace's mean by z = -3.4 over 24 seeds). The
+// normalisation by sum_k w_k still sees later iterations' weights, so it is unbiased to that second-order
+// term (tests/renderer/algorithms/guided_test.cpp measures both on the furnace over 64 seeds). The first
+// iteration, and one after an iteration of one sample per pixel (no variance estimate), weigh 0.
 //
 // Finite variance needs the second moment of a bounce's weight, E[(f cos / p_B)^2], below the roulette's
 // q_max (0.95), or long paths' contributions grow without bound. Where the learnt density is uniform (a
 // closed diffuse furnace of albedo A, whose incident radiance is the same in every direction), it is
 //   2 A^2 int_0^1 mu^2 / (a mu + (1 - a) / 4) d mu = 1.40 A^2 for a = 0.5 (1.06 A^2 for 0.9, A^2 for the BRDF),
 // so such a furnace has finite variance for A < 0.82 only with the default, and for A < 0.97 with a = 0.99.
+//
+// That bound is why trusting the guide more made the variance worse (a smaller a): a bounce's weight
+// f cos / p_B reaches albedo / a wherever the guide has no mass, so for a Lambertian surface of albedo A
+// under a guide concentrated in a small solid angle, E[w^2] is about A^2 / a: 1.2 at a = 0.5 and 3 at a = 0.2
+// for the box's A of 0.78, above q_max. Throughput roulette then keeps the boosted paths (q is capped at
+// q_max) and their weights compound bounce after bounce: a heavy tail of rare, very bright samples, while the
+// typical pixel's variance falls (cornell-door, CHANGELOG.md). splitting = "weight_window" keeps a path's
+// throughput within the window: where a bounce lifts its largest channel to b > 1, the path goes on as n
+// copies, n = floor(b) or floor(b) + 1 (with probability b - floor(b); at most 8), each carrying beta / n,
+// and the mean of their estimates of L_r(y) replaces the single one (unbiased for any n >= 1; the choice of n
+// takes the roulette's sample). Expected copies multiply by E[w] = A per bounce, so the cost stays that of
+// a path of the BRDF's throughput. No roulette is played at a split vertex.
 //
 // Parameters (besides v1.1's rr, heuristic, light_sampling and light_selection):
 //
@@ -49,6 +60,7 @@
 // | max_iterations    | integer in [1, 32]              | 16               | iterations per render call, at most       |
 // | max_memory_mb     | number in [0.01, 65536]         | 64               | bound on the SD-tree's memory             |
 // | combine           | "inverse_variance" or "last"    | inverse_variance | how the iterations' images combine        |
+// | splitting         | "none" or "weight_window"       | none             | split paths whose throughput exceeds 1    |
 #include <cmath>
 
 #include "../common.h"
@@ -118,6 +130,7 @@ struct GuidedParams {
   double brdf_probability = 0.5, rho = 0.01, spatial_threshold = 12000.0, max_memory_mb = 64.0;
   int max_iterations = 16;
   bool last_only = false;
+  bool split = false;
 
   static GuidedParams read(JsonReader& r) {
     GuidedParams p;
@@ -130,6 +143,8 @@ struct GuidedParams {
     p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
     p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
     p.last_only = r.choice("combine", "inverse_variance", {"inverse_variance", "last"}) == "last";
+    p.split = r.choice("splitting", "none", {"none", "weight_window"}) == "weight_window";
+
     return p;
   }
   json describe(bool every_key = false) const {
@@ -140,6 +155,8 @@ struct GuidedParams {
     j["max_iterations"] = max_iterations;
     j["max_memory_mb"] = max_memory_mb;
     j["combine"] = last_only ? "last" : "inverse_variance";
+    if (every_key || split) j["splitting"] = split ? "weight_window" : "none";
+
     return j;
   }
 };
@@ -164,13 +181,16 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     return std::make_unique<GuidedPass>(std::move(tree), !setup.last, setup.spp, previous->peak_bytes());
   }
 
-  // Weight 1 / V_k (inverse_variance) or the last iteration alone; see the header.
-  double iteration_weight(const Film& film, bool last) const override {
-    if (m_p.last_only) return last ? 1.0 : 0.0;
+  // The last iteration alone, or 1 / V^_k predicted from the previous iteration (inverse_variance); see the
+  // header.
+  double iteration_weight(const Film* previous, std::uint32_t previous_spp, std::uint32_t spp,
+                          bool last) const override {
+    if (m_p.last_only || !previous) return last ? 1.0 : 0.0;
     double v = 0.0;
-    for (std::size_t p = 0; p < film.pixel_count(); ++p) v += film.variance_of_mean(p).mean();
-    v /= static_cast<double>(std::max<std::size_t>(1, film.pixel_count()));
-    if (v > 0.0) return 1.0 / v;
+    for (std::size_t p = 0; p < previous->pixel_count(); ++p) v += previous->variance_of_mean(p).mean();
+    v /= static_cast<double>(std::max<std::size_t>(1, previous->pixel_count()));
+    // V^_k = V_{k-1} n_{k-1} / n_k: the previous iteration's variance of the mean at this iteration's count.
+    if (v > 0.0) return static_cast<double>(spp) / (v * static_cast<double>(previous_spp));
     return last ? 1.0 : 0.0;
   }
 
@@ -190,6 +210,8 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const SDTree* tree;
     GuideRecords* records;
   };
+
+  static constexpr int kMaxSplit = 8;
 
   // p_g(wi) per unit solid angle.
   static float guide_pdf(const DTree* g, const Vec3& wi) {
@@ -238,11 +260,21 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
     const EmissionFound e = emission_found(ctx, x, y, b->wi);
     if (!is_black(e.Le)) L += b->weight * e.Le * (b->delta ? 1.0f : mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic));
-    // L_r(y) / q when y is shaded (with probability q), else 0.
+    // L_r(y) / q when y is shaded (with probability q), else 0; or, past the weight window, the mean of n
+    // estimates of L_r(y) (header).
     Color reflected = Color::Zero();
     if (y) {
       const Color beta_y = beta * b->weight;
-      if (const auto q = m_p.mis.rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y))) {
+      const float boost = beta_y.maxCoeff();
+      if (m_p.split && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
+        const float whole = std::floor(boost);
+        const int n =
+            std::clamp(static_cast<int>(whole) + (ctx.sampler.next_1d() < boost - whole ? 1 : 0), 1, kMaxSplit);
+        const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
+        for (int i = 0; i < n; ++i)
+          reflected += reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y / static_cast<float>(n));
+        reflected /= static_cast<float>(n);
+      } else if (const auto q = m_p.mis.rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y))) {
         const float inv_q = 1.0f / *q;
         reflected = inv_q * reflected_radiance_est(ctx, guide, make_shading_point(ctx.scene, *y, -b->wi), depth + 1,
                                                    beta_y * inv_q);
