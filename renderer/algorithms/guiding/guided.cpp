@@ -61,6 +61,7 @@
 // | max_memory_mb     | number in [0.01, 65536]         | 64               | bound on the SD-tree's memory             |
 // | combine           | "inverse_variance" or "last"    | inverse_variance | how the iterations' images combine        |
 // | splitting         | "none" or "weight_window"       | none             | split paths whose throughput exceeds 1    |
+// | next_event        | true or false                   | true             | false: no luminaire sample, B alone (tests) |
 #include <cmath>
 
 #include "../common.h"
@@ -131,6 +132,7 @@ struct GuidedParams {
   int max_iterations = 16;
   bool last_only = false;
   bool split = false;
+  bool next_event = true;
 
   static GuidedParams read(JsonReader& r) {
     GuidedParams p;
@@ -144,6 +146,7 @@ struct GuidedParams {
     p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
     p.last_only = r.choice("combine", "inverse_variance", {"inverse_variance", "last"}) == "last";
     p.split = r.choice("splitting", "none", {"none", "weight_window"}) == "weight_window";
+    p.next_event = r.boolean("next_event", p.next_event);
 
     return p;
   }
@@ -156,6 +159,7 @@ struct GuidedParams {
     j["max_memory_mb"] = max_memory_mb;
     j["combine"] = last_only ? "last" : "inverse_variance";
     if (every_key || split) j["splitting"] = split ? "weight_window" : "none";
+    if (every_key || !next_event) j["next_event"] = next_event;
 
     return j;
   }
@@ -250,7 +254,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const DTree* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
     const float a = static_cast<float>(m_p.brdf_probability);
     Color L = Color::Zero();
-    const auto ls = draw_direct_light(ctx, x);
+    const auto ls = m_p.next_event ? draw_direct_light(ctx, x) : std::nullopt;
     const auto b = sample_mixture(ctx, x, g);
     if (ls && unoccluded(ctx, *ls)) {
       const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->wi);
@@ -259,7 +263,9 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     if (!b) return L;
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
     const EmissionFound e = emission_found(ctx, x, y, b->wi);
-    if (!is_black(e.Le)) L += b->weight * e.Le * (b->delta ? 1.0f : mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic));
+    // Without the luminaire sample (next_event false) B counts its emission alone, weight 1.
+    const bool weighed = !b->delta && m_p.next_event;
+    if (!is_black(e.Le)) L += b->weight * e.Le * (weighed ? mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic) : 1.0f);
     // L_r(y) / q when y is shaded (with probability q), else 0; or, past the weight window, the mean of n
     // estimates of L_r(y) (header).
     Color reflected = Color::Zero();

@@ -306,3 +306,33 @@ TEST(Guided, ParametersOutOfRangeAreRejectedWithTheKey) {
 }
 
 }  // namespace pathlab
+
+namespace pathlab {
+
+// The guide learns where the light is: direct light alone (max_depth 1) from cornell-small-light's light, a
+// tenth of the box's on a side, estimated by B alone (no luminaire sample, next_event false), has a per-sample
+// variance (each pixel's variance of the mean times the samples it averages, summed over pixels) at least 10
+// times below BRDF sampling's (v0.75 at the same depth), at 24 x 24 and 256 spp. The spatial threshold is 1000:
+// the default's 12000 sqrt(spp) records is sized for images of a million pixels, and at 576 pixels it never
+// splits the tree in space, so one D-tree serves every point (measured: 3.3 times; with 1000: 1104 times).
+TEST(Guided, ItsBRayAloneFindsASmallLightTenTimesBetterThanTheBrdf) {
+  const Scene scene = small_scene("cornell-small-light", 24);
+  const json depth = {{"max_depth", 1}};
+  const auto brdf = test::render_scene(scene, "v0.75", depth, 256, 7, 0, "independent", true);
+  json params = depth;
+  params.update(
+      json{{"next_event", false}, {"brdf_probability", 0.2}, {"combine", "last"}, {"spatial_threshold", 1000}});
+  const auto guided = test::render_scene(scene, "guided", params, 256, 7, 0, "independent", true);
+  double vb = 0.0, vg = 0.0;
+  for (std::size_t p = 0; p < brdf.film.pixel_count(); ++p) {
+    vb += brdf.film.variance_of_mean(p).mean() * static_cast<double>(brdf.film.count(p));
+    vg += guided.film.variance_of_mean(p).mean() * static_cast<double>(guided.film.count(p));
+  }
+  std::cout << "direct light by B alone: per-sample variance, BRDF over guided = " << vb / vg << "\n";
+  EXPECT_GT(vb / vg, 10.0);
+  // The same light, so the same image within the noise.
+  const auto a = test::image_mean(guided.film), b = test::image_mean(brdf.film);
+  EXPECT_LT(std::abs(a.mean - b.mean), 4.0 * std::hypot(a.standard_error, b.standard_error));
+}
+
+}  // namespace pathlab
