@@ -22,15 +22,17 @@
 // iteration's samples are independent, and unbiased since a > 0 keeps p_B > 0 wherever f cos > 0. So each
 // sample's error has mean zero given every earlier sample: the errors are uncorrelated (martingale
 // differences), within a pixel and across pixels, although not independent. Each iteration's pixel mean and
-// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with weights fixed
-// before each iteration's own samples, whose variance is sum_k w_k^2 V_k. combine = "last" (the last
-// iteration alone) is exactly unbiased. combine = "inverse_variance" (the default, after Müller 2019,
-// "Practical path guiding in production") weighs iteration k by 1 / V^_k, the variance of the mean predicted
-// from the previous iteration, V_{k-1} n_{k-1} / n_k, since an iteration's own V_k comes from its samples and
-// correlates with its image (weighing by it biased the furnace's mean by z = -3.4 over 24 seeds). The
-// normalisation by sum_k w_k still sees later iterations' weights, so it is unbiased to that second-order
-// term (tests/renderer/algorithms/guided_test.cpp measures both on the furnace over 64 seeds). The first
-// iteration, and one after an iteration of one sample per pixel (no variance estimate), weigh 0.
+// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with fixed weights,
+// whose variance is sum_k w_k^2 V_k. combine = "last" (the last iteration alone) is unbiased. combine =
+// "inverse_variance" (the default; Müller 2019, "Practical path guiding in production") weighs iteration k
+// by 1 / V_k, V_k its image's mean variance of the mean: consistent, but not unbiased, since V_k comes from
+// the same samples as the image and correlates with it (an iteration whose samples missed the tail has a
+// low V_k and a high weight): the furnace's mean is 4.98856 +/- 0.00334 over 24 seeds at 32 x 32 (z = -3.4),
+// and on cornell-door, whose pixels are heavy-tailed, the image mean is 27% low. An iteration of one sample
+// per pixel has no variance estimate and weighs 0 there. Measured (tests/renderer/algorithms/
+// guided_test.cpp, 256 renders of cornell-occluded at 24 x 24 and 64 spp): the variance across renders is
+// 1.003 +- 0.013 times the reported one for "last", 1.08 +- 0.03 for "inverse_variance", whose reported
+// variance treats the weights as fixed.
 //
 // Finite variance needs the second moment of a bounce's weight, E[(f cos / p_B)^2], below the roulette's
 // q_max (0.95), or long paths' contributions grow without bound. Where the learnt density is uniform (a
@@ -185,16 +187,13 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     return std::make_unique<GuidedPass>(std::move(tree), !setup.last, setup.spp, previous->peak_bytes());
   }
 
-  // The last iteration alone, or 1 / V^_k predicted from the previous iteration (inverse_variance); see the
-  // header.
-  double iteration_weight(const Film* previous, std::uint32_t previous_spp, std::uint32_t spp,
-                          bool last) const override {
-    if (m_p.last_only || !previous) return last ? 1.0 : 0.0;
+  // Weight 1 / V_k (inverse_variance) or the last iteration alone; see the header.
+  double iteration_weight(const Film& film, bool last) const override {
+    if (m_p.last_only) return last ? 1.0 : 0.0;
     double v = 0.0;
-    for (std::size_t p = 0; p < previous->pixel_count(); ++p) v += previous->variance_of_mean(p).mean();
-    v /= static_cast<double>(std::max<std::size_t>(1, previous->pixel_count()));
-    // V^_k = V_{k-1} n_{k-1} / n_k: the previous iteration's variance of the mean at this iteration's count.
-    if (v > 0.0) return static_cast<double>(spp) / (v * static_cast<double>(previous_spp));
+    for (std::size_t p = 0; p < film.pixel_count(); ++p) v += film.variance_of_mean(p).mean();
+    v /= static_cast<double>(std::max<std::size_t>(1, film.pixel_count()));
+    if (v > 0.0) return 1.0 / v;
     return last ? 1.0 : 0.0;
   }
 
