@@ -115,7 +115,8 @@ def load(folder):
         fail(f"pathlab agreement: {manifest_path}: /catalog: expected the renderer's facts, got {e}")
     try:
         verify_files(folder, manifest)
-        rows, header = read_rows(path, numeric=lambda column: column not in REGION_MEAN_TEXT)
+        rows, header = read_rows(path, numeric=lambda column: column not in REGION_MEAN_TEXT,
+                                 required=("scene", "region", "label", "algorithm", "sampler"))
     except ValueError as e:
         fail(f"pathlab agreement: {e}")
     # The pixel groups per region are the file's columns group0, group1, ... (the driver writes as many as it
@@ -123,8 +124,6 @@ def load(folder):
     groups = 0
     while f"group{groups}" in header:
         groups += 1
-    if rows and any(c not in header for c in ("scene", "region", "label", "algorithm", "sampler")):
-        fail(f"pathlab agreement: {path}: line 1: expected the columns scene, region, label, algorithm and sampler")
     if groups < 2:
         fail(f"pathlab agreement: {path}: expected the columns group0, group1, ... of at least two pixel groups")
     independent = catalog.pixel_independent_samplers()

@@ -89,10 +89,6 @@ def _number(v, path, line, column):
     return x
 
 
-def _convert(row, text, path, line):
-    return {k: v if k in text else _number(v, path, line, k) for k, v in row.items()}
-
-
 def read_history(path):
     """The lines of a registration history (registrations.jsonl), [] without one; ValueError naming the file
     and line when one is not a JSON object."""
@@ -119,15 +115,20 @@ REQUIRED = {"runs.csv": ("scene", "label", "algorithm", "spp", "trial", "mse"),
             "costs.csv": ("scene", "label", "algorithm")}
 
 
-def read_rows(path, numeric=lambda column: False):
-    """A CSV file's rows as strings, each checked as read_table checks them (numeric(column) says which columns
-    hold numbers), and its header."""
+def read_rows(path, numeric=lambda column: False, required=()):
+    """A CSV file's rows as strings, and its header; ValueError naming the file and line when a row is cut
+    short or has extra fields, a column numeric(column) names holds something other than a finite number, or
+    one of `required` is missing from the header (a table without rows says nothing, whatever its header)."""
     with open(path, newline="", encoding="utf-8", errors="replace") as f:
         reader = csv.DictReader(f)
         rows = []
         try:
             header = reader.fieldnames or []
+            missing = [c for c in required if c not in header]
             for r in reader:
+                if missing:
+                    raise ValueError(f"{path}: line 1: expected the columns {', '.join(missing)} in its header, got"
+                                     f" {len(header)} others (not an experiment's table, or garbled)")
                 if None in r or None in r.values():
                     got = len(header) - sum(1 for v in r.values() if v is None) + len(r.get(None) or [])
                     raise ValueError(f"{path}: line {reader.line_num}: expected {len(header)} fields, got {got}"
@@ -142,27 +143,10 @@ def read_rows(path, numeric=lambda column: False):
 
 
 def read_table(path, text):
-    """A CSV table's rows, numbers converted; ValueError naming the file and line when a row is cut short,
-    has extra fields, or holds a non-number in a numeric column, or a required column is missing."""
-    with open(path, newline="", encoding="utf-8", errors="replace") as f:
-        reader = csv.DictReader(f)
-        try:
-            header = reader.fieldnames or []
-            # (A table without rows says nothing, whatever its header.)
-            missing = [c for c in REQUIRED.get(os.path.basename(path), ()) if c not in header]
-            rows = []
-            for r in reader:
-                if missing:
-                    raise ValueError(f"{path}: line 1: expected the columns {', '.join(missing)} in its header, got"
-                                     f" {len(header)} others (not an experiment's table, or garbled)")
-                if None in r or None in r.values():
-                    got = len(header) - sum(1 for v in r.values() if v is None) + len(r.get(None) or [])
-                    raise ValueError(f"{path}: line {reader.line_num}: expected {len(header)} fields, got {got}"
-                                     " (the file is cut short or garbled)")
-                rows.append(_convert(r, text, path, reader.line_num))
-        except csv.Error as e:
-            raise ValueError(f"{path}: line {reader.line_num}: expected CSV, got {e}") from None
-    return rows
+    """A results table's rows (read_rows), every column but the `text` ones converted to a number."""
+    rows, _ = read_rows(path, numeric=lambda column: column not in text,
+                        required=REQUIRED.get(os.path.basename(path), ()))
+    return [{k: v if k in text else float(v) for k, v in r.items()} for r in rows]
 
 
 def file_crc32(path):

@@ -69,10 +69,9 @@ std::vector<Earlier> committed_registrations(const std::string& name, const fs::
        !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
     if (!it->is_directory(ec)) continue;
     const std::string leaf = it->path().filename().string();
-    if (it.depth() >= 3 || leaf == "cache" || leaf == "images" || leaf == "shards" || leaf == "plots") {
-      it.disable_recursion_pending();
-      if (leaf == "cache" || leaf == "images" || leaf == "shards" || leaf == "plots") continue;
-    }
+    const bool not_a_result = leaf == "cache" || leaf == "images" || leaf == "shards" || leaf == "plots";
+    if (not_a_result || it.depth() >= 3) it.disable_recursion_pending();
+    if (not_a_result) continue;
     const fs::path folder = it->path();
     if (same_folder(folder, out)) continue;
     const auto manifest = json_or_none(folder / "manifest.json");
