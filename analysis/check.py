@@ -93,6 +93,35 @@ class Runs:
                 values.append((error_values(ra, metric), error_values(rb, metric)))
         return log_differences(values)
 
+    def efficiency_split(self, scene, a, b):
+        """In an equal-time experiment, a note splitting the pairs' efficiency ratio in two: per pair, MSE t =
+        (MSE n) (t / n) with n the spp reached and t the wall time, so the geometric mean over the pairs of
+        the MSE x time ratio is exactly that of the per-sample variance ratio (MSE n) times that of the
+        per-sample cost ratio (t / n). None elsewhere."""
+        if not self.res.equal_time:
+            return None
+        la, lb = self.label(scene, a), self.label(scene, b)
+        v, c = [], []
+        for (s, label, point, trial), ra in self.rows.items():
+            rb = self.rows.get((scene, lb, point, trial))
+            if s != scene or label != la or rb is None:
+                continue
+            (raw_a, ea), (raw_b, eb) = error_values(ra, "mse"), error_values(rb, "mse")
+            if not (ea > 0 and eb > 0):
+                ea, eb = raw_a, raw_b  # as log_differences does
+            na, nb = float(ra["spp"]), float(rb["spp"])
+            ta, tb = float(ra["wall_s"]), float(rb["wall_s"])
+            if min(ea, eb, na, nb, ta, tb) > 0:
+                v.append(math.log(ea * na) - math.log(eb * nb))
+                c.append(math.log(ta / na) - math.log(tb / nb))
+        if not v:
+            return None
+        gv, gc = math.exp(sum(v) / len(v)), math.exp(sum(c) / len(c))
+        side = lambda r: "won" if r < 1 else "lost"  # noqa: E731
+        return (f"split: per-sample variance ratio {gv:.3g} ({side(gv)}), per-sample cost ratio {gc:.3g}"
+                f" ({side(gc)}), product {gv * gc:.3g} (geometric means over the pairs of MSE x spp and of"
+                " wall time / spp; a learning algorithm's spp counts its training)")
+
     def bias_groups(self, scene, name):
         """The signed mean errors (bias column) of every trial, grouped by spp."""
         la = self.label(scene, name)
@@ -263,6 +292,9 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
             shifted = [x + 2.0 * math.log(factor) for x in d]
             p = wilcoxon_less(shifted)
             notes, same = paired_notes(shifted, d_mse, p, alpha)
+            split = runs.efficiency_split(scene, e["a"], e["b"]) if metric == "mse" else None
+            if split:
+                notes.append(split)
             out.append(Test(scene, key, e, f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
                             f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
                             f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
@@ -277,6 +309,9 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
                 shifted = [x - math.log(1.0 + margin) for x in d]
                 p = wilcoxon_less(shifted)
                 notes, same = paired_notes(shifted, d, p, alpha)
+                split = runs.efficiency_split(scene, e["a"], b)
+                if split:
+                    notes.append(split)
                 shift = detectable(shifted, alpha)
                 wide = not same and math.log(1.0 + margin) > TOO_WIDE * shift
                 if wide:

@@ -7,7 +7,9 @@ Per label at the chosen spp (default: each scene's largest; an equal-time experi
 spp reached and the ratio of means to the first label's at that budget): the trials, the mean over trials of the raw MSE and
 of the reference-noise-corrected MSE (a mean of per-trial MSEs, so a ratio of two rows is a ratio of means, not
 the check's geometric mean of pair ratios), the mean over trials of the per-trial RMSE, with each mean's 95%
-t interval half-width, and the ratio of the corrected MSE means to the first label's. With --pivot COLUMN
+t interval half-width, and the ratio of the corrected MSE means to the first label's; an equal-time scene then
+has a second table splitting each efficiency ratio into its per-sample variance and per-sample cost factors
+(efficiency_split_table). With --pivot COLUMN
 (rmse_mean, mse_mean or mse_corrected_mean) and --spp N: one table of that mean, scenes by labels.
 
 In a README, a block between
@@ -45,6 +47,35 @@ def equal_time_table(s, rows):
                        f" {fmt(r['mse_corrected_mean'])} +/- {fmt(r['mse_corrected_ci95'])} |"
                        + (f" {fmt(r['region_mse_mean'])} +/- {fmt(r['region_mse_ci95'])} |" if region else "")
                        + f" {fmt(ratio)} |")
+    out.append("")
+    return out + efficiency_split_table(s, rows)
+
+
+def efficiency_split_table(s, rows):
+    """An equal-time scene's efficiency ratios against the first label at each budget, split in two. With n the
+    spp reached and t the wall time, a run's MSE is its per-sample variance MSE n over n, and n = t / c with c
+    = t / n its cost per sample, so MSE t = (MSE n) c: the ratio of MSE t (the inverse efficiency; MSE itself
+    at equal t) is exactly the per-sample variance ratio times the per-sample cost ratio, and a ratio above 1
+    says which factor lost. All three are ratios of the means over trials (corrected MSE); a learning
+    algorithm's n counts its training samples too (variance per sample spent)."""
+    out = [f"{s}, equal time, efficiency against the first label split in two:", "",
+           "| budget (s) | label | variance per sample, MSE x spp: mean | its ratio to the first label's |"
+           " cost per sample, wall ms / spp: mean | its ratio | MSE x time ratio (their product) |",
+           "|---|---|---|---|---|---|---|"]
+    for budget in sorted({r["budget_s"] for r in rows}):
+        at = [r for r in rows if r["budget_s"] == budget]
+
+        def per_sample(r):
+            n = r["spp_mean"]
+            return (r["mse_corrected_mean"] * n, 1e3 * r["wall_s_mean"] / n) if n > 0 else (float("nan"),) * 2
+
+        v0, c0 = per_sample(at[0])
+        for r in at:
+            v, c = per_sample(r)
+            rv = v / v0 if v0 > 0 else float("nan")
+            rc = c / c0 if c0 > 0 else float("nan")
+            out.append(f"| {fmt(budget)} | {r['label']} | {fmt(v)} | {fmt(rv)} | {fmt(c)} | {fmt(rc)} |"
+                       f" {fmt(rv * rc)} |")
     out.append("")
     return out
 

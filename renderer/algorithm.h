@@ -111,10 +111,14 @@ class Algorithm {
   // False when samples share the prepared state, so that neither a pixel's samples nor different pixels
   // are independent: no per-pixel variance of the mean, no comparison that pairs pixels, no reference.
   virtual bool independent_samples() const { return true; }
-  // A learning algorithm's weight for one iteration's film in the image (unnormalised; render() divides
-  // by the weights' sum per pixel): the image is sum_k w_k I_k / sum_k w_k, its variance of the mean
-  // sum_k w_k^2 V_k / (sum_k w_k)^2.
-  virtual double iteration_weight(const Film& /*iteration*/, bool /*last*/) const { return 1.0; }
+  // A learning algorithm's weight for iteration k's film in the image (unnormalised; render() divides by
+  // the weights' sum per pixel): the image is sum_k w_k I_k / sum_k w_k, its variance of the mean
+  // sum_k w_k^2 V_k / (sum_k w_k)^2. The weight is fixed before the iteration's own samples: it sees only
+  // the previous iteration's film (null for the first) and both iterations' samples per pixel.
+  virtual double iteration_weight(const Film* /*previous*/, std::uint32_t /*previous_spp*/, std::uint32_t /*spp*/,
+                                  bool /*last*/) const {
+    return 1.0;
+  }
   // A learning algorithm's largest number of iterations in one render call (next_iteration, render.h).
   virtual int max_iterations() const { return 1; }
   // Names of the auxiliary layers the algorithm writes into the sink (layer i + 1 is names[i]).

@@ -367,6 +367,8 @@ void render_iterations(const Scene& scene, const Algorithm& algorithm, const Ren
   const int max_iterations = algorithm.max_iterations();
   IterationCombiner combined(film.pixel_count());
   std::unique_ptr<RenderPass> pass;
+  std::unique_ptr<Film> previous;  // the previous iteration's film, for the next one's weight
+  std::uint32_t previous_spp = 0;
   std::uint32_t done = 0;
   double seconds_per_spp = 0.0, prepare = 0.0;  // of the latest iteration: its samples' rate, its preparation
   for (int k = 0;; ++k) {
@@ -387,16 +389,19 @@ void render_iterations(const Scene& scene, const Algorithm& algorithm, const Ren
     stats.wall_seconds = seconds_since(t0) - start;
     seconds_per_spp = std::max(stats.wall_seconds - prepare, 0.0) / next.spp;
     total.merge(stats);
-    const double weight = algorithm.iteration_weight(iteration, next.last);
+    const double weight = algorithm.iteration_weight(previous.get(), previous_spp, next.spp, next.last);
     total.iterations.push_back({next.spp, stats.wall_seconds, prepare, weight});
     combined.add(iteration, weight);
     if (next.last) break;
+    previous = std::make_unique<Film>(std::move(iteration));
+    previous_spp = next.spp;
   }
   combined.write(film);
   double sum = 0.0;
   for (const auto& it : total.iterations) sum += it.weight;
   for (auto& it : total.iterations) it.weight = sum > 0.0 ? it.weight / sum : 0.0;
   if (pass) total.pass = pass->describe();
+  if (st.last_pass) *st.last_pass = std::move(pass);
 }
 
 }  // namespace

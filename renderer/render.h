@@ -35,6 +35,8 @@ struct RenderSettings {
   // A learning algorithm only (AlgorithmTraits::learns): when positive, its iterations fill this many
   // seconds (next_timed_iteration) and `spp` is not used.
   double time_budget = 0.0;
+  // A learning algorithm only: when set, receives its last iteration's pass (tests inspect what it learnt).
+  std::unique_ptr<RenderPass>* last_pass = nullptr;
 };
 
 // Thrown by render() when RenderSettings::cancel turned true before it finished.

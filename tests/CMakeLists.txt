@@ -49,7 +49,8 @@ set(long_gtests
   *CornellBoxImageMeanAgrees* *EveryAlgorithmMatchesTheExactIrradiance* *BdptAgreementTest* *BdptLightEdgesAgreement*
   *BdptMirror* *ShadowRayAgreement* *RouletteQOf0_05And0_99* IndependentSamplerRender.VarianceAcrossSeeds*
   BdptPhotons.CornellMirror* Guided.AgreesWithV11OnEveryScene Guided.A512SquaredRenderStaysWithin256MB
-  Guided.VarianceAcrossSeeds* Guided.LastAndSplittingAreUnbiasedOnTheFurnace Bdpt.FurnaceGivesLeOverOneMinusA Bdpt.DensitiesIntegrateToOneOverAClosedScene
+  Guided.VarianceAcrossSeeds* Guided.EveryCombinationIsUnbiasedOnTheFurnace Guided.TheLearntGuideConvergesToTheIncidentRadianceBinByBin
+  Bdpt.FurnaceGivesLeOverOneMinusA Bdpt.DensitiesIntegrateToOneOverAClosedScene
   BdptPhotons.MirroredFloor*)
 list(JOIN long_gtests ":" long_filter)
 gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60

@@ -22,17 +22,18 @@
 // iteration's samples are independent, and unbiased since a > 0 keeps p_B > 0 wherever f cos > 0. So each
 // sample's error has mean zero given every earlier sample: the errors are uncorrelated (martingale
 // differences), within a pixel and across pixels, although not independent. Each iteration's pixel mean and
-// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with fixed weights,
-// whose variance is sum_k w_k^2 V_k. combine = "last" (the last iteration alone) is unbiased. combine =
-// "inverse_variance" (the default; Müller 2019, "Practical path guiding in production") weighs iteration k
-// by 1 / V_k, V_k its image's mean variance of the mean: consistent, but not unbiased, since V_k comes from
-// the same samples as the image and correlates with it (an iteration whose samples missed the tail has a
-// low V_k and a high weight): the furnace's mean is 4.98856 +/- 0.00334 over 24 seeds at 32 x 32 (z = -3.4),
-// and on cornell-door, whose pixels are heavy-tailed, the image mean is 27% low. An iteration of one sample
-// per pixel has no variance estimate and weighs 0 there. Measured (tests/renderer/algorithms/
-// guided_test.cpp, 256 renders of cornell-occluded at 24 x 24 and 64 spp): the variance across renders is
-// 1.003 +- 0.013 times the reported one for "last", 1.08 +- 0.03 for "inverse_variance", whose reported
-// variance treats the weights as fixed.
+// its variance of the mean s^2 / n are therefore unbiased, and so is any combination with weights fixed
+// before each iteration's own samples, whose variance is sum_k w_k^2 V_k. combine = "last" (the default, as
+// Müller et al. 2017 render: the last iteration alone, at least half the samples) is exactly unbiased.
+// combine = "inverse_variance" (after Müller 2019, "Practical path guiding in production") weighs iteration
+// k by 1 / V^_k, the variance of the mean predicted from the previous iteration, V_{k-1} n_{k-1} / n_k,
+// since an iteration's own V_k comes from its samples and correlates with its image (weighing by it biased
+// the furnace's mean by z = -3.4 over 24 seeds). The normalisation by sum_k w_k still sees later
+// iterations' weights, so it is unbiased to that second-order term (tests/renderer/algorithms/
+// guided_test.cpp measures both on the furnace over 64 seeds). The first iteration, and one after an
+// iteration of one sample per pixel (no variance estimate), weigh 0. It is not the default: its early
+// iterations draw from coarse guides, whose heavy tails (below) their few samples rarely show, so a
+// pixel's combined variance is too often underestimated for a per-pixel z-test against v1.1 to hold.
 //
 // Finite variance needs the second moment of a bounce's weight, E[(f cos / p_B)^2], below the roulette's
 // q_max (0.95), or long paths' contributions grow without bound. Where the learnt density is uniform (a
@@ -61,7 +62,7 @@
 // | spatial_threshold | number > 0                      | 12000            | c: a leaf splits past c sqrt(spp) records |
 // | max_iterations    | integer in [1, 32]              | 16               | iterations per render call, at most       |
 // | max_memory_mb     | number in [0.01, 65536]         | 64               | bound on the SD-tree's memory             |
-// | combine           | "inverse_variance" or "last"    | inverse_variance | how the iterations' images combine        |
+// | combine           | "last" or "inverse_variance"    | last             | how the iterations' images combine        |
 // | splitting         | "none" or "weight_window"       | none             | split paths whose throughput exceeds 1    |
 // | next_event        | true or false                   | true             | false: no luminaire sample, B alone (tests) |
 #include <cmath>
@@ -87,11 +88,11 @@ struct GuideRecords final : TileRecord {
 };
 
 // The SD-tree of one iteration: sampled by its samples, recording them unless the iteration is the last.
-class GuidedPass final : public RenderPass {
+class GuidedPass final : public guiding::GuidePass {
  public:
   GuidedPass(SDTree tree, bool recording, std::uint32_t spp, std::size_t peak_bytes)
       : m_tree(std::move(tree)), m_recording(recording), m_spp(spp), m_peak(std::max(peak_bytes, m_tree.bytes())) {}
-  const SDTree& tree() const { return m_tree; }
+  const SDTree& tree() const override { return m_tree; }
   SDTree take_tree() { return std::move(m_tree); }
   std::uint32_t spp() const { return m_spp; }
   std::size_t peak_bytes() const { return m_peak; }
@@ -132,7 +133,7 @@ struct GuidedParams {
   MisParams mis;
   double brdf_probability = 0.5, rho = 0.01, spatial_threshold = 12000.0, max_memory_mb = 64.0;
   int max_iterations = 16;
-  bool last_only = false;
+  bool last_only = true;
   bool split = false;
   bool next_event = true;
 
@@ -146,7 +147,7 @@ struct GuidedParams {
     p.spatial_threshold = r.positive("spatial_threshold", p.spatial_threshold);
     p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
     p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
-    p.last_only = r.choice("combine", "inverse_variance", {"inverse_variance", "last"}) == "last";
+    p.last_only = r.choice("combine", "last", {"last", "inverse_variance"}) == "last";
     p.split = r.choice("splitting", "none", {"none", "weight_window"}) == "weight_window";
     p.next_event = r.boolean("next_event", p.next_event);
 
@@ -187,13 +188,16 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     return std::make_unique<GuidedPass>(std::move(tree), !setup.last, setup.spp, previous->peak_bytes());
   }
 
-  // Weight 1 / V_k (inverse_variance) or the last iteration alone; see the header.
-  double iteration_weight(const Film& film, bool last) const override {
-    if (m_p.last_only) return last ? 1.0 : 0.0;
+  // The last iteration alone, or 1 / V^_k predicted from the previous iteration (inverse_variance); see the
+  // header.
+  double iteration_weight(const Film* previous, std::uint32_t previous_spp, std::uint32_t spp,
+                          bool last) const override {
+    if (m_p.last_only || !previous) return last ? 1.0 : 0.0;
     double v = 0.0;
-    for (std::size_t p = 0; p < film.pixel_count(); ++p) v += film.variance_of_mean(p).mean();
-    v /= static_cast<double>(std::max<std::size_t>(1, film.pixel_count()));
-    if (v > 0.0) return 1.0 / v;
+    for (std::size_t p = 0; p < previous->pixel_count(); ++p) v += previous->variance_of_mean(p).mean();
+    v /= static_cast<double>(std::max<std::size_t>(1, previous->pixel_count()));
+    // V^_k = V_{k-1} n_{k-1} / n_k: the previous iteration's variance of the mean at this iteration's count.
+    if (v > 0.0) return static_cast<double>(spp) / (v * static_cast<double>(previous_spp));
     return last ? 1.0 : 0.0;
   }
 

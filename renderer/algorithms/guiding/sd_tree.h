@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "../../algorithm.h"
 #include "../../math.h"
 
 namespace pathlab::guiding {
@@ -104,6 +105,13 @@ class SDTree {
   std::vector<Node> m_nodes;
   std::vector<GuideLeaf> m_leaves;
   std::size_t m_bytes = 0;  // of all D-trees and nodes, kept by rebuild
+};
+
+// The pass of a guided render iteration: the SD-tree its samples are drawn from (RenderSettings::last_pass
+// hands the last one to tests).
+class GuidePass : public RenderPass {
+ public:
+  virtual const SDTree& tree() const = 0;
 };
 
 }  // namespace pathlab::guiding

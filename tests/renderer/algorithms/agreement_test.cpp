@@ -36,9 +36,11 @@ TEST_P(AgreementTest, PerPixelZTestAgainstV11) {
   const json params = test::test_params(name, 40);
   // Without light sampling, pixels lit only indirectly (the blocks' front faces) are heavy-tailed: at
   // 2048 spp v0.5 finds the light in 1 sample of 2048 there, and a z-test on so few non-zero samples is
-  // not normal. Algorithms that do not sample lights get 8 times the samples.
-  const bool nee = Algorithms::info(name).traits.samples_lights;
-  const auto r = test::render_scene(cornell(), name, params, nee ? 2048 : 16384, 7);
+  // not normal. Algorithms that do not sample lights get 8 times the samples, and so does a learning one
+  // (guided): its image is its last iteration's half of them, and where its guide has no mass a bounce
+  // weighs up to albedo / a, so its pixels are heavy-tailed too (guided.cpp).
+  const auto& traits = Algorithms::info(name).traits;
+  const auto r = test::render_scene(cornell(), name, params, traits.samples_lights && !traits.learns ? 2048 : 16384, 7);
   const auto z = test::pixel_z_test(r.film, reference().film, test::sidak(0.01, 3.0 * kRes * kRes));
   EXPECT_EQ(r.stats.invalid_samples(), 0u);
   EXPECT_LE(z.failed, static_cast<int>(0.01 * kRes * kRes)) << name << ": " << z.failed << " pixels failed" << z.report;

@@ -5,9 +5,13 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <map>
 #include <numeric>
+#include <pcg_random.hpp>
+#include <random>
 
 #include "algorithms/common.h"
+#include "algorithms/guiding/sd_tree.h"
 #include "scene_loader.h"
 #include "test_util.h"
 
@@ -126,20 +130,24 @@ TEST(Guided, RenderStatsListTheIterationsAndTheTree) {
   EXPECT_GT(tree["spatial_leaves"].get<int>(), 8);  // the threshold of 20 sqrt(spp) records splits it
   EXPECT_GT(tree["dtree_depth"].get<int>(), 2);     // and the D-trees refine toward the lit ceiling
   EXPECT_LE(tree["peak_bytes"].get<std::size_t>(), std::size_t{64} << 20);
-  // The two iterations of one sample per pixel have no variance estimate and weigh 0 (inverse_variance).
-  for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_EQ(r.film.count(p), 62u);
-  // last: the last iteration's 32 samples alone.
-  const auto last = test::render_scene(scene, "guided", json{{"spatial_threshold", 20}, {"combine", "last"}}, 64, 3);
-  for (std::size_t p = 0; p < last.film.pixel_count(); ++p) ASSERT_EQ(last.film.count(p), 32u);
+  // last (the default): the last iteration's 32 samples alone.
+  for (std::size_t p = 0; p < r.film.pixel_count(); ++p) ASSERT_EQ(r.film.count(p), 32u);
+  for (std::size_t k = 0; k + 1 < r.stats.iterations.size(); ++k) EXPECT_EQ(r.stats.iterations[k].weight, 0.0) << k;
+  // inverse_variance predicts an iteration's weight from the one before: the first iteration, and the two
+  // after an iteration of one sample per pixel (no variance estimate), weigh 0: 64 - 1 - 1 - 2.
+  const auto iv =
+      test::render_scene(scene, "guided", json{{"spatial_threshold", 20}, {"combine", "inverse_variance"}}, 64, 3);
+  for (std::size_t p = 0; p < iv.film.pixel_count(); ++p) ASSERT_EQ(iv.film.count(p), 60u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(iv.stats.iterations[k].weight, 0.0) << k;
+  EXPECT_GT(iv.stats.iterations[3].weight, 0.0);
 }
 
-// combine = "last" is unbiased, and so is splitting: over 64 seeds of the furnace (16 x 16, 256 spp, exact
+// Every combination is unbiased, and so is splitting: over 64 seeds of the furnace (16 x 16, 256 spp, exact
 // value 5), the mean of the image means is 5 within 3 of its standard errors (two-sided, alpha = 0.0027 per
-// case). inverse_variance, which weighs an iteration by its own variance, is not (z = -3.4 over 24 seeds at
-// 32 x 32; guided.cpp's header), and is not tested here.
-TEST(Guided, LastAndSplittingAreUnbiasedOnTheFurnace) {
+// case). Weighing an iteration by its own variance failed this (z = -3.4 over 24 seeds at 32 x 32).
+TEST(Guided, EveryCombinationIsUnbiasedOnTheFurnace) {
   const Scene scene = small_scene("furnace", 16);
-  for (const json& params : {json{{"combine", "last"}},
+  for (const json& params : {json{{"combine", "last"}}, json{{"combine", "inverse_variance"}},
                              json{{"combine", "last"}, {"splitting", "weight_window"}, {"brdf_probability", 0.2}}}) {
     const std::string combine = params.dump();
     constexpr int kSeeds = 64;
@@ -239,20 +247,18 @@ TEST(Guided, AgreesWithV11OnEveryScene) {
   for (const auto& name : scenes) {
     const Scene scene = small_scene(name, 16);
     const auto ref = test::render_scene(scene, "v1.1", json::object(), 4096, 1001, 0, "independent", true);
-    // On cornell-door the default combination is biased (inverse_variance weighs an iteration by its own
-    // variance, and there a pixel's variance is heavy-tailed: the image mean was 27% low); the unbiased
-    // combination, last, is the one compared.
-    json params = {{"spatial_threshold", 50}};
-    if (name == "cornell-door") params["combine"] = "last";
-    const auto g = test::render_scene(scene, "guided", params, 1024, 5, 0, "independent", true);
+    // 4096 samples per pixel, of which the last iteration (the default combination) takes 2048: a pixel's
+    // z-test needs its rare bright samples (below) to show in its own variance.
+    const auto g =
+        test::render_scene(scene, "guided", json{{"spatial_threshold", 50}}, 4096, 5, 0, "independent", true);
     const auto a = test::image_mean(g.film), b = test::image_mean(ref.film);
     const double z = (a.mean - b.mean) / std::hypot(a.standard_error, b.standard_error);
     EXPECT_GT(test::normal_two_sided(z), alpha)
         << name << ": " << a.mean << " +- " << a.standard_error << " against " << b.mean << " +- " << b.standard_error;
-    // There, too, the bounce weight f cos / p_B reaches albedo / a wherever the guide has no mass, and the
-    // second moment of a bounce exceeds 1: its pixels are heavy-tailed (a few samples carry most of a pixel's
-    // value), so a pixel's own variance estimate is not a valid z-test scale at 1024 spp. Its image mean is
-    // tested above.
+    // On cornell-door the bounce weight f cos / p_B reaches albedo / a wherever the guide has no mass, and
+    // the second moment of a bounce exceeds 1: its pixels are heavy-tailed (a few samples carry most of a
+    // pixel's value), so a pixel's own variance estimate is not a valid z-test scale even at 4096 spp. Its image
+    // mean is tested above.
     if (name == "cornell-door") continue;
     const auto px = test::pixel_z_test(g.film, ref.film, test::sidak(0.01, 3.0 * 16 * 16));
     EXPECT_LE(px.failed, static_cast<int>(0.01 * 16 * 16)) << name << px.report;
@@ -310,6 +316,132 @@ TEST(Guided, ParametersOutOfRangeAreRejectedWithTheKey) {
 }  // namespace pathlab
 
 namespace pathlab {
+
+namespace {
+
+// A diffuse floor (z = 0, 4 x 4 m) under two square emitters facing it, whose backs are black, and nothing
+// else: the incident radiance at a floor point is exactly Le where a ray meets an emitter's front and 0
+// everywhere else (no surface sees a lit one but the floor, which sees none).
+Scene lamps_over_a_floor(int res) {
+  const json root = {
+      {"camera", {{"position", {0, -4, 3}}, {"look_at", {0, 0, 0}}, {"up", {0, 0, 1}}, {"fov_y", 50}}},
+      {"film", {{"width", res}, {"height", res}}},
+      {"materials",
+       {{"floor", {{"type", "diffuse"}, {"albedo", 0.7}}}, {"black", {{"type", "diffuse"}, {"albedo", 0}}}}},
+      {"shapes",
+       {{{"type", "quad"},
+         {"name", "floor"},
+         {"material", "floor"},
+         {"vertices", {{-2, -2, 0}, {2, -2, 0}, {2, 2, 0}, {-2, 2, 0}}}},
+        {{"type", "quad"},
+         {"name", "high"},
+         {"material", "black"},
+         {"emission", 20},
+         {"vertices", {{0.6, 0.1, 1.5}, {0.6, 0.9, 1.5}, {1.4, 0.9, 1.5}, {1.4, 0.1, 1.5}}}},
+        {{"type", "quad"},
+         {"name", "low"},
+         {"material", "black"},
+         {"emission", 10},
+         {"vertices", {{-2, -1.5, 0.8}, {-2, -0.5, 0.8}, {-1, -0.5, 0.8}, {-1, -1.5, 0.8}}}}}}};
+  return Scene(parse_scene_desc(root, "lamps-over-a-floor (guided_test.cpp)"));
+}
+
+constexpr int kBins = 16;  // per side of the cylindrical square: 256 bins of equal solid angle
+
+// The normalised incident radiance over the bins, summed over the floor points the camera sees through a
+// res x res grid of pixel centres whose point lies in spatial leaf `leaf` (every leaf when the tree is
+// null), each bin integrated by a stratified 2 x 2 grid of rays: what the leaf's records estimate.
+std::vector<double> incident_radiance_bins(const Scene& scene, int res, const guiding::SDTree* tree, std::uint32_t leaf,
+                                           int supersample = 1) {
+  res *= supersample;
+  std::vector<double> bins(kBins * kBins, 0.0);
+  pcg32 rng(11);
+  std::uniform_real_distribution<float> jitter(0.0f, 1.0f);
+  for (int y = 0; y < res; ++y)
+    for (int x = 0; x < res; ++x) {
+      const Ray camera = scene.camera().generate_ray(x + 0.5f, y + 0.5f, res, res);
+      const auto hit = scene.intersect(camera);
+      if (!hit || scene.is_emitter(*hit) || (tree && tree->leaf_of(hit->p) != leaf)) continue;
+      for (int b = 0; b < kBins * kBins; ++b)
+        for (int s = 0; s < 4; ++s) {
+          const Vec2 u{(b % kBins + (s % 2 + jitter(rng)) / 2.0f) / kBins,
+                       (b / kBins + (s / 2 + jitter(rng)) / 2.0f) / kBins};
+          const Vec3 d = guiding::square_to_direction(u);
+          if (d.dot(hit->ng) <= 0.0f) continue;
+          if (const auto y_hit = scene.intersect(scene.spawn_ray(*hit, d)))
+            bins[static_cast<std::size_t>(b)] += luminance(scene.emitted(*y_hit, -d));
+        }
+    }
+  const double total = std::accumulate(bins.begin(), bins.end(), 0.0);
+  EXPECT_GT(total, 0.0);
+  for (double& v : bins) v /= total;
+  return bins;
+}
+
+// A D-tree's probability of each bin, by a 64 x 64 midpoint grid per bin.
+std::vector<double> guide_bins(const guiding::DTree& g) {
+  constexpr int kSub = 64, kGrid = kBins * kSub;  // 1024 x 1024: exact to depth 10
+  std::vector<double> bins(kBins * kBins, 0.0);
+  for (int j = 0; j < kGrid; ++j)
+    for (int i = 0; i < kGrid; ++i)
+      bins[static_cast<std::size_t>((i / kSub) + kBins * (j / kSub))] +=
+          g.pdf({(i + 0.5f) / kGrid, (j + 0.5f) / kGrid}) / (double(kGrid) * kGrid);
+  return bins;
+}
+
+double total_variation(const std::vector<double>& p, const std::vector<double>& q) {
+  double d = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) d += std::abs(p[i] - q[i]);
+  return 0.5 * d;
+}
+
+}  // namespace
+
+// The guide learns the incident radiance: at the floor's centre in lamps_over_a_floor, the sampling D-tree
+// of the last iteration (learnt from the one before it, a quarter of the samples) converges bin by bin to
+// the normalised incident radiance of its leaf's floor points (incident_radiance_bins, 8 x 8 points per
+// pixel), in total variation over 256 bins of equal solid angle. Measured at 32 x 32, independent sampler,
+// seed 3, after 16 / 64 / 256 / 1024 training samples per pixel (16k / 65k / 262k / 1M records in all), with
+// the cosine density of a BRDF sample at 0.24 for scale:
+//   spatial_threshold 12000 (1 or 2 leaves): 0.20 / 0.10 / 0.077 / 0.060;
+//   spatial_threshold 1000 (4 to 31 leaves): 0.62 / 0.19 / 0.19 / 0.046;
+//   spatial_threshold 20 (251 to 1840 leaves, c sqrt(n) = 20 sqrt(n) records each): 0.57 / 0.60 / 0.29 / 0.18.
+// Over seeds 3 to 6 at 1024 training spp and threshold 12000, the four guides' mean is 0.042 from the truth
+// and two guides 0.051 from each other: about 0.035 is the D-trees' resolution (a coarse quadrant across an
+// emitter's edge spreads its energy over bins the emitter misses), the rest noise. A guide keyed to the wrong
+// direction or leaf would miss the emitters (distance near 1). Asserted: below 0.08 after 1024 training spp
+// and below half of the first distance, for 12000 and 1000; and with 20, a leaf's few records give a guide
+// at least twice as far (the noisy-guide failure the experiments' spatial_threshold must avoid).
+TEST(Guided, TheLearntGuideConvergesToTheIncidentRadianceBinByBin) {
+  constexpr int kRes = 32;
+  const Scene scene = lamps_over_a_floor(kRes);
+  std::map<double, std::vector<double>> distance;
+  for (const double threshold : {12000.0, 1000.0, 20.0}) {
+    for (const std::uint32_t spp : {64u, 256u, 1024u, 4096u}) {
+      auto algorithm = Algorithms::make("guided", json{{"spatial_threshold", threshold}}, "test");
+      Film film = make_film(scene);
+      RenderSettings st;
+      st.spp = spp;
+      st.seed = 3;
+      std::unique_ptr<RenderPass> pass;
+      st.last_pass = &pass;
+      const RenderStats stats = render(scene, *algorithm, st, film);
+      const auto* guide = dynamic_cast<const guiding::GuidePass*>(pass.get());
+      ASSERT_NE(guide, nullptr);
+      const std::uint32_t leaf = guide->tree().leaf_of(Vec3::Zero());
+      const auto truth = incident_radiance_bins(scene, kRes, &guide->tree(), leaf, 8);
+      distance[threshold].push_back(total_variation(guide_bins(guide->tree().leaf(leaf).sampling), truth));
+      std::cout << "spatial_threshold " << threshold << ", " << guide->tree().leaves() << " leaves, after "
+                << stats.iterations[stats.iterations.size() - 2].spp << " training spp: total variation "
+                << distance[threshold].back() << "\n";
+    }
+  }
+  for (const double threshold : {12000.0, 1000.0}) {
+    EXPECT_LT(distance[threshold].back(), 0.08) << threshold;
+    EXPECT_LT(distance[threshold].back(), 0.5 * distance[threshold].front()) << threshold;
+  }
+  EXPECT_GT(distance[20.0].back(), 2.0 * distance[1000.0].back());
+}
 
 // The guide learns where the light is: direct light alone (max_depth 1) from cornell-small-light's light, a
 // tenth of the box's on a side, estimated by B alone (no luminaire sample, next_event false), has a per-sample

@@ -1,0 +1,66 @@
+"""analysis/summarize.py and check.py split an equal-time efficiency ratio into its per-sample variance and
+per-sample cost factors, whose product is the ratio of MSE x time; analysis/blocks.py finds every stale
+generated block."""
+import os
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")))
+from analysis import blocks, check, summarize  # noqa: E402
+
+
+def row(label, mse, spp, wall, budget=1.0):
+    return {"scene": "s", "label": label, "budget_s": budget, "trials": 2, "spp_mean": spp, "mse_mean": mse,
+            "mse_ci95": 0.0, "mse_corrected_mean": mse, "mse_corrected_ci95": 0.0, "wall_s_mean": wall}
+
+
+class EfficiencySplitTest(unittest.TestCase):
+    def test_summarize_splits_the_ratio_into_variance_and_cost(self):
+        # B: twice A's MSE at twice its samples in the same time: 4 times the variance per sample at half the
+        # cost per sample, so MSE x time is 2 times A's.
+        lines = summarize.efficiency_split_table("s", [row("A", 0.01, 100, 1.0), row("B", 0.02, 200, 1.0)])
+        b = [l for l in lines if l.startswith("| 1 | B |")][0].split("|")
+        self.assertEqual([c.strip() for c in b[3:8]], ["4", "4", "5", "0.5", "2"])
+
+    def test_check_notes_which_factor_lost(self):
+        class Res:
+            equal_time = True
+            runs = []
+        res = Res()
+        for trial in range(3):
+            # A: MSE 0.02 at 100 spp in 1 s; B: MSE 0.01 at 50 spp in 1 s (B costs twice per sample and
+            # has a quarter of A's variance per sample).
+            res.runs.append({"scene": "s", "label": "A", "budget_s": 1.0, "trial": trial, "mse": 0.02,
+                             "mse_corrected": 0.02, "spp": 100, "wall_s": 1.0})
+            res.runs.append({"scene": "s", "label": "B", "budget_s": 1.0, "trial": trial, "mse": 0.01,
+                             "mse_corrected": 0.01, "spp": 50, "wall_s": 1.0})
+        res.labels = lambda scene: ["A", "B"]
+        note = check.Runs(res, 0).efficiency_split("s", "B", "A")
+        self.assertIn("per-sample variance ratio 0.25 (won), per-sample cost ratio 2 (lost), product 0.5", note)
+        res.equal_time = False
+        self.assertIsNone(check.Runs(res, 0).efficiency_split("s", "B", "A"))
+
+
+class BlocksTest(unittest.TestCase):
+    def test_every_committed_block_is_current(self):
+        self.assertEqual(blocks.main(["--check"]), 0)
+
+    def test_a_stale_block_is_found_and_rewritten(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "README.md")
+            with open(path, "w") as f:
+                f.write("x\n<!-- pathlab summarize results/guiding --markdown --scene veach-mis -->\nold\n"
+                        "<!-- end of pathlab summarize -->\ny\n")
+            self.assertEqual(blocks.main(["--check", path]), 1)
+            self.assertEqual(blocks.main([path]), 0)
+            with open(path) as f:
+                text = f.read()
+            self.assertNotIn("old", text)
+            self.assertIn("veach-mis, equal time:", text)
+            self.assertEqual(blocks.main(["--check", path]), 0)
+            self.assertTrue(text.startswith("x\n") and text.endswith("<!-- end of pathlab summarize -->\ny\n"))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
