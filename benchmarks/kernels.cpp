@@ -11,6 +11,7 @@
 
 #include "accel.h"
 #include "algorithm.h"
+#include "algorithms/guiding/sd_tree.h"
 #include "hash.h"
 #include "material.h"
 #include "render.h"
@@ -234,6 +235,79 @@ void BM_EmbreeOccluded(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(scene.accel().occluded(o, sample_uniform_sphere(s.next_2d()), 200.0f));
 }
 BENCHMARK(BM_EmbreeOccluded);
+
+// guided's SD-tree as it is after learning the Cornell box (64 x 64, 64 spp, the default parameters but a
+// spatial_threshold of 100, which splits it about as a megapixel render at the default does), and the
+// points and directions of that box's first hits.
+struct LearntGuide {
+  std::unique_ptr<RenderPass> pass;
+  const guiding::SDTree* tree = nullptr;
+  std::vector<Vec3> points, directions;
+};
+const LearntGuide& learnt_guide() {
+  static const LearntGuide g = [] {
+    LearntGuide out;
+    const auto algorithm = Algorithms::make("guided", json{{"spatial_threshold", 100}}, "bench");
+    Film film = make_film(cornell());
+    RenderSettings st;
+    st.spp = 64;
+    st.last_pass = &out.pass;
+    render(cornell(), *algorithm, st, film);
+    out.tree = &dynamic_cast<const guiding::GuidePass&>(*out.pass).tree();
+    Rng rng(5, 0, 0);
+    for (int i = 0; i < 4096; ++i) {
+      const Ray ray = cornell().camera().generate_ray(rng.next_1d() * 64, rng.next_1d() * 64, 64, 64);
+      if (const auto hit = cornell().intersect(ray)) {
+        out.points.push_back(hit->p);
+        out.directions.push_back(sample_uniform_sphere(rng.next_2d()));
+      }
+    }
+    return out;
+  }();
+  return g;
+}
+
+// The guide's parts per bounce: the spatial leaf of a point, a direction's square, its density, a sample.
+void BM_GuideLeafOf(benchmark::State& state) {
+  const auto& g = learnt_guide();
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(g.tree->leaf_of(g.points[i++ % g.points.size()]));
+  state.counters["leaves"] = static_cast<double>(g.tree->leaves());
+}
+BENCHMARK(BM_GuideLeafOf);
+
+void BM_GuideDirectionToSquare(benchmark::State& state) {
+  const auto& g = learnt_guide();
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(guiding::direction_to_square(g.directions[i++ % g.directions.size()]));
+}
+BENCHMARK(BM_GuideDirectionToSquare);
+
+void BM_GuidePdf(benchmark::State& state) {
+  const auto& g = learnt_guide();
+  std::vector<std::uint32_t> leaves;
+  for (const Vec3& p : g.points) leaves.push_back(g.tree->leaf_of(p));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % g.points.size();
+    benchmark::DoNotOptimize(g.tree->leaf(leaves[k]).sampling.pdf(guiding::direction_to_square(g.directions[k])));
+  }
+}
+BENCHMARK(BM_GuidePdf);
+
+void BM_GuideSample(benchmark::State& state) {
+  const auto& g = learnt_guide();
+  std::vector<std::uint32_t> leaves;
+  for (const Vec3& p : g.points) leaves.push_back(g.tree->leaf_of(p));
+  Rng rng(9, 0, 0);
+  std::size_t i = 0;
+  float pdf = 0.0f;
+  for (auto _ : state) {
+    const std::size_t k = i++ % g.points.size();
+    benchmark::DoNotOptimize(g.tree->leaf(leaves[k]).sampling.sample(rng.next_2d(), &pdf));
+  }
+}
+BENCHMARK(BM_GuideSample);
 
 // One path sample of an algorithm (required parameters at their probe values: v0 capped at 5 bounces).
 void BM_PathSample(benchmark::State& state, const std::string& algorithm) {

@@ -72,7 +72,7 @@
 
 namespace pathlab::algorithms {
 
-using guiding::DTree;
+using guiding::DTreeDensity;
 using guiding::SDTree;
 
 namespace {
@@ -221,31 +221,49 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   static constexpr int kMaxSplit = 8;
 
   // p_g(wi) per unit solid angle.
-  static float guide_pdf(const DTree* g, const Vec3& wi) {
+  static float guide_pdf(const DTreeDensity* g, const Vec3& wi) {
     return (g ? g->pdf(guiding::direction_to_square(wi)) : 1.0f) * guiding::kInvFourPi;
   }
 
-  // B from the mixture a p_f + (1 - a) p_g (header); the BRDF's own sample at a delta vertex.
-  std::optional<DirectionSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTree* g) const {
-    if (x.material->is_delta()) return sample_brdf(ctx, x);
+  // B and its direction on the guide's square (what its record is keyed by).
+  struct MixtureSample {
+    DirectionSample b;
+    Vec2 u;
+  };
+
+  // B from the mixture a p_f + (1 - a) p_g (header); the BRDF's own sample at a delta vertex. A direction
+  // the guide draws takes the density of the cell it was drawn in, with no second descent.
+  std::optional<MixtureSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTreeDensity* g) const {
+    if (x.material->is_delta()) {
+      const auto b = sample_brdf(ctx, x);
+      if (!b) return std::nullopt;
+      return MixtureSample{*b, Vec2::Zero()};
+    }
     const float a = static_cast<float>(m_p.brdf_probability);
     Vec2 u = ctx.sampler.next_2d();
     Vec3 wi, wi_local;
+    Vec2 square;
+    float p_g;
     if (u.x() < a) {
       u.x() = std::min(u.x() / a, std::nextafter(1.0f, 0.0f));
       const auto bs = bsdf_sample(*x.material, x.wo_local, u);
       if (!bs) return std::nullopt;
       wi_local = bs->wi;
+      if (!(wi_local.z() > 0.0f)) return std::nullopt;
       wi = x.frame.to_world(wi_local);
+      square = guiding::direction_to_square(wi);
+      p_g = g ? g->pdf(square) : 1.0f;
     } else {
       u.x() = std::min((u.x() - a) / (1.0f - a), std::nextafter(1.0f, 0.0f));
-      wi = guiding::square_to_direction(g ? g->sample(u) : u);
+      p_g = 1.0f;
+      square = g ? g->sample(u, &p_g) : u;
+      wi = guiding::square_to_direction(square);
       wi_local = x.frame.to_local(wi);
+      if (!(wi_local.z() > 0.0f)) return std::nullopt;
     }
-    if (!(wi_local.z() > 0.0f)) return std::nullopt;
-    const float p = a * bsdf_pdf(*x.material, x.wo_local, wi_local) + (1.0f - a) * guide_pdf(g, wi);
+    const float p = a * bsdf_pdf(*x.material, x.wo_local, wi_local) + (1.0f - a) * p_g * guiding::kInvFourPi;
     if (!(p > 0.0f)) return std::nullopt;
-    return DirectionSample{wi, bsdf_eval(*x.material, x.wo_local, wi_local) * (wi_local.z() / p), p, false};
+    return MixtureSample{{wi, bsdf_eval(*x.material, x.wo_local, wi_local) * (wi_local.z() / p), p, false}, square};
   }
 
   // v1.1's reflected radiance at x (v1_1_shared.cpp) with B from the mixture, recording B's incident
@@ -254,16 +272,17 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
                                const Color& beta) const {
     ++ctx.counters.bounces;
     const std::uint32_t leaf = guide.tree ? guide.tree->leaf_of(x.hit.p) : 0;
-    const DTree* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
+    const DTreeDensity* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
     const float a = static_cast<float>(m_p.brdf_probability);
     Color L = Color::Zero();
     const auto ls = m_p.next_event ? draw_direct_light(ctx, x) : std::nullopt;
-    const auto b = sample_mixture(ctx, x, g);
+    const auto mixture = sample_mixture(ctx, x, g);
     if (ls && unoccluded(ctx, *ls)) {
       const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->wi);
       L += ls->value * mis_weight(ls->pdf_light, p_b, m_p.mis.heuristic);
     }
-    if (!b) return L;
+    if (!mixture) return L;
+    const DirectionSample* b = &mixture->b;
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));
     const EmissionFound e = emission_found(ctx, x, y, b->wi);
     // Without the luminaire sample (next_event false) B counts its emission alone, weight 1.
@@ -291,7 +310,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     }
     if (guide.records && !b->delta) {
       const float value = luminance(e.Le + reflected) / b->pdf;
-      if (std::isfinite(value)) guide.records->entries.push_back({leaf, guiding::direction_to_square(b->wi), value});
+      if (std::isfinite(value)) guide.records->entries.push_back({leaf, mixture->u, value});
     }
     return L + b->weight * reflected;
   }

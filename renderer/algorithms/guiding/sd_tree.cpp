@@ -5,11 +5,34 @@
 
 namespace pathlab::guiding {
 
+namespace {
+
+// atan(x) for x in [0, 1] by Abramowitz and Stegun's 4.4.49 (Hastings): atan x = x (1 + a2 x^2 + ... + a16 x^16),
+// |error| <= 2e-8, below float's resolution of the angle; a tenth of libm's atan2f's cost here.
+float atan_unit(float x) {
+  const float x2 = x * x;
+  float p = 0.0028662257f;
+  for (const float a : {-0.0161657367f, 0.0429096138f, -0.0752896400f, 0.1065626393f, -0.1420889944f, 0.1999355085f,
+                        -0.3333314528f, 1.0f})
+    p = p * x2 + a;
+  return p * x;
+}
+
+// The azimuth of (x, y) in [0, 2 pi).
+float azimuth(float x, float y) {
+  const float ax = std::abs(x), ay = std::abs(y), hi = std::max(ax, ay);
+  if (!(hi > 0.0f)) return 0.0f;
+  float a = atan_unit(std::min(ax, ay) / hi);
+  if (ay > ax) a = 0.5f * kPi - a;
+  if (x < 0.0f) a = kPi - a;
+  return y < 0.0f ? kTwoPi - a : a;
+}
+
+}  // namespace
+
 Vec2 direction_to_square(const Vec3& d) {
   const float cos_theta = std::clamp(d.z(), -1.0f, 1.0f);
-  float phi = std::atan2(d.y(), d.x());
-  if (phi < 0.0f) phi += kTwoPi;
-  const float v = phi * (1.0f / kTwoPi);
+  const float v = azimuth(d.x(), d.y()) * (1.0f / kTwoPi);
   return {std::clamp(0.5f * (cos_theta + 1.0f), 0.0f, 1.0f), v < 1.0f ? v : 0.0f};
 }
 
@@ -30,19 +53,6 @@ int quadrant(Vec2& u) {
   return qx + 2 * qy;
 }
 
-// Picks between two choices of energy a and b with u (a + b > 0) and rescales u into the pick.
-int pick(double a, double b, float& u) {
-  const double p = a / (a + b);
-  if (static_cast<double>(u) < p) {
-    u = static_cast<float>(static_cast<double>(u) / p);
-    u = std::min(u, std::nextafter(1.0f, 0.0f));
-    return 0;
-  }
-  u = static_cast<float>((static_cast<double>(u) - p) / (1.0 - p));
-  u = std::clamp(u, 0.0f, std::nextafter(1.0f, 0.0f));
-  return 1;
-}
-
 }  // namespace
 
 DTree::DTree() : m_nodes(1) {}
@@ -59,36 +69,82 @@ void DTree::record(Vec2 u, double value) {
   }
 }
 
-float DTree::pdf(Vec2 u) const {
-  if (!(m_total > 0.0)) return 1.0f;
-  double p = 1.0;
+DTreeDensity::DTreeDensity(const DTree& recorded) {
+  if (!(recorded.m_total > 0.0)) return;
+  m_nodes.resize(recorded.m_nodes.size());
+  for (std::size_t n = 0; n < m_nodes.size(); ++n) {
+    const auto& e = recorded.m_nodes[n].energy;
+    const double sum = e[0] + e[1] + e[2] + e[3];
+    for (int q = 0; q < 4; ++q) {
+      m_nodes[n].factor[q] = sum > 0.0 ? static_cast<float>(4.0 * e[q] / sum) : 0.0f;
+      m_nodes[n].child[q] = recorded.m_nodes[n].child[q];
+    }
+    const auto share = [](double a, double b) { return a + b > 0.0 ? static_cast<float>(a / (a + b)) : 1.0f; };
+    m_nodes[n].p_x = share(e[0] + e[2], e[1] + e[3]);
+    m_nodes[n].p_y = {share(e[0], e[2]), share(e[1], e[3])};
+  }
+}
+
+float DTreeDensity::pdf(Vec2 u) const {
+  if (m_nodes.empty()) return 1.0f;
+  float p = 1.0f;
   for (std::uint32_t n = 0;;) {
     const Node& node = m_nodes[n];
     const int q = quadrant(u);
-    const double sum = node.energy[0] + node.energy[1] + node.energy[2] + node.energy[3];
-    if (!(node.energy[q] > 0.0)) return 0.0f;
-    p *= 4.0 * node.energy[q] / sum;
-    if (!node.child[q]) return static_cast<float>(p);
+    p *= node.factor[q];
+    if (!node.child[q] || !(p > 0.0f)) return p;
     n = node.child[q];
   }
 }
 
-Vec2 DTree::sample(Vec2 u) const {
-  if (!(m_total > 0.0)) return u;
-  Vec2 origin(0.0f, 0.0f);
-  float size = 1.0f;
-  for (std::uint32_t n = 0;;) {
-    const auto& e = m_nodes[n].energy;
-    const int qx = pick(e[0] + e[2], e[1] + e[3], u.x());
-    const int qy = pick(e[qx], e[qx + 2], u.y());
-    const int q = qx + 2 * qy;
-    size *= 0.5f;
-    origin += size * Vec2(static_cast<float>(qx), static_cast<float>(qy));
-    if (!m_nodes[n].child[q]) break;
-    n = m_nodes[n].child[q];
+Vec2 DTreeDensity::sample(Vec2 u, float* pdf) const {
+  if (m_nodes.empty()) {
+    if (pdf) *pdf = 1.0f;
+    return u;
   }
-  const Vec2 x = origin + size * u;
-  return {std::min(x.x(), std::nextafter(1.0f, 0.0f)), std::min(x.y(), std::nextafter(1.0f, 0.0f))};
+  // The cell [origin, origin + size)^2 and, per coordinate, the interval [lo, hi) of u that leads to it.
+  Vec2 origin(0.0f, 0.0f), lo(0.0f, 0.0f), hi(1.0f, 1.0f);
+  float size = 1.0f, p = 1.0f;
+  for (std::uint32_t n = 0;;) {
+    const Node& node = m_nodes[n];
+    // Arithmetic, not branches: the choices are coin flips that no predictor learns.
+    const float split_x = lo.x() + node.p_x * (hi.x() - lo.x());
+    const int qx = u.x() >= split_x;
+    const auto rx = static_cast<float>(qx);
+    lo.x() += rx * (split_x - lo.x());
+    hi.x() = split_x + rx * (hi.x() - split_x);
+    const float split_y = lo.y() + node.p_y[qx] * (hi.y() - lo.y());
+    const int qy = u.y() >= split_y;
+    const auto ry = static_cast<float>(qy);
+    lo.y() += ry * (split_y - lo.y());
+    hi.y() = split_y + ry * (hi.y() - split_y);
+    const int q = qx + 2 * qy;
+    p *= node.factor[q];
+    size *= 0.5f;
+    origin += size * Vec2(rx, ry);
+    if (!node.child[q]) break;
+    n = node.child[q];
+  }
+  if (pdf) *pdf = p;
+  const Vec2 extent = hi - lo;
+  const Vec2 t((extent.x() > 0.0f ? (u.x() - lo.x()) / extent.x() : 0.5f),
+               (extent.y() > 0.0f ? (u.y() - lo.y()) / extent.y() : 0.5f));
+  // Within the cell [origin, origin + size) (dyadic, so its ends are exact floats and pdf() descends to the
+  // same cell): rounding must not carry the point onto the next cell's edge.
+  const auto inside = [size](float o, float f) {
+    return std::min(o + size * std::clamp(f, 0.0f, 1.0f), std::nextafter(o + size, 0.0f));
+  };
+  return {inside(origin.x(), t.x()), inside(origin.y(), t.y())};
+}
+
+int DTreeDensity::depth() const {
+  if (m_nodes.empty()) return 1;
+  std::vector<int> d(m_nodes.size(), 1);
+  int deepest = 1;
+  for (std::size_t n = 0; n < m_nodes.size(); ++n)
+    for (std::uint32_t c : m_nodes[n].child)
+      if (c) deepest = std::max(deepest, d[c] = d[n] + 1);
+  return deepest;
 }
 
 DTree DTree::refined(double rho, std::size_t max_nodes) const {
@@ -209,8 +265,8 @@ void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes) {
   const std::size_t rest = max_bytes > sampling ? max_bytes - sampling : 0;
   const std::size_t per_tree = std::max<std::size_t>(1, rest / m_leaves.size() / DTree::kNodeBytes);
   for (GuideLeaf& l : m_leaves) {
-    l.sampling = std::move(l.recording);
-    l.recording = l.sampling.refined(rho, per_tree);
+    l.sampling = DTreeDensity(l.recording);
+    l.recording = l.recording.refined(rho, per_tree);
   }
   m_bytes = bytes();
 }

@@ -20,16 +20,10 @@ Vec2 direction_to_square(const Vec3& d);
 Vec3 square_to_direction(const Vec2& u);
 inline constexpr float kInvFourPi = 1.0f / (4.0f * kPi);
 
-// A quadtree over the unit square (a D-tree). Each node holds its four quadrants' energies and children
-// (0: the quadrant is a leaf); quadrant q covers x in [qx/2, (qx+1)/2), y in [qy/2, (qy+1)/2) of its node,
-// q = qx + 2 qy. Recording adds a value to every quadrant on a point's path, so a quadrant's energy is the
-// sum of the values recorded inside it.
-//
-// Sampling descends from the root: the x half with probability proportional to its energy, then the y
-// quadrant within it, each choice rescaling its coordinate of the 2D sample (the choices reuse the sample
-// and take no dimension of their own), then uniformly within the leaf. The density at u is
-//   p(u) = prod over the levels of 4 e_q / (e_0 + e_1 + e_2 + e_3),
-// a quadrant without energy is never drawn (p = 0 there), and a tree with no energy is uniform (p = 1).
+// A quadtree over the unit square (a D-tree) that records. Each node holds its four quadrants' energies and
+// children (0: the quadrant is a leaf); quadrant q covers x in [qx/2, (qx+1)/2), y in [qy/2, (qy+1)/2) of its
+// node, q = qx + 2 qy. Recording adds a value to every quadrant on a point's path, so a quadrant's energy is
+// the sum of the values recorded inside it. What it recorded is sampled through a DTreeDensity.
 class DTree {
  public:
   static constexpr int kMaxDepth = 20;
@@ -39,8 +33,6 @@ class DTree {
   void record(Vec2 u, double value);
   double energy() const { return m_total; }
   std::uint64_t records() const { return m_records; }
-  float pdf(Vec2 u) const;
-  Vec2 sample(Vec2 u) const;
 
   // The structure that records the next iteration, from this tree's energies (Müller et al., sec. 5.1): a
   // quadrant holding more than `rho` of the total energy is subdivided, a quadrant this tree refined is
@@ -55,6 +47,7 @@ class DTree {
   std::size_t bytes() const { return m_nodes.size() * kNodeBytes; }
 
  private:
+  friend class DTreeDensity;
   struct Node {
     std::array<double, 4> energy{};
     std::array<std::uint32_t, 4> child{};
@@ -64,10 +57,46 @@ class DTree {
   std::uint64_t m_records = 0;
 };
 
-// One spatial leaf: the D-tree its samples are drawn from (built from the previous iteration's records)
-// and the D-tree that records this iteration's.
+// The density a recorded D-tree defines, frozen for sampling. Per node, each quadrant's factor
+// f_q = 4 e_q / (e_0 + e_1 + e_2 + e_3), so that
+//   p(u) = prod over the levels of u's path of f_q,
+// a quadrant without energy is never drawn (p = 0 there), and a tree with no energy is uniform (p = 1).
+// Sampling descends from the root: the x half with probability P_x = (e_0 + e_2) / sum e, then the y
+// quadrant within it with P_y = e_q / (e_qx + e_qx+2), stored per node (exactly 0 or 1 for a half without
+// energy). The choices reuse the 2D sample: each coordinate keeps the interval of [0, 1) its choices so far
+// leave it, split at P, and the sample's place in the final interval is its place in the leaf (one division
+// per coordinate at the end, none per level). It returns the density of the cell it lands in, the product of
+// the same factors. Float factors and no division per level: the guide is used two or three times per
+// bounce.
+class DTreeDensity {
+ public:
+  DTreeDensity() = default;  // uniform
+  explicit DTreeDensity(const DTree& recorded);
+
+  float pdf(Vec2 u) const;
+  Vec2 sample(Vec2 u, float* pdf = nullptr) const;
+  bool trained() const { return !m_nodes.empty(); }
+
+  std::size_t nodes() const { return m_nodes.size(); }
+  int depth() const;
+  static constexpr std::size_t kNodeBytes = 7 * sizeof(float) + 4 * sizeof(std::uint32_t);
+  std::size_t bytes() const { return m_nodes.size() * kNodeBytes; }
+
+ private:
+  struct Node {
+    std::array<float, 4> factor{};
+    std::array<std::uint32_t, 4> child{};
+    float p_x = 0.0f;            // P(x half 0)
+    std::array<float, 2> p_y{};  // P(y half 0 | x half)
+  };
+  std::vector<Node> m_nodes;  // empty: uniform
+};
+
+// One spatial leaf: the density its samples are drawn from (from the previous iteration's records) and the
+// D-tree that records this iteration's.
 struct GuideLeaf {
-  DTree sampling, recording;
+  DTreeDensity sampling;
+  DTree recording;
 };
 
 // The binary tree over space (an S-tree) over a cube: each node splits its cell at the midpoint of one
@@ -82,8 +111,8 @@ class SDTree {
   GuideLeaf& leaf(std::uint32_t i) { return m_leaves[i]; }
   std::size_t leaves() const { return m_leaves.size(); }
 
-  // The end of an iteration: every leaf's recorded D-tree becomes its sampling one, and the recording
-  // one is its refinement (DTree::refined with rho and a node budget that keeps the total within
+  // The end of an iteration: every leaf samples from the density its recorded D-tree defines, and records
+  // into that tree's refinement (DTree::refined with rho and a node budget that keeps the total within
   // max_bytes). Then each leaf that recorded more than `threshold` samples splits in two, its children
   // copying its D-trees and each assumed to hold half its samples, again while they do, as long as the
   // copies fit in max_bytes (sec. 5.1: the threshold is c sqrt(2^k) at iteration k).

@@ -379,7 +379,7 @@ std::vector<double> incident_radiance_bins(const Scene& scene, int res, const gu
 }
 
 // A D-tree's probability of each bin, by a 64 x 64 midpoint grid per bin.
-std::vector<double> guide_bins(const guiding::DTree& g) {
+std::vector<double> guide_bins(const guiding::DTreeDensity& g) {
   constexpr int kSub = 64, kGrid = kBins * kSub;  // 1024 x 1024: exact to depth 10
   std::vector<double> bins(kBins * kBins, 0.0);
   for (int j = 0; j < kGrid; ++j)

@@ -47,7 +47,7 @@ DTree learnt_tree() {
 
 // Expected fraction of samples in each cell of an n x n grid: the density's midpoint integral on a
 // 1024 x 1024 grid (exact for trees of depth <= 10 in 4^10 leaves).
-std::vector<double> cell_probabilities(const DTree& tree, int n) {
+std::vector<double> cell_probabilities(const DTreeDensity& tree, int n) {
   constexpr int kFine = 1024;
   std::vector<double> p(static_cast<std::size_t>(n) * n, 0.0);
   for (int y = 0; y < kFine; ++y)
@@ -70,6 +70,21 @@ TEST(SquareMap, RoundTripsAndIsEqualArea) {
     EXPECT_NEAR(back.x(), u.x(), 1e-4f);
     EXPECT_NEAR(std::min(std::abs(back.y() - u.y()), 1.0f - std::abs(back.y() - u.y())), 0.0f, 1e-4f);
   }
+  // The azimuth's polynomial arctangent is as exact as float: within 2e-7 of the double-precision atan2
+  // (as a fraction of the turn) at a million random directions and on the axes and diagonals.
+  double worst = 0.0;
+  std::normal_distribution<double> gauss;
+  std::vector<Vec3> dirs = {{1, 0, 0}, {0, 1, 0},  {-1, 0, 0},  {0, -1, 0},
+                            {1, 1, 0}, {-1, 1, 0}, {-1, -1, 0}, {1, -1, 0}};
+  for (int i = 0; i < 1000000; ++i)
+    dirs.push_back(Vec3(float(gauss(rng)), float(gauss(rng)), float(gauss(rng))).normalized());
+  for (const Vec3& d : dirs) {
+    double exact = std::atan2(double(d.y()), double(d.x())) / (2.0 * M_PI);
+    if (exact < 0.0) exact += 1.0;
+    const double got = direction_to_square(d.normalized()).y();
+    worst = std::max(worst, std::min(std::abs(got - exact), 1.0 - std::abs(got - exact)));
+  }
+  EXPECT_LT(worst, 2e-7);
   // Uniform on the square is uniform on the sphere: p = 1 / (4 pi).
   const auto r = test::chi_square_directions([&] { return std::optional<Vec3>(square_to_direction(uniform2(rng))); },
                                              [](const Vec3&) { return 1.0 / (4.0 * kPi); }, Vec3::UnitZ(), kPi, 100000);
@@ -77,15 +92,17 @@ TEST(SquareMap, RoundTripsAndIsEqualArea) {
 }
 
 TEST(DTree, AnEmptyTreeIsUniform) {
-  const DTree t;
+  const DTreeDensity t{DTree()};
   EXPECT_EQ(t.pdf(Vec2(0.2f, 0.9f)), 1.0f);
   EXPECT_EQ(t.sample(Vec2(0.25f, 0.75f)), Vec2(0.25f, 0.75f));
 }
 
 TEST(DTree, LearntDensityIntegratesToOneAndFollowsTheRecords) {
-  const DTree t = learnt_tree();
+  const DTree recorded = learnt_tree();
+  const DTreeDensity t(recorded);
   ASSERT_LE(t.depth(), 10);
   ASSERT_GT(t.depth(), 3);  // it did refine
+  EXPECT_EQ(t.depth(), recorded.depth());
   double sum = 0.0;
   for (double p : cell_probabilities(t, 16)) sum += p;
   EXPECT_NEAR(sum, 1.0, 1e-6);  // the density is a float
@@ -94,15 +111,17 @@ TEST(DTree, LearntDensityIntegratesToOneAndFollowsTheRecords) {
 }
 
 TEST(DTree, SamplesFollowItsDensityOnTheSquare) {
-  const DTree t = learnt_tree();
+  const DTreeDensity t(learnt_tree());
   constexpr int kGrid = 32, kSamples = 400000;
   const std::vector<double> p = cell_probabilities(t, kGrid);
   std::vector<double> observed(p.size(), 0.0), expected(p.size());
   pcg32 rng(11);
   for (int i = 0; i < kSamples; ++i) {
-    const Vec2 s = t.sample(uniform2(rng));
+    float pdf = 0.0f;
+    const Vec2 s = t.sample(uniform2(rng), &pdf);
     ASSERT_TRUE(s.x() >= 0.0f && s.x() < 1.0f && s.y() >= 0.0f && s.y() < 1.0f);
     ASSERT_GT(t.pdf(s), 0.0f);  // never a quadrant without energy
+    ASSERT_EQ(pdf, t.pdf(s));   // the density sample() returns is the one pdf() gives
     observed[static_cast<std::size_t>(s.y() * kGrid) * kGrid + static_cast<std::size_t>(s.x() * kGrid)] += 1.0;
   }
   for (std::size_t i = 0; i < p.size(); ++i) expected[i] = p[i] * kSamples;
@@ -111,7 +130,7 @@ TEST(DTree, SamplesFollowItsDensityOnTheSquare) {
 }
 
 TEST(DTree, DirectionsFollowItsDensityOnTheSphere) {
-  const DTree t = learnt_tree();
+  const DTreeDensity t(learnt_tree());
   pcg32 rng(13);
   const auto r = test::chi_square_directions(
       [&] { return std::optional<Vec3>(square_to_direction(t.sample(uniform2(rng)))); },
@@ -125,7 +144,7 @@ TEST(DTree, RefinementKeepsWithinItsNodeBudgetAndStartsEmpty) {
   EXPECT_LE(small.nodes(), 9u);
   EXPECT_EQ(small.energy(), 0.0);
   EXPECT_EQ(small.records(), 0u);
-  EXPECT_EQ(small.pdf(Vec2(0.7f, 0.3f)), 1.0f);  // no energy yet: uniform
+  EXPECT_EQ(DTreeDensity(small).pdf(Vec2(0.7f, 0.3f)), 1.0f);  // no energy yet: uniform
 }
 
 TEST(SDTree, LeavesSplitByRecordCountsAndEveryCellHasItsLeaf) {
@@ -146,7 +165,7 @@ TEST(SDTree, LeavesSplitByRecordCountsAndEveryCellHasItsLeaf) {
   }
   for (int s : seen) EXPECT_GT(s, 100);  // equal cells of an even split: 250 each on average
   // Each leaf samples what the one leaf recorded: all its energy at (0.5, 0.5).
-  for (std::size_t i = 0; i < tree.leaves(); ++i) EXPECT_GT(tree.leaf(std::uint32_t(i)).sampling.energy(), 0.0);
+  for (std::size_t i = 0; i < tree.leaves(); ++i) EXPECT_TRUE(tree.leaf(std::uint32_t(i)).sampling.trained());
   // Points outside the cube go to the nearest cell.
   EXPECT_EQ(tree.leaf_of(Vec3(-5.0f, -5.0f, -5.0f)), tree.leaf_of(Vec3(-0.99f, -0.99f, -0.99f)));
 }
