@@ -4,7 +4,8 @@
 // v1.1's estimator (one luminaire sample L and one direction sample B per bounce, B's emission MIS-weighted
 // against L, the light reflected where B lands its indirect estimate), with B drawn from a one-sample
 // mixture of the BRDF and a learnt density of incident radiance:
-//   p_B(wi) = a p_f(wi) + (1 - a) p_g(wi),   a = brdf_probability,   weight f cos / p_B,
+//   p_B(wi) = a p_f(wi) + (1 - a) p_g(wi),   a = brdf_probability (or its leaf's learnt fraction),
+//   weight f cos / p_B,
 // the one-sample balance heuristic of the two strategies (the discrete choice reuses the first value of
 // B's 2D sample). p_B replaces the BRDF density in the MIS weights of L and B, so emission is still counted
 // once. p_g is the D-tree of the spatial leaf that holds the vertex (sd_tree.h); at a delta vertex B is
@@ -65,6 +66,11 @@
 // | combine           | "last" or "inverse_variance"    | last             | how the iterations' images combine        |
 // | splitting         | "none" or "weight_window"       | none             | split paths whose throughput exceeds 1    |
 // | next_event        | true or false                   | true             | false: no luminaire sample, B alone (tests) |
+// | learn_brdf_probability | true or false              | false            | a per spatial leaf, learnt (below)        |
+//
+// learn_brdf_probability: each spatial leaf learns its a from its records (Müller 2019; FractionOptimizer,
+// sd_tree.h), starting from brdf_probability; an iteration samples with the fractions its predecessor's
+// records left, so that, as for the tree, its samples are independent given the earlier iterations.
 #include <cmath>
 
 #include "../common.h"
@@ -77,11 +83,13 @@ using guiding::SDTree;
 
 namespace {
 
-// One record of incident radiance: the spatial leaf, the direction on the unit square, the value.
+// One record of incident radiance: the spatial leaf, the direction on the unit square, the value, and the
+// record's gradient of the KL divergence for the leaf's BRDF fraction (0 when it is not learnt).
 struct GuideRecord {
   std::uint32_t leaf;
   Vec2 u;
   float value;
+  float fraction_gradient;
 };
 struct GuideRecords final : TileRecord {
   std::vector<GuideRecord> entries;
@@ -90,8 +98,12 @@ struct GuideRecords final : TileRecord {
 // The SD-tree of one iteration: sampled by its samples, recording them unless the iteration is the last.
 class GuidedPass final : public guiding::GuidePass {
  public:
-  GuidedPass(SDTree tree, bool recording, std::uint32_t spp, std::size_t peak_bytes)
-      : m_tree(std::move(tree)), m_recording(recording), m_spp(spp), m_peak(std::max(peak_bytes, m_tree.bytes())) {}
+  GuidedPass(SDTree tree, bool recording, bool learn_fraction, std::uint32_t spp, std::size_t peak_bytes)
+      : m_tree(std::move(tree)),
+        m_recording(recording),
+        m_learn_fraction(learn_fraction),
+        m_spp(spp),
+        m_peak(std::max(peak_bytes, m_tree.bytes())) {}
   const SDTree& tree() const override { return m_tree; }
   SDTree take_tree() { return std::move(m_tree); }
   std::uint32_t spp() const { return m_spp; }
@@ -103,28 +115,39 @@ class GuidedPass final : public guiding::GuidePass {
   }
   void merge(TileRecord& r) override {
     auto& records = static_cast<GuideRecords&>(r);
-    for (const GuideRecord& e : records.entries) m_tree.leaf(e.leaf).recording.record(e.u, e.value);
+    for (const GuideRecord& e : records.entries) {
+      guiding::GuideLeaf& leaf = m_tree.leaf(e.leaf);
+      leaf.recording.record(e.u, e.value);
+      if (m_learn_fraction) leaf.optimizer.add(e.fraction_gradient);
+    }
     records.entries.clear();
   }
   json describe() const override {
     std::size_t nodes = 0;
     int depth = 0;
+    double lo = 1.0, hi = 0.0, sum = 0.0;
     for (std::size_t i = 0; i < m_tree.leaves(); ++i) {
-      nodes += m_tree.leaf(static_cast<std::uint32_t>(i)).sampling.nodes();
-      depth = std::max(depth, m_tree.leaf(static_cast<std::uint32_t>(i)).sampling.depth());
+      const guiding::GuideLeaf& l = m_tree.leaf(static_cast<std::uint32_t>(i));
+      nodes += l.sampling.nodes();
+      depth = std::max(depth, l.sampling.depth());
+      lo = std::min(lo, double(l.brdf_fraction));
+      hi = std::max(hi, double(l.brdf_fraction));
+      sum += l.brdf_fraction;
     }
-    return {{"sd_tree",
-             {{"spatial_leaves", m_tree.leaves()},
-              {"spatial_depth", m_tree.depth()},
-              {"dtree_nodes", nodes},
-              {"dtree_depth", depth},
-              {"bytes", m_tree.bytes()},
-              {"peak_bytes", m_peak}}}};
+    json tree = {{"spatial_leaves", m_tree.leaves()},
+                 {"spatial_depth", m_tree.depth()},
+                 {"dtree_nodes", nodes},
+                 {"dtree_depth", depth},
+                 {"bytes", m_tree.bytes()},
+                 {"peak_bytes", m_peak}};
+    if (m_learn_fraction)
+      tree["brdf_fraction"] = {{"min", lo}, {"mean", sum / static_cast<double>(m_tree.leaves())}, {"max", hi}};
+    return {{"sd_tree", tree}};
   }
 
  private:
   SDTree m_tree;
-  bool m_recording;
+  bool m_recording, m_learn_fraction;
   std::uint32_t m_spp;
   std::size_t m_peak;
 };
@@ -134,6 +157,7 @@ struct GuidedParams {
   double brdf_probability = 0.5, rho = 0.01, spatial_threshold = 12000.0, max_memory_mb = 64.0;
   int max_iterations = 16;
   bool last_only = true;
+  bool learn_fraction = false;
   bool split = false;
   bool next_event = true;
 
@@ -150,6 +174,7 @@ struct GuidedParams {
     p.last_only = r.choice("combine", "last", {"last", "inverse_variance"}) == "last";
     p.split = r.choice("splitting", "none", {"none", "weight_window"}) == "weight_window";
     p.next_event = r.boolean("next_event", p.next_event);
+    p.learn_fraction = r.boolean("learn_brdf_probability", p.learn_fraction);
 
     return p;
   }
@@ -163,6 +188,7 @@ struct GuidedParams {
     j["combine"] = last_only ? "last" : "inverse_variance";
     if (every_key || split) j["splitting"] = split ? "weight_window" : "none";
     if (every_key || !next_event) j["next_event"] = next_event;
+    if (every_key || learn_fraction) j["learn_brdf_probability"] = learn_fraction;
 
     return j;
   }
@@ -180,12 +206,15 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup, PathCounters&) const override {
     const auto max_bytes = static_cast<std::size_t>(m_p.max_memory_mb * 1024.0 * 1024.0);
     auto* previous = dynamic_cast<GuidedPass*>(setup.previous);
+    const auto a = static_cast<float>(m_p.brdf_probability);
     if (!previous)
-      return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius()), !setup.last, setup.spp, 0);
+      return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius(), a), !setup.last, m_p.learn_fraction,
+                                          setup.spp, 0);
     const double threshold = m_p.spatial_threshold * std::sqrt(static_cast<double>(previous->spp()));
     SDTree tree = previous->take_tree();
-    tree.rebuild(m_p.rho, threshold, max_bytes);
-    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, setup.spp, previous->peak_bytes());
+    tree.rebuild(m_p.rho, threshold, max_bytes, m_p.learn_fraction);
+    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, m_p.learn_fraction, setup.spp,
+                                        previous->peak_bytes());
   }
 
   // The last iteration alone, or 1 / V^_k predicted from the previous iteration (inverse_variance); see the
@@ -225,21 +254,23 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     return (g ? g->pdf(guiding::direction_to_square(wi)) : 1.0f) * guiding::kInvFourPi;
   }
 
-  // B and its direction on the guide's square (what its record is keyed by).
+  // B, its direction on the guide's square (what its record is keyed by) and the mixture's two densities
+  // there, per unit solid angle.
   struct MixtureSample {
     DirectionSample b;
     Vec2 u;
+    float p_f = 0.0f, p_g = 0.0f;
   };
 
   // B from the mixture a p_f + (1 - a) p_g (header); the BRDF's own sample at a delta vertex. A direction
   // the guide draws takes the density of the cell it was drawn in, with no second descent.
-  std::optional<MixtureSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTreeDensity* g) const {
+  std::optional<MixtureSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTreeDensity* g,
+                                              float a) const {
     if (x.material->is_delta()) {
       const auto b = sample_brdf(ctx, x);
       if (!b) return std::nullopt;
       return MixtureSample{*b, Vec2::Zero()};
     }
-    const float a = static_cast<float>(m_p.brdf_probability);
     Vec2 u = ctx.sampler.next_2d();
     Vec3 wi, wi_local;
     Vec2 square;
@@ -261,9 +292,12 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
       wi_local = x.frame.to_local(wi);
       if (!(wi_local.z() > 0.0f)) return std::nullopt;
     }
-    const float p = a * bsdf_pdf(*x.material, x.wo_local, wi_local) + (1.0f - a) * p_g * guiding::kInvFourPi;
+    const float p_f = bsdf_pdf(*x.material, x.wo_local, wi_local);
+    p_g *= guiding::kInvFourPi;
+    const float p = a * p_f + (1.0f - a) * p_g;
     if (!(p > 0.0f)) return std::nullopt;
-    return MixtureSample{{wi, bsdf_eval(*x.material, x.wo_local, wi_local) * (wi_local.z() / p), p, false}, square};
+    return MixtureSample{
+        {wi, bsdf_eval(*x.material, x.wo_local, wi_local) * (wi_local.z() / p), p, false}, square, p_f, p_g};
   }
 
   // v1.1's reflected radiance at x (v1_1_shared.cpp) with B from the mixture, recording B's incident
@@ -273,10 +307,10 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     ++ctx.counters.bounces;
     const std::uint32_t leaf = guide.tree ? guide.tree->leaf_of(x.hit.p) : 0;
     const DTreeDensity* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
-    const float a = static_cast<float>(m_p.brdf_probability);
+    const float a = guide.tree ? guide.tree->leaf(leaf).brdf_fraction : static_cast<float>(m_p.brdf_probability);
     Color L = Color::Zero();
     const auto ls = m_p.next_event ? draw_direct_light(ctx, x) : std::nullopt;
-    const auto mixture = sample_mixture(ctx, x, g);
+    const auto mixture = sample_mixture(ctx, x, g, a);
     if (ls && unoccluded(ctx, *ls)) {
       const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->wi);
       L += ls->value * mis_weight(ls->pdf_light, p_b, m_p.mis.heuristic);
@@ -287,7 +321,8 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const EmissionFound e = emission_found(ctx, x, y, b->wi);
     // Without the luminaire sample (next_event false) B counts its emission alone, weight 1.
     const bool weighed = !b->delta && m_p.next_event;
-    if (!is_black(e.Le)) L += b->weight * e.Le * (weighed ? mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic) : 1.0f);
+    const float w_e = weighed ? mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic) : 1.0f;
+    if (!is_black(e.Le)) L += b->weight * e.Le * w_e;
     // L_r(y) / q when y is shaded (with probability q), else 0; or, past the weight window, the mean of n
     // estimates of L_r(y) (header).
     Color reflected = Color::Zero();
@@ -310,7 +345,12 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     }
     if (guide.records && !b->delta) {
       const float value = luminance(e.Le + reflected) / b->pdf;
-      if (std::isfinite(value)) guide.records->entries.push_back({leaf, mixture->u, value});
+      // The KL gradient for the leaf's fraction (sd_tree.h), F / p being B's contribution estimate.
+      const float contribution = luminance(b->weight * (w_e * e.Le + reflected));
+      const float gradient =
+          m_p.learn_fraction ? -contribution * (mixture->p_f - mixture->p_g) * a * (1.0f - a) / b->pdf : 0.0f;
+      if (std::isfinite(value))
+        guide.records->entries.push_back({leaf, mixture->u, value, std::isfinite(gradient) ? gradient : 0.0f});
     }
     return L + b->weight * reflected;
   }

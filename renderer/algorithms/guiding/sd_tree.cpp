@@ -194,8 +194,37 @@ int DTree::depth() const {
   return deepest;
 }
 
-SDTree::SDTree(const Vec3& center, float half_size)
+namespace {
+constexpr float kMaxTheta = 4.59512f;  // log(99)
+}
+
+FractionOptimizer::FractionOptimizer(float fraction)
+    : m_theta(std::clamp(std::log(fraction / (1.0f - fraction)), -kMaxTheta, kMaxTheta)) {}
+
+void FractionOptimizer::add(double gradient) {
+  if (!std::isfinite(gradient)) return;
+  m_sum += gradient;
+  if (++m_count < kBatch) return;
+  // One Adam step on the batch's mean gradient and the penalty's.
+  constexpr float kRate = 0.01f, kBeta1 = 0.9f, kBeta2 = 0.999f, kEpsilon = 1e-8f, kPenalty = 0.01f;
+  const float g = static_cast<float>(m_sum / m_count) + kPenalty * m_theta;
+  m_sum = 0.0;
+  m_count = 0;
+  if (!std::isfinite(g * g)) return;  // a batch whose square overflows is dropped
+  ++m_steps;
+  m_m = kBeta1 * m_m + (1.0f - kBeta1) * g;
+  m_v = kBeta2 * m_v + (1.0f - kBeta2) * g * g;
+  const float m_hat = m_m / (1.0f - std::pow(kBeta1, static_cast<float>(m_steps)));
+  const float v_hat = m_v / (1.0f - std::pow(kBeta2, static_cast<float>(m_steps)));
+  m_theta = std::clamp(m_theta - kRate * m_hat / (std::sqrt(v_hat) + kEpsilon), -kMaxTheta, kMaxTheta);
+}
+
+float FractionOptimizer::fraction() const { return 1.0f / (1.0f + std::exp(-m_theta)); }
+
+SDTree::SDTree(const Vec3& center, float half_size, float brdf_fraction)
     : m_lo(center - Vec3::Constant(half_size)), m_size(2.0f * half_size), m_nodes(1), m_leaves(1) {
+  m_leaves[0].brdf_fraction = brdf_fraction;
+  m_leaves[0].optimizer = FractionOptimizer(brdf_fraction);
   m_bytes = bytes();
 }
 
@@ -246,7 +275,7 @@ void SDTree::split(std::uint32_t node, std::uint64_t samples, double threshold, 
   split(c + 1, samples / 2, threshold, max_bytes, depth + 1);
 }
 
-void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes) {
+void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes, bool learn_fraction) {
   // Spatial splits first, by this iteration's record counts; m_bytes then counts what the recorded trees
   // and the nodes take.
   m_bytes = m_nodes.size() * kNodeBytes;
@@ -267,6 +296,7 @@ void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes) {
   for (GuideLeaf& l : m_leaves) {
     l.sampling = DTreeDensity(l.recording);
     l.recording = l.recording.refined(rho, per_tree);
+    if (learn_fraction) l.brdf_fraction = l.optimizer.fraction();
   }
   m_bytes = bytes();
 }

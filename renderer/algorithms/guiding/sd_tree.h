@@ -92,18 +92,46 @@ class DTreeDensity {
   std::vector<Node> m_nodes;  // empty: uniform
 };
 
-// One spatial leaf: the density its samples are drawn from (from the previous iteration's records) and the
-// D-tree that records this iteration's.
+// A leaf's learnt BRDF-sampling fraction (Müller, "Practical Path Guiding in Production", chapter 10 of the
+// SIGGRAPH 2019 course "Path Guiding in Production"): a = sigmoid(theta), theta fitted by Adam (Kingma and Ba
+// 2015: learning rate 0.01, beta 0.9 and 0.999) to minimise the KL divergence from the integrand's normalised
+// density q = F / int F to the mixture p = a p_f + (1 - a) p_g, plus an L2 penalty 0.005 theta^2 that keeps
+// theta near 0 without evidence. The gradient, estimated from a direction drawn from p, is
+//   d KL / d theta = -int q (p_f - p_g) a (1 - a) / p  ~  -(F / p) (p_f - p_g) a (1 - a) / p
+// (up to int F, a positive constant per leaf that Adam's normalisation removes), plus 0.01 theta. Gradients
+// are averaged over batches of kBatch records, one Adam step each; theta stays within +-log(99) (a in
+// [0.01, 0.99]), a numerical guard only.
+class FractionOptimizer {
+ public:
+  static constexpr int kBatch = 16;
+  explicit FractionOptimizer(float fraction = 0.5f);
+  // Adds one record's KL gradient (without the penalty) at the current fraction.
+  void add(double gradient);
+  float fraction() const;  // sigmoid(theta)
+
+ private:
+  double m_sum = 0.0;
+  int m_count = 0;
+  float m_theta, m_m = 0.0f, m_v = 0.0f;
+  int m_steps = 0;
+};
+
+// One spatial leaf: the density its samples are drawn from (from the previous iteration's records), its BRDF
+// fraction (fixed for an iteration: the optimizer's at its end, or the parameter when not learnt), the
+// D-tree that records this iteration's directions and the optimizer that learns from them.
 struct GuideLeaf {
   DTreeDensity sampling;
+  float brdf_fraction = 0.5f;
   DTree recording;
+  FractionOptimizer optimizer;
 };
 
 // The binary tree over space (an S-tree) over a cube: each node splits its cell at the midpoint of one
 // axis, x, y and z in turn by depth; each leaf owns a GuideLeaf. Starts as one leaf.
 class SDTree {
  public:
-  SDTree(const Vec3& center, float half_size);
+  // One leaf over the cube, with BRDF fraction `brdf_fraction`.
+  SDTree(const Vec3& center, float half_size, float brdf_fraction = 0.5f);
 
   // The leaf whose cell holds p (points outside the cube go to the nearest cell).
   std::uint32_t leaf_of(const Vec3& p) const;
@@ -116,7 +144,8 @@ class SDTree {
   // max_bytes). Then each leaf that recorded more than `threshold` samples splits in two, its children
   // copying its D-trees and each assumed to hold half its samples, again while they do, as long as the
   // copies fit in max_bytes (sec. 5.1: the threshold is c sqrt(2^k) at iteration k).
-  void rebuild(double rho, double threshold, std::size_t max_bytes);
+  // With learn_fraction, each leaf's BRDF fraction becomes its optimizer's; else it stays.
+  void rebuild(double rho, double threshold, std::size_t max_bytes, bool learn_fraction = false);
 
   std::size_t bytes() const;
   int depth() const;

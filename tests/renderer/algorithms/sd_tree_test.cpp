@@ -184,3 +184,35 @@ TEST(SDTree, StaysWithinItsMemoryBound) {
 }
 
 }  // namespace pathlab::guiding
+
+namespace pathlab::guiding {
+
+// The learnt BRDF fraction moves toward the strategy that matches the integrand: two directions, the BRDF
+// putting 0.9 of its density on the first and the guide 0.9 on the second; with all of the integrand on the
+// first the KL optimum is a = 1, with all on the second a = 0. Directions are drawn from the mixture at the
+// current fraction and each record's gradient is -(F / p) (p_f - p_g) a (1 - a) / p, as guided.cpp forms it;
+// after 20000 records the fraction is within 0.1 of the optimum's bound (the clamp at 0.01 and 0.99, less the
+// L2 penalty's pull toward 0.5).
+TEST(FractionOptimizer, LearnsWhichStrategyMatchesTheIntegrand) {
+  for (const int lit : {0, 1}) {
+    FractionOptimizer opt(0.5f);
+    pcg32 rng(17);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const float p_f[2] = {0.9f, 0.1f}, p_g[2] = {0.1f, 0.9f};
+    for (int i = 0; i < 20000; ++i) {
+      const float a = opt.fraction();
+      const float first = a * p_f[0] + (1.0f - a) * p_g[0];
+      const int k = u(rng) < first ? 0 : 1;
+      const float p = a * p_f[k] + (1.0f - a) * p_g[k];
+      const float F = k == lit ? 1.0f : 0.0f;
+      opt.add(-(F / p) * (p_f[k] - p_g[k]) * a * (1.0f - a) / p);
+    }
+    if (lit == 0) {
+      EXPECT_GT(opt.fraction(), 0.9f);
+    } else {
+      EXPECT_LT(opt.fraction(), 0.1f);
+    }
+  }
+}
+
+}  // namespace pathlab::guiding
