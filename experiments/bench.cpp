@@ -222,6 +222,13 @@ struct BenchResults {
     AlgorithmRun run;
   };
   std::vector<SelectionCost> selections;
+  // guided's iterations against the headline algorithm, timed back to back in each repetition: the samples/s
+  // of its last iteration (the image's; no recording) and of its training iterations (preparations
+  // included), the best of each, and per repetition their ratios to the headline run just before, sorted.
+  struct GuidedCost {
+    double last = 0.0, training = 0.0;
+    std::vector<double> last_ratios, training_ratios;
+  } guided;
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
@@ -352,6 +359,31 @@ void measure_light_selection(const Scene& scene, const BenchOptions& o, BenchRes
     }
 }
 
+void measure_guided(const Scene& scene, const BenchOptions& o, BenchResults& res) {
+  if (!Algorithms::entries().count("guided")) return;
+  const auto guided = Algorithms::make("guided", json::object(), "bench");
+  const double pixels = static_cast<double>(scene.pixel_bounds().width()) * scene.pixel_bounds().height();
+  for (int r = 0; r < o.repeats; ++r) {
+    const AlgorithmRun v = time_algorithm(scene, o.algorithm, o, o.threads);
+    Film film = make_film(scene);
+    const RenderStats s = render(scene, *guided, bench_settings(o.spp, o.threads), film);
+    double spp = 0.0, seconds = 0.0;
+    for (std::size_t k = 0; k + 1 < s.iterations.size(); ++k) {
+      spp += s.iterations[k].spp;
+      seconds += s.iterations[k].wall_seconds;
+    }
+    const auto& last = s.iterations.back();
+    const double last_rate = last.spp * pixels / (last.wall_seconds - last.prepare_seconds);
+    const double training_rate = seconds > 0.0 ? spp * pixels / seconds : 0.0;
+    res.guided.last = std::max(res.guided.last, last_rate);
+    res.guided.training = std::max(res.guided.training, training_rate);
+    res.guided.last_ratios.push_back(last_rate / v.samples_per_s);
+    res.guided.training_ratios.push_back(training_rate / v.samples_per_s);
+  }
+  std::sort(res.guided.last_ratios.begin(), res.guided.last_ratios.end());
+  std::sort(res.guided.training_ratios.begin(), res.guided.training_ratios.end());
+}
+
 void measure_thread_scaling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
   const AlgorithmRun none = unmeasured(o.algorithm);
   // Thread scaling, interleaved the same way.
@@ -378,6 +410,7 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   measure_samplers(scene, o, res);
   measure_light_sampling(scene, o, res);
   measure_light_selection(scene, o, res);
+  measure_guided(scene, o, res);
   measure_thread_scaling(scene, o, res);
   return res;
 }
@@ -422,6 +455,14 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
     csv << "ns_per_light_sample_selection_" << s.name << "," << o.algorithm << ",1," << s.ns_per_light_sample << "\n";
     csv << "msamples_per_s_light_selection_" << s.name << "," << o.algorithm << "," << o.threads << ","
         << s.run.samples_per_s * 1e-6 << "\n";
+  }
+  if (!res.guided.last_ratios.empty()) {
+    csv << "msamples_per_s_guided_last_iteration,guided," << o.threads << "," << res.guided.last * 1e-6 << "\n";
+    csv << "msamples_per_s_guided_training,guided," << o.threads << "," << res.guided.training * 1e-6 << "\n";
+    csv << "guided_last_iteration_over_" << o.algorithm << "_samples_per_s_median,guided," << o.threads << ","
+        << median_of_sorted(res.guided.last_ratios) << "\n";
+    csv << "guided_training_over_" << o.algorithm << "_samples_per_s_median,guided," << o.threads << ","
+        << median_of_sorted(res.guided.training_ratios) << "\n";
   }
   csv << "renderer_over_raw_embree," << o.algorithm << "," << o.threads << ","
       << res.headline(o.algorithm).rays_per_s / res.raw << "\n";
@@ -551,9 +592,29 @@ std::string targets_md(const BenchOptions& o, const BenchResults& res) {
   return md.str();
 }
 
+// guided's iterations against the headline algorithm, and their targets (issue 51: the last iteration at
+// >= 0.85 of the headline's samples/s, the training at >= 0.8).
+std::string guided_md(const BenchOptions& o, const BenchResults& res) {
+  if (res.guided.last_ratios.empty()) return "";
+  const auto& g = res.guided;
+  const double last = median_of_sorted(g.last_ratios), training = median_of_sorted(g.training_ratios);
+  auto verdict = [](bool met) { return met ? "met" : "not met"; };
+  std::ostringstream md;
+  md << "\nguided (default parameters) against " << o.algorithm << ", timed back to back in each of " << o.repeats
+     << " repetitions: its last iteration (the image's samples, which record nothing) at " << g.last * 1e-6
+     << " million samples/s and its training iterations (preparations included) at " << g.training * 1e-6
+     << " million (best of each); per repetition, over " << o.algorithm << "'s: median [min, max]\n\n"
+     << "| target (Cornell box, " << o.threads << " threads) | measured | met? |\n|---|---|---|\n"
+     << "| guided's last iteration >= 0.85 x " << o.algorithm << "'s samples/s | " << last << " ["
+     << g.last_ratios.front() << ", " << g.last_ratios.back() << "] | " << verdict(last >= 0.85) << " |\n"
+     << "| guided's training iterations >= 0.8 x " << o.algorithm << "'s samples/s | " << training << " ["
+     << g.training_ratios.front() << ", " << g.training_ratios.back() << "] | " << verdict(training >= 0.8) << " |\n";
+  return md.str();
+}
+
 std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   return algorithms_md(o, res) + samplers_md(o, res) + light_selection_md(o, res) + measures_md(o, res) +
-         targets_md(o, res);
+         targets_md(o, res) + guided_md(o, res);
 }
 
 }  // namespace

@@ -208,38 +208,49 @@ Film make_film(const Scene& scene) {
 
 namespace {
 
-// Tiles' records merged into their pass in tile order (as SplatMerger does for splats); the records are
-// reused for later tiles.
+// Tiles' records merged into their pass in tile order (as SplatMerger does for splats, so that what the pass
+// learns does not depend on the thread count), without a worker ever waiting for another: a finished tile's
+// record is published in its tile's slot, and the worker that finds no other merging takes the merge flag and
+// merges every published record from the next unmerged tile on. One that finds the flag taken goes back to
+// rendering; the holder, after releasing the flag, looks once more at the next slot, so that a record
+// published meanwhile is not left behind. Records are made per tile and freed once merged.
 class RecordMerger {
  public:
-  explicit RecordMerger(RenderPass* pass) : m_pass(pass) {}
-  std::unique_ptr<TileRecord> acquire() {
-    std::lock_guard lock(m_mutex);
-    if (!m_pass) return nullptr;
-    if (m_free.empty()) return m_pass->make_tile_record();
-    auto r = std::move(m_free.back());
-    m_free.pop_back();
-    return r;
+  RecordMerger(RenderPass* pass, int tiles) : m_pass(pass), m_slots(static_cast<std::size_t>(tiles)) {}
+  ~RecordMerger() {
+    for (auto& slot : m_slots)
+      if (TileRecord* r = slot.load(); r != &m_empty) delete r;
   }
+  std::unique_ptr<TileRecord> acquire() const { return m_pass ? m_pass->make_tile_record() : nullptr; }
   void finish(int tile, std::unique_ptr<TileRecord> record) {
-    std::lock_guard lock(m_mutex);
-    m_pending[tile] = std::move(record);
-    for (auto it = m_pending.find(m_next); it != m_pending.end(); it = m_pending.find(m_next)) {
-      if (it->second) {
-        m_pass->merge(*it->second);
-        m_free.push_back(std::move(it->second));
+    if (!m_pass) return;
+    m_slots[static_cast<std::size_t>(tile)].store(record ? record.release() : &m_empty);
+    for (;;) {
+      if (m_merging.exchange(true)) return;  // the holder will take it
+      int next = m_next.load(std::memory_order_relaxed);
+      for (; next < static_cast<int>(m_slots.size()); ++next) {
+        TileRecord* r = m_slots[static_cast<std::size_t>(next)].exchange(nullptr);
+        if (!r) break;
+        if (r != &m_empty) {
+          m_pass->merge(*r);
+          delete r;
+        }
       }
-      m_pending.erase(it);
-      ++m_next;
+      m_next.store(next);
+      m_merging.store(false);
+      if (next >= static_cast<int>(m_slots.size()) || !m_slots[static_cast<std::size_t>(next)].load()) return;
     }
   }
 
  private:
+  struct Empty final : TileRecord {};
+  // Sequentially consistent throughout: a record published while the holder releases the flag is seen
+  // either by the holder's second look or by the publisher's own attempt at the flag.
   RenderPass* m_pass;
-  std::mutex m_mutex;
-  std::vector<std::unique_ptr<TileRecord>> m_free;
-  std::map<int, std::unique_ptr<TileRecord>> m_pending;
-  int m_next = 0;
+  std::vector<std::atomic<TileRecord*>> m_slots;  // published, not yet merged (&m_empty: a tile without one)
+  Empty m_empty;
+  std::atomic<bool> m_merging{false};
+  std::atomic<int> m_next{0};
 };
 
 // After a call's tiles: the cancellation and the splat guard, the splats' normalisation, and the tiles'
@@ -298,7 +309,7 @@ std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& 
   PathCounters pass_counters;
   setup = {st.seed, st.first_sample, st.spp, film.pixel_count(), setup.iteration, setup.last, setup.previous};
   std::unique_ptr<RenderPass> pass = prepare_pass(arena, scene, algorithm, setup, pass_counters, prepare_seconds);
-  RecordMerger records(pass.get());
+  RecordMerger records(pass.get(), tiles);
   arena.execute([&] {
     tbb::parallel_for(0, threads, 1, [&](int) {
       enable_flush_to_zero();

@@ -66,13 +66,26 @@
 // | combine           | "last" or "inverse_variance"    | last             | how the iterations' images combine        |
 // | splitting         | "none" or "weight_window"       | none             | split paths whose throughput exceeds 1    |
 // | next_event        | true or false                   | true             | false: no luminaire sample, B alone (tests) |
-// | learn_brdf_probability | true or false              | false            | a per spatial leaf, learnt (below)        |
+// | learn_brdf_probability | true or false              | true             | a per spatial leaf, learnt (below)        |
+// | fraction_loss     | "kl" or "variance"              | kl               | what the learnt a minimises (below)       |
+// | spatial_filter    | "nearest" or "stochastic_box"   | nearest          | records to the vertex's leaf or a jittered one |
+// | directional_filter | "nearest" or "box"             | nearest          | a record into its D-tree cell or a box    |
 //
 // learn_brdf_probability: each spatial leaf learns its a from its records (Müller 2019; FractionOptimizer,
 // sd_tree.h), starting from brdf_probability; an iteration samples with the fractions its predecessor's
 // records left, so that, as for the tree, its samples are independent given the earlier iterations.
+// fraction_loss "variance" minimises the second moment instead of the KL divergence (the gradient's F / p
+// squared, as the authors' code offers). spatial_filter and directional_filter are the same paper's
+// stochastic box filter in space (jittered_leaf) and box filter over directions (DTree::record_box).
+// Defaults, from a pilot at 64 x 64, 1024 spp, 4 seeds, spatial_threshold 1000, on cornell-small-light,
+// cornell-glossy and cornell-sky (not the confirmatory scenes), the variance per sample of the last
+// iteration against fixed a = 0.5: learnt KL -4%, -37%, -6% (variance loss -3%, -39%, -6%); both filters
+// +2%, -5%, +8%; learnt and both filters -5%, -34%, -3%. So the fraction is learnt (by the paper's KL) and
+// the filters are off.
+#include <bit>
 #include <cmath>
 
+#include "../../rng.h"
 #include "../common.h"
 #include "sd_tree.h"
 
@@ -98,10 +111,12 @@ struct GuideRecords final : TileRecord {
 // The SD-tree of one iteration: sampled by its samples, recording them unless the iteration is the last.
 class GuidedPass final : public guiding::GuidePass {
  public:
-  GuidedPass(SDTree tree, bool recording, bool learn_fraction, std::uint32_t spp, std::size_t peak_bytes)
+  GuidedPass(SDTree tree, bool recording, bool learn_fraction, bool box_directions, std::uint32_t spp,
+             std::size_t peak_bytes)
       : m_tree(std::move(tree)),
         m_recording(recording),
         m_learn_fraction(learn_fraction),
+        m_box_directions(box_directions),
         m_spp(spp),
         m_peak(std::max(peak_bytes, m_tree.bytes())) {}
   const SDTree& tree() const override { return m_tree; }
@@ -117,7 +132,11 @@ class GuidedPass final : public guiding::GuidePass {
     auto& records = static_cast<GuideRecords&>(r);
     for (const GuideRecord& e : records.entries) {
       guiding::GuideLeaf& leaf = m_tree.leaf(e.leaf);
-      leaf.recording.record(e.u, e.value);
+      if (m_box_directions) {
+        leaf.recording.record_box(e.u, e.value);
+      } else {
+        leaf.recording.record(e.u, e.value);
+      }
       if (m_learn_fraction) leaf.optimizer.add(e.fraction_gradient);
     }
     records.entries.clear();
@@ -147,7 +166,7 @@ class GuidedPass final : public guiding::GuidePass {
 
  private:
   SDTree m_tree;
-  bool m_recording, m_learn_fraction;
+  bool m_recording, m_learn_fraction, m_box_directions;
   std::uint32_t m_spp;
   std::size_t m_peak;
 };
@@ -157,7 +176,9 @@ struct GuidedParams {
   double brdf_probability = 0.5, rho = 0.01, spatial_threshold = 12000.0, max_memory_mb = 64.0;
   int max_iterations = 16;
   bool last_only = true;
-  bool learn_fraction = false;
+  bool learn_fraction = true;
+  bool variance_loss = false;                      // fraction_loss
+  bool box_space = false, box_directions = false;  // spatial_filter, directional_filter
   bool split = false;
   bool next_event = true;
 
@@ -175,6 +196,9 @@ struct GuidedParams {
     p.split = r.choice("splitting", "none", {"none", "weight_window"}) == "weight_window";
     p.next_event = r.boolean("next_event", p.next_event);
     p.learn_fraction = r.boolean("learn_brdf_probability", p.learn_fraction);
+    p.variance_loss = r.choice("fraction_loss", "kl", {"kl", "variance"}) == "variance";
+    p.box_space = r.choice("spatial_filter", "nearest", {"nearest", "stochastic_box"}) == "stochastic_box";
+    p.box_directions = r.choice("directional_filter", "nearest", {"nearest", "box"}) == "box";
 
     return p;
   }
@@ -189,6 +213,9 @@ struct GuidedParams {
     if (every_key || split) j["splitting"] = split ? "weight_window" : "none";
     if (every_key || !next_event) j["next_event"] = next_event;
     if (every_key || learn_fraction) j["learn_brdf_probability"] = learn_fraction;
+    if (every_key || variance_loss) j["fraction_loss"] = variance_loss ? "variance" : "kl";
+    if (every_key || box_space) j["spatial_filter"] = box_space ? "stochastic_box" : "nearest";
+    if (every_key || box_directions) j["directional_filter"] = box_directions ? "box" : "nearest";
 
     return j;
   }
@@ -209,11 +236,11 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto a = static_cast<float>(m_p.brdf_probability);
     if (!previous)
       return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius(), a), !setup.last, m_p.learn_fraction,
-                                          setup.spp, 0);
+                                          m_p.box_directions, setup.spp, 0);
     const double threshold = m_p.spatial_threshold * std::sqrt(static_cast<double>(previous->spp()));
     SDTree tree = previous->take_tree();
     tree.rebuild(m_p.rho, threshold, max_bytes, m_p.learn_fraction);
-    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, m_p.learn_fraction, setup.spp,
+    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, m_p.learn_fraction, m_p.box_directions, setup.spp,
                                         previous->peak_bytes());
   }
 
@@ -248,6 +275,21 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   };
 
   static constexpr int kMaxSplit = 8;
+
+  // The stochastic spatial box filter (Müller 2019): a record goes to the leaf of a point drawn uniformly
+  // in a box as large as the cell of the vertex's leaf, centred on the vertex. Its three uniforms come from
+  // a hash of the vertex and the direction, not from the sampler, whose dimensions stay those of the
+  // unfiltered guide.
+  static std::uint32_t jittered_leaf(const SDTree& tree, const Vec3& p, const Vec3& extent, const Vec2& u) {
+    const auto bits = [](float f) { return static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(f)); };
+    std::uint64_t h = hash_key(bits(p.x()) << 32 | bits(p.y()), bits(p.z()) << 32 | bits(u.x()), bits(u.y()));
+    Vec3 offset;
+    for (int k = 0; k < 3; ++k) {
+      h = mix64(h);
+      offset[k] = (to_unit_float(static_cast<std::uint32_t>(h >> 32)) - 0.5f) * extent[k];
+    }
+    return tree.leaf_of(p + offset);
+  }
 
   // p_g(wi) per unit solid angle.
   static float guide_pdf(const DTreeDensity* g, const Vec3& wi) {
@@ -305,7 +347,8 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   Color reflected_radiance_est(PathContext& ctx, const Guide& guide, const ShadingPoint& x, int depth,
                                const Color& beta) const {
     ++ctx.counters.bounces;
-    const std::uint32_t leaf = guide.tree ? guide.tree->leaf_of(x.hit.p) : 0;
+    Vec3 extent = Vec3::Zero();
+    const std::uint32_t leaf = guide.tree ? guide.tree->leaf_of(x.hit.p, m_p.box_space ? &extent : nullptr) : 0;
     const DTreeDensity* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
     const float a = guide.tree ? guide.tree->leaf(leaf).brdf_fraction : static_cast<float>(m_p.brdf_probability);
     Color L = Color::Zero();
@@ -347,10 +390,13 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
       const float value = luminance(e.Le + reflected) / b->pdf;
       // The KL gradient for the leaf's fraction (sd_tree.h), F / p being B's contribution estimate.
       const float contribution = luminance(b->weight * (w_e * e.Le + reflected));
-      const float gradient =
-          m_p.learn_fraction ? -contribution * (mixture->p_f - mixture->p_g) * a * (1.0f - a) / b->pdf : 0.0f;
+      const float gradient = m_p.learn_fraction ? -(m_p.variance_loss ? contribution * contribution : contribution) *
+                                                      (mixture->p_f - mixture->p_g) * a * (1.0f - a) / b->pdf
+                                                : 0.0f;
       if (std::isfinite(value))
-        guide.records->entries.push_back({leaf, mixture->u, value, std::isfinite(gradient) ? gradient : 0.0f});
+        guide.records->entries.push_back(
+            {m_p.box_space ? jittered_leaf(*guide.tree, x.hit.p, extent, mixture->u) : leaf, mixture->u, value,
+             std::isfinite(gradient) ? gradient : 0.0f});
     }
     return L + b->weight * reflected;
   }

@@ -69,6 +69,40 @@ void DTree::record(Vec2 u, double value) {
   }
 }
 
+void DTree::record_box(Vec2 u, double value) {
+  // The size of the leaf cell that holds u.
+  float size = 1.0f;
+  Vec2 v = u;
+  for (std::uint32_t n = 0;;) {
+    const int q = quadrant(v);
+    size *= 0.5f;
+    if (!m_nodes[n].child[q]) break;
+    n = m_nodes[n].child[q];
+  }
+  const Vec2 lo = (u - Vec2::Constant(0.5f * size)).cwiseMax(0.0f);
+  const Vec2 hi = (u + Vec2::Constant(0.5f * size)).cwiseMin(1.0f);
+  const float area = (hi - lo).prod();
+  if (!(value > 0.0) || !(area > 0.0f)) {
+    record(u, value);
+    return;
+  }
+  ++m_records;
+  m_total += value;
+  add_box(0, Vec2::Zero(), 1.0f, lo, hi, value / area);
+}
+
+void DTree::add_box(std::uint32_t node, Vec2 origin, float size, Vec2 lo, Vec2 hi, double density) {
+  const float half = 0.5f * size;
+  for (int q = 0; q < 4; ++q) {
+    const Vec2 c = origin + half * Vec2(static_cast<float>(q & 1), static_cast<float>(q >> 1));
+    const Vec2 overlap = (hi.cwiseMin(c + Vec2::Constant(half)) - lo.cwiseMax(c)).cwiseMax(0.0f);
+    const double share = static_cast<double>(overlap.x()) * overlap.y();
+    if (!(share > 0.0)) continue;
+    m_nodes[node].energy[q] += density * share;
+    if (m_nodes[node].child[q]) add_box(m_nodes[node].child[q], c, half, lo, hi, density);
+  }
+}
+
 DTreeDensity::DTreeDensity(const DTree& recorded) {
   if (!(recorded.m_total > 0.0)) return;
   m_nodes.resize(recorded.m_nodes.size());
@@ -199,7 +233,7 @@ constexpr float kMaxTheta = 4.59512f;  // log(99)
 }
 
 FractionOptimizer::FractionOptimizer(float fraction)
-    : m_theta(std::clamp(std::log(fraction / (1.0f - fraction)), -kMaxTheta, kMaxTheta)) {}
+    : m_theta(std::clamp(std::log(fraction / (1.0f - fraction)), -kMaxTheta, kMaxTheta)), m_start(m_theta) {}
 
 void FractionOptimizer::add(double gradient) {
   if (!std::isfinite(gradient)) return;
@@ -207,7 +241,7 @@ void FractionOptimizer::add(double gradient) {
   if (++m_count < kBatch) return;
   // One Adam step on the batch's mean gradient and the penalty's.
   constexpr float kRate = 0.01f, kBeta1 = 0.9f, kBeta2 = 0.999f, kEpsilon = 1e-8f, kPenalty = 0.01f;
-  const float g = static_cast<float>(m_sum / m_count) + kPenalty * m_theta;
+  const float g = static_cast<float>(m_sum / m_count) + kPenalty * (m_theta - m_start);
   m_sum = 0.0;
   m_count = 0;
   if (!std::isfinite(g * g)) return;  // a batch whose square overflows is dropped
@@ -228,15 +262,18 @@ SDTree::SDTree(const Vec3& center, float half_size, float brdf_fraction)
   m_bytes = bytes();
 }
 
-std::uint32_t SDTree::leaf_of(const Vec3& p) const {
+std::uint32_t SDTree::leaf_of(const Vec3& p, Vec3* extent) const {
   Vec3 x = ((p - m_lo) / m_size).cwiseMax(0.0f).cwiseMin(1.0f);  // in the unit cube
+  Vec3 size = Vec3::Constant(m_size);
   std::uint32_t n = 0;
   for (int depth = 0; m_nodes[n].child; ++depth) {
     const int axis = depth % 3;
     const bool upper = x[axis] >= 0.5f;
     x[axis] = 2.0f * x[axis] - (upper ? 1.0f : 0.0f);
+    size[axis] *= 0.5f;
     n = m_nodes[n].child + (upper ? 1 : 0);
   }
+  if (extent) *extent = size;
   return m_nodes[n].leaf;
 }
 

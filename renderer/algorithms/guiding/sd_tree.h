@@ -31,6 +31,10 @@ class DTree {
   DTree();  // the root alone: four leaf quadrants without energy
 
   void record(Vec2 u, double value);
+  // The directional box filter (Müller 2019): the value spread over a square box as large as the leaf cell
+  // that holds u, centred on u and clipped to the unit square, each cell receiving the share of the box it
+  // overlaps; the value's total is kept.
+  void record_box(Vec2 u, double value);
   double energy() const { return m_total; }
   std::uint64_t records() const { return m_records; }
 
@@ -52,6 +56,7 @@ class DTree {
     std::array<double, 4> energy{};
     std::array<std::uint32_t, 4> child{};
   };
+  void add_box(std::uint32_t node, Vec2 origin, float size, Vec2 lo, Vec2 hi, double density);
   std::vector<Node> m_nodes;
   double m_total = 0.0;
   std::uint64_t m_records = 0;
@@ -95,10 +100,12 @@ class DTreeDensity {
 // A leaf's learnt BRDF-sampling fraction (Müller, "Practical Path Guiding in Production", chapter 10 of the
 // SIGGRAPH 2019 course "Path Guiding in Production"): a = sigmoid(theta), theta fitted by Adam (Kingma and Ba
 // 2015: learning rate 0.01, beta 0.9 and 0.999) to minimise the KL divergence from the integrand's normalised
-// density q = F / int F to the mixture p = a p_f + (1 - a) p_g, plus an L2 penalty 0.005 theta^2 that keeps
-// theta near 0 without evidence. The gradient, estimated from a direction drawn from p, is
+// density q = F / int F to the mixture p = a p_f + (1 - a) p_g, plus an L2 penalty 0.005 (theta - theta_0)^2
+// that keeps theta at its start (the brdf_probability given) without evidence; the authors' code pulls toward
+// theta = 0 instead, which would move a given a = 0.2 to 0.5 where records carry no light. The gradient,
+// estimated from a direction drawn from p, is
 //   d KL / d theta = -int q (p_f - p_g) a (1 - a) / p  ~  -(F / p) (p_f - p_g) a (1 - a) / p
-// (up to int F, a positive constant per leaf that Adam's normalisation removes), plus 0.01 theta. Gradients
+// (up to int F, a positive constant per leaf that Adam's normalisation removes), plus 0.01 (theta - theta_0). Gradients
 // are averaged over batches of kBatch records, one Adam step each; theta stays within +-log(99) (a in
 // [0.01, 0.99]), a numerical guard only.
 class FractionOptimizer {
@@ -112,7 +119,7 @@ class FractionOptimizer {
  private:
   double m_sum = 0.0;
   int m_count = 0;
-  float m_theta, m_m = 0.0f, m_v = 0.0f;
+  float m_theta, m_start, m_m = 0.0f, m_v = 0.0f;
   int m_steps = 0;
 };
 
@@ -133,8 +140,9 @@ class SDTree {
   // One leaf over the cube, with BRDF fraction `brdf_fraction`.
   SDTree(const Vec3& center, float half_size, float brdf_fraction = 0.5f);
 
-  // The leaf whose cell holds p (points outside the cube go to the nearest cell).
-  std::uint32_t leaf_of(const Vec3& p) const;
+  // The leaf whose cell holds p (points outside the cube go to the nearest cell), and the cell's extent
+  // along each axis when `extent` is given.
+  std::uint32_t leaf_of(const Vec3& p, Vec3* extent = nullptr) const;
   const GuideLeaf& leaf(std::uint32_t i) const { return m_leaves[i]; }
   GuideLeaf& leaf(std::uint32_t i) { return m_leaves[i]; }
   std::size_t leaves() const { return m_leaves.size(); }

@@ -149,7 +149,7 @@ TEST(Guided, EveryCombinationIsUnbiasedOnTheFurnace) {
   const Scene scene = small_scene("furnace", 16);
   for (const json& params : {json{{"combine", "last"}}, json{{"combine", "inverse_variance"}},
                              json{{"combine", "last"}, {"splitting", "weight_window"}, {"brdf_probability", 0.2}},
-                             json{{"combine", "last"}, {"learn_brdf_probability", true}}}) {
+                             json{{"combine", "last"}, {"learn_brdf_probability", false}}}) {
     const std::string combine = params.dump();
     constexpr int kSeeds = 64;
     double s = 0.0, s2 = 0.0;
@@ -422,7 +422,9 @@ TEST(Guided, TheLearntGuideConvergesToTheIncidentRadianceBinByBin) {
   std::map<double, std::vector<double>> distance;
   for (const double threshold : {12000.0, 1000.0, 20.0}) {
     for (const std::uint32_t spp : {64u, 256u, 1024u, 4096u}) {
-      auto algorithm = Algorithms::make("guided", json{{"spatial_threshold", threshold}}, "test");
+      // The fraction fixed at 0.5: what is measured is the tree.
+      auto algorithm =
+          Algorithms::make("guided", json{{"spatial_threshold", threshold}, {"learn_brdf_probability", false}}, "test");
       Film film = make_film(scene);
       RenderSettings st;
       st.spp = spp;
@@ -458,8 +460,11 @@ TEST(Guided, ItsBRayAloneFindsASmallLightTenTimesBetterThanTheBrdf) {
   const json depth = {{"max_depth", 1}};
   const auto brdf = test::render_scene(scene, "v0.75", depth, 256, 7, 0, "independent", true);
   json params = depth;
-  params.update(
-      json{{"next_event", false}, {"brdf_probability", 0.2}, {"combine", "last"}, {"spatial_threshold", 1000}});
+  params.update(json{{"next_event", false},
+                     {"brdf_probability", 0.2},
+                     {"combine", "last"},
+                     {"spatial_threshold", 1000},
+                     {"learn_brdf_probability", false}});
   const auto guided = test::render_scene(scene, "guided", params, 256, 7, 0, "independent", true);
   double vb = 0.0, vg = 0.0;
   for (std::size_t p = 0; p < brdf.film.pixel_count(); ++p) {
@@ -467,6 +472,7 @@ TEST(Guided, ItsBRayAloneFindsASmallLightTenTimesBetterThanTheBrdf) {
     vg += guided.film.variance_of_mean(p).mean() * static_cast<double>(guided.film.count(p));
   }
   std::cout << "direct light by B alone: per-sample variance, BRDF over guided = " << vb / vg << "\n";
+  EXPECT_GT(vg, 0.0);  // the guide found the light
   EXPECT_GT(vb / vg, 10.0);
   // The same light, so the same image within the noise.
   const auto a = test::image_mean(guided.film), b = test::image_mean(brdf.film);

@@ -192,7 +192,7 @@ namespace pathlab::guiding {
 // first the KL optimum is a = 1, with all on the second a = 0. Directions are drawn from the mixture at the
 // current fraction and each record's gradient is -(F / p) (p_f - p_g) a (1 - a) / p, as guided.cpp forms it;
 // after 20000 records the fraction is within 0.1 of the optimum's bound (the clamp at 0.01 and 0.99, less the
-// L2 penalty's pull toward 0.5).
+// L2 penalty's pull toward the start, 0.5). Without evidence (an integrand of 0) a start of 0.2 stays 0.2.
 TEST(FractionOptimizer, LearnsWhichStrategyMatchesTheIntegrand) {
   for (const int lit : {0, 1}) {
     FractionOptimizer opt(0.5f);
@@ -213,6 +213,9 @@ TEST(FractionOptimizer, LearnsWhichStrategyMatchesTheIntegrand) {
       EXPECT_LT(opt.fraction(), 0.1f);
     }
   }
+  FractionOptimizer dark(0.2f);
+  for (int i = 0; i < 20000; ++i) dark.add(0.0);
+  EXPECT_NEAR(dark.fraction(), 0.2f, 1e-5f);
 }
 
 }  // namespace pathlab::guiding
