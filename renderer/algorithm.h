@@ -66,6 +66,7 @@ struct CameraSample {
   bool pixel_centre = false;
   const RenderPass* pass = nullptr;  // the render call's prepare(); null when a sample is traced alone
   TileRecord* record = nullptr;      // the tile's record of that pass; null when it records nothing
+  std::size_t pixel = 0;             // the sample's pixel in the (cropped) film, row by row
 };
 
 // A parameter an algorithm cannot default (v0's max_depth), with the value that algorithm-generic tools (the

@@ -178,8 +178,9 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
         for (int i = 0; i < n; ++i) {
           PathCounters counters;
           counters.recorder = rays;
-          Color L = algorithm.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass.pass, pass.record},
-                                       scene, *samplers[i], counters, sink);
+          Color L =
+              algorithm.radiance(CameraSample{camera_rays[i], hits[i], point_filter, pass.pass, pass.record, pixel},
+                                 scene, *samplers[i], counters, sink);
           deliver_splats(sink, x, y, b, film.width(), L, splats, merger, stats);
           stats.paths.add(counters);
           ++stats.samples;

@@ -70,7 +70,7 @@ TEST(Scenes, CornellDoorShowsTheCameraLittleOfItsLight) {
   SceneDesc d = load_scene_desc(test::kSourceDir + "/configs/scenes/cornell-door.json");
   d.width = d.height = 256;
   const Scene scene(std::move(d));
-  int on_light = 0, hits = 0;
+  int on_light = 0, hits = 0, inside = 0;
   for (int y = 0; y < 256; ++y)
     for (int x = 0; x < 256; ++x) {
       const Ray ray = scene.camera().generate_ray(x + 0.5f, y + 0.5f, 256, 256);
@@ -78,7 +78,11 @@ TEST(Scenes, CornellDoorShowsTheCameraLittleOfItsLight) {
       if (!h) continue;
       ++hits;
       if (scene.is_emitter(*h)) ++on_light;
+      // Above the lantern's bottom and within its walls: the lit inside, which the black skirt hides.
+      const Vec3& p = h->p;
+      if (p.y() > 508.4f && p.x() > 198.1f && p.x() < 357.9f && p.z() > 212.1f && p.z() < 346.9f) ++inside;
     }
+  EXPECT_EQ(inside, 0);
   EXPECT_GT(hits, 256 * 256 * 9 / 10);  // the box is open toward the camera: its edge pixels see nothing
   const double share = static_cast<double>(on_light) / hits;
   std::cout << "cornell-door: " << on_light << " of " << hits << " first hits on the light (" << 100.0 * share

@@ -64,7 +64,7 @@
 // | max_iterations    | integer in [1, 32]              | 16               | iterations per render call, at most       |
 // | max_memory_mb     | number in [0.01, 65536]         | 64               | bound on the SD-tree's memory             |
 // | combine           | "last" or "inverse_variance"    | last             | how the iterations' images combine        |
-// | splitting         | "none" or "weight_window"       | none             | split paths whose throughput exceeds 1    |
+// | splitting         | "none", "weight_window", "adrrs" | none            | split paths whose throughput exceeds 1, or by ADRRS (below) |
 // | next_event        | true or false                   | true             | false: no luminaire sample, B alone (tests) |
 // | learn_brdf_probability | true or false              | true             | a per spatial leaf, learnt (below)        |
 // | fraction_loss     | "kl" or "variance"              | kl               | what the learnt a minimises (below)       |
@@ -103,22 +103,47 @@ struct GuideRecord {
   Vec2 u;
   float value;
   float fraction_gradient;
+  float outgoing;  // the luminance of the vertex's L_r estimate (the leaf's adjoint)
+};
+struct PixelRecord {
+  std::uint32_t pixel;
+  float value;  // the sample's luminance
 };
 struct GuideRecords final : TileRecord {
   std::vector<GuideRecord> entries;
+  std::vector<PixelRecord> pixels;  // splitting = "adrrs" only
+};
+
+// What a pass records besides the tree.
+struct PassOptions {
+  bool learn_fraction = false, box_directions = false, pixel_estimates = false;
 };
 
 // The SD-tree of one iteration: sampled by its samples, recording them unless the iteration is the last.
 class GuidedPass final : public guiding::GuidePass {
  public:
-  GuidedPass(SDTree tree, bool recording, bool learn_fraction, bool box_directions, std::uint32_t spp,
-             std::size_t peak_bytes)
+  // The pixel sums and counts carry over from the previous pass (none for the first).
+  GuidedPass(SDTree tree, bool recording, PassOptions options, std::uint32_t spp, std::size_t peak_bytes,
+             std::size_t pixels, const GuidedPass* previous)
       : m_tree(std::move(tree)),
         m_recording(recording),
-        m_learn_fraction(learn_fraction),
-        m_box_directions(box_directions),
+        m_options(options),
         m_spp(spp),
-        m_peak(std::max(peak_bytes, m_tree.bytes())) {}
+        m_peak(std::max(peak_bytes, m_tree.bytes())) {
+    if (!options.pixel_estimates) return;
+    m_pixel_sum.assign(pixels, 0.0);
+    m_pixel_count.assign(pixels, 0);
+    m_pixel_estimate.assign(pixels, 0.0f);
+    if (!previous || previous->m_pixel_sum.size() != pixels) return;
+    m_pixel_sum = previous->m_pixel_sum;
+    m_pixel_count = previous->m_pixel_count;
+    for (std::size_t p = 0; p < pixels; ++p)
+      if (m_pixel_count[p]) m_pixel_estimate[p] = static_cast<float>(m_pixel_sum[p] / m_pixel_count[p]);
+  }
+  // The mean luminance of the pixel's training samples so far (0: none).
+  float pixel_estimate(std::size_t pixel) const {
+    return pixel < m_pixel_estimate.size() ? m_pixel_estimate[pixel] : 0.0f;
+  }
   const SDTree& tree() const override { return m_tree; }
   SDTree take_tree() { return std::move(m_tree); }
   std::uint32_t spp() const { return m_spp; }
@@ -132,14 +157,24 @@ class GuidedPass final : public guiding::GuidePass {
     auto& records = static_cast<GuideRecords&>(r);
     for (const GuideRecord& e : records.entries) {
       guiding::GuideLeaf& leaf = m_tree.leaf(e.leaf);
-      if (m_box_directions) {
+      if (m_options.box_directions) {
         leaf.recording.record_box(e.u, e.value);
       } else {
         leaf.recording.record(e.u, e.value);
       }
-      if (m_learn_fraction) leaf.optimizer.add(e.fraction_gradient);
+      if (m_options.learn_fraction) leaf.optimizer.add(e.fraction_gradient);
+      if (std::isfinite(e.outgoing)) {
+        leaf.outgoing_sum += e.outgoing;
+        ++leaf.outgoing_count;
+      }
     }
+    for (const PixelRecord& r : records.pixels)
+      if (r.pixel < m_pixel_sum.size()) {
+        m_pixel_sum[r.pixel] += r.value;
+        ++m_pixel_count[r.pixel];
+      }
     records.entries.clear();
+    records.pixels.clear();
   }
   json describe() const override {
     std::size_t nodes = 0;
@@ -159,14 +194,18 @@ class GuidedPass final : public guiding::GuidePass {
                  {"dtree_depth", depth},
                  {"bytes", m_tree.bytes()},
                  {"peak_bytes", m_peak}};
-    if (m_learn_fraction)
+    if (m_options.learn_fraction)
       tree["brdf_fraction"] = {{"min", lo}, {"mean", sum / static_cast<double>(m_tree.leaves())}, {"max", hi}};
     return {{"sd_tree", tree}};
   }
 
  private:
   SDTree m_tree;
-  bool m_recording, m_learn_fraction, m_box_directions;
+  bool m_recording;
+  PassOptions m_options;
+  std::vector<double> m_pixel_sum;
+  std::vector<std::uint32_t> m_pixel_count;
+  std::vector<float> m_pixel_estimate;
   std::uint32_t m_spp;
   std::size_t m_peak;
 };
@@ -179,7 +218,7 @@ struct GuidedParams {
   bool learn_fraction = true;
   bool variance_loss = false;                      // fraction_loss
   bool box_space = false, box_directions = false;  // spatial_filter, directional_filter
-  bool split = false;
+  bool split = false, adrrs = false;
   bool next_event = true;
 
   static GuidedParams read(JsonReader& r) {
@@ -193,7 +232,9 @@ struct GuidedParams {
     p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
     p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
     p.last_only = r.choice("combine", "last", {"last", "inverse_variance"}) == "last";
-    p.split = r.choice("splitting", "none", {"none", "weight_window"}) == "weight_window";
+    const std::string splitting = r.choice("splitting", "none", {"none", "weight_window", "adrrs"});
+    p.split = splitting == "weight_window";
+    p.adrrs = splitting == "adrrs";
     p.next_event = r.boolean("next_event", p.next_event);
     p.learn_fraction = r.boolean("learn_brdf_probability", p.learn_fraction);
     p.variance_loss = r.choice("fraction_loss", "kl", {"kl", "variance"}) == "variance";
@@ -210,7 +251,7 @@ struct GuidedParams {
     j["max_iterations"] = max_iterations;
     j["max_memory_mb"] = max_memory_mb;
     j["combine"] = last_only ? "last" : "inverse_variance";
-    if (every_key || split) j["splitting"] = split ? "weight_window" : "none";
+    if (every_key || split || adrrs) j["splitting"] = split ? "weight_window" : adrrs ? "adrrs" : "none";
     if (every_key || !next_event) j["next_event"] = next_event;
     if (every_key || learn_fraction) j["learn_brdf_probability"] = learn_fraction;
     if (every_key || variance_loss) j["fraction_loss"] = variance_loss ? "variance" : "kl";
@@ -234,14 +275,15 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto max_bytes = static_cast<std::size_t>(m_p.max_memory_mb * 1024.0 * 1024.0);
     auto* previous = dynamic_cast<GuidedPass*>(setup.previous);
     const auto a = static_cast<float>(m_p.brdf_probability);
+    const PassOptions options{m_p.learn_fraction, m_p.box_directions, m_p.adrrs};
     if (!previous)
-      return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius(), a), !setup.last, m_p.learn_fraction,
-                                          m_p.box_directions, setup.spp, 0);
+      return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius(), a), !setup.last, options, setup.spp, 0,
+                                          setup.film_pixels, nullptr);
     const double threshold = m_p.spatial_threshold * std::sqrt(static_cast<double>(previous->spp()));
     SDTree tree = previous->take_tree();
     tree.rebuild(m_p.rho, threshold, max_bytes, m_p.learn_fraction);
-    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, m_p.learn_fraction, m_p.box_directions, setup.spp,
-                                        previous->peak_bytes());
+    return std::make_unique<GuidedPass>(std::move(tree), !setup.last, options, setup.spp, previous->peak_bytes(),
+                                        setup.film_pixels, previous);
   }
 
   // The last iteration alone, or 1 / V^_k predicted from the previous iteration (inverse_variance); see the
@@ -261,10 +303,14 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
                  SampleSink&) const override {
     PathContext ctx{scene, sampler, counters, m_p.mis.light};
     const auto* pass = static_cast<const GuidedPass*>(camera.pass);
-    const Guide guide{pass ? &pass->tree() : nullptr, static_cast<GuideRecords*>(camera.record)};
-    return first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
+    const Guide guide{pass ? &pass->tree() : nullptr, static_cast<GuideRecords*>(camera.record),
+                      pass && m_p.adrrs ? pass->pixel_estimate(camera.pixel) : 0.0f};
+    const Color L = first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
       return reflected_radiance_est(ctx, guide, x, depth, beta);
     });
+    if (guide.records && m_p.adrrs && std::isfinite(luminance(L)))
+      guide.records->pixels.push_back({static_cast<std::uint32_t>(camera.pixel), luminance(L)});
+    return L;
   }
 
  private:
@@ -272,9 +318,44 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   struct Guide {
     const SDTree* tree;
     GuideRecords* records;
+    float pixel_estimate;  // splitting = "adrrs": the pixel's value so far (0: unknown)
   };
 
   static constexpr int kMaxSplit = 8;
+
+  // ADRRS (Vorba and Křivánek 2016, "Adjoint-Driven Russian Roulette and Splitting in Light Transport
+  // Simulation"): at the vertex y that B reached with throughput beta, the expected contribution of going on
+  // is about beta A(y), A(y) the adjoint, here the mean luminance of L_r estimated at the vertices of y's
+  // leaf in earlier iterations. The weight window in throughput is centred on C = I / A(y), I the pixel's
+  // value so far: [2 C / (1 + s), 2 s C / (1 + s)], s = 5. Above it the path splits into about beta / C copies
+  // of beta / n (n = floor or floor + 1 by the roulette's sample, at most kMaxSplit); below it, it survives
+  // with probability beta / C and carries C; within it, it goes on. Unbiased for any window: the copies'
+  // mean and the survivor's 1 / q keep every estimate's expectation (the window comes from earlier
+  // iterations only). nullopt where I or A(y) is unknown: throughput roulette then decides.
+  struct Adrrs {
+    int copies = 1;
+    float survival = 1.0f;
+  };
+  std::optional<Adrrs> adrrs_decision(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Color& beta,
+                                      int depth) const {
+    if (!guide.tree || !(guide.pixel_estimate > 0.0f)) return std::nullopt;
+    const float adjoint = guide.tree->leaf(guide.tree->leaf_of(y.p)).adjoint;
+    if (!(adjoint > 0.0f)) return std::nullopt;
+    if (depth + 1 >= m_p.mis.rr.max_depth) return Adrrs{1, 0.0f};
+    constexpr float kRatio = 5.0f;
+    const float centre = guide.pixel_estimate / adjoint, lo = 2.0f * centre / (1.0f + kRatio), hi = kRatio * lo;
+    const float b = luminance(beta);
+    const float xi = ctx.sampler.next_1d();
+    if (b > hi) {
+      const float r = b / centre, whole = std::floor(r);
+      return Adrrs{std::clamp(static_cast<int>(whole) + (xi < r - whole ? 1 : 0), 1, kMaxSplit), 1.0f};
+    }
+    if (b < lo) {
+      const float q = b / centre;
+      return Adrrs{1, xi < q ? q : 0.0f};
+    }
+    return Adrrs{1, 1.0f};
+  }
 
   // The stochastic spatial box filter (Müller 2019): a record goes to the leaf of a point drawn uniformly
   // in a box as large as the cell of the vertex's leaf, centred on the vertex. Its three uniforms come from
@@ -372,7 +453,20 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     if (y) {
       const Color beta_y = beta * b->weight;
       const float boost = beta_y.maxCoeff();
-      if (m_p.split && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
+      const auto adrrs = m_p.adrrs ? adrrs_decision(ctx, guide, *y, beta_y, depth) : std::nullopt;
+      if (adrrs) {
+        if (adrrs->copies > 1) {
+          const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
+          const float n = static_cast<float>(adrrs->copies);
+          for (int i = 0; i < adrrs->copies; ++i)
+            reflected += reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y / n);
+          reflected /= n;
+        } else if (adrrs->survival > 0.0f) {
+          const float inv_q = 1.0f / adrrs->survival;
+          reflected = inv_q * reflected_radiance_est(ctx, guide, make_shading_point(ctx.scene, *y, -b->wi), depth + 1,
+                                                     beta_y * inv_q);
+        }
+      } else if (m_p.split && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
         const float whole = std::floor(boost);
         const int n =
             std::clamp(static_cast<int>(whole) + (ctx.sampler.next_1d() < boost - whole ? 1 : 0), 1, kMaxSplit);
@@ -396,7 +490,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
       if (std::isfinite(value))
         guide.records->entries.push_back(
             {m_p.box_space ? jittered_leaf(*guide.tree, x.hit.p, extent, mixture->u) : leaf, mixture->u, value,
-             std::isfinite(gradient) ? gradient : 0.0f});
+             std::isfinite(gradient) ? gradient : 0.0f, luminance(L + b->weight * reflected)});
     }
     return L + b->weight * reflected;
   }

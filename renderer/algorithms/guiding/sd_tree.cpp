@@ -334,6 +334,9 @@ void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes, bool l
     l.sampling = DTreeDensity(l.recording);
     l.recording = l.recording.refined(rho, per_tree);
     if (learn_fraction) l.brdf_fraction = l.optimizer.fraction();
+    if (l.outgoing_count) l.adjoint = static_cast<float>(l.outgoing_sum / static_cast<double>(l.outgoing_count));
+    l.outgoing_sum = 0.0;
+    l.outgoing_count = 0;
   }
   m_bytes = bytes();
 }

@@ -129,8 +129,11 @@ class FractionOptimizer {
 struct GuideLeaf {
   DTreeDensity sampling;
   float brdf_fraction = 0.5f;
+  float adjoint = 0.0f;  // the mean luminance of L_r estimated at its vertices so far (0: none yet)
   DTree recording;
   FractionOptimizer optimizer;
+  double outgoing_sum = 0.0;  // this iteration's L_r estimates, for the adjoint
+  std::uint64_t outgoing_count = 0;
 };
 
 // The binary tree over space (an S-tree) over a cube: each node splits its cell at the midpoint of one

@@ -147,9 +147,10 @@ TEST(Guided, RenderStatsListTheIterationsAndTheTree) {
 // case). Weighing an iteration by its own variance failed this (z = -3.4 over 24 seeds at 32 x 32).
 TEST(Guided, EveryCombinationIsUnbiasedOnTheFurnace) {
   const Scene scene = small_scene("furnace", 16);
-  for (const json& params : {json{{"combine", "last"}}, json{{"combine", "inverse_variance"}},
-                             json{{"combine", "last"}, {"splitting", "weight_window"}, {"brdf_probability", 0.2}},
-                             json{{"combine", "last"}, {"learn_brdf_probability", false}}}) {
+  for (const json& params :
+       {json{{"combine", "last"}}, json{{"combine", "inverse_variance"}},
+        json{{"combine", "last"}, {"splitting", "weight_window"}, {"brdf_probability", 0.2}},
+        json{{"combine", "last"}, {"learn_brdf_probability", false}}, json{{"splitting", "adrrs"}}}) {
     const std::string combine = params.dump();
     constexpr int kSeeds = 64;
     double s = 0.0, s2 = 0.0;
@@ -173,14 +174,14 @@ TEST(Guided, EveryCombinationIsUnbiasedOnTheFurnace) {
 // thread count: 32 x 32 pixels are four tiles, and the low threshold splits the tree in space.
 TEST(Guided, ThreadCountDoesNotChangeTheTreeOrTheImage) {
   const Scene scene = small_scene("cornell-occluded", 32);
-  for (const char* sampler : {"independent", "sobol", "sobol+splitting", "independent+learnt"}) {
+  for (const char* sampler : {"independent", "sobol", "sobol+splitting", "independent+adrrs"}) {
     json params = {{"spatial_threshold", 20}};
     if (std::string(sampler) == "sobol+splitting") {
       params["splitting"] = "weight_window";
       params["brdf_probability"] = 0.2;
       sampler = "sobol";
-    } else if (std::string(sampler) == "independent+learnt") {
-      params["learn_brdf_probability"] = true;
+    } else if (std::string(sampler) == "independent+adrrs") {
+      params["splitting"] = "adrrs";
       sampler = "independent";
     }
     const auto a = test::render_scene(scene, "guided", params, 16, 3, 1, sampler);
