@@ -4,7 +4,7 @@
     scene = pathlab.Scene.load("configs/scenes/cornell-box.json")
     r = pathlab.render(scene, "v1.1", 64, width=128)
     r.image            # H x W x 3 float32, linear radiance
-    pathlab.algorithms(), pathlab.samplers(), pathlab.scenes("configs/scenes")
+    pathlab.algorithms(), pathlab.samplers(), pathlab.scenes(), pathlab.scene_path("cornell-box")
 
 Renders go through the same code as `pathlab render` (the same arguments give the same pixels, bit for bit);
 the registries' facts are those of `pathlab catalog --json`. Bad arguments raise pathlab.ConfigError, a
@@ -19,7 +19,8 @@ from . import _pathlab
 
 from ._build import PATHLAB_EXE as _EXE, SOURCE_DIR as _REPO
 
-__all__ = ["ConfigError", "Scene", "Render", "Results", "Verdict", "algorithms", "samplers", "scenes", "catalog",
+__all__ = ["ConfigError", "Scene", "Render", "Results", "Verdict", "SCENES", "algorithms", "samplers", "scenes",
+           "scene_path", "catalog",
            "render", "run_experiment", "read_exr", "write_exr", "renderer_version"]
 
 
@@ -39,8 +40,23 @@ def samplers():
     return _pathlab.catalog()["samplers"]
 
 
-def scenes(dir="configs/scenes"):
-    """The scene files of a folder: [{name, path, width, height, purpose}], by name."""
+# The bundled scenes' folder, an absolute path, so that a script finds them from any working directory.
+SCENES = _os.path.join(_REPO, "configs", "scenes")
+
+
+def scene_path(name):
+    """The bundled scene file called `name` (cornell-box, veach-mis, ...), an absolute path; ConfigError naming
+    the scenes there when there is none."""
+    path = _os.path.join(SCENES, f"{name}.json")
+    if not _os.path.isfile(path):
+        known = ", ".join(sorted(f[:-5] for f in _os.listdir(SCENES) if f.endswith(".json")))
+        raise ConfigError(f"pathlab.scene_path: {name!r}: expected one of {known}")
+    return path
+
+
+def scenes(dir=SCENES):
+    """The scene files of a folder (default: the bundled ones, SCENES): [{name, path, width, height, purpose}],
+    by name."""
     return _pathlab.scenes(_os.fspath(dir))
 
 

@@ -47,6 +47,20 @@ class Registries(unittest.TestCase):
         self.assertIn("cornell-box", names)
         self.assertEqual(names, sorted(names))
 
+    def test_the_bundled_scenes_are_found_from_any_working_directory(self):
+        here = os.getcwd()
+        with tempfile.TemporaryDirectory() as elsewhere:
+            os.chdir(elsewhere)
+            try:
+                self.assertTrue(os.path.isabs(pathlab.SCENES))
+                self.assertIn("cornell-box", [s["name"] for s in pathlab.scenes()])
+                scene = pathlab.Scene.load(pathlab.scene_path("veach-mis"))
+                self.assertEqual(pathlab.render(scene, "v1.1", 1, width=8).image.shape[1], 8)
+                with self.assertRaisesRegex(pathlab.ConfigError, "'no-such-scene': expected one of .*cornell-box"):
+                    pathlab.scene_path("no-such-scene")
+            finally:
+                os.chdir(here)
+
     def test_a_scene_from_a_dict_resolves_extends(self):
         scene = pathlab.Scene.from_dict({"extends": "cornell-box.json", "film": {"width": 40, "height": 30}},
                                         os.path.join(ROOT, "configs", "scenes"))
