@@ -323,6 +323,39 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
 
   static constexpr int kMaxSplit = 8;
 
+  // A vertex's spatial leaf and the extent of its cell (the extent only for the spatial box filter).
+  struct Located {
+    std::uint32_t leaf = 0;
+    Vec3 extent = Vec3::Zero();
+  };
+  Located locate(const Guide& guide, const Vec3& p) const {
+    Located at;
+    if (guide.tree) at.leaf = guide.tree->leaf_of(p, m_p.box_space ? &at.extent : nullptr);
+    return at;
+  }
+
+  // How the path goes on from the vertex y that B reached with throughput beta: as `copies` paths of
+  // beta / copies whose estimates are averaged, or as one with probability `survival` carrying
+  // beta / survival (0: it ends). Every choice keeps each estimate's expectation.
+  struct Continuation {
+    int copies = 1;
+    float survival = 0.0f;
+  };
+  Continuation continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Color& beta, int depth,
+                            std::optional<Located>& at_y) const {
+    if (m_p.adrrs)
+      if (const auto c = adrrs_decision(ctx, guide, y, beta, depth, at_y)) return *c;
+    // Past the weight window (splitting = "weight_window"; header): n = floor(b) or floor(b) + 1 copies.
+    const float boost = beta.maxCoeff();
+    if (m_p.split && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
+      const float whole = std::floor(boost);
+      return {std::clamp(static_cast<int>(whole) + (ctx.sampler.next_1d() < boost - whole ? 1 : 0), 1, kMaxSplit),
+              1.0f};
+    }
+    const auto q = m_p.mis.rr.survive(ctx, depth + 1, beta, ctx.scene.material(y));
+    return {1, q ? *q : 0.0f};
+  }
+
   // ADRRS (Vorba and Křivánek 2016, "Adjoint-Driven Russian Roulette and Splitting in Light Transport
   // Simulation"): at the vertex y that B reached with throughput beta, the expected contribution of going on
   // is about beta A(y), A(y) the adjoint, here the mean luminance of L_r estimated at the vertices of y's
@@ -331,30 +364,28 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   // of beta / n (n = floor or floor + 1 by the roulette's sample, at most kMaxSplit); below it, it survives
   // with probability beta / C and carries C; within it, it goes on. Unbiased for any window: the copies'
   // mean and the survivor's 1 / q keep every estimate's expectation (the window comes from earlier
-  // iterations only). nullopt where I or A(y) is unknown: throughput roulette then decides.
-  struct Adrrs {
-    int copies = 1;
-    float survival = 1.0f;
-  };
-  std::optional<Adrrs> adrrs_decision(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Color& beta,
-                                      int depth) const {
+  // iterations only). nullopt where I or A(y) is unknown: throughput roulette then decides. y's leaf is
+  // left in at_y for y's own estimate.
+  std::optional<Continuation> adrrs_decision(PathContext& ctx, const Guide& guide, const SurfaceHit& y,
+                                             const Color& beta, int depth, std::optional<Located>& at_y) const {
     if (!guide.tree || !(guide.pixel_estimate > 0.0f)) return std::nullopt;
-    const float adjoint = guide.tree->leaf(guide.tree->leaf_of(y.p)).adjoint;
+    at_y = locate(guide, y.p);
+    const float adjoint = guide.tree->leaf(at_y->leaf).adjoint;
     if (!(adjoint > 0.0f)) return std::nullopt;
-    if (depth + 1 >= m_p.mis.rr.max_depth) return Adrrs{1, 0.0f};
+    if (depth + 1 >= m_p.mis.rr.max_depth) return Continuation{1, 0.0f};
     constexpr float kRatio = 5.0f;
     const float centre = guide.pixel_estimate / adjoint, lo = 2.0f * centre / (1.0f + kRatio), hi = kRatio * lo;
     const float b = luminance(beta);
     const float xi = ctx.sampler.next_1d();
     if (b > hi) {
       const float r = b / centre, whole = std::floor(r);
-      return Adrrs{std::clamp(static_cast<int>(whole) + (xi < r - whole ? 1 : 0), 1, kMaxSplit), 1.0f};
+      return Continuation{std::clamp(static_cast<int>(whole) + (xi < r - whole ? 1 : 0), 1, kMaxSplit), 1.0f};
     }
     if (b < lo) {
       const float q = b / centre;
-      return Adrrs{1, xi < q ? q : 0.0f};
+      return Continuation{1, xi < q ? q : 0.0f};
     }
-    return Adrrs{1, 1.0f};
+    return Continuation{1, 1.0f};
   }
 
   // The stochastic spatial box filter (Müller 2019): a record goes to the leaf of a point drawn uniformly
@@ -426,10 +457,10 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   // v1.1's reflected radiance at x (v1_1_shared.cpp) with B from the mixture, recording B's incident
   // radiance estimate (header).
   Color reflected_radiance_est(PathContext& ctx, const Guide& guide, const ShadingPoint& x, int depth,
-                               const Color& beta) const {
+                               const Color& beta, std::optional<Located> located = std::nullopt) const {
     ++ctx.counters.bounces;
-    Vec3 extent = Vec3::Zero();
-    const std::uint32_t leaf = guide.tree ? guide.tree->leaf_of(x.hit.p, m_p.box_space ? &extent : nullptr) : 0;
+    if (!located) located = locate(guide, x.hit.p);
+    const auto [leaf, extent] = *located;
     const DTreeDensity* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
     const float a = guide.tree ? guide.tree->leaf(leaf).brdf_fraction : static_cast<float>(m_p.brdf_probability);
     Color L = Color::Zero();
@@ -447,37 +478,19 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const bool weighed = !b->delta && m_p.next_event;
     const float w_e = weighed ? mis_weight(b->pdf, e.pdf_light, m_p.mis.heuristic) : 1.0f;
     if (!is_black(e.Le)) L += b->weight * e.Le * w_e;
-    // L_r(y) / q when y is shaded (with probability q), else 0; or, past the weight window, the mean of n
-    // estimates of L_r(y) (header).
+    // L_r(y) as the continuation chosen at y goes on: the mean of its copies' estimates, or one estimate over
+    // its survival probability, else 0.
     Color reflected = Color::Zero();
     if (y) {
       const Color beta_y = beta * b->weight;
-      const float boost = beta_y.maxCoeff();
-      const auto adrrs = m_p.adrrs ? adrrs_decision(ctx, guide, *y, beta_y, depth) : std::nullopt;
-      if (adrrs) {
-        if (adrrs->copies > 1) {
-          const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
-          const float n = static_cast<float>(adrrs->copies);
-          for (int i = 0; i < adrrs->copies; ++i)
-            reflected += reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y / n);
-          reflected /= n;
-        } else if (adrrs->survival > 0.0f) {
-          const float inv_q = 1.0f / adrrs->survival;
-          reflected = inv_q * reflected_radiance_est(ctx, guide, make_shading_point(ctx.scene, *y, -b->wi), depth + 1,
-                                                     beta_y * inv_q);
-        }
-      } else if (m_p.split && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
-        const float whole = std::floor(boost);
-        const int n =
-            std::clamp(static_cast<int>(whole) + (ctx.sampler.next_1d() < boost - whole ? 1 : 0), 1, kMaxSplit);
+      std::optional<Located> at_y;  // y's leaf, when ADRRS looked it up
+      const Continuation next = continuation(ctx, guide, *y, beta_y, depth, at_y);
+      if (next.survival > 0.0f) {
         const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
-        for (int i = 0; i < n; ++i)
-          reflected += reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y / static_cast<float>(n));
-        reflected /= static_cast<float>(n);
-      } else if (const auto q = m_p.mis.rr.survive(ctx, depth + 1, beta_y, ctx.scene.material(*y))) {
-        const float inv_q = 1.0f / *q;
-        reflected = inv_q * reflected_radiance_est(ctx, guide, make_shading_point(ctx.scene, *y, -b->wi), depth + 1,
-                                                   beta_y * inv_q);
+        const float n = static_cast<float>(next.copies), inv_q = 1.0f / next.survival;
+        for (int i = 0; i < next.copies; ++i)
+          reflected += reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y * inv_q / n, at_y);
+        reflected = reflected * inv_q / n;
       }
     }
     if (guide.records && !b->delta) {

@@ -45,6 +45,18 @@ Vec3 square_to_direction(const Vec2& u) {
 
 namespace {
 
+// The depth of a quadtree whose nodes list their four children (0: none) after their parents; 1 for the root
+// alone or no nodes.
+template <typename Node>
+int quadtree_depth(const std::vector<Node>& nodes) {
+  std::vector<int> d(nodes.size(), 1);
+  int deepest = 1;
+  for (std::size_t n = 0; n < nodes.size(); ++n)
+    for (std::uint32_t c : nodes[n].child)
+      if (c) deepest = std::max(deepest, d[c] = d[n] + 1);
+  return deepest;
+}
+
 // The quadrant of u in its node, and u rescaled into that quadrant.
 int quadrant(Vec2& u) {
   const int qx = u.x() >= 0.5f, qy = u.y() >= 0.5f;
@@ -171,15 +183,7 @@ Vec2 DTreeDensity::sample(Vec2 u, float* pdf) const {
   return {inside(origin.x(), t.x()), inside(origin.y(), t.y())};
 }
 
-int DTreeDensity::depth() const {
-  if (m_nodes.empty()) return 1;
-  std::vector<int> d(m_nodes.size(), 1);
-  int deepest = 1;
-  for (std::size_t n = 0; n < m_nodes.size(); ++n)
-    for (std::uint32_t c : m_nodes[n].child)
-      if (c) deepest = std::max(deepest, d[c] = d[n] + 1);
-  return deepest;
-}
+int DTreeDensity::depth() const { return quadtree_depth(m_nodes); }
 
 DTree DTree::refined(double rho, std::size_t max_nodes) const {
   if (!(m_total > 0.0)) {
@@ -219,14 +223,7 @@ DTree DTree::refined(double rho, std::size_t max_nodes) const {
   return out;
 }
 
-int DTree::depth() const {
-  std::vector<int> d(m_nodes.size(), 1);
-  int deepest = 1;
-  for (std::size_t n = 0; n < m_nodes.size(); ++n)
-    for (std::uint32_t c : m_nodes[n].child)
-      if (c) deepest = std::max(deepest, d[c] = d[n] + 1);
-  return deepest;
-}
+int DTree::depth() const { return quadtree_depth(m_nodes); }
 
 namespace {
 constexpr float kMaxTheta = 4.59512f;  // log(99)
