@@ -84,14 +84,18 @@ class Runs:
         la, lb = self.label(scene, a), self.label(scene, b)
         if la is None or lb is None:
             return None, ""
-        values = []
+        return log_differences([(error_values(ra, metric), error_values(rb, metric))
+                                for ra, rb in self.paired_rows(scene, la, lb)])
+
+    def paired_rows(self, scene, la, lb):
+        """The (run of label la, run of label lb) pairs of a scene at the same spp (or budget) and trial, from
+        min_spp on."""
         for (s, label, spp, trial), ra in self.rows.items():
             if s != scene or label != la or spp < self.min_spp:
                 continue
             rb = self.rows.get((scene, lb, spp, trial))
             if rb is not None:
-                values.append((error_values(ra, metric), error_values(rb, metric)))
-        return log_differences(values)
+                yield ra, rb
 
     def efficiency_split(self, scene, a, b):
         """In an equal-time experiment, a note splitting the pairs' efficiency ratio in two: per pair, MSE t =
@@ -102,10 +106,7 @@ class Runs:
             return None
         la, lb = self.label(scene, a), self.label(scene, b)
         v, c = [], []
-        for (s, label, point, trial), ra in self.rows.items():
-            rb = self.rows.get((scene, lb, point, trial))
-            if s != scene or label != la or rb is None:
-                continue
+        for ra, rb in self.paired_rows(scene, la, lb):
             (raw_a, ea), (raw_b, eb) = error_values(ra, "mse"), error_values(rb, "mse")
             if not (ea > 0 and eb > 0):
                 ea, eb = raw_a, raw_b  # as log_differences does
