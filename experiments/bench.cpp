@@ -592,7 +592,7 @@ std::string targets_md(const BenchOptions& o, const BenchResults& res) {
   return md.str();
 }
 
-// guided's iterations against the headline algorithm, and their targets (issue 51: the last iteration at
+// guided's iterations against the headline algorithm, and their targets (the last iteration at
 // >= 0.85 of the headline's samples/s, the training at >= 0.8).
 std::string guided_md(const BenchOptions& o, const BenchResults& res) {
   if (res.guided.last_ratios.empty()) return "";
