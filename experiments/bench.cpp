@@ -225,10 +225,12 @@ struct BenchResults {
   // guided's iterations against the headline algorithm, timed back to back in each repetition: the samples/s
   // of its last iteration (the image's; no recording) and of its training iterations (preparations
   // included), the best of each, and per repetition their ratios to the headline run just before, sorted.
-  struct GuidedCost {
-    double last = 0.0, training = 0.0;
+  // The same for v1.1 with EARS (rr = "ears"), with its rays per sample and its preparations' share of
+  // its training time (the cache's rebuilds).
+  struct LearnerCost {
+    double last = 0.0, training = 0.0, rays_per_sample = 0.0, prepare_share = 0.0;
     std::vector<double> last_ratios, training_ratios;
-  } guided;
+  } guided, ears;
   double independent_samples_per_s() const {
     for (const auto& [name, r] : samplers)
       if (name == "independent") return r.samples_per_s;
@@ -359,29 +361,35 @@ void measure_light_selection(const Scene& scene, const BenchOptions& o, BenchRes
     }
 }
 
-void measure_guided(const Scene& scene, const BenchOptions& o, BenchResults& res) {
-  if (!Algorithms::entries().count("guided")) return;
-  const auto guided = Algorithms::make("guided", json::object(), "bench");
+// A learning algorithm's iterations against the headline algorithm's run just before, in each repetition.
+void measure_learner(const Scene& scene, const BenchOptions& o, const std::string& name, const json& params,
+                     BenchResults::LearnerCost& cost) {
+  if (!Algorithms::entries().count(name)) return;
+  const auto learner = Algorithms::make(name, params, "bench");
   const double pixels = static_cast<double>(scene.pixel_bounds().width()) * scene.pixel_bounds().height();
   for (int r = 0; r < o.repeats; ++r) {
     const AlgorithmRun v = time_algorithm(scene, o.algorithm, o, o.threads);
     Film film = make_film(scene);
-    const RenderStats s = render(scene, *guided, bench_settings(o.spp, o.threads), film);
-    double spp = 0.0, seconds = 0.0;
+    const RenderStats s = render(scene, *learner, bench_settings(o.spp, o.threads), film);
+    double spp = 0.0, seconds = 0.0, prepare = 0.0;
     for (std::size_t k = 0; k + 1 < s.iterations.size(); ++k) {
       spp += s.iterations[k].spp;
       seconds += s.iterations[k].wall_seconds;
+      prepare += s.iterations[k].prepare_seconds;
     }
     const auto& last = s.iterations.back();
     const double last_rate = last.spp * pixels / (last.wall_seconds - last.prepare_seconds);
     const double training_rate = seconds > 0.0 ? spp * pixels / seconds : 0.0;
-    res.guided.last = std::max(res.guided.last, last_rate);
-    res.guided.training = std::max(res.guided.training, training_rate);
-    res.guided.last_ratios.push_back(last_rate / v.samples_per_s);
-    res.guided.training_ratios.push_back(training_rate / v.samples_per_s);
+    cost.last = std::max(cost.last, last_rate);
+    cost.training = std::max(cost.training, training_rate);
+    cost.prepare_share = seconds > 0.0 ? prepare / seconds : 0.0;
+    cost.last_ratios.push_back(last_rate / v.samples_per_s);
+    cost.training_ratios.push_back(training_rate / v.samples_per_s);
+    const double samples = static_cast<double>(s.samples), rays = static_cast<double>(s.total_rays());
+    cost.rays_per_sample = samples > 0.0 ? rays / samples : 0.0;  // over all iterations
   }
-  std::sort(res.guided.last_ratios.begin(), res.guided.last_ratios.end());
-  std::sort(res.guided.training_ratios.begin(), res.guided.training_ratios.end());
+  std::sort(cost.last_ratios.begin(), cost.last_ratios.end());
+  std::sort(cost.training_ratios.begin(), cost.training_ratios.end());
 }
 
 void measure_thread_scaling(const Scene& scene, const BenchOptions& o, BenchResults& res) {
@@ -410,7 +418,8 @@ BenchResults measure(const BenchOptions& o, SceneDesc d) {
   measure_samplers(scene, o, res);
   measure_light_sampling(scene, o, res);
   measure_light_selection(scene, o, res);
-  measure_guided(scene, o, res);
+  measure_learner(scene, o, "guided", json::object(), res.guided);
+  measure_learner(scene, o, "v1.1", json{{"rr", "ears"}}, res.ears);
   measure_thread_scaling(scene, o, res);
   return res;
 }
@@ -463,6 +472,16 @@ std::string bench_csv(const BenchOptions& o, const BenchResults& res) {
         << median_of_sorted(res.guided.last_ratios) << "\n";
     csv << "guided_training_over_" << o.algorithm << "_samples_per_s_median,guided," << o.threads << ","
         << median_of_sorted(res.guided.training_ratios) << "\n";
+  }
+  if (!res.ears.last_ratios.empty()) {
+    csv << "msamples_per_s_ears_last_iteration,v1.1 rr=ears," << o.threads << "," << res.ears.last * 1e-6 << "\n";
+    csv << "msamples_per_s_ears_training,v1.1 rr=ears," << o.threads << "," << res.ears.training * 1e-6 << "\n";
+    csv << "ears_last_iteration_over_" << o.algorithm << "_samples_per_s_median,v1.1 rr=ears," << o.threads << ","
+        << median_of_sorted(res.ears.last_ratios) << "\n";
+    csv << "ears_training_over_" << o.algorithm << "_samples_per_s_median,v1.1 rr=ears," << o.threads << ","
+        << median_of_sorted(res.ears.training_ratios) << "\n";
+    csv << "ears_rays_per_sample,v1.1 rr=ears," << o.threads << "," << res.ears.rays_per_sample << "\n";
+    csv << "ears_training_prepare_share,v1.1 rr=ears," << o.threads << "," << res.ears.prepare_share << "\n";
   }
   csv << "renderer_over_raw_embree," << o.algorithm << "," << o.threads << ","
       << res.headline(o.algorithm).rays_per_s / res.raw << "\n";
@@ -612,9 +631,25 @@ std::string guided_md(const BenchOptions& o, const BenchResults& res) {
   return md.str();
 }
 
+// v1.1 with EARS against the headline algorithm: what a sample costs in each phase (it splits, so a sample
+// is more than one path), and what its learning costs.
+std::string ears_md(const BenchOptions& o, const BenchResults& res) {
+  if (res.ears.last_ratios.empty()) return "";
+  const auto& e = res.ears;
+  std::ostringstream md;
+  md << "\nv1.1 with rr = ears (default keys) against " << o.algorithm << ", timed the same way: its last iteration at "
+     << e.last * 1e-6 << " million samples/s, its training iterations at " << e.training * 1e-6
+     << " million (best of each), " << e.rays_per_sample << " rays per sample over the whole render; the cache's rebuilds "
+     << "take " << e.prepare_share << " of the training time. Per repetition, over " << o.algorithm
+     << "'s samples/s: last iteration " << median_of_sorted(e.last_ratios) << " [" << e.last_ratios.front() << ", "
+     << e.last_ratios.back() << "], training " << median_of_sorted(e.training_ratios) << " ["
+     << e.training_ratios.front() << ", " << e.training_ratios.back() << "] (median [min, max]).\n";
+  return md.str();
+}
+
 std::string bench_md(const BenchOptions& o, const BenchResults& res) {
   return algorithms_md(o, res) + samplers_md(o, res) + light_selection_md(o, res) + measures_md(o, res) +
-         targets_md(o, res) + guided_md(o, res);
+         targets_md(o, res) + guided_md(o, res) + ears_md(o, res);
 }
 
 }  // namespace

@@ -48,6 +48,7 @@ struct PassSetup {
   std::uint64_t seed = 0;
   std::uint32_t first_sample = 0, spp = 1;  // the call's sample indices [first_sample, first_sample + spp)
   std::size_t film_pixels = 0;              // pixels of the rendered (cropped) film
+  std::size_t film_width = 0;               // its rows' length
   // A learning algorithm's iteration: its index, whether no iteration follows (known in advance only
   // for a fixed sample count), and the previous iteration's pass with every tile merged into it, which
   // prepare() may move from (null for the first).
@@ -159,8 +160,18 @@ using Algorithms = Registry<AlgorithmInfo>;
 //   PATHLAB_REGISTER_ALGORITHM(V11Shared, "v1.1", "one-line description");
 template <typename T>
 std::unique_ptr<Algorithm> make_algorithm(JsonReader& r) {
-  std::unique_ptr<Algorithm> a = std::make_unique<T>(T::Params::read(r));
-  a->m_traits = T::kTraits;
+  auto t = std::make_unique<T>(T::Params::read(r));
+  std::unique_ptr<Algorithm> a;
+  // An algorithm whose parameters make it learn (v1.1 with a learnt roulette) says so per instance.
+  if constexpr (requires(const T& x) { x.learns(); }) {
+    const bool learns = t->learns();
+    a = std::move(t);
+    a->m_traits = T::kTraits;
+    a->m_traits.learns = a->m_traits.learns || learns;
+  } else {
+    a = std::move(t);
+    a->m_traits = T::kTraits;
+  }
   return a;
 }
 #define PATHLAB_REGISTER_ALGORITHM(Type, name, description) \

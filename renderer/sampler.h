@@ -6,7 +6,9 @@
 //   1. the pixel position (2D), drawn by the render loop for every filter, so the streams stay aligned;
 //   2. then per shaded vertex, in the order the algorithm's code draws them (algorithms/common.h):
 //      the luminaire sample (2D) when the algorithm samples luminaires (none at a delta vertex); the BRDF
-//      direction (2D), or the projected-solid-angle direction (2D); the roulette (1D) at the next vertex;
+//      direction (2D), or the projected-solid-angle direction (2D); the roulette (1D) at the next vertex
+//      (with a learnt roulette, algorithms/splitting.h: the count of its estimates, at every vertex, the first
+//      hit's included, before them);
 //      v1.0m draws its second BRDF sample after the first.
 //      bdpt draws its camera subpath (per vertex after the first: roulette 1D, BRDF 2D), then
 //      (light_paths < 1 only) whether to trace a light subpath (1D), (inner_connections < 1 only, when

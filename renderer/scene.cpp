@@ -18,6 +18,8 @@ Scene::Scene(SceneDesc desc) : m_desc(std::move(desc)) {
   }
   if (!box.isEmpty()) {
     m_center = box.center();
+    m_lower = box.min();
+    m_upper = box.max();
     m_radius = std::max(0.5f * box.diagonal().norm(), 1e-6f);
   }
 

@@ -87,6 +87,8 @@ class Scene {
   const DiscreteDistribution& light_power_selection() const { return m_lights.power_selection(); }
   float radius() const { return m_radius; }  // of a sphere around the geometry's bounds
   const Vec3& center() const { return m_center; }
+  const Vec3& bounds_lower() const { return m_lower; }  // the geometry's bounding box
+  const Vec3& bounds_upper() const { return m_upper; }
   // The light entry of an emitter hit, and that of the background (nullopt: none).
   std::optional<std::uint32_t> light_index(const SurfaceHit& h) const { return m_lights.index(h.shape, h.prim); }
   std::optional<std::uint32_t> background_light() const { return m_lights.background(); }
@@ -167,6 +169,7 @@ class Scene {
   LightSet m_lights;
   float m_radius = 1.0f;
   Vec3 m_center = Vec3::Zero();
+  Vec3 m_lower = Vec3::Constant(-1.0f), m_upper = Vec3::Constant(1.0f);
 };
 
 }  // namespace pathlab

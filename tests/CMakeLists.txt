@@ -27,6 +27,7 @@ add_executable(pathlab_tests
   renderer/algorithms/luminaire_test.cpp
   renderer/algorithms/sampler_render_test.cpp
   renderer/algorithms/sd_tree_test.cpp
+  renderer/algorithms/splitting_test.cpp
   experiments/driver_test.cpp
   experiments/hardening_test.cpp
   experiments/preregistration_test.cpp
@@ -51,7 +52,7 @@ set(long_gtests
   BdptPhotons.CornellMirror* Guided.AgreesWithV11OnEveryScene Guided.A512SquaredRenderStaysWithin256MB
   Guided.VarianceAcrossSeeds* Guided.EveryCombinationIsUnbiasedOnTheFurnace Guided.TheLearntGuideConvergesToTheIncidentRadianceBinByBin
   Bdpt.FurnaceGivesLeOverOneMinusA Bdpt.DensitiesIntegrateToOneOverAClosedScene
-  BdptPhotons.MirroredFloor*)
+  BdptPhotons.MirroredFloor* Splitting.BothMethodsAreUnbiasedOnTheFurnaceAndTheBox)
 list(JOIN long_gtests ":" long_filter)
 gtest_discover_tests(pathlab_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      TEST_FILTER "-${long_filter}")

@@ -113,10 +113,16 @@ void describe(const LightStrategy& s, json& j, bool every_key) {
   if (every_key || s.selection != LightSelection::Power) j["light_selection"] = to_string(s.selection);
 }
 
-Roulette Roulette::read(JsonReader& r, int default_max_depth, int largest_max_depth) {
+Roulette Roulette::read(JsonReader& r, int default_max_depth, int largest_max_depth, bool learnt) {
   Roulette rr;
-  const std::string mode = r.choice("rr", "throughput", {"constant", "throughput", "albedo"});
-  rr.mode = mode == "constant" ? Mode::Constant : mode == "albedo" ? Mode::Albedo : Mode::Throughput;
+  std::vector<std::string> modes = {"constant", "throughput", "albedo"};
+  if (learnt) modes.insert(modes.end(), {"adrrs", "ears"});
+  const std::string mode = r.choice("rr", "throughput", modes);
+  rr.mode = mode == "constant" ? Mode::Constant
+            : mode == "albedo" ? Mode::Albedo
+            : mode == "adrrs"  ? Mode::Adrrs
+            : mode == "ears"   ? Mode::Ears
+                               : Mode::Throughput;
   rr.q_max = r.in_range("q_max", rr.q_max, 0.0, 1.0, /*hi_open=*/true);
   rr.q_min = r.in_range("q_min", rr.q_min, 1e-6, rr.q_max);
   if (rr.mode == Mode::Constant) {
@@ -131,6 +137,8 @@ Roulette Roulette::read(JsonReader& r, int default_max_depth, int largest_max_de
 json Roulette::describe() const {
   json j = {{"rr", mode == Mode::Constant ? "constant"
                    : mode == Mode::Albedo ? "albedo"
+                   : mode == Mode::Adrrs  ? "adrrs"
+                   : mode == Mode::Ears   ? "ears"
                                           : "throughput"},
             {"max_depth", max_depth}};
   if (mode == Mode::Constant)

@@ -107,14 +107,20 @@ inline float mis_weight(float pdf_a, float pdf_b, Heuristic h) {
 // | q_min      | number in (0, q_max]               | 0.05       | lower clamp of q                             |
 // | q_max      | number in [0, 1)                   | 0.95       | upper clamp of q (bounded away from 1)       |
 // | max_depth  | integer >= 1                       | 10000      | safety cap; each hit is counted (it is bias) |
+//
+// v1.1 and guided also take rr = "adrrs" and "ears", a q (or splitting factor) learnt in iterations
+// (splitting.h, with its own keys); survive() then plays throughput roulette.
 struct Roulette {
-  enum class Mode { Constant, Throughput, Albedo };
+  enum class Mode { Constant, Throughput, Albedo, Adrrs, Ears };
   Mode mode = Mode::Throughput;
   double q = 0.8, q_min = 0.05, q_max = 0.95;
   int max_depth = 10000;
 
   // max_depth defaults to and is bounded by the given values (bdpt keeps its subpaths in fixed arrays).
-  static Roulette read(JsonReader& r, int default_max_depth = 10000, int largest_max_depth = 100000);
+  // learnt: whether "adrrs" and "ears" are accepted.
+  static Roulette read(JsonReader& r, int default_max_depth = 10000, int largest_max_depth = 100000,
+                       bool learnt = false);
+  bool learnt() const { return mode == Mode::Adrrs || mode == Mode::Ears; }
   json describe() const;
   // Returns q when the vertex at `depth` (0 = camera hit) is to be shaded, nullopt when the path ends.
   std::optional<float> survive(PathContext& ctx, int depth, const Color& beta, const Material& m) const;
@@ -126,7 +132,7 @@ inline std::optional<float> Roulette::survive(PathContext& ctx, int depth, const
     return std::nullopt;
   }
   double p = q;
-  if (mode == Mode::Throughput)
+  if (mode == Mode::Throughput || learnt())
     p = std::clamp(static_cast<double>(beta.maxCoeff()), q_min, q_max);
   else if (mode == Mode::Albedo)
     p = std::clamp(static_cast<double>(m.albedo().maxCoeff()), q_min, q_max);
@@ -168,7 +174,9 @@ struct MisParams {
   Roulette rr;
   Heuristic heuristic = Heuristic::Balance;
   LightStrategy light = {};
-  static MisParams read(JsonReader& r) { return {Roulette::read(r), read_heuristic(r), read_light_strategy(r)}; }
+  static MisParams read(JsonReader& r, bool learnt_rr = false) {
+    return {Roulette::read(r, 10000, 100000, learnt_rr), read_heuristic(r), read_light_strategy(r)};
+  }
   json describe(bool every_key = false) const {
     json j = rr.describe();
     j["heuristic"] = to_string(heuristic);

@@ -70,6 +70,7 @@
 // | fraction_loss     | "kl" or "variance"              | kl               | what the learnt a minimises (below)       |
 // | spatial_filter    | "nearest" or "stochastic_box"   | nearest          | records to the vertex's leaf or a jittered one |
 // | directional_filter | "nearest" or "box"             | nearest          | a record into its D-tree cell or a box    |
+// | rr                | also "adrrs" or "ears"          | throughput       | learnt roulette and splitting (splitting.h; its keys but combine and max_iterations, which are these) |
 //
 // learn_brdf_probability: each spatial leaf learns its a from its records (Müller 2019; FractionOptimizer,
 // sd_tree.h), starting from brdf_probability; an iteration samples with the fractions its predecessor's
@@ -87,6 +88,7 @@
 
 #include "../../rng.h"
 #include "../common.h"
+#include "../splitting.h"
 #include "sd_tree.h"
 
 namespace pathlab::algorithms {
@@ -112,6 +114,7 @@ struct PixelRecord {
 struct GuideRecords final : TileRecord {
   std::vector<GuideRecord> entries;
   std::vector<PixelRecord> pixels;  // splitting = "adrrs" only
+  SplittingRecords split;           // rr = "adrrs" or "ears" only
 };
 
 // What a pass records besides the tree.
@@ -124,8 +127,9 @@ class GuidedPass final : public guiding::GuidePass {
  public:
   // The pixel sums and counts carry over from the previous pass (none for the first).
   GuidedPass(SDTree tree, bool recording, PassOptions options, std::uint32_t spp, std::size_t peak_bytes,
-             std::size_t pixels, const GuidedPass* previous)
+             std::size_t pixels, const GuidedPass* previous, std::optional<SplittingState> split)
       : m_tree(std::move(tree)),
+        m_split(std::move(split)),
         m_recording(recording),
         m_options(options),
         m_spp(spp),
@@ -145,6 +149,9 @@ class GuidedPass final : public guiding::GuidePass {
     return pixel < m_pixel_estimate.size() ? m_pixel_estimate[pixel] : 0.0f;
   }
   const SDTree& tree() const override { return m_tree; }
+  // The learnt roulette's state (rr adrrs or ears; null otherwise).
+  const SplittingState* split() const { return m_split ? &*m_split : nullptr; }
+  SplittingState* split() { return m_split ? &*m_split : nullptr; }
   SDTree take_tree() { return std::move(m_tree); }
   std::uint32_t spp() const { return m_spp; }
   std::size_t peak_bytes() const { return m_peak; }
@@ -175,6 +182,7 @@ class GuidedPass final : public guiding::GuidePass {
       }
     records.entries.clear();
     records.pixels.clear();
+    if (m_split) m_split->merge(records.split);
   }
   json describe() const override {
     std::size_t nodes = 0;
@@ -196,11 +204,14 @@ class GuidedPass final : public guiding::GuidePass {
                  {"peak_bytes", m_peak}};
     if (m_options.learn_fraction)
       tree["brdf_fraction"] = {{"min", lo}, {"mean", sum / static_cast<double>(m_tree.leaves())}, {"max", hi}};
-    return {{"sd_tree", tree}};
+    json j = {{"sd_tree", tree}};
+    if (m_split) j.update(m_split->describe());
+    return j;
   }
 
  private:
   SDTree m_tree;
+  std::optional<SplittingState> m_split;
   bool m_recording;
   PassOptions m_options;
   std::vector<double> m_pixel_sum;
@@ -220,10 +231,12 @@ struct GuidedParams {
   bool box_space = false, box_directions = false;  // spatial_filter, directional_filter
   bool split = false, adrrs = false;
   bool next_event = true;
+  std::optional<SplittingParams> learnt_rr;  // rr adrrs or ears
 
   static GuidedParams read(JsonReader& r) {
     GuidedParams p;
-    p.mis = MisParams::read(r);
+    p.mis = MisParams::read(r, /*learnt_rr=*/true);
+    p.learnt_rr = SplittingParams::read(r, p.mis.rr, /*iteration_keys=*/false);
     p.brdf_probability = r.number("brdf_probability", p.brdf_probability);
     if (!(p.brdf_probability > 0.0 && p.brdf_probability < 1.0)) r.fail_value("brdf_probability", "a number in (0, 1)");
     p.rho = r.number("rho", p.rho);
@@ -235,6 +248,8 @@ struct GuidedParams {
     const std::string splitting = r.choice("splitting", "none", {"none", "weight_window", "adrrs"});
     p.split = splitting == "weight_window";
     p.adrrs = splitting == "adrrs";
+    if (p.learnt_rr && (p.split || p.adrrs))
+      r.fail("splitting", "expected \"none\" with \"rr\" \"adrrs\" or \"ears\" (the learnt roulette splits)");
     p.next_event = r.boolean("next_event", p.next_event);
     p.learn_fraction = r.boolean("learn_brdf_probability", p.learn_fraction);
     p.variance_loss = r.choice("fraction_loss", "kl", {"kl", "variance"}) == "variance";
@@ -257,6 +272,7 @@ struct GuidedParams {
     if (every_key || variance_loss) j["fraction_loss"] = variance_loss ? "variance" : "kl";
     if (every_key || box_space) j["spatial_filter"] = box_space ? "stochastic_box" : "nearest";
     if (every_key || box_directions) j["directional_filter"] = box_directions ? "box" : "nearest";
+    if (learnt_rr) learnt_rr->describe(j, /*iteration_keys=*/false);
 
     return j;
   }
@@ -276,14 +292,16 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     auto* previous = dynamic_cast<GuidedPass*>(setup.previous);
     const auto a = static_cast<float>(m_p.brdf_probability);
     const PassOptions options{m_p.learn_fraction, m_p.box_directions, m_p.adrrs};
+    std::optional<SplittingState> split;
+    if (m_p.learnt_rr) split.emplace(scene, *m_p.learnt_rr, setup, previous ? previous->split() : nullptr);
     if (!previous)
       return std::make_unique<GuidedPass>(SDTree(scene.center(), scene.radius(), a), !setup.last, options, setup.spp, 0,
-                                          setup.film_pixels, nullptr);
+                                          setup.film_pixels, nullptr, std::move(split));
     const double threshold = m_p.spatial_threshold * std::sqrt(static_cast<double>(previous->spp()));
     SDTree tree = previous->take_tree();
     tree.rebuild(m_p.rho, threshold, max_bytes, m_p.learn_fraction);
     return std::make_unique<GuidedPass>(std::move(tree), !setup.last, options, setup.spp, previous->peak_bytes(),
-                                        setup.film_pixels, previous);
+                                        setup.film_pixels, previous, std::move(split));
   }
 
   // The last iteration alone, or 1 / V^_k predicted from the previous iteration (inverse_variance); see the
@@ -303,13 +321,23 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
                  SampleSink&) const override {
     PathContext ctx{scene, sampler, counters, m_p.mis.light};
     const auto* pass = static_cast<const GuidedPass*>(camera.pass);
-    const Guide guide{pass ? &pass->tree() : nullptr, static_cast<GuideRecords*>(camera.record),
-                      pass && m_p.adrrs ? pass->pixel_estimate(camera.pixel) : 0.0f};
+    auto* records = static_cast<GuideRecords*>(camera.record);
+    Guide guide{pass ? &pass->tree() : nullptr, records, pass && m_p.adrrs ? pass->pixel_estimate(camera.pixel) : 0.0f,
+                {}};
+    if (m_p.learnt_rr)
+      guide.split = splitting_path(*m_p.learnt_rr, pass ? pass->split() : nullptr, records ? &records->split : nullptr,
+                                   camera.pixel);
+    const std::uint64_t before = estimate_cost(counters);
     const Color L = first_hit_radiance(ctx, camera, [&](const ShadingPoint& x, int depth, const Color& beta) {
-      return reflected_radiance_est(ctx, guide, x, depth, beta);
+      if (!m_p.learnt_rr) return reflected_radiance_est(ctx, guide, x, depth, beta);
+      // The first hit's L_r, split or rouletted as the learnt roulette decides (splitting.h).
+      return split_reflected(ctx, *m_p.learnt_rr, m_p.mis.rr, guide.split, x.hit.p, camera.ray.d,
+                             x.material->is_delta(), depth, beta,
+                             [&](const Color& b) { return reflected_radiance_est(ctx, guide, x, depth, b); });
     });
     if (guide.records && m_p.adrrs && std::isfinite(luminance(L)))
       guide.records->pixels.push_back({static_cast<std::uint32_t>(camera.pixel), luminance(L)});
+    if (m_p.learnt_rr) record_sample(guide.split, camera.pixel, L, 1 + estimate_cost(counters) - before);
     return L;
   }
 
@@ -319,6 +347,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const SDTree* tree;
     GuideRecords* records;
     float pixel_estimate;  // splitting = "adrrs": the pixel's value so far (0: unknown)
+    SplittingPath split;   // rr = "adrrs" or "ears"
   };
 
   static constexpr int kMaxSplit = 8;
@@ -337,12 +366,16 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   // How the path goes on from the vertex y that B reached with throughput beta: as `copies` paths of
   // beta / copies whose estimates are averaged, or as one with probability `survival` carrying
   // beta / survival (0: it ends). Every choice keeps each estimate's expectation.
+  // With a learnt roulette, N copies of survival n / N: each carries beta / n and the estimate is their sum
+  // over n (splitting.h); `training` is where their estimates are recorded.
   struct Continuation {
     int copies = 1;
     float survival = 0.0f;
+    std::optional<std::uint32_t> training = std::nullopt;
   };
-  Continuation continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Color& beta, int depth,
-                            std::optional<Located>& at_y) const {
+  Continuation continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Vec3& d,
+                            const Color& beta, int depth, std::optional<Located>& at_y) const {
+    if (m_p.learnt_rr) return learnt_continuation(ctx, guide, y, d, beta, depth);
     if (m_p.adrrs)
       if (const auto c = adrrs_decision(ctx, guide, y, beta, depth, at_y)) return *c;
     // Past the weight window (splitting = "weight_window"; header): n = floor(b) or floor(b) + 1 copies.
@@ -354,6 +387,24 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     }
     const auto q = m_p.mis.rr.survive(ctx, depth + 1, beta, ctx.scene.material(y));
     return {1, q ? *q : 0.0f};
+  }
+
+  Continuation learnt_continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Vec3& d,
+                                   const Color& beta, int depth) const {
+    if (depth + 1 >= m_p.mis.rr.max_depth) {
+      ++ctx.counters.depth_cap_hits;
+      return {1, 0.0f};
+    }
+    std::optional<SplittingCache::Lookup> at;
+    if (guide.split.state) at = guide.split.state->cache().lookup(y.p, d);
+    const float n = splitting_factor(*m_p.learnt_rr, m_p.mis.rr, guide.split, at ? &*at : nullptr, depth + 1, beta,
+                                     ctx.scene.material(y).is_delta());
+    const int copies = split_count(n, ctx.sampler.next_1d());
+    if (copies == 0) {
+      ++ctx.counters.rr_terminations;
+      return {1, 0.0f};
+    }
+    return {copies, n / static_cast<float>(copies), at ? std::optional(at->training) : std::nullopt};
   }
 
   // ADRRS (Vorba and Křivánek 2016, "Adjoint-Driven Russian Roulette and Splitting in Light Transport
@@ -484,12 +535,18 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     if (y) {
       const Color beta_y = beta * b->weight;
       std::optional<Located> at_y;  // y's leaf, when ADRRS looked it up
-      const Continuation next = continuation(ctx, guide, *y, beta_y, depth, at_y);
+      const Continuation next = continuation(ctx, guide, *y, b->wi, beta_y, depth, at_y);
       if (next.survival > 0.0f) {
         const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b->wi);
         const float n = static_cast<float>(next.copies), inv_q = 1.0f / next.survival;
-        for (int i = 0; i < next.copies; ++i)
-          reflected += reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y * inv_q / n, at_y);
+        for (int i = 0; i < next.copies; ++i) {
+          const std::uint64_t before = estimate_cost(ctx.counters);
+          const Color lr = reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y * inv_q / n, at_y);
+          reflected += lr;
+          if (next.training && guide.split.records && is_finite(lr))
+            guide.split.records->vertices.push_back(
+                {*next.training, lr, static_cast<float>(estimate_cost(ctx.counters) - before)});
+        }
         reflected = reflected * inv_q / n;
       }
     }
