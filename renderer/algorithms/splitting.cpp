@@ -50,7 +50,7 @@ void SplittingParams::describe(json& j, bool iteration_keys) const {
 
 // ---- the cache
 
-void SplittingCache::Moments::add(const Moments& o) {
+void SplitMoments::add(const SplitMoments& o) {
   weight += o.weight;
   cost += o.cost;
   for (int c = 0; c < 3; ++c) {
@@ -108,16 +108,6 @@ SplittingCache::Lookup SplittingCache::lookup(const Vec3& p, const Vec3& d) cons
   }
 }
 
-void SplittingCache::add(std::uint32_t training, const Color& lr, double cost) {
-  Moments& m = m_training[training];
-  m.weight += 1.0;
-  m.cost += cost;
-  for (int c = 0; c < 3; ++c) {
-    m.first[c] += lr[c];
-    m.second[c] += static_cast<double>(lr[c]) * lr[c];
-  }
-}
-
 std::array<SplittingCache::Moments, SplittingCache::kBins> SplittingCache::rebuild(std::uint32_t node) {
   std::array<Moments, kBins> sum{};
   for (std::uint32_t c = 0; c < 8; ++c) {
@@ -166,6 +156,47 @@ int SplittingCache::depth(std::uint32_t node) const {
 }
 int SplittingCache::depth() const { return depth(0); }
 
+// ---- a tile's records
+
+void SplittingRecords::add(std::uint32_t training, const Color& lr, float cost) {
+  if (2 * (m_used + 1) > m_keys.size()) grow();
+  const std::size_t mask = m_keys.size() - 1;
+  for (std::size_t i = (training * 0x9E3779B1u) & mask;; i = (i + 1) & mask) {
+    if (m_keys[i] == training) {
+      m_moments[i].add(lr, cost);
+      return;
+    }
+    if (m_keys[i] == kEmpty) {
+      m_keys[i] = training;
+      m_moments[i] = SplitMoments{};
+      m_moments[i].add(lr, cost);
+      ++m_used;
+      return;
+    }
+  }
+}
+
+void SplittingRecords::grow() {
+  std::vector<std::uint32_t> keys(std::max<std::size_t>(1024, 2 * m_keys.size()), kEmpty);
+  std::vector<SplitMoments> moments(keys.size());
+  const std::size_t mask = keys.size() - 1;
+  for (std::size_t j = 0; j < m_keys.size(); ++j) {
+    if (m_keys[j] == kEmpty) continue;
+    std::size_t i = (m_keys[j] * 0x9E3779B1u) & mask;
+    while (keys[i] != kEmpty) i = (i + 1) & mask;
+    keys[i] = m_keys[j];
+    moments[i] = m_moments[j];
+  }
+  m_keys = std::move(keys);
+  m_moments = std::move(moments);
+}
+
+void SplittingRecords::clear() {
+  std::fill(m_keys.begin(), m_keys.end(), kEmpty);
+  m_used = 0;
+  samples.clear();
+}
+
 // ---- the state of an iteration
 
 namespace {
@@ -208,7 +239,7 @@ SplittingState::SplittingState(const Scene& scene, const SplittingParams& p, con
 }
 
 void SplittingState::merge(SplittingRecords& r) {
-  for (const SplittingRecords::Vertex& v : r.vertices) m_cache.add(v.training, v.lr, v.cost);
+  r.for_each_bin([&](std::uint32_t training, const SplitMoments& m) { m_cache.add(training, m); });
   for (const SplittingRecords::Sample& s : r.samples) {
     if (s.pixel < m_sum.size()) {
       for (int c = 0; c < 3; ++c) m_sum[s.pixel][c] += s.value[c];

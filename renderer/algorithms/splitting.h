@@ -83,6 +83,21 @@ struct SplittingParams {
 // point's path whose bin holds at least 2 rr_leaf_samples estimates, or the root's child. After an iteration
 // a leaf cell with a bin past rr_leaf_samples splits into 8, until the memory bound. The direction's bins
 // are 4 bands of cos theta (z) by the 4 quadrants of phi (the signs of x and y), so no angle is computed.
+// Sums of L_r estimates: their count, cost, and first and second moments per channel.
+struct SplitMoments {
+  double weight = 0.0, cost = 0.0;
+  std::array<double, 3> first{}, second{};
+  void add(const SplitMoments& o);
+  void add(const Color& lr, double c) {
+    weight += 1.0;
+    cost += c;
+    for (int k = 0; k < 3; ++k) {
+      first[k] += lr[k];
+      second[k] += static_cast<double>(lr[k]) * lr[k];
+    }
+  }
+};
+
 class SplittingCache {
  public:
   static constexpr int kBins = 16;
@@ -99,7 +114,7 @@ class SplittingCache {
 
   SplittingCache(const Vec3& lower, const Vec3& upper, double leaf_samples, std::size_t max_bytes);
   Lookup lookup(const Vec3& p, const Vec3& d) const;
-  void add(std::uint32_t training, const Color& lr, double cost);
+  void add(std::uint32_t training, const SplitMoments& m) { m_training[training].add(m); }
   // Learns every bin from what was recorded so far and splits the leaves past the threshold.
   void rebuild();
   std::size_t nodes() const { return m_child.size() / 8; }
@@ -109,11 +124,7 @@ class SplittingCache {
   int depth() const;
 
  private:
-  struct Moments {
-    double weight = 0.0, cost = 0.0;
-    std::array<double, 3> first{}, second{};
-    void add(const Moments& o);
-  };
+  using Moments = SplitMoments;
   // Per cell (node * 8 + octant): its child node (0: a leaf) and which of its bins are learnt well enough to
   // be used (a lookup reads only these two while it descends); per bin (cell * kBins + bin) its moments and
   // what was learnt from them.
@@ -130,25 +141,32 @@ class SplittingCache {
   std::vector<Learnt> m_learnt;
 };
 
-// What the samples of one tile record for the next iteration.
+// What the samples of one tile record for the next iteration: the moments of their L_r estimates summed per
+// cache bin (an open-addressing table, so that a tile's record stays as small as the bins it touched however
+// much it splits; its slots are merged in their order, and a tile's samples run in a fixed order, so the sums
+// are the same for any thread count), and each camera sample.
 struct SplittingRecords {
-  struct Vertex {
-    std::uint32_t training;
-    Color lr;
-    float cost;
-  };
+  void add(std::uint32_t training, const Color& lr, float cost);
+  template <typename F>
+  void for_each_bin(F f) const {
+    for (std::size_t i = 0; i < m_keys.size(); ++i)
+      if (m_keys[i] != kEmpty) f(m_keys[i], m_moments[i]);
+  }
   struct Sample {
     std::uint32_t pixel;
     Color value;
     float error2;  // relative squared error against the pixel estimate (negative: no estimate yet)
     float cost;
   };
-  std::vector<Vertex> vertices;
   std::vector<Sample> samples;
-  void clear() {
-    vertices.clear();
-    samples.clear();
-  }
+  void clear();
+
+ private:
+  static constexpr std::uint32_t kEmpty = ~0u;
+  void grow();
+  std::vector<std::uint32_t> m_keys;
+  std::vector<SplitMoments> m_moments;
+  std::size_t m_used = 0;
 };
 
 // The learnt state of one iteration: the cache, the pixel estimates and the image's efficiency factor
@@ -233,7 +251,7 @@ Color split_reflected(PathContext& ctx, const SplittingParams& p, const Roulette
     const Color lr = estimate(beta * inv_n);
     sum += lr;
     if (path.records && at && is_finite(lr))
-      path.records->vertices.push_back({at->training, lr, static_cast<float>(estimate_cost(ctx.counters) - before)});
+      path.records->add(at->training, lr, static_cast<float>(estimate_cost(ctx.counters) - before));
   }
   return sum * inv_n;
 }

@@ -544,8 +544,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
           const Color lr = reflected_radiance_est(ctx, guide, ys, depth + 1, beta_y * inv_q / n, at_y);
           reflected += lr;
           if (next.training && guide.split.records && is_finite(lr))
-            guide.split.records->vertices.push_back(
-                {*next.training, lr, static_cast<float>(estimate_cost(ctx.counters) - before)});
+            guide.split.records->add(*next.training, lr, static_cast<float>(estimate_cost(ctx.counters) - before));
         }
         reflected = reflected * inv_q / n;
       }

@@ -97,7 +97,9 @@ TEST(Splitting, TheCacheLearnsTheMomentsItRecorded) {
   const Vec3 p(0.3f, 0.6f, 0.2f), d = unit(Vec3(0.2f, -0.5f, 0.8f));
   const auto at = cache.lookup(p, d);
   // Values 1 and 3 alternately, at cost 2 and 4: mean 2, second moment 5, variance 1, cost 3.
-  for (int i = 0; i < 400; ++i) cache.add(at.training, Color::Constant(i % 2 ? 3.0f : 1.0f), i % 2 ? 4.0 : 2.0);
+  algorithms::SplitMoments m;
+  for (int i = 0; i < 400; ++i) m.add(Color::Constant(i % 2 ? 3.0f : 1.0f), i % 2 ? 4.0 : 2.0);
+  cache.add(at.training, m);
   cache.rebuild();
   const auto learnt = cache.lookup(p, d);
   EXPECT_NE(learnt.training, at.training) << "the leaf past the threshold split: records go to its child";
@@ -114,7 +116,9 @@ TEST(Splitting, TheCacheLearnsTheMomentsItRecorded) {
   for (int round = 0; round < 4; ++round) {
     for (int i = 0; i < 5000; ++i) {
       const Vec3 q((i % 17) / 17.0f, (i % 13) / 13.0f, (i % 11) / 11.0f);
-      small.add(small.lookup(q, d).training, Color::Ones(), 1.0);
+      algorithms::SplitMoments one;
+      one.add(Color::Ones(), 1.0);
+      small.add(small.lookup(q, d).training, one);
     }
     small.rebuild();
   }
