@@ -18,6 +18,10 @@ experiments/experiment_config.cpp; the manifest records those in force):
              is lower than B's by at least F: the same test on d + 2 log F (MSE ratio below 1 / F^2);
   not_worse  A is not worse than each of `than` by more than `margin` in MSE: the same test on
              d - log(1 + margin), H0 "median >= 0" (a non-inferiority test);
+  Under "*", a beats or not_worse expectation may take "over_scenes": "pooled": one test over every scene's
+             pairs together (as many per scene, so its ratio is the geometric mean over the scenes of each
+             scene's), instead of one per scene; or "in_at_least": k: one test per scene, and the expectation
+             holds when at least k of them hold after Holm's correction (its p-values the k-th smallest);
   slope      each algorithm's RMSE slope against spp lies in `band`: two one-sided t-tests (TOST) on the
              least-squares slope of 0.5 log MSE on log spp over every run, H0 "slope outside the band";
   unbiased   each algorithm's mean signed error (bias column) is 0 at every spp: the trials' t statistic at
@@ -57,6 +61,50 @@ from .stats import (EXACT_WILCOXON_MAX, bootstrap_ratio, holm, slope_fit, t_quan
                    wilcoxon_less, wilcoxon_two_sided)
 
 # --- the data -----------------------------------------------------------------------------------------
+
+def split_note(v, c):
+    """The efficiency split's note from the pairs' log ratios (Runs.efficiency_split); None without pairs."""
+    if not v:
+        return None
+    gv, gc = math.exp(sum(v) / len(v)), math.exp(sum(c) / len(c))
+    side = lambda r: "won" if r < 1 else "lost"  # noqa: E731
+    return (f"split: per-sample variance ratio {gv:.3g} ({side(gv)}), per-sample cost ratio {gc:.3g}"
+            f" ({side(gc)}), product {gv * gc:.3g} (geometric means over the pairs of MSE x spp and of"
+            " wall time / spp; a learning algorithm's spp counts its training)")
+
+
+class PooledRuns:
+    """Every scene's pairs together, for an expectation with "over_scenes": "pooled" (one test of the claim
+    over the scenes: with as many pairs per scene, the geometric mean ratio over the pairs is the geometric
+    mean over the scenes of each scene's). An arm missing from a scene leaves the test out."""
+
+    def __init__(self, runs, scenes):
+        self.runs, self.scenes, self.res = runs, scenes, runs.res
+
+    def pairs(self, _scene, a, b, metric="mse"):
+        d, bases = [], []
+        for s in self.scenes:
+            ds, basis = self.runs.pairs(s, a, b, metric)
+            if ds is None:
+                return None, ""
+            d += ds
+            if basis:
+                bases.append(f"{s}: {basis}")
+        return d, "; ".join(bases)
+
+    def efficiency_split(self, _scene, a, b):
+        if not self.res.equal_time:
+            return None
+        v, c = [], []
+        for s in self.scenes:
+            vs, cs = self.runs.split_logs(s, a, b)
+            v += vs
+            c += cs
+        return split_note(v, c)
+
+
+POOLED = "every scene"
+
 
 class Runs:
     """The run rows of one experiment, indexed by (scene, algorithm, spp, trial); an algorithm is a label or,
@@ -104,6 +152,10 @@ class Runs:
         per-sample cost ratio (t / n). None elsewhere."""
         if not self.res.equal_time:
             return None
+        return split_note(*self.split_logs(scene, a, b))
+
+    def split_logs(self, scene, a, b):
+        """The pairs' log per-sample variance ratios and log per-sample cost ratios (efficiency_split)."""
         la, lb = self.label(scene, a), self.label(scene, b)
         v, c = [], []
         for ra, rb in self.paired_rows(scene, la, lb):
@@ -115,13 +167,8 @@ class Runs:
             if min(ea, eb, na, nb, ta, tb) > 0:
                 v.append(math.log(ea * na) - math.log(eb * nb))
                 c.append(math.log(ta / na) - math.log(tb / nb))
-        if not v:
-            return None
-        gv, gc = math.exp(sum(v) / len(v)), math.exp(sum(c) / len(c))
-        side = lambda r: "won" if r < 1 else "lost"  # noqa: E731
-        return (f"split: per-sample variance ratio {gv:.3g} ({side(gv)}), per-sample cost ratio {gc:.3g}"
-                f" ({side(gc)}), product {gv * gc:.3g} (geometric means over the pairs of MSE x spp and of"
-                " wall time / spp; a learning algorithm's spp counts its training)")
+        return v, c
+
 
     def bias_groups(self, scene, name):
         """The signed mean errors (bias column) of every trial, grouped by spp."""
@@ -230,6 +277,7 @@ class Test:
         self.estimate = estimate
         self.kind = expectation["test"]
         self.status = "post hoc"
+        self.group = None  # (expectation's id, k) of an expectation that holds in at least k scenes
 
 
 class TooFewPoints(ValueError):
@@ -270,13 +318,52 @@ def expectation_tests(runs, expectations, scenes, margin_default, alpha, configu
     for scene in scenes:
         for key in ("*", scene):
             for e in expectations.get(key, []):
+                if e.get("over_scenes") == "pooled":
+                    continue
                 try:
-                    tests.extend(tests_of(runs, scene, key, e, margin_default, alpha))
+                    found = tests_of(runs, scene, key, e, margin_default, alpha)
                 except TooFewPoints as why:
                     if configured:
                         raise
                     print(f"  not tested (a default expectation these runs cannot test): {why}")
+                    continue
+                if "in_at_least" in e:
+                    for t in found:
+                        t.group = (id(e), int(e["in_at_least"]))
+                tests.extend(found)
+    # An expectation over the scenes pooled: one test of every scene's pairs.
+    for e in expectations.get("*", []):
+        if e.get("over_scenes") == "pooled":
+            tests.extend(tests_of(PooledRuns(runs, scenes), POOLED, "*", e, margin_default, alpha))
     return tests
+
+
+def group_tests(tests, verdicts, alpha):
+    """The expectations with "in_at_least": k, each one Test over its per-scene tests: it holds when at least k
+    of them hold (their Holm-adjusted p below alpha); its p-values are the k-th smallest of theirs, raw and
+    adjusted. Returns the group Tests, whose verdicts are set in `verdicts`."""
+    groups = collections.OrderedDict()
+    for t in tests:
+        if t.group is not None:
+            groups.setdefault(t.group, []).append(t)
+    out = []
+    for (_, k), members in groups.items():
+        e, first = members[0].expectation, members[0]
+        held = sum(1 for t in members if verdicts[id(t)][0] == "holds")
+        ps = sorted(t.p for t in members)
+        padj = sorted(verdicts[id(t)][1] for t in members)
+        kth = min(k, len(members)) - 1
+        claim = first.what.split(": ", 1)[1] if ": " in first.what else first.what
+        g = Test(f"{k} of {len(members)} scenes", "*", e, f"in at least {k} of {len(members)} scenes: {claim}",
+                 ps[kth], f"holds in {held} of {len(members)} scenes"
+                 + (f" ({', '.join(t.scene for t in members if verdicts[id(t)][0] == 'holds')})" if held else ""),
+                 ["its members' verdicts are listed with theirs; the member tests count only through it"])
+        g.status = first.status
+        for t in members:
+            t.notes.append(f"counts toward \"{g.what}\"")
+        verdicts[id(g)] = ("holds" if held >= k else "FAILED", padj[kth])
+        out.append(g)
+    return out
 
 
 def tests_of(runs, scene, key, e, margin_default, alpha):
@@ -377,6 +464,8 @@ def mark_duplicates(runs, tests):
     same = {}
 
     def representative(scene, label):
+        if scene == POOLED:
+            return label
         for other in runs.res.labels(scene):
             if other == label or runs.label(scene, other) == runs.label(scene, label):
                 return runs.label(scene, label)
@@ -639,6 +728,10 @@ def report(folder, include_post_hoc=False):
             verdicts[id(t)] = ("duplicate", verdicts[id(t)][1])
             t.notes.append(f"duplicate: the same test on the same estimates as \"{t.duplicate_of.what}\""
                            f" [{t.duplicate_of.status}]; it counts once, as that one")
+    groups = group_tests(tests, verdicts, alpha)
+    tests = tests + groups
+    for g in groups:
+        families[g.status].append(g)
     print()
     for t in tests:
         verdict, padj = verdicts[id(t)]
@@ -672,7 +765,7 @@ def report(folder, include_post_hoc=False):
         return 1, [], "pathlab check: no expectation applies"
     rows = [Row(verdicts[id(t)][0], t.status, t.what, t.effect, t.p, verdicts[id(t)][1], t) for t in tests]
     for t in tests:
-        if verdicts[id(t)][0] != "holds":
+        if verdicts[id(t)][0] != "holds" and t.group is None:
             print(f"{verdicts[id(t)][0].upper()} [{t.status}]: {t.what}")
 
     def count(family):
@@ -684,7 +777,7 @@ def report(folder, include_post_hoc=False):
     # Only informative tests, each once, decide: an uninformative test could not have failed, and a duplicate
     # is counted as the test it repeats.
     deciding = [t for t in (tests if include_post_hoc else families["confirmatory"])
-                if verdicts[id(t)][0] in ("holds", "FAILED")]
+                if verdicts[id(t)][0] in ("holds", "FAILED") and t.group is None]
     parts = []
     for name, family in families.items():
         held, un, dup, failed = count(family)

@@ -282,6 +282,17 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         ex.fail(it.key(), "expected \"*\" or the file stem of one of the experiment's scenes");
       for (JsonReader& e : ex.object_array(it.key())) {
         const std::string test = e.choice("test", "", {"beats", "not_worse", "slope", "unbiased"});
+        // Across the scenes (analysis/check.py): a pooled test, or one that must hold in at least k scenes.
+        if (e.has("over_scenes") || e.has("in_at_least")) {
+          const std::string key = e.has("over_scenes") ? "over_scenes" : "in_at_least";
+          if (it.key() != "*") e.fail(key, "expected it only among the expectations of \"*\" (every scene)");
+          if (test != "beats" && test != "not_worse") e.fail(key, "expected it only in a beats or not_worse test");
+          if (e.has("over_scenes") && e.has("in_at_least"))
+            e.fail("in_at_least", "expected either \"over_scenes\" or \"in_at_least\", not both");
+          if (e.has("over_scenes")) e.choice("over_scenes", "each", {"each", "pooled"});
+          if (e.has("in_at_least"))
+            e.integer("in_at_least", 1, static_cast<std::int64_t>(std::max<std::size_t>(1, scene_names.size())));
+        }
         if (test == "beats") {
           read_algorithm_name(e, "a", c);
           read_algorithm_name(e, "b", c);

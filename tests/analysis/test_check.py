@@ -107,6 +107,29 @@ class CheckTest(unittest.TestCase):
                 self.assertIn(f"veach-mis: v1.0m beats v0.75 in MSE by {factor:g}x in RMSE", r.stdout)
                 self.assertIn("RMSE factor 2.7", r.stdout)
 
+    def test_an_expectation_over_the_scenes_pooled_or_in_at_least_k_of_them(self):
+        # v1.0m against v1.0: 1.03 times its MSE on the box, 0.18 on veach-mis; 0.44 in geometric mean over the
+        # 21 pairs of each (spp >= 4).
+        cases = (({"over_scenes": "pooled"}, 0, "every scene: v1.0m beats v1.0 in MSE"),
+                 ({"over_scenes": "pooled", "factor": 3.0}, 1, "every scene: v1.0m beats v1.0 in MSE by 3x"),
+                 ({"in_at_least": 1}, 0, "in at least 1 of 2 scenes: v1.0m beats v1.0 in MSE"),
+                 ({"in_at_least": 2}, 1, "in at least 2 of 2 scenes: v1.0m beats v1.0 in MSE"))
+        for extra, rc, what in cases:
+            with tempfile.TemporaryDirectory() as d:
+                write_runs(d)
+                with open(os.path.join(d, "manifest.json"), "w") as f:
+                    json.dump({"complete": True, "config": {"check": {"expectations": {"*": [
+                        {"test": "beats", "a": "v1.0m", "b": "v1.0", **extra}]}}}}, f)
+                r = run("check", d)
+                self.assertEqual(r.returncode, rc, r.stdout + r.stderr)
+                self.assertIn(what, r.stdout)
+                if "over_scenes" in extra:
+                    self.assertIn("MSE ratio 0.437", r.stdout)
+                    self.assertIn("42 pairs", r.stdout)
+                else:
+                    self.assertIn("holds in 1 of 2 scenes (veach-mis)", r.stdout)
+                    self.assertIn("counts toward", r.stdout)
+
     def test_errors_are_corrected_for_the_reference_noise(self):
         # On veach-mis v1.0m's own MSE is 5.5 / 40 of v0.75's at every spp (RMSE factor 2.7). A reference
         # whose noise equals v0.75's MSE at 16 spp pulls the raw MSE ratio to 0.57 at 16 spp and to 0.94 at
