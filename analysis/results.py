@@ -78,6 +78,18 @@ def text_columns(folder):
         raise ValueError(f"{path}: expected a list of {{name, meaning, kind}}") from None
 
 
+def integer_columns(folder):
+    """The runs.csv columns whose values the folder's columns.json declares whole ("integer"); none for a folder
+    whose schema predates that kind (its spp, trial and seed then read as they always did)."""
+    path = os.path.join(folder, "columns.json")
+    if not os.path.isfile(path):
+        return set()
+    try:
+        return {c["name"] for c in load_json(path) if c["kind"] == "integer"}
+    except (TypeError, KeyError):
+        raise ValueError(f"{path}: expected a list of {{name, meaning, kind}}") from None
+
+
 def _number(v, path, line, column):
     """A numeric field's value; ValueError naming the file, line and column unless it is a finite number."""
     try:
@@ -142,11 +154,20 @@ def read_rows(path, numeric=lambda column: False, required=()):
     return rows, header
 
 
-def read_table(path, text):
-    """A results table's rows (read_rows), every column but the `text` ones converted to a number."""
+def read_table(path, text, integers=()):
+    """A results table's rows (read_rows), every column but the `text` ones converted to a number: an int for
+    the `integers` ones (exact, a 64-bit seed included), else a float."""
     rows, _ = read_rows(path, numeric=lambda column: column not in text,
                         required=REQUIRED.get(os.path.basename(path), ()))
-    return [{k: v if k in text else float(v) for k, v in r.items()} for r in rows]
+    integers = set(integers)
+
+    def whole(v):
+        try:
+            return int(v)
+        except ValueError:
+            return int(float(v))
+
+    return [{k: v if k in text else whole(v) if k in integers else float(v) for k, v in r.items()} for r in rows]
 
 
 def file_crc32(path):

@@ -92,7 +92,7 @@ void add_columns_command(CLI::App& app) {
     }
     if (*format == "markdown") std::cout << "| column | kind | meaning |\n|---|---|---|\n";
     for (const auto& c : experiments::run_columns()) {
-      const char* kind = c.kind == experiments::Column::Kind::Text ? "text" : "number";
+      const char* kind = experiments::kind_name(c.kind);
       if (*format == "markdown")
         std::cout << "| `" << c.name << "` | " << kind << " | " << c.meaning << " |\n";
       else

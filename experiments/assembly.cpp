@@ -60,7 +60,7 @@ std::optional<std::map<std::string, std::string>> shard_row(const json& shard) {
   for (const auto& c : run_columns()) {
     if (!r.contains(c.name) || !r[c.name].is_string()) return std::nullopt;
     const std::string& v = r[c.name].get_ref<const std::string&>();
-    if (c.kind == Column::Kind::Number && !is_number_text(v)) return std::nullopt;
+    if (c.kind != Column::Kind::Text && !is_number_text(v)) return std::nullopt;
     row[c.name] = v;
   }
   return row;

@@ -18,12 +18,12 @@ const std::vector<Column>& run_columns() {
        [](R r) { return std::string(r.config.equal_time ? "equal-time" : "equal-spp"); }},
       {"budget_s", "time budget in seconds (equal-time), 0 otherwise", Column::Kind::Number,
        [](R r) { return fmt(r.point.budget); }},
-      {"spp", "samples per pixel rendered (reached, in equal-time mode)", Column::Kind::Number,
+      {"spp", "samples per pixel rendered (reached, in equal-time mode)", Column::Kind::Integer,
        [](R r) { return fmt(static_cast<std::uint64_t>(r.spp)); }},
-      {"trial", "trial index, 0-based", Column::Kind::Number, [](R r) { return std::to_string(r.trial); }},
-      {"seed", "seed of the trial's random streams", Column::Kind::Text, [](R r) { return fmt(r.seed); }},
-      {"width", "image width", Column::Kind::Number, [](R r) { return std::to_string(r.film.width()); }},
-      {"height", "image height", Column::Kind::Number, [](R r) { return std::to_string(r.film.height()); }},
+      {"trial", "trial index, 0-based", Column::Kind::Integer, [](R r) { return std::to_string(r.trial); }},
+      {"seed", "seed of the trial's random streams", Column::Kind::Integer, [](R r) { return fmt(r.seed); }},
+      {"width", "image width", Column::Kind::Integer, [](R r) { return std::to_string(r.film.width()); }},
+      {"height", "image height", Column::Kind::Integer, [](R r) { return std::to_string(r.film.height()); }},
       {"mse", "mean squared error over pixels and channels", Column::Kind::Number,
        [](R r) { return fmt(r.metrics.mse); }},
       {"rmse", "sqrt(mse)", Column::Kind::Number, [](R r) { return fmt(r.metrics.rmse); }},
@@ -45,7 +45,7 @@ const std::vector<Column>& run_columns() {
        [](R r) { return fmt(r.stats.wall_seconds); }},
       {"cpu_s", "process CPU seconds of the render", Column::Kind::Number,
        [](R r) { return fmt(r.stats.cpu_seconds); }},
-      {"samples", "camera samples traced", Column::Kind::Number, [](R r) { return fmt(r.stats.samples); }},
+      {"samples", "camera samples traced", Column::Kind::Integer, [](R r) { return fmt(r.stats.samples); }},
       {"camera_rays_pp", "camera rays per pixel", Column::Kind::Number,
        [](R r) { return fmt(static_cast<double>(r.stats.paths.camera_rays) / r.pixels()); }},
       {"shadow_rays_pp", "shadow rays per pixel", Column::Kind::Number,
@@ -73,9 +73,9 @@ const std::vector<Column>& run_columns() {
          const RenderStats& s = r.stats;
          return fmt(s.wall_seconds > 0 ? static_cast<double>(s.total_rays()) / s.wall_seconds * 1e-6 : 0.0);
        }},
-      {"invalid_samples", "NaN, Inf or negative samples (excluded from the image)", Column::Kind::Number,
+      {"invalid_samples", "NaN, Inf or negative samples (excluded from the image)", Column::Kind::Integer,
        [](R r) { return fmt(r.stats.invalid_samples()); }},
-      {"depth_cap_hits", "paths cut by a depth cap (truncation bias)", Column::Kind::Number,
+      {"depth_cap_hits", "paths cut by a depth cap (truncation bias)", Column::Kind::Integer,
        [](R r) { return fmt(r.stats.paths.depth_cap_hits); }},
       {"efficiency_time", "1 / (mse x wall_s): what a user waits for", Column::Kind::Number,
        [](R r) {
@@ -97,8 +97,12 @@ json columns_json() {
   json out = json::array();
   for (const auto& c : run_columns())
     out.push_back(
-        {{"name", c.name}, {"meaning", c.meaning}, {"kind", c.kind == Column::Kind::Text ? "text" : "number"}});
+        {{"name", c.name}, {"meaning", c.meaning}, {"kind", kind_name(c.kind)}});
   return out;
+}
+
+const char* kind_name(Column::Kind k) {
+  return k == Column::Kind::Text ? "text" : k == Column::Kind::Integer ? "integer" : "number";
 }
 
 }  // namespace pathlab::experiments

@@ -43,14 +43,15 @@ struct RunContext {
 
 // One column of runs.csv: its name, meaning, kind and how its value is computed from a run.
 struct Column {
-  enum class Kind { Text, Number };
+  enum class Kind { Text, Number, Integer };  // Integer: a Number whose values are whole (counts, indices, seeds)
   std::string name, meaning;
   Kind kind;
   std::function<std::string(const RunContext&)> value;
 };
 // The schema of runs.csv, in file order; summary.csv and costs.csv aggregate its columns.
 const std::vector<Column>& run_columns();
-// The schema as JSON, [{name, meaning, kind: "text" | "number"}], as OUT/columns.json holds it.
+// The schema as JSON, [{name, meaning, kind: "text" | "number" | "integer"}], as OUT/columns.json holds it.
 json columns_json();
+const char* kind_name(Column::Kind k);
 
 }  // namespace pathlab::experiments

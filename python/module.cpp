@@ -136,7 +136,8 @@ Result run_interruptibly(std::atomic<bool>& cancel, std::function<Result()> work
 py::object py_render(const PyScene& scene, const py::object& algorithm, const py::object& spp, const py::object& params,
                      const py::object& sampler, const py::object& sampler_params, const py::object& seed,
                      const py::object& threads, const py::object& width, const py::object& height,
-                     const py::object& crop, const py::object& pixel_filter, bool variance) {
+                     const py::object& crop, const py::object& pixel_filter, bool variance,
+                     const py::object& progress) {
   const std::string src = "pathlab.render";
   RenderJob job;
   job.scene = scene.desc;
@@ -159,7 +160,9 @@ py::object py_render(const PyScene& scene, const py::object& algorithm, const py
   const auto made = prepare_render(job, {src, src + ": sampler", src + ": variance", "seed"});
 
   std::atomic<bool> cancel{false};
-  ProgressBar bar("render " + job.algorithm, ProgressBar::stderr_is_terminal());
+  // progress: True, False, or None for a bar only when stderr is a terminal.
+  ProgressBar bar("render " + job.algorithm, progress.is_none() ? ProgressBar::stderr_is_terminal()
+                                                                : progress.cast<bool>());
   RenderedImage out = run_interruptibly<RenderedImage>(cancel, [&] {
     return render_job(
         job, *made, [&](double f) { bar.update(f); }, &cancel);
@@ -209,15 +212,18 @@ py::object py_run_experiment(const py::object& config, const std::string& config
 }
 
 void write_exr_array(const std::string& path, const py::array_t<float, py::array::c_style | py::array::forcecast>& a) {
-  if (a.ndim() != 3 || a.shape(2) != 3)
-    throw ConfigError("pathlab.write_exr: array: expected an H x W x 3 array, got " + std::to_string(a.ndim()) +
-                      " dimensions");
+  if (a.ndim() != 3 || (a.shape(2) != 3 && a.shape(2) != 4)) {
+    std::string got = std::to_string(a.ndim()) + " dimensions";
+    if (a.ndim() == 3) got = "H x W x " + std::to_string(a.shape(2));
+    throw ConfigError("pathlab.write_exr: array: expected an H x W x 3 (RGB) or H x W x 4 (RGBA) array, got " + got);
+  }
   if (fs::path(path).extension() != ".exr")
     throw ConfigError("pathlab.write_exr: " + path + ": expected a file name ending in .exr");
   const int h = static_cast<int>(a.shape(0)), w = static_cast<int>(a.shape(1));
-  std::vector<float> rgb(a.data(), a.data() + a.size());
+  const int channels = static_cast<int>(a.shape(2));
+  std::vector<float> pixels(a.data(), a.data() + a.size());
   ensure_writable_directory(fs::path(path).parent_path());
-  write_atomically(path, [&](const fs::path& tmp) { write_exr(tmp, rgb, w, h); });
+  write_atomically(path, [&](const fs::path& tmp) { write_exr(tmp, pixels, w, h, channels); });
 }
 
 py::array_t<float> read_exr_array(const std::string& path) {
@@ -254,7 +260,7 @@ PYBIND11_MODULE(_pathlab, m) {
       });
   m.def("render", &py_render, py::arg("scene"), py::arg("algorithm"), py::arg("spp"), py::arg("params"),
         py::arg("sampler"), py::arg("sampler_params"), py::arg("seed"), py::arg("threads"), py::arg("width"),
-        py::arg("height"), py::arg("crop"), py::arg("pixel_filter"), py::arg("variance"));
+        py::arg("height"), py::arg("crop"), py::arg("pixel_filter"), py::arg("variance"), py::arg("progress"));
   m.def("run_experiment", &py_run_experiment, py::arg("config"), py::arg("config_file"), py::arg("out"),
         py::arg("cache"), py::arg("fresh"), py::arg("threads"), py::arg("progress"));
   m.def("write_exr", &write_exr_array, py::arg("path"), py::arg("array"));

@@ -1,13 +1,15 @@
 #include "render_job.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace pathlab {
 
 void set_resolution(SceneDesc& scene, int width, int height) {
+  if (width > 0 && height <= 0)  // the scene's aspect ratio, rounded, at least one pixel
+    height = std::max(1, static_cast<int>(std::lround(static_cast<double>(width) * scene.height / scene.width)));
   if (width > 0) scene.width = width;
-  if (height > 0)
-    scene.height = height;
-  else if (width > 0)
-    scene.height = width;
+  if (height > 0) scene.height = height;
 }
 
 std::unique_ptr<Algorithm> prepare_render(const RenderJob& job, const RenderJobNames& names) {

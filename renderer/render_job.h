@@ -31,7 +31,7 @@ struct RenderJob {
 };
 
 // A front end's resolution override: width and height in pixels, 0 keeping the scene's; a width alone sets the
-// height too (a square image).
+// height by the scene's aspect ratio (rounded, at least 1), and a height alone keeps the scene's width.
 void set_resolution(SceneDesc& scene, int width, int height);
 
 // What the front end calls the job's fields, for its one-line messages.

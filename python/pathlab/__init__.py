@@ -92,24 +92,28 @@ class Render:
 
 
 def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler_params=None, seed=0, threads=0,
-           width=None, height=None, crop=None, pixel_filter="box", variance=False):
+           width=None, height=None, crop=None, pixel_filter="box", variance=False, progress=None):
     """Renders `scene` (a Scene, or a scene file's path) with `algorithm` at `spp` samples per pixel.
 
-    params and sampler_params are dicts of the parameters `pathlab algorithms --params` lists; width (height
-    defaults to it), height and crop ([x0, x1, y0, y1], fractions) override the scene's; pixel_filter "point"
-    sends every camera ray through the pixel centre. variance=True also returns the per-pixel variance of the
-    mean, which only independent samples give (refused otherwise, as on the command line)."""
+    params and sampler_params are dicts of the parameters `pathlab algorithms --params` lists; width, height and
+    crop ([x0, x1, y0, y1], fractions) override the scene's (a width alone keeps the scene's aspect ratio);
+    pixel_filter "point" sends every camera ray through the pixel centre. variance=True also returns the
+    per-pixel variance of the mean, which only independent samples give (refused otherwise, as on the command
+    line). progress: True draws a progress bar on stderr, False none; None (the default) draws it when stderr
+    is a terminal."""
     # numpy values are accepted wherever a number, a bool or a list is (a sweep over 2 ** np.arange(7)).
     spp, params, sampler_params, seed, threads = (_native(x) for x in (spp, params, sampler_params, seed, threads))
-    width, height, crop, variance = (_native(x) for x in (width, height, crop, variance))
+    width, height, crop, variance, progress = (_native(x) for x in (width, height, crop, variance, progress))
     if isinstance(scene, (str, _os.PathLike)):
         scene = Scene.load(_os.fspath(scene))
     if not isinstance(scene, Scene):
         raise ConfigError(f"pathlab.render: scene: expected a pathlab.Scene or a scene file's path, got {scene!r}")
     if not isinstance(variance, bool):
         raise ConfigError(f"pathlab.render: variance: expected True or False, got {variance!r}")
+    if progress is not None and not isinstance(progress, bool):
+        raise ConfigError(f"pathlab.render: progress: expected True, False or None, got {progress!r}")
     return Render(_pathlab.render(scene, algorithm, spp, params, sampler, sampler_params, seed, threads, width,
-                                  height, crop, pixel_filter, variance))
+                                  height, crop, pixel_filter, variance, progress))
 
 
 def _analysis(name):
@@ -140,17 +144,24 @@ class Verdict:
         return f"<pathlab.Verdict {self.verdict} [{self.status}]: {self.what}>"
 
 
+# summary.csv's whole-number columns (its statistics, *_mean and *_ci95, are floats).
+_SUMMARY_INTEGERS = ("point_spp", "trials")
+
+
 class Results:
-    """An experiment's output folder: runs and summary (lists of dicts, numbers as floats), manifest, and
-    check() (the verdicts of `pathlab check`)."""
+    """An experiment's output folder: runs and summary (lists of dicts), manifest, and check() (the verdicts of
+    `pathlab check`). A runs row carries the types its folder's columns.json declares: str for text, int for
+    integer (spp, trial, seed, width, height, counts), float for number; a summary row str for its text
+    columns, int for point_spp and trials, float for the rest. to_pandas() gives either as a DataFrame."""
 
     def __init__(self, folder, complete=None):
         results = _analysis("results")  # the reader pathlab check and plot use
         self.folder = _os.fspath(folder)
         text = results.text_columns(self.folder)
-        self.runs = results.read_table(_os.path.join(self.folder, "runs.csv"), text)
+        integers = results.integer_columns(self.folder)
+        self.runs = results.read_table(_os.path.join(self.folder, "runs.csv"), text, integers)
         summary = _os.path.join(self.folder, "summary.csv")
-        self.summary = results.read_table(summary, text) if _os.path.isfile(summary) else []
+        self.summary = results.read_table(summary, text, _SUMMARY_INTEGERS) if _os.path.isfile(summary) else []
         self.manifest = results.load_json(_os.path.join(self.folder, "manifest.json"))
         self.complete = self.manifest.get("complete", False) if complete is None else complete
 
@@ -168,8 +179,22 @@ class Results:
         self.check_report = buf.getvalue()
         return [Verdict(row) for row in rows]
 
+    def to_pandas(self, table="runs"):
+        """runs (or table="summary") as a pandas DataFrame, columns in the file's order; ConfigError when pandas
+        cannot be imported (it is not a dependency: .runs and .summary are plain lists of dicts)."""
+        if table not in ("runs", "summary"):
+            raise ConfigError(f"pathlab.Results.to_pandas: table: expected \"runs\" or \"summary\", got {table!r}")
+        try:
+            import pandas
+        except ImportError:
+            raise ConfigError("pathlab.Results.to_pandas: pandas cannot be imported (python3-pandas, or pip install"
+                              " pandas); .runs and .summary are lists of dicts") from None
+        rows = getattr(self, table)
+        return pandas.DataFrame(rows, columns=list(rows[0]) if rows else None)
+
     def __repr__(self):
         return f"<pathlab.Results {self.folder}: {len(self.runs)} runs{'' if self.complete else ', incomplete'}>"
+
 
 
 def run_experiment(config, out=None, *, cache=None, fresh=False, threads=None, progress=True):

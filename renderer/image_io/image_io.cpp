@@ -59,9 +59,10 @@ struct ImageModule {
   }
 };
 
-void write_image(const std::filesystem::path& file, const void* pixels, int width, int height, bool uint8) {
+void write_image(const std::filesystem::path& file, const void* pixels, int width, int height, bool uint8,
+                 int channels = 3) {
   char err[512] = {};
-  if (ImageModule::get().write(file.c_str(), pixels, width, height, uint8 ? 1 : 0, err, sizeof err) != 0)
+  if (ImageModule::get().write(file.c_str(), pixels, width, height, channels, uint8 ? 1 : 0, err, sizeof err) != 0)
     throw std::runtime_error(file.string() + ": " + err);
 }
 
@@ -70,8 +71,15 @@ void write_image(const std::filesystem::path& file, const void* pixels, int widt
 void load_image_module() { ImageModule::get(); }
 
 void write_exr(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height) {
-  if (rgb.size() != 3ull * width * height) throw std::invalid_argument(file.string() + ": image size mismatch");
-  write_image(file, rgb.data(), width, height, false);
+  write_exr(file, rgb, width, height, 3);
+}
+
+void write_exr(const std::filesystem::path& file, const std::vector<float>& pixels, int width, int height,
+               int channels) {
+  if (channels != 3 && channels != 4) throw std::invalid_argument(file.string() + ": expected 3 or 4 channels");
+  if (pixels.size() != static_cast<std::size_t>(channels) * width * height)
+    throw std::invalid_argument(file.string() + ": image size mismatch");
+  write_image(file, pixels.data(), width, height, false, channels);
 }
 
 void write_png(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height) {

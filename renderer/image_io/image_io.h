@@ -9,6 +9,9 @@ namespace pathlab {
 
 // Writes linear float RGB (3 channels) as OpenEXR; raises std::runtime_error on failure.
 void write_exr(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height);
+// The same with 3 (RGB) or 4 (RGBA) interleaved channels.
+void write_exr(const std::filesystem::path& file, const std::vector<float>& pixels, int width, int height,
+               int channels);
 // Writes an 8-bit sRGB preview (clamped, no tone mapping beyond exposure 1).
 void write_png(const std::filesystem::path& file, const std::vector<float>& rgb, int width, int height);
 // Reads an RGB(A) float image; returns the first three channels.

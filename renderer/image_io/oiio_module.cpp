@@ -30,13 +30,13 @@ extern "C" {
 
 int pathlab_image_abi_version() { return PATHLAB_IMAGE_ABI_VERSION; }
 
-int pathlab_image_write(const char* path, const void* pixels, int width, int height, int uint8, char* err,
-                        std::size_t errlen) {
+int pathlab_image_write(const char* path, const void* pixels, int width, int height, int channels, int uint8,
+                        char* err, std::size_t errlen) {
   try {
     auto out = OIIO::ImageOutput::create(path);
     if (!out) return fail(err, errlen, std::string("cannot create image writer: ") + OIIO::geterror());
     const OIIO::TypeDesc type = uint8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
-    OIIO::ImageSpec spec(width, height, 3, type);
+    OIIO::ImageSpec spec(width, height, channels, type);
     if (!uint8) {
       spec.attribute("compression", "zip");
       // OIIO stamps the write time unless told otherwise; the time lives in the JSON metadata instead,

@@ -101,6 +101,42 @@ class SameAsTheCommandLine(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             pathlab.write_exr(os.path.join(d, "x.exr"), r.image)
             np.testing.assert_array_equal(pathlab.read_exr(os.path.join(d, "x.exr")), r.image)
+            # An RGBA array is written with its alpha; read_exr gives the first three channels back.
+            rgba = np.concatenate([r.image, np.full(r.image.shape[:2] + (1,), 0.5, np.float32)], axis=2)
+            pathlab.write_exr(os.path.join(d, "a.exr"), rgba)
+            np.testing.assert_array_equal(pathlab.read_exr(os.path.join(d, "a.exr")), r.image)
+            with self.assertRaisesRegex(pathlab.ConfigError, "H x W x 3 .RGB. or H x W x 4 .RGBA. array, got H x W x 2"):
+                pathlab.write_exr(os.path.join(d, "b.exr"), r.image[:, :, :2])
+
+    def test_a_width_alone_keeps_the_scenes_aspect_ratio_as_on_the_command_line(self):
+        veach = os.path.join(ROOT, "configs", "scenes", "veach-mis.json")  # 768 x 512
+        self.assertEqual(pathlab.render(veach, "v1.1", 1, width=48).image.shape[:2], (32, 48))
+        self.assertEqual(pathlab.render(veach, "v1.1", 1, width=48, height=48).image.shape[:2], (48, 48))
+        self.assertEqual(pathlab.render(veach, "v1.1", 1, height=16).image.shape[:2], (16, 768))
+        with tempfile.TemporaryDirectory() as d:
+            subprocess.run([EXE, "render", "--scene", veach, "--algorithm", "v1.1", "--spp", "1", "--width", "48",
+                            "--out", os.path.join(d, "v.exr")], check=True, capture_output=True)
+            self.assertEqual(pathlab.read_exr(os.path.join(d, "v.exr")).shape[:2], (32, 48))
+
+    def test_progress_switches_the_bar(self):
+        import contextlib
+        import io
+        for progress, drawn in ((True, True), (False, False), (None, False)):  # stderr here is not a terminal
+            err = io.StringIO()
+            r, w = os.pipe()
+            saved = os.dup(2)
+            os.dup2(w, 2)
+            try:
+                pathlab.render(BOX, "v1.1", 4, width=16, progress=progress)
+            finally:
+                os.dup2(saved, 2)
+                os.close(w)
+                os.close(saved)
+            with os.fdopen(r) as f:
+                text = f.read()
+            self.assertEqual("render v1.1" in text, drawn, (progress, text))
+        with self.assertRaisesRegex(pathlab.ConfigError, "progress: expected True, False or None"):
+            pathlab.render(BOX, "v1.1", 4, width=16, progress="yes")
 
 
 class BadArguments(unittest.TestCase):
@@ -190,6 +226,34 @@ class Experiments(unittest.TestCase):
             self.assertEqual(len(res.runs), 2 * 2 * 6)
             self.assertEqual({r["algorithm"] for r in res.runs}, {"v0.75", "v1.1"})
             self.assertIsInstance(res.runs[0]["mse"], float)
+            # The types columns.json declares: ints for spp, trial, seed and the counts, str for text.
+            for key in ("spp", "trial", "seed", "width", "samples"):
+                self.assertIs(type(res.runs[0][key]), int, key)
+            self.assertIs(type(res.runs[0]["label"]), str)
+            self.assertIs(type(res.summary[0]["point_spp"]), int)
+            self.assertIs(type(res.summary[0]["trials"]), int)
+            self.assertIs(type(res.summary[0]["mse_mean"]), float)
+            # to_pandas: a DataFrame of the rows when pandas imports (a stand-in here: pandas is not a
+            # dependency), else one line saying so.
+            import sys
+            import types
+            saved = sys.modules.get("pandas")
+            try:
+                sys.modules["pandas"] = None  # import fails
+                with self.assertRaisesRegex(pathlab.ConfigError, "pandas cannot be imported"):
+                    res.to_pandas()
+                fake = types.ModuleType("pandas")
+                fake.DataFrame = lambda rows, columns=None: ("frame", len(rows), columns)
+                sys.modules["pandas"] = fake
+                self.assertEqual(res.to_pandas(), ("frame", len(res.runs), list(res.runs[0])))
+                self.assertEqual(res.to_pandas("summary")[1], len(res.summary))
+                with self.assertRaisesRegex(pathlab.ConfigError, "table: expected"):
+                    res.to_pandas("costs")
+            finally:
+                if saved is None:
+                    sys.modules.pop("pandas", None)
+                else:
+                    sys.modules["pandas"] = saved
             self.assertEqual(len(res.summary), 2 * 2)
             verdicts = res.check()
             cli = subprocess.run([EXE, "check", res.folder, "--markdown", "--include-post-hoc"],
