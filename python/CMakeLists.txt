@@ -28,6 +28,9 @@ set_target_properties(pathlab_python PROPERTIES OUTPUT_NAME _pathlab
 # a direct consumer.
 target_link_libraries(pathlab_python PRIVATE pathlab_renderer pathlab_experiments)
 configure_file(pathlab/__init__.py ${CMAKE_BINARY_DIR}/python/pathlab/__init__.py COPYONLY)
+# Its types: the extension's stub and the marker that the package is typed (PEP 561).
+configure_file(pathlab/_pathlab.pyi ${CMAKE_BINARY_DIR}/python/pathlab/_pathlab.pyi COPYONLY)
+configure_file(pathlab/py.typed ${CMAKE_BINARY_DIR}/python/pathlab/py.typed COPYONLY)
 # Where this build's sources (analysis/, for Results.check) and command are.
 file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/python/pathlab/_build.py
      CONTENT "SOURCE_DIR = \"${CMAKE_SOURCE_DIR}\"\nPATHLAB_EXE = \"$<TARGET_FILE:pathlab>\"\n")

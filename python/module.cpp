@@ -241,19 +241,30 @@ py::array_t<float> read_exr_array(const std::string& path) {
 PYBIND11_MODULE(_pathlab, m) {
   using namespace pathlab;
   m.doc() = "pathlab's renderer and experiment driver (use the pathlab package, not this module)";
-  py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  auto config_error = py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
+  config_error.attr("__doc__") =
+      "Bad input (a malformed scene or experiment, an unknown name, a missing file, a nonsensical number): the "
+      "command line's one-line message, naming the file or argument, the key and what was expected. A ValueError.";
   m.attr("renderer_version") = kRendererVersion;
   m.def("catalog", [] { return to_python(experiments::catalog_json()); });
   m.def(
       "scenes", [](const std::string& dir) { return to_python(experiments::scenes_json(dir, "pathlab.scenes: dir")); },
       py::arg("dir"));
-  py::class_<PyScene>(m, "Scene")
-      .def_static("load", &PyScene::load, py::arg("path"))
-      .def_static("from_dict", &PyScene::from_dict, py::arg("d"), py::arg("base_dir") = ".")
-      .def_property_readonly("width", [](const PyScene& s) { return s.desc.width; })
-      .def_property_readonly("height", [](const PyScene& s) { return s.desc.height; })
-      .def_property_readonly("source", [](const PyScene& s) { return s.source; })
-      .def("describe", [](const PyScene& s) { return to_python(s.document); })
+  py::class_<PyScene>(m, "Scene",
+                      "A scene, loaded and validated (its `extends` resolved): what pathlab.render renders.")
+      .def_static("load", &PyScene::load, py::arg("path"), "The scene file at `path` (JSON, docs/scenes.md).")
+      .def_static("from_dict", &PyScene::from_dict, py::arg("d"), py::arg("base_dir") = ".",
+                  "A scene from a dict in a scene file's format, its relative paths resolved as if it were a file "
+                  "in base_dir.")
+      .def_property_readonly(
+          "width", [](const PyScene& s) { return s.desc.width; }, "The film's width in pixels.")
+      .def_property_readonly(
+          "height", [](const PyScene& s) { return s.desc.height; }, "The film's height in pixels.")
+      .def_property_readonly(
+          "source", [](const PyScene& s) { return s.source; }, "The file it was loaded from.")
+      .def(
+          "describe", [](const PyScene& s) { return to_python(s.document); },
+          "The resolved scene document, as a dict.")
       .def("__repr__", [](const PyScene& s) {
         return "<pathlab.Scene " + s.source + " " + std::to_string(s.desc.width) + "x" + std::to_string(s.desc.height) +
                ">";

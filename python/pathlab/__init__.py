@@ -11,40 +11,59 @@ the registries' facts are those of `pathlab catalog --json`. Bad arguments raise
 ValueError, with the command line's one-line message. Rendering releases the GIL; Ctrl-C stops a render within
 a fraction of a second. docs/python.md has a worked example.
 """
+from __future__ import annotations
+
 import os as _os
 import sys as _sys
+from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence, SupportsFloat, SupportsIndex, Union
 
 from ._pathlab import ConfigError, Scene, read_exr, renderer_version, write_exr  # noqa: F401
 from . import _pathlab
 
 from ._build import PATHLAB_EXE as _EXE, SOURCE_DIR as _REPO
 
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
+
 __all__ = ["ConfigError", "Scene", "Render", "Results", "Verdict", "SCENES", "algorithms", "samplers", "scenes",
            "scene_path", "catalog",
-           "render", "run_experiment", "read_exr", "write_exr", "renderer_version"]
+           "render", "run_experiment", "read_exr", "write_exr", "renderer_version", "__version__"]
+
+# The renderer's version: it changes whenever rendered values do (CHANGELOG.md).
+__version__: str = renderer_version
+ConfigError.__module__ = "pathlab"  # raised as pathlab.ConfigError, the name users catch it by
+Scene.__module__ = "pathlab"
+
+# A path as the functions take it; a number as they take it (numpy's scalars included).
+_Path = Union[str, "_os.PathLike[str]"]
+_Int = SupportsIndex
+_Number = Union[SupportsFloat, SupportsIndex]
 
 
-def catalog():
+def catalog() -> dict[str, Any]:
     """Every fact `pathlab catalog --json` prints: algorithms, samplers, pixel groups, check defaults, columns."""
     return _pathlab.catalog()
 
 
-def algorithms():
+def algorithms() -> list[dict[str, Any]]:
     """The registered algorithms: [{name, description, unbiased, samples_lights, light_tracing, required,
     params}], params with every default filled in (a required one shown as "required")."""
-    return _pathlab.catalog()["algorithms"]
+    out: list[dict[str, Any]] = _pathlab.catalog()["algorithms"]
+    return out
 
 
-def samplers():
+def samplers() -> list[dict[str, Any]]:
     """The registered samplers: [{name, description, independent, independent_pixels}]."""
-    return _pathlab.catalog()["samplers"]
+    out: list[dict[str, Any]] = _pathlab.catalog()["samplers"]
+    return out
 
 
 # The bundled scenes' folder, an absolute path, so that a script finds them from any working directory.
-SCENES = _os.path.join(_REPO, "configs", "scenes")
+SCENES: str = _os.path.join(_REPO, "configs", "scenes")
 
 
-def scene_path(name):
+def scene_path(name: str) -> str:
     """The bundled scene file called `name` (cornell-box, veach-mis, ...), an absolute path; ConfigError naming
     the scenes there when there is none."""
     path = _os.path.join(SCENES, f"{name}.json")
@@ -54,13 +73,13 @@ def scene_path(name):
     return path
 
 
-def scenes(dir=SCENES):
+def scenes(dir: _Path = SCENES) -> list[dict[str, Any]]:
     """The scene files of a folder (default: the bundled ones, SCENES): [{name, path, width, height, purpose}],
     by name."""
     return _pathlab.scenes(_os.fspath(dir))
 
 
-def _native(value):
+def _native(value: Any) -> Any:
     """numpy scalars and arrays as the Python values they hold (np.int64(16) is 16, np.bool_(True) is True, an
     array is a nested list), inside dicts, lists and tuples too; anything else unchanged. numpy is looked up,
     not imported: without it nothing can be a numpy value."""
@@ -82,17 +101,27 @@ class Render:
     """One render's outputs: image (H x W x 3 float32), variance (the same, or None), layers ({name: image}),
     stats (rays by kind, path lengths, times), params (the algorithm's effective parameters), sampler."""
 
-    def __init__(self, d):
+    image: npt.NDArray[np.float32]
+    variance: Optional[npt.NDArray[np.float32]]
+    layers: dict[str, npt.NDArray[np.float32]]
+    stats: dict[str, Any]
+    params: dict[str, Any]
+    sampler: dict[str, Any]
+
+    def __init__(self, d: dict[str, Any]) -> None:
         self.image, self.variance, self.layers = d["image"], d["variance"], d["layers"]
         self.stats, self.params, self.sampler = d["stats"], d["params"], d["sampler"]
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         h, w, _ = self.image.shape
         return f"<pathlab.Render {w}x{h}, {self.stats.get('samples', '?')} samples>"
 
 
-def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler_params=None, seed=0, threads=0,
-           width=None, height=None, crop=None, pixel_filter="box", variance=False, progress=None):
+def render(scene: Union[Scene, _Path], algorithm: str, spp: _Int, *, params: Optional[Mapping[str, Any]] = None,
+           sampler: str = "independent", sampler_params: Optional[Mapping[str, Any]] = None, seed: _Int = 0,
+           threads: _Int = 0, width: Optional[_Int] = None, height: Optional[_Int] = None,
+           crop: Optional[Sequence[_Number]] = None, pixel_filter: str = "box", variance: Any = False,
+           progress: Optional[bool] = None) -> Render:
     """Renders `scene` (a Scene, or a scene file's path) with `algorithm` at `spp` samples per pixel.
 
     params and sampler_params are dicts of the parameters `pathlab algorithms --params` lists; width, height and
@@ -116,7 +145,7 @@ def render(scene, algorithm, spp, *, params=None, sampler="independent", sampler
                                   height, crop, pixel_filter, variance, progress))
 
 
-def _analysis(name):
+def _analysis(name: str) -> Any:
     """A module of the source tree's analysis package (the code behind `pathlab check`, `plot`, ...)."""
     import importlib
     if _REPO not in _sys.path:
@@ -132,7 +161,20 @@ class Verdict:
     Bonferroni for the unbiasedness nulls), p_raw, verdict ("holds", "FAILED", "uninformative", "duplicate") and
     holds."""
 
-    def __init__(self, row):
+    scene: str
+    expectation: dict[str, Any]
+    status: str
+    what: str
+    statistic: Optional[str]
+    value: Optional[float]
+    interval: tuple[Optional[float], Optional[float]]
+    effect: str
+    p: float
+    p_raw: float
+    verdict: str
+    holds: bool
+
+    def __init__(self, row: Any) -> None:
         t = row.test
         self.scene, self.expectation, self.status, self.what = t.scene, t.expectation, row.status, row.what
         self.statistic, self.value, lo, hi = t.estimate or (None, None, None, None)
@@ -140,7 +182,7 @@ class Verdict:
         self.effect, self.p, self.p_raw, self.verdict = row.effect, row.p_adjusted, row.p, row.verdict
         self.holds = row.verdict == "holds"
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"<pathlab.Verdict {self.verdict} [{self.status}]: {self.what}>"
 
 
@@ -154,7 +196,14 @@ class Results:
     integer (spp, trial, seed, width, height, counts), float for number; a summary row str for its text
     columns, int for point_spp and trials, float for the rest. to_pandas() gives either as a DataFrame."""
 
-    def __init__(self, folder, complete=None):
+    folder: str
+    runs: list[dict[str, Any]]
+    summary: list[dict[str, Any]]
+    manifest: dict[str, Any]
+    complete: bool
+    check_report: str
+
+    def __init__(self, folder: _Path, complete: Optional[bool] = None) -> None:
         results = _analysis("results")  # the reader pathlab check and plot use
         self.folder = _os.fspath(folder)
         text = results.text_columns(self.folder)
@@ -165,7 +214,7 @@ class Results:
         self.manifest = results.load_json(_os.path.join(self.folder, "manifest.json"))
         self.complete = self.manifest.get("complete", False) if complete is None else complete
 
-    def check(self, include_post_hoc=False):
+    def check(self, include_post_hoc: bool = False) -> list[Verdict]:
         """The check's verdicts, as `pathlab check DIR` computes them (its report goes to a string, not stdout)."""
         import contextlib
         import io
@@ -179,37 +228,39 @@ class Results:
         self.check_report = buf.getvalue()
         return [Verdict(row) for row in rows]
 
-    def to_pandas(self, table="runs"):
+    def to_pandas(self, table: str = "runs") -> Any:
         """runs (or table="summary") as a pandas DataFrame, columns in the file's order; ConfigError when pandas
         cannot be imported (it is not a dependency: .runs and .summary are plain lists of dicts)."""
         if table not in ("runs", "summary"):
             raise ConfigError(f"pathlab.Results.to_pandas: table: expected \"runs\" or \"summary\", got {table!r}")
+        import importlib
         try:
-            import pandas
+            pandas = importlib.import_module("pandas")
         except ImportError:
             raise ConfigError("pathlab.Results.to_pandas: pandas cannot be imported (python3-pandas, or pip install"
                               " pandas); .runs and .summary are lists of dicts") from None
         rows = getattr(self, table)
         return pandas.DataFrame(rows, columns=list(rows[0]) if rows else None)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"<pathlab.Results {self.folder}: {len(self.runs)} runs{'' if self.complete else ', incomplete'}>"
 
 
-
-def run_experiment(config, out=None, *, cache=None, fresh=False, threads=None, progress=True):
+def run_experiment(config: Union[_Path, Mapping[str, Any]], out: Optional[_Path] = None, *,
+                   cache: Optional[_Path] = None, fresh: bool = False, threads: Optional[_Int] = None,
+                   progress: bool = True) -> Results:
     """Runs an experiment (a config file's path, or a dict in that file's format whose relative scene paths are
     relative to the current folder; its name defaults to out's folder name) into `out` (default
     results/<name>) and returns its Results. Finished runs
     are reused unless fresh; Ctrl-C abandons the run in progress (nothing of it is written) and keeps the
     finished ones."""
-    config, threads = _native(config), _native(threads)
-    if isinstance(config, dict):
+    doc: Any = _native(config)
+    if isinstance(doc, dict):
         config_file = _os.path.join(_os.getcwd(), "<dict>.json")
-        if "name" not in config:  # a file's name defaults to its stem; a dict's to the output folder's name
-            config = {**config, "name": _os.path.basename(_os.path.normpath(_os.fspath(out))) if out else "python"}
+        if "name" not in doc:  # a file's name defaults to its stem; a dict's to the output folder's name
+            doc = {**doc, "name": _os.path.basename(_os.path.normpath(_os.fspath(out))) if out else "python"}
     else:
-        config, config_file = _os.fspath(config), ""
-    r = _pathlab.run_experiment(config, config_file, _os.fspath(out) if out else "",
-                                _os.fspath(cache) if cache else "", fresh, threads, progress)
+        doc, config_file = _os.fspath(doc), ""
+    r = _pathlab.run_experiment(doc, config_file, _os.fspath(out) if out else "",
+                                _os.fspath(cache) if cache else "", fresh, _native(threads), progress)
     return Results(r["out"], r["complete"])

@@ -5,7 +5,9 @@ Run by ctest with PYTHONPATH=BUILD/python and PATHLAB_EXE=BUILD/bin/pathlab. Wha
   - the thread count changes no pixel;
   - each kind of bad argument raises pathlab.ConfigError (a ValueError) with one line naming the argument;
   - Ctrl-C (SIGINT) stops a render within 0.2 s;
-  - 100 renders of 128 x 128 in one process grow the resident set by less than 5 MB.
+  - 100 renders of 128 x 128 in one process grow the resident set by less than 5 MB;
+  - docs/python.md's worked example runs from a folder outside the clone, and passes mypy --strict with the
+    package's types, whose extension stub passes stubtest.
 """
 import os
 import signal
@@ -137,6 +139,54 @@ class SameAsTheCommandLine(unittest.TestCase):
             self.assertEqual("render v1.1" in text, drawn, (progress, text))
         with self.assertRaisesRegex(pathlab.ConfigError, "progress: expected True, False or None"):
             pathlab.render(BOX, "v1.1", 4, width=16, progress="yes")
+
+
+class TypesAndTheWorkedExample(unittest.TestCase):
+    """docs/python.md's worked example, run as a user would from a folder of their own, and the package's types."""
+
+    def example(self, folder):
+        with open(os.path.join(ROOT, "docs", "python.md")) as f:
+            doc = f.read()
+        start = doc.index("```python\n", doc.index("## A worked example")) + len("```python\n")
+        path = os.path.join(folder, "example.py")
+        with open(path, "w") as f:
+            f.write(doc[start:doc.index("```", start)])
+        return path
+
+    def test_the_worked_example_runs_from_a_folder_outside_the_clone(self):
+        with tempfile.TemporaryDirectory() as d:
+            self.example(d)
+            r = subprocess.run(["/usr/bin/python3", "example.py"], cwd=d, capture_output=True, text=True, timeout=300)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(len([l for l in r.stdout.splitlines() if "RMSE at 64 spp" in l]), 2, r.stdout)
+            self.assertTrue(os.path.isfile(os.path.join(d, "rmse.png")))
+
+    def test_the_names_users_see(self):
+        self.assertEqual(pathlab.__version__, pathlab.renderer_version)
+        self.assertEqual(f"{pathlab.ConfigError.__module__}.{pathlab.ConfigError.__name__}", "pathlab.ConfigError")
+        for documented in (pathlab.ConfigError, pathlab.Scene, pathlab.Scene.width, pathlab.Scene.height,
+                           pathlab.Scene.load, pathlab.render, pathlab.Results.to_pandas):
+            self.assertTrue((documented.__doc__ or "").strip(), documented)
+
+    def test_the_stubs_pass_mypy_strict_and_stubtest(self):
+        try:
+            import mypy  # noqa: F401  (Debian's python3-mypy; ./pathlab test installs it)
+        except ImportError:
+            self.skipTest("mypy is not installed (python3-mypy)")
+        env = dict(os.environ, MYPYPATH=os.environ.get("PYTHONPATH", ""))
+        with tempfile.TemporaryDirectory() as d:
+            self.example(d)
+            with open(os.path.join(d, "mypy.ini"), "w") as f:
+                f.write("[mypy]\nstrict = True\ncache_dir = /dev/null\n\n[mypy-matplotlib.*]\n"
+                        "ignore_missing_imports = True\n")
+            # The example imports pathlab from MYPYPATH, so its types are checked strictly too.
+            r = subprocess.run(["/usr/bin/python3", "-m", "mypy", "--config-file", "mypy.ini", "example.py"], cwd=d,
+                               env=env, capture_output=True, text=True, timeout=600)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            r = subprocess.run(["/usr/bin/python3", "-m", "mypy.stubtest", "pathlab._pathlab", "--allowlist",
+                                os.path.join(ROOT, "python", "stubtest-allowlist.txt")], cwd=d, env=env,
+                               capture_output=True, text=True, timeout=600)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
 
 
 class BadArguments(unittest.TestCase):
