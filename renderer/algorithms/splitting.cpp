@@ -200,7 +200,11 @@ void SplittingRecords::clear() {
 // ---- the state of an iteration
 
 namespace {
-constexpr int kOutliers = 10;  // the authors' image statistics leave out the 10 largest squared errors
+// The authors' image statistics leave out the 10 largest squared errors of each pass of one sample per pixel
+// over their 1280 x 720 images: this share of the samples. A fixed 10 would, at 64 x 64 and a few samples
+// per pixel, leave out most of a heavy-tailed scene's error and so split far past the optimum.
+constexpr double kOutlierShare = 10.0 / (1280.0 * 720.0);
+constexpr std::size_t kOutliers = 256;  // the most left out (the share of 23.6 million samples)
 constexpr float kNormOffset = 0.01f;
 }  // namespace
 
@@ -229,12 +233,12 @@ SplittingState::SplittingState(const Scene& scene, const SplittingParams& p, con
       for (int c = 0; c < 3; ++c) m_estimate[q][c] = static_cast<float>(m_sum[q][c] / m_count[q]);
   // sqrt(C_I / V_I) from the previous iteration's samples, its largest errors left out.
   double error2 = previous->m_error2, cost = previous->m_cost, samples = previous->m_samples;
-  if (samples > 2.0 * kOutliers)
-    for (const auto& [e, c] : previous->m_outliers) {
-      error2 -= e;
-      cost -= c;
-      samples -= 1.0;
-    }
+  const auto left_out = std::min(previous->m_outliers.size(), static_cast<std::size_t>(kOutlierShare * samples));
+  for (std::size_t i = 0; i < left_out; ++i) {
+    error2 -= previous->m_outliers[i].first;
+    cost -= previous->m_outliers[i].second;
+    samples -= 1.0;
+  }
   if (samples > 0.0 && error2 > 0.0 && cost > 0.0) m_image_factor = static_cast<float>(std::sqrt(cost / error2));
 }
 
