@@ -215,8 +215,7 @@ SplittingState::SplittingState(const Scene& scene, const SplittingParams& p, con
                                         static_cast<std::size_t>(p.memory_mb * 1024.0 * 1024.0))),
       m_active(setup.iteration >= p.pretraining),
       m_recording(!setup.last),
-      m_estimated(previous != nullptr),
-      m_iteration(setup.iteration) {
+      m_estimated(previous != nullptr) {
   const std::size_t n = setup.film_pixels;
   m_estimate.assign(n, Color::Zero());
   m_sum.assign(n, {0.0, 0.0, 0.0});

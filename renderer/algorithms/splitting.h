@@ -194,7 +194,6 @@ class SplittingState {
   std::vector<std::uint32_t> m_count;
   double m_error2 = 0.0, m_cost = 0.0, m_samples = 0.0;
   std::vector<std::pair<float, float>> m_outliers;  // the largest (error2, cost), descending
-  int m_iteration;
 };
 
 // One camera sample's access to the state: its pixel's normalisation (1 / (I + 0.01), or 1 for the
