@@ -77,7 +77,8 @@ json scenes_json(const std::string& dir, const std::string& key) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().extension() == ".json") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
+  // By name (the file's stem: "cornell-many-lights" before "cornell-many-lights-1024").
+  std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) { return a.stem() < b.stem(); });
   json out = json::array();
   for (const auto& f : files) {
     const SceneDesc d = load_scene_desc(f);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates the scene previews of results/scenes/ (docs/scenes.md): every scene with v1.1 at 256 x 256
-# (veach-mis at 384 x 256), and the caustic study of cornell-mirror: a high-spp reference and every
+# (veach-mis at 384 x 256, corridor-lights at 512 x 256), and the caustic study of cornell-mirror: a high-spp reference and every
 # algorithm at 16 spp. Usage: experiments/render_previews.sh [path/to/pathlab]
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -13,6 +13,7 @@ for scene in configs/scenes/*.json; do
   name=$(basename "$scene" .json)
   size=(--width 256 --height 256)
   [ "$name" = veach-mis ] && size=(--width 384 --height 256)
+  [ "$name" = corridor-lights ] && size=(--width 512 --height 256)
   "$bin" render --scene "$scene" --algorithm v1.1 --spp 1024 --seed 1 "${size[@]}" --out "$tmp/$name.exr"
   cp "$tmp/$name.png" "$out/$name.png"
 done

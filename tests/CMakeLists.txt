@@ -139,6 +139,9 @@ add_test(NAME docs.figures COMMAND /usr/bin/python3 tests/docs/figures_test.py $
 # The record `pathlab render` writes (FILE.json) has exactly the keys of its table in docs/render-files.md.
 add_test(NAME docs.render_record COMMAND /usr/bin/python3 tests/docs/render_record_test.py ${CMAKE_SOURCE_DIR}
          $<TARGET_FILE:pathlab> WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# The scene files a script writes are its output (tests/docs/scene_scripts_test.py).
+add_test(NAME docs.scene_scripts COMMAND /usr/bin/python3 tests/docs/scene_scripts_test.py ${CMAKE_SOURCE_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 # No link of the docs, the results READMEs or a scene's comment leaves the repository.
 add_test(NAME docs.links COMMAND /usr/bin/python3 tests/docs/links_test.py ${CMAKE_SOURCE_DIR}
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
