@@ -124,7 +124,9 @@ void add_render_command(CLI::App& app) {
   render_cmd->add_option("--pixel-filter", o->pixel_filter,
                          "box (default: jittered over the pixel) or point (pixel centres)");
   render_cmd->add_option("--width", o->width, "Image width (default: the scene's)");
-  render_cmd->add_option("--height", o->height, "Image height (default: the scene's, or with --width alone the width at the scene's aspect ratio)");
+  render_cmd->add_option(
+      "--height", o->height,
+      "Image height (default: the scene's, or with --width alone the width at the scene's aspect ratio)");
   render_cmd
       ->add_option("--crop", o->crop,
                    "Render only this window: x0,x1,y0,y1 as fractions of the image (default: the scene's)")

@@ -639,7 +639,8 @@ std::string ears_md(const BenchOptions& o, const BenchResults& res) {
   std::ostringstream md;
   md << "\nv1.1 with rr = ears (default keys) against " << o.algorithm << ", timed the same way: its last iteration at "
      << e.last * 1e-6 << " million samples/s, its training iterations at " << e.training * 1e-6
-     << " million (best of each), " << e.rays_per_sample << " rays per sample over the whole render; the cache's rebuilds "
+     << " million (best of each), " << e.rays_per_sample
+     << " rays per sample over the whole render; the cache's rebuilds "
      << "take " << e.prepare_share << " of the training time. Per repetition, over " << o.algorithm
      << "'s samples/s: last iteration " << median_of_sorted(e.last_ratios) << " [" << e.last_ratios.front() << ", "
      << e.last_ratios.back() << "], training " << median_of_sorted(e.training_ratios) << " ["

@@ -96,8 +96,7 @@ const std::vector<Column>& run_columns() {
 json columns_json() {
   json out = json::array();
   for (const auto& c : run_columns())
-    out.push_back(
-        {{"name", c.name}, {"meaning", c.meaning}, {"kind", kind_name(c.kind)}});
+    out.push_back({{"name", c.name}, {"meaning", c.meaning}, {"kind", kind_name(c.kind)}});
   return out;
 }
 

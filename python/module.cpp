@@ -161,8 +161,8 @@ py::object py_render(const PyScene& scene, const py::object& algorithm, const py
 
   std::atomic<bool> cancel{false};
   // progress: True, False, or None for a bar only when stderr is a terminal.
-  ProgressBar bar("render " + job.algorithm, progress.is_none() ? ProgressBar::stderr_is_terminal()
-                                                                : progress.cast<bool>());
+  ProgressBar bar("render " + job.algorithm,
+                  progress.is_none() ? ProgressBar::stderr_is_terminal() : progress.cast<bool>());
   RenderedImage out = run_interruptibly<RenderedImage>(cancel, [&] {
     return render_job(
         job, *made, [&](double f) { bar.update(f); }, &cancel);
@@ -263,8 +263,7 @@ PYBIND11_MODULE(_pathlab, m) {
       .def_property_readonly(
           "source", [](const PyScene& s) { return s.source; }, "The file it was loaded from.")
       .def(
-          "describe", [](const PyScene& s) { return to_python(s.document); },
-          "The resolved scene document, as a dict.")
+          "describe", [](const PyScene& s) { return to_python(s.document); }, "The resolved scene document, as a dict.")
       .def("__repr__", [](const PyScene& s) {
         return "<pathlab.Scene " + s.source + " " + std::to_string(s.desc.width) + "x" + std::to_string(s.desc.height) +
                ">";

@@ -308,7 +308,7 @@ std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& 
   SplatMerger merger(film, st.layers, n_layers);
   std::atomic<int> next_tile{0};
   PathCounters pass_counters;
-  setup = {st.seed,         st.first_sample, st.spp,    film.pixel_count(), static_cast<std::size_t>(w),
+  setup = {st.seed,         st.first_sample, st.spp,        film.pixel_count(), static_cast<std::size_t>(w),
            setup.iteration, setup.last,      setup.previous};
   std::unique_ptr<RenderPass> pass = prepare_pass(arena, scene, algorithm, setup, pass_counters, prepare_seconds);
   RecordMerger records(pass.get(), tiles);

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 
-
 namespace pathlab::algorithms {
 
 std::optional<SplittingParams> SplittingParams::read(JsonReader& r, const Roulette& rr, bool iteration_keys) {
@@ -24,8 +23,7 @@ std::optional<SplittingParams> SplittingParams::read(JsonReader& r, const Roulet
   p.pretraining = static_cast<int>(r.integer("pretraining", p.pretraining, 0, 31));
   p.leaf_samples = r.in_range("rr_leaf_samples", p.leaf_samples, 1.0, 1e12);
   p.memory_mb = r.in_range("rr_memory_mb", p.memory_mb, 0.1, 4096.0);
-  p.relative = p.method == Method::Adrrs ||
-               r.choice("rr_error", "absolute", {"absolute", "relative"}) == "relative";
+  p.relative = p.method == Method::Adrrs || r.choice("rr_error", "absolute", {"absolute", "relative"}) == "relative";
   if (p.method == Method::Adrrs && r.has("rr_error"))
     r.fail("rr_error", "expected no \"rr_error\" with \"rr\" \"adrrs\" (its weight window is relative to the pixel)");
   if (iteration_keys) {
@@ -316,8 +314,8 @@ void record_sample(const SplittingPath& path, std::size_t pixel, const Color& L,
   if (!path.records || !is_finite(L)) return;
   // The relative (or absolute) squared error against the pixel estimate; none in the first iteration.
   const Color e = (L - path.state->pixel_estimate(pixel)) * path.inv_norm;
-  path.records->samples.push_back(
-      {static_cast<std::uint32_t>(pixel), L, path.state->estimated() ? (e * e).mean() : -1.0f, static_cast<float>(cost)});
+  path.records->samples.push_back({static_cast<std::uint32_t>(pixel), L,
+                                   path.state->estimated() ? (e * e).mean() : -1.0f, static_cast<float>(cost)});
 }
 
 double predicted_inverse_variance_weight(const Film* previous, std::uint32_t previous_spp, std::uint32_t spp,

@@ -71,17 +71,16 @@ class V11Shared final : public FirstHitAlgorithm<V11Shared, V11Params> {
 
   // With a learnt roulette: L_r(x) as the mean of N estimates over n (splitting.h), each the one above with
   // the learnt choice at y in place of the roulette.
-  Color split_radiance_est(PathContext& ctx, const SplittingPath& path, const ShadingPoint& x, const Vec3& d,
-                           int depth, const Color& beta) const {
-    return split_reflected(ctx, *m_p.splitting, m_p.rr, path, x.hit.p, d, x.material->is_delta(), depth, beta,
-                           [&](const Color& beta_i) {
-                             return shade(ctx, x, [&](const DirectionSample& b, const std::optional<SurfaceHit>& y) {
-                               if (!y) return Color(Color::Zero());
-                               const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);
-                               return Color(b.weight *
-                                            split_radiance_est(ctx, path, ys, b.wi, depth + 1, beta_i * b.weight));
-                             });
-                           });
+  Color split_radiance_est(PathContext& ctx, const SplittingPath& path, const ShadingPoint& x, const Vec3& d, int depth,
+                           const Color& beta) const {
+    return split_reflected(
+        ctx, *m_p.splitting, m_p.rr, path, x.hit.p, d, x.material->is_delta(), depth, beta, [&](const Color& beta_i) {
+          return shade(ctx, x, [&](const DirectionSample& b, const std::optional<SurfaceHit>& y) {
+            if (!y) return Color(Color::Zero());
+            const ShadingPoint ys = make_shading_point(ctx.scene, *y, -b.wi);
+            return Color(b.weight * split_radiance_est(ctx, path, ys, b.wi, depth + 1, beta_i * b.weight));
+          });
+        });
   }
 
   std::unique_ptr<RenderPass> prepare(const Scene& scene, const PassSetup& setup, PathCounters&) const override {
@@ -99,10 +98,9 @@ class V11Shared final : public FirstHitAlgorithm<V11Shared, V11Params> {
     if (!m_p.splitting) return FirstHitAlgorithm::radiance(camera, scene, sampler, counters, sink);
     PathContext ctx{scene, sampler, counters, m_p.light};
     const auto* pass = static_cast<const SplittingPass*>(camera.pass);
-    const SplittingPath path =
-        splitting_path(*m_p.splitting, pass ? &pass->state() : nullptr,
-                       camera.record ? &static_cast<SplittingTileRecord*>(camera.record)->records : nullptr,
-                       camera.pixel);
+    const SplittingPath path = splitting_path(
+        *m_p.splitting, pass ? &pass->state() : nullptr,
+        camera.record ? &static_cast<SplittingTileRecord*>(camera.record)->records : nullptr, camera.pixel);
     const std::uint64_t before = estimate_cost(counters);
     const auto& hit = camera_hit(ctx, camera);
     const Vec3& d = camera.ray.d;

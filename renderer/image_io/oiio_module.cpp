@@ -30,8 +30,8 @@ extern "C" {
 
 int pathlab_image_abi_version() { return PATHLAB_IMAGE_ABI_VERSION; }
 
-int pathlab_image_write(const char* path, const void* pixels, int width, int height, int channels, int uint8,
-                        char* err, std::size_t errlen) {
+int pathlab_image_write(const char* path, const void* pixels, int width, int height, int channels, int uint8, char* err,
+                        std::size_t errlen) {
   try {
     auto out = OIIO::ImageOutput::create(path);
     if (!out) return fail(err, errlen, std::string("cannot create image writer: ") + OIIO::geterror());

@@ -322,8 +322,8 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     PathContext ctx{scene, sampler, counters, m_p.mis.light};
     const auto* pass = static_cast<const GuidedPass*>(camera.pass);
     auto* records = static_cast<GuideRecords*>(camera.record);
-    Guide guide{pass ? &pass->tree() : nullptr, records, pass && m_p.adrrs ? pass->pixel_estimate(camera.pixel) : 0.0f,
-                {}};
+    Guide guide{
+        pass ? &pass->tree() : nullptr, records, pass && m_p.adrrs ? pass->pixel_estimate(camera.pixel) : 0.0f, {}};
     if (m_p.learnt_rr)
       guide.split = splitting_path(*m_p.learnt_rr, pass ? pass->split() : nullptr, records ? &records->split : nullptr,
                                    camera.pixel);
@@ -373,8 +373,8 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     float survival = 0.0f;
     std::optional<std::uint32_t> training = std::nullopt;
   };
-  Continuation continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Vec3& d,
-                            const Color& beta, int depth, std::optional<Located>& at_y) const {
+  Continuation continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Vec3& d, const Color& beta,
+                            int depth, std::optional<Located>& at_y) const {
     if (m_p.learnt_rr) return learnt_continuation(ctx, guide, y, d, beta, depth);
     if (m_p.adrrs)
       if (const auto c = adrrs_decision(ctx, guide, y, beta, depth, at_y)) return *c;

@@ -2,13 +2,14 @@
 // rounding of the splitting factor, the factor's formula, the cache's moments and memory bound, that both
 // methods are unbiased given what they learnt (200 renders of the furnace and the box), that they do not
 // depend on the thread count, and their bad input.
+#include "algorithms/splitting.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <pcg_random.hpp>
 #include <random>
 
-#include "algorithms/splitting.h"
 #include "scene_loader.h"
 #include "test_util.h"
 
@@ -69,16 +70,20 @@ TEST(Splitting, TheFactorIsThePapersFormula) {
   SplittingCache::Learnt l;
   l.lr = Color(0.5f, 0.5f, 0.5f);
   l.weight = 1.0f;
-  const auto adrrs_n = [&](float t) { return *algorithms::learnt_splitting_factor(adrrs, l, Color::Constant(t), 1.0f); };
-  EXPECT_FLOAT_EQ(adrrs_n(0.2f), 3.0f * 0.1f);          // s = 0.1 below 1/3: roulette, n = 3 s
-  EXPECT_FLOAT_EQ(adrrs_n(1.0f), 1.0f);                 // s = 0.5 within the window
-  EXPECT_FLOAT_EQ(adrrs_n(3.0f), 1.0f);                 // s = 1.5, still below 5/3
-  EXPECT_FLOAT_EQ(adrrs_n(8.0f), 4.0f * 3.0f / 5.0f);   // s = 4 above 5/3: split into 3 s / 5
-  EXPECT_FLOAT_EQ(adrrs_n(1e-4f), 0.05f);               // clamped below
-  EXPECT_FLOAT_EQ(adrrs_n(1e4f), 20.0f);                // and above
-  l.factor_r = Color::Constant(0.04f);  // second moment / cost
-  l.factor_s = Color::Constant(0.01f);  // variance / cost
-  const auto ears_n = [&](float t, float f) { return *algorithms::learnt_splitting_factor(ears, l, Color::Constant(t), f); };
+  const auto adrrs_n = [&](float t) {
+    return *algorithms::learnt_splitting_factor(adrrs, l, Color::Constant(t), 1.0f);
+  };
+  EXPECT_FLOAT_EQ(adrrs_n(0.2f), 3.0f * 0.1f);         // s = 0.1 below 1/3: roulette, n = 3 s
+  EXPECT_FLOAT_EQ(adrrs_n(1.0f), 1.0f);                // s = 0.5 within the window
+  EXPECT_FLOAT_EQ(adrrs_n(3.0f), 1.0f);                // s = 1.5, still below 5/3
+  EXPECT_FLOAT_EQ(adrrs_n(8.0f), 4.0f * 3.0f / 5.0f);  // s = 4 above 5/3: split into 3 s / 5
+  EXPECT_FLOAT_EQ(adrrs_n(1e-4f), 0.05f);              // clamped below
+  EXPECT_FLOAT_EQ(adrrs_n(1e4f), 20.0f);               // and above
+  l.factor_r = Color::Constant(0.04f);                 // second moment / cost
+  l.factor_s = Color::Constant(0.01f);                 // variance / cost
+  const auto ears_n = [&](float t, float f) {
+    return *algorithms::learnt_splitting_factor(ears, l, Color::Constant(t), f);
+  };
   EXPECT_FLOAT_EQ(ears_n(1.0f, 2.0f), 0.2f * 2.0f);    // r = 0.4: roulette by the second moment
   EXPECT_FLOAT_EQ(ears_n(1.0f, 7.0f), 1.0f);           // r = 1.4 splits, s = 0.7 does not: n = 1
   EXPECT_FLOAT_EQ(ears_n(1.0f, 30.0f), 0.1f * 30.0f);  // both split: the variance's n = 3
@@ -226,9 +231,9 @@ TEST(Splitting, BadInputNamesTheKey) {
   rejects("v1.1", {{"rr", "ears"}, {"combine", "mean"}}, "combine");
   rejects("guided", {{"rr", "ears"}, {"splitting", "adrrs"}}, "splitting");
   rejects("guided", {{"rr", "adrrs"}, {"rr_depth", -1}}, "rr_depth");
-  EXPECT_EQ(Algorithms::make("guided", {{"rr", "ears"}, {"combine", "inverse_variance"}}, "test.json")
-                ->describe()["combine"],
-            "inverse_variance");
+  EXPECT_EQ(
+      Algorithms::make("guided", {{"rr", "ears"}, {"combine", "inverse_variance"}}, "test.json")->describe()["combine"],
+      "inverse_variance");
   // v1.1 at its defaults describes itself as before (earlier runs keep their fingerprints); learnt, it learns.
   const auto plain = Algorithms::make("v1.1", json::object(), "test.json");
   EXPECT_FALSE(plain->describe().contains("rr_depth"));
