@@ -167,27 +167,32 @@ INSTANTIATE_TEST_SUITE_P(Strategies, LightSelectionTest, ::testing::ValuesIn(kSe
                          [](const auto& info) { return name_of(info.param); });
 
 // Where the BVH gives a light probability 0, no point of it lights the receiving side: each is behind the
-// point (its back side toward it) or below the point's horizon.
+// point (its back side toward it) or below the point's horizon. Over random points and normals in the scene's
+// box, on the 64- and 1024-light boxes and the 1024-light corridor.
 TEST(LightBvh, ALightNeverChosenCannotLightThePoint) {
-  const Scene& scene = many_lights();
-  const LightSet& lights = scene.light_set();
-  Rng rng(29, 0, 0);
-  int zero = 0;
-  for (int i = 0; i < 3000; ++i) {
-    const Vec3 p(556 * rng.next_1d(), 548 * rng.next_1d(), 559 * rng.next_1d());
-    const Vec3 n = sample_uniform_sphere(rng.next_2d());
-    for (std::uint32_t li = 0; li < lights.lights().size(); ++li) {
-      if (lights.selection_pmf(li, LightSelection::Bvh, p, n) > 0.0f) continue;
-      ++zero;
-      const Light& l = lights.lights()[li];
-      for (int k = 0; k < 16; ++k) {
-        const Vec3 y = l.a + rng.next_1d() * l.e1 + rng.next_1d() * l.e2;
-        const bool emits_toward_p = l.n.dot(p - y) > 0.0f, above_horizon = n.dot(y - p) > 0.0f;
-        ASSERT_FALSE(emits_toward_p && above_horizon) << "light " << li << " at " << p.transpose();
+  for (const auto& [name, points] : {std::pair{"cornell-many-lights", 3000}, std::pair{"cornell-many-lights-1024", 200},
+                                     std::pair{"corridor-lights", 200}}) {
+    const Scene scene(load_scene_desc(test::kSourceDir + "/configs/scenes/" + name + ".json"));
+    const LightSet& lights = scene.light_set();
+    const Vec3 lo = scene.bounds_lower(), extent = scene.bounds_upper() - lo;
+    Rng rng(29, 0, 0);
+    int zero = 0;
+    for (int i = 0; i < points; ++i) {
+      const Vec3 p = lo + Vec3(rng.next_1d(), rng.next_1d(), rng.next_1d()).cwiseProduct(extent);
+      const Vec3 n = sample_uniform_sphere(rng.next_2d());
+      for (std::uint32_t li = 0; li < lights.lights().size(); ++li) {
+        if (lights.selection_pmf(li, LightSelection::Bvh, p, n) > 0.0f) continue;
+        ++zero;
+        const Light& l = lights.lights()[li];
+        for (int k = 0; k < 16; ++k) {
+          const Vec3 y = l.a + rng.next_1d() * l.e1 + rng.next_1d() * l.e2;
+          const bool emits_toward_p = l.n.dot(p - y) > 0.0f, above_horizon = n.dot(y - p) > 0.0f;
+          ASSERT_FALSE(emits_toward_p && above_horizon) << name << ": light " << li << " at " << p.transpose();
+        }
       }
     }
+    EXPECT_GT(zero, 1000) << name;  // the test tests something: many (point, light) pairs are culled
   }
-  EXPECT_GT(zero, 1000);  // the test tests something: many (point, light) pairs are culled
 }
 
 // The merged cone holds both cones: every direction within theta_o of either axis is within the merged
