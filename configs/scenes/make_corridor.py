@@ -11,7 +11,7 @@ BVHLightSampler and Cycles' light tree).
 
     python3 configs/scenes/make_corridor.py > configs/scenes/corridor-lights.json
 """
-import json
+from scene_layout import dump
 
 LENGTH, WIDTH, HEIGHT = 40000.0, 2400.0, 3000.0
 ROWS, PER_ROW, SIDE = 4, 256, 60.0
@@ -80,14 +80,6 @@ def scene():
         },
         "shapes": list(walls()) + list(lights()),
     }
-
-
-def dump(s):
-    """The scene as the other scene files are laid out: one line per key, one per shape."""
-    head = {k: v for k, v in s.items() if k != "shapes"}
-    lines = ["{"] + [f"  {json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
-    lines += ['  "shapes": [', ",\n".join(f"    {json.dumps(shape)}" for shape in s["shapes"]), "  ]", "}"]
-    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ extent, rank (37 k + 11) mod 1024, the same total power.
     python3 configs/scenes/make_many_lights.py > configs/scenes/cornell-many-lights.json
     python3 configs/scenes/make_many_lights.py 1024 > configs/scenes/cornell-many-lights-1024.json
 """
-import json
+from scene_layout import dump
 import sys
 
 COUNT = int(sys.argv[1]) if len(sys.argv) > 1 else 64
@@ -85,14 +85,6 @@ def scene():
         "purpose": "64 small lights over three orders of magnitude of power: which light to sample matters",
         "shapes": [{"name": "light", "remove": True}] + list(lights()),
     }
-
-
-def dump(s):
-    """The scene as the other scene files are laid out: one line per key, one per shape."""
-    head = {k: v for k, v in s.items() if k != "shapes"}
-    lines = ["{"] + [f"  {json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
-    lines += ['  "shapes": [', ",\n".join(f"    {json.dumps(shape)}" for shape in s["shapes"]), "  ]", "}"]
-    return "\n".join(lines)
 
 
 if __name__ == "__main__":

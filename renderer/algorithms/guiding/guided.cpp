@@ -308,13 +308,8 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   // header.
   double iteration_weight(const Film* previous, std::uint32_t previous_spp, std::uint32_t spp,
                           bool last) const override {
-    if (m_p.last_only || !previous) return last ? 1.0 : 0.0;
-    double v = 0.0;
-    for (std::size_t p = 0; p < previous->pixel_count(); ++p) v += previous->variance_of_mean(p).mean();
-    v /= static_cast<double>(std::max<std::size_t>(1, previous->pixel_count()));
-    // V^_k = V_{k-1} n_{k-1} / n_k: the previous iteration's variance of the mean at this iteration's count.
-    if (v > 0.0) return static_cast<double>(spp) / (v * static_cast<double>(previous_spp));
-    return last ? 1.0 : 0.0;
+    if (m_p.last_only) return last ? 1.0 : 0.0;
+    return predicted_inverse_variance_weight(previous, previous_spp, spp, last);
   }
 
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,
