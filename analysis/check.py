@@ -8,7 +8,8 @@ are independent of each other (they assume nothing of the samples within a pixel
 number). Pooling spp multiplies the pairs: the demo's 3 trials x 7 spp give 21 pairs, so an exact test can
 reach p = 2^-21 where 3 trials alone stop at 1/8. In an equal-time experiment the pairs are over every
 (time budget, trial): equal time is what such a comparison is for, so "A beats B" there is an efficiency
-claim (the spp each run reached differs, and the drift diagnostics are left out).
+claim (the spp each run reached differs, and the drift diagnostics are left out). In a time-to-error experiment
+they are over every (target, trial), and the one test is `beats` in "wall_s": A reached the target sooner.
 
 Expectations (the experiment's "check": {"expectations": {scene or "*": [...]}}, else the defaults of
 experiments/experiment_config.cpp; the manifest records those in force):
@@ -113,10 +114,11 @@ class Runs:
     def __init__(self, res, min_spp):
         # In equal-time mode runs pair at equal time budget (each trial's spp reached differs) and every
         # budget counts; `spp` in the keys below is then the budget.
-        self.res, self.min_spp = res, (0 if res.equal_time else min_spp)
+        self.res, self.min_spp = res, (0 if res.equal_time or res.time_to_error else min_spp)
         self.rows = {}
         for r in res.runs:
-            point = float(r["budget_s"]) if res.equal_time else int(r["spp"])
+            point = (float(r["budget_s"]) if res.equal_time else float(r["target_relmse"]) if res.time_to_error
+                     else int(r["spp"]))
             self.rows[(r["scene"], r["label"], point, int(r["trial"]))] = r
 
     def label(self, scene, name):
@@ -192,7 +194,8 @@ class Runs:
 
 
 def error_values(r, metric):
-    """(raw, corrected) error of run r in metric "mse", "mse_x_rays" (MSE x rays per pixel) or "region_mse".
+    """(raw, corrected) error of run r in metric "mse", "mse_x_rays" (MSE x rays per pixel), "region_mse" or
+    "wall_s" (a time-to-error run's time to its target, the same twice).
 
     The raw MSE against a reference R measures E|I - R|^2 = E|I - mu|^2 + E|R - mu|^2 (I and R independent
     renders, mu the truth): the reference's own noise is added to every run alike and pulls every ratio of
@@ -201,6 +204,8 @@ def error_values(r, metric):
     unbiased estimate of the run's own error since references use the independent sampler."""
     if metric == "region_mse":
         return r["region_mse"], r.get("region_mse_corrected", r["region_mse"])
+    if metric == "wall_s":  # a time-to-error run's time to its target: nothing to correct
+        return r["wall_s"], r["wall_s"]
     raw, corrected = r["mse"], r.get("mse_corrected", r["mse"])
     if metric == "mse_x_rays":
         return raw * r["rays_pp"], corrected * r["rays_pp"]
@@ -373,20 +378,24 @@ def tests_of(runs, scene, key, e, margin_default, alpha):
         factor = float(e.get("factor", 1.0))
         d, basis = runs.pairs(scene, e["a"], e["b"], metric)
         d_mse = d if metric == "mse" else runs.pairs(scene, e["a"], e["b"], "mse")[0]
-        what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE"}.get(metric, "MSE")
+        what = {"mse_x_rays": "ray efficiency", "region_mse": "region MSE", "wall_s": "time to the target"}.get(
+            metric, "MSE")
+        timed = metric == "wall_s"  # a factor on the time itself, not on the RMSE
         if d:
             ratio = bootstrap_ratio(d)
-            by = f" by {factor:g}x in RMSE (ratio below {1 / factor ** 2:.3g})" if factor > 1.0 else ""
-            shifted = [x + 2.0 * math.log(factor) for x in d]
+            by = ((f" by {factor:g}x (ratio below {1 / factor:.3g})" if timed else
+                   f" by {factor:g}x in RMSE (ratio below {1 / factor ** 2:.3g})") if factor > 1.0 else "")
+            shifted = [x + (1.0 if timed else 2.0) * math.log(factor) for x in d]
             p = wilcoxon_less(shifted)
             notes, same = paired_notes(shifted, d_mse, p, alpha)
             split = runs.efficiency_split(scene, e["a"], e["b"]) if metric == "mse" else None
             if split:
                 notes.append(split)
             out.append(Test(scene, key, e, f"{scene}: {e['a']} beats {e['b']} in {what}{by}", p,
-                            f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}] (RMSE factor "
-                            f"{ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g}, {ratio[1] ** -0.5:.3g}]), "
-                            f"{len(d)} pairs" + (f"; {basis}" if basis else ""), notes, same,
+                            f"{what} ratio {ratio[0]:.3g} [{ratio[1]:.3g}, {ratio[2]:.3g}]"
+                            + ("" if timed else f" (RMSE factor {ratio[0] ** -0.5:.3g} [{ratio[2] ** -0.5:.3g},"
+                                                f" {ratio[1] ** -0.5:.3g}])")
+                            + f", {len(d)} pairs" + (f"; {basis}" if basis else ""), notes, same,
                             (f"{what} ratio", ratio[0], ratio[1], ratio[2]), arms=(e["a"], e["b"])))
     elif kind == "not_worse":
         margin = e.get("margin", margin_default)
@@ -669,13 +678,16 @@ def report(folder, include_post_hoc=False):
     alpha = float(settings["alpha"])
     margin = float(settings["margin"])
     runs = Runs(res, int(settings["min_spp"]))
-    expectations = res.manifest.get("expectations") or config.get("expectations") or fallback["expectations"]
+    # A time-to-error experiment has no defaults: its errors all meet their targets (experiment_config.cpp).
+    expectations = (res.manifest.get("expectations") or config.get("expectations")
+                    or ({} if res.time_to_error else fallback["expectations"]))
     registered_settings, registered = registration(res)
     scenes = res.scenes()
     print(f"pathlab check: experiment {res.name}, revision {res.revision}")
     if not res.manifest.get("expectations") and not config.get("expectations"):
         print("  the manifest records no expectations: the built renderer's defaults (pathlab catalog) are tested")
-    unit = "(time budget, trial)" if res.equal_time else f"(spp >= {runs.min_spp}, trial)"
+    unit = ("(time budget, trial)" if res.equal_time else "(target, trial)" if res.time_to_error
+            else f"(spp >= {runs.min_spp}, trial)")
     print(f"  beats: one-sided Wilcoxon signed-rank test of the log MSE ratios over {unit} pairs (exact up to"
           f" {EXACT_WILCOXON_MAX} pairs, else its normal approximation); not_worse: the same test of the log ratios"
           " shifted by the margin; slope: two one-sided t-tests of the least-squares slope against the band;"
@@ -751,11 +763,11 @@ def report(folder, include_post_hoc=False):
                 covered.add((scene, e["a"], e["b"]))
     # Algorithms whose paths a depth cap cut (a truncated, biased estimate) are left out of the findings.
     capped = {r["algorithm"] for r in res.runs if float(r.get("depth_cap_hits", 0) or 0) > 0}
-    lines = findings(runs, scenes, covered, [v for v in res.algorithms() if v not in capped])
+    lines = [] if res.time_to_error else findings(runs, scenes, covered, [v for v in res.algorithms() if v not in capped])
     if lines:
         print("\nfindings (not expectations; reported, not judged):")
         print("\n".join(lines))
-    if not res.equal_time:
+    if not res.equal_time and not res.time_to_error:
         print("\nN x MSE against spp (an unbiased version with independent samples is flat; drift = slope of log(N MSE)"
               " on log N with its 95% interval):")
         print("\n".join(drift_diagnostics(res, runs, scenes)))

@@ -117,6 +117,38 @@ def plot_time_views(res, scene, out):
     save(fig, out, f"{scene}-time")
 
 
+def plot_time_to_error(res, scene, out):
+    """A time-to-error experiment: per label, the median wall time to reach each target relMSE against the target,
+    with the medians' distribution-free 95% intervals (summary.csv), log-log; the spp that took beside it."""
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4))
+    for i, label in enumerate(res.labels(scene)):
+        rows = res.series(scene, label)
+        x = np.array([r["target_relmse"] for r in rows])
+        c = colour(res, scene, label, i)
+        ls = linestyle(res, scene, label)
+        for ax, m in ((a, "wall_s"), (b, "spp")):
+            y = np.array([r[m + "_median"] for r in rows])
+            lo = np.array([r[m + "_median_lo"] for r in rows])
+            hi = np.array([r[m + "_median_hi"] for r in rows])
+            ax.plot(x, y, marker="o", ls=ls, color=c, ms=3, lw=1.4, label=label)
+            ax.fill_between(x, np.maximum(lo, y * 1e-3), hi, color=c, alpha=0.15, lw=0)
+    for ax in (a, b):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.invert_xaxis()  # smaller errors to the right: the way a render converges
+        ax.grid(True, which="both", alpha=0.25)
+        ax.legend(fontsize=8)
+        ax.set_xlabel("target relMSE")
+    a.set_ylabel("time to reach it (s, wall clock; median over trials)")
+    a.set_title(f"{scene}: time to a target error")
+    b.set_ylabel("spp to reach it (median over trials)")
+    b.set_title(f"{scene}: samples to a target error")
+    caption(fig, res, "bands: distribution-free 95% intervals of the medians; times are wall clock on the machine"
+                      " named in manifest.json")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, out, f"{scene}-time-to-error")
+
+
 def cost_tables(res, out, baseline="v0.75"):
     cols = ["scene", "label", "camera_rays_per_sample", "shadow_rays_per_sample", "indirect_rays_per_sample",
             "rays_per_sample", "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length", "mrays_per_s",
@@ -235,9 +267,12 @@ def main(argv=None):
     os.makedirs(out, exist_ok=True)
     grids = 0
     for scene in res.scenes():
-        plot_rmse_vs_spp(res, scene, out)
-        plot_time_views(res, scene, out)
-        grids += image_grid(res, scene, out)
+        if res.time_to_error:
+            plot_time_to_error(res, scene, out)
+        else:
+            plot_rmse_vs_spp(res, scene, out)
+            plot_time_views(res, scene, out)
+            grids += image_grid(res, scene, out)  # (a time-to-error run's image is at its own spp: no grid)
     cost_tables(res, out)
     print(f"pathlab plot: {len(res.scenes())} scenes plotted into {out}/"
           + ("" if grids else " (no image grids: the experiment did not write images)"))

@@ -149,7 +149,8 @@ def main(argv=None):
         sid = f"scene-{si}"
         nav.append(f'<a href="#{sid}">{html.escape(scene)}</a>')
         parts = [f'<section class="scene" id="{sid}" data-scene="{html.escape(scene)}"><h2>{html.escape(scene)}</h2>']
-        plots = [p for p in (f"{scene}-rmse-spp.png", f"{scene}-time.png") if os.path.isfile(os.path.join(folder, "plots", p))]
+        plots = [p for p in (f"{scene}-rmse-spp.png", f"{scene}-time.png", f"{scene}-time-to-error.png")
+                 if os.path.isfile(os.path.join(folder, "plots", p))]
         if plots:
             parts.append('<div class="plots">' + "".join(
                 f'<img src="plots/{html.escape(p)}" alt="{html.escape(p)}">' for p in plots) + "</div>")

@@ -232,6 +232,7 @@ class Results:
         elif self.revision.endswith("-dirty"):
             self.revision += " (uncommitted changes, not recorded)"
         self.equal_time = bool(self.summary) and self.summary[0]["mode"] == "equal-time"
+        self.time_to_error = bool(self.summary) and self.summary[0]["mode"] == "time-to-error"
 
     def scenes(self):
         seen = []
@@ -270,7 +271,7 @@ class Results:
     def series(self, scene, label):
         """Summary rows of one (scene, label), sorted by spp (or budget)."""
         rows = [r for r in self.summary if r["scene"] == scene and r["label"] == label]
-        key = "budget_s" if self.equal_time else "point_spp"
+        key = "budget_s" if self.equal_time else "target_relmse" if self.time_to_error else "point_spp"
         return sorted(rows, key=lambda r: r[key])
 
     def label_for(self, scene, algorithm):

@@ -9,7 +9,8 @@ of the reference-noise-corrected MSE (a mean of per-trial MSEs, so a ratio of tw
 the check's geometric mean of pair ratios), the mean over trials of the per-trial RMSE, with each mean's 95%
 t interval half-width, and the ratio of the corrected MSE means to the first label's; an equal-time scene then
 has a second table splitting each efficiency ratio into its per-sample variance and per-sample cost factors
-(efficiency_split_table). With --pivot COLUMN
+(efficiency_split_table); a time-to-error experiment: per target, the medians of the time and spp each label
+took (time_to_error_table). With --pivot COLUMN
 (rmse_mean, mse_mean or mse_corrected_mean) and --spp N: one table of that mean, scenes by labels.
 
 In a README, a block between
@@ -26,6 +27,17 @@ def fmt(v):
     return f"{v:.3g}"
 
 
+def groups(rows, key, reverse=False):
+    """The rows at each value of `key` (a budget, a target), in order, each group's rows in the summary's order
+    (its first row is the first label's, the base of the ratios)."""
+    for point in sorted({r[key] for r in rows}, reverse=reverse):
+        yield point, [r for r in rows if r[key] == point]
+
+
+def ratio_to(value, base):
+    return value / base if base > 0 else float("nan")
+
+
 def equal_time_table(s, rows):
     """An equal-time scene: per time budget and label, the spp reached and the means over trials of the raw
     and corrected MSE (and of the named region's raw MSE), with the ratio of the corrected MSE means to the
@@ -37,11 +49,9 @@ def equal_time_table(s, rows):
            " corrected MSE: mean over trials |" + (" region raw MSE: mean over trials |" if region else "")
            + " corrected MSE mean over the first label's (ratio of means) |",
            "|---|---|---|---|---|---|" + ("---|" if region else "") + "---|"]
-    for budget in sorted({r["budget_s"] for r in rows}):
-        at = [r for r in rows if r["budget_s"] == budget]
-        base = at[0]["mse_corrected_mean"]
+    for budget, at in groups(rows, "budget_s"):
         for r in at:
-            ratio = r["mse_corrected_mean"] / base if base > 0 else float("nan")
+            ratio = ratio_to(r["mse_corrected_mean"], at[0]["mse_corrected_mean"])
             out.append(f"| {fmt(budget)} | {r['label']} | {int(r['trials'])} | {fmt(r['spp_mean'])} |"
                        f" {fmt(r['mse_mean'])} +/- {fmt(r['mse_ci95'])} |"
                        f" {fmt(r['mse_corrected_mean'])} +/- {fmt(r['mse_corrected_ci95'])} |"
@@ -62,8 +72,7 @@ def efficiency_split_table(s, rows):
            "| budget (s) | label | variance per sample, MSE x spp: mean | its ratio to the first label's |"
            " cost per sample, wall ms / spp: mean | its ratio | MSE x time ratio (their product) |",
            "|---|---|---|---|---|---|---|"]
-    for budget in sorted({r["budget_s"] for r in rows}):
-        at = [r for r in rows if r["budget_s"] == budget]
+    for budget, at in groups(rows, "budget_s"):
 
         def per_sample(r):
             n = r["spp_mean"]
@@ -72,10 +81,28 @@ def efficiency_split_table(s, rows):
         v0, c0 = per_sample(at[0])
         for r in at:
             v, c = per_sample(r)
-            rv = v / v0 if v0 > 0 else float("nan")
-            rc = c / c0 if c0 > 0 else float("nan")
+            rv, rc = ratio_to(v, v0), ratio_to(c, c0)
             out.append(f"| {fmt(budget)} | {r['label']} | {fmt(v)} | {fmt(rv)} | {fmt(c)} | {fmt(rc)} |"
                        f" {fmt(rv * rc)} |")
+    out.append("")
+    return out
+
+
+def time_to_error_table(s, rows):
+    """A time-to-error scene: per target (relMSE) and label, the trials that reached it, and the medians over
+    trials of the wall time and the spp that took, each with its distribution-free 95% interval (order
+    statistics, summary.cpp), with the median time over the first label's."""
+    out = [f"{s}, time to a target relMSE:", "",
+           "| target relMSE | label | trials | reached | wall s: median [95% interval] | spp: median [95% interval] |"
+           " median time over the first label's |",
+           "|---|---|---|---|---|---|---|"]
+    for target, at in groups(rows, "target_relmse", reverse=True):
+        for r in at:
+            ratio = ratio_to(r["wall_s_median"], at[0]["wall_s_median"])
+            out.append(f"| {fmt(target)} | {r['label']} | {int(r['trials'])} | {int(r['reached'])} |"
+                       f" {fmt(r['wall_s_median'])} [{fmt(r['wall_s_median_lo'])}, {fmt(r['wall_s_median_hi'])}] |"
+                       f" {fmt(r['spp_median'])} [{fmt(r['spp_median_lo'])}, {fmt(r['spp_median_hi'])}] |"
+                       f" {fmt(ratio)} |")
     out.append("")
     return out
 
@@ -88,6 +115,9 @@ def tables(res, spp=None, scene=None):
         rows = [r for r in res.summary if r["scene"] == s]
         if rows and rows[0].get("mode") == "equal-time":
             out += equal_time_table(s, rows)
+            continue
+        if rows and rows[0].get("mode") == "time-to-error":
+            out += time_to_error_table(s, rows)
             continue
         point = spp if spp is not None else max(int(r["point_spp"]) for r in rows)
         rows = [r for r in rows if int(r["point_spp"]) == point]

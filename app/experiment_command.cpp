@@ -40,6 +40,8 @@ void print_jobs(const experiments::ExperimentConfig& config) {
       const json& v = j[k];
       if (k == "spp" && config.equal_time && j["kind"] == "run")
         r.push_back(experiments::fmt(j["budget_s"].get<double>()) + "s");
+      else if (k == "spp" && config.time_to_error && j["kind"] == "run")
+        r.push_back("relMSE<=" + experiments::fmt(j["target_relmse"].get<double>()));
       else
         r.push_back(v.is_null() ? "-" : v.is_string() ? v.get<std::string>() : v.dump());
     }

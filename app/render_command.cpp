@@ -16,12 +16,32 @@ namespace fs = std::filesystem;
 namespace {
 
 struct RenderOptions {
-  std::string scene, algorithm, out, sampler = "independent", pixel_filter = "box";
+  std::string scene, algorithm, out, sampler = "independent", pixel_filter = "box", adaptive_mode = "off";
   std::vector<std::string> set, sampler_set;
   std::vector<double> crop;  // empty: the scene's
   std::int64_t spp = 16, seed = 0, threads = 0, width = 0, height = 0;
   bool variance = false;
+  double adaptive_threshold = 0.01;
+  std::int64_t adaptive_min_spp = 0, adaptive_step = 16;
 };
+
+// The adaptive flags, validated (each message names its flag).
+AdaptiveSettings adaptive_of(const RenderOptions& o) {
+  AdaptiveSettings a;
+  const auto mode = adaptive_mode_of(o.adaptive_mode);
+  if (!mode) throw ConfigError("--adaptive-mode: expected off, cycles or two_stage, got \"" + o.adaptive_mode + "\"");
+  a.mode = *mode;
+  require_in_range("--adaptive-min-spp", o.adaptive_min_spp, 0, 1 << 24);
+  require_in_range("--adaptive-step", o.adaptive_step, 4, 4096);
+  a.threshold = o.adaptive_threshold;
+  a.min_spp = static_cast<std::uint32_t>(o.adaptive_min_spp);
+  a.step = static_cast<std::uint32_t>(o.adaptive_step);
+  if (a.enabled())
+    validate_adaptive(a, static_cast<std::uint32_t>(o.spp), [](const std::string& key) {
+      return key == "min_spp" ? std::string("--adaptive-min-spp") : "--adaptive-" + key;
+    });
+  return a;
+}
 
 // The options as a render job, validated: every problem raises ConfigError naming the flag.
 RenderJob job_of(const RenderOptions& o) {
@@ -44,6 +64,7 @@ RenderJob job_of(const RenderOptions& o) {
   job.threads = static_cast<int>(o.threads);
   job.filter = o.pixel_filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   job.variance = o.variance;
+  job.adaptive = adaptive_of(o);
   return job;
 }
 
@@ -66,6 +87,16 @@ json write_images(const fs::path& out, const RenderedImage& r, bool variance) {
   return layer_files;
 }
 
+// FILE.spp.exr: each pixel's valid samples (the same value in the three channels); its name.
+std::string write_spp_map(const fs::path& out, const Film& film) {
+  std::vector<float> spp(3 * film.pixel_count());
+  for (std::size_t p = 0; p < film.pixel_count(); ++p)
+    spp[3 * p] = spp[3 * p + 1] = spp[3 * p + 2] = static_cast<float>(film.count(p));
+  const fs::path file = fs::path(out).replace_extension(".spp.exr");
+  write_atomically(file, [&](const fs::path& tmp) { write_exr(tmp, spp, film.width(), film.height()); });
+  return file.filename().string();
+}
+
 void run_render(const RenderOptions& o) {
   const fs::path out(o.out);
   if (out.extension() != ".exr") throw ConfigError(o.out + ": --out: expected a file name ending in .exr");
@@ -79,6 +110,7 @@ void run_render(const RenderOptions& o) {
   const RenderStats& stats = rendered.stats;
   const double peak_rendering = peak_resident_mib();  // before the image module is loaded
   const json layer_files = write_images(out, rendered, o.variance);
+  const std::string spp_map = job.adaptive.enabled() ? write_spp_map(out, rendered.film) : "";
 
   const json meta = {
       {"scene", o.scene},
@@ -96,8 +128,10 @@ void run_render(const RenderOptions& o) {
       {"stats", stats.to_json()},
       {"memory", {{"peak_resident_mib_rendering", peak_rendering}, {"peak_resident_mib", peak_resident_mib()}}},
       {"provenance", provenance()}};
+  json record = meta;
+  if (!spp_map.empty()) record["spp_map"] = spp_map;
   const fs::path meta_file = fs::path(out).replace_extension(".json");
-  write_text_atomically(meta_file, meta.dump(2) + "\n");
+  write_text_atomically(meta_file, record.dump(2) + "\n");
   std::cout << "wrote " << out.string() << ", " << fs::path(out).replace_extension(".png").string()
             << (o.variance ? ", " + fs::path(out).replace_extension(".variance.exr").string() : "") << ", "
             << meta_file.string() << " (" << stats.samples << " samples, " << stats.total_rays() << " rays, "
@@ -116,7 +150,7 @@ void add_render_command(CLI::App& app) {
   render_cmd->add_option("--scene", o->scene, "Scene file (JSON)")->required();
   render_cmd->add_option("--algorithm", o->algorithm, "Algorithm name (see `pathlab algorithms`)")->required();
   render_cmd->add_option("--set", o->set, "Algorithm parameter key=value (repeatable)");
-  render_cmd->add_option("--spp", o->spp, "Samples per pixel")->required();
+  render_cmd->add_option("--spp", o->spp, "Samples per pixel (with --adaptive-mode, each pixel's maximum)")->required();
   render_cmd->add_option("--sampler", o->sampler, "Sampler name (see `pathlab samplers`; default independent)");
   render_cmd->add_option("--sampler-set", o->sampler_set, "Sampler parameter key=value (repeatable)");
   render_cmd->add_option("--seed", o->seed, "Seed of the random streams (default 0)");
@@ -134,6 +168,14 @@ void add_render_command(CLI::App& app) {
       ->delimiter(',');
   render_cmd->add_option("--out", o->out, "Output EXR file")->required();
   render_cmd->add_flag("--variance", o->variance, "Also write the per-pixel variance of the mean (FILE.variance.exr)");
+  render_cmd->add_option("--adaptive-mode", o->adaptive_mode,
+                         "Adaptive sampling: off (default), cycles (Cycles' criterion, biased) or two_stage (a "
+                         "discarded pilot sets each pixel's count: unbiased); writes FILE.spp.exr");
+  render_cmd->add_option("--adaptive-threshold", o->adaptive_threshold, "Adaptive sampling's noise threshold (0.01)");
+  render_cmd->add_option("--adaptive-min-spp", o->adaptive_min_spp,
+                         "Adaptive sampling's minimum spp (default 0: ceil(16 / threshold^0.3), at least 4)");
+  render_cmd->add_option("--adaptive-step", o->adaptive_step,
+                         "Adaptive sampling's check interval in samples, a multiple of 4 (16)");
   render_cmd->callback([o] { run_render(*o); });
 }
 

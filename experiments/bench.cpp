@@ -33,6 +33,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The many-lights issue's target: a luminaire sample through the light BVH costs at most this many times one
+// chosen by power.
+constexpr double kBvhCostTarget = 2.5;
+
 double median_of_sorted(const std::vector<double>& q) {
   return q.size() % 2 ? q[q.size() / 2] : 0.5 * (q[q.size() / 2 - 1] + q[q.size() / 2]);
 }
@@ -503,13 +507,19 @@ std::string light_selection_md(const BenchOptions& o, const BenchResults& res) {
      << o.algorithm << " with each light selection (best of " << o.repeats
      << " interleaved repetitions): one luminaire sample (the choice of a light, then its point, by area) from the "
         "first hits of a 32 x 32 grid of camera rays, 1 thread, and the whole render:\n\n"
-     << "| light_selection | ns per light sample | Msamples/s | samples/s over power's |\n|---|---|---|---|\n";
-  double power = 0.0;
-  for (const auto& s : res.selections)
-    if (s.name == "power") power = s.run.samples_per_s;
+     << "| light_selection | ns per light sample | Msamples/s | samples/s over power's | ns per light sample over "
+        "power's |\n|---|---|---|---|---|\n";
+  double power = 0.0, power_ns = 0.0, bvh_ns = 0.0;
+  for (const auto& s : res.selections) {
+    if (s.name == "power") power = s.run.samples_per_s, power_ns = s.ns_per_light_sample;
+    if (s.name == "bvh") bvh_ns = s.ns_per_light_sample;
+  }
   for (const auto& s : res.selections)
     md << "| " << s.name << " | " << s.ns_per_light_sample << " | " << s.run.samples_per_s * 1e-6 << " | "
-       << s.run.samples_per_s / power << " |\n";
+       << s.run.samples_per_s / power << " | " << s.ns_per_light_sample / power_ns << " |\n";
+  md << "\nTarget (the many-lights issue): a luminaire sample through bvh costs at most " << kBvhCostTarget
+     << " times one by power: " << bvh_ns / power_ns << ", "
+     << (bvh_ns <= kBvhCostTarget * power_ns ? "met" : "not met") << ".\n";
   return md.str();
 }
 

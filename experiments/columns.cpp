@@ -14,12 +14,21 @@ const std::vector<Column>& run_columns() {
        Column::Kind::Text, [](R r) { return r.algorithm.label; }},
       {"sampler", "registered sampler name (pathlab samplers)", Column::Kind::Text,
        [](R r) { return r.algorithm.sampler.name; }},
-      {"mode", "equal-spp or equal-time", Column::Kind::Text,
-       [](R r) { return std::string(r.config.equal_time ? "equal-time" : "equal-spp"); }},
+      {"mode", "equal-spp, equal-time or time-to-error", Column::Kind::Text,
+       [](R r) {
+         return std::string(r.config.time_to_error ? "time-to-error"
+                            : r.config.equal_time  ? "equal-time"
+                                                   : "equal-spp");
+       }},
       {"budget_s", "time budget in seconds (equal-time), 0 otherwise", Column::Kind::Number,
        [](R r) { return fmt(r.point.budget); }},
-      {"spp", "samples per pixel rendered (reached, in equal-time mode)", Column::Kind::Integer,
-       [](R r) { return fmt(static_cast<std::uint64_t>(r.spp)); }},
+      {"target_relmse", "the relMSE the run rendered to (time-to-error), 0 otherwise", Column::Kind::Number,
+       [](R r) { return fmt(r.point.target); }},
+      {"reached", "time-to-error: 1 when the run reached its target, 0 when it stopped at max_seconds; 0 otherwise",
+       Column::Kind::Integer, [](R r) { return std::string(r.reached ? "1" : "0"); }},
+      {"spp",
+       "samples per pixel rendered (reached, in equal-time and time-to-error mode; the maximum with adaptive sampling)",
+       Column::Kind::Integer, [](R r) { return fmt(static_cast<std::uint64_t>(r.spp)); }},
       {"trial", "trial index, 0-based", Column::Kind::Integer, [](R r) { return std::to_string(r.trial); }},
       {"seed", "seed of the trial's random streams", Column::Kind::Integer, [](R r) { return fmt(r.seed); }},
       {"width", "image width", Column::Kind::Integer, [](R r) { return std::to_string(r.film.width()); }},

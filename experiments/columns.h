@@ -32,6 +32,7 @@ struct RunContext {
   const ErrorMetrics& region_metrics;  // over the region's window (zero without one)
   const Reference& reference;
   const std::string& fingerprint;
+  bool reached = false;  // time to error: the run reached its target
 
   double pixels() const { return static_cast<double>(film.pixel_count()); }
   double rays_pp() const { return static_cast<double>(stats.total_rays()) / pixels(); }

@@ -39,15 +39,30 @@ FileLock lock_output_dir(const fs::path& out, FileLock::Mode mode) {
                     "; wait for it to finish, or give another --out");
 }
 
+// Columns added to runs.csv after earlier files were written, with the value every run of such a file has:
+// those files' rows are reused with it (an equal-spp or equal-time run has no relMSE target).
+const std::map<std::string, std::string>& added_columns() {
+  static const std::map<std::string, std::string> added = {{"target_relmse", "0"}, {"reached", "0"}};
+  return added;
+}
+
 // The finished runs of an earlier run of this folder, as shards by job index: the rows of runs.csv whose
-// fingerprint the plan still has. A run of an agreement experiment is reused only with its region means
-// (region_means.csv).
+// fingerprint the plan still has. Its columns must be today's, but for added_columns() it may lack. A run of an
+// agreement experiment is reused only with its region means (region_means.csv).
 std::map<std::size_t, json> reusable_shards(const ExperimentPlan& plan, const json& plan_json, const fs::path& out) {
   std::map<std::size_t, json> shards;
   const Table old = read_csv(out / "runs.csv");
   std::vector<std::string> names;
   for (const auto& col : run_columns()) names.push_back(col.name);
-  if (old.columns != names) return shards;
+  std::vector<int> source;  // per column, its index in the old file (-1: an added column it lacks)
+  std::size_t found = 0;
+  for (const std::string& name : names) {
+    const auto at = std::find(old.columns.begin(), old.columns.end(), name);
+    if (at == old.columns.end() && !added_columns().count(name)) return shards;
+    source.push_back(at == old.columns.end() ? -1 : static_cast<int>(at - old.columns.begin()));
+    found += at != old.columns.end();
+  }
+  if (found != old.columns.size() || old.columns.empty() || old.columns.back() != "fingerprint") return shards;
   const bool with_means = records_region_means(plan_json);
   std::map<std::string, json> means_of;
   if (with_means) {
@@ -66,7 +81,9 @@ std::map<std::size_t, json> reusable_shards(const ExperimentPlan& plan, const js
     if (const auto it = by_fingerprint.find(plan.jobs[i].fingerprint); it != by_fingerprint.end()) {
       if (with_means && !means_of.count(it->first)) continue;
       json row = json::object();
-      for (std::size_t k = 0; k < names.size(); ++k) row[names[k]] = (*it->second)[k];
+      for (std::size_t k = 0; k < names.size(); ++k)
+        row[names[k]] =
+            source[k] >= 0 ? (*it->second)[static_cast<std::size_t>(source[k])] : added_columns().at(names[k]);
       shards[i] = {{"fingerprint", plan.jobs[i].fingerprint}, {"row", row}};
       if (with_means) shards[i]["region_means"] = means_of[it->first];
     }
@@ -74,13 +91,13 @@ std::map<std::size_t, json> reusable_shards(const ExperimentPlan& plan, const js
 }
 
 // References first, for the scenes that still have runs to do; then the runs, in plan order, except that
-// an equal-time experiment runs each (scene, budget, trial) of all its labels back to back: a run's
+// an equal-time or time-to-error experiment runs each (scene, budget, trial) of all its labels back to back: a run's
 // samples depend on the machine's speed while it runs, and on a shared machine that drifts, so the runs
 // a comparison pairs are rendered close together in time (the outputs are assembled in plan order).
 std::vector<std::size_t> job_order(const ExperimentConfig& c, const ExperimentPlan& plan) {
   std::vector<std::size_t> order(plan.jobs.size());
   for (std::size_t n = 0; n < order.size(); ++n) order[n] = n;
-  if (c.equal_time)
+  if (c.timed())
     std::stable_sort(order.begin() + static_cast<std::ptrdiff_t>(plan.reference_jobs), order.end(),
                      [&](std::size_t a, std::size_t b) {
                        const Job &x = plan.jobs[a], &y = plan.jobs[b];

@@ -24,18 +24,44 @@ struct RenderOutcome {
   Film film;
   RenderStats stats;
   std::uint32_t spp;
+  bool reached = false;  // time to error: the run reached its target
 };
 
+// Time to error: passes of an eighth of the samples so far (1 at first, so the spp at which the target is first
+// met is overshot by at most an eighth), each followed by the image's relMSE against the reference, until it is
+// at most the target or max_seconds of rendering have passed.
+void render_to_error(const Scene& scene, const Algorithm& integ, RenderSettings st, const ExperimentConfig& c,
+                     const SweepPoint& pt, const Reference& ref, RenderOutcome& out) {
+  constexpr std::uint32_t kMaxSpp = 1u << 24;
+  while (out.spp < kMaxSpp) {
+    const std::uint32_t pass = std::min(std::max<std::uint32_t>(1, out.spp / 8), kMaxSpp - out.spp);
+    st.first_sample = out.spp;
+    st.spp = pass;
+    out.stats.merge(render(scene, integ, st, out.film));
+    out.spp += pass;
+    if (compute_metrics(out.film.mean_image(), ref.mean, ref.variance).relmse <= pt.target) {
+      out.reached = true;
+      return;
+    }
+    if (out.stats.wall_seconds >= c.max_seconds) return;
+  }
+}
+
 // Equal spp: one render. Equal time: passes scheduled by next_equal_time_pass (render.h); a learning
-// algorithm schedules its own iterations within the budget in one render.
-RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const SamplerSpec& sampler,
+// algorithm schedules its own iterations within the budget in one render. Time to error: render_to_error.
+RenderOutcome render_point(const Scene& scene, const Algorithm& integ, const AlgorithmSpec& spec,
                            const ExperimentConfig& c, const SweepPoint& pt, std::uint64_t seed,
-                           const std::atomic<bool>* cancel) {
+                           const std::atomic<bool>* cancel, const Reference& ref) {
   RenderOutcome out{make_film(scene), RenderStats(), 0};
   RenderSettings st = render_settings(c, seed, cancel);
-  st.sampler = sampler;
+  st.sampler = spec.sampler;
+  if (c.time_to_error) {
+    render_to_error(scene, integ, st, c, pt, ref, out);
+    return out;
+  }
   if (!c.equal_time) {
-    st.spp = pt.spp;
+    st.spp = pt.spp;  // with adaptive sampling, each pixel's maximum
+    st.adaptive = spec.adaptive;
     out.stats = render(scene, integ, st, out.film);
     out.spp = pt.spp;
     return out;
@@ -75,8 +101,10 @@ void write_images(const fs::path& out, const std::string& scene, const std::stri
                   int trial, const Film& film, const Reference& ref) {
   const fs::path dir = out / "images" / scene;
   fs::create_directories(dir);
-  const std::string stem = label + (pt.spp ? "-spp" + std::to_string(pt.spp) : "-t" + fmt(pt.budget) + "s") + "-trial" +
-                           std::to_string(trial);
+  const std::string point = pt.target > 0.0 ? "-relmse" + fmt(pt.target)
+                            : pt.spp        ? "-spp" + std::to_string(pt.spp)
+                                            : "-t" + fmt(pt.budget) + "s";
+  const std::string stem = label + point + "-trial" + std::to_string(trial);
   const auto img = film.mean_image();
   std::vector<float> err(img.size());
   for (std::size_t i = 0; i < img.size(); ++i) err[i] = (img[i] - ref.mean[i]) * (img[i] - ref.mean[i]);
@@ -143,7 +171,7 @@ json JobExecutor::run_shard(const Job& j, const Reference& ref, json shard, std:
   const SweepPoint pt = m_p.point_of(j);
   const auto integ =
       Algorithms::make(a.algorithm, a.params, m_c.file.string(), "/algorithms/" + std::to_string(j.algorithm));
-  const RenderOutcome o = render_point(scene(j.scene), *integ, a.sampler, m_c, pt, j.seed, m_opt.cancel);
+  const RenderOutcome o = render_point(scene(j.scene), *integ, a, m_c, pt, j.seed, m_opt.cancel, ref);
   const std::vector<float> image = o.film.mean_image();
   const ErrorMetrics m = compute_metrics(image, ref.mean, ref.variance);
   const auto region = m_c.regions.find(scene_name);
@@ -151,8 +179,8 @@ json JobExecutor::run_shard(const Job& j, const Reference& ref, json shard, std:
   const ErrorMetrics rm = region == m_c.regions.end()
                               ? ErrorMetrics{}
                               : window_metrics(image, ref, o.film.width(), o.film.height(), region->second.window);
-  const RunContext ctx{m_c,     scene_name, a, pt,          j.trial, j.seed, o.film,
-                       o.stats, o.spp,      m, region_name, rm,      ref,    j.fingerprint};
+  const RunContext ctx{m_c,   scene_name, a,           pt, j.trial, j.seed,        o.film,   o.stats,
+                       o.spp, m,          region_name, rm, ref,     j.fingerprint, o.reached};
   json row = json::object();
   for (const auto& col : run_columns()) row[col.name] = col.value(ctx);
   shard["row"] = row;
@@ -172,6 +200,7 @@ json JobExecutor::run_shard(const Job& j, const Reference& ref, json shard, std:
   if (m_c.write_images) write_images(m_out, scene_name, a.label, pt, j.trial, o.film, ref);
   if (line)
     *line = scene_name + " " + a.label + (m_c.equal_time ? " budget=" + fmt(pt.budget) + "s" : "") +
+            (m_c.time_to_error ? " target=" + fmt(pt.target) + (o.reached ? "" : " (not reached)") : "") +
             " spp=" + std::to_string(o.spp) + " trial=" + std::to_string(j.trial) + " rmse=" + fmt(m.rmse) + " (" +
             fmt(o.stats.wall_seconds) + " s)";
   return shard;

@@ -31,14 +31,21 @@ AlgorithmSpec read_algorithm(const json& v, const std::string& file, const std::
       a.params = v.at("params");
     }
     a.label = r.string("label", "");
+    if (r.has("adaptive")) {
+      r.object("adaptive");
+      a.adaptive_source = v.at("adaptive");
+    }
     r.finish();
   } else {
-    throw ConfigError(file + ": " + where + ": expected an algorithm name or {algorithm, params, label}, got " +
-                      describe_value(v));
+    throw ConfigError(file + ": " + where +
+                      ": expected an algorithm name or {algorithm, params, label, adaptive}, got " + describe_value(v));
   }
   const auto algorithm = Algorithms::make(a.algorithm, a.params, file, where);
   a.effective = algorithm->describe();
   a.independent_samples = algorithm->independent_samples();
+  a.where = where;
+  a.learns = algorithm->traits().learns;
+  a.light_tracing = algorithm->traits().light_tracing;
   if (a.label.empty()) a.label = a.algorithm;
   if (!valid_label(a.label))
     throw ConfigError(file + ": " + where + "/label: expected 1 to 64 letters, digits or . - _ +, got \"" + a.label +
@@ -118,11 +125,55 @@ void read_algorithms(JsonReader& r, const std::string& f, ExperimentConfig& c) {
   }
 }
 
+// Each algorithm entry's "adaptive" object (renderer/adaptive.h), validated against the largest swept spp (a
+// run's spp is its pixels' maximum; a minimum above a run's spp is that spp).
+void read_adaptive_entries(const std::string& f, ExperimentConfig& c) {
+  for (AlgorithmSpec& a : c.algorithms) {
+    if (a.adaptive_source.is_null()) continue;
+    const std::string where = a.where + "/adaptive";
+    if (c.timed())
+      throw ConfigError(f + ": " + where + ": expected an equal-spp experiment (adaptive sampling within a time " +
+                        "budget or to an error target is not supported)");
+    if (a.learns || a.light_tracing)
+      throw ConfigError(f + ": " + where + ": adaptive sampling needs a pixel's samples to be its own; " + a.algorithm +
+                        (a.learns ? " with these parameters learns from its samples across pixels"
+                                  : " splats light-tracing samples into other pixels"));
+    if (a.sampler.name == "stratified")
+      throw ConfigError(f + ": " + where + ": adaptive sampling cannot use the stratified sampler, whose strata " +
+                        "need each pixel's sample count before its first sample (label " + a.label + ")");
+    JsonReader ar(a.adaptive_source, f, where);
+    a.adaptive = read_adaptive(ar, c.spp.back());
+    ar.finish();
+  }
+}
+
 // Equal-spp (increasing sample counts) or equal-time (budgets in seconds).
 void read_schedule(JsonReader& r, const std::string& f, ExperimentConfig& c) {
-  const std::string mode = r.choice("mode", "equal-spp", {"equal-spp", "equal-time"});
+  const std::string mode = r.choice("mode", "equal-spp", {"equal-spp", "equal-time", "time-to-error"});
   c.equal_time = mode == "equal-time";
-  if (c.equal_time) {
+  c.time_to_error = mode == "time-to-error";
+  if (!c.time_to_error) {
+    if (r.has("targets")) r.fail("targets", "expected no \"targets\" unless \"mode\" is \"time-to-error\"");
+    if (r.has("max_seconds")) r.fail("max_seconds", "expected no \"max_seconds\" unless \"mode\" is \"time-to-error\"");
+  }
+  if (c.time_to_error) {
+    if (r.has("spp")) r.fail("spp", "expected no \"spp\" in time-to-error mode (use \"targets\")");
+    if (r.has("time_budgets")) r.fail("time_budgets", "expected no \"time_budgets\" in time-to-error mode");
+    const json& t = r.array("targets");
+    if (t.empty()) r.fail_value("targets", "a non-empty array of relMSE targets");
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (!t[i].is_number() || !(t[i].get<double>() > 0.0) || t[i].get<double>() > 100.0)
+        throw ConfigError(f + ": /targets/" + std::to_string(i) + ": expected a relMSE target in (0, 100], got " +
+                          describe_value(t[i]));
+      const double v = t[i].get<double>();
+      if (!c.targets.empty() && v >= c.targets.back())
+        throw ConfigError(f + ": /targets/" + std::to_string(i) + ": expected decreasing targets, got " +
+                          describe_value(t[i]) + " after " + describe_value(c.targets.back()));
+      c.targets.push_back(v);
+    }
+    c.max_seconds = r.in_range("max_seconds", 600.0, 0.0, 86400.0);
+    if (!(c.max_seconds > 0.0)) r.fail_value("max_seconds", "a number of seconds in (0, 86400]");
+  } else if (c.equal_time) {
     if (r.has("spp")) r.fail("spp", "expected no \"spp\" in equal-time mode (use \"time_budgets\")");
     const json& b = r.array("time_budgets");
     if (b.empty()) r.fail_value("time_budgets", "a non-empty array of seconds");
@@ -192,7 +243,9 @@ void read_crops(JsonReader& r, const std::string& f, const std::set<std::string>
 void read_spp_scale(JsonReader& r, const std::string& f, const std::set<std::string>& scene_names,
                     ExperimentConfig& c) {
   if (!r.has("spp_scale")) return;
-  if (c.equal_time) r.fail("spp_scale", "expected no \"spp_scale\" in equal-time mode");
+  if (c.timed())
+    r.fail("spp_scale",
+           std::string("expected no \"spp_scale\" in ") + (c.equal_time ? "equal-time" : "time-to-error") + " mode");
   for_each_scene_entry(
       r, "spp_scale", f, scene_names, [&](JsonReader& map, const std::string& stem, const std::string& where) {
         const auto k = static_cast<std::uint32_t>(map.integer(stem, 1, 1, 1024));
@@ -282,6 +335,11 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         ex.fail(it.key(), "expected \"*\" or the file stem of one of the experiment's scenes");
       for (JsonReader& e : ex.object_array(it.key())) {
         const std::string test = e.choice("test", "", {"beats", "not_worse", "slope", "unbiased"});
+        // A time-to-error experiment's runs all meet their target: what differs between labels is the time.
+        if (c.time_to_error && test != "beats")
+          e.fail("test",
+                 "expected \"beats\" with \"metric\": \"wall_s\" in a time-to-error experiment (its runs' "
+                 "errors all meet their target: compare the time they took)");
         // Across the scenes (analysis/check.py): a pooled test, or one that must hold in at least k scenes.
         if (e.has("over_scenes") || e.has("in_at_least")) {
           const std::string key = e.has("over_scenes") ? "over_scenes" : "in_at_least";
@@ -296,7 +354,11 @@ void read_check(JsonReader& r, const std::set<std::string>& scene_names, const E
         if (test == "beats") {
           read_algorithm_name(e, "a", c);
           read_algorithm_name(e, "b", c);
-          e.choice("metric", "mse", {"mse", "mse_x_rays", "region_mse"});
+          const std::string metric = e.choice("metric", "mse", {"mse", "mse_x_rays", "region_mse", "wall_s"});
+          if (c.time_to_error != (metric == "wall_s"))
+            e.fail("metric", c.time_to_error ? "expected \"wall_s\" in a time-to-error experiment (the time a run "
+                                               "took to its target)"
+                                             : "expected \"wall_s\" only in a time-to-error experiment");
           e.in_range("factor", 1.0, 1.0, 1e6);
         } else if (test == "not_worse") {
           read_algorithm_name(e, "a", c);
@@ -355,6 +417,8 @@ json effective_expectations(const json& source) {
     if (e.is_object()) e.erase("comment");
     return e;
   }
+  // The defaults compare errors at equal effort; a time-to-error experiment has none of its own.
+  if (source.is_object() && source.contains("mode") && source["mode"] == "time-to-error") return json::object();
   return default_expectations();
 }
 
@@ -431,7 +495,10 @@ std::span<const KeyDoc> experiment_keys() {
   static const KeyDoc keys[] = {
       {"`name`", "the experiment's name (the output folder's default name)", "the file's name without `.json`"},
       {"`scenes`", "scene files, relative to the experiment file", "required"},
-      {"`algorithms`", "algorithm names, or `{\"algorithm\", \"params\", \"label\"}`", "required"},
+      {"`algorithms`",
+       "algorithm names, or `{\"algorithm\", \"params\", \"label\", \"adaptive\"}`; `adaptive`: `{\"mode\", "
+       "\"threshold\", \"min_spp\", \"step\"}` (docs/adaptive.md; equal-spp only, `spp` the maximum)",
+       "required"},
       {"`samplers`",
        "sampler names, or `{\"sampler\", \"params\"}`: every algorithm runs with each, labelled `<label>+<sampler>` "
        "unless the list is the default",
@@ -440,7 +507,11 @@ std::span<const KeyDoc> experiment_keys() {
        "`equal-spp` with `spp` (increasing integers), or `equal-time` with `time_budgets` (seconds): each label then "
        "renders progressively until its budget is spent and reports the spp reached; passes double the samples while "
        "the doubled count is predicted to fit at the rate measured so far, then one pass takes what fits in the rest, "
-       "so a run at a steady rate ends within 1/16 of its budget",
+       "so a run at a steady rate ends within 1/16 of its budget; or `time-to-error` with `targets` (decreasing relMSE "
+       "values) and `max_seconds` (600 by default): a run per target and trial renders passes of an eighth of its "
+       "samples so far (1 at first) until its image's relMSE against the reference is at most the target, or until "
+       "`max_seconds` of rendering, and reports the spp and the time it took (`reached` 0 where it stopped at "
+       "`max_seconds`)",
        "`equal-spp`"},
       {"`trials`", "independent trials per point, each with its own seed", "3"},
       {"`resolution`", "`[w, h]`, or a height keeping each scene's aspect", "the scene's"},
@@ -491,6 +562,13 @@ ExperimentConfig parse_experiment(const json& source, const fs::path& file) {
   const std::set<std::string> scene_names = read_scenes(r, file, f, c);
   read_algorithms(r, f, c);
   read_schedule(r, f, c);
+  read_adaptive_entries(f, c);
+  if (c.time_to_error)
+    for (const AlgorithmSpec& a : c.algorithms)
+      if (a.learns)
+        throw ConfigError(f + ": " + a.where + ": expected an algorithm that renders progressively in time-to-error " +
+                          "mode, got " + a.algorithm + " with parameters that learn (its iterations start over " +
+                          "with each render call)");
   c.trials = static_cast<int>(r.integer("trials", 3, 1, 1000));
   read_resolution(r, c);
   read_crops(r, f, scene_names, c);
@@ -507,7 +585,7 @@ ExperimentConfig parse_experiment(const json& source, const fs::path& file) {
   bool every_scene_analytic = c.reference.use_analytic;
   for (const auto& scene : c.scenes)
     every_scene_analytic = every_scene_analytic && load_scene_json(scene).contains("analytic_radiance");
-  if (!c.equal_time && !c.reference.analytic && !every_scene_analytic && !c.allow_noisy_reference) {
+  if (!c.timed() && !c.reference.analytic && !every_scene_analytic && !c.allow_noisy_reference) {
     std::uint64_t largest = c.spp.back();
     for (const auto& [scene, k] : c.spp_scale)
       largest = std::max<std::uint64_t>(largest, std::uint64_t{k} * c.spp.back());

@@ -24,6 +24,12 @@ struct AlgorithmSpec {
   std::string label;             // unique; "<label>+<sampler>" when the experiment names more than the default sampler
   SamplerSpec sampler;
   bool independent_samples = true;  // Algorithm::independent_samples()
+  // Adaptive sampling (renderer/adaptive.h), from the entry's "adaptive" object: an equal-spp experiment's spp is
+  // then each pixel's maximum.
+  AdaptiveSettings adaptive;
+  json adaptive_source;                        // the entry's "adaptive" as given (null without one)
+  std::string where;                           // the entry's JSON path, /algorithms/K
+  bool learns = false, light_tracing = false;  // the algorithm's traits, as constructed
 };
 
 struct ReferenceSpec {
@@ -62,6 +68,14 @@ struct ExperimentConfig {
   bool allow_noisy_reference = false;
   bool equal_time = false;
   std::vector<double> time_budgets;
+  // Time-to-error mode: a run per (target, trial) renders passes until its image's relMSE against the reference
+  // is at most the target, or until max_seconds of rendering; it reports the spp and the time it took.
+  bool time_to_error = false;
+  std::vector<double> targets;
+  double max_seconds = 600.0;
+  // Whether a run's samples depend on the machine's speed (equal time, time to error): the labels of a (scene,
+  // point, trial) then render back to back.
+  bool timed() const { return equal_time || time_to_error; }
   std::uint64_t seed = 0;
   int threads = 0;
   bool write_images = false;

@@ -82,6 +82,14 @@ std::string run_fingerprint(const ExperimentConfig& c, const ExperimentPlan& p, 
   // one, so other runs keep the fingerprints they had before it existed.
   // The equal-time pass schedule determines the spp reached (next_equal_time_pass).
   if (c.equal_time) fp["schedule"] = "double-then-fill";
+  // Time to error: the target, the cap and the pass schedule (an eighth of the samples so far) determine the run.
+  if (c.time_to_error) {
+    fp["target"] = p.points[pi].target;
+    fp["max_seconds"] = c.max_seconds;
+    fp["schedule"] = "grow-by-an-eighth";
+  }
+  // Adaptive sampling's settings (hashed only where an entry has them, as the regions).
+  if (a.adaptive.enabled()) fp["adaptive"] = a.adaptive.describe(p.point_of(j).spp);
   if (const auto r = c.regions.find(name); r != c.regions.end())
     fp["region"] = {{"name", r->second.name}, {"window", r->second.window}};
   return hash_text(fp.dump());
@@ -91,7 +99,9 @@ std::string run_fingerprint(const ExperimentConfig& c, const ExperimentPlan& p, 
 
 ExperimentPlan plan_experiment(const ExperimentConfig& c) {
   ExperimentPlan p;
-  if (c.equal_time) {
+  if (c.time_to_error) {
+    for (double t : c.targets) p.points.push_back({0, 0.0, t});
+  } else if (c.equal_time) {
     for (double b : c.time_budgets) p.points.push_back({0, b});
   } else {
     for (auto s : c.spp) p.points.push_back({s, 0.0});
@@ -149,6 +159,7 @@ json plan_to_json(const ExperimentConfig& c, const ExperimentPlan& p) {
                     {"seed", j.seed},
                     {"needs", j.needs ? json(*j.needs) : json()},
                     {"fingerprint", j.fingerprint}});
+    if (c.time_to_error && !ref) jobs.back()["target_relmse"] = p.points[j.point].target;
   }
   json refs = json::object();
   for (std::size_t si = 0; si < p.scene_names.size(); ++si) refs[p.scene_names[si]] = p.reference_keys[si];

@@ -16,10 +16,12 @@
 
 namespace pathlab::experiments {
 
-// One point of the sweep: an spp count (equal-spp mode) or a time budget in seconds (equal-time mode).
+// One point of the sweep: an spp count (equal-spp mode), a time budget in seconds (equal-time mode) or a relMSE
+// target (time-to-error mode).
 struct SweepPoint {
   std::uint32_t spp = 0;
   double budget = 0.0;
+  double target = 0.0;
 };
 
 struct Job {

@@ -1,5 +1,7 @@
 #include "summary.h"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "metrics.h"
@@ -28,6 +30,31 @@ std::vector<std::vector<std::size_t>> group_rows(const Table& t, const std::vect
 }
 
 double num(const Table& t, std::size_t row, const std::string& col) { return std::stod(t.rows[row][t.column(col)]); }
+
+// The median of v and its distribution-free interval [x_(l), x_(n + 1 - l)] (order statistics, 1-based), l the
+// largest with P(B < l) <= 0.025 for B ~ Binomial(n, 1/2): at least 95% coverage, which needs n >= 6; below
+// that, the whole range.
+struct MedianCi {
+  double median, lo, hi;
+};
+MedianCi median_ci95(std::vector<double> v) {
+  if (v.empty()) return {0.0, 0.0, 0.0};
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  // P(B <= k), the terms C(n, k) / 2^n from their logarithms; P(B <= l - 1) <= 0.025 allows x_(l).
+  const double dn = static_cast<double>(n);
+  std::size_t l = 1;
+  double cdf = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double dk = static_cast<double>(k);
+    cdf += std::exp(std::lgamma(dn + 1.0) - std::lgamma(dk + 1.0) - std::lgamma(dn - dk + 1.0) - dn * std::log(2.0));
+    if (cdf > 0.025) break;
+    l = k + 1;
+  }
+  l = std::min(l, (n + 1) / 2);
+  return {median, v[l - 1], v[n - l]};
+}
 // Columns added after a runs.csv was written (region_mse, the light columns) read as 0 there.
 double num_or_zero(const Table& t, std::size_t row, const std::string& col) {
   return t.has(col) ? num(t, row, col) : 0.0;
@@ -36,21 +63,33 @@ double num_or_zero(const Table& t, std::size_t row, const std::string& col) {
 
 Table summarise_runs(const Table& runs) {
   Table s;
+  const bool to_error = !runs.rows.empty() && runs.rows[0][runs.column("mode")] == "time-to-error";
   s.columns = {"scene", "algorithm", "label", "sampler", "mode", "budget_s", "point_spp", "trials"};
+  if (to_error) s.columns.insert(s.columns.begin() + 6, "target_relmse");  // after budget_s, in that mode only
   for (const auto& m : kSummarised) {
     s.columns.push_back(m + "_mean");
     s.columns.push_back(m + "_ci95");
   }
+  // Time to error: the runs that reached their target, and the medians over trials of the time and the spp it
+  // took, with their distribution-free 95% intervals (a run stopped at max_seconds counts at its stop: the
+  // median is right while fewer than half stopped).
+  if (to_error)
+    for (const char* c : {"reached", "wall_s_median", "wall_s_median_lo", "wall_s_median_hi", "spp_median",
+                          "spp_median_lo", "spp_median_hi"})
+      s.columns.push_back(c);
   if (runs.rows.empty()) return s;
   const bool equal_time = runs.rows[0][runs.column("mode")] == "equal-time";
-  // In equal-time mode the spp reached differs between trials: group by the budget alone.
+  // In equal-time mode the spp reached differs between trials: group by the budget alone; in time-to-error mode
+  // by the target.
   const auto groups = group_rows(runs, equal_time ? std::vector<std::string>{"scene", "label", "budget_s"}
+                                       : to_error ? std::vector<std::string>{"scene", "label", "target_relmse"}
                                                   : std::vector<std::string>{"scene", "label", "spp"});
   for (const auto& g : groups) {
     std::map<std::string, std::string> row;
     for (const char* k : {"scene", "algorithm", "label", "sampler", "mode", "budget_s"})
       row[k] = runs.rows[g[0]][runs.column(k)];
-    row["point_spp"] = equal_time ? "0" : runs.rows[g[0]][runs.column("spp")];
+    if (to_error) row["target_relmse"] = runs.rows[g[0]][runs.column("target_relmse")];
+    row["point_spp"] = equal_time || to_error ? "0" : runs.rows[g[0]][runs.column("spp")];
     row["trials"] = std::to_string(g.size());
     auto column = [&](const std::string& m) {
       std::vector<double> v;
@@ -64,6 +103,17 @@ Table summarise_runs(const Table& runs) {
                                                  : mean_ci95(column(m));
       row[m + "_mean"] = fmt(ci.mean);
       row[m + "_ci95"] = fmt(ci.half_width);
+    }
+    if (to_error) {
+      double reached = 0;
+      for (auto r : g) reached += num(runs, r, "reached");
+      row["reached"] = fmt(static_cast<std::uint64_t>(reached));
+      for (const char* m : {"wall_s", "spp"}) {
+        const MedianCi ci = median_ci95(column(m));
+        row[std::string(m) + "_median"] = fmt(ci.median);
+        row[std::string(m) + "_median_lo"] = fmt(ci.lo);
+        row[std::string(m) + "_median_hi"] = fmt(ci.hi);
+      }
     }
     s.add(row);
   }

@@ -76,6 +76,14 @@ py::array_t<float> image_array(std::vector<float>&& rgb, int width, int height) 
                             owned->data(), owner);
 }
 
+// Per-pixel counts as an H x W array that owns the vector's memory.
+py::array_t<std::uint32_t> count_array(std::vector<std::uint32_t>&& counts, int width, int height) {
+  auto* owned = new std::vector<std::uint32_t>(std::move(counts));
+  py::capsule owner(owned, [](void* p) { delete static_cast<std::vector<std::uint32_t>*>(p); });
+  return py::array_t<std::uint32_t>({static_cast<py::ssize_t>(height), static_cast<py::ssize_t>(width)}, owned->data(),
+                                    owner);
+}
+
 // A scene as Python holds it: the resolved JSON (what describe() returns) and the parsed description.
 struct PyScene {
   json document;
@@ -136,8 +144,8 @@ Result run_interruptibly(std::atomic<bool>& cancel, std::function<Result()> work
 py::object py_render(const PyScene& scene, const py::object& algorithm, const py::object& spp, const py::object& params,
                      const py::object& sampler, const py::object& sampler_params, const py::object& seed,
                      const py::object& threads, const py::object& width, const py::object& height,
-                     const py::object& crop, const py::object& pixel_filter, bool variance,
-                     const py::object& progress) {
+                     const py::object& crop, const py::object& pixel_filter, bool variance, const py::object& progress,
+                     const py::object& adaptive) {
   const std::string src = "pathlab.render";
   RenderJob job;
   job.scene = scene.desc;
@@ -156,8 +164,15 @@ py::object py_render(const PyScene& scene, const py::object& algorithm, const py
     throw ConfigError(src + ": pixel_filter: expected \"box\" or \"point\", got \"" + filter + "\"");
   job.filter = filter == "point" ? RenderSettings::PixelFilter::Point : RenderSettings::PixelFilter::Box;
   job.variance = variance;
+  if (!adaptive.is_none()) {
+    const json a = from_python(adaptive, src, "adaptive");
+    if (!a.is_object()) throw ConfigError(src + ": adaptive: expected a dict, got " + describe_value(a));
+    JsonReader reader(a, src, "/adaptive");
+    job.adaptive = read_adaptive(reader, job.spp);
+    reader.finish();
+  }
   // The registry's messages: "pathlab.render: /algorithm: unknown algorithm ...", ".../params/KEY: ...".
-  const auto made = prepare_render(job, {src, src + ": sampler", src + ": variance", "seed"});
+  const auto made = prepare_render(job, {src, src + ": sampler", src + ": variance", "seed", src + ": adaptive"});
 
   std::atomic<bool> cancel{false};
   // progress: True, False, or None for a bar only when stderr is a terminal.
@@ -177,6 +192,13 @@ py::object py_render(const PyScene& scene, const py::object& algorithm, const py
   for (std::size_t i = 0; i < out.layers.size(); ++i)
     layers[py::str(out.layer_names[i])] = image_array(out.layers[i].mean_image(), w, h);
   result["layers"] = layers;
+  if (job.adaptive.enabled()) {
+    std::vector<std::uint32_t> spp(out.film.pixel_count());
+    for (std::size_t p = 0; p < spp.size(); ++p) spp[p] = static_cast<std::uint32_t>(out.film.count(p));
+    result["spp_map"] = count_array(std::move(spp), w, h);
+  } else {
+    result["spp_map"] = py::none();
+  }
   result["stats"] = to_python(out.stats.to_json());
   result["params"] = to_python(made->describe());
   result["sampler"] = to_python(job.sampler.describe());
@@ -270,7 +292,8 @@ PYBIND11_MODULE(_pathlab, m) {
       });
   m.def("render", &py_render, py::arg("scene"), py::arg("algorithm"), py::arg("spp"), py::arg("params"),
         py::arg("sampler"), py::arg("sampler_params"), py::arg("seed"), py::arg("threads"), py::arg("width"),
-        py::arg("height"), py::arg("crop"), py::arg("pixel_filter"), py::arg("variance"), py::arg("progress"));
+        py::arg("height"), py::arg("crop"), py::arg("pixel_filter"), py::arg("variance"), py::arg("progress"),
+        py::arg("adaptive"));
   m.def("run_experiment", &py_run_experiment, py::arg("config"), py::arg("config_file"), py::arg("out"),
         py::arg("cache"), py::arg("fresh"), py::arg("threads"), py::arg("progress"));
   m.def("write_exr", &write_exr_array, py::arg("path"), py::arg("array"));

@@ -16,6 +16,7 @@ pathlab_sanitize(pathlab_imageio)
 
 add_library(pathlab_renderer OBJECT
   accel.cpp
+  adaptive.cpp
   camera.cpp
   config.cpp
   fileio.cpp

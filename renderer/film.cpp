@@ -28,6 +28,10 @@ void Film::merge(const Film& other) {
     }
   }
   m_splat_spp += other.m_splat_spp;
+  if (other.tracks_class_a()) {
+    if (!tracks_class_a()) track_class_a();
+    for (std::size_t i = 0; i < m_count.size(); ++i) m_sum_a[i] += other.m_sum_a[i];
+  }
 }
 
 void Film::set_estimate(std::size_t pixel, const Color3d& mean, const Color3d& variance_of_mean, std::uint64_t count) {

@@ -42,6 +42,14 @@ class Film {
   void add_splat_spp(std::uint64_t spp) { m_splat_spp += spp; }
   bool has_splats() const { return !m_splat_sum.empty(); }
 
+  // Adaptive sampling's half buffer (adaptive.h): per pixel, the sum of its class-A samples, kept once
+  // track_class_a() has made it (the render loop adds each class-A sample to it as well as to the sums).
+  void track_class_a() { m_sum_a.assign(m_count.size(), Color3d::Zero()); }
+  bool tracks_class_a() const { return !m_sum_a.empty(); }
+  void add_class_a(std::size_t pixel, const Color& value) { m_sum_a[pixel] += value.cast<double>(); }
+  const Color3d& sum(std::size_t pixel) const { return m_sum[pixel]; }
+  const Color3d& sum_class_a(std::size_t pixel) const { return m_sum_a[pixel]; }
+
   // Makes the pixel hold an estimate combined elsewhere (a learning algorithm's iterations, render.cpp):
   // the sums of `count` samples whose mean and variance of the mean are the given ones. Only for a film
   // without splats, and before nothing else is added to the pixel.
@@ -63,6 +71,7 @@ class Film {
   std::vector<Color3d> m_sum, m_sum_sq;
   std::vector<std::uint64_t> m_count;
   std::vector<Color3d> m_splat_sum, m_splat_sum_sq;  // empty until the first splat
+  std::vector<Color3d> m_sum_a;                      // empty unless track_class_a()
   std::uint64_t m_splat_spp = 0;
 };
 

@@ -1,5 +1,7 @@
 #include "light_bvh.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <array>
 #include <cfloat>
@@ -8,37 +10,6 @@
 namespace pathlab {
 
 namespace {
-// An angle in [0, pi] by its cosine and (non-negative) sine, so that sums and differences need no
-// trigonometric call.
-struct Angle {
-  float c = 1.0f, s = 0.0f;
-  static Angle of_cos(float c) {
-    c = std::clamp(c, -1.0f, 1.0f);
-    return {c, std::sqrt(std::max(0.0f, 1.0f - c * c))};
-  }
-};
-// min(a + b, pi): a + b <= pi exactly when cos b >= cos(pi - a) = -cos a.
-Angle sum_at_most_pi(Angle a, Angle b) {
-  if (b.c < -a.c) return {-1.0f, 0.0f};
-  return {a.c * b.c - a.s * b.s, a.s * b.c + a.c * b.s};
-}
-// max(a - b, 0): a <= b exactly when cos a >= cos b.
-Angle difference_at_least_0(Angle a, Angle b) {
-  if (a.c >= b.c) return {1.0f, 0.0f};
-  return {a.c * b.c + a.s * b.s, a.s * b.c - a.c * b.s};
-}
-
-// The largest of v.(c - p) over the corners c of the box [lo, hi], in double (exact but for the last
-// rounding, as the inputs are floats): at most 0 when the whole box lies on the far side of the plane through p
-// normal to v.
-double max_ahead(const Vec3& lo, const Vec3& hi, const Vec3& v, const Vec3& p) {
-  double ahead = 0.0;
-  for (int k = 0; k < 3; ++k)
-    ahead +=
-        static_cast<double>(v[k]) * (static_cast<double>(v[k] >= 0.0f ? hi[k] : lo[k]) - static_cast<double>(p[k]));
-  return ahead;
-}
-
 // The float nearest x on the side away from the box: below it for a lower corner, above for an upper one
 // (clamped to float's range first: the conversion of a larger double is undefined).
 float round_down(double x) {
@@ -93,53 +64,6 @@ void LightBounds::set_cone(const Vec3d& axis, double half_angle, double spread) 
   theta_e = spread;
 }
 
-LightBvh::NodeBounds::NodeBounds(const LightBounds& b, double root_phi) {
-  for (int k = 0; k < 3; ++k) {
-    lo[k] = round_down(b.lo[k]);
-    hi[k] = round_up(b.hi[k]);
-  }
-  centre = 0.5f * (lo + hi);
-  // The bounding sphere about the (rounded) centre holds the box: its farthest corner, with a margin for
-  // float's rounding.
-  r = (hi - centre).cwiseMax(centre - lo).norm() * (1.0f + 0x1p-20f);
-  r2 = r * r;
-  w = b.w.cast<float>().normalized();
-  phi = static_cast<float>(b.phi / root_phi);
-  cos_o = static_cast<float>(std::cos(b.theta_o));
-  sin_o = static_cast<float>(std::sin(b.theta_o));
-  cos_e = static_cast<float>(std::cos(b.theta_e));
-  one_direction = b.theta_o == 0.0 && b.theta_e <= 0.5 * M_PI;
-}
-
-// The importance I of the file comment. Exact for the box where the cone is one direction (coplanar or
-// parallel emitters, theta_o = 0): none emits toward p when p is behind every point of the box; and for any
-// node, nothing of it is above p's horizon when the whole box is below it. The angle bounds after them use
-// the box's bounding sphere and cannot see either. With relative powers (<= 1) and squared distances held at
-// or above FLT_MIN, I stays finite.
-float LightBvh::NodeBounds::importance(const Vec3& p, const Vec3& n) const {
-  if (!(phi > 0.0f)) return 0.0f;
-  const bool has_normal = n.squaredNorm() > 0.0f;
-  if (one_direction && max_ahead(lo, hi, -w, p) <= 0.0) return 0.0f;
-  if (has_normal && max_ahead(lo, hi, n, p) <= 0.0) return 0.0f;
-  const Vec3 d = p - centre;
-  const float d2 = std::max(d.squaredNorm(), FLT_MIN);
-  // From inside the bounding sphere every angle's lower bound is 0.
-  if (d2 <= r2) return phi / std::max(r2, FLT_MIN);
-  const float inv_d = 1.0f / std::sqrt(d2);
-  const float sin_b = std::min(1.0f, r * inv_d);
-  const Angle b{std::sqrt(std::max(0.0f, 1.0f - sin_b * sin_b)), sin_b};  // theta_b
-  const Angle emit =
-      difference_at_least_0(Angle::of_cos(w.dot(d) * inv_d), sum_at_most_pi({cos_o, sin_o}, b));  // theta'
-  if (emit.c <= cos_e) return 0.0f;
-  float importance = phi * emit.c * (inv_d * inv_d);
-  if (has_normal) {
-    const Angle in = difference_at_least_0(Angle::of_cos(-n.dot(d) * inv_d), b);  // theta_i'
-    if (!(in.c > 0.0f)) return 0.0f;
-    importance *= in.c;
-  }
-  return importance;
-}
-
 LightBounds merge(const LightBounds& a, const LightBounds& b) {
   if (a.empty()) return b;
   if (b.empty()) return a;
@@ -177,12 +101,18 @@ LightBvh::LightBvh(const std::vector<LightBounds>& bounds, const std::vector<std
     largest = std::max(largest, ids[k]);
   }
   if (items.empty()) return;
-  m_trail.assign(static_cast<std::size_t>(largest) + 1, 0);
-  m_leaf.assign(static_cast<std::size_t>(largest) + 1, kNotInTree);
-  m_nodes.reserve(2 * items.size() - 1);
-  double root_phi = 0.0;
-  for (const Item& it : items) root_phi += it.bounds.phi;
-  build(items, 0, items.size(), 0, 0, root_phi);
+  m_place.assign(static_cast<std::size_t>(largest) + 1, Place{});
+  m_in_tree.assign(static_cast<std::size_t>(largest) + 1, 0);
+  std::vector<BinaryNode> tree;
+  tree.reserve(2 * items.size() - 1);
+  const std::uint32_t root = build(tree, items, 0, items.size(), 0);
+  if (tree[root].leaf) {
+    m_single = tree[root].light;
+    m_in_tree[tree[root].light] = 1;
+    return;
+  }
+  m_nodes.reserve(items.size());
+  collapse(tree, root, 0, 0, 0, tree[root].bounds.phi);
 }
 
 // The SAOH split of items [begin, end) over 12 buckets of the centroids per axis (within [cmin, cmax]), the
@@ -227,19 +157,18 @@ std::size_t LightBvh::saoh_split(std::vector<Item>& items, std::size_t begin, st
       items.begin());
 }
 
-// Splits by the surface area orientation heuristic (saoh_split), down to single lights; below depth 32, or
-// where no bucket boundary separates the centroids, at the median of the widest centroid axis instead, so no
-// path is deeper than 64.
-std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth,
-                              std::uint64_t trail, double root_phi) {
-  const auto index = static_cast<std::uint32_t>(m_nodes.size());
-  m_nodes.emplace_back();
-  m_depth = std::max(m_depth, depth);
+// Splits by the surface area orientation heuristic (saoh_split), down to single lights; from depth kSaohDepth
+// (30), or where no bucket boundary separates the centroids, at the median of the widest centroid axis
+// instead, so no path is deeper than 62 for under 2^32 lights (nor, then, in the wide tree: kMaxLevels).
+std::uint32_t LightBvh::build(std::vector<BinaryNode>& tree, std::vector<Item>& items, std::size_t begin,
+                              std::size_t end, int depth) {
+  const auto index = static_cast<std::uint32_t>(tree.size());
+  tree.emplace_back();
   if (end - begin == 1) {
-    const Item& it = items[begin];
-    m_nodes[index] = {NodeBounds(it.bounds, root_phi), 0, it.id, true};
-    m_trail[it.id] = trail;
-    m_leaf[it.id] = index;
+    tree[index].bounds = items[begin].bounds;
+    tree[index].light = items[begin].id;
+    tree[index].leaf = true;
+    tree[index].lights = 1;
     return index;
   }
   LightBounds all;
@@ -249,7 +178,7 @@ std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::
     cmin = cmin.cwiseMin(items[k].bounds.centre());
     cmax = cmax.cwiseMax(items[k].bounds.centre());
   }
-  std::size_t mid = depth < 32 ? saoh_split(items, begin, end, all, cmin, cmax) : begin;
+  std::size_t mid = depth < kSaohDepth ? saoh_split(items, begin, end, all, cmin, cmax) : begin;
   if (mid == begin || mid == end) {
     int axis = 0;
     (cmax - cmin).maxCoeff(&axis);
@@ -259,57 +188,246 @@ std::uint32_t LightBvh::build(std::vector<Item>& items, std::size_t begin, std::
         items.begin() + static_cast<std::ptrdiff_t>(end),
         [axis](const Item& a, const Item& b) { return a.bounds.centre()[axis] < b.bounds.centre()[axis]; });
   }
-  m_nodes[index].bounds = NodeBounds(all, root_phi);
-  build(items, begin, mid, depth + 1, trail, root_phi);
-  const std::uint32_t second = build(items, mid, end, depth + 1, trail | (std::uint64_t{1} << depth), root_phi);
-  m_nodes[index].second = second;
+  tree[index].bounds = all;
+  tree[index].lights = static_cast<std::uint32_t>(end - begin);
+  const std::uint32_t first = build(tree, items, begin, mid, depth + 1);
+  const std::uint32_t second = build(tree, items, mid, end, depth + 1);
+  tree[index].first = first;
+  tree[index].second = second;
   return index;
 }
 
-std::optional<double> LightBvh::first_child_probability(std::size_t node, const Vec3& p, const Vec3& n) const {
-  const double i0 = m_nodes[node + 1].bounds.importance(p, n),
-               i1 = m_nodes[m_nodes[node].second].bounds.importance(p, n);
-  const double total = i0 + i1;
-  if (!(total > 0.0) || !std::isfinite(total)) return std::nullopt;
-  return i0 / total;
+namespace {
+// A child's bounds in single precision, for its lane of a wide node: the box rounded outward, its centre, the
+// radius of a sphere about that centre holding the box (with a margin for float's rounding), the cone's axis,
+// cosines and sines, and the power relative to the root's.
+struct LaneBounds {
+  Vec3 lo, hi, centre, w;
+  float r = 0, r2 = 0, phi = 0, cos_o = 1, sin_o = 0, cos_e = 0;
+  bool one_direction = false;
+  LaneBounds(const LightBounds& b, double root_phi) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = round_down(b.lo[k]);
+      hi[k] = round_up(b.hi[k]);
+    }
+    centre = 0.5f * (lo + hi);
+    r = (hi - centre).cwiseMax(centre - lo).norm() * (1.0f + 0x1p-20f);
+    r2 = r * r;
+    w = b.w.cast<float>().normalized();
+    phi = static_cast<float>(b.phi / root_phi);
+    cos_o = static_cast<float>(std::cos(b.theta_o));
+    sin_o = static_cast<float>(std::sin(b.theta_o));
+    cos_e = static_cast<float>(std::cos(b.theta_e));
+    one_direction = b.theta_o == 0.0 && b.theta_e <= 0.5 * M_PI;
+  }
+};
+}  // namespace
+
+std::uint32_t LightBvh::collapse(const std::vector<BinaryNode>& tree, std::uint32_t b, int depth, std::uint32_t parent,
+                                 int parent_lane, double root_phi) {
+  const auto index = static_cast<std::uint32_t>(m_nodes.size());
+  m_nodes.emplace_back();
+  m_depth = std::max(m_depth, depth + 1);
+  // The node's children: starting from b's two, the interior child holding the most lights replaced by its
+  // two children, in place (so the order stays spatial), until there are kWidth or only lights.
+  std::uint32_t kids[kWidth] = {tree[b].first, tree[b].second};
+  int count = 2;
+  while (count < kWidth) {
+    int open = -1;
+    for (int k = 0; k < count; ++k)
+      if (!tree[kids[k]].leaf && (open < 0 || tree[kids[k]].lights > tree[kids[open]].lights)) open = k;
+    if (open < 0) break;
+    const std::uint32_t c = kids[open];
+    std::copy_backward(kids + open + 1, kids + count, kids + count + 1);
+    kids[open] = tree[c].first;
+    kids[open + 1] = tree[c].second;
+    ++count;
+  }
+  Node node;
+  node.count = count;
+  node.parent = parent;
+  node.parent_lane = parent_lane;
+  for (int k = 0; k < count; ++k) {
+    const LaneBounds l(tree[kids[k]].bounds, root_phi);
+    for (int a = 0; a < 3; ++a) {
+      node.lo[a][k] = l.lo[a];
+      node.hi[a][k] = l.hi[a];
+      node.centre[a][k] = l.centre[a];
+      node.w[a][k] = l.w[a];
+    }
+    node.r[k] = l.r;
+    node.r2[k] = l.r2;
+    node.inside[k] = l.phi / std::max(l.r2, FLT_MIN);
+    node.phi[k] = l.phi;
+    node.cos_o[k] = l.cos_o;
+    node.sin_o[k] = l.sin_o;
+    node.cos_e[k] = l.cos_e;
+    node.one_direction[k] = l.one_direction ? 1.0f : 0.0f;
+  }
+  for (int k = 0; k < count; ++k) {
+    const BinaryNode& c = tree[kids[k]];
+    if (c.leaf) {
+      node.leaf[k] = true;
+      node.child[k] = c.light;
+      m_place[c.light] = Place{index, static_cast<std::uint8_t>(k)};
+      m_in_tree[c.light] = 1;
+    } else {
+      node.child[k] = collapse(tree, kids[k], depth + 1, index, k, root_phi);  // m_nodes may grow: `node` is a copy
+    }
+  }
+  m_nodes[index] = node;
+  return index;
+}
+
+namespace {
+// Four lanes of single precision (SSE2, part of every x86-64 processor): a lane-wise selection by a mask
+// (all ones or all zeros per lane), and |x|.
+using F4 = __m128;
+F4 select(F4 mask, F4 a, F4 b) { return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b)); }
+F4 abs(F4 x) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), x); }
+F4 load(const float* x) { return _mm_loadu_ps(x); }
+// v.(c - p) over the corner c of the lanes' boxes farthest along v (v in lanes), with the sum of its terms'
+// magnitudes: the boxes' corners lo[a][h..h+3], hi[a][h..h+3].
+template <int W>
+void farthest_along(const F4 v[3], const float (&lo)[3][W], const float (&hi)[3][W], int h, const F4 p[3], F4& dot,
+                    F4& mag) {
+  F4 t[3];
+  for (int a = 0; a < 3; ++a)
+    t[a] = _mm_mul_ps(v[a],
+                      _mm_sub_ps(select(_mm_cmpge_ps(v[a], _mm_setzero_ps()), load(hi[a] + h), load(lo[a] + h)), p[a]));
+  dot = _mm_add_ps(_mm_add_ps(t[0], t[1]), t[2]);
+  mag = _mm_add_ps(_mm_add_ps(abs(t[0]), abs(t[1])), abs(t[2]));
+}
+}  // namespace
+
+// The importance I of the file comment, four lanes at a time, each four one chain of SSE2 operations (no
+// branch; lanes past the node's children are 0). The box tests compare v.(c - p), over the corner c farthest
+// along v, against -2^-21 times the sum of its terms' magnitudes, which bounds its rounding error (three
+// products of a difference, summed: under 6 units of 2^-24 each), so a box is declared behind only when it
+// truly is. Inside a child's bounding sphere every angle's lower bound is 0 and I = phi / r^2. With relative
+// powers (<= 1) and squared distances held at or above FLT_MIN, I stays finite. Each operation rounds as its
+// scalar form would (IEEE single precision), so the result is the same on every x86-64 processor.
+void LightBvh::importances(const Node& nd, const Vec3& p, const Vec3& n, bool has_normal, float out[kWidth]) {
+  for (int h = 0; h < kWidth; h += 4) {
+    if (h >= nd.count) {
+      _mm_storeu_ps(out + h, _mm_setzero_ps());
+      continue;
+    }
+    importances4(nd, h, p, n, has_normal, out + h);
+  }
+}
+
+// Lanes h to h + 3 of importances().
+void LightBvh::importances4(const Node& nd, int h, const Vec3& p, const Vec3& n, bool has_normal, float out[4]) {
+  const F4 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f), margin = _mm_set1_ps(-0x1p-21f);
+  const F4 pv[3] = {_mm_set1_ps(p.x()), _mm_set1_ps(p.y()), _mm_set1_ps(p.z())};
+  const F4 nv[3] = {_mm_set1_ps(n.x()), _mm_set1_ps(n.y()), _mm_set1_ps(n.z())};
+  const F4 w[3] = {load(nd.w[0] + h), load(nd.w[1] + h), load(nd.w[2] + h)};
+  // The back-side test: -w.(c - p) over the corner farthest along -w, where every normal is w.
+  const F4 back[3] = {_mm_sub_ps(zero, w[0]), _mm_sub_ps(zero, w[1]), _mm_sub_ps(zero, w[2])};
+  F4 dot, mag;
+  farthest_along(back, nd.lo, nd.hi, h, pv, dot, mag);
+  const F4 behind =
+      _mm_and_ps(_mm_cmpgt_ps(load(nd.one_direction + h), zero), _mm_cmple_ps(dot, _mm_mul_ps(margin, mag)));
+  // The horizon test: n.(c - p) over the corner farthest along n.
+  farthest_along(nv, nd.lo, nd.hi, h, pv, dot, mag);
+  const F4 has_n = has_normal ? _mm_castsi128_ps(_mm_set1_epi32(-1)) : zero;
+  const F4 below = _mm_and_ps(has_n, _mm_cmple_ps(dot, _mm_mul_ps(margin, mag)));
+  const F4 d[3] = {_mm_sub_ps(pv[0], load(nd.centre[0] + h)), _mm_sub_ps(pv[1], load(nd.centre[1] + h)),
+                   _mm_sub_ps(pv[2], load(nd.centre[2] + h))};
+  auto dot3 = [](const F4 a[3], const F4 b[3]) {
+    return _mm_add_ps(_mm_add_ps(_mm_mul_ps(a[0], b[0]), _mm_mul_ps(a[1], b[1])), _mm_mul_ps(a[2], b[2]));
+  };
+  auto clamp1 = [&](F4 x) { return _mm_min_ps(_mm_max_ps(x, _mm_set1_ps(-1.0f)), one); };
+  // sin or cos of an angle from its leg q: sqrt(|d|^2 - q^2) / |d|, each square root independent of the
+  // others (they overlap in the pipeline rather than wait on one another)
+  auto leg = [&](F4 dd, F4 q2, F4 inv_d) {
+    return _mm_min_ps(_mm_mul_ps(_mm_sqrt_ps(_mm_max_ps(_mm_sub_ps(dd, q2), zero)), inv_d), one);
+  };
+  const F4 dd = _mm_max_ps(dot3(d, d), _mm_set1_ps(FLT_MIN));
+  const F4 r2 = load(nd.r2 + h), wd = dot3(w, d), ndot = dot3(nv, d);
+  const F4 inside = _mm_cmple_ps(dd, r2);
+  const F4 inv_d = _mm_div_ps(one, _mm_sqrt_ps(dd));
+  const F4 sin_b = _mm_min_ps(_mm_mul_ps(load(nd.r + h), inv_d), one);  // theta_b: sin = r / d
+  const F4 cos_b = leg(dd, r2, inv_d);
+  const F4 cos_w = clamp1(_mm_mul_ps(wd, inv_d));  // theta_w
+  const F4 sin_w = leg(dd, _mm_mul_ps(wd, wd), inv_d);
+  // theta_o + theta_b, at most pi (a + b <= pi exactly when cos b >= -cos a)
+  const F4 cos_o = load(nd.cos_o + h), sin_o = load(nd.sin_o + h);
+  const F4 over_pi = _mm_cmplt_ps(cos_b, _mm_sub_ps(zero, cos_o));
+  const F4 sum_c = select(over_pi, _mm_set1_ps(-1.0f), _mm_sub_ps(_mm_mul_ps(cos_o, cos_b), _mm_mul_ps(sin_o, sin_b)));
+  const F4 sum_s = select(over_pi, zero, _mm_add_ps(_mm_mul_ps(sin_o, cos_b), _mm_mul_ps(cos_o, sin_b)));
+  // theta' = max(theta_w - (theta_o + theta_b), 0) (a <= b exactly when cos a >= cos b)
+  const F4 emit =
+      select(_mm_cmpge_ps(cos_w, sum_c), one, _mm_add_ps(_mm_mul_ps(cos_w, sum_c), _mm_mul_ps(sin_w, sum_s)));
+  // theta_i' = max(theta_i - theta_b, 0)
+  const F4 cos_i = clamp1(_mm_sub_ps(zero, _mm_mul_ps(ndot, inv_d)));
+  const F4 sin_i = leg(dd, _mm_mul_ps(ndot, ndot), inv_d);
+  const F4 in = select(
+      has_n, select(_mm_cmpge_ps(cos_i, cos_b), one, _mm_add_ps(_mm_mul_ps(cos_i, cos_b), _mm_mul_ps(sin_i, sin_b))),
+      one);
+  const F4 phi = load(nd.phi + h);
+  const F4 outside = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(phi, emit), _mm_mul_ps(inv_d, inv_d)), in);
+  const F4 culled = _mm_or_ps(_mm_cmpngt_ps(emit, load(nd.cos_e + h)), _mm_and_ps(has_n, _mm_cmpngt_ps(in, zero)));
+  const F4 value = select(inside, load(nd.inside + h), _mm_andnot_ps(culled, outside));
+  const F4 none = _mm_or_ps(_mm_cmpngt_ps(phi, zero), _mm_or_ps(behind, below));
+  _mm_storeu_ps(out, _mm_andnot_ps(none, value));
 }
 
 std::optional<LightBvh::Choice> LightBvh::sample(const Vec3& p, const Vec3& n, double& u) const {
+  if (m_single) return Choice{*m_single, 1.0};
   if (m_nodes.empty()) return std::nullopt;
-  std::size_t at = 0;
+  const bool has_normal = n.squaredNorm() > 0.0f;
+  std::uint32_t at = 0;
   double pmf = 1.0;
-  while (!m_nodes[at].leaf) {
-    const auto p0 = first_child_probability(at, p, n);
-    if (!p0) return std::nullopt;
-    if (u < *p0) {
-      u /= *p0;
-      pmf *= *p0;
-      at += 1;
-    } else {
-      u = (u - *p0) / (1.0 - *p0);
-      pmf *= 1.0 - *p0;
-      at = m_nodes[at].second;
-    }
-    u = std::min(u, 0x1.fffffffffffffp-1);
+  for (;;) {
+    const Node& node = m_nodes[at];
+    float imp[kWidth];
+    importances(node, p, n, has_normal, imp);
+    double below[kWidth], total = 0.0;  // below[k]: the importances of lanes 0 to k
+    for (int k = 0; k < kWidth; ++k) below[k] = total += imp[k];
+    if (!(total > 0.0) || !std::isfinite(total)) return std::nullopt;
+    // The child whose interval of [0, total) holds u total: the first lane whose running sum exceeds it (so of
+    // nonzero importance), found without a branch; where rounding leaves u total past the last interval, the
+    // last child of nonzero importance.
+    const double target = u * total;
+    int chosen = 0;
+    for (int k = 0; k < kWidth; ++k) chosen += below[k] <= target ? 1 : 0;
+    if (chosen == kWidth)
+      for (chosen = node.count - 1; chosen > 0 && !(imp[chosen] > 0.0f);) --chosen;
+    const double start = chosen > 0 ? below[chosen - 1] : 0.0;
+    u = std::clamp((target - start) / imp[chosen], 0.0, 0x1.fffffffffffffp-1);
+    pmf *= imp[chosen] / total;
+    if (node.leaf[chosen]) return Choice{node.child[chosen], pmf};
+    at = node.child[chosen];
   }
-  return Choice{m_nodes[at].light, pmf};
 }
 
 double LightBvh::pmf(const Vec3& p, const Vec3& n, std::uint32_t id) const {
-  if (id >= m_leaf.size() || m_leaf[id] == kNotInTree) return 0.0;
-  const std::uint64_t trail = m_trail[id];
-  std::size_t at = 0;
+  if (id >= m_in_tree.size() || !m_in_tree[id]) return 0.0;
+  if (m_single) return 1.0;
+  const bool has_normal = n.squaredNorm() > 0.0f;
+  // The light's path, from its node up to the root, then the choices along it from the root down, as
+  // sample() makes them.
+  std::uint32_t path_node[kMaxLevels];
+  int path_lane[kMaxLevels], levels = 0;
+  for (std::uint32_t at = m_place[id].node, lane = m_place[id].lane;; ++levels) {
+    path_node[levels] = at;
+    path_lane[levels] = static_cast<int>(lane);
+    if (at == 0) break;
+    lane = static_cast<std::uint32_t>(m_nodes[at].parent_lane);
+    at = m_nodes[at].parent;
+  }
   double pmf = 1.0;
-  for (int depth = 0; !m_nodes[at].leaf; ++depth) {
-    const auto p0 = first_child_probability(at, p, n);
-    if (!p0) return 0.0;
-    if ((trail >> depth) & 1u) {
-      pmf *= 1.0 - *p0;
-      at = m_nodes[at].second;
-    } else {
-      pmf *= *p0;
-      at += 1;
-    }
+  for (int level = levels; level >= 0; --level) {
+    const Node& node = m_nodes[path_node[level]];
+    float imp[kWidth];
+    importances(node, p, n, has_normal, imp);
+    double total = 0.0;
+    for (int k = 0; k < kWidth; ++k) total += imp[k];
+    const int k = path_lane[level];
+    if (!(total > 0.0) || !std::isfinite(total) || !(imp[k] > 0.0f)) return 0.0;
+    pmf *= imp[k] / total;
   }
   return pmf;
 }

@@ -11,16 +11,21 @@
 // the direction to the centre. I = 0 when theta' >= theta_e (the emitters' spread about their normals,
 // pi/2 for one-sided diffuse ones) or theta_i' >= pi/2: every angle is bounded from below over the node,
 // so a node of importance 0 holds no light that reaches p's side of its surface, and choosing only among
-// the others loses nothing. Two exact tests against the box come first: where every normal of the node is
-// the same (theta_o = 0), I = 0 when p is behind every point of the box; and I = 0 when the whole box lies
-// below p's horizon. A descent that meets a node whose children both have importance 0 (its own bounds
+// the others loses nothing. Two tests against the box come first: where every normal of the node is the
+// same (theta_o = 0), I = 0 when p is behind every point of the box; and I = 0 when the whole box lies below
+// p's horizon (each in single precision, a box declared behind only when it is by more than the rounding of
+// the test could hide). A descent that meets a node whose children all have importance 0 (its own bounds
 // admitted p, its children's do not) chooses no light, as in pbrt-v4.
 //
-// Sampling descends from the root choosing a child with probability I_child / (I_0 + I_1), so a light's
-// probability is the product of the choices on its path: pmf() recomputes it exactly (the same
-// arithmetic) from the path stored for each light, in O(depth). The choice reuses its sample: u is rescaled
-// into each chosen child's interval. The tree is built top-down, each split minimising the surface area
-// orientation heuristic Kr Phi M_Omega SA over 12 buckets per axis (Conty Estevez and Kulla 2018, eq. 1).
+// The tree is built top-down as a binary tree, each split minimising the surface area orientation heuristic
+// Kr Phi M_Omega SA over 12 buckets per axis (Conty Estevez and Kulla 2018, eq. 1; pbrt-v4's split), and then
+// collapsed into a tree of width 4: starting from a binary node's two children, the child holding the most
+// lights is replaced by its two until there are four (or only lights), so a descent takes about half of
+// the binary tree's steps and chooses among up to four bounds at each, their importances computed as one
+// vector of four lanes. Sampling descends from the root choosing a child with probability I_child / sum of
+// its siblings' I, so a light's probability is the product of the choices on its path: pmf() recomputes it
+// exactly (the same arithmetic) along the path from the light's node up to the root, in one descent.
+// The choice reuses its sample: u is rescaled into the chosen child's interval.
 #pragma once
 
 #include <cstdint>
@@ -58,7 +63,7 @@ class LightBvh {
   // The tree over `bounds` (each with power > 0), bounds[k] standing for light `ids[k]` of the caller's table.
   LightBvh(const std::vector<LightBounds>& bounds, const std::vector<std::uint32_t>& ids);
 
-  bool empty() const { return m_nodes.empty(); }
+  bool empty() const { return m_nodes.empty() && !m_single; }
   struct Choice {
     std::uint32_t light;
     double pmf;
@@ -69,44 +74,59 @@ class LightBvh {
   // The probability sample() chooses light `id` from p (0 for a light not in the tree).
   double pmf(const Vec3& p, const Vec3& n, std::uint32_t id) const;
 
-  std::size_t node_count() const { return m_nodes.size(); }
-  int depth() const { return m_depth; }
+  std::size_t node_count() const { return m_nodes.size(); }  // nodes of the wide tree
+  int depth() const { return m_depth; }                      // its levels of nodes
 
  private:
-  // What the importance I of a node needs, in single precision like the points it is evaluated at: the box
-  // (rounded outward), its centre and bounding radius, the cone's axis and the cosines and sines of its
-  // angles, and the power relative to the root's (so that I stays within float's range).
-  struct NodeBounds {
-    Vec3 lo, hi, centre, w;
-    float r2 = 0, r = 0, phi = 0, cos_o = 1, sin_o = 0, cos_e = 0;
-    bool one_direction = false;  // theta_o = 0 and theta_e <= pi/2: the exact back-side test applies
-    NodeBounds() = default;
-    NodeBounds(const LightBounds& b, double root_phi);
-    // I from p with receiving normal n (0: no light of the node reaches p; n = 0: no receiving surface).
-    float importance(const Vec3& p, const Vec3& n) const;
-  };
-  // Depth-first: an interior node's first child follows it, its second is at `second`; a leaf holds `light`.
+  static constexpr int kWidth = 4;       // children per node
+  static constexpr int kSaohDepth = 30;  // binary levels split by the heuristic
+  static constexpr int kMaxLevels = 64;  // of either tree (build())
+  // A node of the wide tree: its children's bounds lane by lane (structure of arrays), in single precision like
+  // the points they are evaluated at: each child's box (rounded outward), its centre and bounding radius, its
+  // cone's axis and the cosines and sines of its angles, and its power relative to the root's (so that I stays
+  // within float's range). A lane without a child has phi = 0, so importance 0.
   struct Node {
-    NodeBounds bounds;
-    std::uint32_t second = 0, light = 0;
+    float lo[3][kWidth]{}, hi[3][kWidth]{}, centre[3][kWidth]{}, w[3][kWidth]{};
+    float r[kWidth]{}, r2[kWidth]{}, phi[kWidth]{}, cos_o[kWidth]{}, sin_o[kWidth]{}, cos_e[kWidth]{};
+    float inside[kWidth]{};  // I from inside the bounding sphere, phi / r^2
+    // 1 where theta_o = 0 and theta_e <= pi/2: the back-side test against the box applies
+    float one_direction[kWidth]{};
+    std::uint32_t child[kWidth]{};  // a node's index, or a light's id where `leaf`
+    bool leaf[kWidth]{};
+    int count = 0;             // children, 2 to kWidth, in lanes [0, count)
+    std::uint32_t parent = 0;  // the node holding this one (the root: 0), in its lane parent_lane
+    int parent_lane = 0;
+  };
+  // The binary tree of the build, in double precision.
+  struct BinaryNode {
+    LightBounds bounds;
+    std::uint32_t first = 0, second = 0, light = 0;
+    std::uint32_t lights = 0;  // under it
     bool leaf = false;
   };
   struct Item {
     LightBounds bounds;
     std::uint32_t id;
   };
-  std::uint32_t build(std::vector<Item>& items, std::size_t begin, std::size_t end, int depth, std::uint64_t trail,
-                      double root_phi);
+  static std::uint32_t build(std::vector<BinaryNode>& tree, std::vector<Item>& items, std::size_t begin,
+                             std::size_t end, int depth);
   static std::size_t saoh_split(std::vector<Item>& items, std::size_t begin, std::size_t end, const LightBounds& all,
                                 const Vec3d& cmin, const Vec3d& cmax);
-  // The probability of an interior node's first child from p (nullopt when both children have importance 0).
-  std::optional<double> first_child_probability(std::size_t node, const Vec3& p, const Vec3& n) const;
+  // The wide node of binary node b (an interior one) at `depth`, held by node `parent` in its lane parent_lane.
+  std::uint32_t collapse(const std::vector<BinaryNode>& tree, std::uint32_t b, int depth, std::uint32_t parent,
+                         int parent_lane, double root_phi);
+  // I of each of the node's children from p with receiving normal n (has_normal: n is not 0), 0 in unused lanes.
+  static void importances(const Node& node, const Vec3& p, const Vec3& n, bool has_normal, float out[kWidth]);
+  static void importances4(const Node& node, int h, const Vec3& p, const Vec3& n, bool has_normal, float out[4]);
 
-  static constexpr int kMaxDepth = 64;  // the paths are 64-bit
-  static constexpr std::uint32_t kNotInTree = 0xffffffffu;
   std::vector<Node> m_nodes;
-  std::vector<std::uint64_t> m_trail;  // per light id: bit k is the choice at depth k (1 = second child)
-  std::vector<std::uint32_t> m_leaf;   // per light id: its leaf (kNotInTree)
+  struct Place {
+    std::uint32_t node = 0;
+    std::uint8_t lane = 0;
+  };
+  std::vector<Place> m_place;             // per light id: the node holding it and its lane there
+  std::vector<std::uint8_t> m_in_tree;    // per light id: 1 when the tree holds it
+  std::optional<std::uint32_t> m_single;  // the light of a one-light tree (no node: chosen with probability 1)
   int m_depth = 0;
 };
 

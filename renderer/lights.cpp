@@ -278,6 +278,20 @@ float LightSet::selection_pmf(std::uint32_t light, LightSelection selection, con
   return static_cast<float>((1.0 - p_background) * m_bvh.pmf(ref, n, light));
 }
 
+namespace {
+// Whether `strategy` samples the triangle or parallelogram `light` from ref by its solid angle (LightSampling):
+// auto compares A |cos theta_l| / d^2 = A |n.(ref - c)| / d^3, c the centroid, with its threshold (no division).
+bool by_solid_angle(const LightStrategy& strategy, const Light& light, const Vec3& ref) {
+  if (strategy.sampling == LightSampling::Area || !(light.inv_area > 0.0f)) return false;
+  if (strategy.sampling == LightSampling::SolidAngle) return true;
+  const Vec3 c = light.kind == Light::Kind::Triangle ? Vec3(light.a + (light.e1 + light.e2) / 3.0f)
+                                                     : Vec3(light.a + 0.5f * (light.e1 + light.e2));
+  const Vec3 d = ref - c;
+  const float d2 = d.squaredNorm();
+  return std::abs(light.n.dot(d)) / light.inv_area > strategy.auto_threshold * d2 * std::sqrt(d2);
+}
+}  // namespace
+
 std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light, LightStrategy strategy,
                                             const Vec3& n) const {
   if (m_lights.empty()) return std::nullopt;
@@ -297,7 +311,7 @@ std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light
       return sample_sphere(light, id, pmf, ref, u);
     case Light::Kind::Triangle:
     case Light::Kind::Quad:
-      if (strategy.sampling == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+      if (by_solid_angle(strategy, light, ref)) {
         if (!faces(light, ref.cast<double>())) return std::nullopt;  // behind it
         if (SolidAngleSample s = sample_solid_angle(light, id, pmf, ref, u); s.usable) return s.sample;
       }
@@ -317,7 +331,7 @@ float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, co
     const SphereCone cone = sphere_cone(light, (light.a - ref).cast<double>());
     return cone.one_minus_cos_max > 0.0 ? cone.pdf(pmf) : 0.0f;
   }
-  if (strategy.sampling == LightSampling::SolidAngle && light.inv_area > 0.0f) {
+  if (by_solid_angle(strategy, light, ref)) {
     const Vec3d r = ref.cast<double>();
     if (!faces(light, r)) return 0.0f;
     const double area = light.kind == Light::Kind::Triangle ? spherical_triangle(light, ref).area

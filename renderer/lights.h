@@ -30,10 +30,15 @@ struct LightSample {
 // converted to solid angle by dist^2 / cos, unbounded near the light), or uniformly in the solid angle it
 // subtends (bounded): a triangle by Arvo's construction (1995), a rectangle by Urena, Fajardo and King's
 // (2013), any other parallelogram as its two spherical triangles, one chosen in proportion to its solid
-// angle. Spheres always sample their cone, the background its sphere of directions.
-enum class LightSampling { Area, SolidAngle };
+// angle. Spheres always sample their cone, the background its sphere of directions. Auto chooses per
+// reference point and light: solid angle where the light's estimated solid angle A |cos theta_l| / d^2 (A its
+// area, d the distance to its centroid, theta_l the angle there between its normal and the direction to the
+// point: cheap, before any map) exceeds the strategy's threshold, where the bounded density pays for the map's
+// cost, and area elsewhere. The choice depends on the point and the light alone, so the sample and pdf() make
+// the same one.
+enum class LightSampling { Area, SolidAngle, Auto };
 // The names light_sampling takes, in the enum's order.
-inline constexpr std::array<const char*, 2> kLightSamplingNames = {"area", "solid_angle"};
+inline constexpr std::array<const char*, 3> kLightSamplingNames = {"area", "solid_angle", "auto"};
 inline const char* to_string(LightSampling s) { return kLightSamplingNames[static_cast<std::size_t>(s)]; }
 
 // How a luminaire sample chooses its light: with equal probability among the lights that emit (uniform), in
@@ -49,6 +54,9 @@ inline const char* to_string(LightSelection s) { return kLightSelectionNames[sta
 struct LightStrategy {
   LightSampling sampling = LightSampling::Area;
   LightSelection selection = LightSelection::Power;
+  // Auto's threshold in steradians (the parameter solid_angle_threshold; its default from a pilot, CHANGELOG.md).
+  float auto_threshold = kDefaultAutoThreshold;
+  static constexpr float kDefaultAutoThreshold = 0.05f;
   LightStrategy(LightSampling s = LightSampling::Area, LightSelection c = LightSelection::Power)  // NOLINT: implicit
       : sampling(s), selection(c) {}
 };

@@ -15,6 +15,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "rng.h"
+
 namespace pathlab {
 
 void enable_flush_to_zero() {
@@ -159,12 +161,13 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
   std::optional<SurfaceHit> hits[kPacket];
   TileSplats* splats = nullptr;
   const bool point_filter = st.filter == RenderSettings::PixelFilter::Point;
-  const std::uint32_t end = st.first_sample + st.spp;
+  const bool class_a = film.tracks_class_a();
   for (int fy = y0; fy < y1; ++fy) {
     for (int fx = x0; fx < x1; ++fx) {
       const int x = fx + b.x0, y = fy + b.y0;
       const std::size_t image_pixel = static_cast<std::size_t>(y) * w + x;
       const std::size_t pixel = static_cast<std::size_t>(fy) * film.width() + fx;
+      const std::uint32_t end = st.first_sample + (st.pixel_spp ? std::min(st.spp, (*st.pixel_spp)[pixel]) : st.spp);
       for (std::uint32_t s0 = st.first_sample; s0 < end; s0 += kPacket) {
         if (st.cancel && st.cancel->load(std::memory_order_relaxed)) return splats;
         const int n = static_cast<int>(std::min<std::uint32_t>(kPacket, end - s0));
@@ -191,8 +194,10 @@ TileSplats* render_tile(const Scene& scene, const Algorithm& algorithm, const Re
             ++stats.inf_samples;
           else if ((L < 0.0f).any())
             ++stats.negative_samples;
-          else
+          else {
             film.add(pixel, L);
+            if (class_a && sample_is_class_a(s0 + static_cast<std::uint32_t>(i))) film.add_class_a(pixel, L);
+          }
         }
       }
     }
@@ -417,6 +422,105 @@ void render_iterations(const Scene& scene, const Algorithm& algorithm, const Ren
   if (st.last_pass) *st.last_pass = std::move(pass);
 }
 
+// Pixels within one pixel (the 3 x 3 block) of a marked one.
+std::vector<std::uint8_t> reopened(const std::vector<std::uint8_t>& marked, int w, int h) {
+  std::vector<std::uint8_t> out(marked.size(), 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      if (!marked[static_cast<std::size_t>(y) * w + x]) continue;
+      for (int v = std::max(0, y - 1); v <= std::min(h - 1, y + 1); ++v)
+        for (int u = std::max(0, x - 1); u <= std::min(w - 1, x + 1); ++u) out[static_cast<std::size_t>(v) * w + u] = 1;
+    }
+  return out;
+}
+
+// The salt of two_stage's pilot seed: its samples are those of another render, independent of the image's.
+constexpr std::uint64_t kPilotSalt = 0x70696c6f74ull;  // "pilot"
+
+// Adaptive sampling (adaptive.h): render calls of one step each for the open pixels (cycles), or a pilot and
+// then one call with each pixel's count (two_stage).
+void render_adaptive(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film,
+                     RenderStats& total) {
+  const AdaptiveSettings& a = st.adaptive;
+  const std::uint32_t max_spp = st.spp, min_spp = effective_min_spp(a, max_spp);
+  const std::size_t pixels = film.pixel_count();
+  const int w = film.width(), h = film.height();
+  const double limit = 5.0 * a.threshold;
+  std::vector<std::uint32_t> counts(pixels, 0), rendered(pixels, 0);
+  RenderSettings call = st;
+  call.adaptive = {};
+  call.pixel_spp = &counts;
+  json info = a.describe(max_spp);
+  std::uint64_t pilot_samples = 0;
+  int checks = 0;
+  if (a.mode == AdaptiveSettings::Mode::TwoStage) {
+    Film pilot(w, h);
+    pilot.track_class_a();
+    RenderSettings p = call;
+    p.pixel_spp = nullptr;
+    p.seed = hash_key(st.seed, kPilotSalt);
+    p.spp = min_spp;
+    p.progress = nullptr;
+    RenderStats pilot_stats;
+    render_samples(scene, algorithm, p, PassSetup{}, pilot, pilot_stats);
+    pilot_samples = pilot_stats.samples;
+    std::vector<std::uint32_t> want(pixels);
+    for (std::size_t q = 0; q < pixels; ++q)
+      want[q] = predicted_spp(adaptive_error(pilot.sum(q), pilot.sum_class_a(q), pilot.count(q)), pilot.count(q), a,
+                              min_spp, max_spp);
+    // The reopening rule: a pixel takes the largest count of its 3 x 3 block.
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        std::uint32_t n = 0;
+        for (int v = std::max(0, y - 1); v <= std::min(h - 1, y + 1); ++v)
+          for (int u = std::max(0, x - 1); u <= std::min(w - 1, x + 1); ++u)
+            n = std::max(n, want[static_cast<std::size_t>(v) * w + u]);
+        counts[static_cast<std::size_t>(y) * w + x] = n;
+      }
+    render_samples(scene, algorithm, call, PassSetup{}, film, total);
+    rendered = counts;
+    total.merge(pilot_stats);
+  } else {
+    film.track_class_a();
+    std::vector<std::uint8_t> open(pixels, 1);
+    std::uint32_t done = 0;
+    while (done < max_spp) {
+      // The next check: after n samples, n the smallest multiple of the step above done and at least min_spp
+      // (itself a multiple of the step, or max_spp).
+      const std::uint32_t next = std::min(max_spp, std::max(min_spp, (done / a.step + 1) * a.step));
+      for (std::size_t q = 0; q < pixels; ++q) {
+        counts[q] = open[q] ? next - done : 0;
+        rendered[q] += counts[q];
+      }
+      call.first_sample = done;
+      call.spp = next - done;
+      if (st.progress)
+        call.progress = [&, done, next](double f) { st.progress((done + f * (next - done)) / double(max_spp)); };
+      render_samples(scene, algorithm, call, PassSetup{}, film, total);
+      done = next;
+      if (done >= max_spp) break;
+      ++checks;
+      std::vector<std::uint8_t> unconverged(pixels, 0);
+      bool any = false;
+      for (std::size_t q = 0; q < pixels; ++q) {
+        unconverged[q] = open[q] && !(adaptive_error(film.sum(q), film.sum_class_a(q), film.count(q)) < limit);
+        any = any || unconverged[q];
+      }
+      if (!any) break;
+      open = reopened(unconverged, w, h);
+    }
+  }
+  std::uint64_t sum = 0;
+  for (std::uint32_t n : rendered) sum += n;
+  const auto [lo, hi] = std::minmax_element(rendered.begin(), rendered.end());
+  info["checks"] = checks;
+  info["pilot_samples"] = pilot_samples;
+  info["spp"] = {{"min", pixels ? *lo : 0u},
+                 {"mean", pixels ? static_cast<double>(sum) / static_cast<double>(pixels) : 0.0},
+                 {"max", pixels ? *hi : 0u}};
+  total.adaptive = info;
+}
+
 }  // namespace
 
 std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget) {
@@ -454,6 +558,13 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
   const bool learns = algorithm.traits().learns;
   if (st.time_budget > 0.0 && !learns)
     throw std::invalid_argument("render: a time budget is for learning algorithms only");
+  if (st.adaptive.enabled()) {
+    if (learns || algorithm.traits().light_tracing)
+      throw std::invalid_argument("render: adaptive sampling is not for a learning or light-tracing algorithm");
+    if (st.first_sample != 0) throw std::invalid_argument("render: adaptive sampling starts at sample 0");
+    if (st.sampler.name == "stratified")
+      throw std::invalid_argument("render: adaptive sampling cannot use the stratified sampler");
+  }
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = process_cpu_seconds();
   // The recursive estimators go as deep as Russian roulette lets them: give workers a deep stack.
@@ -461,6 +572,8 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
   RenderStats total;
   if (learns)
     render_iterations(scene, algorithm, st, film, total);
+  else if (st.adaptive.enabled())
+    render_adaptive(scene, algorithm, st, film, total);
   else
     render_samples(scene, algorithm, st, PassSetup{}, film, total);
   total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -8,6 +8,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "adaptive.h"
 #include "algorithm.h"
 #include "film.h"
 #include "sampler.h"
@@ -37,6 +38,12 @@ struct RenderSettings {
   double time_budget = 0.0;
   // A learning algorithm only: when set, receives its last iteration's pass (tests inspect what it learnt).
   std::unique_ptr<RenderPass>* last_pass = nullptr;
+  // Adaptive sampling (adaptive.h): `spp` is then each pixel's maximum, and first_sample must be 0. Not for a
+  // learning algorithm, one that splats into other pixels (light tracing), or the stratified sampler.
+  AdaptiveSettings adaptive;
+  // Set by render() for adaptive sampling's calls, null otherwise: film pixel p renders only the samples
+  // [first_sample, first_sample + min(spp, (*pixel_spp)[p])) of the call.
+  const std::vector<std::uint32_t>* pixel_spp = nullptr;
 };
 
 // Thrown by render() when RenderSettings::cancel turned true before it finished.
@@ -47,7 +54,8 @@ struct RenderCancelled : std::runtime_error {
 // A film covering the scene's crop window (the whole image unless cropped).
 Film make_film(const Scene& scene);
 
-// Renders `settings.spp` samples per pixel into `film`. A learning algorithm renders them in iterations
+// Renders `settings.spp` samples per pixel into `film` (with adaptive sampling, each pixel's count as
+// adaptive.h decides; RenderStats::adaptive then describes it). A learning algorithm renders them in iterations
 // (next_iteration, or next_timed_iteration within a time budget), each into a film of its own with the pass
 // prepared from the previous iteration's records, and the film receives the iterations' combination by
 // the algorithm's weights (Algorithm::iteration_weight); RenderStats::iterations lists them.

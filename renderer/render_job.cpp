@@ -24,6 +24,16 @@ std::unique_ptr<Algorithm> prepare_render(const RenderJob& job, const RenderJobN
     throw ConfigError(names.variance + ": the per-pixel variance of the mean needs independent samples; sampler \"" +
                       job.sampler.name + "\" correlates a pixel's samples (render several " + names.seed +
                       " values and take the variance across them)");
+  if (job.adaptive.enabled()) {
+    const AlgorithmTraits& t = algorithm->traits();
+    if (t.learns || t.light_tracing)
+      throw ConfigError(names.adaptive + ": adaptive sampling needs a pixel's samples to be its own; " + job.algorithm +
+                        (t.learns ? " with these parameters learns from its samples across pixels"
+                                  : " splats light-tracing samples into other pixels"));
+    if (job.sampler.name == "stratified")
+      throw ConfigError(names.adaptive + ": adaptive sampling cannot use the stratified sampler, whose strata need " +
+                        "each pixel's sample count before its first sample (use independent or sobol)");
+  }
   return algorithm;
 }
 
@@ -39,6 +49,7 @@ RenderedImage render_job(const RenderJob& job, const Algorithm& algorithm, const
   st.filter = job.filter;
   st.progress = progress;
   st.cancel = cancel;
+  st.adaptive = job.adaptive;
   if (!out.layer_names.empty()) st.layers = &out.layers;
   out.stats = render(scene, algorithm, st, out.film);
   return out;

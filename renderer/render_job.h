@@ -27,7 +27,8 @@ struct RenderJob {
   std::uint64_t seed = 0;
   int threads = 0;  // 0: all hardware threads
   RenderSettings::PixelFilter filter = RenderSettings::PixelFilter::Box;
-  bool variance = false;  // the per-pixel variance of the mean is wanted
+  bool variance = false;      // the per-pixel variance of the mean is wanted
+  AdaptiveSettings adaptive;  // adaptive sampling (adaptive.h), validated by the front end; spp is the maximum
 };
 
 // A front end's resolution override: width and height in pixels, 0 keeping the scene's; a width alone sets the
@@ -36,11 +37,13 @@ void set_resolution(SceneDesc& scene, int width, int height);
 
 // What the front end calls the job's fields, for its one-line messages.
 struct RenderJobNames {
-  std::string params = "--set", sampler = "--sampler", variance = "--variance", seed = "--seed";
+  std::string params = "--set", sampler = "--sampler", variance = "--variance", seed = "--seed",
+              adaptive = "--adaptive-mode";
 };
 
 // Builds the algorithm with its parameters and validates the sampler; a variance wanted of samples that are
-// not independent (a correlated sampler, or an algorithm whose samples share per-render state) is refused.
+// not independent (a correlated sampler, or an algorithm whose samples share per-render state) is refused, and
+// so is adaptive sampling with a learning or light-tracing algorithm or the stratified sampler.
 std::unique_ptr<Algorithm> prepare_render(const RenderJob& job, const RenderJobNames& names);
 
 struct RenderedImage {

@@ -27,6 +27,7 @@ void RenderStats::merge(const RenderStats& o) {
   cpu_seconds += o.cpu_seconds;
   iterations.insert(iterations.end(), o.iterations.begin(), o.iterations.end());
   if (!o.pass.is_null()) pass = o.pass;
+  if (!o.adaptive.is_null()) adaptive = o.adaptive;
 }
 
 double RenderStats::mean_path_length() const {
@@ -71,6 +72,7 @@ nlohmann::json RenderStats::to_json() const {
     j["iterations"] = its;
   }
   if (!pass.is_null()) j["pass"] = pass;
+  if (!adaptive.is_null()) j["adaptive"] = adaptive;
   return j;
 }
 

@@ -46,6 +46,10 @@ struct RenderStats {
   };
   std::vector<Iteration> iterations;
   nlohmann::json pass;
+  // Adaptive sampling's settings and outcome (render.cpp): mode, threshold, min_spp, step, max_spp, the
+  // checks made, the pilot's samples (two_stage; counted in `samples` and the rays too) and the rendered
+  // samples per pixel (min, mean, max). Null without adaptive sampling.
+  nlohmann::json adaptive;
 
   static constexpr std::size_t kHistogramBins = 65;
   RenderStats() : path_length_histogram(kHistogramBins, 0) {}

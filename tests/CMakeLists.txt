@@ -2,6 +2,7 @@ include(GoogleTest)
 
 add_executable(pathlab_tests
   renderer/accel_test.cpp
+  renderer/adaptive_test.cpp
   renderer/bad_input_cli_test.cpp
   renderer/camera_test.cpp
   renderer/config_test.cpp

@@ -99,17 +99,20 @@ def _native(value: Any) -> Any:
 
 class Render:
     """One render's outputs: image (H x W x 3 float32), variance (the same, or None), layers ({name: image}),
-    stats (rays by kind, path lengths, times), params (the algorithm's effective parameters), sampler."""
+    spp_map (with adaptive sampling, each pixel's valid samples, H x W uint32; else None), stats (rays by kind,
+    path lengths, times; with adaptive sampling its settings and outcome under "adaptive"), params (the
+    algorithm's effective parameters), sampler."""
 
     image: npt.NDArray[np.float32]
     variance: Optional[npt.NDArray[np.float32]]
     layers: dict[str, npt.NDArray[np.float32]]
+    spp_map: Optional[npt.NDArray[np.uint32]]
     stats: dict[str, Any]
     params: dict[str, Any]
     sampler: dict[str, Any]
 
     def __init__(self, d: dict[str, Any]) -> None:
-        self.image, self.variance, self.layers = d["image"], d["variance"], d["layers"]
+        self.image, self.variance, self.layers, self.spp_map = d["image"], d["variance"], d["layers"], d["spp_map"]
         self.stats, self.params, self.sampler = d["stats"], d["params"], d["sampler"]
 
     def __repr__(self) -> str:
@@ -121,7 +124,7 @@ def render(scene: Union[Scene, _Path], algorithm: str, spp: _Int, *, params: Opt
            sampler: str = "independent", sampler_params: Optional[Mapping[str, Any]] = None, seed: _Int = 0,
            threads: _Int = 0, width: Optional[_Int] = None, height: Optional[_Int] = None,
            crop: Optional[Sequence[_Number]] = None, pixel_filter: str = "box", variance: Any = False,
-           progress: Optional[bool] = None) -> Render:
+           progress: Optional[bool] = None, adaptive: Optional[Mapping[str, Any]] = None) -> Render:
     """Renders `scene` (a Scene, or a scene file's path) with `algorithm` at `spp` samples per pixel.
 
     params and sampler_params are dicts of the parameters `pathlab algorithms --params` lists; width, height and
@@ -129,10 +132,13 @@ def render(scene: Union[Scene, _Path], algorithm: str, spp: _Int, *, params: Opt
     pixel_filter "point" sends every camera ray through the pixel centre. variance=True also returns the
     per-pixel variance of the mean, which only independent samples give (refused otherwise, as on the command
     line). progress: True draws a progress bar on stderr, False none; None (the default) draws it when stderr
-    is a terminal."""
+    is a terminal. adaptive, a dict {"mode": "cycles" or "two_stage", "threshold", "min_spp", "step"} (each
+    optional; docs/adaptive.md), renders each pixel until its noise estimate is below the threshold, spp being
+    the maximum; the result's spp_map then holds each pixel's samples."""
     # numpy values are accepted wherever a number, a bool or a list is (a sweep over 2 ** np.arange(7)).
     spp, params, sampler_params, seed, threads = (_native(x) for x in (spp, params, sampler_params, seed, threads))
     width, height, crop, variance, progress = (_native(x) for x in (width, height, crop, variance, progress))
+    adaptive = _native(adaptive)
     if isinstance(scene, (str, _os.PathLike)):
         scene = Scene.load(_os.fspath(scene))
     if not isinstance(scene, Scene):
@@ -142,7 +148,7 @@ def render(scene: Union[Scene, _Path], algorithm: str, spp: _Int, *, params: Opt
     if progress is not None and not isinstance(progress, bool):
         raise ConfigError(f"pathlab.render: progress: expected True, False or None, got {progress!r}")
     return Render(_pathlab.render(scene, algorithm, spp, params, sampler, sampler_params, seed, threads, width,
-                                  height, crop, pixel_filter, variance, progress))
+                                  height, crop, pixel_filter, variance, progress, adaptive))
 
 
 def _analysis(name: str) -> Any:

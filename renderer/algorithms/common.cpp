@@ -100,16 +100,24 @@ Enum named(const std::string& name, const std::array<const char*, N>& names) {
 }  // namespace
 
 LightStrategy read_light_strategy(JsonReader& r) {
-  return {
+  LightStrategy s{
       named<LightSampling>(r.choice("light_sampling", "area", {kLightSamplingNames.begin(), kLightSamplingNames.end()}),
                            kLightSamplingNames),
       named<LightSelection>(
           r.choice("light_selection", "power", {kLightSelectionNames.begin(), kLightSelectionNames.end()}),
           kLightSelectionNames)};
+  if (s.sampling == LightSampling::Auto)
+    s.auto_threshold =
+        static_cast<float>(r.in_range("solid_angle_threshold", LightStrategy::kDefaultAutoThreshold, 1e-6, 4.0 * M_PI));
+  else if (r.has("solid_angle_threshold"))
+    r.fail("solid_angle_threshold", "expected no \"solid_angle_threshold\" unless \"light_sampling\" is \"auto\"");
+  return s;
 }
 
+// The threshold is described only with auto, so that no other configuration's parameters change.
 void describe(const LightStrategy& s, json& j, bool every_key) {
   j["light_sampling"] = to_string(s.sampling);
+  if (s.sampling == LightSampling::Auto) j["solid_angle_threshold"] = s.auto_threshold;
   if (every_key || s.selection != LightSelection::Power) j["light_selection"] = to_string(s.selection);
 }
 

@@ -26,6 +26,7 @@ class EfficiencySplitTest(unittest.TestCase):
     def test_check_notes_which_factor_lost(self):
         class Res:
             equal_time = True
+            time_to_error = False
             runs = []
         res = Res()
         for trial in range(3):
@@ -40,6 +41,20 @@ class EfficiencySplitTest(unittest.TestCase):
         self.assertIn("per-sample variance ratio 0.25 (won), per-sample cost ratio 2 (lost), product 0.5", note)
         res.equal_time = False
         self.assertIsNone(check.Runs(res, 0).efficiency_split("s", "B", "A"))
+
+
+class TimeToErrorTest(unittest.TestCase):
+    def test_the_table_gives_each_targets_medians_and_their_ratio_to_the_first_label(self):
+        def r(label, target, wall, spp):
+            return {"scene": "s", "label": label, "target_relmse": target, "trials": 20, "reached": 19,
+                    "wall_s_median": wall, "wall_s_median_lo": 0.5 * wall, "wall_s_median_hi": 2 * wall,
+                    "spp_median": spp, "spp_median_lo": spp - 8, "spp_median_hi": spp + 8}
+        lines = summarize.time_to_error_table("s", [r("A", 0.01, 2.0, 64), r("B", 0.01, 1.0, 72),
+                                                    r("A", 0.001, 20.0, 640), r("B", 0.001, 5.0, 700)])
+        rows = [l for l in lines if l.startswith("| 0.0")]
+        self.assertEqual(rows[0].split("|")[1].strip(), "0.01")  # the largest target first
+        b = [c.strip() for c in rows[3].split("|")[1:-1]]
+        self.assertEqual(b, ["0.001", "B", "20", "19", "5 [2.5, 10]", "700 [692, 708]", "0.25"])
 
 
 class BlocksTest(unittest.TestCase):

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The record `pathlab render` writes (FILE.json) against its table in docs/render-files.md, both ways: every key
-of the records of three renders (v1.1 on the furnace; guided, which adds its iterations and its last pass; bdpt
-with strategy images, which names layer files) is a row of the table, and every row is a key of one of them but
+of the records of four renders (v1.1 on the furnace; guided, which adds its iterations and its last pass; bdpt
+with strategy images, which names layer files; v1.1 with adaptive sampling, which adds its spp map and its
+settings) is a row of the table, and every row is a key of one of them but
 `provenance.git_diff`, which a dirty build alone writes. The algorithm's and the sampler's own parameters (under
 `params` and `sampler.params`) are `pathlab algorithms --params`'s and `pathlab samplers`'s, not the table's.
 Usage: render_record_test.py SOURCE_DIR PATHLAB_BINARY."""
@@ -41,7 +42,9 @@ def table(root):
 def main(root, binary):
     renders = [("configs/scenes/furnace.json", "v1.1", []),
                ("configs/scenes/cornell-box.json", "guided", []),
-               ("configs/scenes/cornell-mirror.json", "bdpt", ["--set", "strategy_images=true"])]
+               ("configs/scenes/cornell-mirror.json", "bdpt", ["--set", "strategy_images=true"]),
+               ("configs/scenes/cornell-box.json", "v1.1", ["--adaptive-mode", "cycles", "--adaptive-min-spp", "4",
+                                                          "--adaptive-step", "4"])]
     found, layers = set(), 0
     with tempfile.TemporaryDirectory() as d:
         for i, (scene, algorithm, extra) in enumerate(renders):

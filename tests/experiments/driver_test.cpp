@@ -3,9 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 
 #include "config.h"
 #include "csv.h"
@@ -362,6 +364,82 @@ TEST(Driver, SppScaleRendersOneSceneAtMoreSamples) {
     EXPECT_EQ(std::stoi(a[after.column("spp")]), k * std::stoi(b[before.column("spp")]));
     EXPECT_EQ(std::stoull(a[after.column("samples")]), k * pixels * std::stoull(b[before.column("spp")]));
     EXPECT_EQ(a[after.column("fingerprint")] == b[before.column("fingerprint")], k == 1);
+  }
+}
+
+// An entry with adaptive sampling renders each pixel up to the run's spp and counts what it took (samples between
+// pixels x the minimum and pixels x spp), and its settings are part of the runs' fingerprints: changing them renders
+// those runs again and leaves the others.
+TEST(Driver, AdaptiveEntriesRenderUpToTheirSppAndAreFingerprinted) {
+  const fs::path dir = scratch("adaptive");
+  json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+              {"algorithms",
+               {"v1.1",
+                {{"algorithm", "v1.1"},
+                 {"label", "adaptive"},
+                 {"adaptive", {{"mode", "cycles"}, {"threshold", 0.05}, {"min_spp", 8}, {"step", 8}}}}}},
+              {"spp", {16, 64}},
+              {"trials", 2},
+              {"resolution", 8},
+              {"reference", {{"spp", 1024}}}};
+  const fs::path config = write_config(dir, cfg);
+  run(config, dir / "out", dir / "cache");
+  const Table before = read_csv(dir / "out" / "runs.csv");
+  ASSERT_EQ(before.rows.size(), 8u);
+  const std::size_t pixels = 8 * 8;
+  for (const auto& r : before.rows) {
+    const std::uint64_t samples = std::stoull(r[before.column("samples")]), spp = std::stoull(r[before.column("spp")]);
+    if (r[before.column("label")] == "adaptive") {
+      EXPECT_GE(samples, 8 * pixels);
+      EXPECT_LE(samples, spp * pixels);
+    } else {
+      EXPECT_EQ(samples, spp * pixels);
+    }
+  }
+  cfg["algorithms"][1]["adaptive"]["threshold"] = 0.1;
+  write_config(dir, cfg);
+  const DriverResult changed = run(config, dir / "out", dir / "cache");
+  EXPECT_EQ(changed.runs_reused, 4u);  // v1.1's
+  EXPECT_EQ(changed.runs_done_now, 4u);
+}
+
+// Time to a target error: every run that reached its target ends with a relMSE at most that target, at a spp the
+// pass schedule reaches (1, 2, 3, ..., then an eighth more each pass), and summary.csv gives each target's
+// medians; a target no render meets stops at max_seconds, reported as not reached.
+TEST(Driver, TimeToErrorStopsAtTheFirstPassBelowItsTarget) {
+  const fs::path dir = scratch("time_to_error");
+  json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/furnace.json"}},
+              {"algorithms", {"v1.1", "v0.75"}},
+              {"mode", "time-to-error"},
+              {"targets", {0.01, 0.002}},
+              {"trials", 3},
+              {"resolution", 8}};
+  run(write_config(dir, cfg), dir / "out", dir / "cache");
+  const Table runs = read_csv(dir / "out" / "runs.csv");
+  ASSERT_EQ(runs.rows.size(), 2u * 2u * 3u);
+  std::set<std::uint32_t> schedule;
+  for (std::uint32_t n = 0; n < (1u << 20);) schedule.insert(n += std::max<std::uint32_t>(1, n / 8));
+  for (const auto& r : runs.rows) {
+    EXPECT_EQ(r[runs.column("mode")], "time-to-error");
+    EXPECT_EQ(r[runs.column("reached")], "1");
+    EXPECT_LE(std::stod(r[runs.column("relmse")]), std::stod(r[runs.column("target_relmse")]));
+    EXPECT_TRUE(schedule.count(static_cast<std::uint32_t>(std::stoul(r[runs.column("spp")])))) << r[runs.column("spp")];
+  }
+  const Table summary = read_csv(dir / "out" / "summary.csv");
+  ASSERT_EQ(summary.rows.size(), 4u);
+  for (const auto& r : summary.rows) {
+    EXPECT_EQ(r[summary.column("reached")], "3");
+    EXPECT_LE(std::stod(r[summary.column("wall_s_median_lo")]), std::stod(r[summary.column("wall_s_median")]));
+    EXPECT_LE(std::stod(r[summary.column("wall_s_median")]), std::stod(r[summary.column("wall_s_median_hi")]));
+  }
+  cfg["targets"] = {1e-12};
+  cfg["max_seconds"] = 0.05;
+  cfg["trials"] = 1;
+  run(write_config(dir, cfg), dir / "capped", dir / "cache");
+  const Table capped = read_csv(dir / "capped" / "runs.csv");
+  for (const auto& r : capped.rows) {
+    EXPECT_EQ(r[capped.column("reached")], "0");
+    EXPECT_GE(std::stod(r[capped.column("wall_s")]), 0.05);
   }
 }
 

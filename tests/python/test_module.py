@@ -110,6 +110,25 @@ class SameAsTheCommandLine(unittest.TestCase):
             with self.assertRaisesRegex(pathlab.ConfigError, "H x W x 3 .RGB. or H x W x 4 .RGBA. array, got H x W x 2"):
                 pathlab.write_exr(os.path.join(d, "b.exr"), r.image[:, :, :2])
 
+    def test_adaptive_sampling_gives_the_cli_pixels_and_its_spp_map(self):
+        for mode in ("cycles", "two_stage"):
+            with self.subTest(mode=mode), tempfile.TemporaryDirectory() as d:
+                out = os.path.join(d, "a.exr")
+                subprocess.run([EXE, "render", "--scene", BOX, "--algorithm", "v1.1", "--spp", "64", "--width", "16",
+                                "--seed", "3", "--adaptive-mode", mode, "--adaptive-threshold", "0.05",
+                                "--adaptive-min-spp", "8", "--adaptive-step", "8", "--out", out],
+                               check=True, capture_output=True)
+                r = pathlab.render(BOX, "v1.1", 64, width=16, seed=3,
+                                   adaptive={"mode": mode, "threshold": 0.05, "min_spp": 8, "step": 8})
+                np.testing.assert_array_equal(r.image, pathlab.read_exr(out))
+                self.assertEqual(r.spp_map.shape, (16, 16))
+                self.assertEqual(r.spp_map.dtype, np.uint32)
+                np.testing.assert_array_equal(r.spp_map, pathlab.read_exr(out[:-4] + ".spp.exr")[:, :, 0])
+                self.assertGreaterEqual(int(r.spp_map.min()), 8)
+                self.assertLessEqual(int(r.spp_map.max()), 64)
+                self.assertEqual(r.stats["adaptive"]["mode"], mode)
+        self.assertIsNone(pathlab.render(BOX, "v1.1", 4, width=8).spp_map)
+
     def test_a_width_alone_keeps_the_scenes_aspect_ratio_as_on_the_command_line(self):
         veach = os.path.join(ROOT, "configs", "scenes", "veach-mis.json")  # 768 x 512
         self.assertEqual(pathlab.render(veach, "v1.1", 1, width=48).image.shape[:2], (32, 48))
@@ -214,6 +233,13 @@ class BadArguments(unittest.TestCase):
                            "variance", "sobol")
         self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, crop=[0.5, 0.2, 0, 1]), "crop")
         self.assertRefused(lambda: pathlab.render(scene, "v1.1", 4, pixel_filter="gauss"), "pixel_filter")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 16, adaptive={"mode": "fast"}), "/adaptive/mode")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 16, adaptive={"threshold": -1}), "/adaptive/threshold")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 16, adaptive={"step": 6}), "/adaptive/step")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 16, adaptive={"min_spp": 32}), "/adaptive/min_spp")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 16, adaptive={"thresold": 0.1}), "/adaptive/thresold")
+        self.assertRefused(lambda: pathlab.render(scene, "v1.1", 16, adaptive=[1]), "adaptive", "expected a dict")
+        self.assertRefused(lambda: pathlab.render(scene, "bdpt", 16, adaptive={}), "adaptive", "light-tracing")
         self.assertRefused(lambda: pathlab.Scene.load("/nonexistent/scene.json"), "/nonexistent/scene.json")
         self.assertRefused(lambda: pathlab.Scene.from_dict({"extends": "cornell-box.json", "film": {"width": "wide"}},
                                                            os.path.join(ROOT, "configs", "scenes")), "/film/width")

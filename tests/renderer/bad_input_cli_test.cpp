@@ -81,6 +81,20 @@ TEST(BadInputCli, CommandLineMistakesGiveStatusTwo) {
             " --algorithm v1.1 --crop 0.8,0.2,0,1 --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --crop 0,1.5,0,1 --spp 1 --out /tmp/pathlab_x.exr",
         std::string("render --scene ") + scene + " --algorithm v1.1 --crop 0,1 --spp 1 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --adaptive-mode fast --spp 16 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --adaptive-mode cycles --adaptive-threshold 0 --spp 16 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --adaptive-mode cycles --adaptive-threshold nan --spp 16 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --adaptive-mode cycles --adaptive-step 6 --spp 16 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --adaptive-mode two_stage --adaptive-min-spp 64 --spp 16 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm bdpt --adaptive-mode cycles --spp 16 --out /tmp/pathlab_x.exr",
+        std::string("render --scene ") + scene +
+            " --algorithm v1.1 --sampler stratified --adaptive-mode cycles --spp 16 --out /tmp/pathlab_x.exr",
         std::string("experiment /nonexistent.json"), std::string("frobnicate"),
         // bench: a bad scene is reported before the memory-measuring child renders it
         std::string("bench --scene /nonexistent.json --out /tmp/pathlab_bench_x"),

@@ -220,11 +220,18 @@ TEST(LightBvh, MergedConesHoldBoth) {
   }
 }
 
-// The tree of 64 lights is about as deep as a balanced one and has 2 x 64 - 1 nodes.
+// The wide tree of 64 lights is about as deep as a balanced one of width 4 (3 levels), and its nodes hold the 64
+// lights and each other, 2 to 4 children each: at least 21 nodes (4 x nodes >= nodes - 1 + 64), at most 63.
+// Every light is chosen from somewhere (its probability from a point above the box's floor is positive).
 TEST(LightBvh, HasOneLeafPerLight) {
-  const LightBvh& bvh = many_lights().light_set().bvh();
-  EXPECT_EQ(bvh.node_count(), 127u);
-  EXPECT_LE(bvh.depth(), 12);
+  const Scene& scene = many_lights();
+  const LightBvh& bvh = scene.light_set().bvh();
+  EXPECT_GE(bvh.node_count(), 21u);
+  EXPECT_LE(bvh.node_count(), 63u);
+  EXPECT_LE(bvh.depth(), 6);
+  const Vec3 centre = 0.5f * (scene.bounds_lower() + scene.bounds_upper());
+  for (std::uint32_t li = 0; li < scene.light_set().lights().size(); ++li)
+    EXPECT_GT(bvh.pmf(centre, Vec3::Zero(), li), 0.0) << "light " << li;
 }
 
 namespace {

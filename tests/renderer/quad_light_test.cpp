@@ -157,8 +157,27 @@ INSTANTIATE_TEST_SUITE_P(
                       QuadCase{"RectangleNearArea", true, 0.7f, LightSampling::Area},
                       QuadCase{"ParallelogramNearArea", false, 0.7f, LightSampling::Area},
                       QuadCase{"RectangleFarSolidAngle", true, 300.0f, LightSampling::SolidAngle},
-                      QuadCase{"ParallelogramFarSolidAngle", false, 300.0f, LightSampling::SolidAngle}),
+                      QuadCase{"ParallelogramFarSolidAngle", false, 300.0f, LightSampling::SolidAngle},
+                      // auto takes solid angle near the light and area far from it (its default threshold)
+                      QuadCase{"RectangleNearAuto", true, 0.7f, LightSampling::Auto},
+                      QuadCase{"ParallelogramNearAuto", false, 0.7f, LightSampling::Auto},
+                      QuadCase{"RectangleFarAuto", true, 300.0f, LightSampling::Auto}),
     [](const auto& info) { return info.param.name; });
+
+// auto is solid angle where the light's estimated solid angle A |cos| / d^2 exceeds the threshold and area
+// elsewhere: its densities are those of the one or the other, point by point.
+TEST(QuadLuminaire, AutoIsSolidAngleNearTheLightAndAreaFarFromIt) {
+  for (const float z : {0.7f, 30.0f}) {
+    const Scene scene = scene_of(rectangle(z));
+    const Vec3 ref(0.3f, -0.2f, 0.0f);
+    const auto h = scene.intersect(Ray{ref, (Vec3(0, 0, z) - ref).normalized(), kInf});
+    ASSERT_TRUE(h);
+    const float automatic = scene.light_pdf(ref, *h, LightSampling::Auto);
+    const float expected = scene.light_pdf(ref, *h, z < 1.0f ? LightSampling::SolidAngle : LightSampling::Area);
+    EXPECT_EQ(automatic, expected) << "z = " << z;
+    EXPECT_NE(scene.light_pdf(ref, *h, LightSampling::SolidAngle), scene.light_pdf(ref, *h, LightSampling::Area));
+  }
+}
 
 TEST(QuadLuminaire, OneLightOfTheQuadsPowerAndTwoForAQuadThatIsNoParallelogram) {
   const Scene quad = scene_of(rectangle(1.0f));
