@@ -257,7 +257,7 @@ std::uint32_t LightBvh::collapse(const std::vector<BinaryNode>& tree, std::uint3
     }
     node.r[k] = l.r;
     node.r2[k] = l.r2;
-    node.inside[k] = l.phi / std::max(l.r2, FLT_MIN);
+    node.inv_near[k] = 1.0f / std::max(0.25f * l.r2, FLT_MIN);
     node.phi[k] = l.phi;
     node.cos_o[k] = l.cos_o;
     node.sin_o[k] = l.sin_o;
@@ -304,8 +304,8 @@ void farthest_along(const F4 v[3], const float (&lo)[3][W], const float (&hi)[3]
 // branch; lanes past the node's children are 0). The box tests compare v.(c - p), over the corner c farthest
 // along v, against -2^-21 times the sum of its terms' magnitudes, which bounds its rounding error (three
 // products of a difference, summed: under 6 units of 2^-24 each), so a box is declared behind only when it
-// truly is. Inside a child's bounding sphere every angle's lower bound is 0 and I = phi / r^2. With relative
-// powers (<= 1) and squared distances held at or above FLT_MIN, I stays finite. Each operation rounds as its
+// truly is. Inside a child's bounding sphere every angle's lower bound is 0 and I = phi / max(d^2, r^2 / 4).
+// With relative powers (<= 1) and squared distances held at or above FLT_MIN, I stays finite. Each operation rounds as its
 // scalar form would (IEEE single precision), so the result is the same on every x86-64 processor.
 void LightBvh::importances(const Node& nd, const Vec3& p, const Vec3& n, bool has_normal, float out[kWidth]) {
   for (int h = 0; h < kWidth; h += 4) {
@@ -369,7 +369,8 @@ void LightBvh::importances4(const Node& nd, int h, const Vec3& p, const Vec3& n,
   const F4 phi = load(nd.phi + h);
   const F4 outside = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(phi, emit), _mm_mul_ps(inv_d, inv_d)), in);
   const F4 culled = _mm_or_ps(_mm_cmpngt_ps(emit, load(nd.cos_e + h)), _mm_and_ps(has_n, _mm_cmpngt_ps(in, zero)));
-  const F4 value = select(inside, load(nd.inside + h), _mm_andnot_ps(culled, outside));
+  const F4 near = _mm_mul_ps(phi, _mm_min_ps(_mm_mul_ps(inv_d, inv_d), load(nd.inv_near + h)));
+  const F4 value = select(inside, near, _mm_andnot_ps(culled, outside));
   const F4 none = _mm_or_ps(_mm_cmpngt_ps(phi, zero), _mm_or_ps(behind, below));
   _mm_storeu_ps(out, _mm_andnot_ps(none, value));
 }

@@ -3,8 +3,10 @@
 // pbrt-v4's BVHLightSampler). Every node bounds its lights by a box around their emitting points, a cone
 // around their emission normals and their total power; the importance of a node from a point p with
 // receiving normal n is
-//   I = Phi cos(theta') cos(theta_i') / max(d^2, r^2),
-//   theta'   = max(0, theta_w - theta_o - theta_b),  theta_i' = max(0, theta_i - theta_b),
+//   I = Phi cos(theta') cos(theta_i') / d^2,  theta' = max(0, theta_w - theta_o - theta_b),
+//   theta_i' = max(0, theta_i - theta_b), outside the box's bounding sphere (radius r), and
+//   I = Phi / max(d^2, r^2 / 4) inside it (every angle's bound is 0 there; closer centres still preferred, as
+//   pbrt-v4's clamp of d^2 at half the box's diagonal does, but scale-free),
 // d the distance from p to the box's centre, r the radius of the box's bounding sphere, theta_w the angle
 // between the cone's axis and the direction from the centre to p, theta_o the cone's half-angle, theta_b
 // the half-angle the bounding sphere subtends from p (pi from inside it), theta_i the angle between n and
@@ -88,7 +90,7 @@ class LightBvh {
   struct Node {
     float lo[3][kWidth]{}, hi[3][kWidth]{}, centre[3][kWidth]{}, w[3][kWidth]{};
     float r[kWidth]{}, r2[kWidth]{}, phi[kWidth]{}, cos_o[kWidth]{}, sin_o[kWidth]{}, cos_e[kWidth]{};
-    float inside[kWidth]{};  // I from inside the bounding sphere, phi / r^2
+    float inv_near[kWidth]{};  // 1 / max(r^2 / 4, FLT_MIN): the clamp of 1 / d^2 inside the bounding sphere
     // 1 where theta_o = 0 and theta_e <= pi/2: the back-side test against the box applies
     float one_direction[kWidth]{};
     std::uint32_t child[kWidth]{};  // a node's index, or a light's id where `leaf`
