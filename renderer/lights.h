@@ -54,9 +54,10 @@ inline const char* to_string(LightSelection s) { return kLightSelectionNames[sta
 struct LightStrategy {
   LightSampling sampling = LightSampling::Area;
   LightSelection selection = LightSelection::Power;
-  // Auto's threshold in steradians (the parameter solid_angle_threshold; its default from a pilot, CHANGELOG.md).
+  // Auto's threshold in steradians (the parameter solid_angle_threshold; its default from the pilot
+  // results/lights-auto-pilot, whose rule chose 1 sr).
   float auto_threshold = kDefaultAutoThreshold;
-  static constexpr float kDefaultAutoThreshold = 0.05f;
+  static constexpr float kDefaultAutoThreshold = 1.0f;
   LightStrategy(LightSampling s = LightSampling::Area, LightSelection c = LightSelection::Power)  // NOLINT: implicit
       : sampling(s), selection(c) {}
 };
