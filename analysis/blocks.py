@@ -4,7 +4,7 @@ results/**/README.md), rewritten with what its command prints today. A block is
   <!-- pathlab COMMAND ARGS -->
   ...
   <!-- end of pathlab COMMAND -->
-with COMMAND one of summarize, agreement and check, and ARGS the folder (relative to the repository) then the
+with COMMAND one of summarize, agreement, check and studies.auto_threshold, and ARGS the folder (relative to the repository) then the
 options; tests/analysis/committed_results_test.py compares every block with its command's output. --check writes
 nothing and exits 1 when a block differs."""
 import glob
@@ -16,7 +16,8 @@ import sys
 from .results import ArgumentParser
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-BLOCK = re.compile(r"(<!-- pathlab (summarize|agreement|check) (.*?) -->\n)(.*?)(<!-- end of pathlab \2 -->)", re.S)
+BLOCK = re.compile(r"(<!-- pathlab (summarize|agreement|check|studies\.auto_threshold) (.*?) -->\n)(.*?)"
+                   r"(<!-- end of pathlab \2 -->)", re.S)
 
 
 def printed(command, args):

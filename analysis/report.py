@@ -99,6 +99,13 @@ def write_scene_data(folder, res, scene, spp, out_dir):
     for label in res.labels(scene):
         names.append(label)
         arrays.append(read_exr(os.path.join(d, f"{label}-spp{spp}-trial0.exr")))
+        # An adaptive run's spp map (the executor writes it beside the image), shown as grey scaled to its maximum.
+        spp_map = os.path.join(d, f"{label}-spp{spp}-trial0-spp.exr")
+        if os.path.isfile(spp_map):
+            w, h, px = read_exr(spp_map)
+            top = float(px.max())
+            names.append(f"{label}: samples per pixel / {top:g}")
+            arrays.append((w, h, (px / top if top > 0 else px).astype(px.dtype)))
     w, h = arrays[0][0], arrays[0][1]
     if any(a[0] != w or a[1] != h for a in arrays):
         fail(f"pathlab report: {d}: images of different sizes")

@@ -89,11 +89,8 @@ json write_images(const fs::path& out, const RenderedImage& r, bool variance) {
 
 // FILE.spp.exr: each pixel's valid samples (the same value in the three channels); its name.
 std::string write_spp_map(const fs::path& out, const Film& film) {
-  std::vector<float> spp(3 * film.pixel_count());
-  for (std::size_t p = 0; p < film.pixel_count(); ++p)
-    spp[3 * p] = spp[3 * p + 1] = spp[3 * p + 2] = static_cast<float>(film.count(p));
   const fs::path file = fs::path(out).replace_extension(".spp.exr");
-  write_atomically(file, [&](const fs::path& tmp) { write_exr(tmp, spp, film.width(), film.height()); });
+  write_atomically(file, [&](const fs::path& tmp) { write_exr(tmp, film.count_image(), film.width(), film.height()); });
   return file.filename().string();
 }
 

@@ -97,8 +97,10 @@ ErrorMetrics window_metrics(const std::vector<float>& image, const Reference& re
   return a.empty() ? ErrorMetrics{} : compute_metrics(a, r, v);
 }
 
+// A run's image and squared error, and with adaptive sampling its spp map (each pixel's valid samples, the
+// same value in the three channels, as `pathlab render` writes FILE.spp.exr).
 void write_images(const fs::path& out, const std::string& scene, const std::string& label, const SweepPoint& pt,
-                  int trial, const Film& film, const Reference& ref) {
+                  int trial, const Film& film, const Reference& ref, bool adaptive) {
   const fs::path dir = out / "images" / scene;
   fs::create_directories(dir);
   const std::string point = pt.target > 0.0 ? "-relmse" + fmt(pt.target)
@@ -111,6 +113,9 @@ void write_images(const fs::path& out, const std::string& scene, const std::stri
   write_atomically(dir / (stem + ".exr"), [&](const fs::path& t) { write_exr(t, img, film.width(), film.height()); });
   write_atomically(dir / (stem + "-sqerr.exr"),
                    [&](const fs::path& t) { write_exr(t, err, film.width(), film.height()); });
+  if (!adaptive) return;
+  write_atomically(dir / (stem + "-spp.exr"),
+                   [&](const fs::path& t) { write_exr(t, film.count_image(), film.width(), film.height()); });
 }
 
 json reference_record(const Reference& ref) {
@@ -197,7 +202,7 @@ json JobExecutor::run_shard(const Job& j, const Reference& ref, json shard, std:
     }
     shard["region_means"] = means;
   }
-  if (m_c.write_images) write_images(m_out, scene_name, a.label, pt, j.trial, o.film, ref);
+  if (m_c.write_images) write_images(m_out, scene_name, a.label, pt, j.trial, o.film, ref, a.adaptive.enabled());
   if (line)
     *line = scene_name + " " + a.label + (m_c.equal_time ? " budget=" + fmt(pt.budget) + "s" : "") +
             (m_c.time_to_error ? " target=" + fmt(pt.target) + (o.reached ? "" : " (not reached)") : "") +

@@ -77,6 +77,13 @@ std::vector<float> Film::mean_image() const {
   return out;
 }
 
+std::vector<float> Film::count_image() const {
+  std::vector<float> out(3 * m_count.size());
+  for (std::size_t i = 0; i < m_count.size(); ++i)
+    out[3 * i] = out[3 * i + 1] = out[3 * i + 2] = static_cast<float>(m_count[i]);
+  return out;
+}
+
 std::vector<float> Film::variance_image() const {
   std::vector<float> out(3 * m_count.size());
   for (std::size_t i = 0; i < m_count.size(); ++i) {

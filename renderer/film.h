@@ -64,6 +64,7 @@ class Film {
   // Linear float RGB images, row-major from the top-left.
   std::vector<float> mean_image() const;
   std::vector<float> variance_image() const;
+  std::vector<float> count_image() const;  // each pixel's valid samples, the same in the three channels
 
  private:
   void allocate_splats();

@@ -85,7 +85,8 @@ class CommittedResultsTest(unittest.TestCase):
         self.assertGreater(checked, 0)
 
     def test_readme_tables_are_what_the_commands_print(self):
-        block = re.compile(r"<!-- pathlab (summarize|agreement|check) (.*?) -->\n(.*?)<!-- end of pathlab \1 -->", re.S)
+        block = re.compile(r"<!-- pathlab (summarize|agreement|check|studies\.auto_threshold) (.*?) -->\n(.*?)"
+                           r"<!-- end of pathlab \1 -->", re.S)
         checked = 0
         for readme in sorted(glob.glob(os.path.join(ROOT, "results", "**", "README.md"), recursive=True)):
             for command, args, text in block.findall(read(readme)):

@@ -11,6 +11,7 @@
 
 #include "config.h"
 #include "csv.h"
+#include "image_io/image_io.h"
 #include "region_means.h"
 #include "test_util.h"
 
@@ -367,21 +368,28 @@ TEST(Driver, SppScaleRendersOneSceneAtMoreSamples) {
   }
 }
 
+namespace {
+// The box at 8 x 8 with v1.1 and an entry "adaptive" (Cycles' criterion, minimum 8, step 8) at `spp`.
+json adaptive_box(const json& spp, int trials, int reference_spp) {
+  return {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
+          {"algorithms",
+           {"v1.1",
+            {{"algorithm", "v1.1"},
+             {"label", "adaptive"},
+             {"adaptive", {{"mode", "cycles"}, {"threshold", 0.05}, {"min_spp", 8}, {"step", 8}}}}}},
+          {"spp", spp},
+          {"trials", trials},
+          {"resolution", 8},
+          {"reference", {{"spp", reference_spp}}}};
+}
+}  // namespace
+
 // An entry with adaptive sampling renders each pixel up to the run's spp and counts what it took (samples between
 // pixels x the minimum and pixels x spp), and its settings are part of the runs' fingerprints: changing them renders
 // those runs again and leaves the others.
 TEST(Driver, AdaptiveEntriesRenderUpToTheirSppAndAreFingerprinted) {
   const fs::path dir = scratch("adaptive");
-  json cfg = {{"scenes", {test::kSourceDir + "/configs/scenes/cornell-box.json"}},
-              {"algorithms",
-               {"v1.1",
-                {{"algorithm", "v1.1"},
-                 {"label", "adaptive"},
-                 {"adaptive", {{"mode", "cycles"}, {"threshold", 0.05}, {"min_spp", 8}, {"step", 8}}}}}},
-              {"spp", {16, 64}},
-              {"trials", 2},
-              {"resolution", 8},
-              {"reference", {{"spp", 1024}}}};
+  json cfg = adaptive_box({16, 64}, 2, 1024);
   const fs::path config = write_config(dir, cfg);
   run(config, dir / "out", dir / "cache");
   const Table before = read_csv(dir / "out" / "runs.csv");
@@ -401,6 +409,26 @@ TEST(Driver, AdaptiveEntriesRenderUpToTheirSppAndAreFingerprinted) {
   const DriverResult changed = run(config, dir / "out", dir / "cache");
   EXPECT_EQ(changed.runs_reused, 4u);  // v1.1's
   EXPECT_EQ(changed.runs_done_now, 4u);
+}
+
+// With write_images, an adaptive run's spp map (each pixel's samples, the report's view of it) is written beside
+// its image, and only an adaptive run's.
+TEST(Driver, AdaptiveRunsWriteTheirSppMapBesideTheirImage) {
+  const fs::path dir = scratch("adaptive_images");
+  json cfg = adaptive_box({32}, 1, 512);
+  cfg["write_images"] = true;
+  run(write_config(dir, cfg), dir / "out", dir / "cache");
+  const fs::path images = dir / "out" / "images" / "cornell-box";
+  EXPECT_FALSE(fs::exists(images / "v1.1-spp32-trial0-spp.exr"));
+  const fs::path map = images / "adaptive-spp32-trial0-spp.exr";
+  ASSERT_TRUE(fs::exists(map));
+  int w = 0, h = 0;
+  const std::vector<float> spp = read_image(map, w, h);
+  ASSERT_EQ(spp.size(), 3u * 8 * 8);
+  for (const float n : spp) {
+    EXPECT_GE(n, 8.0f);
+    EXPECT_LE(n, 32.0f);
+  }
 }
 
 // Time to a target error: every run that reached its target ends with a relMSE at most that target, at a spp the
