@@ -280,7 +280,8 @@ float LightSet::selection_pmf(std::uint32_t light, LightSelection selection, con
 
 namespace {
 // Whether `strategy` samples the triangle or parallelogram `light` from ref by its solid angle (LightSampling):
-// auto compares A |cos theta_l| / d^2 = A |n.(ref - c)| / d^3, c the centroid, with its threshold (no division).
+// auto compares A |cos theta_l| / d^2 = A |n.(ref - c)| / d^3, c the centroid, with its threshold t as
+// A |n.(ref - c)| > t d^3 (A = 1 / inv_area: one division and one square root per call).
 bool by_solid_angle(const LightStrategy& strategy, const Light& light, const Vec3& ref) {
   if (strategy.sampling == LightSampling::Area || !(light.inv_area > 0.0f)) return false;
   if (strategy.sampling == LightSampling::SolidAngle) return true;
