@@ -422,14 +422,18 @@ void render_iterations(const Scene& scene, const Algorithm& algorithm, const Ren
   if (st.last_pass) *st.last_pass = std::move(pass);
 }
 
-// Pixels within one pixel (the 3 x 3 block) of a marked one.
-std::vector<std::uint8_t> reopened(const std::vector<std::uint8_t>& marked, int w, int h) {
-  std::vector<std::uint8_t> out(marked.size(), 0);
+// Each pixel's largest value over its 3 x 3 block (the reopening of unconverged pixels' neighbours: of marks,
+// the pixels within one pixel of a marked one; of counts, the largest count around).
+template <typename T>
+std::vector<T> block_max(const std::vector<T>& values, int w, int h) {
+  std::vector<T> out(values.size(), T{});
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      if (!marked[static_cast<std::size_t>(y) * w + x]) continue;
+      T n{};
       for (int v = std::max(0, y - 1); v <= std::min(h - 1, y + 1); ++v)
-        for (int u = std::max(0, x - 1); u <= std::min(w - 1, x + 1); ++u) out[static_cast<std::size_t>(v) * w + u] = 1;
+        for (int u = std::max(0, x - 1); u <= std::min(w - 1, x + 1); ++u)
+          n = std::max(n, values[static_cast<std::size_t>(v) * w + u]);
+      out[static_cast<std::size_t>(y) * w + x] = n;
     }
   return out;
 }
@@ -468,15 +472,7 @@ void render_adaptive(const Scene& scene, const Algorithm& algorithm, const Rende
     for (std::size_t q = 0; q < pixels; ++q)
       want[q] = predicted_spp(adaptive_error(pilot.sum(q), pilot.sum_class_a(q), pilot.count(q)), pilot.count(q), a,
                               min_spp, max_spp);
-    // The reopening rule: a pixel takes the largest count of its 3 x 3 block.
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        std::uint32_t n = 0;
-        for (int v = std::max(0, y - 1); v <= std::min(h - 1, y + 1); ++v)
-          for (int u = std::max(0, x - 1); u <= std::min(w - 1, x + 1); ++u)
-            n = std::max(n, want[static_cast<std::size_t>(v) * w + u]);
-        counts[static_cast<std::size_t>(y) * w + x] = n;
-      }
+    counts = block_max(want, w, h);  // the reopening rule: a pixel takes the largest count of its 3 x 3 block
     render_samples(scene, algorithm, call, PassSetup{}, film, total);
     rendered = counts;
     total.merge(pilot_stats);
@@ -507,7 +503,7 @@ void render_adaptive(const Scene& scene, const Algorithm& algorithm, const Rende
         any = any || unconverged[q];
       }
       if (!any) break;
-      open = reopened(unconverged, w, h);
+      open = block_max(unconverged, w, h);
     }
   }
   std::uint64_t sum = 0;
