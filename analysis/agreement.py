@@ -51,21 +51,22 @@ Output: the summary on stdout, every test in DIR/agreement.csv (with its exclusi
 """
 import argparse
 import csv
+import dataclasses
 import math
 import os
 import sys
+from typing import List, Optional
 
+from .agreement_format import print_markdown, print_text, rel
+from .region_means import collect, read_manifest, read_region_means, require_independent_groups, test_settings
+from .results import ArgumentParser, fail
 from .stats import t_sf
-from .results import ArgumentParser, fail, load_json, read_rows, verify_files
-from .catalog import Catalog
 
 
 def t_two_sided_p(t, dof):
     """P(|T| >= |t|) for Student's t with dof degrees of freedom."""
     return 0.0 if math.isinf(t) else 2.0 * t_sf(abs(t), dof)
 
-
-# --- the tests -------------------------------------------------------------------------------------------
 
 def paired_t(d, bound=0.0):
     """(mean, standard error, t, p) of the paired differences d; t = 0 and p = 1 when every d is 0. With a
@@ -85,70 +86,37 @@ def paired_t(d, bound=0.0):
     return mean, se, math.copysign(excess, mean), (1.0 if excess == 0.0 else min(1.0, 2.0 * t_sf(excess, n - 1)))
 
 
-# The columns of region_means.csv that are not numbers.
-REGION_MEAN_TEXT = ("scene", "algorithm", "label", "sampler", "region", "fingerprint", "seed")
+@dataclasses.dataclass(eq=False)
+class PairTest:
+    """One test: labels a and b of a scene agree in a region, over `pairs` (trial, pixel group) pairs. mean_a
+    and mean_b are the labels' region means, diff the mean difference, se its standard error, t and p the
+    test's; fails: p below the family's per-test level; excluded: the experiment's exclusion (its index in
+    "agreement"."exclude") that leaves the test out of the family, None for a test in it."""
+    scene: str
+    region: str
+    a: str
+    b: str
+    pairs: int
+    mean_a: float
+    mean_b: float
+    diff: float
+    se: float
+    t: float
+    p: float
+    fails: bool = False
+    excluded: Optional[int] = None
 
+    COLUMNS = ("scene", "region", "a", "b", "pairs", "mean_a", "mean_b", "diff", "se", "t", "p", "fails", "excluded")
 
-def load(folder):
-    path = os.path.join(folder, "region_means.csv")
-    manifest_path = os.path.join(folder, "manifest.json")
-    if not os.path.isfile(path) or not os.path.isfile(manifest_path):
-        fail(f"pathlab agreement: {folder}: expected region_means.csv and manifest.json "
-             "(the output of an experiment with an \"agreement\" key)")
-    try:
-        manifest = load_json(manifest_path)
-    except ValueError as e:
-        fail(f"pathlab agreement: {e}")
-    if not isinstance(manifest, dict):
-        fail(f"pathlab agreement: {manifest_path}: expected an object (an experiment's manifest)")
-    config = manifest.get("config", {})
-    if not manifest.get("complete", False):
-        fail(f"pathlab agreement: {manifest_path}: /complete: expected a finished experiment "
-             f"({len(manifest.get('missing_jobs', []))} runs missing)")
-    try:
-        catalog = Catalog(manifest)
-        settings = manifest.get("agreement_settings") or config.get("agreement", {})
-        defaults = catalog.agreement_defaults()
-        alpha = float(settings.get("alpha", defaults["alpha"]))
-        tolerance = float(settings.get("tolerance", defaults.get("tolerance", 0.0)))
-    except (ValueError, KeyError, TypeError, AttributeError) as e:
-        fail(f"pathlab agreement: {manifest_path}: /catalog: expected the renderer's facts, got {e}")
-    try:
-        verify_files(folder, manifest)
-        rows, header = read_rows(path, numeric=lambda column: column not in REGION_MEAN_TEXT,
-                                 required=("scene", "region", "label", "algorithm", "sampler"))
-    except ValueError as e:
-        fail(f"pathlab agreement: {e}")
-    # The pixel groups per region are the file's columns group0, group1, ... (the driver writes as many as it
-    # partitions pixels into).
-    groups = 0
-    while f"group{groups}" in header:
-        groups += 1
-    if groups < 2:
-        fail(f"pathlab agreement: {path}: expected the columns group0, group1, ... of at least two pixel groups")
-    independent = catalog.pixel_independent_samplers()
-    for r in rows:
-        if r["sampler"] not in independent:
-            fail(f"pathlab agreement: {path}: sampler {r['sampler']}: expected one whose pixels are independent "
-                 f"({', '.join(independent)}); groups of its pixels are not independent")
-    tracing = sorted({r["algorithm"] for r in rows if catalog.light_tracing(r["algorithm"])})
-    if config.get("pixel_filter", "box") != "point" and tracing:
-        fail(f"pathlab agreement: {manifest_path}: /config/pixel_filter: expected \"point\" with "
-             f"{', '.join(tracing)} (light tracing splats into other pixels, so pixel groups would not be "
-             "independent)")
-    return manifest, config, alpha, tolerance, rows, groups
+    def csv_row(self):
+        """agreement.csv's row: floats to 10 significant digits, the exclusion's index or empty."""
+        row = {k: getattr(self, k) for k in self.COLUMNS}
+        row["excluded"] = "" if self.excluded is None else str(self.excluded)
+        return {k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()}
 
-
-def collect(rows, groups):
-    """{scene: {region: {label: {(trial, group): mean}}}}, the labels' algorithms, and the region means."""
-    data, algorithm, means = {}, {}, {}
-    for r in rows:
-        per = data.setdefault(r["scene"], {}).setdefault(r["region"], {}).setdefault(r["label"], {})
-        for g in range(groups):
-            per[(r["spp"], r["trial"], g)] = float(r[f"group{g}"])
-        algorithm[r["label"]] = r["algorithm"]
-        means.setdefault((r["scene"], r["region"], r["label"]), []).append(float(r["mean"]))
-    return data, algorithm, means
+    def relative_diff(self):
+        """(A - B) / B (relative to A where B is 0)."""
+        return rel(self.diff, self.mean_b, self.mean_a)
 
 
 def run_tests(data, means, tolerance=0.0):
@@ -167,15 +135,8 @@ def run_tests(data, means, tolerance=0.0):
                     ma = sum(means[(scene, region, a)]) / len(means[(scene, region, a)])
                     mb = sum(means[(scene, region, b)]) / len(means[(scene, region, b)])
                     mean, se, t, p = paired_t(d, tolerance * 0.5 * (abs(ma) + abs(mb)))
-                    tests.append({"scene": scene, "region": region, "a": a, "b": b, "pairs": len(keys),
-                                  "mean_a": ma, "mean_b": mb, "diff": mean, "se": se, "t": t, "p": p})
+                    tests.append(PairTest(scene, region, a, b, len(keys), ma, mb, mean, se, t, p))
     return tests
-
-
-def rel(x, scale, other=0.0):
-    """x relative to scale (to `other` where scale is 0: a region one label renders black)."""
-    scale = scale if scale > 0 else other
-    return x / scale if scale > 0 else float("nan")
 
 
 def without_comments(node):
@@ -204,76 +165,60 @@ def registration(manifest, config):
     return True, f"confirmatory: the test (alpha, tolerance, exclusions) registered before the runs ({stamp})"
 
 
-def test_name(tolerance):
-    """The test, in words."""
-    if tolerance > 0:
-        return (f"paired t of a minimum effect (null: |E d| <= {tolerance:g} of the region mean, two-sided p) "
-                "over the (trial, pixel group) pairs")
-    return "two-sided paired t over the (trial, pixel group) pairs"
+@dataclasses.dataclass
+class SceneLine:
+    """One scene's figures over the family's tests: its regions, tests and disagreements, the image-mean
+    differences' standard errors (relative, sorted) and the test of largest |t|."""
+    regions: int
+    tests: int
+    failed: int
+    ses: List[float]
+    worst: PairTest
 
 
-def pair_tests(tests, pair):
-    return [t for t in tests if {t["a"], t["b"]} == set(pair)]
+@dataclasses.dataclass
+class Agreement:
+    """The agreement of one experiment, as both formatters print it: the design (labels, spp, trials, groups),
+    the family (m tests at family-wise alpha, Sidak's per-test level, the tolerance), the registration, every
+    test, the failed ones, each scene's line (None: every test of it excluded), the exclusions (each with its
+    "index" in the config's list), the summary's words, the verdict ("PASSED: " or "FAILED: " and the summary)
+    and the number of excluded tests. The last three are the whole run's, also where only() keeps one scene."""
+    name: str
+    labels: int
+    spp: List[int]
+    trials: int
+    groups: int
+    m: int
+    alpha: float
+    level: float
+    tolerance: float
+    registered: str
+    tests: List[PairTest]
+    failed: List[PairTest]
+    scenes: List[tuple]
+    exclusions: List[dict]
+    summary: str
+    verdict: str
+    excluded_count: int
+
+    def only(self, scene):
+        """The same, with only one scene's lines, tests, exclusions and disagreements (`--markdown --scene`)."""
+        return dataclasses.replace(self, scenes=[(n, v) for n, v in self.scenes if n == scene],
+                                   tests=[t for t in self.tests if t.scene == scene],
+                                   exclusions=[e for e in self.exclusions if e["scene"] == scene],
+                                   failed=[t for t in self.failed if t.scene == scene])
+
+    def excluded_by(self, exclusion):
+        """The tests an exclusion leaves out (exclusion: one of self.exclusions)."""
+        return [t for t in self.tests if t.excluded == exclusion["index"]]
 
 
-LISTED = 10  # disagreements listed in a Markdown summary, the largest |t| first
-
-
-def print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_scene, exclusions, failed, pair,
-                   verdict, excluded_count, tolerance, registered):
-    """The summary as Markdown tables (for a results README: `pathlab agreement DIR --markdown [--scene S]`);
-    the same figures as the text output (with --scene, that scene's rows and disagreements only; the header's
-    family and verdict are still the whole run's), and agreement.csv is left as it is."""
-    print(f"Experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} trials x "
-          f"{groups} pixel groups per test. Test: {test_name(tolerance)}, Sidak "
-          f"over {m} tests at family-wise alpha = {alpha} (per-test level {level:.3g}); {excluded_count} tests "
-          f"excluded by the experiment. Registration: {registered}. **{verdict}.**")
-    print()
-    print("| scene | regions | tests | disagree | image-mean difference, standard error: median over pairs "
-          "(range), % of the mean | largest \\|t\\| (pair, region) |")
-    print("|---|---|---|---|---|---|")
-    for scene, sc in per_scene:
-        if sc is None:
-            print(f"| {scene} | | every test excluded | | | |")
-            continue
-        ses, w = sc["ses"], sc["worst"]
-        print(f"| {scene} | {sc['regions']} | {sc['tests']} | {sc['failed']} | {100 * ses[len(ses) // 2]:.3g} "
-              f"({100 * ses[0]:.3g}-{100 * ses[-1]:.3g}) | {abs(w['t']):.2f} ({w['a']} - {w['b']}, {w['region']}) |")
-    if exclusions:
-        print()
-        print("| excluded (scene, algorithms, regions) | tests | beyond the family's level | largest \\|t\\| "
-              "(pair, region: (A - B) / B) |")
-        print("|---|---|---|---|")
-        for i, e in enumerate(exclusions):
-            ex = [t for t in tests if t["excluded"] == str(i)]
-            regions = ", ".join(e["regions"]) if "regions" in e else "every region"
-            if not ex:
-                print(f"| {e['scene']}, {' and '.join(e['algorithms'])}, {regions} | 0 | | |")
-                continue
-            w = max(ex, key=lambda t: abs(t["t"]))
-            print(f"| {e['scene']}, {' and '.join(e['algorithms'])}, {regions} | {len(ex)} | "
-                  f"{sum(t['fails'] for t in ex)} | {abs(w['t']):.2f} ({w['a']} - {w['b']}, {w['region']}: "
-                  f"{100 * rel(w['diff'], w['mean_b'], w['mean_a']):+.3g}%) |")
-    if failed:
-        print()
-        print("| disagrees: scene, region | pair | (A - B) / B | t | p |")
-        print("|---|---|---|---|---|")
-        worst = sorted(failed, key=lambda t: -abs(t["t"]))
-        for t in worst[:LISTED]:
-            print(f"| {t['scene']} {t['region']} | {t['a']} - {t['b']} | "
-                  f"{100 * rel(t['diff'], t['mean_b'], t['mean_a']):+.3g}% | {t['t']:.2f} | {t['p']:.2g} |")
-        if len(worst) > LISTED:
-            print(f"| and {len(worst) - LISTED} more (every test is in agreement.csv) | | | | |")
-    if pair:
-        a, b = pair
-        print()
-        print(f"| {a} against {b}: scene, region | (A - B) / B | standard error | t | |")
-        print("|---|---|---|---|---|")
-        for t in pair_tests(tests, pair):
-            sign = 1 if t["a"] == a else -1
-            print(f"| {t['scene']} {t['region']} | {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% | "
-                  f"{100 * rel(t['se'], t['mean_b']):.4f}% | {sign * t['t']:+.2f} | "
-                  + ("excluded" if t["excluded"] else "DISAGREE" if t["fails"] else "") + " |")
+def write_csv(folder, tests):
+    with open(os.path.join(folder, "agreement.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=PairTest.COLUMNS)
+        w.writeheader()
+        for t in tests:
+            w.writerow(t.csv_row())
 
 
 def label_pair(text):
@@ -293,125 +238,105 @@ def parse_args(argv=None):
     ap.add_argument("--tolerance", type=float,
                     help="test with this tolerance instead of the experiment's (an exploratory, post hoc analysis)")
     a = ap.parse_args(argv)
-    if a.tolerance is not None and not 0.0 <= a.tolerance <= 0.01:
-        fail(f"pathlab agreement: --tolerance: expected a number in [0, 0.01], got {a.tolerance:g}")
     if a.scene is not None and not a.markdown:
         fail("pathlab agreement: --scene: expected a scene name, with --markdown")
     return a
 
 
-def main(argv=None):
-    a = parse_args(argv)
-    folder, pair, markdown, only_scene = a.dir, a.pair, a.markdown, a.scene
-    manifest, config, alpha, tolerance, rows, groups = load(folder)
+def exclude(tests, exclusions, algorithm):
+    """Marks each test an exclusion covers (its scene, one of its labels' algorithms, its region): the first
+    exclusion that covers it, by index."""
+    for t in tests:
+        for i, e in enumerate(exclusions):
+            if (t.scene == e["scene"] and (algorithm[t.a] in e["algorithms"] or algorithm[t.b] in e["algorithms"])
+                    and ("regions" not in e or t.region in e["regions"])):
+                t.excluded = i
+                break
+
+
+def scene_lines(data, family):
+    """(scene, SceneLine or None when every test of it is excluded) for each scene, in the data's order."""
+    out = []
+    for scene in data:
+        st = [t for t in family if t.scene == scene]
+        if not st:
+            out.append((scene, None))
+            continue
+        image = [t for t in st if t.region == "image"]
+        ref = image[0].mean_a if image else 0.0
+        ses = sorted(rel(t.se, ref) for t in image) or [float("nan")]
+        out.append((scene, SceneLine(len(data[scene]), len(st), sum(t.fails for t in st), ses,
+                                     max(st, key=lambda t: abs(t.t)))))
+    return out
+
+
+def tolerance_in_force(a, catalog, tolerance, registration_line):
+    """(tolerance, registration line): the experiment's, or --tolerance's (within the C++ grammar's range), which
+    makes the analysis post hoc."""
+    if a.tolerance is None:
+        return tolerance, registration_line
+    top = float(catalog.agreement_default("tolerance_max"))
+    if not 0.0 <= a.tolerance <= top:
+        fail(f"pathlab agreement: --tolerance: expected a number in [0, {top:g}], got {a.tolerance:g}")
+    if a.tolerance == tolerance:
+        return tolerance, registration_line
+    return a.tolerance, f"post hoc: --tolerance {a.tolerance:g} given instead of the experiment's"
+
+
+def agreement(a):
+    """The Agreement of the folder a.dir under the command line's options a."""
+    folder = a.dir
+    manifest, config = read_manifest(folder)
+    catalog, alpha, tolerance = test_settings(folder, manifest, config)
+    rows, groups = read_region_means(folder, manifest)
+    require_independent_groups(folder, catalog, config, rows)
     confirmatory, registered = registration(manifest, config)
-    if a.tolerance is not None and a.tolerance != tolerance:
-        tolerance = a.tolerance
-        confirmatory, registered = False, f"post hoc: --tolerance {tolerance:g} given instead of the experiment's"
+    tolerance, registered_now = tolerance_in_force(a, catalog, tolerance, registered)
+    confirmatory = False if registered_now != registered else confirmatory
     data, algorithm, means = collect(rows, groups)
-    if pair:
-        for label in pair:
-            if label not in algorithm:
-                fail(f"pathlab agreement: --pair: label {label} is not in {folder}/region_means.csv "
-                     f"(expected one of {', '.join(sorted(algorithm))})")
+    for label in a.pair or ():
+        if label not in algorithm:
+            fail(f"pathlab agreement: --pair: label {label} is not in {folder}/region_means.csv "
+                 f"(expected one of {', '.join(sorted(algorithm))})")
     tests = run_tests(data, means, tolerance)
     if not tests:
         fail(f"pathlab agreement: {folder}/region_means.csv: expected at least two labels per scene")
-    exclusions = config.get("agreement", {}).get("exclude", [])
-    for t in tests:
-        t["excluded"] = ""
-        for i, e in enumerate(exclusions):
-            if (t["scene"] == e["scene"] and (algorithm[t["a"]] in e["algorithms"] or algorithm[t["b"]] in e["algorithms"])
-                    and ("regions" not in e or t["region"] in e["regions"])):
-                t["excluded"] = str(i)
-                break
-    family = [t for t in tests if not t["excluded"]]
+    exclusions = [dict(e, index=i) for i, e in enumerate(config.get("agreement", {}).get("exclude", []))]
+    exclude(tests, exclusions, algorithm)
+    family = [t for t in tests if t.excluded is None]
     m = len(family)
     if m == 0:
         fail(f"pathlab agreement: {folder}/manifest.json: /config/agreement/exclude: leaves no test")
     level = -math.expm1(math.log1p(-alpha) / m)  # Sidak: 1 - (1 - alpha)^(1/m)
     for t in tests:
-        t["fails"] = t["p"] < level
-
-    trials = sorted({r["trial"] for r in rows})
-    spp = sorted({int(float(r["spp"])) for r in rows})
-    failed = [t for t in family if t["fails"]]
-    name = manifest.get("experiment", os.path.basename(os.path.normpath(folder)))
+        t.fails = t.p < level
+    failed = [t for t in family if t.fails]
     summary = (f"{len(failed)} of {m} tests disagree" if failed else
                "every pair of labels agrees in every region"
                + (f" (the {len(tests) - m} excluded tests aside)" if len(tests) > m else ""))
     if confirmatory is False:
         summary += " (post hoc: see the registration)"
-    per_scene = []
-    for scene in data:
-        st = [t for t in family if t["scene"] == scene]
-        if not st:
-            per_scene.append((scene, None))
-            continue
-        image = [t for t in st if t["region"] == "image"]
-        ref = image[0]["mean_a"] if image else 0.0
-        ses = sorted(rel(t["se"], ref) for t in image) or [float("nan")]
-        worst = max(st, key=lambda t: abs(t["t"]))
-        per_scene.append((scene, {"regions": len(data[scene]), "tests": len(st),
-                                  "failed": sum(t["fails"] for t in st), "ses": ses, "worst": worst}))
-    if markdown:
-        excluded_count = len(tests) - m
-        if only_scene is not None:
-            if only_scene not in data:
-                fail(f"pathlab agreement: --scene: {only_scene} is not in {folder}/region_means.csv "
-                     f"(expected one of {', '.join(data)})")
-            per_scene = [(sc, v) for sc, v in per_scene if sc == only_scene]
-            tests = [t for t in tests if t["scene"] == only_scene]
-            exclusions = [e for e in exclusions if e["scene"] == only_scene]
-        listed = [t for t in failed if only_scene is None or t["scene"] == only_scene]
-        print_markdown(name, rows, spp, trials, groups, m, alpha, level, tests, per_scene, exclusions, listed, pair,
-                       ("FAILED: " if failed else "PASSED: ") + summary, excluded_count, tolerance, registered)
-        return 1 if failed else 0
-    print(f"agreement of experiment {name}: {len({r['label'] for r in rows})} labels, spp {spp}, {len(trials)} "
-          f"trials x {groups} pixel groups per test")
-    print(f"test: {test_name(tolerance)}; Sidak over {m} tests at family-wise "
-          f"alpha = {alpha} (per-test level {level:.3g}); {len(tests) - m} tests excluded by the experiment")
-    print(f"registration: {registered}")
-    for scene, sc in per_scene:
-        if sc is None:
-            print(f"  {scene}: every test excluded")
-            continue
-        ses, worst = sc["ses"], sc["worst"]
-        print(f"  {scene}: {sc['regions']} regions, {sc['tests']} tests, {sc['failed']} disagree; image-mean "
-              f"difference standard error {100 * ses[len(ses) // 2]:.3g}% of the mean (median over pairs; "
-              f"{100 * ses[0]:.3g}%-{100 * ses[-1]:.3g}%); largest |t| {abs(worst['t']):.2f} "
-              f"({worst['a']} - {worst['b']}, {worst['region']}, p = {worst['p']:.2g})")
-    for i, e in enumerate(exclusions):
-        ex = [t for t in tests if t["excluded"] == str(i)]
-        regions = ", ".join(e["regions"]) if "regions" in e else "every region"
-        print(f"EXCLUDED: {e['scene']}, {' and '.join(e['algorithms'])} against every label, {regions}: "
-              f"{e['reason']}")
-        if ex:
-            worst = max(ex, key=lambda t: abs(t["t"]))
-            print(f"  {len(ex)} tests, {sum(t['fails'] for t in ex)} beyond the family's level; largest |t| "
-                  f"{abs(worst['t']):.2f} ({worst['a']} - {worst['b']}, {worst['region']}: "
-                  f"{100 * rel(worst['diff'], worst['mean_b'], worst['mean_a']):+.3g}%)")
-    if failed:
-        print(f"DISAGREE ({len(failed)} tests; relative difference = (A - B) / B):")
-        for t in sorted(failed, key=lambda t: -abs(t["t"])):
-            print(f"  {t['scene']} {t['region']}: {t['a']} - {t['b']} = {100 * rel(t['diff'], t['mean_b'], t['mean_a']):+.3g}% "
-                  f"(t = {t['t']:.2f}, p = {t['p']:.2g})")
-    if pair:
-        a, b = pair
-        print(f"{a} against {b}, every region (relative difference (A - B) / B, its standard error, t):")
-        for t in pair_tests(tests, pair):
-            sign = 1 if t["a"] == a else -1
-            print(f"  {t['scene']} {t['region']}: {100 * sign * rel(t['diff'], t['mean_b']):+.4f}% "
-                  f"+- {100 * rel(t['se'], t['mean_b']):.4f}%, t = {sign * t['t']:+.2f}"
-                  + ("  excluded" if t["excluded"] else "  DISAGREE" if t["fails"] else ""))
-    with open(os.path.join(folder, "agreement.csv"), "w", newline="") as f:
-        cols = ["scene", "region", "a", "b", "pairs", "mean_a", "mean_b", "diff", "se", "t", "p", "fails", "excluded"]
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
-        for t in tests:
-            w.writerow({k: (f"{t[k]:.10g}" if isinstance(t[k], float) else t[k]) for k in cols})
-    print(f"{'FAILED' if failed else 'PASSED'}: {summary} at family-wise alpha = {alpha}")
-    return 1 if failed else 0
+    return Agreement(manifest.get("experiment", os.path.basename(os.path.normpath(folder))),
+                     len({r["label"] for r in rows}), sorted({int(float(r["spp"])) for r in rows}),
+                     len({r["trial"] for r in rows}), groups, m, alpha, level, tolerance, registered_now, tests,
+                     failed, scene_lines(data, family), exclusions, summary,
+                     ("FAILED: " if failed else "PASSED: ") + summary, len(tests) - m)
+
+
+def main(argv=None):
+    a = parse_args(argv)
+    s = agreement(a)
+    status = 1 if s.failed else 0
+    if a.markdown:
+        if a.scene is not None and a.scene not in [n for n, _ in s.scenes]:
+            fail(f"pathlab agreement: --scene: {a.scene} is not in {a.dir}/region_means.csv "
+                 f"(expected one of {', '.join(n for n, _ in s.scenes)})")
+        print_markdown(s.only(a.scene) if a.scene is not None else s, a.pair)
+        return status
+    print_text(s, a.pair)
+    write_csv(a.dir, s.tests)
+    print(f"{s.verdict} at family-wise alpha = {s.alpha}")
+    return status
 
 
 if __name__ == "__main__":

@@ -2,9 +2,10 @@
 independence, the pixel groups of region means, the check's and the agreement test's defaults, the runs.csv schema.
 
 An experiment's manifest carries them ("catalog", written by the driver), so a folder is read with the facts of
-the renderer that made it. A folder made before manifests carried them is read with the built renderer's facts:
-the pathlab module's catalog() where it is importable, else `pathlab catalog --json` of $PATHLAB_EXE (the CLI
-sets it when it hands over to a script), else of build/release/bin/pathlab.
+the renderer that made it. A folder made before manifests carried them (or a fact) is read with the built
+renderer's facts: `pathlab catalog --json` of $PATHLAB_EXE (the CLI and the pathlab module set it when they hand
+over to analysis/), else of build/release/bin/pathlab. analysis/ never imports the pathlab module, which imports
+analysis/: the binary's output is the one interface between them.
 """
 import json
 import os
@@ -18,12 +19,6 @@ def current():
     """`pathlab catalog --json` of the built binary (cached); ValueError in one line when there is none."""
     global _current
     if _current is None:
-        try:
-            import pathlab  # the module, where it is built (the CLI puts it on the path)
-            _current = pathlab.catalog()
-            return _current
-        except ImportError:
-            pass
         exe = os.environ.get("PATHLAB_EXE") or os.path.join(_REPO, "build", "release", "bin", "pathlab")
         try:
             out = subprocess.run([exe, "catalog", "--json"], check=True, capture_output=True, text=True).stdout
@@ -53,8 +48,44 @@ class Catalog:
         a = self.algorithm(name)
         return bool(a and a.get("light_tracing"))
 
+    def fact(self, key, *path):
+        """A fact by its keys (fact("defaults", "sampler")): these facts', else the built renderer's (a folder
+        from before its catalog carried that fact)."""
+        for facts in (self.facts, None):
+            node = facts if facts is not None else current()
+            for k in (key,) + path:
+                node = node.get(k) if isinstance(node, dict) else None
+            if node is not None:
+                return node
+        raise KeyError("/".join((key,) + path))
+
+    def sampler_names(self):
+        """The registered samplers, in the registry's order."""
+        return [s["name"] for s in self.facts.get("samplers", []) or current().get("samplers", [])]
+
+    def ladder_order(self, names):
+        """Algorithm names in the ladder's order (their rung, AlgorithmTraits::rung: v0 ... v1.1), then those off
+        the ladder by name; an algorithm's rung from these facts, else from the built renderer's."""
+        def rung(name):
+            a = self.algorithm(name)
+            if a is None or "rung" not in a:
+                a = next((x for x in current().get("algorithms", []) if x.get("name") == name), None) or {}
+            return int(a.get("rung", 0))
+        return sorted(names, key=lambda n: (rung(n) == 0, rung(n), n))
+
     def check_defaults(self):
         return self.facts["check_defaults"]
+
+    def check_default(self, key):
+        """One of the check's defaults (alpha, margin, min_spp, slope_margin): these facts', else the built
+        renderer's (a folder from before its catalog carried that default)."""
+        defaults = self.facts.get("check_defaults", {})
+        return defaults[key] if key in defaults else current()["check_defaults"][key]
+
+    def agreement_default(self, key):
+        """One of the agreement test's defaults (alpha, tolerance, tolerance_max), as check_default."""
+        defaults = self.facts.get("agreement_defaults", {})
+        return defaults[key] if key in defaults else current()["agreement_defaults"][key]
 
     def agreement_defaults(self):
         return self.facts["agreement_defaults"]

@@ -9,7 +9,6 @@ and its squared-error heat map.
 """
 import math
 import os
-import re
 import sys
 
 import matplotlib
@@ -18,26 +17,30 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .catalog import Catalog  # noqa: E402
 from .results import ArgumentParser, convergence_slope, open_results, read_exr  # noqa: E402
 
-# The version sets the colour: its place in the registry (the manifest's list of registered versions), the
-# ladder's versions (v0 ... v1.1, in name order) first and the others after them, on one fixed palette, so a
-# version keeps its colour across experiments and a new version does not shift the ladder's.
+# The algorithm sets the colour: its place among the algorithms registered when the experiment ran (the
+# manifest's list), the ladder's first in its order (the catalog's rungs, v0 ... v1.1) and the others after them
+# by name, on one fixed palette, so an algorithm keeps its colour across experiments and a new one does not
+# shift the ladder's.
 PALETTE = ["#7f7f7f", "#bcbd22", "#2ca02c", "#1f77b4", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#ff7f0e"]
 
 
-# The version sets the colour, the sampler the line style.
-LINESTYLES = {"independent": "-", "stratified": "--", "sobol": ":"}
+# The sampler sets the line style: its place in the catalog's list of samplers.
+LINESTYLES = ["-", ":", "--", "-."]
 
 
 def colour(res, scene, label, i):
-    versions = sorted(res.registered_algorithms(), key=lambda v: (not re.match(r"v\d", v), v))
+    algorithms = Catalog(res.manifest).ladder_order(res.registered_algorithms())
     a = res.algorithm_of(scene, label)
-    return PALETTE[versions.index(a) % len(PALETTE)] if a in versions else plt.cm.tab10(i % 10)
+    return PALETTE[algorithms.index(a) % len(PALETTE)] if a in algorithms else plt.cm.tab10(i % 10)
 
 
 def linestyle(res, scene, label):
-    return LINESTYLES.get(res.sampler_of(scene, label), "-.")
+    samplers = Catalog(res.manifest).sampler_names()
+    sampler = res.sampler_of(scene, label)
+    return LINESTYLES[samplers.index(sampler) % len(LINESTYLES)] if sampler in samplers else LINESTYLES[-1]
 
 
 def caption(fig, res, what):
@@ -149,7 +152,10 @@ def plot_time_to_error(res, scene, out):
     save(fig, out, f"{scene}-time-to-error")
 
 
-def cost_tables(res, out, baseline="v0.75"):
+def cost_tables(res, out, baseline=None):
+    """costs.md and costs.csv, with the efficiencies normalised to `baseline` (the catalog's
+    efficiency_baseline by default)."""
+    baseline = baseline or Catalog(res.manifest).fact("defaults", "efficiency_baseline")
     cols = ["scene", "label", "camera_rays_per_sample", "shadow_rays_per_sample", "indirect_rays_per_sample",
             "rays_per_sample", "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length", "mrays_per_s",
             "msamples_per_s"]

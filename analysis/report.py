@@ -136,45 +136,10 @@ def positive_int(text):
     return n
 
 
-def main(argv=None):
-    ap = ArgumentParser(prog="pathlab report", description="One self-contained HTML page per experiment.")
-    ap.add_argument("dir", help="an experiment's output folder (the page is DIR/report.html)")
-    ap.add_argument("--spp", type=positive_int, default=16,
-                    help="the spp whose images the page shows (the experiment's nearest with images)")
-    a = ap.parse_args(argv)
-    folder, wanted = a.dir, a.spp
-    res = open_results(folder, "report")
-    out_dir = os.path.join(folder, "report")
-    os.makedirs(out_dir, exist_ok=True)
-    man = res.manifest
-    prov = man.get("provenance", {})
-    status, check_text = check_output(folder)
-    costs = costs_sections(folder)
-
-    sections, scripts, nav = [], [], []
-    for si, scene in enumerate(res.scenes()):
-        sid = f"scene-{si}"
-        nav.append(f'<a href="#{sid}">{html.escape(scene)}</a>')
-        parts = [f'<section class="scene" id="{sid}" data-scene="{html.escape(scene)}"><h2>{html.escape(scene)}</h2>']
-        plots = [p for p in (f"{scene}-rmse-spp.png", f"{scene}-time.png", f"{scene}-time-to-error.png")
-                 if os.path.isfile(os.path.join(folder, "plots", p))]
-        if plots:
-            parts.append('<div class="plots">' + "".join(
-                f'<img src="plots/{html.escape(p)}" alt="{html.escape(p)}">' for p in plots) + "</div>")
-        for para, table in costs:
-            rows = filter_rows(table, scene)
-            if len(rows) > 2:
-                parts.append(f'<p class="note">{html.escape(para)}</p>' + md_table_to_html(rows))
-        # The check's lines about this scene: its expectations, findings and drift lines all name it first.
-        lines = [l for l in check_text.splitlines() if re.search(r"(^|\s)" + re.escape(scene) + r"[ :]", l)]
-        if lines:
-            parts.append("<h3>Check</h3><pre class=\"check\">" + html.escape("\n".join(lines)) + "</pre>")
-        spp = image_spp(folder, res, scene, wanted)
-        if spp is not None and os.path.isfile(os.path.join(folder, "images", scene, "reference.exr")):
-            src, names = write_scene_data(folder, res, scene, spp, out_dir)
-            scripts.append(src)
-            keys = " ".join(f"<kbd>{i + 1}</kbd> {html.escape(n)}" for i, n in enumerate(names[:9]))
-            parts.append(f'''<h3>Images at {spp} spp (trial 0) against the reference</h3>
+def viewer_html(scene, spp, names):
+    """The image viewer of one scene (report.js drives it)."""
+    keys = " ".join(f"<kbd>{i + 1}</kbd> {html.escape(n)}" for i, n in enumerate(names[:9]))
+    return f'''<h3>Images at {spp} spp (trial 0) against the reference</h3>
 <div class="viewer" data-scene="{html.escape(scene)}">
   <div class="controls">
     <label>left <select class="pick-a"></select></label>
@@ -190,12 +155,42 @@ def main(argv=None):
   <div class="pixel-info">hover a pixel</div>
   <p class="keys">Keys: {keys} pick the left image (shift: the right); <kbd>e</kbd> error map; <kbd>+</kbd>/<kbd>-</kbd>
   exposure; <kbd>f</kbd> fit. Wheel zooms, drag pans (both sides together).</p>
-</div>''')
-        else:
-            parts.append('<p class="note">No images: run the experiment with <code>"write_images": true</code>.</p>')
-        parts.append("</section>")
-        sections.append("\n".join(parts))
+</div>'''
 
+
+def scene_section(folder, res, si, scene, costs, check_text, wanted):
+    """One scene's section of the page (its plots, cost tables, check lines and viewer), and the script of its
+    images (None without them)."""
+    parts = [f'<section class="scene" id="scene-{si}" data-scene="{html.escape(scene)}"><h2>{html.escape(scene)}</h2>']
+    plots = [p for p in (f"{scene}-rmse-spp.png", f"{scene}-time.png", f"{scene}-time-to-error.png")
+             if os.path.isfile(os.path.join(folder, "plots", p))]
+    if plots:
+        parts.append('<div class="plots">' + "".join(
+            f'<img src="plots/{html.escape(p)}" alt="{html.escape(p)}">' for p in plots) + "</div>")
+    for para, table in costs:
+        rows = filter_rows(table, scene)
+        if len(rows) > 2:
+            parts.append(f'<p class="note">{html.escape(para)}</p>' + md_table_to_html(rows))
+    # The check's lines about this scene: its expectations, findings and drift lines all name it first.
+    lines = [l for l in check_text.splitlines() if re.search(r"(^|\s)" + re.escape(scene) + r"[ :]", l)]
+    if lines:
+        parts.append("<h3>Check</h3><pre class=\"check\">" + html.escape("\n".join(lines)) + "</pre>")
+    spp = image_spp(folder, res, scene, wanted)
+    script = None
+    if spp is not None and os.path.isfile(os.path.join(folder, "images", scene, "reference.exr")):
+        script, names = write_scene_data(folder, res, scene, spp, os.path.join(folder, "report"))
+        parts.append(viewer_html(scene, spp, names))
+    else:
+        parts.append('<p class="note">No images: run the experiment with <code>"write_images": true</code>.</p>')
+    parts.append("</section>")
+    return "\n".join(parts), script
+
+
+def page_html(res, status, check_text, nav, sections, scripts):
+    """The whole page: the header (revision, machine, the check's verdict), the config, the check's output, the
+    scenes' sections and the scripts."""
+    man = res.manifest
+    prov = man.get("provenance", {})
     config = json.dumps(man.get("config", {}), indent=1)
     verdict = "passed" if status == 0 else "failed"
     # The check's summary line: how many confirmatory and post hoc expectations hold.
@@ -203,7 +198,7 @@ def main(argv=None):
     split = m.group(1).strip() if m else "no confirmatory expectation"
     m = re.search(r"family-wise alpha = ([0-9.eE-]+)", check_text)
     alpha = m.group(1) if m else "?"
-    page = f'''<!DOCTYPE html>
+    return f'''<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>pathlab report: {html.escape(res.name)}</title>
@@ -223,6 +218,27 @@ regression check <b class="verdict {verdict}">{verdict}</b> (paired exact tests,
 <script>{open(os.path.join(HERE, "report.js")).read()}</script>
 </body></html>
 '''
+
+
+def main(argv=None):
+    ap = ArgumentParser(prog="pathlab report", description="One self-contained HTML page per experiment.")
+    ap.add_argument("dir", help="an experiment's output folder (the page is DIR/report.html)")
+    ap.add_argument("--spp", type=positive_int, default=16,
+                    help="the spp whose images the page shows (the experiment's nearest with images)")
+    a = ap.parse_args(argv)
+    folder = a.dir
+    res = open_results(folder, "report")
+    os.makedirs(os.path.join(folder, "report"), exist_ok=True)
+    status, check_text = check_output(folder)
+    costs = costs_sections(folder)
+    sections, scripts, nav = [], [], []
+    for si, scene in enumerate(res.scenes()):
+        nav.append(f'<a href="#scene-{si}">{html.escape(scene)}</a>')
+        section, script = scene_section(folder, res, si, scene, costs, check_text, a.spp)
+        sections.append(section)
+        if script is not None:
+            scripts.append(script)
+    page = page_html(res, status, check_text, nav, sections, scripts)
     path = os.path.join(folder, "report.html")
     with open(path + ".tmp", "w") as f:
         f.write(page)

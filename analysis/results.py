@@ -10,6 +10,8 @@ import os
 import sys
 import zlib
 
+from .catalog import Catalog
+
 # The deepest nesting a result file may have (the C++ side's kMaxJsonDepth): the document is level 1.
 MAX_JSON_DEPTH = 64
 
@@ -265,7 +267,7 @@ class Results:
     def sampler_of(self, scene, label):
         for r in self.summary:
             if r["scene"] == scene and r["label"] == label:
-                return r.get("sampler", "independent")
+                return r.get("sampler") or Catalog(self.manifest).fact("defaults", "sampler")
         return None
 
     def series(self, scene, label):
@@ -304,19 +306,10 @@ def fail(message):
 
 def read_image(path):
     """An image's first three channels as float32, rows x columns x 3; IOError naming the file when it cannot
-    be read. Through the pathlab module where it is built (pathlab.read_exr: the renderer's own reader; the CLI
-    puts it on the path), else OpenImageIO's Python binding. (Imported here, so that the scripts that read only
-    CSV files need neither.)"""
+    be read. Through OpenImageIO's Python binding, the library the renderer writes them with (imported here, so
+    that the scripts that read only CSV files need neither it nor numpy; never through the pathlab module, which
+    imports analysis/)."""
     import numpy as np
-    try:
-        import pathlab
-    except ImportError:
-        pathlab = None
-    if pathlab is not None:
-        try:
-            return pathlab.read_exr(path)
-        except (ValueError, RuntimeError) as e:
-            raise IOError(f"{path}: {e}") from None
     import OpenImageIO as oiio
     img = oiio.ImageInput.open(path)
     if img is None:

@@ -10,7 +10,7 @@ add_executable(pathlab
   merge_command.cpp
   render_command.cpp
   slurm_command.cpp)
-target_link_libraries(pathlab PRIVATE pathlab_experiments pathlab_renderer CLI11::CLI11)
+target_link_libraries(pathlab PRIVATE pathlab_bench pathlab_experiments pathlab_renderer CLI11::CLI11)
 pathlab_precompile_headers(pathlab <CLI/CLI.hpp>)
 target_compile_definitions(pathlab PRIVATE
   PATHLAB_ANALYSIS_DIR="${CMAKE_SOURCE_DIR}/analysis"

@@ -1,7 +1,7 @@
 // `pathlab bench`: the renderer's throughput against raw Embree for the same ray mix, thread scaling and
 // peak memory, measured in one run on one scene (these machines are shared: only ratios measured
 // together are meaningful). Writes bench.csv and bench.md to --out
-// (experiments/bench.h).
+// (benchmarks/bench/bench.h).
 #include <iostream>
 #include <memory>
 
@@ -11,7 +11,7 @@
 namespace pathlab {
 
 void add_bench_command(CLI::App& app) {
-  auto o = std::make_shared<experiments::BenchOptions>();
+  auto o = std::make_shared<bench::BenchOptions>();
   auto* cmd =
       app.add_subcommand("bench", "Throughput against raw Embree for the same ray mix, thread scaling, peak memory");
   cmd->add_option("--scene", o->scene, "Scene (default configs/scenes/cornell-box.json)");
@@ -23,7 +23,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--repeats", o->repeats,
                   "Interleaved repetitions of the headline measurements, best kept (default 3)");
   cmd->add_option("--out", o->out, "Output folder (default results/perf)");
-  cmd->callback([o] { std::cout << experiments::run_bench(*o); });
+  cmd->callback([o] { std::cout << bench::run_bench(*o); });
 }
 
 }  // namespace pathlab

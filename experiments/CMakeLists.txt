@@ -1,12 +1,13 @@
 add_library(pathlab_experiments STATIC
   assembly.cpp
-  bench.cpp
   catalog.cpp
+  check_config.cpp
   columns.cpp
   csv.cpp
   driver.cpp
   executor.cpp
   experiment_config.cpp
+  experiment_keys.cpp
   hash.cpp
   metrics.cpp
   plan.cpp
@@ -19,4 +20,4 @@ target_include_directories(pathlab_experiments PUBLIC ${CMAKE_SOURCE_DIR}/experi
 target_link_libraries(pathlab_experiments PUBLIC pathlab_renderer)
 pathlab_precompile_headers(pathlab_experiments)
 pathlab_sanitize(pathlab_experiments)
-pathlab_fuzz_coverage(experiment_config.cpp assembly.cpp driver.cpp plan.cpp csv.cpp)
+pathlab_fuzz_coverage(experiment_config.cpp check_config.cpp assembly.cpp driver.cpp plan.cpp csv.cpp)

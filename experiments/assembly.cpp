@@ -5,6 +5,7 @@
 
 #include "algorithm.h"
 #include "catalog.h"
+#include "check_config.h"
 #include "columns.h"
 #include "fileio.h"
 #include "hash.h"

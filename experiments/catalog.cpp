@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "algorithm.h"
+#include "check_config.h"
 #include "columns.h"
 #include "experiment_config.h"
 #include "region_means.h"
@@ -32,12 +33,25 @@ json traits_json(const std::string& name, const AlgorithmInfo& info) {
           {"unbiased", info.traits.unbiased},
           {"samples_lights", info.traits.samples_lights},
           {"light_tracing", info.traits.light_tracing},
+          {"rung", info.traits.rung},
           {"required", probe_params(info.traits)}};
 }
 
 json check_defaults() {
   json d = check_settings(json());
   d["expectations"] = default_expectations();
+  d["slope_margin"] = kSlopeMargin;
+  return d;
+}
+
+// What the plots and tables assume where a folder says nothing: the sampler of a run without one (the
+// experiment's default, SamplerSpec's), and the algorithm costs.md normalises efficiencies to (the ladder's
+// BRDF-sampling rung, the best estimator without luminaire samples).
+json analysis_defaults() { return {{"sampler", SamplerSpec().name}, {"efficiency_baseline", "v0.75"}}; }
+
+json agreement_defaults() {
+  json d = agreement_settings(json());
+  d["tolerance_max"] = kAgreementToleranceMax;
   return d;
 }
 
@@ -68,7 +82,8 @@ json catalog_facts() {
   for (const auto& [name, info] : Algorithms::entries()) algorithms.push_back(traits_json(name, info));
   return {{"renderer_version", kRendererVersion}, {"algorithms", std::move(algorithms)},
           {"samplers", samplers_json()},          {"pixel_groups", kRegionGroups},
-          {"check_defaults", check_defaults()},   {"agreement_defaults", agreement_settings(json())}};
+          {"check_defaults", check_defaults()},   {"agreement_defaults", agreement_defaults()},
+          {"defaults", analysis_defaults()}};
 }
 
 json scenes_json(const std::string& dir, const std::string& key) {

@@ -14,8 +14,10 @@ json algorithms_json();
 // [{name, description, independent, independent_pixels}]: independent = the samples of one pixel are
 // independent; independent_pixels = different pixels' values are (SamplerIndependence).
 json samplers_json();
-// {renderer_version, algorithms, samplers, pixel_groups, check_defaults: {alpha, margin, min_spp,
-// expectations}, agreement_defaults: {alpha}, columns}.
+// {renderer_version, algorithms, samplers, pixel_groups, check_defaults: {alpha, margin, min_spp, expectations,
+// slope_margin}, agreement_defaults: {alpha, tolerance, tolerance_max}, defaults: {sampler,
+// efficiency_baseline}, columns}: the defaults of check_config.h and of the plots, which the Python reads
+// instead of repeating them. An algorithm's traits include its rung on the ladder (AlgorithmTraits::rung).
 json catalog_json();
 // catalog_json() less the algorithms' parameters and the columns (columns.json holds those).
 json catalog_facts();

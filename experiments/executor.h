@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "driver.h"
+#include "driver_options.h"
+#include "experiment_config.h"
+#include "plan.h"
 #include "reference.h"
 #include "region_means.h"
 #include "scene.h"

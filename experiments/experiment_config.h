@@ -94,16 +94,6 @@ ExperimentConfig load_experiment(const std::filesystem::path& file);
 // The same from parsed JSON; `file` names the source in messages and anchors the relative scene paths.
 ExperimentConfig parse_experiment(const json& source, const std::filesystem::path& file);
 
-// The expectations `pathlab check` tests when an experiment's "check" names none ({scene stem or "*":
-// [expectation, ...]}; analysis/check.py documents the tests). Each applies where its algorithms ran.
-const json& default_expectations();
-// The expectations in force for a config's JSON (its "check"'s, else the defaults), and the settings of
-// their tests ({alpha, margin, min_spp}, defaults filled in).
-json effective_expectations(const json& config_source);
-json check_settings(const json& config_source);
-// The agreement test's settings ({alpha, tolerance}, the defaults filled in), and what pre-registration
-// records of it: the config's "agreement" block without its comments (null without one).
-json agreement_settings(const json& config_source);
-json agreement_registration(const json& config_source);
+// The "check" and "agreement" blocks' grammar and defaults: check_config.h.
 
 }  // namespace pathlab::experiments

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <optional>
 
+#include "check_config.h"
 #include "csv.h"
 #include "fileio.h"
 #include "hash.h"
@@ -187,40 +188,49 @@ std::vector<json> registration_history(const fs::path& out) {
   return lines;
 }
 
+namespace {
+
+// The folder's own registration, where it stands for the experiment's seed: another seed's data registers anew
+// (its record leaves preregistration.json and stays in the history), and a damaged record with no runs to
+// protect is removed.
+std::optional<json> own_registration(const fs::path& file, const fs::path& out, std::uint64_t seed, bool runs_exist) {
+  std::optional<json> own = json_or_none(file);
+  std::error_code ec;
+  if (!own && fs::exists(file, ec) && !runs_exist) fs::remove(file, ec);
+  if (!own || !own->is_object()) return std::nullopt;
+  const std::uint64_t own_seed = seed_of(*own, out, seed);
+  start_history(out, *own, own_seed);
+  // A record that says the runs came first stands for its seed too: rendered again, that seed gives the
+  // data that was seen before the registration.
+  if (own_seed != seed && !runs_exist) {
+    fs::remove(file, ec);
+    return std::nullopt;
+  }
+  return own;
+}
+
+// The earlier registration of this seed under other expectations, with runs: this folder's, then the committed
+// folders'; nullopt without one.
+std::optional<Earlier> conflicting_registration(const ExperimentConfig& c, const fs::path& out,
+                                                const std::optional<json>& own, const std::string& hash,
+                                                const RegistrationOptions& options) {
+  std::vector<Earlier> earlier;
+  if (own) earlier.push_back({out, *own, seed_of(*own, out, c.seed), has_runs(out)});
+  for (Earlier& e : committed_registrations(c.name, options.committed, out)) earlier.push_back(std::move(e));
+  for (Earlier& e : earlier)
+    if (e.runs && e.seed == c.seed && registration_hash(e.record) != hash) return std::move(e);
+  return std::nullopt;
+}
+
+}  // namespace
+
 void register_expectations(const ExperimentConfig& c, const fs::path& out, bool runs_exist,
                            const RegistrationOptions& options) {
   const fs::path file = out / "preregistration.json";
   json now = registration_record(c.source, c.seed, !runs_exist);
   const std::string hash = registration_hash(now);
-
-  // The folder's own registration stands for its seed; another seed's data registers anew.
-  std::optional<json> own = json_or_none(file);
-  std::error_code ec;
-  if (!own && fs::exists(file, ec) && !runs_exist) fs::remove(file, ec);  // damaged, and no runs to protect
-  if (own && own->is_object()) {
-    const std::uint64_t own_seed = seed_of(*own, out, c.seed);
-    start_history(out, *own, own_seed);
-    // A record that says the runs came first stands for its seed too: rendered again, that seed gives the
-    // data that was seen before the registration.
-    if (own_seed != c.seed && !runs_exist) {
-      fs::remove(file, ec);  // another seed, other data: its registration stays in the history
-      own.reset();
-    }
-  } else {
-    own.reset();
-  }
-
-  // The earlier registrations of this seed under other expectations, with runs: this folder's, then the
-  // committed folders'.
-  std::vector<Earlier> earlier;
-  if (own) earlier.push_back({out, *own, seed_of(*own, out, c.seed), has_runs(out)});
-  for (Earlier& e : committed_registrations(c.name, options.committed, out)) earlier.push_back(std::move(e));
-  const Earlier* conflict = nullptr;
-  for (const Earlier& e : earlier)
-    if (e.runs && e.seed == c.seed && registration_hash(e.record) != hash) {
-      conflict = &e;
-      break;
-    }
+  const std::optional<json> own = own_registration(file, out, c.seed, runs_exist);
+  const std::optional<Earlier> conflict = conflicting_registration(c, out, own, hash, options);
   if (conflict && !options.post_hoc) {
     const json prov = conflict->record.value("provenance", json::object());
     throw ConfigError(c.file.string() + ": /check/expectations: expected the expectations registered for seed " +

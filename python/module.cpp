@@ -141,6 +141,30 @@ Result run_interruptibly(std::atomic<bool>& cancel, std::function<Result()> work
   return done.get();
 }
 
+// pathlab.render's dict: image, variance (None unless asked for), layers, spp_map (None unless adaptive),
+// stats, params (the algorithm's, defaults filled in) and sampler.
+py::dict render_result(const RenderedImage& out, const RenderJob& job, const Algorithm& made, bool variance) {
+  const int w = out.film.width(), h = out.film.height();
+  py::dict result;
+  result["image"] = image_array(out.film.mean_image(), w, h);
+  result["variance"] = variance ? py::object(image_array(out.film.variance_image(), w, h)) : py::none();
+  py::dict layers;
+  for (std::size_t i = 0; i < out.layers.size(); ++i)
+    layers[py::str(out.layer_names[i])] = image_array(out.layers[i].mean_image(), w, h);
+  result["layers"] = layers;
+  if (job.adaptive.enabled()) {
+    std::vector<std::uint32_t> spp(out.film.pixel_count());
+    for (std::size_t p = 0; p < spp.size(); ++p) spp[p] = static_cast<std::uint32_t>(out.film.count(p));
+    result["spp_map"] = count_array(std::move(spp), w, h);
+  } else {
+    result["spp_map"] = py::none();
+  }
+  result["stats"] = to_python(out.stats.to_json());
+  result["params"] = to_python(made.describe());
+  result["sampler"] = to_python(job.sampler.describe());
+  return result;
+}
+
 py::object py_render(const PyScene& scene, const py::object& algorithm, const py::object& spp, const py::object& params,
                      const py::object& sampler, const py::object& sampler_params, const py::object& seed,
                      const py::object& threads, const py::object& width, const py::object& height,
@@ -184,25 +208,7 @@ py::object py_render(const PyScene& scene, const py::object& algorithm, const py
   });
   bar.finish();
 
-  const int w = out.film.width(), h = out.film.height();
-  py::dict result;
-  result["image"] = image_array(out.film.mean_image(), w, h);
-  result["variance"] = variance ? py::object(image_array(out.film.variance_image(), w, h)) : py::none();
-  py::dict layers;
-  for (std::size_t i = 0; i < out.layers.size(); ++i)
-    layers[py::str(out.layer_names[i])] = image_array(out.layers[i].mean_image(), w, h);
-  result["layers"] = layers;
-  if (job.adaptive.enabled()) {
-    std::vector<std::uint32_t> spp(out.film.pixel_count());
-    for (std::size_t p = 0; p < spp.size(); ++p) spp[p] = static_cast<std::uint32_t>(out.film.count(p));
-    result["spp_map"] = count_array(std::move(spp), w, h);
-  } else {
-    result["spp_map"] = py::none();
-  }
-  result["stats"] = to_python(out.stats.to_json());
-  result["params"] = to_python(made->describe());
-  result["sampler"] = to_python(job.sampler.describe());
-  return result;
+  return render_result(out, job, *made, variance);
 }
 
 py::object py_run_experiment(const py::object& config, const std::string& config_file, const std::string& out,

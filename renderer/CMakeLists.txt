@@ -22,12 +22,15 @@ add_library(pathlab_renderer OBJECT
   fileio.cpp
   film.cpp
   light_bvh.cpp
+  light_bvh_build.cpp
   lights.cpp
   image_io/image_io.cpp
   material.cpp
   metadata.cpp
   progress.cpp
   render.cpp
+  render_adaptive.cpp
+  render_learning.cpp
   render_job.cpp
   sampling.cpp
   scene.cpp
@@ -38,6 +41,8 @@ add_library(pathlab_renderer OBJECT
   samplers/sobol.cpp
   samplers/stratified.cpp
   algorithms/bdpt/bdpt.cpp
+  algorithms/bdpt/bdpt_edges.cpp
+  algorithms/bdpt/bdpt_subpaths.cpp
   algorithms/bdpt/bdpt_weights.cpp
   algorithms/bdpt/bdpt_photons.cpp
   algorithms/bdpt/camera_model.cpp

@@ -87,6 +87,9 @@ struct AlgorithmTraits {
   // prepared from the records of the one before (render.h); no splats, no layers.
   bool learns = false;
   std::span<const RequiredParam> required{};  // parameters without a default
+  // Its place on the ladder of path tracers (1 for v0 ... 6 for v1.1, the order of the README's table); 0 for
+  // an algorithm off it. The plots order and colour algorithms by it.
+  int rung = 0;
 };
 
 class Algorithm {

@@ -1,6 +1,6 @@
 #include "lights.h"
 
-#include "scene.h"
+#include "shape.h"
 
 namespace pathlab {
 
@@ -292,6 +292,38 @@ bool by_solid_angle(const LightStrategy& strategy, const Light& light, const Vec
   return std::abs(light.n.dot(d)) / light.inv_area > strategy.auto_threshold * d2 * std::sqrt(d2);
 }
 }  // namespace
+
+std::optional<EmittedRay> LightSet::sample_emission(Vec2 u_pos, const Vec2& u_dir, const Vec3& center,
+                                                    float radius) const {
+  if (m_lights.empty()) return std::nullopt;
+  EmittedRay e;
+  e.light = static_cast<std::uint32_t>(m_selection.sample(u_pos.x()));
+  e.pmf = m_selection.pmf(e.light);
+  const Light& light = m_lights[e.light];
+  if (light.kind == Light::Kind::Background) {
+    e.w = sample_uniform_sphere(u_dir);
+    e.pdf = e.pmf * kUniformSpherePdf;
+    const Frame f(e.w);
+    const float r = radius * std::sqrt(u_pos.x()), phi = 2.0f * kPi * u_pos.y();
+    e.p = center + radius * e.w + r * std::cos(phi) * f.s + r * std::sin(phi) * f.t;
+    return e;
+  }
+  e.prim = light.prim;
+  if (light.kind == Light::Kind::Triangle || light.kind == Light::Kind::Quad) {
+    const Vec2 b = light.kind == Light::Kind::Triangle ? sample_uniform_triangle(u_pos) : u_pos;
+    e.p = light.a + b.x() * light.e1 + b.y() * light.e2;
+    e.n = light.n;
+    if (light.kind == Light::Kind::Quad) e.prim = b.y() > b.x() ? 1 : 0;  // triangles p0 p1 p2, p0 p2 p3
+  } else {
+    e.n = sample_uniform_sphere(u_pos);
+    e.p = light.a + light.radius * e.n;  // a sphere's centre and radius
+  }
+  e.pdf = light.area > 0.0f ? e.pmf / light.area : 0.0f;
+  const Vec3 w_local = sample_cosine_hemisphere(u_dir);
+  if (!(e.pdf > 0.0f) || w_local.z() <= 0.0f) return std::nullopt;
+  e.w = Frame(e.n).to_world(w_local);
+  return e;
+}
 
 std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light, LightStrategy strategy,
                                             const Vec3& n) const {

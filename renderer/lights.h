@@ -78,6 +78,19 @@ struct Light {
   RectangleFrame frame = {};  // a rectangle's frame, for sampling it in solid angle
 };
 
+// A point and direction of emission drawn from the lights, for a path that starts on them (bdpt's light
+// subpaths; LightSet::sample_emission): the light, the probability of choosing it (by power) and
+//   - on a triangle, quad or sphere, a point p uniform in area with its normal n (prim: which of a quad's two
+//     triangles), pdf its density in area (pmf / area), and a direction w cosine-distributed about n;
+//   - for the background, a direction -w toward the scene, w uniform on the sphere (pdf: its density,
+//     pmf / 4 pi), from a point p uniform on the disk of the scene's radius R about centre + R w, facing it.
+struct EmittedRay {
+  std::uint32_t light = 0;
+  float pmf = 0.0f, pdf = 0.0f;
+  Vec3 p = Vec3::Zero(), n = Vec3::Zero(), w = Vec3::Zero();
+  std::uint32_t prim = 0;
+};
+
 class LightSet {
  public:
   LightSet() = default;
@@ -113,6 +126,11 @@ class LightSet {
   // primitive `prim` of emitting shape `shape`.
   float pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, const Vec3& p, LightStrategy strategy,
             const Vec3& n = Vec3::Zero()) const;
+  // An emitted ray (EmittedRay) from u_pos and u_dir: u_pos.x chooses the light by power and, rescaled to its
+  // interval, is the first value of the point's 2D sample; `center` and `radius` bound the scene (the
+  // background's disk). nullopt without lights, for a light of zero area, or for a direction that does not
+  // leave the surface.
+  std::optional<EmittedRay> sample_emission(Vec2 u_pos, const Vec2& u_dir, const Vec3& center, float radius) const;
   // The density sample() has for a background direction (0 without a background light).
   float background_pdf(LightSelection selection = LightSelection::Power) const;
   // The light a strategy chooses from ref (normal n) with u, and its probability (the first step of

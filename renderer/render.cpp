@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "render_parts.h"
 #include "rng.h"
 
 namespace pathlab {
@@ -288,12 +289,15 @@ std::unique_ptr<RenderPass> prepare_pass(tbb::task_arena& arena, const Scene& sc
   return pass;
 }
 
+}  // namespace
+
+namespace detail {
+
 // One call's samples [st.first_sample, st.first_sample + st.spp) into `film`, with the pass that
 // algorithm.prepare() builds for `setup` (returned, every tile's record merged into it; the seconds
 // prepare() took in *prepare_seconds).
 std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st,
-                                           PassSetup setup, Film& film, RenderStats& total,
-                                           double* prepare_seconds = nullptr) {
+                                           PassSetup setup, Film& film, RenderStats& total, double* prepare_seconds) {
   const PixelBounds bounds = scene.pixel_bounds();
   const int w = film.width(), h = film.height(), ts = std::max(1, st.tile_size);
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (h + ts - 1) / ts, tiles = tiles_x * tiles_y;
@@ -348,176 +352,7 @@ std::unique_ptr<RenderPass> render_samples(const Scene& scene, const Algorithm& 
   return pass;
 }
 
-// The iterations' films combined with the algorithm's weights (Algorithm::iteration_weight): per pixel,
-// sum_k w_k I_k / W and sum_k w_k^2 V_k / W^2 with W = sum_k w_k over the iterations that have a valid
-// sample there.
-class IterationCombiner {
- public:
-  explicit IterationCombiner(std::size_t pixels)
-      : m_mean(pixels, Color3d::Zero()), m_var(pixels, Color3d::Zero()), m_weight(pixels, 0.0), m_count(pixels, 0) {}
-  void add(const Film& f, double weight) {
-    if (!(weight > 0.0)) return;
-    for (std::size_t p = 0; p < m_mean.size(); ++p) {
-      if (!f.count(p)) continue;
-      m_mean[p] += weight * f.mean(p);
-      m_var[p] += weight * weight * f.variance_of_mean(p);
-      m_weight[p] += weight;
-      m_count[p] += f.count(p);
-    }
-  }
-  void write(Film& film) const {
-    for (std::size_t p = 0; p < m_mean.size(); ++p)
-      if (m_weight[p] > 0.0)
-        film.set_estimate(p, m_mean[p] / m_weight[p], m_var[p] / (m_weight[p] * m_weight[p]), m_count[p]);
-  }
-
- private:
-  std::vector<Color3d> m_mean, m_var;
-  std::vector<double> m_weight;
-  std::vector<std::uint64_t> m_count;
-};
-
-// The iterations of a learning algorithm (render.h).
-void render_iterations(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film,
-                       RenderStats& total) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const bool timed = st.time_budget > 0.0;
-  const int max_iterations = algorithm.max_iterations();
-  IterationCombiner combined(film.pixel_count());
-  std::unique_ptr<RenderPass> pass;
-  std::unique_ptr<Film> previous;  // the previous iteration's film, for the next one's weight
-  std::uint32_t previous_spp = 0;
-  std::uint32_t done = 0;
-  double seconds_per_spp = 0.0, prepare = 0.0;  // of the latest iteration: its samples' rate, its preparation
-  for (int k = 0;; ++k) {
-    const IterationPlan next = timed ? next_timed_iteration(done, seconds_since(t0), st.time_budget, k, max_iterations,
-                                                            seconds_per_spp, prepare)
-                                     : next_iteration(done, st.spp, k, max_iterations);
-    if (next.spp == 0) break;
-    RenderSettings it = st;
-    it.first_sample = st.first_sample + done;
-    it.spp = next.spp;
-    if (st.progress && !timed) it.progress = [&](double f) { st.progress((done + f * it.spp) / double(st.spp)); };
-    Film iteration(film.width(), film.height());
-    RenderStats stats;
-    const double start = seconds_since(t0);
-    pass = render_samples(scene, algorithm, it, PassSetup{.iteration = k, .last = next.last, .previous = pass.get()},
-                          iteration, stats, &prepare);
-    done += next.spp;
-    stats.wall_seconds = seconds_since(t0) - start;
-    seconds_per_spp = std::max(stats.wall_seconds - prepare, 0.0) / next.spp;
-    total.merge(stats);
-    const double weight = algorithm.iteration_weight(previous.get(), previous_spp, next.spp, next.last);
-    total.iterations.push_back({next.spp, stats.wall_seconds, prepare, weight});
-    combined.add(iteration, weight);
-    if (next.last) break;
-    previous = std::make_unique<Film>(std::move(iteration));
-    previous_spp = next.spp;
-  }
-  combined.write(film);
-  double sum = 0.0;
-  for (const auto& it : total.iterations) sum += it.weight;
-  for (auto& it : total.iterations) it.weight = sum > 0.0 ? it.weight / sum : 0.0;
-  if (pass) total.pass = pass->describe();
-  if (st.last_pass) *st.last_pass = std::move(pass);
-}
-
-// Each pixel's largest value over its 3 x 3 block (the reopening of unconverged pixels' neighbours: of marks,
-// the pixels within one pixel of a marked one; of counts, the largest count around).
-template <typename T>
-std::vector<T> block_max(const std::vector<T>& values, int w, int h) {
-  std::vector<T> out(values.size(), T{});
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      T n{};
-      for (int v = std::max(0, y - 1); v <= std::min(h - 1, y + 1); ++v)
-        for (int u = std::max(0, x - 1); u <= std::min(w - 1, x + 1); ++u)
-          n = std::max(n, values[static_cast<std::size_t>(v) * w + u]);
-      out[static_cast<std::size_t>(y) * w + x] = n;
-    }
-  return out;
-}
-
-// The salt of two_stage's pilot seed: its samples are those of another render, independent of the image's.
-constexpr std::uint64_t kPilotSalt = 0x70696c6f74ull;  // "pilot"
-
-// Adaptive sampling (adaptive.h): render calls of one step each for the open pixels (cycles), or a pilot and
-// then one call with each pixel's count (two_stage).
-void render_adaptive(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film,
-                     RenderStats& total) {
-  const AdaptiveSettings& a = st.adaptive;
-  const std::uint32_t max_spp = st.spp, min_spp = effective_min_spp(a, max_spp);
-  const std::size_t pixels = film.pixel_count();
-  const int w = film.width(), h = film.height();
-  const double limit = 5.0 * a.threshold;
-  std::vector<std::uint32_t> counts(pixels, 0), rendered(pixels, 0);
-  RenderSettings call = st;
-  call.adaptive = {};
-  call.pixel_spp = &counts;
-  json info = a.describe(max_spp);
-  std::uint64_t pilot_samples = 0;
-  int checks = 0;
-  if (a.mode == AdaptiveSettings::Mode::TwoStage) {
-    Film pilot(w, h);
-    pilot.track_class_a();
-    RenderSettings p = call;
-    p.pixel_spp = nullptr;
-    p.seed = hash_key(st.seed, kPilotSalt);
-    p.spp = min_spp;
-    p.progress = nullptr;
-    RenderStats pilot_stats;
-    render_samples(scene, algorithm, p, PassSetup{}, pilot, pilot_stats);
-    pilot_samples = pilot_stats.samples;
-    std::vector<std::uint32_t> want(pixels);
-    for (std::size_t q = 0; q < pixels; ++q)
-      want[q] = predicted_spp(adaptive_error(pilot.sum(q), pilot.sum_class_a(q), pilot.count(q)), pilot.count(q), a,
-                              min_spp, max_spp);
-    counts = block_max(want, w, h);  // the reopening rule: a pixel takes the largest count of its 3 x 3 block
-    render_samples(scene, algorithm, call, PassSetup{}, film, total);
-    rendered = counts;
-    total.merge(pilot_stats);
-  } else {
-    film.track_class_a();
-    std::vector<std::uint8_t> open(pixels, 1);
-    std::uint32_t done = 0;
-    while (done < max_spp) {
-      // The next check: after n samples, n the smallest multiple of the step above done and at least min_spp
-      // (itself a multiple of the step, or max_spp).
-      const std::uint32_t next = std::min(max_spp, std::max(min_spp, (done / a.step + 1) * a.step));
-      for (std::size_t q = 0; q < pixels; ++q) {
-        counts[q] = open[q] ? next - done : 0;
-        rendered[q] += counts[q];
-      }
-      call.first_sample = done;
-      call.spp = next - done;
-      if (st.progress)
-        call.progress = [&, done, next](double f) { st.progress((done + f * (next - done)) / double(max_spp)); };
-      render_samples(scene, algorithm, call, PassSetup{}, film, total);
-      done = next;
-      if (done >= max_spp) break;
-      ++checks;
-      std::vector<std::uint8_t> unconverged(pixels, 0);
-      bool any = false;
-      for (std::size_t q = 0; q < pixels; ++q) {
-        unconverged[q] = open[q] && !(adaptive_error(film.sum(q), film.sum_class_a(q), film.count(q)) < limit);
-        any = any || unconverged[q];
-      }
-      if (!any) break;
-      open = block_max(unconverged, w, h);
-    }
-  }
-  std::uint64_t sum = 0;
-  for (std::uint32_t n : rendered) sum += n;
-  const auto [lo, hi] = std::minmax_element(rendered.begin(), rendered.end());
-  info["checks"] = checks;
-  info["pilot_samples"] = pilot_samples;
-  info["spp"] = {{"min", pixels ? *lo : 0u},
-                 {"mean", pixels ? static_cast<double>(sum) / static_cast<double>(pixels) : 0.0},
-                 {"max", pixels ? *hi : 0u}};
-  total.adaptive = info;
-}
-
-}  // namespace
+}  // namespace detail
 
 std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double budget) {
   constexpr std::uint32_t kMaxSpp = 1u << 24;
@@ -527,24 +362,6 @@ std::uint32_t next_equal_time_pass(std::uint32_t done, double seconds, double bu
   const std::uint32_t next = std::min(done, kMaxSpp - done);
   if (fit >= next) return next;
   return fit >= std::max(1.0, done / 16.0) ? static_cast<std::uint32_t>(fit) : 0;
-}
-
-IterationPlan next_iteration(std::uint32_t done, std::uint32_t spp, int k, int max_iterations) {
-  if (done >= spp) return {0, true};
-  const std::uint32_t rest = spp - done, next = std::max<std::uint32_t>(done, 1);
-  if (k + 1 >= max_iterations || next >= rest || rest - next < 2 * next) return {rest, true};
-  return {next, false};
-}
-
-IterationPlan next_timed_iteration(std::uint32_t done, double seconds, double budget, int k, int max_iterations,
-                                   double seconds_per_spp, double prepare_seconds) {
-  constexpr double kMaxSpp = 1u << 24;
-  if (done == 0) return {1, false};
-  if (!(seconds < budget)) return {0, true};
-  const double rate = seconds_per_spp > 0.0 ? seconds_per_spp : seconds / done;
-  const double fit = std::min(std::floor((budget - seconds - prepare_seconds) / rate), kMaxSpp - done);
-  if (fit < 1.0) return {0, true};
-  return next_iteration(done, done + static_cast<std::uint32_t>(fit), k, max_iterations);
 }
 
 RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderSettings& st, Film& film) {
@@ -567,11 +384,11 @@ RenderStats render(const Scene& scene, const Algorithm& algorithm, const RenderS
   tbb::global_control stack(tbb::global_control::thread_stack_size, 64u << 20);
   RenderStats total;
   if (learns)
-    render_iterations(scene, algorithm, st, film, total);
+    detail::render_iterations(scene, algorithm, st, film, total);
   else if (st.adaptive.enabled())
-    render_adaptive(scene, algorithm, st, film, total);
+    detail::render_adaptive(scene, algorithm, st, film, total);
   else
-    render_samples(scene, algorithm, st, PassSetup{}, film, total);
+    detail::render_samples(scene, algorithm, st, PassSetup{}, film, total);
   total.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   total.cpu_seconds = process_cpu_seconds() - cpu0;
   return total;

@@ -14,28 +14,9 @@
 #include "lights.h"
 #include "material.h"
 #include "sampling.h"
+#include "shape.h"
 
 namespace pathlab {
-
-struct ShapeDesc {
-  enum class Kind { Triangles, Sphere };
-  Kind kind = Kind::Triangles;
-  std::string name;
-  std::uint32_t material = 0;
-  Color emission = Color::Zero();  // uniform, one-sided (the side the geometric normal points to)
-  std::vector<Vec3> positions;     // triangles: counter-clockwise seen from the front
-  std::vector<std::uint32_t> indices;
-  // A "quad": positions p0 p1 p2 p3 in order, as the triangles p0 p1 p2 and p0 p2 p3. An emitting quad that
-  // is a parallelogram is one luminaire, sampled as one shape.
-  bool quad = false;
-  Vec3 center = Vec3::Zero();  // sphere; its normal points outwards
-  float radius = 0.0f;
-};
-
-// Vertex k (0, 1, 2) of triangle `prim` of a triangle shape.
-inline Vec3 triangle_vertex(const ShapeDesc& s, std::uint32_t prim, int k) {
-  return s.positions[s.indices[3 * prim + k]];
-}
 
 // The pixels actually rendered: [x0, x1) x [y0, y1) of the width x height image (a crop window).
 struct PixelBounds {
@@ -145,6 +126,10 @@ class Scene {
   }
   float background_pdf(LightSelection selection = LightSelection::Power) const {
     return m_lights.background_pdf(selection);
+  }
+  // A point and direction of emission from the lights (LightSet::sample_emission, about this scene's bounds).
+  std::optional<EmittedRay> sample_emission(const Vec2& u_pos, const Vec2& u_dir) const {
+    return m_lights.sample_emission(u_pos, u_dir, m_center, m_radius);
   }
 
   // The origin offset used against self-intersection at p: a few thousand ulps of the coordinate,

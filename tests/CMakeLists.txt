@@ -6,6 +6,7 @@ add_executable(pathlab_tests
   renderer/bad_input_cli_test.cpp
   renderer/camera_test.cpp
   renderer/config_test.cpp
+  renderer/emission_sample_test.cpp
   renderer/film_test.cpp
   renderer/light_sampling_test.cpp
   renderer/light_selection_test.cpp
@@ -124,6 +125,13 @@ set_tests_properties(slurm.cluster PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 # The layers: renderer/ includes nothing from experiments/ or app/, experiments/ nothing from app/.
 add_test(NAME layers.includes COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+
+# The source's size limits (functions <= 60 lines, files <= 400, outside a named list of tables) and no import
+# circle between python/pathlab and analysis/ (tests/style/).
+add_test(NAME style.limits COMMAND /usr/bin/python3 tests/style/limits_test.py ${CMAKE_SOURCE_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+add_test(NAME style.python_imports COMMAND /usr/bin/python3 tests/style/python_imports_test.py ${CMAKE_SOURCE_DIR}
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
 # `pathlab algorithms --params` prints a float key's default in the float's shortest form (the JSON holds it as
 # the nearest double, 0.009999999776482582 for 0.01).

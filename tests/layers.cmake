@@ -1,5 +1,5 @@
 # The layering of the source tree: renderer/ includes nothing from experiments/, app/ or python/, experiments/
-# nothing from app/ or python/, and python/ nothing from app/. Run as a test: cmake -DSRC=<source dir> -P tests/layers.cmake.
+# nothing from app/ or python/, python/ nothing from app/, and benchmarks/ nothing from app/ or python/. Run as a test: cmake -DSRC=<source dir> -P tests/layers.cmake.
 # An include is resolved the way the targets' include paths resolve it: relative to the including file,
 # then in the layer's own folder and in the folders of the layers below it.
 function(check_layer layer allowed)
@@ -38,3 +38,4 @@ endfunction()
 check_layer(renderer "${SRC}/renderer")
 check_layer(experiments "${SRC}/experiments;${SRC}/renderer")
 check_layer(python "${SRC}/python;${SRC}/experiments;${SRC}/renderer")
+check_layer(benchmarks "${SRC}/benchmarks/bench;${SRC}/experiments;${SRC}/renderer")

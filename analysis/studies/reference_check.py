@@ -30,14 +30,14 @@ import re
 
 import numpy as np
 
-from ..check import log_differences
+from ..pairs import log_differences
 from ..results import ArgumentParser, fail, read_exr
 from .images import scene_images
 
 
 def factor(scores, label, baseline):
     """The RMSE factor baseline / label over the (budget or spp, trial) pairs, from (raw, corrected) MSEs: exp
-    of half the mean log MSE ratio, in the errors check.error_basis picks (raw for every pair when some
+    of half the mean log MSE ratio, in the errors pairs.error_basis picks (raw for every pair when some
     corrected one is not positive), and the pair count."""
     pairs = [(scores[(baseline, point, t)], e) for (l, point, t), e in scores.items()
              if l == label and (baseline, point, t) in scores]

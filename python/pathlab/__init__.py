@@ -47,8 +47,9 @@ def catalog() -> dict[str, Any]:
 
 
 def algorithms() -> list[dict[str, Any]]:
-    """The registered algorithms: [{name, description, unbiased, samples_lights, light_tracing, required,
-    params}], params with every default filled in (a required one shown as "required")."""
+    """The registered algorithms: [{name, description, unbiased, samples_lights, light_tracing, rung, required,
+    params}], params with every default filled in (a required one shown as "required"), rung the algorithm's
+    place on the ladder (1 for v0 ... 6 for v1.1; 0 off it)."""
     out: list[dict[str, Any]] = _pathlab.catalog()["algorithms"]
     return out
 
@@ -180,13 +181,13 @@ class Verdict:
     verdict: str
     holds: bool
 
-    def __init__(self, row: Any) -> None:
-        t = row.test
-        self.scene, self.expectation, self.status, self.what = t.scene, t.expectation, row.status, row.what
+    def __init__(self, test: Any) -> None:
+        t = test  # analysis/verdict.py's Test, judged
+        self.scene, self.expectation, self.status, self.what = t.scene, t.expectation, t.status, t.what
         self.statistic, self.value, lo, hi = t.estimate or (None, None, None, None)
         self.interval = (lo, hi)
-        self.effect, self.p, self.p_raw, self.verdict = row.effect, row.p_adjusted, row.p, row.verdict
-        self.holds = row.verdict == "holds"
+        self.effect, self.p, self.p_raw, self.verdict = t.effect, t.p_adjusted, t.p, t.verdict
+        self.holds = t.holds
 
     def __repr__(self) -> str:
         return f"<pathlab.Verdict {self.verdict} [{self.status}]: {self.what}>"
@@ -228,11 +229,11 @@ class Results:
         buf = io.StringIO()
         try:
             with contextlib.redirect_stdout(buf):
-                status, rows, summary = _check.report(self.folder, include_post_hoc)
+                status, tests, summary = _check.report(self.folder, include_post_hoc)
         except _check.TooFewPoints as e:
             raise ConfigError(f"pathlab check: {self.folder}: {e}") from None
         self.check_report = buf.getvalue()
-        return [Verdict(row) for row in rows]
+        return [Verdict(t) for t in tests]
 
     def to_pandas(self, table: str = "runs") -> Any:
         """runs (or table="summary") as a pandas DataFrame, columns in the file's order; ConfigError when pandas

@@ -13,7 +13,7 @@ namespace pathlab::algorithms {
 // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_projected_solid_angle.
 class V05Roulette final : public RouletteRecursion<sample_projected_solid_angle> {
  public:
-  static constexpr AlgorithmTraits kTraits{};
+  static constexpr AlgorithmTraits kTraits{.rung = 2};
   using RouletteRecursion::RouletteRecursion;
 };
 

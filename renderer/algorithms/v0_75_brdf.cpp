@@ -13,7 +13,7 @@ namespace pathlab::algorithms {
 // L_r(x) = f cos / p(wi) L(x, wi) and wi drawn by sample_brdf.
 class V075Brdf final : public RouletteRecursion<sample_brdf> {
  public:
-  static constexpr AlgorithmTraits kTraits{};
+  static constexpr AlgorithmTraits kTraits{.rung = 3};
   using RouletteRecursion::RouletteRecursion;
 };
 

@@ -22,7 +22,7 @@ struct V0Params {
 class V0Brute final : public ParamsAlgorithm<V0Params> {
  public:
   static constexpr RequiredParam kRequired[] = {{"max_depth", 5}};
-  static constexpr AlgorithmTraits kTraits{.unbiased = false, .required = kRequired};
+  static constexpr AlgorithmTraits kTraits{.unbiased = false, .required = kRequired, .rung = 1};
   using ParamsAlgorithm::ParamsAlgorithm;
 
   Color radiance(const CameraSample& camera, const Scene& scene, Sampler& sampler, PathCounters& counters,

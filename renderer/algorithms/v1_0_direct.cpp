@@ -13,7 +13,7 @@ namespace pathlab::algorithms {
 
 class V10Direct final : public FirstHitAlgorithm<V10Direct, DirectParams> {
  public:
-  static constexpr AlgorithmTraits kTraits{.samples_lights = true};
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true, .rung = 4};
   using FirstHitAlgorithm::FirstHitAlgorithm;
 
   // L_r(x) = f cos Le / p_L (wi_L)  +  f cos / p_B [ L_r(y) / q ]        at a non-delta x

@@ -11,7 +11,7 @@ namespace pathlab::algorithms {
 
 class V10mMis final : public FirstHitAlgorithm<V10mMis, MisParams> {
  public:
-  static constexpr AlgorithmTraits kTraits{.samples_lights = true};
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true, .rung = 5};
   using FirstHitAlgorithm::FirstHitAlgorithm;
 
   // L_r(x) = w_L f cos Le / p_L  +  w_B1 f cos Le(y1) / p_B(wi1)  +  f cos / p_B(wi2) L_r(y2) / q

@@ -50,7 +50,7 @@ class SplittingPass final : public RenderPass {
 
 class V11Shared final : public FirstHitAlgorithm<V11Shared, V11Params> {
  public:
-  static constexpr AlgorithmTraits kTraits{.samples_lights = true};
+  static constexpr AlgorithmTraits kTraits{.samples_lights = true, .rung = 6};
   using FirstHitAlgorithm::FirstHitAlgorithm;
 
   bool learns() const { return m_p.splitting.has_value(); }

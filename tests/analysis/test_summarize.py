@@ -7,7 +7,7 @@ import tempfile
 import unittest
 
 sys.path.insert(0, os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")))
-from analysis import blocks, check, summarize  # noqa: E402
+from analysis import blocks, pairs, summarize  # noqa: E402
 
 
 def row(label, mse, spp, wall, budget=1.0):
@@ -37,10 +37,10 @@ class EfficiencySplitTest(unittest.TestCase):
             res.runs.append({"scene": "s", "label": "B", "budget_s": 1.0, "trial": trial, "mse": 0.01,
                              "mse_corrected": 0.01, "spp": 50, "wall_s": 1.0})
         res.labels = lambda scene: ["A", "B"]
-        note = check.Runs(res, 0).efficiency_split("s", "B", "A")
+        note = pairs.Runs(res, 0).efficiency_split("s", "B", "A")
         self.assertIn("per-sample variance ratio 0.25 (won), per-sample cost ratio 2 (lost), product 0.5", note)
         res.equal_time = False
-        self.assertIsNone(check.Runs(res, 0).efficiency_split("s", "B", "A"))
+        self.assertIsNone(pairs.Runs(res, 0).efficiency_split("s", "B", "A"))
 
 
 class TimeToErrorTest(unittest.TestCase):

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The format docs against the loaders, both ways. Every key the scene loader (renderer/scene_loader.cpp) and the
-experiment loader (experiments/experiment_config.cpp) read through a JsonReader is documented, as `key`, in
+experiment loader (experiments/experiment_config.cpp, with check_config.cpp for its "check" and "agreement") read through a JsonReader is documented, as `key`, in
 docs/scenes.md and docs/experiments.md respectively; and every key a row of the doc's key table names (its first
 column: `key`, or `a`, `b`; "shape `quad`" rows name a shape type, whose keys the row's value gives) is one that
 loader reads. The table itself is the reader's own (scene_keys(), experiment_keys()): Keys.DocsTablesAreTheReaders
@@ -20,8 +20,8 @@ RESOLVED = re.compile(r"\.contains\(\s*\"([A-Za-z_][A-Za-z0-9_]*)\"\)")
 FREE_TEXT = {"comment"}
 
 
-def keys_of(path):
-    text = open(path).read()
+def keys_of(paths):
+    text = "".join(open(p).read() for p in paths)
     return sorted(set(CALL.findall(text)) | set(RESOLVED.findall(text)))
 
 
@@ -40,10 +40,12 @@ def table_keys(text, name):
 
 def main(root):
     failures = 0
-    for src, doc, name in (("renderer/scene_loader.cpp", "docs/scenes.md", "scene"),
-                           ("experiments/experiment_config.cpp", "docs/experiments.md", "experiment")):
+    for sources, doc, name in ((("renderer/scene_loader.cpp",), "docs/scenes.md", "scene"),
+                               (("experiments/experiment_config.cpp", "experiments/check_config.cpp"),
+                                "docs/experiments.md", "experiment")):
         text = open(os.path.join(root, doc)).read()
-        keys = keys_of(os.path.join(root, src))
+        keys = keys_of([os.path.join(root, s) for s in sources])
+        src = " and ".join(sources)
         missing = [k for k in keys if f"`{k}`" not in text and f'"{k}"' not in text]
         print(f"{doc}: {len(keys) - len(missing)} of {len(keys)} keys of {src} documented"
               + (f"; missing: {', '.join(missing)}" if missing else ""))

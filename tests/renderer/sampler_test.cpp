@@ -26,11 +26,11 @@ std::unique_ptr<Sampler> make(const std::string& name, std::uint32_t spp, std::u
   return create_sampler({name, params}, {seed, 0, spp});
 }
 
-// The construction the independent sampler replaced: one pcg32 stream per pixel whose state is keyed by
+// A construction the variance test must reject: one pcg32 stream per pixel whose state is keyed by
 // H(seed, pixel) xor i, so the N samples of a pixel start at states that differ by small integers.
-class LegacyKeyedStream final : public Sampler {
+class AdjacentStateStreams final : public Sampler {
  public:
-  explicit LegacyKeyedStream(std::uint64_t seed) : m_seed(seed) {}
+  explicit AdjacentStateStreams(std::uint64_t seed) : m_seed(seed) {}
   void start_pixel_sample(std::uint64_t pixel, std::uint32_t i) override {
     m_rng = pcg32(mix64(mix64(m_seed) ^ (pixel * 0x9e3779b97f4a7c15ULL)) ^ i,
                   mix64(m_seed + 0x632be59bd9b4e019ULL) ^ pixel);
@@ -40,7 +40,7 @@ class LegacyKeyedStream final : public Sampler {
     const float a = next_1d();
     return Vec2(a, next_1d());
   }
-  std::unique_ptr<Sampler> clone() const override { return std::make_unique<LegacyKeyedStream>(*this); }
+  std::unique_ptr<Sampler> clone() const override { return std::make_unique<AdjacentStateStreams>(*this); }
 
  private:
   std::uint64_t m_seed;
@@ -87,15 +87,15 @@ TEST(IndependentSampler, PerPixelMeansHaveTheVarianceOfIndependentSamples) {
   }
 }
 
-TEST(IndependentSampler, TheReplacedKeyedStreamFailsTheSameTest) {
-  // The test has the power to see the defect: at N = 256, 1024 and 4096 the old construction's
-  // 12 N Var(mean) lies far from 1 in some of the first 8 dimensions.
-  LegacyKeyedStream old(11);
+TEST(IndependentSampler, TheVarianceTestRejectsStreamsStartedAtAdjacentStates) {
+  // The test has the power to see the defect: at N = 256, 1024 and 4096 such streams' 12 N Var(mean) lies
+  // far from 1 in some of the first 8 dimensions.
+  AdjacentStateStreams adjacent(11);
   for (int n : {256, 1024, 4096}) {
     double ratio = 0.0;
-    const double p = worst_variance_p(old, n, 4000, 8, &ratio);
+    const double p = worst_variance_p(adjacent, n, 4000, 8, &ratio);
     EXPECT_LT(p, 1e-6) << "N = " << n << ": 12 N Var(mean) = " << ratio;
-    std::cout << "replaced keyed stream, N = " << n << ": worst 12 N Var(mean) over 8 dimensions " << ratio
+    std::cout << "streams at adjacent states, N = " << n << ": worst 12 N Var(mean) over 8 dimensions " << ratio
               << " (p = " << p << ")\n";
   }
 }

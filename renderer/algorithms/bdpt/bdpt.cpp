@@ -45,10 +45,12 @@
 
 #include "../../sampling.h"
 #include "bdpt_photons.h"
+#include "bdpt_strategies.h"
 
 namespace pathlab::algorithms {
 
 using bdpt::CameraModel;
+using bdpt::SampleStrategies;
 using bdpt::Vertex;
 
 namespace {
@@ -66,10 +68,6 @@ int strategy_layer(int s, int t) {
   for (int kk = 1; kk < k; ++kk) index += kk == 1 ? 1 : kk + 1;
   index += k == 1 ? 0 : s;
   return 1 + 2 * index;
-}
-
-Vertex surface_vertex(const Scene& scene, const SurfaceHit& hit, const Vec3& wo, const Color& beta, float pdf_fwd) {
-  return Vertex::surface(hit, scene.material(hit), wo, beta, pdf_fwd);
 }
 
 // The BRDF of a surface vertex toward its wo, two-sided: the frame faces wo, and f is zero for wi on the
@@ -98,237 +96,6 @@ Color scatter(const Vertex& v, const Vec3& wi) {
 }
 
 }  // namespace
-
-namespace bdpt {
-
-namespace {
-// The expected light-tracing points per camera sample in a pixel (light_rate x film pixels x the chance that
-// one light subpath starts in the pixel's footprint): lambda = r N pmf min(A_fp, A) / A, with the
-// footprint A_fp = (pixel solid angle) d^2 / |cos| = a cos_cam^3 d^2 / |cos_light| (a: the pixel's area on
-// the film plane at distance 1). A pixel a fraction c covered has variance Le^2 c (1 - c) per camera ray and
-// about Le^2 c / lambda from light tracing, so light tracing is better when lambda > 1 / (1 - c), taken at
-// c = 1/2: lambda > 2.
-struct LightPoints {
-  static constexpr float kMin = 2.0f;
-  const Scene& scene;
-  float rate;  // light_rate x film pixels
-  float operator()(std::uint32_t li, float footprint) const {
-    const Light& light = scene.lights()[li];
-    if (!(light.area > 0.0f)) return 0.0f;
-    return rate * scene.light_power_selection().pmf(li) * std::min(footprint, light.area) / light.area;
-  }
-};
-
-// The film's (w + 1) x (h + 1) corners, row-major: 0 where a corner's ray does not first hit the front of an
-// emitter, else 1 + (whether light tracing is better there, by the footprint of a pixel around the corner).
-struct Corners {
-  int w = 0;
-  std::vector<std::uint8_t> lit;
-  std::uint8_t operator()(int x, int y) const {
-    return lit[static_cast<std::size_t>(y) * static_cast<std::size_t>(w + 1) + static_cast<std::size_t>(x)];
-  }
-};
-
-Corners lit_corners(const Scene& scene, const CameraModel& cam, const LightPoints& points, PathCounters& counters) {
-  const int w = cam.bounds.width(), h = cam.bounds.height();
-  Corners c{w, {}};
-  c.lit.reserve(static_cast<std::size_t>(w + 1) * static_cast<std::size_t>(h + 1));
-  for (int y = 0; y <= h; ++y)
-    for (int x = 0; x <= w; ++x) {
-      const Ray ray = cam.raster.ray(static_cast<float>(cam.bounds.x0 + x), static_cast<float>(cam.bounds.y0 + y));
-      ++counters.camera_rays;
-      const auto hit = scene.intersect(ray);
-      std::uint8_t v = 0;
-      if (hit && !is_black(scene.emitted(*hit, -ray.d))) {
-        v = 1;
-        if (const auto li = scene.light_index(*hit)) {
-          const float d2 = (hit->p - ray.o).squaredNorm(), cos_cam = ray.d.dot(cam.raster.f);
-          const float cos_light = std::abs(hit->ng.dot(ray.d));
-          const float footprint =
-              cos_light > 0.0f ? cam.raster.pixel_area() * cos_cam * cos_cam * cos_cam * d2 / cos_light : kInf;
-          if (points(*li, footprint) > LightPoints::kMin) v = 2;
-        }
-      }
-      c.lit.push_back(v);
-    }
-  return c;
-}
-
-std::size_t pixel_index(const EdgePixels& e, int x, int y) {
-  return static_cast<std::size_t>(y) * static_cast<std::size_t>(e.bounds.width()) + static_cast<std::size_t>(x);
-}
-
-// An emitter smaller than a pixel can fall between the corners: a pixel that none of its corners sees lit
-// and that one of its vertices (a triangle's corners, a sphere's centre) projects into is an edge pixel too
-// (occluded or not), the whole emitter in its footprint.
-void mark_emitters_between_corners(const Scene& scene, const CameraModel& cam, const LightPoints& points,
-                                   const Corners& corner, EdgePixels& e) {
-  auto mark = [&](const Vec3& p) {
-    const auto px = cam.pixel_of(p);
-    if (!px) return;
-    const int x = (*px)[0] - cam.bounds.x0, y = (*px)[1] - cam.bounds.y0;
-    if (corner(x, y) || corner(x + 1, y) || corner(x, y + 1) || corner(x + 1, y + 1)) return;
-    e.edge[pixel_index(e, x, y)] = 1;
-  };
-  for (std::uint32_t li = 0; li < scene.lights().size(); ++li) {
-    const Light& light = scene.lights()[li];
-    if (light.kind == Light::Kind::Background || !(points(li, kInf) > LightPoints::kMin)) continue;
-    if (light.kind == Light::Kind::Triangle || light.kind == Light::Kind::Quad) {
-      mark(light.a);
-      mark(light.a + light.e1);
-      mark(light.a + light.e2);
-      if (light.kind == Light::Kind::Quad) mark(light.a + light.e1 + light.e2);
-    } else {
-      mark(scene.desc().shapes[light.shape].center);
-    }
-  }
-}
-}  // namespace
-
-// Edge pixels: those whose corners are mixed (some see an emitter's front, some not) with light tracing
-// better at every lit one (LightPoints), and those an emitter between the corners projects into.
-EdgePixels find_edge_pixels(const Scene& scene, const CameraModel& cam, float light_rate, PathCounters& counters) {
-  EdgePixels e{cam.bounds, {}};
-  const int w = cam.bounds.width(), h = cam.bounds.height();
-  if (w <= 0 || h <= 0 || !scene.has_lights()) return e;
-  const LightPoints points{scene, light_rate * static_cast<float>(w) * static_cast<float>(h)};
-  const Corners corner = lit_corners(scene, cam, points, counters);
-  e.edge.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const std::uint8_t c[4] = {corner(x, y), corner(x + 1, y), corner(x, y + 1), corner(x + 1, y + 1)};
-      int on = 0, better = 0;
-      for (const std::uint8_t v : c) {
-        on += v > 0;
-        better += v == 2;
-      }
-      e.edge[pixel_index(e, x, y)] = on > 0 && on < 4 && better == on ? 1 : 0;
-    }
-  mark_emitters_between_corners(scene, cam, points, corner, e);
-  return e;
-}
-
-int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light, bool delta_edges_only = false);
-
-// The camera subpath: the pinhole, the camera ray's hit (or the background it escapes to), then a
-// random walk. Returns the vertex count.
-int camera_subpath(PathContext& ctx, const Roulette& rr, const CameraModel& cam, const CameraSample& camera,
-                   Vertex* z) {
-  const Scene& scene = ctx.scene;
-  z[0] = Vertex::camera(camera.ray.o, cam.delta);
-  const float pdf_dir = cam.pdf(camera.ray.d);
-  const auto& hit = camera_hit(ctx, camera);
-  if (!hit) {
-    if (!scene.background_light()) return 1;
-    z[1] = Vertex::background(-camera.ray.d, Color::Ones(), pdf_dir, *scene.background_light());
-    return 2;
-  }
-  z[1] = surface_vertex(scene, *hit, -camera.ray.d, Color::Ones(), 0.0f);
-  z[1].pdf_fwd = to_area(pdf_dir, z[0], z[1]);
-  return random_walk(ctx, rr, z, 2, /*light=*/false);
-}
-
-// The light subpath: a point and direction from the emitters, then a random walk. Returns the count.
-int light_subpath(PathContext& ctx, const Roulette& rr, Vertex* y, bool delta_edges_only) {
-  const Scene& scene = ctx.scene;
-  if (!scene.has_lights()) return 0;
-  // The light is chosen with the position sample's first value, which is then rescaled for the position.
-  Vec2 u_pos = ctx.sampler.next_2d();
-  const Vec2 u_dir = ctx.sampler.next_2d();
-  const std::uint32_t li = static_cast<std::uint32_t>(scene.light_power_selection().sample(u_pos.x()));
-  const float pmf = scene.light_power_selection().pmf(li);
-  const Light& light = scene.lights()[li];
-  ++ctx.counters.light_vertices;
-  Ray ray;
-  Color beta1;
-  if (light.kind == Light::Kind::Background) {
-    // Direction w toward the sky uniform on the sphere; the ray starts on the disk of radius R facing it.
-    const Vec3 w = sample_uniform_sphere(u_dir);
-    const float R = scene.radius(), pdf_dir = pmf * kUniformSpherePdf;
-    const Frame f(w);
-    const float r = R * std::sqrt(u_pos.x()), phi = 2.0f * kPi * u_pos.y();
-    ray = Ray{scene.center() + R * w + r * std::cos(phi) * f.s + r * std::sin(phi) * f.t, -w, kInf};
-    y[0] = Vertex::background(-w, scene.background() / pdf_dir, pdf_dir, li);
-    beta1 = scene.background() * (kPi * R * R / pdf_dir);
-  } else {
-    Vec3 p, n;
-    std::uint32_t prim = light.prim;
-    if (light.kind == Light::Kind::Triangle || light.kind == Light::Kind::Quad) {
-      const Vec2 b = light.kind == Light::Kind::Triangle ? sample_uniform_triangle(u_pos) : u_pos;
-      p = light.a + b.x() * light.e1 + b.y() * light.e2;
-      n = light.n;
-      if (light.kind == Light::Kind::Quad) prim = b.y() > b.x() ? 1 : 0;  // triangles p0 p1 p2, p0 p2 p3
-    } else {
-      const ShapeDesc& sphere = scene.desc().shapes[light.shape];
-      n = sample_uniform_sphere(u_pos);
-      p = sphere.center + sphere.radius * n;
-    }
-    const float pdf_pos = light.area > 0.0f ? pmf / light.area : 0.0f;
-    const Vec3 w_local = sample_cosine_hemisphere(u_dir);
-    if (!(pdf_pos > 0.0f) || w_local.z() <= 0.0f) return 0;
-    const SurfaceHit at{p, n, 0.0f, light.shape, prim};
-    y[0] = Vertex::emitter(p, n, at, light.Le / pdf_pos, pdf_pos, li);
-    ray = scene.spawn_ray(at, Frame(n).to_world(w_local));
-    beta1 = light.Le * (kPi / pdf_pos);  // Le cos / (p_pos cos / pi)
-  }
-  ++ctx.counters.light_rays;
-  const auto hit = scene.intersect(ray);
-  if (!hit) return 1;
-  y[1] = surface_vertex(scene, *hit, -ray.d, beta1, 0.0f);
-  y[1].pdf_fwd = emission_density(scene, y[0], y[1]);
-  ++ctx.counters.light_vertices;
-  return random_walk(ctx, rr, y, 2, /*light=*/true, delta_edges_only);
-}
-
-// Extends a subpath whose last of n vertices is a surface hit, by BRDF sampling, each vertex after the
-// first passing the roulette; sets each new vertex's pdf_fwd and its predecessor's pdf_rev.
-// delta_edges_only: it ends at a vertex that is, like its predecessor, not delta.
-int random_walk(PathContext& ctx, const Roulette& rr, Vertex* v, int n, bool light, bool delta_edges_only) {
-  const Scene& scene = ctx.scene;
-  const float scale = 1.0f / std::max(v[n - 1].beta.maxCoeff(), 1e-30f);  // the roulette's relative throughput
-  for (int depth = 0; n < kMaxVertices; ++depth) {
-    Vertex& cur = v[n - 1];
-    if (delta_edges_only && !cur.delta && !v[n - 2].delta) break;
-    Color beta = cur.beta;
-    if (depth > 0) {
-      const auto q = rr.survive(ctx, depth, beta * scale, *cur.material);
-      if (!q) break;
-      beta /= *q;
-    }
-    if (!light) ++ctx.counters.bounces;
-    const Frame frame(face_toward(cur.n, cur.wo));
-    const Vec3 wo_local = frame.to_local(cur.wo);
-    const auto bs = bsdf_sample(*cur.material, wo_local, ctx.sampler.next_2d());
-    if (!bs) break;
-    const Vec3 wi = bs->delta ? unit(frame.to_world(bs->wi)) : frame.to_world(bs->wi);
-    const float pdf_fwd = bs->delta ? 1.0f : bs->pdf;
-    const float pdf_rev = bs->delta ? 1.0f : bsdf_pdf(*cur.material, bs->wi, wo_local);
-    beta = beta * bs->weight;
-    const Ray ray = scene.spawn_ray(cur.hit, wi);
-    std::optional<SurfaceHit> hit;
-    if (light) {
-      ++ctx.counters.light_rays;
-      hit = scene.intersect(ray);
-      if (hit) ++ctx.counters.light_vertices;
-    } else {
-      hit = trace_indirect(ctx, ray);
-    }
-    if (!hit) {
-      if (light || !scene.background_light()) break;
-      v[n] = Vertex::background(-wi, beta, pdf_fwd, *scene.background_light());
-      if (n >= 2) v[n - 2].pdf_rev = to_area(pdf_rev, cur, v[n - 2]);
-      ++n;
-      break;
-    }
-    v[n] = surface_vertex(scene, *hit, -wi, beta, 0.0f);
-    v[n].pdf_fwd = to_area(pdf_fwd, cur, v[n]);
-    if (n >= 2) v[n - 2].pdf_rev = to_area(pdf_rev, cur, v[n - 2]);
-    ++n;
-  }
-  return n;
-}
-
-}  // namespace bdpt
 
 // What the samples of one render call share: the photon map (sds_photons) and the edge pixels
 // (light_edges).
@@ -442,11 +209,15 @@ class Bdpt final : public ParamsAlgorithm<BdptParams> {
     const bdpt::PhotonMap* photons = pass ? pass->photons.get() : nullptr;
     // light_edges: in an edge pixel, (1, 1) replaces (0, 2) (weights 1 and 0 for paths of one edge).
     const bdpt::EdgePixels* edges = pass && pass->edges && !cam.delta ? &*pass->edges : nullptr;
-    const bool own_edge = edges && edges->contains(own_pixel(cam, camera));
-    const bool light_edge = edges && traced && ny > 0 && y[0].kind == Vertex::Kind::Light && [&] {
+    SampleStrategies x;
+    x.inner = inner;
+    x.light_tracing = !cam.delta;
+    x.own_edge = edges && edges->contains(own_pixel(cam, camera));
+    x.light_edge = edges && traced && ny > 0 && y[0].kind == Vertex::Kind::Light && [&] {
       const auto px = cam.pixel_of(y[0].p);
       return px && edges->contains(*px);
     }();
+    x.photons = photons != nullptr;
     bool delta_edges = true, inner_non_delta = false;
     for (int t = 1; t <= nz; ++t) {
       if (t >= 2) {
@@ -456,11 +227,7 @@ class Bdpt final : public ParamsAlgorithm<BdptParams> {
           L += merge(*photons, z[t - 1]);
       }
       for (int s = 0; s <= ny; ++s) {
-        if (s + t < 2 || (s == 1 && t == 1 && !light_edge) || (t == 1 && cam.delta) || (s >= 2 && t >= 2 && !inner))
-          continue;
-        // (the background has no (1, 1): a camera ray that escapes keeps its weight 1)
-        if (s == 0 && t == 2 && own_edge && z[1].kind == Vertex::Kind::Surface) continue;
-        if (s == 0 && photons && delta_edges && inner_non_delta) continue;
+        if (!bdpt::evaluates(x, z, s, t, delta_edges && inner_non_delta)) continue;
         std::array<int, 2> pixel{};
         float weight = 0.0f;
         Color c = connect(ctx, cam, y, s, z, t, pixel, weight);

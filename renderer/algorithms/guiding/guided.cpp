@@ -89,196 +89,20 @@
 #include "../../rng.h"
 #include "../common.h"
 #include "../splitting.h"
+#include "guided_params.h"
+#include "guided_pass.h"
 #include "sd_tree.h"
 
 namespace pathlab::algorithms {
 
+using guided_detail::GuidedParams;
+using guided_detail::GuidedPass;
+using guided_detail::GuideRecord;
+using guided_detail::GuideRecords;
+using guided_detail::PassOptions;
+using guided_detail::PixelRecord;
 using guiding::DTreeDensity;
 using guiding::SDTree;
-
-namespace {
-
-// One record of incident radiance: the spatial leaf, the direction on the unit square, the value, and the
-// record's gradient of the KL divergence for the leaf's BRDF fraction (0 when it is not learnt).
-struct GuideRecord {
-  std::uint32_t leaf;
-  Vec2 u;
-  float value;
-  float fraction_gradient;
-  float outgoing;  // the luminance of the vertex's L_r estimate (the leaf's adjoint)
-};
-struct PixelRecord {
-  std::uint32_t pixel;
-  float value;  // the sample's luminance
-};
-struct GuideRecords final : TileRecord {
-  std::vector<GuideRecord> entries;
-  std::vector<PixelRecord> pixels;  // splitting = "adrrs" only
-  SplittingRecords split;           // rr = "adrrs" or "ears" only
-};
-
-// What a pass records besides the tree.
-struct PassOptions {
-  bool learn_fraction = false, box_directions = false, pixel_estimates = false;
-};
-
-// The SD-tree of one iteration: sampled by its samples, recording them unless the iteration is the last.
-class GuidedPass final : public guiding::GuidePass {
- public:
-  // The pixel sums and counts carry over from the previous pass (none for the first).
-  GuidedPass(SDTree tree, bool recording, PassOptions options, std::uint32_t spp, std::size_t peak_bytes,
-             std::size_t pixels, const GuidedPass* previous, std::optional<SplittingState> split)
-      : m_tree(std::move(tree)),
-        m_split(std::move(split)),
-        m_recording(recording),
-        m_options(options),
-        m_spp(spp),
-        m_peak(std::max(peak_bytes, m_tree.bytes())) {
-    if (!options.pixel_estimates) return;
-    m_pixel_sum.assign(pixels, 0.0);
-    m_pixel_count.assign(pixels, 0);
-    m_pixel_estimate.assign(pixels, 0.0f);
-    if (!previous || previous->m_pixel_sum.size() != pixels) return;
-    m_pixel_sum = previous->m_pixel_sum;
-    m_pixel_count = previous->m_pixel_count;
-    for (std::size_t p = 0; p < pixels; ++p)
-      if (m_pixel_count[p]) m_pixel_estimate[p] = static_cast<float>(m_pixel_sum[p] / m_pixel_count[p]);
-  }
-  // The mean luminance of the pixel's training samples so far (0: none).
-  float pixel_estimate(std::size_t pixel) const {
-    return pixel < m_pixel_estimate.size() ? m_pixel_estimate[pixel] : 0.0f;
-  }
-  const SDTree& tree() const override { return m_tree; }
-  // The learnt roulette's state (rr adrrs or ears; null otherwise).
-  const SplittingState* split() const { return m_split ? &*m_split : nullptr; }
-  SplittingState* split() { return m_split ? &*m_split : nullptr; }
-  SDTree take_tree() { return std::move(m_tree); }
-  std::uint32_t spp() const { return m_spp; }
-  std::size_t peak_bytes() const { return m_peak; }
-
-  std::unique_ptr<TileRecord> make_tile_record() const override {
-    if (!m_recording) return nullptr;
-    return std::make_unique<GuideRecords>();
-  }
-  void merge(TileRecord& r) override {
-    auto& records = static_cast<GuideRecords&>(r);
-    for (const GuideRecord& e : records.entries) {
-      guiding::GuideLeaf& leaf = m_tree.leaf(e.leaf);
-      if (m_options.box_directions) {
-        leaf.recording.record_box(e.u, e.value);
-      } else {
-        leaf.recording.record(e.u, e.value);
-      }
-      if (m_options.learn_fraction) leaf.optimizer.add(e.fraction_gradient);
-      if (std::isfinite(e.outgoing)) {
-        leaf.outgoing_sum += e.outgoing;
-        ++leaf.outgoing_count;
-      }
-    }
-    for (const PixelRecord& r : records.pixels)
-      if (r.pixel < m_pixel_sum.size()) {
-        m_pixel_sum[r.pixel] += r.value;
-        ++m_pixel_count[r.pixel];
-      }
-    records.entries.clear();
-    records.pixels.clear();
-    if (m_split) m_split->merge(records.split);
-  }
-  json describe() const override {
-    std::size_t nodes = 0;
-    int depth = 0;
-    double lo = 1.0, hi = 0.0, sum = 0.0;
-    for (std::size_t i = 0; i < m_tree.leaves(); ++i) {
-      const guiding::GuideLeaf& l = m_tree.leaf(static_cast<std::uint32_t>(i));
-      nodes += l.sampling.nodes();
-      depth = std::max(depth, l.sampling.depth());
-      lo = std::min(lo, double(l.brdf_fraction));
-      hi = std::max(hi, double(l.brdf_fraction));
-      sum += l.brdf_fraction;
-    }
-    json tree = {{"spatial_leaves", m_tree.leaves()},
-                 {"spatial_depth", m_tree.depth()},
-                 {"dtree_nodes", nodes},
-                 {"dtree_depth", depth},
-                 {"bytes", m_tree.bytes()},
-                 {"peak_bytes", m_peak}};
-    if (m_options.learn_fraction)
-      tree["brdf_fraction"] = {{"min", lo}, {"mean", sum / static_cast<double>(m_tree.leaves())}, {"max", hi}};
-    json j = {{"sd_tree", tree}};
-    if (m_split) j.update(m_split->describe());
-    return j;
-  }
-
- private:
-  SDTree m_tree;
-  std::optional<SplittingState> m_split;
-  bool m_recording;
-  PassOptions m_options;
-  std::vector<double> m_pixel_sum;
-  std::vector<std::uint32_t> m_pixel_count;
-  std::vector<float> m_pixel_estimate;
-  std::uint32_t m_spp;
-  std::size_t m_peak;
-};
-
-struct GuidedParams {
-  MisParams mis;
-  double brdf_probability = 0.5, rho = 0.01, spatial_threshold = 12000.0, max_memory_mb = 64.0;
-  int max_iterations = 16;
-  bool last_only = true;
-  bool learn_fraction = true;
-  bool variance_loss = false;                      // fraction_loss
-  bool box_space = false, box_directions = false;  // spatial_filter, directional_filter
-  bool split = false, adrrs = false;
-  bool next_event = true;
-  std::optional<SplittingParams> learnt_rr;  // rr adrrs or ears
-
-  static GuidedParams read(JsonReader& r) {
-    GuidedParams p;
-    p.mis = MisParams::read(r, /*learnt_rr=*/true);
-    p.learnt_rr = SplittingParams::read(r, p.mis.rr, /*iteration_keys=*/false);
-    p.brdf_probability = r.number("brdf_probability", p.brdf_probability);
-    if (!(p.brdf_probability > 0.0 && p.brdf_probability < 1.0)) r.fail_value("brdf_probability", "a number in (0, 1)");
-    p.rho = r.number("rho", p.rho);
-    if (!(p.rho > 0.0 && p.rho <= 1.0)) r.fail_value("rho", "a number in (0, 1]");
-    p.spatial_threshold = r.positive("spatial_threshold", p.spatial_threshold);
-    p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
-    p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
-    p.last_only = r.choice("combine", "last", {"last", "inverse_variance"}) == "last";
-    const std::string splitting = r.choice("splitting", "none", {"none", "weight_window", "adrrs"});
-    p.split = splitting == "weight_window";
-    p.adrrs = splitting == "adrrs";
-    if (p.learnt_rr && (p.split || p.adrrs))
-      r.fail("splitting", "expected \"none\" with \"rr\" \"adrrs\" or \"ears\" (the learnt roulette splits)");
-    p.next_event = r.boolean("next_event", p.next_event);
-    p.learn_fraction = r.boolean("learn_brdf_probability", p.learn_fraction);
-    p.variance_loss = r.choice("fraction_loss", "kl", {"kl", "variance"}) == "variance";
-    p.box_space = r.choice("spatial_filter", "nearest", {"nearest", "stochastic_box"}) == "stochastic_box";
-    p.box_directions = r.choice("directional_filter", "nearest", {"nearest", "box"}) == "box";
-
-    return p;
-  }
-  json describe(bool every_key = false) const {
-    json j = mis.describe(every_key);
-    j["brdf_probability"] = brdf_probability;
-    j["rho"] = rho;
-    j["spatial_threshold"] = spatial_threshold;
-    j["max_iterations"] = max_iterations;
-    j["max_memory_mb"] = max_memory_mb;
-    j["combine"] = last_only ? "last" : "inverse_variance";
-    if (every_key || split || adrrs) j["splitting"] = split ? "weight_window" : adrrs ? "adrrs" : "none";
-    if (every_key || !next_event) j["next_event"] = next_event;
-    if (every_key || learn_fraction) j["learn_brdf_probability"] = learn_fraction;
-    if (every_key || variance_loss) j["fraction_loss"] = variance_loss ? "variance" : "kl";
-    if (every_key || box_space) j["spatial_filter"] = box_space ? "stochastic_box" : "nearest";
-    if (every_key || box_directions) j["directional_filter"] = box_directions ? "box" : "nearest";
-    if (learnt_rr) learnt_rr->describe(j, /*iteration_keys=*/false);
-
-    return j;
-  }
-};
-
-}  // namespace
 
 class Guided final : public ParamsAlgorithm<GuidedParams> {
  public:

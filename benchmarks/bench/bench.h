@@ -1,11 +1,12 @@
-// The whole-render benchmark behind `pathlab bench`: the renderer's throughput against raw Embree for the same ray mix, thread scaling and
-// peak memory, measured in one run on one scene (these machines are shared: only ratios measured
-// together are meaningful). Writes bench.csv and bench.md to --out.
+// The whole-render benchmark behind `pathlab bench`: the renderer's throughput against raw Embree for the same ray
+// mix, thread scaling and peak memory, measured in one run on one scene (these machines are shared: only ratios
+// measured together are meaningful). Writes bench.csv and bench.md to --out. The timing is timing.cpp's, the
+// probes of child processes probes.cpp's, the files report.cpp's.
 #pragma once
 
 #include <string>
 
-namespace pathlab::experiments {
+namespace pathlab::bench {
 
 struct BenchOptions {
   // The headline algorithm: the one the performance targets are about (the ladder's top rung).
@@ -17,4 +18,4 @@ struct BenchOptions {
 // OUT/bench.md, and returns bench.md's text.
 std::string run_bench(const BenchOptions& o);
 
-}  // namespace pathlab::experiments
+}  // namespace pathlab::bench
