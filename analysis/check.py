@@ -293,7 +293,7 @@ def print_findings(res, runs, scenes, expectations):
         print("\nfindings (not expectations; reported, not judged):")
         print("\n".join(lines))
     if not res.equal_time and not res.time_to_error:
-        print("\nN x MSE against spp (an unbiased version with independent samples is flat; drift = slope of log(N MSE)"
+        print("\nN x MSE against spp (an unbiased algorithm with independent samples is flat; drift = slope of log(N MSE)"
               " on log N with its 95% interval):")
         print("\n".join(drift_diagnostics(res, runs, scenes)))
 
@@ -342,7 +342,7 @@ def report(folder, include_post_hoc=False):
     print_findings(res, runs, scenes, expectations)
     print()
     if not tests:
-        print("pathlab check: no expectation applies to this experiment's scenes and versions")
+        print("pathlab check: no expectation applies to this experiment's scenes and algorithms")
         return 1, [], "pathlab check: no expectation applies"
     status, summary = conclude(tests, families, alpha, include_post_hoc)
     return status, tests, summary

@@ -4,7 +4,7 @@
 Per scene: RMSE against spp (log-log, 95% confidence bands, fitted slope in the legend); RMSE against
 time and the efficiency 1 / (MSE t); both RMSE plots draw the reference's own noise, the floor that raw RMSE
 reaches; the rays-per-pixel cost table (Markdown and CSV); and, where the
-experiment wrote images (write_images), a grid of the reference, each version at a low and a high spp,
+experiment wrote images (write_images), a grid of the reference, each algorithm at a low and a high spp,
 and its squared-error heat map.
 """
 import math
@@ -159,7 +159,7 @@ def cost_tables(res, out, baseline=None):
     cols = ["scene", "label", "camera_rays_per_sample", "shadow_rays_per_sample", "indirect_rays_per_sample",
             "rays_per_sample", "rays_per_bounce", "shadow_rays_per_bounce", "mean_path_length", "mrays_per_s",
             "msamples_per_s"]
-    heads = ["scene", "version", "camera", "shadow", "indirect", "rays / sample", "samples / bounce",
+    heads = ["scene", "algorithm", "camera", "shadow", "indirect", "rays / sample", "samples / bounce",
              "shadow rays / bounce", "path length", "Mrays/s", "Msamples/s"]
     if any(r.get("light_rays_per_sample", 0) > 0 for r in res.costs):
         # bdpt: its light subpaths' rays (part of rays / sample; its connections are the shadow column)
@@ -185,13 +185,13 @@ def cost_tables(res, out, baseline=None):
 
 
 def efficiency_table(res, baseline):
-    """Per scene, at its largest spp: efficiency 1 / (mean MSE x mean cost) per version, normalised to the
-    baseline version (= 1), with the delta-method 95% interval of summary.csv (over independent trials)."""
+    """Per scene, at its largest spp: efficiency 1 / (mean MSE x mean cost) per algorithm, normalised to the
+    baseline algorithm (= 1), with the delta-method 95% interval of summary.csv (over independent trials)."""
     md = ["", f"Efficiency at each scene's largest spp (or time budget), normalised to {baseline} = 1 (the scene's"
-              " first version where it is not run; 1 / (mean MSE x mean time) and"
-              " 1 / (mean MSE x mean rays per pixel); the interval is the version's own 95% delta-method interval,"
+              " first algorithm where it is not run; 1 / (mean MSE x mean time) and"
+              " 1 / (mean MSE x mean rays per pixel); the interval is the algorithm's own 95% delta-method interval,"
               " scaled the same way):", "",
-          "| scene | version | per time | per ray |", "|---|---|---|---|"]
+          "| scene | algorithm | per time | per ray |", "|---|---|---|---|"]
     for scene in res.scenes():
         rows = {}
         for label in res.labels(scene):
@@ -243,7 +243,7 @@ def image_grid(res, scene, out):
             f = os.path.join(folder, f"{label}-{name(point)}-trial0.exr")
             imgs.append(load(f) if os.path.isfile(f) else np.zeros_like(ref))
         rows.append((label, imgs, [np.mean((im - ref) ** 2, axis=2) for im in imgs]))
-    # One colour scale per column, so rows compare: the median over versions of the 99th percentile of the
+    # One colour scale per column, so rows compare: the median over algorithms of the 99th percentile of the
     # low-spp squared error (the high-spp column is scaled down by high/low, the rate at which MSE falls).
     vmax = max(float(np.median([np.percentile(r[2][0], 99) for r in rows])), 1e-12)
     for i, (label, imgs, errs) in enumerate(rows):
