@@ -77,15 +77,12 @@ class Catalog:
         return self.facts["check_defaults"]
 
     def check_default(self, key):
-        """One of the check's defaults (alpha, margin, min_spp, slope_margin): these facts', else the built
-        renderer's (a folder from before its catalog carried that default)."""
-        defaults = self.facts.get("check_defaults", {})
-        return defaults[key] if key in defaults else current()["check_defaults"][key]
+        """One of the check's defaults (alpha, margin, min_spp, slope_margin), as fact() finds it."""
+        return self.fact("check_defaults", key)
 
     def agreement_default(self, key):
-        """One of the agreement test's defaults (alpha, tolerance, tolerance_max), as check_default."""
-        defaults = self.facts.get("agreement_defaults", {})
-        return defaults[key] if key in defaults else current()["agreement_defaults"][key]
+        """One of the agreement test's defaults (alpha, tolerance, tolerance_max), as fact() finds it."""
+        return self.fact("agreement_defaults", key)
 
     def agreement_defaults(self):
         return self.facts["agreement_defaults"]
