@@ -44,7 +44,8 @@ Some tests cannot hold, and the experiment says which and why ("agreement": {"ex
 algorithms, regions, reason}]}): an algorithm that cannot sample a delta lobe (v0.5 renders mirrors black),
 or an estimator so heavy-tailed at the experiment's sample count that its trial means are skewed and its
 variance estimate misses the tail (the t-test's normal approximation does not hold). A test is excluded
-when its scene matches, one of its two labels runs one of the algorithms, and its region is one of
+when its scene matches, one of its two labels is one of `algorithms` or runs one of them (a label names
+one entry where several run the same algorithm: adaptive settings), and its region is one of
 `regions` (every region without them). Excluded tests are printed with their figures under their reason
 and left out of the family. Exit status 0 when every other test passes, 1 when some pair disagrees.
 Output: the summary on stdout, every test in DIR/agreement.csv (with its exclusion, if any).
@@ -244,11 +245,15 @@ def parse_args(argv=None):
 
 
 def exclude(tests, exclusions, algorithm):
-    """Marks each test an exclusion covers (its scene, one of its labels' algorithms, its region): the first
-    exclusion that covers it, by index."""
+    """Marks each test an exclusion covers (its scene, one of its labels or their algorithms, its region): the
+    first exclusion that covers it, by index. The experiment file accepts a label or an algorithm in
+    "algorithms" (experiments/check_config.cpp), so both match here."""
+    def named(label, e):
+        return label in e["algorithms"] or algorithm[label] in e["algorithms"]
+
     for t in tests:
         for i, e in enumerate(exclusions):
-            if (t.scene == e["scene"] and (algorithm[t.a] in e["algorithms"] or algorithm[t.b] in e["algorithms"])
+            if (t.scene == e["scene"] and (named(t.a, e) or named(t.b, e))
                     and ("regions" not in e or t.region in e["regions"])):
                 t.excluded = i
                 break

@@ -73,6 +73,21 @@ class AgreementTest(unittest.TestCase):
                 excluded = [row for row in csv.DictReader(f) if row["excluded"]]
             self.assertEqual(len(excluded), 2)
 
+    def test_an_exclusion_may_name_a_label_where_labels_share_an_algorithm(self):
+        # Adaptive sampling's labels all run v1.1: the biased one is left out by its label, and only its tests.
+        labels = {"uniform": "v1.1", "cycles": "v1.1", "two_stage": "v1.1"}
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, labels=labels, shift={("cycles", "light"): 0.015},
+                               exclude=[{"scene": "cornell-box", "algorithms": ["cycles"],
+                                         "reason": "biased by its stopping"}])
+            r = run("agreement", d)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("Sidak over 2 tests", r.stdout)
+            with open(os.path.join(d, "agreement.csv")) as f:
+                excluded = [(row["a"], row["b"]) for row in csv.DictReader(f) if row["excluded"]]
+            self.assertEqual(len(excluded), 4)
+            self.assertTrue(all("cycles" in pair for pair in excluded), excluded)
+
     def test_refuses_samples_it_cannot_pair_independently(self):
         with tempfile.TemporaryDirectory() as d:
             write_region_means(d, sampler="zsobol")
