@@ -58,7 +58,7 @@ import os
 import sys
 from typing import List, Optional
 
-from .agreement_format import print_markdown, print_text, rel
+from .agreement_format import print_bias_markdown, print_markdown, print_text, rel
 from .region_means import collect, read_manifest, read_region_means, require_independent_groups, test_settings
 from .results import ArgumentParser, fail
 from .stats import t_sf
@@ -182,8 +182,8 @@ class Agreement:
     """The agreement of one experiment, as both formatters print it: the design (labels, spp, trials, groups),
     the family (m tests at family-wise alpha, Sidak's per-test level, the tolerance), the registration, every
     test, the failed ones, each scene's line (None: every test of it excluded), the exclusions (each with its
-    "index" in the config's list), the summary's words, the verdict ("PASSED: " or "FAILED: " and the summary)
-    and the number of excluded tests. The last three are the whole run's, also where only() keeps one scene."""
+    "index" in the config's list), the summary's words, the verdict ("PASSED: " or "FAILED: " and the summary),
+    the number of excluded tests and the labels in the order of region_means.csv. The last three are the whole run's, also where only() keeps one scene."""
     name: str
     labels: int
     spp: List[int]
@@ -201,6 +201,7 @@ class Agreement:
     summary: str
     verdict: str
     excluded_count: int
+    label_order: List[str]
 
     def only(self, scene):
         """The same, with only one scene's lines, tests, exclusions and disagreements (`--markdown --scene`)."""
@@ -236,11 +237,15 @@ def parse_args(argv=None):
     ap.add_argument("--pair", type=label_pair, help="only the tests of these two labels, A,B")
     ap.add_argument("--markdown", action="store_true", help="the tests as Markdown tables (for a results README)")
     ap.add_argument("--scene", help="with --markdown: only this scene's tests")
+    ap.add_argument("--bias-against", metavar="LABEL",
+                    help="with --markdown: only every other label's bias against LABEL, with its interval, per region")
     ap.add_argument("--tolerance", type=float,
                     help="test with this tolerance instead of the experiment's (an exploratory, post hoc analysis)")
     a = ap.parse_args(argv)
     if a.scene is not None and not a.markdown:
         fail("pathlab agreement: --scene: expected a scene name, with --markdown")
+    if a.bias_against is not None and not a.markdown:
+        fail("pathlab agreement: --bias-against: expected a label, with --markdown")
     return a
 
 
@@ -299,9 +304,9 @@ def agreement(a):
     tolerance, registered_now = tolerance_in_force(a, catalog, tolerance, registered)
     confirmatory = False if registered_now != registered else confirmatory
     data, algorithm, means = collect(rows, groups)
-    for label in a.pair or ():
+    for label in (a.pair or ()) + ((a.bias_against,) if a.bias_against else ()):
         if label not in algorithm:
-            fail(f"pathlab agreement: --pair: label {label} is not in {folder}/region_means.csv "
+            fail(f"pathlab agreement: --{'pair' if label in (a.pair or ()) else 'bias-against'}: label {label} is not in {folder}/region_means.csv "
                  f"(expected one of {', '.join(sorted(algorithm))})")
     tests = run_tests(data, means, tolerance)
     if not tests:
@@ -325,7 +330,8 @@ def agreement(a):
                      len({r["label"] for r in rows}), sorted({int(float(r["spp"])) for r in rows}),
                      len({r["trial"] for r in rows}), groups, m, alpha, level, tolerance, registered_now, tests,
                      failed, scene_lines(data, family), exclusions, summary,
-                     ("FAILED: " if failed else "PASSED: ") + summary, len(tests) - m)
+                     ("FAILED: " if failed else "PASSED: ") + summary, len(tests) - m,
+                     list(dict.fromkeys(r["label"] for r in rows)))
 
 
 def main(argv=None):
@@ -336,7 +342,11 @@ def main(argv=None):
         if a.scene is not None and a.scene not in [n for n, _ in s.scenes]:
             fail(f"pathlab agreement: --scene: {a.scene} is not in {a.dir}/region_means.csv "
                  f"(expected one of {', '.join(n for n, _ in s.scenes)})")
-        print_markdown(s.only(a.scene) if a.scene is not None else s, a.pair)
+        shown = s.only(a.scene) if a.scene is not None else s
+        if a.bias_against is not None:
+            print_bias_markdown(shown, a.bias_against, s.label_order)
+            return status
+        print_markdown(shown, a.pair)
         return status
     print_text(s, a.pair)
     write_csv(a.dir, s.tests)

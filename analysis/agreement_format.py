@@ -121,3 +121,45 @@ def print_text(s, pair):
             print(f"  {t.scene} {t.region}: {100 * sign * rel(t.diff, t.mean_b):+.4f}% "
                   f"+- {100 * rel(t.se, t.mean_b):.4f}%, t = {sign * t.t:+.2f}"
                   + ("  excluded" if t.excluded is not None else "  DISAGREE" if t.fails else ""))
+
+
+def bias_cell(t, base, q):
+    """A label's bias against `base` in one test's region, as (A - base) / base in %, with the interval of
+    +/- q standard errors: "-3.38 [-3.61, -3.15]"."""
+    sign = -1 if t.a == base else 1
+    scale = t.mean_a if t.a == base else t.mean_b
+    d, half = rel(sign * t.diff, scale), rel(q * t.se, scale)
+    return f"{100 * d:+.3g} [{100 * (d - half):+.3g}, {100 * (d + half):+.3g}]"
+
+
+def print_bias_markdown(s, base, labels):
+    """`--markdown --bias-against B`: per scene, a table of every other label's bias against B, (A - B) / B in
+    % of B's mean, in the image and in every region, each with its simultaneous interval at the family's
+    per-test level (Sidak; Student's t with the pairs' degrees of freedom), so that an interval of a test in the
+    family excludes 0 exactly when that test disagrees; an excluded test's interval is at the same level."""
+    from .stats import t_quantile
+    print(f"Bias against {base}, (A - {base}) / {base} in % of {base}'s region mean, each with its simultaneous"
+          f" interval at the per-test level {s.level:.3g} (Sidak over the family of {s.m} tests, family-wise"
+          f" alpha = {s.alpha}); an interval excludes 0 where a test of the family disagrees, and a label an"
+          " exclusion names is marked by its exclusion's number. Pairs: (trial, pixel group).")
+    for scene, _ in s.scenes:
+        tests = [t for t in s.tests if t.scene == scene and base in (t.a, t.b)]
+        others = [l for l in labels if l != base and any(l in (t.a, t.b) for t in tests)]
+        regions = sorted({t.region for t in tests}, key=lambda r: (r != "image", r))
+        cell = {(t.region, t.b if t.a == base else t.a): t for t in tests}
+        marks = {}
+        for t in tests:
+            if t.excluded is not None:
+                marks[t.b if t.a == base else t.a] = t.excluded
+        print()
+        print(f"| {scene}: region | " + " | ".join(
+            l + (f" (excl. {marks[l]})" if l in marks else "") for l in others) + " |")
+        print("|---|" + "---|" * len(others))
+        for region in regions:
+            row = []
+            for l in others:
+                t = cell.get((region, l))
+                # No test: the two labels' group means were equal in every pair (the same samples; every
+                # label of a scene has the same regions).
+                row.append(bias_cell(t, base, t_quantile(s.level / 2, t.pairs - 1)) if t else "0 (identical)")
+            print(f"| {region} | " + " | ".join(row) + " |")

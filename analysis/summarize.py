@@ -10,7 +10,8 @@ the check's geometric mean of pair ratios), the mean over trials of the per-tria
 t interval half-width, and the ratio of the corrected MSE means to the first label's; an equal-time scene then
 has a second table splitting each efficiency ratio into its per-sample variance and per-sample cost factors
 (efficiency_split_table); a time-to-error experiment: per target, the medians of the time and spp each label
-took (time_to_error_table). With --pivot COLUMN
+took (time_to_error_table); an equal-spp scene with adaptive labels: a third table of each label's samples
+spent and its efficiency against the first label, split in two (adaptive_table). With --pivot COLUMN
 (rmse_mean, mse_mean or mse_corrected_mean) and --spp N: one table of that mean, scenes by labels.
 
 In a README, a block between
@@ -107,6 +108,55 @@ def time_to_error_table(s, rows):
     return out
 
 
+def adaptive_labels(res):
+    """The labels of the experiment's entries with adaptive settings (manifest config)."""
+    return {a["label"] for a in res.manifest.get("config", {}).get("algorithms", [])
+            if isinstance(a, dict) and "adaptive" in a}
+
+
+def adaptive_table(s, res, point, labels):
+    """An equal-spp scene with adaptive labels, at `point` (each adaptive pixel's maximum): per label, the
+    samples per pixel it spent (runs.csv's samples over the pixels, two_stage's pilot included) and its
+    efficiency against the first label, split as in efficiency_split_table: with n those samples and t the wall
+    time, MSE t = (MSE n)(t / n). For the first label (uniform sampling, unbiased, independent samples) MSE n and
+    t / n do not depend on n, so its MSE at another label's time t' is MSE t / t': the MSE x time ratio is the
+    ratio of the two labels' MSE at equal time. Ratios of means over trials (corrected MSE); the interval is a
+    95% percentile bootstrap of the trials (2000 resamples, numpy's generator seeded 1), a trial's labels resampled together (they
+    share its seed)."""
+    import numpy as np
+    by_label = {}
+    for r in res.runs:
+        if r["scene"] == s and int(r["spp"]) == point:
+            by_label.setdefault(r["label"], {})[int(r["trial"])] = r
+    order = [r["label"] for r in res.summary if r["scene"] == s and int(r["point_spp"]) == point]
+    if not order or not by_label.get(order[0]):
+        return []
+
+    def columns(label, trials):
+        """(MSE, samples per pixel spent, wall s) of the label's runs of these trials, as arrays."""
+        rs = [by_label[label][t] for t in trials]
+        return (np.array([r["mse_corrected"] for r in rs]),
+                np.array([r["samples"] / (r["width"] * r["height"]) for r in rs]), np.array([r["wall_s"] for r in rs]))
+
+    out = [f"{s}, {point} spp at most, samples spent and efficiency against the first label split in two:", "",
+           "| label | adaptive | samples per pixel spent: mean over trials | variance per sample (MSE x spent) ratio |"
+           " cost per sample (wall s / spent) ratio | MSE x time ratio: equal-time MSE ratio [95% bootstrap] |",
+           "|---|---|---|---|---|---|"]
+    rng = np.random.default_rng(1)
+    for label in order:
+        trials = sorted(set(by_label[label]) & set(by_label[order[0]]))
+        (ma, na, ta), (mb, nb, tb) = columns(label, trials), columns(order[0], trials)
+        # Rows of index vectors: row 0 the trials themselves, then 2000 resamples of them.
+        idx = np.vstack([np.arange(len(trials)), rng.integers(0, len(trials), (2000, len(trials)))])
+        var = ma[idx].mean(1) * na[idx].mean(1) / (mb[idx].mean(1) * nb[idx].mean(1))
+        cost = (ta[idx].mean(1) / na[idx].mean(1)) / (tb[idx].mean(1) / nb[idx].mean(1))
+        lo, hi = np.percentile((var * cost)[1:], [2.5, 97.5])
+        out.append(f"| {label} | {'yes' if label in labels else 'no'} | {fmt(na.mean())} | {fmt(var[0])} |"
+                   f" {fmt(cost[0])} | {fmt(var[0] * cost[0])} [{fmt(lo)}, {fmt(hi)}] |")
+    out.append("")
+    return out
+
+
 def tables(res, spp=None, scene=None):
     out = []
     for s in res.scenes():
@@ -134,6 +184,8 @@ def tables(res, spp=None, scene=None):
                        f" {fmt(r['mse_corrected_mean'])} +/- {fmt(r['mse_corrected_ci95'])} |"
                        f" {fmt(r['rmse_mean'])} +/- {fmt(r['rmse_ci95'])} | {fmt(ratio)} |")
         out.append("")
+        if adaptive_labels(res):
+            out += adaptive_table(s, res, point, adaptive_labels(res))
     return "\n".join(out)
 
 

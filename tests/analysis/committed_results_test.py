@@ -104,14 +104,18 @@ class CommittedResultsTest(unittest.TestCase):
 
     def test_agreement_txt_is_what_agreement_prints(self):
         """agreement.txt and agreement.csv are what `pathlab agreement DIR [--pair A,B]` writes today (the pair
-        read from the committed text), run on a copy of the folder's inputs."""
+        read from the committed text), run on a copy of the folder's inputs (a copy: the command writes
+        agreement.csv)."""
         checked = 0
         for name, folder in experiment_folders():
             committed = os.path.join(folder, "agreement.txt")
             if not os.path.isfile(committed):
                 continue
             with self.subTest(experiment=name), tempfile.TemporaryDirectory() as copy:
-                for f in ("region_means.csv", "manifest.json"):
+                # The inputs: the region means and the manifest, and every file the manifest records (the
+                # scripts verify them).
+                recorded = json.loads(read(os.path.join(folder, "manifest.json"))).get("files", {})
+                for f in {"region_means.csv", "manifest.json", *recorded}:
                     shutil.copy(os.path.join(folder, f), copy)
                 text = read(committed)
                 pair = re.search(r"^(\S+) against (\S+), every region", text, re.M)

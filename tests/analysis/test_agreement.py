@@ -88,6 +88,32 @@ class AgreementTest(unittest.TestCase):
             self.assertEqual(len(excluded), 4)
             self.assertTrue(all("cycles" in pair for pair in excluded), excluded)
 
+    def test_the_bias_table_gives_each_label_against_one_with_its_simultaneous_interval(self):
+        # cycles is 0.015 above uniform in the light region (base 11): +0.136% there, its interval of about
+        # +/- 3.4 standard errors (Sidak's per-test t for 6 tests, 63 degrees of freedom) around it.
+        labels = {"uniform": "v1.1", "cycles": "v1.1", "two_stage": "v1.1"}
+        with tempfile.TemporaryDirectory() as d:
+            write_region_means(d, labels=labels, shift={("cycles", "light"): 0.015},
+                               exclude=[{"scene": "cornell-box", "algorithms": ["cycles"],
+                                         "reason": "biased by its stopping"}])
+            r = run("agreement", d, "--markdown", "--bias-against", "uniform")
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            lines = r.stdout.splitlines()
+            self.assertIn("| cornell-box: region | cycles (excl. 0) | two_stage |", lines)
+            self.assertEqual(lines[-2].split("|")[1].strip(), "image")  # the image first
+            light = [c.strip() for c in lines[-1].split("|")[1:-1]]
+            self.assertEqual(light[0], "light")
+            est, lo, hi = (float(x) for x in light[1].replace("[", "").replace(",", "").replace("]", "").split())
+            self.assertAlmostEqual(est, 100 * 0.015 / 11.0, delta=100 * 5 * 0.00177 / 11.0)
+            self.assertGreater(lo, 0.0)  # beyond the level: the interval excludes 0
+            self.assertAlmostEqual((hi - lo) / 2, 100 * 3.4 * 0.00177 / 11.0, delta=100 * 0.6 * 0.00177 / 11.0)
+            r = run("agreement", d, "--bias-against", "uniform")
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("--bias-against: expected a label, with --markdown", r.stderr)
+            r = run("agreement", d, "--markdown", "--bias-against", "v9")
+            self.assertEqual(r.returncode, 2)
+            self.assertIn("--bias-against: label v9 is not in", r.stderr)
+
     def test_refuses_samples_it_cannot_pair_independently(self):
         with tempfile.TemporaryDirectory() as d:
             write_region_means(d, sampler="zsobol")

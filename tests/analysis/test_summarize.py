@@ -43,6 +43,28 @@ class EfficiencySplitTest(unittest.TestCase):
         self.assertIsNone(pairs.Runs(res, 0).efficiency_split("s", "B", "A"))
 
 
+class AdaptiveTableTest(unittest.TestCase):
+    def test_the_samples_spent_split_the_equal_time_ratio(self):
+        # uniform: MSE 0.01 at 1024 samples per pixel in 2 s. adaptive: a quarter of the samples (256) in 0.75 s
+        # at MSE 0.02: variance per sample 0.02 x 256 / (0.01 x 1024) = 0.5, cost per sample (0.75 / 256) /
+        # (2 / 1024) = 1.5, so MSE x time 0.75. Every trial the same: the bootstrap interval is the point.
+        class Res:
+            manifest = {"config": {"algorithms": [{"algorithm": "v1.1", "label": "uniform"},
+                                                  {"algorithm": "v1.1", "label": "adaptive",
+                                                   "adaptive": {"mode": "two_stage"}}]}}
+            summary = [{"scene": "s", "label": l, "point_spp": 1024} for l in ("uniform", "adaptive")]
+            runs = []
+        for trial in range(8):
+            Res.runs.append({"scene": "s", "label": "uniform", "spp": 1024, "trial": trial, "mse_corrected": 0.01,
+                             "samples": 1024 * 16, "width": 4, "height": 4, "wall_s": 2.0})
+            Res.runs.append({"scene": "s", "label": "adaptive", "spp": 1024, "trial": trial,
+                             "mse_corrected": 0.02, "samples": 256 * 16, "width": 4, "height": 4, "wall_s": 0.75})
+        self.assertEqual(summarize.adaptive_labels(Res), {"adaptive"})
+        lines = summarize.adaptive_table("s", Res, 1024, {"adaptive"})
+        row = [c.strip() for c in [l for l in lines if l.startswith("| adaptive |")][0].split("|")[1:-1]]
+        self.assertEqual(row, ["adaptive", "yes", "256", "0.5", "1.5", "0.75 [0.75, 0.75]"])
+
+
 class TimeToErrorTest(unittest.TestCase):
     def test_the_table_gives_each_targets_medians_and_their_ratio_to_the_first_label(self):
         def r(label, target, wall, spp):
