@@ -90,18 +90,15 @@ void add_analysis_commands(CLI::App& app) {
     if (*check_markdown) args.push_back("--markdown");
     exec_analysis("check", args);
   });
-  auto pair = std::make_shared<std::string>();
   auto* agreement = app.add_subcommand(
       "agreement",
       "Agreement test: every pair of labels on the image mean and each region's (paired t, Sidak); exit 0 when all "
-      "agree");
-  agreement->add_option("dir", *dir, "Output folder of an experiment with an \"agreement\" key")->required();
-  agreement->add_option("--pair", *pair, "Also print this pair's every region, as A,B (labels)");
-  agreement->callback([dir, pair] {
-    std::vector<std::string> args{*dir};
-    if (!pair->empty()) args.insert(args.end(), {"--pair", *pair});
-    exec_analysis("agreement", args);
-  });
+      "agree. DIR [--pair A,B] [--markdown [--scene S] [--bias-against LABEL]] [--tolerance TAU] "
+      "(python3 -m analysis.agreement --help)");
+  // DIR [--pair A,B] [--markdown [--scene S] [--bias-against LABEL]] [--tolerance TAU], handed over as given
+  // (the script parses and checks them, as for summarize).
+  agreement->prefix_command();
+  agreement->callback([agreement] { exec_analysis("agreement", agreement->remaining()); });
   auto spp = std::make_shared<int>(16);
   auto* report = app.add_subcommand(
       "report", "Write DIR/report.html: plots, tables, the check and an image comparison, opened from the file system");
