@@ -217,14 +217,19 @@ def print_header(res, config, settings, runs, alpha):
         print("  the manifest records no expectations: the built renderer's defaults (pathlab catalog) are tested")
     unit = ("(time budget, trial)" if res.equal_time else "(target, trial)" if res.time_to_error
             else f"(spp >= {runs.min_spp}, trial)")
-    print(f"  beats: one-sided Wilcoxon signed-rank test of the log MSE ratios over {unit} pairs (exact up to"
+    ratios = "the log ratios of the time to the target" if res.time_to_error else "the log MSE ratios"
+    print(f"  beats: one-sided Wilcoxon signed-rank test of {ratios} over {unit} pairs (exact up to"
           f" {EXACT_WILCOXON_MAX} pairs, else its normal approximation); not_worse: the same test of the log ratios"
           " shifted by the margin; slope: two one-sided t-tests of the least-squares slope against the band;"
           " unbiased: a chi-square of the trials' standardized mean errors. Intervals of ratios: BCa bootstrap 95%"
           " intervals of the geometric mean ratio over the pairs. Holm-corrected at"
           f" family-wise alpha = {alpha} within each family (confirmatory; post hoc)")
-    print("  errors are each run's MSE less the reference's own noise (mse_corrected; references use the independent"
-          " sampler), raw where a comparison says so")
+    if res.time_to_error:
+        print("  a run stops at its target relMSE against the reference (raw: the reference's own noise is not"
+              " subtracted); what the tests compare is the wall time it took")
+    else:
+        print("  errors are each run's MSE less the reference's own noise (mse_corrected; references use the"
+              " independent sampler), raw where a comparison says so")
     history = history_line(res)
     if history:
         print(history)
