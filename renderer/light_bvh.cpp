@@ -17,15 +17,26 @@ using F4 = __m128;
 F4 select(F4 mask, F4 a, F4 b) { return _mm_or_ps(_mm_and_ps(mask, a), _mm_andnot_ps(mask, b)); }
 F4 abs(F4 x) { return _mm_andnot_ps(_mm_set1_ps(-0.0f), x); }
 F4 load(const float* x) { return _mm_loadu_ps(x); }
-// v.(c - p) over the corner c of the lanes' boxes farthest along v (v in lanes), with the sum of its terms'
-// magnitudes: the boxes' corners lo[a][h..h+3], hi[a][h..h+3].
+// The lanes' box corners relative to p: lo[a][h..h+3] - p[a] and hi[a][h..h+3] - p[a], shared by both box tests.
+struct Corners {
+  F4 lo[3], hi[3];
+};
 template <int W>
-void farthest_along(const F4 v[3], const float (&lo)[3][W], const float (&hi)[3][W], int h, const F4 p[3], F4& dot,
-                    F4& mag) {
+Corners corners(const float (&lo)[3][W], const float (&hi)[3][W], int h, const F4 p[3]) {
+  Corners c;
+  for (int a = 0; a < 3; ++a) {
+    c.lo[a] = _mm_sub_ps(load(lo[a] + h), p[a]);
+    c.hi[a] = _mm_sub_ps(load(hi[a] + h), p[a]);
+  }
+  return c;
+}
+// v.(c - p) over the corner c of the lanes' boxes farthest along v (v in lanes), with the sum of its terms'
+// magnitudes. Along each axis the farther corner's term is the larger of v (hi - p) and v (lo - p): the same
+// rounded product the corner chosen by the sign of v would give (hi - p >= lo - p, and a product with v keeps
+// or reverses that order), so the maximum is that term exactly, in three operations instead of six.
+void farthest_along(const F4 v[3], const Corners& c, F4& dot, F4& mag) {
   F4 t[3];
-  for (int a = 0; a < 3; ++a)
-    t[a] = _mm_mul_ps(v[a],
-                      _mm_sub_ps(select(_mm_cmpge_ps(v[a], _mm_setzero_ps()), load(hi[a] + h), load(lo[a] + h)), p[a]));
+  for (int a = 0; a < 3; ++a) t[a] = _mm_max_ps(_mm_mul_ps(v[a], c.hi[a]), _mm_mul_ps(v[a], c.lo[a]));
   dot = _mm_add_ps(_mm_add_ps(t[0], t[1]), t[2]);
   mag = _mm_add_ps(_mm_add_ps(abs(t[0]), abs(t[1])), abs(t[2]));
 }
@@ -56,12 +67,13 @@ void LightBvh::importances4(const Node& nd, int h, const Vec3& p, const Vec3& n,
   const F4 w[3] = {load(nd.w[0] + h), load(nd.w[1] + h), load(nd.w[2] + h)};
   // The back-side test: -w.(c - p) over the corner farthest along -w, where every normal is w.
   const F4 back[3] = {_mm_sub_ps(zero, w[0]), _mm_sub_ps(zero, w[1]), _mm_sub_ps(zero, w[2])};
+  const Corners box = corners(nd.lo, nd.hi, h, pv);
   F4 dot, mag;
-  farthest_along(back, nd.lo, nd.hi, h, pv, dot, mag);
+  farthest_along(back, box, dot, mag);
   const F4 behind =
       _mm_and_ps(_mm_cmpgt_ps(load(nd.one_direction + h), zero), _mm_cmple_ps(dot, _mm_mul_ps(margin, mag)));
   // The horizon test: n.(c - p) over the corner farthest along n.
-  farthest_along(nv, nd.lo, nd.hi, h, pv, dot, mag);
+  farthest_along(nv, box, dot, mag);
   const F4 has_n = has_normal ? _mm_castsi128_ps(_mm_set1_epi32(-1)) : zero;
   const F4 below = _mm_and_ps(has_n, _mm_cmple_ps(dot, _mm_mul_ps(margin, mag)));
   const F4 d[3] = {_mm_sub_ps(pv[0], load(nd.centre[0] + h)), _mm_sub_ps(pv[1], load(nd.centre[1] + h)),
