@@ -183,7 +183,8 @@ class Agreement:
     the family (m tests at family-wise alpha, Sidak's per-test level, the tolerance), the registration, every
     test, the failed ones, each scene's line (None: every test of it excluded), the exclusions (each with its
     "index" in the config's list), the summary's words, the verdict ("PASSED: " or "FAILED: " and the summary),
-    the number of excluded tests and the labels in the order of region_means.csv. The last three are the whole run's, also where only() keeps one scene."""
+    the number of excluded tests and the labels in the order of region_means.csv. The last four are the whole
+    run's, also where only() keeps one scene."""
     name: str
     labels: int
     spp: List[int]
@@ -304,9 +305,10 @@ def agreement(a):
     tolerance, registered_now = tolerance_in_force(a, catalog, tolerance, registered)
     confirmatory = False if registered_now != registered else confirmatory
     data, algorithm, means = collect(rows, groups)
-    for label in (a.pair or ()) + ((a.bias_against,) if a.bias_against else ()):
+    named = [("pair", label) for label in a.pair or ()] + ([("bias-against", a.bias_against)] if a.bias_against else [])
+    for option, label in named:
         if label not in algorithm:
-            fail(f"pathlab agreement: --{'pair' if label in (a.pair or ()) else 'bias-against'}: label {label} is not in {folder}/region_means.csv "
+            fail(f"pathlab agreement: --{option}: label {label} is not in {folder}/region_means.csv "
                  f"(expected one of {', '.join(sorted(algorithm))})")
     tests = run_tests(data, means, tolerance)
     if not tests:

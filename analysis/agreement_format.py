@@ -1,5 +1,6 @@
 """The two formatters of an Agreement (analysis/agreement.py): text for agreement.txt, Markdown for a results
 README. Both print the same figures, from the one model."""
+from .stats import t_quantile
 
 
 def rel(x, scale, other=0.0):
@@ -123,12 +124,17 @@ def print_text(s, pair):
                   + ("  excluded" if t.excluded is not None else "  DISAGREE" if t.fails else ""))
 
 
+def other_label(t, base):
+    """The label of test t that is not `base`."""
+    return t.b if t.a == base else t.a
+
+
 def bias_cell(t, base, q):
     """A label's bias against `base` in one test's region, as (A - base) / base in %, with the interval of
     +/- q standard errors: "-3.38 [-3.61, -3.15]"."""
-    sign = -1 if t.a == base else 1
-    scale = t.mean_a if t.a == base else t.mean_b
-    d, half = rel(sign * t.diff, scale), rel(q * t.se, scale)
+    flipped = t.a == base  # then diff = base - A
+    d = rel(-t.diff if flipped else t.diff, t.mean_a if flipped else t.mean_b)
+    half = rel(q * t.se, t.mean_a if flipped else t.mean_b)
     return f"{100 * d:+.3g} [{100 * (d - half):+.3g}, {100 * (d + half):+.3g}]"
 
 
@@ -137,7 +143,6 @@ def print_bias_markdown(s, base, labels):
     % of B's mean, in the image and in every region, each with its simultaneous interval at the family's
     per-test level (Sidak; Student's t with the pairs' degrees of freedom), so that an interval of a test in the
     family excludes 0 exactly when that test disagrees; an excluded test's interval is at the same level."""
-    from .stats import t_quantile
     print(f"Bias against {base}, (A - {base}) / {base} in % of {base}'s region mean, each with its simultaneous"
           f" interval at the per-test level {s.level:.3g} (Sidak over the family of {s.m} tests, family-wise"
           f" alpha = {s.alpha}); an interval excludes 0 where a test of the family disagrees, and a label an"
@@ -146,11 +151,8 @@ def print_bias_markdown(s, base, labels):
         tests = [t for t in s.tests if t.scene == scene and base in (t.a, t.b)]
         others = [l for l in labels if l != base and any(l in (t.a, t.b) for t in tests)]
         regions = sorted({t.region for t in tests}, key=lambda r: (r != "image", r))
-        cell = {(t.region, t.b if t.a == base else t.a): t for t in tests}
-        marks = {}
-        for t in tests:
-            if t.excluded is not None:
-                marks[t.b if t.a == base else t.a] = t.excluded
+        cell = {(t.region, other_label(t, base)): t for t in tests}
+        marks = {other_label(t, base): t.excluded for t in tests if t.excluded is not None}
         print()
         print(f"| {scene}: region | " + " | ".join(
             l + (f" (excl. {marks[l]})" if l in marks else "") for l in others) + " |")

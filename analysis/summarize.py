@@ -121,8 +121,8 @@ def adaptive_table(s, res, point, labels):
     time, MSE t = (MSE n)(t / n). For the first label (uniform sampling, unbiased, independent samples) MSE n and
     t / n do not depend on n, so its MSE at another label's time t' is MSE t / t': the MSE x time ratio is the
     ratio of the two labels' MSE at equal time. Ratios of means over trials (corrected MSE); the interval is a
-    95% percentile bootstrap of the trials (2000 resamples, numpy's generator seeded 1), a trial's labels resampled together (they
-    share its seed)."""
+    95% percentile bootstrap of the trials (2000 resamples, numpy's generator seeded 1), a trial's labels
+    resampled together (they share its seed)."""
     import numpy as np
     by_label = {}
     for r in res.runs:
@@ -159,6 +159,7 @@ def adaptive_table(s, res, point, labels):
 
 def tables(res, spp=None, scene=None):
     out = []
+    adaptive = adaptive_labels(res)
     for s in res.scenes():
         if scene and s != scene:
             continue
@@ -184,8 +185,8 @@ def tables(res, spp=None, scene=None):
                        f" {fmt(r['mse_corrected_mean'])} +/- {fmt(r['mse_corrected_ci95'])} |"
                        f" {fmt(r['rmse_mean'])} +/- {fmt(r['rmse_ci95'])} | {fmt(ratio)} |")
         out.append("")
-        if adaptive_labels(res):
-            out += adaptive_table(s, res, point, adaptive_labels(res))
+        if adaptive:
+            out += adaptive_table(s, res, point, adaptive)
     return "\n".join(out)
 
 
