@@ -7,6 +7,7 @@ add_executable(pathlab
   bench_command.cpp
   catalog_commands.cpp
   experiment_command.cpp
+  light_choice_command.cpp
   merge_command.cpp
   render_command.cpp
   slurm_command.cpp)

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   pathlab::add_catalog_commands(app);
   pathlab::add_render_command(app);
   pathlab::add_bench_command(app);
+  pathlab::add_light_choice_command(app);
   pathlab::add_experiment_command(app);
   pathlab::add_merge_command(app);
   pathlab::add_slurm_command(app);

@@ -9,6 +9,7 @@ add_library(pathlab_experiments STATIC
   experiment_config.cpp
   experiment_keys.cpp
   hash.cpp
+  light_choice.cpp
   metrics.cpp
   plan.cpp
   reference.cpp

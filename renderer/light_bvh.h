@@ -54,10 +54,16 @@ struct LightBounds {
   void set_cone(const Vec3d& axis, double half_angle, double spread);
   bool empty() const { return !(phi > 0.0); }
   Vec3d centre() const { return 0.5 * (lo + hi); }
+  double surface_area() const;  // of the box (0 for an empty one)
 };
 
 // The smallest bounds holding both (the cones merged as in Conty Estevez and Kulla 2018, Algorithm 1).
 LightBounds merge(const LightBounds& a, const LightBounds& b);
+
+// The orientation measure M_Omega of a cone of normals (half-angle theta_o) whose emitters spread theta_e
+// about their normals: the cosine-weighted solid angle of the directions they emit into (Conty Estevez and
+// Kulla 2018, eq. 1), theta_w = min(theta_o + theta_e, pi). The split heuristic weighs a node's power by it.
+double orientation_measure(double theta_o, double theta_e);
 
 class LightBvh {
  public:

@@ -9,6 +9,19 @@
 
 namespace pathlab {
 
+double orientation_measure(double theta_o, double theta_e) {
+  const double theta_w = std::min(theta_o + theta_e, M_PI);
+  return 2.0 * M_PI * (1.0 - std::cos(theta_o)) +
+         0.5 * M_PI *
+             (2.0 * theta_w * std::sin(theta_o) - std::cos(theta_o - 2.0 * theta_w) -
+              2.0 * theta_o * std::sin(theta_o) + std::cos(theta_o));
+}
+
+double LightBounds::surface_area() const {
+  const Vec3d d = (hi - lo).cwiseMax(0.0);
+  return 2.0 * (d.x() * d.y() + d.y() * d.z() + d.z() * d.x());
+}
+
 namespace {
 // The float nearest x on the side away from the box: below it for a lower corner, above for an upper one
 // (clamped to float's range first: the conversion of a larger double is undefined).
@@ -21,25 +34,9 @@ float round_up(double x) {
   return static_cast<double>(f) < x ? std::nextafter(f, FLT_MAX) : f;
 }
 
-// The orientation measure M_Omega of a cone of normals (half-angle theta_o) whose emitters spread theta_e
-// about their normals: the cosine-weighted solid angle of the directions they emit into (Conty Estevez and
-// Kulla 2018, eq. 1), theta_w = min(theta_o + theta_e, pi).
-double orientation_measure(double theta_o, double theta_e) {
-  const double theta_w = std::min(theta_o + theta_e, M_PI);
-  return 2.0 * M_PI * (1.0 - std::cos(theta_o)) +
-         0.5 * M_PI *
-             (2.0 * theta_w * std::sin(theta_o) - std::cos(theta_o - 2.0 * theta_w) -
-              2.0 * theta_o * std::sin(theta_o) + std::cos(theta_o));
-}
-
-double surface_area(const LightBounds& b) {
-  const Vec3d d = (b.hi - b.lo).cwiseMax(0.0);
-  return 2.0 * (d.x() * d.y() + d.y() * d.z() + d.z() * d.x());
-}
-
 // The cost of a node in the surface area orientation heuristic, Kr of the parent's box along the split axis.
 double node_cost(const LightBounds& b, double kr) {
-  return b.empty() ? 0.0 : kr * b.phi * orientation_measure(b.theta_o, b.theta_e) * surface_area(b);
+  return b.empty() ? 0.0 : kr * b.phi * orientation_measure(b.theta_o, b.theta_e) * b.surface_area();
 }
 }  // namespace
 

@@ -38,6 +38,7 @@ Light parallelogram_light(std::uint32_t si, const ShapeDesc& s) {
   l.area = c.norm();
   l.n = c / l.area;
   l.inv_area = 1.0f / l.area;
+  l.centroid = l.a + 0.5f * (l.e1 + l.e2);
   l.Le = s.emission;
   l.rectangle = std::abs(l.e1.dot(l.e2)) <= 1e-6f * l.e1.norm() * l.e2.norm();
   if (l.rectangle) l.frame = rectangle_frame(l.a.cast<double>(), l.e1.cast<double>(), l.e2.cast<double>());
@@ -52,6 +53,7 @@ Light triangle_light(std::uint32_t si, const ShapeDesc& s, std::uint32_t prim) {
   l.e2 = triangle_vertex(s, prim, 2) - l.a;
   l.n = l.e1.cross(l.e2).normalized();
   l.inv_area = area > 0.0f ? 1.0f / area : 0.0f;
+  l.centroid = l.a + (l.e1 + l.e2) / 3.0f;
   l.Le = s.emission;
   return l;
 }
@@ -102,8 +104,8 @@ LightSet::LightSet(const std::vector<ShapeDesc>& shapes, const Color& background
 // The bounds of every bounded light that emits: a triangle or parallelogram one-sided about its normal, a
 // sphere in every direction.
 void LightSet::build_bvh(const std::vector<double>& power) {
-  std::vector<LightBounds> bounds;
-  std::vector<std::uint32_t> ids;
+  std::vector<LightBounds>& bounds = m_bvh_bounds;
+  std::vector<std::uint32_t>& ids = m_bvh_ids;
   for (std::uint32_t i = 0; i < m_lights.size(); ++i) {
     const Light& l = m_lights[i];
     if (!(power[i] > 0.0) || l.kind == Light::Kind::Background) continue;
@@ -279,17 +281,18 @@ float LightSet::selection_pmf(std::uint32_t light, LightSelection selection, con
 }
 
 namespace {
-// Whether `strategy` samples the triangle or parallelogram `light` from ref by its solid angle (LightSampling):
-// auto compares A |cos theta_l| / d^2 = A |n.(ref - c)| / d^3, c the centroid, with its threshold t as
-// A |n.(ref - c)| > t d^3 (A = 1 / inv_area: one division and one square root per call).
-bool by_solid_angle(const LightStrategy& strategy, const Light& light, const Vec3& ref) {
+// Whether `strategy` samples the triangle or parallelogram `light`, chosen with probability pmf, from ref by
+// its solid angle (LightSampling): auto's t < W < pi pmf, W = A |n.d| / |d|^3 with d = ref - c (c the
+// centroid), compared squared in double, A^2 (n.d)^2 against t^2 |d|^6 and (pi pmf)^2 |d|^6: no division, no
+// square root and no overflow.
+bool by_solid_angle(const LightStrategy& strategy, const Light& light, const Vec3& ref, float pmf) {
   if (strategy.sampling == LightSampling::Area || !(light.inv_area > 0.0f)) return false;
   if (strategy.sampling == LightSampling::SolidAngle) return true;
-  const Vec3 c = light.kind == Light::Kind::Triangle ? Vec3(light.a + (light.e1 + light.e2) / 3.0f)
-                                                     : Vec3(light.a + 0.5f * (light.e1 + light.e2));
-  const Vec3 d = ref - c;
-  const float d2 = d.squaredNorm();
-  return std::abs(light.n.dot(d)) / light.inv_area > strategy.auto_threshold * d2 * std::sqrt(d2);
+  const Vec3d d = (ref - light.centroid).cast<double>();
+  const double d2 = d.squaredNorm(), d6 = d2 * d2 * d2;
+  const double s = static_cast<double>(light.area) * light.n.cast<double>().dot(d), s2 = s * s;
+  const double t = strategy.auto_threshold, upper = M_PI * static_cast<double>(pmf);
+  return s2 > t * t * d6 && s2 < upper * upper * d6;
 }
 }  // namespace
 
@@ -344,7 +347,7 @@ std::optional<LightSample> LightSet::sample(const Vec3& ref, const Vec2& u_light
       return sample_sphere(light, id, pmf, ref, u);
     case Light::Kind::Triangle:
     case Light::Kind::Quad:
-      if (by_solid_angle(strategy, light, ref)) {
+      if (by_solid_angle(strategy, light, ref, pmf)) {
         if (!faces(light, ref.cast<double>())) return std::nullopt;  // behind it
         if (SolidAngleSample s = sample_solid_angle(light, id, pmf, ref, u); s.usable) return s.sample;
       }
@@ -364,7 +367,7 @@ float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, co
     const SphereCone cone = sphere_cone(light, (light.a - ref).cast<double>());
     return cone.one_minus_cos_max > 0.0 ? cone.pdf(pmf) : 0.0f;
   }
-  if (by_solid_angle(strategy, light, ref)) {
+  if (by_solid_angle(strategy, light, ref, pmf)) {
     const Vec3d r = ref.cast<double>();
     if (!faces(light, r)) return 0.0f;
     const double area = light.kind == Light::Kind::Triangle ? spherical_triangle(light, ref).area

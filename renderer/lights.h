@@ -31,11 +31,17 @@ struct LightSample {
 // subtends (bounded): a triangle by Arvo's construction (1995), a rectangle by Urena, Fajardo and King's
 // (2013), any other parallelogram as its two spherical triangles, one chosen in proportion to its solid
 // angle. Spheres always sample their cone, the background its sphere of directions. Auto chooses per
-// reference point and light: solid angle where the light's estimated solid angle A |cos theta_l| / d^2 (A its
-// area, d the distance to its centroid, theta_l the angle there between its normal and the direction to the
-// point: cheap, before any map) exceeds the strategy's threshold, where the bounded density pays for the map's
-// cost, and area elsewhere. The choice depends on the point and the light alone, so the sample and pdf() make
-// the same one.
+// reference point and light, from the light's estimated solid angle W = A |cos theta_l| / d^2 (A its area, d
+// the distance to its centroid, theta_l the angle there between its normal and the direction to the point:
+// cheap, before any map) and the probability pmf that the light was chosen with: solid angle where
+//   t < W < pi pmf,
+// t the strategy's threshold, and area elsewhere. Below t the light is small or far, its area density nearly
+// uniform in solid angle, and the map costs more than it saves. Above pi pmf the luminaire sample's mean
+// density in solid angle, pmf / W, is below 1 / pi, the peak density of a Lambertian BRDF sample: the BRDF
+// ray, MIS-weighted against the luminaire sample, then carries the light's estimate where area sampling's
+// density falls short (near the light, or when the light is one of many chosen alike), and the map again
+// does not pay (in the furnace every wall emits and pmf = 1/12). The choice depends on the point, the light
+// and its pmf alone, so the sample and pdf() make the same one.
 enum class LightSampling { Area, SolidAngle, Auto };
 // The names light_sampling takes, in the enum's order.
 inline constexpr std::array<const char*, 3> kLightSamplingNames = {"area", "solid_angle", "auto"};
@@ -54,8 +60,8 @@ inline const char* to_string(LightSelection s) { return kLightSelectionNames[sta
 struct LightStrategy {
   LightSampling sampling = LightSampling::Area;
   LightSelection selection = LightSelection::Power;
-  // Auto's threshold in steradians (the parameter solid_angle_threshold; its default from the pilot
-  // results/lights-auto-pilot, whose rule chose 1 sr).
+  // Auto's threshold t in steradians (the parameter solid_angle_threshold; its default from the pilot
+  // results/lights-auto-band-pilot).
   float auto_threshold = kDefaultAutoThreshold;
   static constexpr float kDefaultAutoThreshold = 1.0f;
   LightStrategy(LightSampling s = LightSampling::Area, LightSelection c = LightSelection::Power)  // NOLINT: implicit
@@ -72,6 +78,7 @@ struct Light {
   std::uint32_t shape = 0, prim = 0;
   float area = 0.0f, inv_area = 0.0f;  // inv_area: triangles and quads (0 for a zero-area one, never chosen)
   Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
+  Vec3 centroid = Vec3::Zero();  // a triangle's or parallelogram's (auto's estimate of its solid angle)
   Color Le = Color::Zero();
   float radius = 0.0f;  // a sphere's
   bool rectangle = false;
@@ -104,6 +111,9 @@ class LightSet {
   // The choice in proportion to power, which is also that of the light subpaths of bdpt (no reference point).
   const DiscreteDistribution& power_selection() const { return m_selection; }
   const LightBvh& bvh() const { return m_bvh; }
+  // The bounds the tree was built over (power, box, cone), and the light entry of each.
+  const std::vector<LightBounds>& bvh_bounds() const { return m_bvh_bounds; }
+  const std::vector<std::uint32_t>& bvh_ids() const { return m_bvh_ids; }
   bool emits(std::uint32_t shape) const { return m_first_light[shape] != kNoLight; }
   // The light entry of primitive `prim` of an emitting shape (nullopt: the shape does not emit).
   std::optional<std::uint32_t> index(std::uint32_t shape, std::uint32_t prim) const {
@@ -208,6 +218,8 @@ class LightSet {
   std::vector<Light> m_lights;
   DiscreteDistribution m_selection, m_uniform;
   LightBvh m_bvh;
+  std::vector<LightBounds> m_bvh_bounds;
+  std::vector<std::uint32_t> m_bvh_ids;
   std::vector<std::uint32_t> m_first_light;    // per shape: its first light entry, or kNoLight
   std::vector<std::uint8_t> m_light_per_prim;  // per shape: one light per triangle (else one for the shape)
   std::uint32_t m_background = kNoLight;

@@ -32,6 +32,7 @@ add_executable(pathlab_tests
   renderer/algorithms/splitting_test.cpp
   experiments/driver_test.cpp
   experiments/hardening_test.cpp
+  experiments/light_choice_test.cpp
   experiments/preregistration_test.cpp
   experiments/metrics_test.cpp
   experiments/sharding_test.cpp

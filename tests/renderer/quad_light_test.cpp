@@ -3,14 +3,16 @@
 //     points lie on the rectangle, and its directions are uniform in solid angle (chi-square);
 //   - a parallelogram quad light, rectangle or not, sampled by area and by solid angle, near (solid angle
 //     used) and far (3e-5 sr: area sampling's fallback): chi-square of sample_light against light_pdf, and
-//     the density of each sampled direction equal to light_pdf where it hits the light;
+//     the density of each sampled direction equal to light_pdf where it hits the light, and by auto at three
+//     distances (area, solid angle, area: its band t < W < pi pmf);
 //   - a quad is one light entry (both triangles map to it, power Le area pi); a quad that is not a
 //     parallelogram stays two triangle lights;
 //   - DiscreteDistribution::sample hands on a stratified u as a stratified u within each entry.
-// Chi-square tests at alpha = 0.01, Sidak-corrected over the 9 of this file; fixed seeds.
+// Chi-square tests at alpha = 0.01, Sidak-corrected over the 11 of this file; fixed seeds.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <utility>
 
 #include "rng.h"
 #include "test_util.h"
@@ -18,7 +20,7 @@
 namespace pathlab {
 
 namespace {
-const double kAlpha = test::sidak(0.01, 9);
+const double kAlpha = test::sidak(0.01, 11);
 
 // A quad light facing -z at height z: corner c, edges e1 and e2 (counter-clockwise seen from below).
 ShapeDesc quad_light(const Vec3& c, const Vec3& e1, const Vec3& e2) {
@@ -158,25 +160,44 @@ INSTANTIATE_TEST_SUITE_P(
                       QuadCase{"ParallelogramNearArea", false, 0.7f, LightSampling::Area},
                       QuadCase{"RectangleFarSolidAngle", true, 300.0f, LightSampling::SolidAngle},
                       QuadCase{"ParallelogramFarSolidAngle", false, 300.0f, LightSampling::SolidAngle},
-                      // auto takes solid angle near the light and area far from it (its default threshold)
+                      // auto (its default threshold, at most 1 sr) takes area at 0.7 (W = 5.7 sr, above pi),
+                      // solid angle at 1.5 (W = 1.6 sr) and area far away
                       QuadCase{"RectangleNearAuto", true, 0.7f, LightSampling::Auto},
-                      QuadCase{"ParallelogramNearAuto", false, 0.7f, LightSampling::Auto},
+                      QuadCase{"RectangleMidAuto", true, 1.5f, LightSampling::Auto},
+                      QuadCase{"ParallelogramMidAuto", false, 1.5f, LightSampling::Auto},
                       QuadCase{"RectangleFarAuto", true, 300.0f, LightSampling::Auto}),
     [](const auto& info) { return info.param.name; });
 
-// auto is solid angle where the light's estimated solid angle A |cos| / d^2 exceeds the threshold and area
-// elsewhere: its densities are those of the one or the other, point by point.
-TEST(QuadLuminaire, AutoIsSolidAngleNearTheLightAndAreaFarFromIt) {
-  for (const float z : {0.7f, 30.0f}) {
-    const Scene scene = scene_of(rectangle(z));
-    const Vec3 ref(0.3f, -0.2f, 0.0f);
+// auto is solid angle where the light's estimated solid angle W = A |cos| / d^2 (from its centroid) lies in
+// (t, pi pmf), and area elsewhere: its densities are those of the one or the other, point by point. The 2 x 2
+// rectangle seen from ref at height z: W = 5.7 sr at 0.7, 1.6 sr at 1.5, 0.0044 sr at 30. With t = 0.5 (and its
+// power's pmf of 1) auto takes area, solid angle and area; beside a second light of the same power (pmf 1/2,
+// so an upper bound of pi / 2 = 1.57 sr) it takes area at 1.5 too, and solid angle again with t = 0.01 at 3
+// (W = 0.43 sr).
+TEST(QuadLuminaire, AutoIsSolidAngleWithinItsBandAndAreaOutside) {
+  const Vec3 ref(0.3f, -0.2f, 0.0f);
+  LightStrategy automatic(LightSampling::Auto);
+  automatic.auto_threshold = 0.5f;
+  auto expect_auto_is = [&](const Scene& scene, float z, LightStrategy strategy, LightSampling same) {
     const auto h = scene.intersect(Ray{ref, (Vec3(0, 0, z) - ref).normalized(), kInf});
-    ASSERT_TRUE(h);
-    const float automatic = scene.light_pdf(ref, *h, LightSampling::Auto);
-    const float expected = scene.light_pdf(ref, *h, z < 1.0f ? LightSampling::SolidAngle : LightSampling::Area);
-    EXPECT_EQ(automatic, expected) << "z = " << z;
+    ASSERT_TRUE(h) << "z = " << z;
+    EXPECT_EQ(scene.light_pdf(ref, *h, strategy), scene.light_pdf(ref, *h, same)) << "z = " << z;
     EXPECT_NE(scene.light_pdf(ref, *h, LightSampling::SolidAngle), scene.light_pdf(ref, *h, LightSampling::Area));
-  }
+  };
+  for (const auto& [z, same] : {std::pair{0.7f, LightSampling::Area}, std::pair{1.5f, LightSampling::SolidAngle},
+                                std::pair{30.0f, LightSampling::Area}})
+    expect_auto_is(scene_of(rectangle(z)), z, automatic, same);
+  // A second light of the same power, far to the side, halves the first one's pmf.
+  auto with_twin = [](float z) {
+    SceneDesc d;
+    d.materials = {Material::diffuse(Color::Zero())};
+    d.shapes = {rectangle(z), quad_light(Vec3(99, -1, z), Vec3(2, 0, 0), Vec3(0, 2, 0))};
+    return Scene(d);
+  };
+  expect_auto_is(with_twin(1.5f), 1.5f, automatic, LightSampling::Area);
+  LightStrategy low = automatic;
+  low.auto_threshold = 0.01f;
+  expect_auto_is(with_twin(3.0f), 3.0f, low, LightSampling::SolidAngle);
 }
 
 TEST(QuadLuminaire, OneLightOfTheQuadsPowerAndTwoForAQuadThatIsNoParallelogram) {
