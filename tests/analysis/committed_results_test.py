@@ -51,7 +51,7 @@ PENDING_RERENDER = set()
 # Committed results whose values the current renderer no longer reproduces (by rounding), each mapped to the
 # renderer version that rendered it: known, named exceptions listed in CHANGELOG.md, to be rendered again;
 # the test fails once one of them records another renderer, so the list cannot outlive its reason.
-PENDING_NEW_RENDERER = {"lights/auto": "0.8.4"}
+PENDING_NEW_RENDERER = {}
 
 
 def values_of(node, key, skip=(), path=""):
