@@ -63,8 +63,10 @@ int ReferenceLightTree::build(std::vector<Item>& items, int begin, int end, int 
   for (int axis = 0; axis < 3; ++axis) {
     if (!(cmax[axis] > cmin[axis])) continue;
     std::array<LightBounds, kBuckets> bucket;
-    for (int k = begin; k < end; ++k)
-      bucket[bucket_of(items[k], axis)] = merge(bucket[bucket_of(items[k], axis)], items[k].bounds);
+    for (int k = begin; k < end; ++k) {
+      const int b = bucket_of(items[k], axis);
+      bucket[b] = merge(bucket[b], items[k].bounds);
+    }
     const double kr = extent.maxCoeff() / extent[axis];
     for (int i = 1; i < kBuckets - 1; ++i) {  // pbrt-v4 starts at 1: the first bucket is never split off alone
       LightBounds below, above;
