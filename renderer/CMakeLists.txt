@@ -54,6 +54,7 @@ add_library(pathlab_renderer OBJECT
   algorithms/v1_0m_mis.cpp
   algorithms/v1_1_shared.cpp
   algorithms/splitting.cpp
+  algorithms/guiding/dtree_density.cpp
   algorithms/guiding/guided.cpp
   algorithms/guiding/sd_tree.cpp
   ${CMAKE_BINARY_DIR}/generated/version.cpp)

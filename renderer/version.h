@@ -8,5 +8,5 @@ const char* git_revision();
 const char* git_diff_hash();
 // Part of every reference cache key: bump it whenever rendered values change (CHANGELOG.md says what
 // each algorithm changed).
-inline constexpr const char* kRendererVersion = "0.8.5";
+inline constexpr const char* kRendererVersion = "0.8.6";
 }  // namespace pathlab

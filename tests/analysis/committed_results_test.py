@@ -51,7 +51,9 @@ PENDING_RERENDER = set()
 # Committed results whose values the current renderer no longer reproduces (by rounding), each mapped to the
 # renderer version that rendered it: known, named exceptions listed in CHANGELOG.md, to be rendered again;
 # the test fails once one of them records another renderer, so the list cannot outlive its reason.
-PENDING_NEW_RENDERER = {}
+# results/guiding: renderer 0.8.6 draws guided's directions from an alias table over the D-tree's cells (the
+# same density, other samples).
+PENDING_NEW_RENDERER = {"guiding": "0.8.4"}
 
 
 def values_of(node, key, skip=(), path=""):
@@ -168,11 +170,12 @@ class CommittedResultsTest(unittest.TestCase):
 
     def test_pending_renders_are_still_of_their_renderer(self):
         """The results the current renderer changed (PENDING_NEW_RENDERER) still record the renderer they were
-        rendered by, and only it."""
+        rendered by, and only it (the registration records, which date the expectations, aside)."""
         for name, version in PENDING_NEW_RENDERER.items():
             with self.subTest(experiment=name):
                 manifest = json.loads(read(os.path.join(ROOT, "results", name, "manifest.json")))
-                self.assertEqual({v for _, v in values_of(manifest, "renderer_version")}, {version},
+                found = values_of(manifest, "renderer_version", skip=("preregistration", "registrations"))
+                self.assertEqual({v for _, v in found}, {version},
                                  f"results/{name} was rendered again: remove it from PENDING_NEW_RENDERER")
 
     def test_cost_tables_are_what_plot_writes(self):

@@ -97,12 +97,11 @@ namespace pathlab::algorithms {
 
 using guided_detail::GuidedParams;
 using guided_detail::GuidedPass;
-using guided_detail::GuideRecord;
 using guided_detail::GuideRecords;
 using guided_detail::PassOptions;
-using guided_detail::PixelRecord;
 using guiding::DTreeDensity;
 using guiding::SDTree;
+constexpr float kBelowOne = 0x1.fffffep-1f;  // the float before 1
 
 class Guided final : public ParamsAlgorithm<GuidedParams> {
  public:
@@ -273,11 +272,6 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     return tree.leaf_of(p + offset);
   }
 
-  // p_g(wi) per unit solid angle.
-  static float guide_pdf(const DTreeDensity* g, const Vec3& wi) {
-    return (g ? g->pdf(guiding::direction_to_square(wi)) : 1.0f) * guiding::kInvFourPi;
-  }
-
   // B, its direction on the guide's square (what its record is keyed by) and the mixture's two densities
   // there, per unit solid angle.
   struct MixtureSample {
@@ -286,42 +280,57 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     float p_f = 0.0f, p_g = 0.0f;
   };
 
-  // B from the mixture a p_f + (1 - a) p_g (header); the BRDF's own sample at a delta vertex. A direction
-  // the guide draws takes the density of the cell it was drawn in, with no second descent.
-  std::optional<MixtureSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTreeDensity* g,
-                                              float a) const {
-    if (x.material->is_delta()) {
+  // B from the mixture a p_f + (1 - a) p_g (header) by the 2D sample the caller drew; at a delta vertex
+  // (none drawn) the BRDF's own sample. A direction the guide draws takes its cell's density.
+  std::optional<MixtureSample> sample_mixture(PathContext& ctx, const ShadingPoint& x, const DTreeDensity* g, float a,
+                                              const Vec2* u) const {
+    if (!u) {
       const auto b = sample_brdf(ctx, x);
-      if (!b) return std::nullopt;
-      return MixtureSample{*b, Vec2::Zero()};
+      return b ? std::optional(MixtureSample{*b, Vec2::Zero()}) : std::nullopt;
     }
-    Vec2 u = ctx.sampler.next_2d();
     Vec3 wi, wi_local;
     Vec2 square;
-    float p_g;
-    if (u.x() < a) {
-      u.x() = std::min(u.x() / a, std::nextafter(1.0f, 0.0f));
-      const auto bs = bsdf_sample(*x.material, x.wo_local, u);
+    float p_g, p_f;
+    Color f_cos;  // f cos theta_i
+    if (u->x() < a) {
+      // The BRDF's sample carries its density and f cos / p_f: neither is evaluated again.
+      const auto bs = bsdf_sample(*x.material, x.wo_local, Vec2(std::min(u->x() / a, kBelowOne), u->y()));
       if (!bs) return std::nullopt;
       wi_local = bs->wi;
       if (!(wi_local.z() > 0.0f)) return std::nullopt;
       wi = x.frame.to_world(wi_local);
       square = guiding::direction_to_square(wi);
       p_g = g ? g->pdf(square) : 1.0f;
+      p_f = bs->pdf;
+      f_cos = bs->weight * bs->pdf;
     } else {
-      u.x() = std::min((u.x() - a) / (1.0f - a), std::nextafter(1.0f, 0.0f));
+      const Vec2 v(std::min((u->x() - a) / (1.0f - a), kBelowOne), u->y());
       p_g = 1.0f;
-      square = g ? g->sample(u, &p_g) : u;
+      square = g ? g->sample(v, &p_g) : v;
       wi = guiding::square_to_direction(square);
       wi_local = x.frame.to_local(wi);
       if (!(wi_local.z() > 0.0f)) return std::nullopt;
+      p_f = bsdf_pdf(*x.material, x.wo_local, wi_local);
+      f_cos = bsdf_eval(*x.material, x.wo_local, wi_local) * wi_local.z();
     }
-    const float p_f = bsdf_pdf(*x.material, x.wo_local, wi_local);
     p_g *= guiding::kInvFourPi;
     const float p = a * p_f + (1.0f - a) * p_g;
     if (!(p > 0.0f)) return std::nullopt;
-    return MixtureSample{
-        {wi, bsdf_eval(*x.material, x.wo_local, wi_local) * (wi_local.z() / p), p, false}, square, p_f, p_g};
+    return MixtureSample{{wi, f_cos / p, p, false}, square, p_f, p_g};
+  }
+
+  // L's estimate at x, MIS-weighted against B's mixture whose 2D sample is u (none at a delta vertex).
+  // What B and L's weight read of the guide is prefetched first: the shadow ray hides the misses.
+  Color light_estimate(PathContext& ctx, const std::optional<DirectLightSample>& ls, const DTreeDensity* g, float a,
+                       const Vec2* u) const {
+    const Vec2 ls_square = ls && g ? guiding::direction_to_square(ls->wi) : Vec2::Zero();
+    if (g) {
+      if (u && u->x() >= a) g->prefetch_sample((u->x() - a) / (1.0f - a));
+      if (ls) g->prefetch_pdf(ls_square);
+    }
+    if (!ls || !unoccluded(ctx, *ls)) return Color::Zero();
+    const float p_g = (g ? g->pdf(ls_square) : 1.0f) * guiding::kInvFourPi;
+    return ls->value * mis_weight(ls->pdf_light, a * ls->pdf_brdf + (1.0f - a) * p_g, m_p.mis.heuristic);
   }
 
   // v1.1's reflected radiance at x (v1_1_shared.cpp) with B from the mixture, recording B's incident
@@ -333,13 +342,11 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto [leaf, extent] = *located;
     const DTreeDensity* g = guide.tree ? &guide.tree->leaf(leaf).sampling : nullptr;
     const float a = guide.tree ? guide.tree->leaf(leaf).brdf_fraction : static_cast<float>(m_p.brdf_probability);
-    Color L = Color::Zero();
     const auto ls = m_p.next_event ? draw_direct_light(ctx, x) : std::nullopt;
-    const auto mixture = sample_mixture(ctx, x, g, a);
-    if (ls && unoccluded(ctx, *ls)) {
-      const float p_b = a * ls->pdf_brdf + (1.0f - a) * guide_pdf(g, ls->wi);
-      L += ls->value * mis_weight(ls->pdf_light, p_b, m_p.mis.heuristic);
-    }
+    const bool delta = x.material->is_delta();
+    const Vec2 u = delta ? Vec2::Zero() : ctx.sampler.next_2d();  // B's, after L's (a delta BRDF draws its own)
+    Color L = light_estimate(ctx, ls, g, a, delta ? nullptr : &u);
+    const auto mixture = sample_mixture(ctx, x, g, a, delta ? nullptr : &u);
     if (!mixture) return L;
     const DirectionSample* b = &mixture->b;
     const auto y = trace_indirect(ctx, ctx.scene.spawn_ray(x.hit, b->wi));

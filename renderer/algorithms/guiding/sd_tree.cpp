@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "quadtree.h"
+
 namespace pathlab::guiding {
 
 namespace {
@@ -43,29 +45,7 @@ Vec3 square_to_direction(const Vec2& u) {
   return {sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta};
 }
 
-namespace {
-
-// The depth of a quadtree whose nodes list their four children (0: none) after their parents; 1 for the root
-// alone or no nodes.
-template <typename Node>
-int quadtree_depth(const std::vector<Node>& nodes) {
-  std::vector<int> d(nodes.size(), 1);
-  int deepest = 1;
-  for (std::size_t n = 0; n < nodes.size(); ++n)
-    for (std::uint32_t c : nodes[n].child)
-      if (c) deepest = std::max(deepest, d[c] = d[n] + 1);
-  return deepest;
-}
-
-// The quadrant of u in its node, and u rescaled into that quadrant.
-int quadrant(Vec2& u) {
-  const int qx = u.x() >= 0.5f, qy = u.y() >= 0.5f;
-  u.x() = std::min(2.0f * u.x() - static_cast<float>(qx), std::nextafter(1.0f, 0.0f));
-  u.y() = std::min(2.0f * u.y() - static_cast<float>(qy), std::nextafter(1.0f, 0.0f));
-  return qx + 2 * qy;
-}
-
-}  // namespace
+using quadtree::quadrant;
 
 DTree::DTree() : m_nodes(1) {}
 
@@ -115,76 +95,6 @@ void DTree::add_box(std::uint32_t node, Vec2 origin, float size, Vec2 lo, Vec2 h
   }
 }
 
-DTreeDensity::DTreeDensity(const DTree& recorded) {
-  if (!(recorded.m_total > 0.0)) return;
-  m_nodes.resize(recorded.m_nodes.size());
-  for (std::size_t n = 0; n < m_nodes.size(); ++n) {
-    const auto& e = recorded.m_nodes[n].energy;
-    const double sum = e[0] + e[1] + e[2] + e[3];
-    for (int q = 0; q < 4; ++q) {
-      m_nodes[n].factor[q] = sum > 0.0 ? static_cast<float>(4.0 * e[q] / sum) : 0.0f;
-      m_nodes[n].child[q] = recorded.m_nodes[n].child[q];
-    }
-    const auto share = [](double a, double b) { return a + b > 0.0 ? static_cast<float>(a / (a + b)) : 1.0f; };
-    m_nodes[n].p_x = share(e[0] + e[2], e[1] + e[3]);
-    m_nodes[n].p_y = {share(e[0], e[2]), share(e[1], e[3])};
-  }
-}
-
-float DTreeDensity::pdf(Vec2 u) const {
-  if (m_nodes.empty()) return 1.0f;
-  float p = 1.0f;
-  for (std::uint32_t n = 0;;) {
-    const Node& node = m_nodes[n];
-    const int q = quadrant(u);
-    p *= node.factor[q];
-    if (!node.child[q] || !(p > 0.0f)) return p;
-    n = node.child[q];
-  }
-}
-
-Vec2 DTreeDensity::sample(Vec2 u, float* pdf) const {
-  if (m_nodes.empty()) {
-    if (pdf) *pdf = 1.0f;
-    return u;
-  }
-  // The cell [origin, origin + size)^2 and, per coordinate, the interval [lo, hi) of u that leads to it.
-  Vec2 origin(0.0f, 0.0f), lo(0.0f, 0.0f), hi(1.0f, 1.0f);
-  float size = 1.0f, p = 1.0f;
-  for (std::uint32_t n = 0;;) {
-    const Node& node = m_nodes[n];
-    // Arithmetic, not branches: the choices are coin flips that no predictor learns.
-    const float split_x = lo.x() + node.p_x * (hi.x() - lo.x());
-    const int qx = u.x() >= split_x;
-    const auto rx = static_cast<float>(qx);
-    lo.x() += rx * (split_x - lo.x());
-    hi.x() = split_x + rx * (hi.x() - split_x);
-    const float split_y = lo.y() + node.p_y[qx] * (hi.y() - lo.y());
-    const int qy = u.y() >= split_y;
-    const auto ry = static_cast<float>(qy);
-    lo.y() += ry * (split_y - lo.y());
-    hi.y() = split_y + ry * (hi.y() - split_y);
-    const int q = qx + 2 * qy;
-    p *= node.factor[q];
-    size *= 0.5f;
-    origin += size * Vec2(rx, ry);
-    if (!node.child[q]) break;
-    n = node.child[q];
-  }
-  if (pdf) *pdf = p;
-  const Vec2 extent = hi - lo;
-  const Vec2 t((extent.x() > 0.0f ? (u.x() - lo.x()) / extent.x() : 0.5f),
-               (extent.y() > 0.0f ? (u.y() - lo.y()) / extent.y() : 0.5f));
-  // Within the cell [origin, origin + size) (dyadic, so its ends are exact floats and pdf() descends to the
-  // same cell): rounding must not carry the point onto the next cell's edge.
-  const auto inside = [size](float o, float f) {
-    return std::min(o + size * std::clamp(f, 0.0f, 1.0f), std::nextafter(o + size, 0.0f));
-  };
-  return {inside(origin.x(), t.x()), inside(origin.y(), t.y())};
-}
-
-int DTreeDensity::depth() const { return quadtree_depth(m_nodes); }
-
 DTree DTree::refined(double rho, std::size_t max_nodes) const {
   if (!(m_total > 0.0)) {
     DTree same = *this;
@@ -223,7 +133,7 @@ DTree DTree::refined(double rho, std::size_t max_nodes) const {
   return out;
 }
 
-int DTree::depth() const { return quadtree_depth(m_nodes); }
+int DTree::depth() const { return quadtree::depth(m_nodes); }
 
 namespace {
 constexpr float kMaxTheta = 4.59512f;  // log(99)
@@ -261,21 +171,62 @@ SDTree::SDTree(const Vec3& center, float half_size, float brdf_fraction)
 
 std::uint32_t SDTree::leaf_of(const Vec3& p, Vec3* extent) const {
   Vec3 x = ((p - m_lo) / m_size).cwiseMax(0.0f).cwiseMin(1.0f);  // in the unit cube
-  Vec3 size = Vec3::Constant(m_size);
-  std::uint32_t n = 0;
-  for (int depth = 0; m_nodes[n].child; ++depth) {
+  if (!m_grid_levels) return descend(x, 0, 0, extent);
+  const int side = 1 << m_grid_levels;
+  const auto scale = static_cast<float>(side);
+  std::array<int, 3> i{};
+  for (int a = 0; a < 3; ++a) i[a] = std::min(static_cast<int>(x[a] * scale), side - 1);
+  const GridEntry& e = m_grid[(static_cast<std::size_t>(i[2]) * side + i[1]) * side + i[0]];
+  for (int a = 0; a < 3; ++a) x[a] = x[a] * scale - static_cast<float>(i[a]);
+  return descend(x, e.node, static_cast<int>(e.depth), extent);
+}
+
+std::uint32_t SDTree::leaf_of_from_root(const Vec3& p, Vec3* extent) const {
+  return descend(((p - m_lo) / m_size).cwiseMax(0.0f).cwiseMin(1.0f), 0, 0, extent);
+}
+
+std::uint32_t SDTree::descend(Vec3 x, std::uint32_t n, int depth, Vec3* extent) const {
+  for (; m_nodes[n].child; ++depth) {
     const int axis = depth % 3;
     const bool upper = x[axis] >= 0.5f;
     x[axis] = 2.0f * x[axis] - (upper ? 1.0f : 0.0f);
-    size[axis] *= 0.5f;
     n = m_nodes[n].child + (upper ? 1 : 0);
   }
-  if (extent) *extent = size;
+  if (extent)
+    for (int a = 0; a < 3; ++a) (*extent)[a] = std::ldexp(m_size, -(depth / 3 + (a < depth % 3 ? 1 : 0)));
   return m_nodes[n].leaf;
 }
 
+void SDTree::build_grid(std::size_t max_bytes) {
+  m_bytes -= m_grid.size() * sizeof(GridEntry);
+  m_grid.clear();
+  m_grid_levels = std::min(kMaxGridLevels, (depth() - 1) / 3);
+  const auto grid_bytes = [](int g) { return (std::size_t{1} << (3 * g)) * sizeof(GridEntry); };
+  while (m_grid_levels > 0 && m_bytes + grid_bytes(m_grid_levels) > max_bytes) --m_grid_levels;
+  if (!m_grid_levels) return;
+  // Each entry's node: the descent of its cell's centre, 3 g levels at most.
+  const int side = 1 << m_grid_levels;
+  m_grid.resize(grid_bytes(m_grid_levels) / sizeof(GridEntry));
+  for (int z = 0; z < side; ++z)
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x < side; ++x) {
+        Vec3 c = (Vec3(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)) + Vec3::Constant(0.5f)) /
+                 static_cast<float>(side);
+        std::uint32_t n = 0;
+        int d = 0;
+        for (; m_nodes[n].child && d < 3 * m_grid_levels; ++d) {
+          const int axis = d % 3;
+          const bool upper = c[axis] >= 0.5f;
+          c[axis] = 2.0f * c[axis] - (upper ? 1.0f : 0.0f);
+          n = m_nodes[n].child + (upper ? 1 : 0);
+        }
+        m_grid[(static_cast<std::size_t>(z) * side + y) * side + x] = {n, static_cast<std::uint32_t>(d)};
+      }
+  m_bytes += m_grid.size() * sizeof(GridEntry);
+}
+
 std::size_t SDTree::bytes() const {
-  std::size_t b = m_nodes.size() * kNodeBytes;
+  std::size_t b = m_nodes.size() * kNodeBytes + m_grid.size() * sizeof(GridEntry);
   for (const GuideLeaf& l : m_leaves) b += l.sampling.bytes() + l.recording.bytes();
   return b;
 }
@@ -294,10 +245,11 @@ int SDTree::depth() const {
 void SDTree::split(std::uint32_t node, std::uint64_t samples, double threshold, std::size_t max_bytes, int depth) {
   if (!(static_cast<double>(samples) > threshold) || depth >= 60) return;
   const std::uint32_t leaf = m_nodes[node].leaf;
-  const std::size_t copy = m_leaves[leaf].recording.bytes() + 2 * kNodeBytes;
   // The recorded trees become the sampling ones and are refined into as much again (rebuild), so a copy
-  // costs twice its size in the end.
-  if (2 * (m_bytes + copy) > max_bytes) return;
+  // costs its density's size and its own in the end.
+  const DTree& rec = m_leaves[leaf].recording;
+  const std::size_t copy = DTreeDensity::bytes_for(rec.nodes()) + rec.bytes() + 2 * kNodeBytes;
+  if (m_bytes + copy > max_bytes) return;
   m_bytes += copy;
   const auto c = static_cast<std::uint32_t>(m_nodes.size());
   m_nodes[node].child = c;
@@ -310,10 +262,10 @@ void SDTree::split(std::uint32_t node, std::uint64_t samples, double threshold, 
 }
 
 void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes, bool learn_fraction) {
-  // Spatial splits first, by this iteration's record counts; m_bytes then counts what the recorded trees
-  // and the nodes take.
+  // Spatial splits first, by this iteration's record counts; m_bytes then counts what the nodes, the
+  // recorded trees' densities and refinements as large as them will take.
   m_bytes = m_nodes.size() * kNodeBytes;
-  for (const GuideLeaf& l : m_leaves) m_bytes += l.recording.bytes();
+  for (const GuideLeaf& l : m_leaves) m_bytes += DTreeDensity::bytes_for(l.recording.nodes()) + l.recording.bytes();
   // A node's depth picks its split axis; children come after their parents.
   const std::size_t n_nodes = m_nodes.size();
   std::vector<int> depth(n_nodes, 0);
@@ -324,7 +276,7 @@ void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes, bool l
   // Then each leaf samples from what it recorded and records into the refinement of it, within the rest
   // of the budget.
   std::size_t sampling = m_nodes.size() * kNodeBytes;
-  for (const GuideLeaf& l : m_leaves) sampling += l.recording.bytes();
+  for (const GuideLeaf& l : m_leaves) sampling += DTreeDensity::bytes_for(l.recording.nodes());
   const std::size_t rest = max_bytes > sampling ? max_bytes - sampling : 0;
   const std::size_t per_tree = std::max<std::size_t>(1, rest / m_leaves.size() / DTree::kNodeBytes);
   for (GuideLeaf& l : m_leaves) {
@@ -336,6 +288,7 @@ void SDTree::rebuild(double rho, double threshold, std::size_t max_bytes, bool l
     l.outgoing_count = 0;
   }
   m_bytes = bytes();
+  build_grid(max_bytes);
 }
 
 }  // namespace pathlab::guiding

@@ -7,6 +7,7 @@
 // so a density p on the square is p / (4 pi) per unit solid angle.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -66,35 +67,77 @@ class DTree {
 // f_q = 4 e_q / (e_0 + e_1 + e_2 + e_3), so that
 //   p(u) = prod over the levels of u's path of f_q,
 // a quadrant without energy is never drawn (p = 0 there), and a tree with no energy is uniform (p = 1).
-// Sampling descends from the root: the x half with probability P_x = (e_0 + e_2) / sum e, then the y
-// quadrant within it with P_y = e_q / (e_qx + e_qx+2), stored per node (exactly 0 or 1 for a half without
-// energy). The choices reuse the 2D sample: each coordinate keeps the interval of [0, 1) its choices so far
-// leave it, split at P, and the sample's place in the final interval is its place in the leaf (one division
-// per coordinate at the end, none per level). It returns the density of the cell it lands in, the product of
-// the same factors. Float factors and no division per level: the guide is used two or three times per
-// bounce.
+// pdf() descends from a grid over the first kGridLevels levels, each entry holding the product of the
+// factors above it and the node to go on from (the same products, in the same order, as a descent from the
+// root: the same float). The tree is piecewise constant over its leaf cells, so sample() draws a cell c
+// with probability P_c = p_c |c| / sum (p |c|) from an alias table (Walker 1977; Vose 1991's construction),
+// an O(1) choice that takes u.x, and places the point in the cell by the rest of u.x (rescaled within the
+// alias bucket) and by u.y. It returns the cell's p_c, which pdf() gives anywhere in the cell. The alias
+// choice does not keep a low-discrepancy sampler's stratification of u.x across cells; within a cell it
+// does.
 class DTreeDensity {
  public:
+  static constexpr int kGridLevels = 3;
+
   DTreeDensity() = default;  // uniform
   explicit DTreeDensity(const DTree& recorded);
 
   float pdf(Vec2 u) const;
+  float pdf_from_root(Vec2 u) const;  // the same by a descent from the root (what tests compare the grid's with)
   Vec2 sample(Vec2 u, float* pdf = nullptr) const;
   bool trained() const { return !m_nodes.empty(); }
+  // Prefetch what sample() with this u.x, or pdf() at u, reads first.
+  void prefetch_sample(float ux) const {
+    if (!m_cells.empty()) __builtin_prefetch(&m_cells[bucket(ux)]);
+  }
+  void prefetch_pdf(Vec2 u) const {
+    if (!m_grid.empty()) __builtin_prefetch(&m_grid[grid_index(u)]);
+  }
 
   std::size_t nodes() const { return m_nodes.size(); }
+  std::size_t cells() const { return m_cells.size(); }
   int depth() const;
-  static constexpr std::size_t kNodeBytes = 7 * sizeof(float) + 4 * sizeof(std::uint32_t);
-  std::size_t bytes() const { return m_nodes.size() * kNodeBytes; }
+  static constexpr std::size_t kNodeBytes = 4 * sizeof(float) + 4 * sizeof(std::uint32_t);
+  static constexpr std::size_t kCellBytes = 6 * sizeof(float);  // a cell with its alias bucket
+  static constexpr std::size_t kGridBytes = (std::size_t{1} << (2 * kGridLevels)) * 2 * sizeof(float);
+  // What the density of a recorded tree of `nodes` nodes takes (its 3 nodes + 1 leaf cells and its grid).
+  static std::size_t bytes_for(std::size_t nodes) {
+    return nodes ? nodes * kNodeBytes + (3 * nodes + 1) * kCellBytes + kGridBytes : 0;
+  }
+  std::size_t bytes() const { return bytes_for(m_nodes.size()); }
 
  private:
   struct Node {
     std::array<float, 4> factor{};
     std::array<std::uint32_t, 4> child{};
-    float p_x = 0.0f;            // P(x half 0)
-    std::array<float, 2> p_y{};  // P(y half 0 | x half)
   };
+  // A leaf cell and its bucket of the alias table (bucket c's own cell is cell c): one entry, so that a
+  // bucket that keeps its cell is one memory access.
+  struct Cell {
+    float x, y, size, pdf;  // its corner, side and density
+    float threshold;        // the bucket keeps its own cell below it
+    std::uint32_t alias;
+  };
+  struct GridEntry {
+    float p;             // the factors' product above the entry's cell
+    std::uint32_t node;  // the node covering it, or 0: a leaf (or a cell without energy) at or above it
+  };
+  std::uint32_t bucket(float ux) const {
+    const auto n = static_cast<std::uint32_t>(m_cells.size());
+    return std::min(static_cast<std::uint32_t>(ux * static_cast<float>(n)), n - 1);
+  }
+  static std::size_t grid_index(Vec2 u) {
+    constexpr int kSide = 1 << kGridLevels;
+    const int ix = std::min(static_cast<int>(u.x() * static_cast<float>(kSide)), kSide - 1);
+    const int iy = std::min(static_cast<int>(u.y() * static_cast<float>(kSide)), kSide - 1);
+    return static_cast<std::size_t>(iy) * kSide + ix;
+  }
+  void flatten(std::uint32_t node, Vec2 origin, float size, float p, int level);
+  // From node n with the factors' product p above it, u within its cell.
+  float descend(Vec2 u, std::uint32_t n, float p) const;
   std::vector<Node> m_nodes;  // empty: uniform
+  std::vector<Cell> m_cells;
+  std::vector<GridEntry> m_grid;  // (1 << kGridLevels)^2 entries, row by row in y
 };
 
 // A leaf's learnt BRDF-sampling fraction (Müller, "Practical Path Guiding in Production", chapter 10 of the
@@ -144,8 +187,13 @@ class SDTree {
   SDTree(const Vec3& center, float half_size, float brdf_fraction = 0.5f);
 
   // The leaf whose cell holds p (points outside the cube go to the nearest cell), and the cell's extent
-  // along each axis when `extent` is given.
+  // along each axis when `extent` is given. The descent starts from a grid over the first 3 g levels (2^g
+  // cells per axis, g <= kMaxGridLevels, as the memory bound leaves room for), each entry the node there and
+  // its depth: the same leaf as from the root, since 2^g x - i is exact as g halvings are.
   std::uint32_t leaf_of(const Vec3& p, Vec3* extent = nullptr) const;
+  // The same by a descent from the root (what tests compare the grid's with).
+  std::uint32_t leaf_of_from_root(const Vec3& p, Vec3* extent = nullptr) const;
+  static constexpr int kMaxGridLevels = 4;
   const GuideLeaf& leaf(std::uint32_t i) const { return m_leaves[i]; }
   GuideLeaf& leaf(std::uint32_t i) { return m_leaves[i]; }
   std::size_t leaves() const { return m_leaves.size(); }
@@ -166,14 +214,22 @@ class SDTree {
     std::uint32_t child = 0;  // the first of two children, or 0 for a leaf
     std::uint32_t leaf = 0;   // the leaf's index into m_leaves
   };
+  struct GridEntry {
+    std::uint32_t node, depth;
+  };
   void split(std::uint32_t node, std::uint64_t samples, double threshold, std::size_t max_bytes, int depth);
+  void build_grid(std::size_t max_bytes);
+  // From node n at `depth` levels, x within its cell in [0, 1]^3.
+  std::uint32_t descend(Vec3 x, std::uint32_t n, int depth, Vec3* extent) const;
   static constexpr std::size_t kNodeBytes = sizeof(Node);
 
   Vec3 m_lo;
   float m_size;
   std::vector<Node> m_nodes;
   std::vector<GuideLeaf> m_leaves;
-  std::size_t m_bytes = 0;  // of all D-trees and nodes, kept by rebuild
+  int m_grid_levels = 0;          // g
+  std::vector<GridEntry> m_grid;  // (2^g)^3 entries, x fastest
+  std::size_t m_bytes = 0;        // of all D-trees and nodes, kept by rebuild
 };
 
 // The pass of a guided render iteration: the SD-tree its samples are drawn from (RenderSettings::last_pass

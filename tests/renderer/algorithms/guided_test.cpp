@@ -9,6 +9,7 @@
 #include <numeric>
 #include <pcg_random.hpp>
 #include <random>
+#include <tuple>
 
 #include "algorithms/common.h"
 #include "algorithms/guiding/sd_tree.h"
@@ -324,31 +325,32 @@ namespace pathlab {
 
 namespace {
 
-// A diffuse floor (z = 0, 4 x 4 m) under two square emitters facing it, whose backs are black, and nothing
-// else: the incident radiance at a floor point is exactly Le where a ray meets an emitter's front and 0
-// everywhere else (no surface sees a lit one but the floor, which sees none).
-Scene lamps_over_a_floor(int res) {
+// A diffuse floor (z = 0, 4 x 4 m, albedo 0.7) seen from above, under square emitters facing it (each
+// {name, emission, vertices}), whose backs are black, and nothing else: the incident radiance at a floor
+// point is exactly Le where a ray meets an emitter's front and 0 everywhere else.
+Scene floor_under(int res, const std::vector<std::tuple<std::string, float, json>>& lamps, const std::string& name) {
+  json shapes = json::array({{{"type", "quad"},
+                              {"name", "floor"},
+                              {"material", "floor"},
+                              {"vertices", {{-2, -2, 0}, {2, -2, 0}, {2, 2, 0}, {-2, 2, 0}}}}});
+  for (const auto& [lamp, le, vertices] : lamps)
+    shapes.push_back(
+        {{"type", "quad"}, {"name", lamp}, {"material", "black"}, {"emission", le}, {"vertices", vertices}});
   const json root = {
       {"camera", {{"position", {0, -4, 3}}, {"look_at", {0, 0, 0}}, {"up", {0, 0, 1}}, {"fov_y", 50}}},
       {"film", {{"width", res}, {"height", res}}},
       {"materials",
        {{"floor", {{"type", "diffuse"}, {"albedo", 0.7}}}, {"black", {{"type", "diffuse"}, {"albedo", 0}}}}},
-      {"shapes",
-       {{{"type", "quad"},
-         {"name", "floor"},
-         {"material", "floor"},
-         {"vertices", {{-2, -2, 0}, {2, -2, 0}, {2, 2, 0}, {-2, 2, 0}}}},
-        {{"type", "quad"},
-         {"name", "high"},
-         {"material", "black"},
-         {"emission", 20},
-         {"vertices", {{0.6, 0.1, 1.5}, {0.6, 0.9, 1.5}, {1.4, 0.9, 1.5}, {1.4, 0.1, 1.5}}}},
-        {{"type", "quad"},
-         {"name", "low"},
-         {"material", "black"},
-         {"emission", 10},
-         {"vertices", {{-2, -1.5, 0.8}, {-2, -0.5, 0.8}, {-1, -0.5, 0.8}, {-1, -1.5, 0.8}}}}}}};
-  return Scene(parse_scene_desc(root, "lamps-over-a-floor (guided_test.cpp)"));
+      {"shapes", shapes}};
+  return Scene(parse_scene_desc(root, name + " (guided_test.cpp)"));
+}
+
+// Two lamps (no surface sees a lit one but the floor, which sees none).
+Scene lamps_over_a_floor(int res) {
+  return floor_under(res,
+                     {{"high", 20.0f, {{0.6, 0.1, 1.5}, {0.6, 0.9, 1.5}, {1.4, 0.9, 1.5}, {1.4, 0.1, 1.5}}},
+                      {"low", 10.0f, {{-2, -1.5, 0.8}, {-2, -0.5, 0.8}, {-1, -0.5, 0.8}, {-1, -1.5, 0.8}}}},
+                     "lamps-over-a-floor");
 }
 
 constexpr int kBins = 16;  // per side of the cylindrical square: 256 bins of equal solid angle
@@ -408,10 +410,11 @@ double total_variation(const std::vector<double>& p, const std::vector<double>& 
 // pixel), in total variation over 256 bins of equal solid angle. Measured at 32 x 32, independent sampler,
 // seed 3, after 16 / 64 / 256 / 1024 training samples per pixel (16k / 65k / 262k / 1M records in all), with
 // the cosine density of a BRDF sample at 0.24 for scale:
-//   spatial_threshold 12000 (1 or 2 leaves): 0.20 / 0.10 / 0.077 / 0.060;
-//   spatial_threshold 1000 (4 to 31 leaves): 0.62 / 0.19 / 0.19 / 0.046;
-//   spatial_threshold 20 (251 to 1840 leaves, c sqrt(n) = 20 sqrt(n) records each): 0.57 / 0.60 / 0.29 / 0.18.
-// Over seeds 3 to 6 at 1024 training spp and threshold 12000, the four guides' mean is 0.042 from the truth
+//   spatial_threshold 12000 (1 or 2 leaves): 0.17 / 0.098 / 0.066 / 0.054;
+//   spatial_threshold 1000 (4 to 31 leaves): 0.59 / 0.19 / 0.19 / 0.034;
+//   spatial_threshold 20 (250 to 1836 leaves, c sqrt(n) = 20 sqrt(n) records each): 0.60 / 0.60 / 0.30 / 0.21
+// (renderer 0.8.6; 0.8.5's, with the hierarchical warp, were within 0.03 of these).
+// Over seeds 3 to 6 at 1024 training spp and threshold 12000 (renderer 0.8.5), the four guides' mean is 0.042 from the truth
 // and two guides 0.051 from each other: about 0.035 is the D-trees' resolution (a coarse quadrant across an
 // emitter's edge spreads its energy over bins the emitter misses), the rest noise. A guide keyed to the wrong
 // direction or leaf would miss the emitters (distance near 1). Asserted: below 0.08 after 1024 training spp
@@ -450,33 +453,49 @@ TEST(Guided, TheLearntGuideConvergesToTheIncidentRadianceBinByBin) {
   EXPECT_GT(distance[20.0].back(), 2.0 * distance[1000.0].back());
 }
 
-// The guide learns where the light is: direct light alone (max_depth 1) from cornell-small-light's light, a
-// tenth of the box's on a side, estimated by B alone (no luminaire sample, next_event false), has a per-sample
-// variance (each pixel's variance of the mean times the samples it averages, summed over pixels) at least 10
-// times below BRDF sampling's (v0.75 at the same depth), at 24 x 24 and 256 spp. The spatial threshold is 1000:
-// the default's 12000 sqrt(spp) records is sized for images of a million pixels, and at 576 pixels it never
-// splits the tree in space, so one D-tree serves every point (measured: 3.3 times; with 1000: 1104 times).
+// One small lamp, 0.5 m on a side (0.04 sr from below it), 2.5 m above the floor.
+Scene small_lamp_over_a_floor(int res) {
+  return floor_under(
+      res, {{"lamp", 20.0f, {{-0.25, -0.25, 2.5}, {-0.25, 0.25, 2.5}, {0.25, 0.25, 2.5}, {0.25, -0.25, 2.5}}}},
+      "small-lamp-over-a-floor");
+}
+
+// The guide learns where the light is: direct light alone (max_depth 1) from small_lamp_over_a_floor's lamp,
+// estimated by B alone (no luminaire sample, next_event false, a = 0.5), has a per-sample mean squared error
+// against v1.1's (next-event estimation, 4096 spp, another seed) at least 10 times below BRDF sampling's (v0.75
+// at the same depth; per sample: the MSE times the samples the image averages, the last iteration's for
+// guided), at 32 x 32 and 4096 spp, with spatial_threshold 100 and both of Müller 2019's filters. Measured
+// (seeds 7 and 8): 19.4 and 19.3. With fewer records per leaf the guide has holes: quadrants that drew no
+// record in an iteration get density 0 in the next, and a BRDF-drawn ray that finds the lamp there weighs
+// 1 / a times its BRDF weight. Without the filters the ratio was 2.1 (and about 4 in isolation at 4096 spp,
+// spatial_threshold 1000); at 1024 spp 7.7 and 5.8. The test this replaces (cornell-small-light at 24 x 24,
+// 256 spp, the film's variance estimates) passed at 1104 times because its guide had lost the light: its
+// image mean was 0.00047 against the reference's 0.0286, a variance estimate that saw no hit.
 TEST(Guided, ItsBRayAloneFindsASmallLightTenTimesBetterThanTheBrdf) {
-  const Scene scene = small_scene("cornell-small-light", 24);
+  const Scene scene = small_lamp_over_a_floor(32);
   const json depth = {{"max_depth", 1}};
-  const auto brdf = test::render_scene(scene, "v0.75", depth, 256, 7, 0, "independent", true);
+  constexpr std::uint32_t kSpp = 4096;
+  const auto ref = test::render_scene(scene, "v1.1", depth, kSpp, 99, 0, "independent", true);
+  const auto brdf = test::render_scene(scene, "v0.75", depth, kSpp, 7, 0, "independent", true);
   json params = depth;
   params.update(json{{"next_event", false},
-                     {"brdf_probability", 0.2},
+                     {"brdf_probability", 0.5},
                      {"combine", "last"},
-                     {"spatial_threshold", 1000},
-                     {"learn_brdf_probability", false}});
-  const auto guided = test::render_scene(scene, "guided", params, 256, 7, 0, "independent", true);
-  double vb = 0.0, vg = 0.0;
+                     {"spatial_threshold", 100},
+                     {"learn_brdf_probability", false},
+                     {"spatial_filter", "stochastic_box"},
+                     {"directional_filter", "box"}});
+  const auto guided = test::render_scene(scene, "guided", params, kSpp, 7, 0, "independent", true);
+  double eb = 0.0, eg = 0.0;
   for (std::size_t p = 0; p < brdf.film.pixel_count(); ++p) {
-    vb += brdf.film.variance_of_mean(p).mean() * static_cast<double>(brdf.film.count(p));
-    vg += guided.film.variance_of_mean(p).mean() * static_cast<double>(guided.film.count(p));
+    eb += (brdf.film.mean(p) - ref.film.mean(p)).square().mean();
+    eg += (guided.film.mean(p) - ref.film.mean(p)).square().mean();
   }
-  std::cout << "direct light by B alone: per-sample variance, BRDF over guided = " << vb / vg << "\n";
-  EXPECT_GT(vg, 0.0);  // the guide found the light
-  EXPECT_GT(vb / vg, 10.0);
-  // The same light, so the same image within the noise.
-  const auto a = test::image_mean(guided.film), b = test::image_mean(brdf.film);
+  const double ratio = eb * kSpp / (eg * guided.stats.iterations.back().spp);
+  std::cout << "direct light by B alone: per-sample MSE, BRDF over guided = " << ratio << "\n";
+  EXPECT_GT(ratio, 10.0);
+  // The same light: the same image within the noise.
+  const auto a = test::image_mean(guided.film), b = test::image_mean(ref.film);
   EXPECT_LT(std::abs(a.mean - b.mean), 4.0 * std::hypot(a.standard_error, b.standard_error));
 }
 

@@ -1,5 +1,6 @@
 // The SD-tree of `guided` (algorithms/guiding/sd_tree.h): its quadtree samples its own density (chi-square
-// on the square and on the sphere, Sidak over the file's 4 chi-square tests at alpha = 0.01), the density
+// on the square and on the sphere, Sidak over the file's 4 chi-square tests at alpha = 0.01), its grids give what
+// descents from the roots give, the density
 // integrates to 1, the spatial tree splits by record counts and stays within its memory bound.
 #include "algorithms/guiding/sd_tree.h"
 
@@ -26,11 +27,12 @@ Vec2 uniform2(pcg32& rng) {
 // A D-tree learnt from a peaked function on the square (a bright spot and a dimmer band over a floor), in
 // three rounds of recording and refinement, as guided's iterations do; its depth stays at most 10 so that
 // a 1024 x 1024 midpoint grid integrates its piecewise-constant density exactly.
-DTree learnt_tree() {
-  const auto f = [](const Vec2& u) {
+// With floor = 0 most of the square records nothing, and its quadrants hold no energy.
+DTree learnt_tree(double floor = 0.02) {
+  const auto f = [floor](const Vec2& u) {
     const double spot = std::exp(-((u - Vec2(0.7f, 0.3f)).squaredNorm()) / 0.002);
     const double band = std::abs(u.y() - 0.8f) < 0.05f ? 0.5 : 0.0;
-    return 0.02 + spot + band;
+    return floor + (spot > 1e-3 ? spot : 0.0) + band;
   };
   pcg32 rng(7);
   DTree tree;
@@ -110,23 +112,41 @@ TEST(DTree, LearntDensityIntegratesToOneAndFollowsTheRecords) {
   EXPECT_GT(t.pdf(Vec2(0.7f, 0.3f)), 20.0f * t.pdf(Vec2(0.1f, 0.1f)));
 }
 
-TEST(DTree, SamplesFollowItsDensityOnTheSquare) {
+// pdf() starts from a grid over the first kGridLevels levels: it gives the density a descent from the root
+// gives, bit for bit, at random points, on the grid's lines and at the square's far edges (u = 1, which
+// direction_to_square gives for cos theta = 1).
+TEST(DTree, TheGridGivesTheDensityTheRootGives) {
   const DTreeDensity t(learnt_tree());
-  constexpr int kGrid = 32, kSamples = 400000;
-  const std::vector<double> p = cell_probabilities(t, kGrid);
-  std::vector<double> observed(p.size(), 0.0), expected(p.size());
-  pcg32 rng(11);
-  for (int i = 0; i < kSamples; ++i) {
-    float pdf = 0.0f;
-    const Vec2 s = t.sample(uniform2(rng), &pdf);
-    ASSERT_TRUE(s.x() >= 0.0f && s.x() < 1.0f && s.y() >= 0.0f && s.y() < 1.0f);
-    ASSERT_GT(t.pdf(s), 0.0f);  // never a quadrant without energy
-    ASSERT_EQ(pdf, t.pdf(s));   // the density sample() returns is the one pdf() gives
-    observed[static_cast<std::size_t>(s.y() * kGrid) * kGrid + static_cast<std::size_t>(s.x() * kGrid)] += 1.0;
+  pcg32 rng(23);
+  std::uniform_int_distribution<int> line(0, 1 << DTreeDensity::kGridLevels);
+  for (int i = 0; i < 200000; ++i) {
+    Vec2 u = uniform2(rng);
+    if (i % 3 == 1) u[i % 2] = static_cast<float>(line(rng)) / static_cast<float>(1 << DTreeDensity::kGridLevels);
+    ASSERT_EQ(t.pdf(u), t.pdf_from_root(u)) << u.transpose();
   }
-  for (std::size_t i = 0; i < p.size(); ++i) expected[i] = p[i] * kSamples;
-  const auto r = test::chi_square(observed, expected);
-  EXPECT_GT(r.p_value, kPerTest) << "chi2 " << r.chi2 << " dof " << r.dof;
+  for (const Vec2& u : {Vec2(1.0f, 1.0f), Vec2(1.0f, 0.0f), Vec2(0.0f, 1.0f), Vec2(0.0f, 0.0f)})
+    EXPECT_EQ(t.pdf(u), t.pdf_from_root(u)) << u.transpose();
+}
+
+TEST(DTree, SamplesFollowItsDensityOnTheSquare) {
+  for (const double floor : {0.02, 0.0}) {
+    const DTreeDensity t(learnt_tree(floor));
+    constexpr int kGrid = 32, kSamples = 400000;
+    const std::vector<double> p = cell_probabilities(t, kGrid);
+    std::vector<double> observed(p.size(), 0.0), expected(p.size());
+    pcg32 rng(11);
+    for (int i = 0; i < kSamples; ++i) {
+      float pdf = 0.0f;
+      const Vec2 s = t.sample(uniform2(rng), &pdf);
+      ASSERT_TRUE(s.x() >= 0.0f && s.x() < 1.0f && s.y() >= 0.0f && s.y() < 1.0f);
+      ASSERT_GT(t.pdf(s), 0.0f);  // never a quadrant without energy
+      ASSERT_EQ(pdf, t.pdf(s));   // the density sample() returns is the one pdf() gives
+      observed[static_cast<std::size_t>(s.y() * kGrid) * kGrid + static_cast<std::size_t>(s.x() * kGrid)] += 1.0;
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) expected[i] = p[i] * kSamples;
+    const auto r = test::chi_square(observed, expected);
+    EXPECT_GT(r.p_value, kPerTest) << "floor " << floor << ": chi2 " << r.chi2 << " dof " << r.dof;
+  }
 }
 
 TEST(DTree, DirectionsFollowItsDensityOnTheSphere) {
@@ -168,6 +188,30 @@ TEST(SDTree, LeavesSplitByRecordCountsAndEveryCellHasItsLeaf) {
   for (std::size_t i = 0; i < tree.leaves(); ++i) EXPECT_TRUE(tree.leaf(std::uint32_t(i)).sampling.trained());
   // Points outside the cube go to the nearest cell.
   EXPECT_EQ(tree.leaf_of(Vec3(-5.0f, -5.0f, -5.0f)), tree.leaf_of(Vec3(-0.99f, -0.99f, -0.99f)));
+}
+
+// leaf_of starts from a grid over the spatial tree's first levels: it finds the leaf, and the cell's extent,
+// that a descent from the root finds, bit for bit, at random points, at points on the grid's planes and at
+// the cube's faces and outside it, on a tree split deeper in one corner (15 levels: a grid of 4 levels).
+TEST(SDTree, TheGridFindsTheLeafTheRootFinds) {
+  SDTree tree(Vec3::Zero(), 1.0f);
+  for (int i = 0; i < 1000; ++i) tree.leaf(0).recording.record(Vec2(0.5f, 0.5f), 1.0);
+  tree.rebuild(0.01, 100.0, 64u << 20);
+  const Vec3 corner(0.3f, -0.2f, 0.7f);
+  for (int i = 0; i < 100000; ++i) tree.leaf(tree.leaf_of(corner)).recording.record(Vec2(0.5f, 0.5f), 1.0);
+  tree.rebuild(0.01, 100.0, 64u << 20);
+  ASSERT_GE(tree.depth(), 13);
+  pcg32 rng(19);
+  std::uniform_real_distribution<float> u(-1.2f, 1.2f);
+  std::uniform_int_distribution<int> plane(-16, 16);
+  for (int i = 0; i < 200000; ++i) {
+    Vec3 p(u(rng), u(rng), u(rng));
+    if (i % 4 == 1) p[i % 3] = static_cast<float>(plane(rng)) / 16.0f;  // on a grid plane (or a face)
+    if (i % 4 == 2) p = corner + 0.01f * p;                             // where the tree is deep
+    Vec3 e1, e2;
+    ASSERT_EQ(tree.leaf_of(p, &e1), tree.leaf_of_from_root(p, &e2)) << p.transpose();
+    ASSERT_EQ(e1, e2) << p.transpose();
+  }
 }
 
 TEST(SDTree, StaysWithinItsMemoryBound) {
