@@ -24,6 +24,7 @@ add_library(pathlab_renderer OBJECT
   light_bvh.cpp
   light_bvh_build.cpp
   lights.cpp
+  lights_build.cpp
   image_io/image_io.cpp
   material.cpp
   metadata.cpp

@@ -79,6 +79,7 @@ struct Light {
   float area = 0.0f, inv_area = 0.0f;  // inv_area: triangles and quads (0 for a zero-area one, never chosen)
   Vec3 a = Vec3::Zero(), e1 = Vec3::Zero(), e2 = Vec3::Zero(), n = Vec3::Zero();
   Vec3 centroid = Vec3::Zero();  // a triangle's or parallelogram's (auto's estimate of its solid angle)
+  float reach = 0.0f;            // its vertices' largest distance from the centroid, rounded up
   Color Le = Color::Zero();
   float radius = 0.0f;  // a sphere's
   bool rectangle = false;
@@ -159,6 +160,9 @@ class LightSet {
   // Arvo's construction loses precision) or more (nearly a hemisphere), as pbrt-v4 does with the same
   // bounds; the density is then exactly the area strategy's, for sampled and hit directions alike.
   static constexpr double kMinSphericalArea = 3e-4, kMaxSphericalArea = 6.22;
+  // Whether a triangle or quad light surely subtends less than kMinSphericalArea from ref, by a bound without
+  // the map (the fallback then needs no spherical area).
+  static bool surely_too_small(const Light& light, const Vec3& ref);
   static bool solid_angle_usable(double omega) {
     return omega >= kMinSphericalArea && omega <= kMaxSphericalArea && std::isfinite(omega);
   }

@@ -7,14 +7,17 @@
 //     distances (area, solid angle, area: its band t < W < pi pmf);
 //   - a quad is one light entry (both triangles map to it, power Le area pi); a quad that is not a
 //     parallelogram stays two triangle lights;
+//   - the bound that lets solid angle fall back to area without the map never skips a usable solid angle;
 //   - DiscreteDistribution::sample hands on a stratified u as a stratified u within each entry.
 // Chi-square tests at alpha = 0.01, Sidak-corrected over the 11 of this file; fixed seeds.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <iostream>
 #include <utility>
 
 #include "rng.h"
+#include "sampling.h"
 #include "test_util.h"
 
 namespace pathlab {
@@ -198,6 +201,46 @@ TEST(QuadLuminaire, AutoIsSolidAngleWithinItsBandAndAreaOutside) {
   LightStrategy low = automatic;
   low.auto_threshold = 0.01f;
   expect_auto_is(with_twin(3.0f), 3.0f, low, LightSampling::SolidAngle);
+}
+
+// Solid angle sampling skips the spherical area where a bound without the map shows it below the 3e-4 sr
+// fallback (LightSet::surely_too_small: A / d^2, d the distance to the light's bounding ball). The bound never
+// skips a light whose exact solid angle (the spherical triangles' formula) reaches the fallback: over 20000
+// random triangles and parallelograms (edges 0.01 to 1) seen from random points 0.1 to 1000 away in every
+// direction, front and back. And it is not vacuous: it decides more than 90% of the cases whose exact solid
+// angle is below a third of the fallback (measured: 11441 of 11801).
+TEST(QuadLuminaire, TheFallbackBoundNeverSkipsAUsableSolidAngle) {
+  Rng rng(41, 0, 0);
+  int decided_far = 0, far_below = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const float size = std::pow(10.0f, -2.0f + 2.0f * rng.next_1d());
+    const Vec3 e1 = size * sample_uniform_sphere(rng.next_2d()), e2 = size * sample_uniform_sphere(rng.next_2d());
+    const bool quad = i % 2 == 0;
+    ShapeDesc s = quad_light(Vec3::Zero(), e1, e2);
+    if (!quad) {
+      s.quad = false;
+      s.positions.pop_back();
+      s.indices = {0, 1, 2};
+    }
+    const LightSet lights({s}, Color::Zero(), 1.0f);
+    if (lights.lights().empty() || !(lights.lights()[0].area > 0.0f)) continue;
+    const Vec3 ref = std::pow(10.0f, -1.0f + 4.0f * rng.next_1d()) * sample_uniform_sphere(rng.next_2d());
+    // The exact solid angle: the triangles (0, 1, 2) and (0, 2, 3) of the light's vertices, seen from ref.
+    double omega = 0.0;
+    const auto unit = [&](const Vec3& v) { return (v - ref).cast<double>().normalized().eval(); };
+    for (std::size_t t = 0; t + 2 < s.positions.size(); ++t)
+      omega += spherical_triangle_area(unit(s.positions[0]), unit(s.positions[t + 1]), unit(s.positions[t + 2]));
+    const bool decided = LightSet::surely_too_small(lights.lights()[0], ref);
+    if (decided) {
+      ASSERT_LT(omega, LightSet::kMinSphericalArea) << "light " << i << " from " << ref.transpose();
+    }
+    if (omega < LightSet::kMinSphericalArea / 3.0) {
+      ++far_below;
+      if (decided) ++decided_far;
+    }
+  }
+  std::cout << "the bound decided " << decided_far << " of " << far_below << " lights below a third of the fallback\n";
+  EXPECT_GT(decided_far, 0.9 * far_below);
 }
 
 TEST(QuadLuminaire, OneLightOfTheQuadsPowerAndTwoForAQuadThatIsNoParallelogram) {
