@@ -259,10 +259,10 @@ float LightSet::pdf(const Vec3& ref, std::uint32_t shape, std::uint32_t prim, co
   if (by_solid_angle(strategy, light, ref, pmf)) {
     const Vec3d r = ref.cast<double>();
     if (!faces(light, r)) return 0.0f;
-    if (surely_too_small(light, ref)) return triangle_density(light, pmf, p - ref).pdf;
-    const double area = light.kind == Light::Kind::Triangle ? spherical_triangle(light, ref).area
-                        : light.rectangle                   ? spherical_rectangle(r, light.frame).area
-                                                            : spherical_quad(light, ref).area;
+    const double area = surely_too_small(light, ref)          ? 0.0
+                        : light.kind == Light::Kind::Triangle ? spherical_triangle(light, ref).area
+                        : light.rectangle                     ? spherical_rectangle(r, light.frame).area
+                                                              : spherical_quad(light, ref).area;
     if (solid_angle_usable(area)) return static_cast<float>(pmf / area);
   }
   return triangle_density(light, pmf, p - ref).pdf;

@@ -91,6 +91,7 @@
 #include "../splitting.h"
 #include "guided_params.h"
 #include "guided_pass.h"
+#include "quadtree.h"
 #include "sd_tree.h"
 
 namespace pathlab::algorithms {
@@ -101,7 +102,7 @@ using guided_detail::GuideRecords;
 using guided_detail::PassOptions;
 using guiding::DTreeDensity;
 using guiding::SDTree;
-constexpr float kBelowOne = 0x1.fffffep-1f;  // the float before 1
+using guiding::quadtree::kBelowOne;
 
 class Guided final : public ParamsAlgorithm<GuidedParams> {
  public:

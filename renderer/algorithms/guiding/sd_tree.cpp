@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "quadtree.h"
 
@@ -185,13 +186,18 @@ std::uint32_t SDTree::leaf_of_from_root(const Vec3& p, Vec3* extent) const {
   return descend(((p - m_lo) / m_size).cwiseMax(0.0f).cwiseMin(1.0f), 0, 0, extent);
 }
 
-std::uint32_t SDTree::descend(Vec3 x, std::uint32_t n, int depth, Vec3* extent) const {
-  for (; m_nodes[n].child; ++depth) {
+std::uint32_t SDTree::walk(Vec3& x, std::uint32_t n, int& depth, int max_depth) const {
+  for (; m_nodes[n].child && depth < max_depth; ++depth) {
     const int axis = depth % 3;
     const bool upper = x[axis] >= 0.5f;
     x[axis] = 2.0f * x[axis] - (upper ? 1.0f : 0.0f);
     n = m_nodes[n].child + (upper ? 1 : 0);
   }
+  return n;
+}
+
+std::uint32_t SDTree::descend(Vec3 x, std::uint32_t n, int depth, Vec3* extent) const {
+  n = walk(x, n, depth, std::numeric_limits<int>::max());
   if (extent)
     for (int a = 0; a < 3; ++a) (*extent)[a] = std::ldexp(m_size, -(depth / 3 + (a < depth % 3 ? 1 : 0)));
   return m_nodes[n].leaf;
@@ -212,14 +218,8 @@ void SDTree::build_grid(std::size_t max_bytes) {
       for (int x = 0; x < side; ++x) {
         Vec3 c = (Vec3(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)) + Vec3::Constant(0.5f)) /
                  static_cast<float>(side);
-        std::uint32_t n = 0;
         int d = 0;
-        for (; m_nodes[n].child && d < 3 * m_grid_levels; ++d) {
-          const int axis = d % 3;
-          const bool upper = c[axis] >= 0.5f;
-          c[axis] = 2.0f * c[axis] - (upper ? 1.0f : 0.0f);
-          n = m_nodes[n].child + (upper ? 1 : 0);
-        }
+        const std::uint32_t n = walk(c, 0, d, 3 * m_grid_levels);
         m_grid[(static_cast<std::size_t>(z) * side + y) * side + x] = {n, static_cast<std::uint32_t>(d)};
       }
   m_bytes += m_grid.size() * sizeof(GridEntry);

@@ -219,7 +219,10 @@ class SDTree {
   };
   void split(std::uint32_t node, std::uint64_t samples, double threshold, std::size_t max_bytes, int depth);
   void build_grid(std::size_t max_bytes);
-  // From node n at `depth` levels, x within its cell in [0, 1]^3.
+  // From node n at `depth` levels (x within its cell in [0, 1]^3) down to a leaf or to max_depth levels: the
+  // node reached, x within its cell and depth its level.
+  std::uint32_t walk(Vec3& x, std::uint32_t n, int& depth, int max_depth) const;
+  // The leaf below node n at `depth` levels, x within its cell, and the leaf cell's extent.
   std::uint32_t descend(Vec3 x, std::uint32_t n, int depth, Vec3* extent) const;
   static constexpr std::size_t kNodeBytes = sizeof(Node);
 
