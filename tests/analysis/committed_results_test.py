@@ -51,9 +51,8 @@ PENDING_RERENDER = set()
 # Committed results whose values the current renderer no longer reproduces (by rounding), each mapped to the
 # renderer version that rendered it: known, named exceptions listed in CHANGELOG.md, to be rendered again;
 # the test fails once one of them records another renderer, so the list cannot outlive its reason.
-# results/guiding: renderer 0.8.6 draws guided's directions from an alias table over the D-tree's cells (the
-# same density, other samples).
-PENDING_NEW_RENDERER = {"guiding": "0.8.4"}
+# None at present.
+PENDING_NEW_RENDERER: dict[str, str] = {}
 
 
 def values_of(node, key, skip=(), path=""):
