@@ -51,8 +51,8 @@
 // throughput within the window: where a bounce lifts its largest channel to b > 1, the path goes on as n
 // copies, n = floor(b) or floor(b) + 1 (with probability b - floor(b); at most 8), each carrying beta / n,
 // and the mean of their estimates of L_r(y) replaces the single one (unbiased for any n >= 1; the choice of n
-// takes the roulette's sample). Expected copies multiply by E[w] = A per bounce, so the cost stays that of
-// a path of the BRDF's throughput. No roulette is played at a split vertex.
+// takes the roulette's sample). Expected copies multiply by E[w] = A per bounce: the cost of a path of the
+// BRDF's throughput. No roulette at a split vertex. results/guiding-trust measures a against splitting.
 //
 // Parameters (besides v1.1's rr, heuristic, light_sampling and light_selection):
 //
@@ -64,7 +64,7 @@
 // | max_iterations    | integer in [1, 32]              | 16               | iterations per render call, at most       |
 // | max_memory_mb     | number in [0.01, 65536]         | 64               | bound on the SD-tree's memory             |
 // | combine           | "last" or "inverse_variance"    | last             | how the iterations' images combine        |
-// | splitting         | "none", "weight_window", "adrrs" | none            | split paths whose throughput exceeds 1, or by ADRRS (below) |
+// | splitting         | "none", "weight_window", "adrrs", "adrrs_split" | none | split paths whose throughput exceeds 1, or by ADRRS (below) |
 // | next_event        | true or false                   | true             | false: no luminaire sample, B alone (tests) |
 // | learn_brdf_probability | true or false              | true             | a per spatial leaf, learnt (below)        |
 // | fraction_loss     | "kl" or "variance"              | kl               | what the learnt a minimises (below)       |
@@ -81,8 +81,7 @@
 // Defaults, from a pilot at 64 x 64, 1024 spp, 4 seeds, spatial_threshold 1000, on cornell-small-light,
 // cornell-glossy and cornell-sky (not the confirmatory scenes), the variance per sample of the last
 // iteration against fixed a = 0.5: learnt KL -4%, -37%, -6% (variance loss -3%, -39%, -6%); both filters
-// +2%, -5%, +8%; learnt and both filters -5%, -34%, -3%. So the fraction is learnt (by the paper's KL) and
-// the filters are off.
+// +2%, -5%, +8%; learnt and both filters -5%, -34%, -3%. So the fraction is learnt (the KL), filters off.
 #include <bit>
 #include <cmath>
 
@@ -233,9 +232,10 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   // value so far: [2 C / (1 + s), 2 s C / (1 + s)], s = 5. Above it the path splits into about beta / C copies
   // of beta / n (n = floor or floor + 1 by the roulette's sample, at most kMaxSplit); below it, it survives
   // with probability beta / C and carries C; within it, it goes on. Unbiased for any window: the copies'
-  // mean and the survivor's 1 / q keep every estimate's expectation (the window comes from earlier
-  // iterations only). nullopt where I or A(y) is unknown: throughput roulette then decides. y's leaf is
-  // left in at_y for y's own estimate.
+  // mean and the survivor's 1 / q keep every estimate's expectation (the window is from earlier iterations).
+  // nullopt where I or A(y) is unknown: throughput roulette decides; y's leaf is left in at_y. "adrrs_split"
+  // leaves the roulette below the window to throughput's (whose survivors do not carry C, fireflies where
+  // A(y) underestimates L_r: results/guiding-trust/README.md).
   std::optional<Continuation> adrrs_decision(PathContext& ctx, const Guide& guide, const SurfaceHit& y,
                                              const Color& beta, int depth, std::optional<Located>& at_y) const {
     if (!guide.tree || !(guide.pixel_estimate > 0.0f)) return std::nullopt;
@@ -252,6 +252,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
       return Continuation{std::clamp(static_cast<int>(whole) + (xi < r - whole ? 1 : 0), 1, kMaxSplit), 1.0f};
     }
     if (b < lo) {
+      if (!m_p.adrrs_roulette) return std::nullopt;
       const float q = b / centre;
       return Continuation{1, xi < q ? q : 0.0f};
     }

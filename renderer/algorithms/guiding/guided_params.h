@@ -19,6 +19,7 @@ struct GuidedParams {
   bool variance_loss = false;                      // fraction_loss
   bool box_space = false, box_directions = false;  // spatial_filter, directional_filter
   bool split = false, adrrs = false;
+  bool adrrs_roulette = true;  // splitting "adrrs": the window's roulette below it; "adrrs_split": throughput's
   bool next_event = true;
   std::optional<SplittingParams> learnt_rr;  // rr adrrs or ears
 
@@ -34,9 +35,10 @@ struct GuidedParams {
     p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
     p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
     p.last_only = r.choice("combine", "last", {"last", "inverse_variance"}) == "last";
-    const std::string splitting = r.choice("splitting", "none", {"none", "weight_window", "adrrs"});
+    const std::string splitting = r.choice("splitting", "none", {"none", "weight_window", "adrrs", "adrrs_split"});
     p.split = splitting == "weight_window";
-    p.adrrs = splitting == "adrrs";
+    p.adrrs = splitting == "adrrs" || splitting == "adrrs_split";
+    p.adrrs_roulette = splitting != "adrrs_split";
     if (p.learnt_rr && (p.split || p.adrrs))
       r.fail("splitting", "expected \"none\" with \"rr\" \"adrrs\" or \"ears\" (the learnt roulette splits)");
     p.next_event = r.boolean("next_event", p.next_event);
@@ -55,7 +57,8 @@ struct GuidedParams {
     j["max_iterations"] = max_iterations;
     j["max_memory_mb"] = max_memory_mb;
     j["combine"] = last_only ? "last" : "inverse_variance";
-    if (every_key || split || adrrs) j["splitting"] = split ? "weight_window" : adrrs ? "adrrs" : "none";
+    if (every_key || split || adrrs)
+      j["splitting"] = split ? "weight_window" : !adrrs ? "none" : adrrs_roulette ? "adrrs" : "adrrs_split";
     if (every_key || !next_event) j["next_event"] = next_event;
     if (every_key || learn_fraction) j["learn_brdf_probability"] = learn_fraction;
     if (every_key || variance_loss) j["fraction_loss"] = variance_loss ? "variance" : "kl";

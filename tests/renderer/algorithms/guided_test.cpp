@@ -148,10 +148,10 @@ TEST(Guided, RenderStatsListTheIterationsAndTheTree) {
 // case). Weighing an iteration by its own variance failed this (z = -3.4 over 24 seeds at 32 x 32).
 TEST(Guided, EveryCombinationIsUnbiasedOnTheFurnace) {
   const Scene scene = small_scene("furnace", 16);
-  for (const json& params :
-       {json{{"combine", "last"}}, json{{"combine", "inverse_variance"}},
-        json{{"combine", "last"}, {"splitting", "weight_window"}, {"brdf_probability", 0.2}},
-        json{{"combine", "last"}, {"learn_brdf_probability", false}}, json{{"splitting", "adrrs"}}}) {
+  for (const json& params : {json{{"combine", "last"}}, json{{"combine", "inverse_variance"}},
+                             json{{"combine", "last"}, {"splitting", "weight_window"}, {"brdf_probability", 0.2}},
+                             json{{"combine", "last"}, {"learn_brdf_probability", false}}, json{{"splitting", "adrrs"}},
+                             json{{"splitting", "adrrs_split"}}}) {
     const std::string combine = params.dump();
     constexpr int kSeeds = 64;
     double s = 0.0, s2 = 0.0;
