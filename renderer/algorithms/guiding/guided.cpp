@@ -114,7 +114,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto max_bytes = static_cast<std::size_t>(m_p.max_memory_mb * 1024.0 * 1024.0);
     auto* previous = dynamic_cast<GuidedPass*>(setup.previous);
     const auto a = static_cast<float>(m_p.brdf_probability);
-    const PassOptions options{m_p.learn_fraction, m_p.box_directions, m_p.adrrs};
+    const PassOptions options{m_p.learn_fraction, m_p.box_directions, m_p.adrrs()};
     std::optional<SplittingState> split;
     if (m_p.learnt_rr) split.emplace(scene, *m_p.learnt_rr, setup, previous ? previous->split() : nullptr);
     if (!previous)
@@ -141,7 +141,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
     const auto* pass = static_cast<const GuidedPass*>(camera.pass);
     auto* records = static_cast<GuideRecords*>(camera.record);
     Guide guide{
-        pass ? &pass->tree() : nullptr, records, pass && m_p.adrrs ? pass->pixel_estimate(camera.pixel) : 0.0f, {}};
+        pass ? &pass->tree() : nullptr, records, pass && m_p.adrrs() ? pass->pixel_estimate(camera.pixel) : 0.0f, {}};
     if (m_p.learnt_rr)
       guide.split = splitting_path(*m_p.learnt_rr, pass ? pass->split() : nullptr, records ? &records->split : nullptr,
                                    camera.pixel);
@@ -153,7 +153,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
                              x.material->is_delta(), depth, beta,
                              [&](const Color& b) { return reflected_radiance_est(ctx, guide, x, depth, b); });
     });
-    if (guide.records && m_p.adrrs && std::isfinite(luminance(L)))
+    if (guide.records && m_p.adrrs() && std::isfinite(luminance(L)))
       guide.records->pixels.push_back({static_cast<std::uint32_t>(camera.pixel), luminance(L)});
     if (m_p.learnt_rr) record_sample(guide.split, camera.pixel, L, 1 + estimate_cost(counters) - before);
     return L;
@@ -194,11 +194,11 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
   Continuation continuation(PathContext& ctx, const Guide& guide, const SurfaceHit& y, const Vec3& d, const Color& beta,
                             int depth, std::optional<Located>& at_y) const {
     if (m_p.learnt_rr) return learnt_continuation(ctx, guide, y, d, beta, depth);
-    if (m_p.adrrs)
+    if (m_p.adrrs())
       if (const auto c = adrrs_decision(ctx, guide, y, beta, depth, at_y)) return *c;
     // Past the weight window (splitting = "weight_window"; header): n = floor(b) or floor(b) + 1 copies.
     const float boost = beta.maxCoeff();
-    if (m_p.split && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
+    if (m_p.splitting == GuidedParams::Splitting::WeightWindow && boost > 1.0f && depth + 1 < m_p.mis.rr.max_depth) {
       const float whole = std::floor(boost);
       return {std::clamp(static_cast<int>(whole) + (ctx.sampler.next_1d() < boost - whole ? 1 : 0), 1, kMaxSplit),
               1.0f};
@@ -252,7 +252,7 @@ class Guided final : public ParamsAlgorithm<GuidedParams> {
       return Continuation{std::clamp(static_cast<int>(whole) + (xi < r - whole ? 1 : 0), 1, kMaxSplit), 1.0f};
     }
     if (b < lo) {
-      if (!m_p.adrrs_roulette) return std::nullopt;
+      if (m_p.splitting == GuidedParams::Splitting::AdrrsSplit) return std::nullopt;
       const float q = b / centre;
       return Continuation{1, xi < q ? q : 0.0f};
     }

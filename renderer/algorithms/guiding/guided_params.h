@@ -2,8 +2,10 @@
 // record and the run's fingerprint.
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "../common.h"
 #include "../splitting.h"
@@ -18,8 +20,11 @@ struct GuidedParams {
   bool learn_fraction = true;
   bool variance_loss = false;                      // fraction_loss
   bool box_space = false, box_directions = false;  // spatial_filter, directional_filter
-  bool split = false, adrrs = false;
-  bool adrrs_roulette = true;  // splitting "adrrs": the window's roulette below it; "adrrs_split": throughput's
+  // splitting: "adrrs" plays the window's roulette below it, "adrrs_split" throughput roulette there.
+  enum class Splitting { None, WeightWindow, Adrrs, AdrrsSplit };
+  inline static const std::vector<std::string> kSplittingNames = {"none", "weight_window", "adrrs", "adrrs_split"};
+  Splitting splitting = Splitting::None;
+  bool adrrs() const { return splitting == Splitting::Adrrs || splitting == Splitting::AdrrsSplit; }
   bool next_event = true;
   std::optional<SplittingParams> learnt_rr;  // rr adrrs or ears
 
@@ -35,11 +40,10 @@ struct GuidedParams {
     p.max_iterations = static_cast<int>(r.integer("max_iterations", p.max_iterations, 1, 32));
     p.max_memory_mb = r.in_range("max_memory_mb", p.max_memory_mb, 0.01, 65536.0);
     p.last_only = r.choice("combine", "last", {"last", "inverse_variance"}) == "last";
-    const std::string splitting = r.choice("splitting", "none", {"none", "weight_window", "adrrs", "adrrs_split"});
-    p.split = splitting == "weight_window";
-    p.adrrs = splitting == "adrrs" || splitting == "adrrs_split";
-    p.adrrs_roulette = splitting != "adrrs_split";
-    if (p.learnt_rr && (p.split || p.adrrs))
+    const std::string splitting = r.choice("splitting", "none", kSplittingNames);
+    p.splitting = static_cast<Splitting>(std::find(kSplittingNames.begin(), kSplittingNames.end(), splitting) -
+                                         kSplittingNames.begin());
+    if (p.learnt_rr && p.splitting != Splitting::None)
       r.fail("splitting", "expected \"none\" with \"rr\" \"adrrs\" or \"ears\" (the learnt roulette splits)");
     p.next_event = r.boolean("next_event", p.next_event);
     p.learn_fraction = r.boolean("learn_brdf_probability", p.learn_fraction);
@@ -57,8 +61,7 @@ struct GuidedParams {
     j["max_iterations"] = max_iterations;
     j["max_memory_mb"] = max_memory_mb;
     j["combine"] = last_only ? "last" : "inverse_variance";
-    if (every_key || split || adrrs)
-      j["splitting"] = split ? "weight_window" : !adrrs ? "none" : adrrs_roulette ? "adrrs" : "adrrs_split";
+    if (every_key || splitting != Splitting::None) j["splitting"] = kSplittingNames[static_cast<int>(splitting)];
     if (every_key || !next_event) j["next_event"] = next_event;
     if (every_key || learn_fraction) j["learn_brdf_probability"] = learn_fraction;
     if (every_key || variance_loss) j["fraction_loss"] = variance_loss ? "variance" : "kl";
